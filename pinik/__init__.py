@@ -1,0 +1,35 @@
+"""pinik: global inverse kinematics for any serial chain, built on Pinocchio."""
+
+from .errors import (
+    FrameNotFoundError,
+    InvalidArgumentError,
+    InvalidTargetError,
+    InvalidURDFError,
+    PinikError,
+    UnknownRobotError,
+    UnsupportedJointError,
+)
+from .robot import Robot, load_robot
+from .settings import PRESETS, Settings
+from .solve import IKResult, Solution, solve
+from .targets import OrientationMetric, Target, TargetKind
+
+__all__ = [
+    "IKResult",
+    "OrientationMetric",
+    "PRESETS",
+    "Settings",
+    "Solution",
+    "Target",
+    "TargetKind",
+    "solve",
+    "FrameNotFoundError",
+    "InvalidArgumentError",
+    "InvalidTargetError",
+    "InvalidURDFError",
+    "PinikError",
+    "Robot",
+    "UnknownRobotError",
+    "UnsupportedJointError",
+    "load_robot",
+]

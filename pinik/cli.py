@@ -1,0 +1,242 @@
+"""The ``pinik`` command.
+
+Subcommands import what they need when they run, so ``pinik --help`` is fast.
+Errors a user can fix (unknown robot, frame, bad numbers) print one line on
+stderr and exit with status 2; ``--json`` prints machine-readable results.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (status 2) like the rest of the command."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = _finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    return value
+
+
+def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", help="shipped or example-robot-data name, .urdf path")
+    p.add_argument("--tip", help="end-effector frame (default: deepest frame of the longest chain)")
+    p.add_argument("--base", help="frame the target is expressed in (default: world)")
+
+
+def _add_solver_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--preset", default=None, help="settings preset: precise (default) or paper")
+    p.add_argument("--tolerance", type=_positive_float, help="position tolerance [m]")
+    p.add_argument("--orientation-tolerance", type=_positive_float, help="orientation tolerance [rad]")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``pinik`` command."""
+    parser = _Parser(
+        prog="pinik",
+        description="Global inverse kinematics for any serial chain from a URDF (on Pinocchio).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    p = sub.add_parser("solve", help="solve one target: one, several or all solutions")
+    _add_robot_arguments(p)
+    p.add_argument("--position", nargs=3, type=_finite_float, metavar=("X", "Y", "Z"), required=True,
+                   help="target position [m]")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--rpy", nargs=3, type=_finite_float, metavar=("R", "P", "Y"),
+                       help="target orientation as roll, pitch, yaw [rad] (full 6D pose)")
+    group.add_argument("--upright", action="store_true",
+                       help="keep the tip's z axis vertical; rotation about it is free")
+    p.add_argument("--all", action="store_true", help="find all distinct solutions")
+    p.add_argument("--max-solutions", type=int, help="stop after this many distinct solutions")
+    p.add_argument("--distinct", type=_positive_float, help="minimal joint distance between solutions [rad]")
+    _add_solver_arguments(p)
+    p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("info", help="show a robot's chain: joints, limits, tip, frames")
+    _add_robot_arguments(p)
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("demo", help="the main job: solve a few targets on the paper's arm")
+    p.add_argument("--robot", default="paper_arm", help="robot to use (default paper_arm)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+# ----------------------------------------------------------------- output
+def _format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)]
+    line = "  ".join(h.rjust(w) for h, w in zip(headers, widths))
+    out = [line, "  ".join("-" * w for w in widths)]
+    out += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join(out)
+
+
+def _result_table(robot, result, elapsed: float) -> str:
+    from .robot import Robot  # noqa: F401  (type only)
+
+    joints = list(robot.joint_names)
+    lines = [
+        f"robot {robot.name}: tip {robot.tip!r}, {robot.dof} joints "
+        f"({', '.join(f'q{i}={n}' for i, n in enumerate(joints))})",
+    ]
+    if result.reached:
+        lines.append(
+            f"reached: {len(result.solutions)} distinct solution(s) in {elapsed * 1e3:.1f} ms"
+        )
+        shown = result.solutions
+    else:
+        lines.append(
+            f"NOT reached: no configuration within tolerance; closest is "
+            f"{result.best.position_error * 1e3:.3f} mm / {result.best.orientation_error:.4f} rad "
+            f"away ({elapsed * 1e3:.1f} ms)"
+        )
+        shown = (result.best,)
+    theta = [robot.theta_from_q(s.q) for s in shown]
+    headers = ["#"] + [f"q{i} [rad]" if not robot.chain.axes[i, 3] else f"q{i} [m]" for i in range(robot.dof)]
+    headers += ["pos err [mm]", "rot err [rad]"]
+    rows = []
+    for k, (s, th) in enumerate(zip(shown, theta), start=1):
+        rows.append([str(k)] + [f"{v:+.4f}" for v in th] + [f"{s.position_error * 1e3:.2e}", f"{s.orientation_error:.2e}"])
+    lines.append(_format_table(headers, rows))
+    return "\n".join(lines)
+
+
+def _print_json(payload) -> None:
+    json.dump(payload, sys.stdout, indent=2, default=float)
+    sys.stdout.write("\n")
+
+
+# --------------------------------------------------------------- commands
+def cmd_solve(args: argparse.Namespace) -> int:
+    import numpy as np
+    import pinocchio as pin
+
+    from . import Target, load_robot, solve
+    from .errors import InvalidArgumentError
+
+    robot = load_robot(args.robot, tip=args.tip, base=args.base)
+    if args.rpy is not None:
+        target = Target.pose(args.position, pin.rpy.rpyToMatrix(np.array(args.rpy)))
+    elif args.upright:
+        target = Target.upright(args.position)
+    else:
+        target = Target.position(args.position)
+    if args.max_solutions is not None and args.max_solutions < 1:
+        raise InvalidArgumentError("--max-solutions must be at least 1")
+    start = time.perf_counter()
+    result = solve(
+        robot,
+        target,
+        all_solutions=args.all,
+        max_solutions=args.max_solutions,
+        distinct=args.distinct,
+        tolerance=args.tolerance,
+        orientation_tolerance=args.orientation_tolerance,
+        preset=args.preset,
+        seed=args.seed,
+        time_limit=args.time_limit,
+    )
+    elapsed = time.perf_counter() - start
+    if args.json:
+        payload = {"robot": robot.name, "tip": robot.tip, "joints": list(robot.joint_names)}
+        payload.update(result.to_dict())
+        payload["time"] = elapsed
+        _print_json(payload)
+    else:
+        print(_result_table(robot, result, elapsed))
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from . import load_robot
+
+    robot = load_robot(args.robot, tip=args.tip, base=args.base)
+    info = {
+        "robot": robot.name,
+        "tip": robot.tip,
+        "base": robot.base,
+        "dof": robot.dof,
+        "nq": robot.nq,
+        "joints": [
+            {
+                "name": n,
+                "lower": float(lo),
+                "upper": float(hi),
+                "periodic": bool(p),
+                "continuous": bool(c),
+            }
+            for n, lo, hi, p, c in zip(
+                robot.joint_names, robot.lower, robot.upper, robot.periodic, robot.continuous
+            )
+        ],
+        "frames": [f.name for f in robot.model.frames][1:],
+    }
+    if args.json:
+        _print_json(info)
+        return 0
+    print(f"robot {robot.name}: tip {robot.tip!r}, base {robot.base or 'world'!r}, {robot.dof} DoF, nq={robot.nq}")
+    rows = [
+        [j["name"], f"{j['lower']:+.4f}", f"{j['upper']:+.4f}",
+         "continuous" if j["continuous"] else ("periodic" if j["periodic"] else "")]
+        for j in info["joints"]
+    ]
+    print(_format_table(["joint", "lower", "upper", ""], rows))
+    print(f"frames: {', '.join(info['frames'])}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    return run_demo(robot_name=args.robot, seed=args.seed, as_json=args.json)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``pinik`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from .errors import PinikError
+
+    try:
+        return int(args.func(args) or 0)
+    except PinikError as exc:
+        print(f"pinik: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("pinik: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

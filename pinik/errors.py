@@ -1,0 +1,72 @@
+"""Exceptions raised by pinik.
+
+Every error a user can cause derives from :class:`PinikError` and says what to
+fix. They are raised while inputs are checked, before any search starts. An
+unreachable target is not an error: :func:`pinik.solve` answers it with
+``reached=False`` and the closest configuration it found.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+def _listing(names: Iterable[str], limit: int = 40) -> str:
+    names = list(names)
+    shown = ", ".join(names[:limit])
+    if len(names) > limit:
+        shown += f", ... ({len(names) - limit} more)"
+    return shown
+
+
+class PinikError(Exception):
+    """Base class of every error pinik raises on bad input."""
+
+
+class UnknownRobotError(PinikError):
+    """A robot name that is neither shipped, nor in example-robot-data, nor a file."""
+
+    def __init__(self, name: str, shipped: Iterable[str], others: Iterable[str] = ()) -> None:
+        import difflib
+
+        self.name = name
+        self.known = sorted(set(shipped) | set(others))
+        close = difflib.get_close_matches(name, self.known, n=3, cutoff=0.6)
+        hint = f" (did you mean {', '.join(close)}?)" if close else ""
+        super().__init__(
+            f"unknown robot {name!r}{hint}; shipped models: {_listing(sorted(shipped))}; "
+            f"example-robot-data: {_listing(sorted(others), 30)}; "
+            "or pass a path to a .urdf file, or URDF text"
+        )
+
+
+class FrameNotFoundError(PinikError):
+    """A frame name that the model does not have."""
+
+    def __init__(self, name: str, frames: Iterable[str], role: str = "frame") -> None:
+        self.name = name
+        self.frames = list(frames)
+        super().__init__(
+            f"{role} {name!r} is not in the model; frames that exist: {_listing(self.frames)}"
+        )
+
+
+class InvalidURDFError(PinikError):
+    """A URDF file or text that cannot be read or turned into a model."""
+
+    def __init__(self, source: str, reason: str) -> None:
+        self.source = source
+        self.reason = reason
+        super().__init__(f"cannot load URDF {source}: {reason}")
+
+
+class UnsupportedJointError(PinikError):
+    """A joint type on the chain that pinik cannot search over."""
+
+
+class InvalidTargetError(PinikError):
+    """A target with NaN or infinite entries, a wrong shape, or a matrix that is not a rotation."""
+
+
+class InvalidArgumentError(PinikError, ValueError):
+    """An argument outside its allowed range (a negative tolerance, a wrong-sized configuration, ...)."""

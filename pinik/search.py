@@ -1,0 +1,440 @@
+"""A global stochastic minimiser over a box: multi-level single linkage (MLSL).
+
+This is the method the paper builds on (its ref. [1]: Boender, Rinnooy Kan,
+Timmer & Stougie 1982; Rinnooy Kan & Timmer 1987). It knows nothing of robots:
+it sees a box and a :class:`Problem` that can evaluate an objective on many
+points at once and run local searches from many starts at once.
+
+One round k of the search:
+
+1. draw N new points uniformly in the box and evaluate the objective (which may
+   include a repulsion from minima already found);
+2. keep the best fraction γ of all kN points drawn so far (the reduced sample);
+3. start a local search from a reduced point only if no better reduced point
+   and no known minimum lies within the critical distance
+   ``r_k = π^(-1/2) (Γ(1 + d/2) σ log(kN) / (kN))^(1/d)`` (single linkage in the
+   box scaled to the unit cube; r_k shrinks as samples accumulate);
+4. merge the local minima that coincide (closer than ``distinct``);
+5. stop when the Bayesian estimate of the number of minima,
+   ``W = w(n − 1)/(n − w − 2)`` after n successful local searches found w
+   distinct minima, is below w + 0.5, or when a budget ends.
+
+Periodic coordinates are compared the short way round and sampled over one turn.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from numba import njit
+
+from .errors import InvalidArgumentError
+
+_TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class Box:
+    """A search box: bounds per coordinate, and which coordinates are periodic.
+
+    A periodic coordinate is sampled over one turn centred on ``center`` and
+    compared modulo 2π.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    periodic: np.ndarray
+    center: np.ndarray
+    sample_low: np.ndarray = field(init=False, repr=False)
+    sample_span: np.ndarray = field(init=False, repr=False)
+    scale: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        periodic = np.asarray(self.periodic, dtype=bool)
+        object.__setattr__(self, "periodic", periodic)
+        object.__setattr__(self, "sample_low", np.where(periodic, self.center - np.pi, self.lower))
+        span = np.where(periodic, _TWO_PI, self.upper - self.lower)
+        object.__setattr__(self, "sample_span", span)
+        object.__setattr__(self, "scale", np.where(span > 0, span, 1.0))
+
+    @classmethod
+    def from_array(cls, box: np.ndarray) -> Box:
+        """From the (d, 4) layout of :mod:`pinik.chain` (lower, upper, periodic, centre)."""
+        return cls(box[:, 0].copy(), box[:, 1].copy(), box[:, 2] > 0.5, box[:, 3].copy())
+
+    def as_array(self) -> np.ndarray:
+        return np.ascontiguousarray(
+            np.column_stack([self.lower, self.upper, self.periodic.astype(float), self.center])
+        )
+
+    @property
+    def dim(self) -> int:
+        return int(self.lower.shape[0])
+
+    def sample(self, stream: Stream, n: int) -> np.ndarray:
+        """n points drawn uniformly (periodic coordinates over one turn)."""
+        return stream.uniform(self.sample_low, self.sample_span, n)
+
+    def delta(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Coordinate differences b − a, periodic ones taken the short way round."""
+        d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+        d[..., self.periodic] = np.mod(d[..., self.periodic] + np.pi, _TWO_PI) - np.pi
+        return d
+
+    def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Euclidean distance with periodic coordinates compared modulo 2π."""
+        return np.linalg.norm(self.delta(a, b), axis=-1)
+
+
+@dataclass(frozen=True)
+class LocalRuns:
+    """What a batch of local searches returned, in the order they ran.
+
+    ``x`` are the end points, ``f`` the objective there (without repulsion) and
+    ``success`` whether the end point meets the problem's tolerance.
+    """
+
+    x: np.ndarray
+    f: np.ndarray
+    success: np.ndarray
+
+
+class Problem(Protocol):
+    """What the search needs from a problem: a batched objective and batched local searches."""
+
+    def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
+        """Objective at each row of ``x`` (n, d), repelled from the rows of ``known`` (k, d)."""
+        ...
+
+    def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
+        """Local searches from each row of ``x0``; with ``first_only``, stop after one success."""
+        ...
+
+
+@dataclass
+class Minimum:
+    """A local minimum found by the search."""
+
+    x: np.ndarray
+    f: float
+    success: bool
+    hits: int = 1
+
+
+@dataclass(frozen=True)
+class SearchOptions:
+    """Budgets and parameters of :func:`minimize`.
+
+    Attributes:
+        first_only: stop at the first successful local search.
+        max_minima: stop once this many distinct successful minima are known.
+        distinct: two minima closer than this are the same [box units, e.g. rad].
+        samples_per_round: N, points drawn per round (default 10·d + 20).
+        keep_fraction: γ, fraction of all points kept in the reduced sample.
+        sigma: σ of the critical distance; larger is more cautious.
+        max_rounds: rounds before giving up (the paper stops after 200 iterations).
+        max_local: local searches before giving up.
+        time_limit: wall-clock budget [s] checked between rounds.
+        stop_value: stop when a round finds no new minimum with an objective
+            below this (the paper's 2.5·t rule); None disables it.
+        bayes: use the Bayesian stopping rule.
+    """
+
+    first_only: bool = False
+    max_minima: int | None = None
+    distinct: float = 0.2
+    samples_per_round: int | None = None
+    keep_fraction: float = 0.1
+    sigma: float = 1.0
+    max_rounds: int = 200
+    max_local: int = 4000
+    time_limit: float | None = None
+    stop_value: float | None = None
+    bayes: bool = True
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """Minima found (best first) and how the search went."""
+
+    minima: list[Minimum]
+    rounds: int
+    samples: int
+    local_searches: int
+    successes: int
+    stop_reason: str
+    elapsed: float
+    closest: Minimum | None = field(default=None)
+
+    @property
+    def solutions(self) -> list[Minimum]:
+        return [m for m in self.minima if m.success]
+
+    @property
+    def estimated_minima(self) -> float:
+        """Bayesian estimate of the number of distinct successful minima."""
+        return bayes_estimate(len(self.solutions), self.successes)
+
+
+def bayes_estimate(w: int, n: int) -> float:
+    """Posterior estimate W = w(n − 1)/(n − w − 2) of the number of minima (∞ if n ≤ w + 2)."""
+    if n <= w + 2:
+        return math.inf
+    return w * (n - 1) / (n - w - 2)
+
+
+@njit(cache=True)
+def critical_distance(k_samples: int, dim: int, sigma: float) -> float:
+    """MLSL critical distance in the unit cube for kN points in d dimensions."""
+    if k_samples < 2:
+        return np.inf
+    value = math.gamma(1 + dim / 2) * sigma * math.log(k_samples) / k_samples
+    return value ** (1.0 / dim) / math.sqrt(math.pi)
+
+
+@njit(cache=True)
+def _sq_distance(a, b, scale, periodic, limit):
+    """Squared scaled distance of a and b, or a value above ``limit`` once it exceeds it."""
+    s = 0.0
+    for c in range(a.shape[0]):
+        t = a[c] - b[c]
+        if periodic[c]:
+            t = (t + np.pi) % (2.0 * np.pi) - np.pi
+        t /= scale[c]
+        s += t * t
+        if s > limit:
+            return s
+    return s
+
+
+@njit(cache=True)
+def select_seeds(xs, used, block, radius, scale, periodic, minima, nminima, max_seeds, out):
+    """Seeds among the reduced points (sorted best first): no better point and no minimum within radius.
+
+    ``block[i]`` remembers the squared distance of a point or minimum that blocked
+    point i; better points never leave the reduced sample and minima are never
+    dropped, so the point stays blocked while that distance is within the
+    (shrinking) radius, and is not scanned again.
+    """
+    r2 = radius * radius
+    count = 0
+    for i in range(xs.shape[0]):
+        if used[i] or block[i] <= r2:
+            continue
+        blocked = False
+        for j in range(i):
+            s = _sq_distance(xs[i], xs[j], scale, periodic, r2)
+            if s <= r2:
+                block[i] = s
+                blocked = True
+                break
+        if not blocked:
+            for j in range(nminima):
+                s = _sq_distance(xs[i], minima[j], scale, periodic, r2)
+                if s <= r2:
+                    block[i] = s
+                    blocked = True
+                    break
+        if blocked:
+            continue
+        out[count] = i
+        count += 1
+        if count >= max_seeds:
+            break
+    return count
+
+
+@njit(cache=True)
+def _next_u64(state):
+    """Next 64-bit word of a splitmix64 stream (state: one uint64, advanced in place)."""
+    z = state[0] + np.uint64(0x9E3779B97F4A7C15)
+    state[0] = z
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True)
+def _next_uniform(state):
+    """Next number in [0, 1) of the stream."""
+    return float(_next_u64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True)
+def fill_uniform(state, low, span, out):
+    """Fill ``out`` (n, d) with points drawn uniformly in ``low + [0, span)``."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = low[j] + _next_uniform(state) * span[j]
+
+
+class Stream:
+    """The search's random numbers: a splitmix64 stream, cheap to seed and shared with compiled code.
+
+    The same seed gives the same stream on every platform. ``Stream(None)``
+    draws a seed from the operating system; a ``numpy.random.Generator`` seeds
+    the stream from its next number.
+    """
+
+    __slots__ = ("state",)
+
+    def __init__(self, seed: int | np.random.Generator | None = None) -> None:
+        if isinstance(seed, Stream):
+            self.state = seed.state
+            return
+        if isinstance(seed, np.random.Generator):
+            value = int(seed.integers(0, 2**63))
+        elif seed is None:
+            value = int(np.random.SeedSequence().entropy) & ((1 << 64) - 1)
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            value = int(seed) & ((1 << 64) - 1)
+        else:
+            raise InvalidArgumentError(
+                f"seed must be an integer, a numpy Generator or None, not {seed!r}"
+            )
+        self.state = np.array([value], dtype=np.uint64)
+
+    def uniform(self, low: np.ndarray, span: np.ndarray, n: int) -> np.ndarray:
+        """n points uniform in the box ``low + [0, span)``."""
+        out = np.empty((n, low.shape[0]))
+        fill_uniform(self.state, low, span, out)
+        return out
+
+    def spawn(self) -> Stream:
+        """An independent stream seeded from this one."""
+        return Stream(int(_next_u64(self.state)))
+
+
+def default_samples(dim: int, first_only: bool) -> int:
+    """Points per round: a few for a single solution, 10·d + 20 when looking for all."""
+    return dim + 4 if first_only else 10 * dim + 20
+
+
+def minimize(
+    problem: Problem,
+    box: Box,
+    stream: Stream,
+    options: SearchOptions = SearchOptions(),
+    *,
+    known: list[Minimum] | None = None,
+    on_round: Callable[[int, list[Minimum]], None] | None = None,
+) -> SearchResult:
+    """Find the minima of ``problem`` in ``box`` by multi-level single linkage.
+
+    Args:
+        problem: the batched objective and local search.
+        box: where to search.
+        stream: the random numbers (the search is deterministic given the
+            stream's seed, unless a time limit cuts it short).
+        options: budgets and parameters.
+        known: minima found earlier (e.g. in another box) to merge with and repel from.
+        on_round: called after every round with the round number and the minima so far.
+
+    Returns:
+        A :class:`SearchResult` with the minima sorted by objective, best first.
+    """
+    start = time.perf_counter()
+    dim = box.dim
+    n_round = options.samples_per_round or default_samples(dim, options.first_only)
+    minima: list[Minimum] = list(known or [])
+    known_x = np.array([m.x for m in minima]) if minima else np.empty((0, dim))
+    closest: Minimum | None = None
+    xs = np.empty((0, dim))
+    fs = np.empty(0)
+    used = np.empty(0, dtype=bool)
+    block = np.empty(0)
+    local_count = 0
+    success_count = 0
+    solutions = sum(1 for m in minima if m.success)
+    reason = "max_rounds"
+    rounds = 0
+    for rounds in range(1, options.max_rounds + 1):
+        room = options.max_local - local_count
+        if room <= 0:
+            reason = "max_local"
+            break
+        new_x = box.sample(stream, n_round)
+        new_f = problem.objective(new_x, known_x)
+        # The reduced sample: the best fraction γ of all kN points so far, sorted
+        # best first. Points that fall out of it are dropped, so it is kept
+        # incrementally from the previous reduced sample and the new points.
+        if rounds > 1:
+            new_x = np.concatenate([xs, new_x])
+            new_f = np.concatenate([fs, new_f])
+            used = np.concatenate([used, np.zeros(n_round, dtype=bool)])
+            block = np.concatenate([block, np.full(n_round, np.inf)])
+        else:
+            used = np.zeros(n_round, dtype=bool)
+            block = np.full(n_round, np.inf)
+        total = rounds * n_round
+        keep = min(new_x.shape[0], max(1, int(math.ceil(options.keep_fraction * total))))
+        order = np.argsort(new_f, kind="stable")[:keep]
+        xs, fs, used, block = new_x[order], new_f[order], used[order], block[order]
+        radius = critical_distance(total, dim, options.sigma)
+        seeds = np.empty(min(room, keep), dtype=np.int64)
+        nseeds = select_seeds(
+            xs, used, block, radius, box.scale, box.periodic, known_x, known_x.shape[0],
+            seeds.shape[0], seeds,
+        )
+        if nseeds == 0 and solutions == 0 and not used.all():
+            # no seed yet: start from the best unused point so the search makes progress
+            seeds[0] = int(np.argmin(used))
+            nseeds = 1
+        seeds = seeds[:nseeds]
+        used[seeds] = True
+        best_new = math.inf
+        if nseeds:
+            runs = problem.local(xs[seeds], options.first_only)
+            local_count += runs.x.shape[0]
+            for x, f, ok in zip(runs.x, runs.f, runs.success):
+                if closest is None or f < closest.f:
+                    closest = Minimum(x.copy(), float(f), bool(ok))
+                if not ok:
+                    continue
+                success_count += 1
+                if minima:
+                    dist = box.distance(known_x, x)
+                    j = int(np.argmin(dist))
+                    if dist[j] < options.distinct:
+                        minima[j].hits += 1
+                        if f < minima[j].f:
+                            minima[j].x, minima[j].f = x.copy(), float(f)
+                            known_x[j] = x
+                        continue
+                minima.append(Minimum(x.copy(), float(f), True))
+                known_x = np.concatenate([known_x, x[None]])
+                solutions += 1
+                best_new = min(best_new, float(f))
+        if on_round is not None:
+            on_round(rounds, minima)
+        if options.first_only and solutions:
+            reason = "first_solution"
+            break
+        if options.max_minima is not None and solutions >= options.max_minima:
+            reason = "max_minima"
+            break
+        if options.bayes and solutions and bayes_estimate(solutions, success_count) < solutions + 0.5:
+            reason = "bayes"
+            break
+        if options.stop_value is not None and nseeds and best_new > options.stop_value and solutions:
+            reason = "stop_value"
+            break
+        if options.time_limit is not None and time.perf_counter() - start >= options.time_limit:
+            reason = "time_limit"
+            break
+    minima.sort(key=lambda m: m.f)
+    return SearchResult(
+        minima=minima,
+        rounds=rounds,
+        samples=rounds * n_round,
+        local_searches=local_count,
+        successes=success_count,
+        stop_reason=reason,
+        elapsed=time.perf_counter() - start,
+        closest=closest,
+    )

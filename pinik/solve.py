@@ -1,0 +1,236 @@
+"""``solve``: one, several or all inverse kinematics solutions of a target, found globally.
+
+The target's objective is minimised over the robot's whole joint box by the
+multi-level single linkage search of :mod:`pinik.search`, with
+Levenberg-Marquardt local searches (:mod:`pinik.local`). No start configuration
+is needed or used. Every solution returned is checked again with Pinocchio's
+forward kinematics; solutions are pairwise at least ``distinct`` apart (joint
+distance, periodic joints modulo 2π) and sorted best first.
+
+When no configuration meets the tolerance, the answer is still an answer:
+``reached`` is False and ``best`` is the closest configuration found.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InvalidArgumentError
+from .local import ChainProblem
+from .robot import Robot
+from .search import Minimum, SearchOptions, Stream, minimize
+from .settings import Settings, resolve_settings
+from .targets import Target
+
+
+@dataclass(frozen=True)
+class Solution:
+    """One joint configuration for a target.
+
+    Attributes:
+        q: the Pinocchio configuration (plug it into ``robot.model``).
+        position_error: distance of the tip from the target position [m].
+        orientation_error: rotation angle to the target orientation, or tilt of an
+            upright target [rad]; 0 for position targets.
+        cost: the paper's objective O_k / O_o at ``q`` (without the repulsion).
+        reached: both errors are within the tolerances.
+    """
+
+    q: np.ndarray
+    position_error: float
+    orientation_error: float
+    cost: float
+    reached: bool
+
+    def to_dict(self) -> dict:
+        return {
+            "q": [float(v) for v in self.q],
+            "position_error": self.position_error,
+            "orientation_error": self.orientation_error,
+            "cost": self.cost,
+            "reached": self.reached,
+        }
+
+
+@dataclass(frozen=True)
+class SearchStats:
+    """How the global search went."""
+
+    rounds: int
+    samples: int
+    local_searches: int
+    successful_searches: int
+    estimated_solutions: float
+    stop_reason: str
+    elapsed: float
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """The answer of :func:`solve`.
+
+    Attributes:
+        reached: at least one configuration meets the tolerances.
+        best: the best solution, or the closest configuration when not reached.
+        solutions: reached configurations, best first, pairwise ``distinct`` apart
+            (empty when not reached).
+        target: the target solved for.
+        stats: search statistics.
+    """
+
+    reached: bool
+    best: Solution
+    solutions: tuple[Solution, ...]
+    target: Target = field(repr=False)
+    stats: SearchStats = field(repr=False)
+
+    def __len__(self) -> int:
+        return len(self.solutions)
+
+    def to_dict(self) -> dict:
+        return {
+            "reached": self.reached,
+            "best": self.best.to_dict(),
+            "solutions": [s.to_dict() for s in self.solutions],
+            "stats": self.stats.__dict__,
+        }
+
+
+def _check_inputs(robot: Robot, target: Target, time_limit: float | None) -> Target:
+    if not isinstance(robot, Robot):
+        raise InvalidArgumentError(
+            f"robot must be a pinik.Robot (from pinik.load_robot), got {type(robot).__name__}"
+        )
+    if isinstance(target, pin.SE3):
+        target = Target.pose(target)
+    if not isinstance(target, Target):
+        raise InvalidArgumentError(
+            "target must be a pinik.Target (Target.pose, Target.position or Target.upright), "
+            f"got {type(target).__name__}"
+        )
+    if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
+        raise InvalidArgumentError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+    return target
+
+
+@functools.lru_cache(maxsize=256)
+def _search_options(settings: Settings, first_only: bool, max_minima, time_limit) -> SearchOptions:
+    return search_options(
+        settings, first_only=first_only, max_minima=max_minima, time_limit=time_limit
+    )
+
+
+def search_options(settings: Settings, **changes) -> SearchOptions:
+    """The global search's options for a set of solver settings."""
+    stop_value = None
+    if settings.stop_factor is not None:
+        stop_value = settings.stop_factor * settings.tolerance
+    return SearchOptions(
+        distinct=settings.distinct,
+        samples_per_round=settings.samples_per_round,
+        keep_fraction=settings.keep_fraction,
+        sigma=settings.sigma,
+        max_rounds=settings.max_rounds,
+        max_local=settings.max_local,
+        stop_value=stop_value,
+        **changes,
+    )
+
+
+def make_solution(robot: Robot, target: Target, settings: Settings, x: np.ndarray, cost: float) -> Solution:
+    """A :class:`Solution` at tangent coordinates ``x``, with errors re-measured by Pinocchio."""
+    q = robot.q_from_theta(x)
+    perr, oerr = target.placement_errors(robot.placement(q))
+    reached = perr <= settings.tolerance and oerr <= settings.orientation_tolerance
+    return Solution(q, perr, oerr, float(cost), bool(reached))
+
+
+def solve(
+    robot: Robot,
+    target: Target,
+    *,
+    all_solutions: bool = False,
+    max_solutions: int | None = None,
+    distinct: float | None = None,
+    tolerance: float | None = None,
+    orientation_tolerance: float | None = None,
+    preset: str | Settings | None = None,
+    seed: int | np.random.Generator | None = None,
+    time_limit: float | None = None,
+    box: np.ndarray | None = None,
+) -> IKResult:
+    """Find inverse kinematics solutions of ``target`` over the robot's whole joint box.
+
+    Args:
+        robot: the chain, from :func:`pinik.load_robot`.
+        target: a :class:`~pinik.Target` (or a ``pinocchio.SE3`` pose).
+        all_solutions: look for every distinct solution, not only one.
+        max_solutions: stop after this many distinct solutions (implies several).
+        distinct: minimal joint distance between two solutions [rad] (default 0.2).
+        tolerance: position tolerance [m] (default 1e-6; the paper preset: 0.02).
+        orientation_tolerance: orientation tolerance [rad] (default 1e-6).
+        preset: ``"precise"`` (default), ``"paper"`` or a :class:`~pinik.Settings`.
+        seed: seed of the random search; the same seed gives the same result.
+        time_limit: wall-clock budget [s]; the best answer so far is returned.
+        box: search box as a (dof, 4) array (lower, upper, periodic, centre) for
+            searches inside part of the joint space; default the whole box.
+
+    Returns:
+        An :class:`IKResult`. ``reached`` is False when no configuration meets the
+        tolerances; ``best`` is then the closest configuration found.
+    """
+    target = _check_inputs(robot, target, time_limit)
+    settings = resolve_settings(
+        preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+    )
+    if max_solutions is not None and int(max_solutions) < 1:
+        raise InvalidArgumentError(f"max_solutions must be at least 1, got {max_solutions!r}")
+    several = all_solutions or (max_solutions is not None and max_solutions > 1)
+    problem = ChainProblem(robot, target, settings, box)
+    options = _search_options(
+        settings, not several, max_solutions if several else None, time_limit
+    )
+    stream = Stream(seed)
+    if options.first_only and time_limit is None:
+        found = problem.first_solution(stream, options)
+    else:
+        found = minimize(problem, problem.box, stream, options)
+    return assemble(robot, target, settings, found.solutions, found.closest, found, max_solutions)
+
+
+def assemble(
+    robot: Robot,
+    target: Target,
+    settings: Settings,
+    minima: list[Minimum],
+    closest: Minimum | None,
+    found,
+    max_solutions: int | None = None,
+) -> IKResult:
+    """Verify minima with Pinocchio and package them as an :class:`IKResult`."""
+    solutions = [make_solution(robot, target, settings, m.x, m.f) for m in minima]
+    solutions = [s for s in solutions if s.reached]
+    solutions.sort(key=lambda s: s.cost)
+    if max_solutions is not None:
+        solutions = solutions[: int(max_solutions)]
+    if solutions:
+        best = solutions[0]
+    else:
+        x = closest.x if closest is not None else robot.theta_from_q(robot.neutral())
+        cost = closest.f if closest is not None else math.inf
+        best = make_solution(robot, target, settings, x, cost)
+    stats = SearchStats(
+        rounds=found.rounds,
+        samples=found.samples,
+        local_searches=found.local_searches,
+        successful_searches=found.successes,
+        estimated_solutions=found.estimated_minima,
+        stop_reason=found.stop_reason,
+        elapsed=found.elapsed,
+    )
+    return IKResult(bool(solutions), best, tuple(solutions), target, stats)

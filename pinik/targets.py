@@ -1,0 +1,263 @@
+"""Targets for the tip frame, their residuals and Jacobians, and the paper's objectives.
+
+A target knows two things (the same small contract as a task in pink): its
+residual ``e(q)`` and the residual's Jacobian ``∂e/∂θ``. Both are computed here
+from Pinocchio and serve as the reference that the compiled kernels in
+:mod:`pinik.chain` are tested against.
+
+* :meth:`Target.position`: ``e = p − p_d`` (3 rows).
+* :meth:`Target.pose`: ``e = [p − p_d; w·log(R R_dᵀ)]`` (6 rows).
+* :meth:`Target.upright`: ``e = [p − p_d; w·(R b − a)]`` (6 rows): the body axis
+  ``b`` of the tip stays parallel to the world axis ``a``; rotation about ``a``
+  is free (a cup of coffee carried without spilling).
+
+The paper's objectives (§III-A) are :func:`objective`: ``O_k = ‖p_r − p_d‖ + r``
+for positions and ``O_o = ‖p_r − p_d‖ + α‖o_r − o_d‖ + r`` with orientations, the
+orientation term being the geodesic angle by default or the distance of Z-Y-X
+Euler angles (the paper's choice), and ``r`` the repulsion of Eq. 2.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from . import chain as kernels
+from .errors import InvalidTargetError
+from .robot import Robot
+
+
+class TargetKind(enum.Enum):
+    """What part of the tip pose a target fixes."""
+
+    POSITION = kernels.POSITION
+    POSE = kernels.POSE
+    UPRIGHT = kernels.UPRIGHT
+
+
+class OrientationMetric(enum.Enum):
+    """How the orientation term of the objective measures a rotation difference."""
+
+    GEODESIC = kernels.GEODESIC
+    """Angle of R R_dᵀ [rad]: frame-independent, the default."""
+    EULER_ZYX = kernels.EULER_ZYX
+    """Norm of the difference of Z-Y-X Euler angles [rad], as in the paper."""
+
+
+def _vector(value, name: str, size: int = 3) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidTargetError(f"{name} must be {size} numbers, got {value!r}") from None
+    if arr.shape != (size,):
+        raise InvalidTargetError(f"{name} must have shape ({size},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidTargetError(f"{name} contains NaN or infinite entries: {arr}")
+    return arr
+
+
+def _unit(value, name: str) -> np.ndarray:
+    arr = _vector(value, name)
+    norm = np.linalg.norm(arr)
+    if norm < 1e-9:
+        raise InvalidTargetError(f"{name} must be a non-zero direction")
+    return arr / norm
+
+
+def _rotation(value) -> np.ndarray:
+    try:
+        R = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidTargetError(f"rotation must be a 3x3 matrix, got {value!r}") from None
+    if R.shape != (3, 3):
+        raise InvalidTargetError(f"rotation must have shape (3, 3), got {R.shape}")
+    if not np.all(np.isfinite(R)):
+        raise InvalidTargetError("rotation contains NaN or infinite entries")
+    ortho = np.abs(R.T @ R - np.eye(3)).max()
+    if ortho > 1e-6 or np.linalg.det(R) < 0:
+        raise InvalidTargetError(
+            f"rotation is not a rotation matrix (|RᵀR − I| = {ortho:.2g}, det = {np.linalg.det(R):.3g})"
+        )
+    # re-orthonormalise so tiny input noise does not limit the accuracy
+    u, _, vt = np.linalg.svd(R)
+    return u @ vt
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """A goal for the tip frame, in the robot's base frame.
+
+    Build one with :meth:`position`, :meth:`pose` or :meth:`upright`; they check
+    their inputs and raise :class:`~pinik.InvalidTargetError` on NaN, wrong
+    shapes or a matrix that is not a rotation.
+    """
+
+    kind: TargetKind
+    position_goal: np.ndarray
+    rotation_goal: np.ndarray | None = None
+    axis: np.ndarray | None = None
+    body_axis: np.ndarray | None = None
+    goal: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        goal = kernels.encode_goal(
+            self.kind.value, self.position_goal, self.rotation_goal, self.axis, self.body_axis
+        )
+        object.__setattr__(self, "goal", goal)
+
+    # ------------------------------------------------------------ constructors
+    @classmethod
+    def position(cls, position) -> Target:
+        """Reach a point with the tip; any orientation.
+
+        Args:
+            position: target position [m], shape (3,).
+        """
+        return cls(TargetKind.POSITION, _vector(position, "position"))
+
+    @classmethod
+    def pose(cls, position, rotation=None) -> Target:
+        """Reach a full pose (position and orientation).
+
+        Args:
+            position: target position [m], shape (3,), or a ``pinocchio.SE3``.
+            rotation: target orientation, a 3x3 rotation matrix (omit with an SE3).
+        """
+        if isinstance(position, pin.SE3):
+            if rotation is not None:
+                raise InvalidTargetError("pass either an SE3 or a position and a rotation")
+            position, rotation = position.translation, position.rotation
+        if rotation is None:
+            raise InvalidTargetError("a pose target needs a rotation (3x3) or an SE3")
+        return cls(TargetKind.POSE, _vector(position, "position"), _rotation(rotation))
+
+    @classmethod
+    def upright(cls, position, axis=(0.0, 0.0, 1.0), body_axis=(0.0, 0.0, 1.0)) -> Target:
+        """Reach a point keeping a body axis of the tip parallel to a world axis.
+
+        Args:
+            position: target position [m], shape (3,).
+            axis: world direction the body axis must point along (default: up).
+            body_axis: the tip frame's axis that must stay upright (default: its z).
+        """
+        return cls(
+            TargetKind.UPRIGHT,
+            _vector(position, "position"),
+            axis=_unit(axis, "axis"),
+            body_axis=_unit(body_axis, "body_axis"),
+        )
+
+    @property
+    def rows(self) -> int:
+        """Number of residual rows."""
+        return 3 if self.kind is TargetKind.POSITION else 6
+
+    def translated(self, position) -> Target:
+        """The same kind of target with another position."""
+        return Target(
+            self.kind, _vector(position, "position"), self.rotation_goal, self.axis, self.body_axis
+        )
+
+    # ------------------------------------------------- Pinocchio reference
+    def residual(self, robot: Robot, q: np.ndarray, weight: float = 1.0) -> np.ndarray:
+        """Residual e(q); orientation rows scaled by ``weight`` [m/rad]."""
+        M = robot.fk(q)
+        e_pos = M.translation - self.position_goal
+        if self.kind is TargetKind.POSITION:
+            return e_pos
+        if self.kind is TargetKind.POSE:
+            return np.concatenate([e_pos, weight * pin.log3(M.rotation @ self.rotation_goal.T)])
+        return np.concatenate([e_pos, weight * (M.rotation @ self.body_axis - self.axis)])
+
+    def jacobian(self, robot: Robot, q: np.ndarray, weight: float = 1.0) -> np.ndarray:
+        """Jacobian ∂e/∂θ of :meth:`residual` (rows × dof), from Pinocchio's frame Jacobian."""
+        J = robot.jacobian(q)
+        if self.kind is TargetKind.POSITION:
+            return J[:3]
+        M = robot.fk(q)
+        if self.kind is TargetKind.POSE:
+            # world-frame error E = R R_dᵀ moves as exp([ω dt]) E: d log E = Jl⁻¹ ω = Jr⁻¹ᵀ ω
+            jl_inv = pin.Jlog3(M.rotation @ self.rotation_goal.T).T
+            return np.vstack([J[:3], weight * jl_inv @ J[3:]])
+        b = M.rotation @ self.body_axis
+        return np.vstack([J[:3], weight * -pin.skew(b) @ J[3:]])
+
+    def errors(self, robot: Robot, q: np.ndarray) -> tuple[float, float]:
+        """Position error [m] and orientation error [rad] (geodesic angle, or tilt if upright)."""
+        return self.placement_errors(robot.fk(q))
+
+    def placement_errors(self, M: pin.SE3) -> tuple[float, float]:
+        """Position and orientation errors of a tip placement ``M``."""
+        d = M.translation - self.position_goal
+        perr = math.sqrt(float(d @ d))
+        if self.kind is TargetKind.POSITION:
+            return perr, 0.0
+        if self.kind is TargetKind.POSE:
+            w = pin.log3(M.rotation @ self.rotation_goal.T)
+            return perr, math.sqrt(float(w @ w))
+        c = float((M.rotation @ self.body_axis) @ self.axis)
+        return perr, math.acos(min(1.0, max(-1.0, c)))
+
+    def orientation_term(
+        self, robot: Robot, q: np.ndarray, metric: OrientationMetric = OrientationMetric.GEODESIC
+    ) -> float:
+        """The ``‖o_r − o_d‖`` term of the paper's O_o [rad]."""
+        if self.kind is not TargetKind.POSE or metric is OrientationMetric.GEODESIC:
+            return self.errors(robot, q)[1]
+        zyx = pin.rpy.matrixToRpy(robot.fk(q).rotation)[::-1]
+        zyx_d = pin.rpy.matrixToRpy(self.rotation_goal)[::-1]
+        d = np.mod(zyx - zyx_d + np.pi, 2 * np.pi) - np.pi
+        return float(np.linalg.norm(d))
+
+
+def repulsion(
+    robot: Robot, theta: np.ndarray, known: np.ndarray, gamma: float, u: float
+) -> float:
+    """The residual r of the paper's Eq. 2 for tangent coordinates ``theta``.
+
+    For every known solution closer than ``u`` (Euclidean joint distance e_C,
+    periodic joints modulo 2π), each joint j with ``e_C,j < u/M`` adds
+    ``γ·|e_C,j − u/M|``.
+    """
+    r = 0.0
+    per_joint = u / robot.dof
+    for other in np.atleast_2d(known):
+        d = np.abs(robot.joint_delta(other, theta))
+        if np.linalg.norm(d) < u:
+            near = d < per_joint
+            r += gamma * float(np.sum(per_joint - d[near]))
+    return r
+
+
+def objective(
+    robot: Robot,
+    target: Target,
+    q: np.ndarray,
+    *,
+    alpha: float = 0.3,
+    metric: OrientationMetric = OrientationMetric.GEODESIC,
+    known: np.ndarray | None = None,
+    gamma: float = 1.0 / 3.0,
+    u: float = 0.2,
+) -> float:
+    """The paper's O_k (positions) or O_o (with orientation), plus the repulsion r.
+
+    Args:
+        robot: the chain.
+        target: the goal.
+        q: a Pinocchio configuration.
+        alpha: weight of the orientation term [m/rad] (paper: 300 mm/rad).
+        metric: geodesic angle or Z-Y-X Euler distance.
+        known: tangent coordinates of solutions already found, shape (k, dof).
+        gamma: scale γ of the repulsion (paper: 1/3).
+        u: joint distance below which two configurations are the same [rad] (paper: 0.2).
+    """
+    perr = target.errors(robot, q)[0]
+    value = perr + alpha * target.orientation_term(robot, q, metric)
+    if known is not None and len(known):
+        value += repulsion(robot, robot.theta_from_q(q), known, gamma, u)
+    return value

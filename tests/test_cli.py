@@ -1,0 +1,89 @@
+"""The pinik command: exit codes, one-line errors, --json output."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import pinik
+from pinik.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_solve_json_reaches(capsys):
+    code, out, err = run(capsys, "solve", "ur5", "--tip", "tool0", "--position", "0.4", "0.2", "0.3",
+                         "--rpy", "3.14159", "0", "0", "--json", "--seed", "3")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["reached"] is True and data["tip"] == "tool0"
+    r = pinik.load_robot("ur5", tip="tool0")
+    q = np.array(data["solutions"][0]["q"])
+    assert np.allclose(r.fk(q).translation, [0.4, 0.2, 0.3], atol=1e-6)
+
+
+def test_solve_all_table(capsys):
+    code, out, _ = run(capsys, "solve", "paper_arm", "--position", "0.5", "0.3", "0.2", "--upright",
+                       "--max-solutions", "4")
+    assert code == 0
+    assert "reached: 4 distinct solution(s)" in out
+    assert out.count("\n") >= 6
+
+
+def test_unreachable_is_an_answer_not_an_error(capsys):
+    code, out, _ = run(capsys, "solve", "ur5", "--position", "3", "0", "0", "--json")
+    assert code == 0 and json.loads(out)["reached"] is False
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["solve", "ur55", "--position", "0", "0", "0"], "unknown robot 'ur55'"),
+        (["solve", "ur5", "--tip", "nope", "--position", "0", "0", "0"], "tip frame 'nope'"),
+        (["solve", "ur5", "--position", "0", "x", "0"], "not a number"),
+        (["solve", "ur5", "--position", "0", "nan", "0"], "not a finite number"),
+        (["solve", "ur5", "--position", "0", "0"], "expected 3 argument"),
+        (["solve", "/no/file.urdf", "--position", "0", "0", "0"], "no such file"),
+        (["solve", "ur5", "--position", "0", "0", "0", "--preset", "fast"], "unknown preset"),
+        (["solve", "ur5", "--position", "0", "0", "0", "--time-limit", "-1"], "must be positive"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_errors_are_one_line_with_exit_2(capsys, argv, message):
+    code = None
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse exits itself
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert code == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_info_json(capsys):
+    code, out, _ = run(capsys, "info", "kinova", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["dof"] == 6 and sum(j["continuous"] for j in data["joints"]) == 3
+
+
+def test_console_script_runs():
+    proc = subprocess.run([sys.executable, "-m", "pinik.cli", "solve", "ur5", "--position", "0.3", "0.3",
+                           "0.3", "--json"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0 and json.loads(proc.stdout)["reached"]
+    bad = subprocess.run([sys.executable, "-m", "pinik.cli", "solve", "ur5", "--tip", "hand",
+                          "--position", "0", "0", "0"], capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "frames that exist" in bad.stderr
+
+
+def test_demo_runs(capsys):
+    code, out, _ = run(capsys, "demo", "--json")
+    data = json.loads(out)
+    assert code == 0 and len(data) == 4
+    assert data[0]["reached"] and not data[-1]["reached"]

@@ -1,0 +1,170 @@
+"""solve(): reaching FK targets, several and all solutions, unreachable targets, determinism, errors."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from helpers import robot
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import pinik
+from pinik.local import ChainProblem
+from pinik.search import Stream, minimize
+from pinik.settings import resolve_settings
+from pinik.solve import search_options
+
+ROBOTS = [("ur5", "tool0"), ("panda", "panda_hand"), ("kinova", None), ("paper_arm", None), ("rprr", None)]
+
+
+def _robot(name, tip, rprr):
+    return rprr if name == "rprr" else robot(name, tip)
+
+
+@pytest.mark.parametrize("name, tip", ROBOTS)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(fraction=st.lists(st.floats(0.0, 1.0), min_size=8, max_size=8), seed=st.integers(0, 2**31))
+def test_solve_reaches_fk_of_random_configurations(name, tip, rprr, fraction, seed):
+    r = _robot(name, tip, rprr)
+    theta = r.lower + np.array(fraction[: r.dof]) * (r.upper - r.lower)
+    M = r.fk(r.q_from_theta(theta))
+    # the R P R R arm has 4 joints: a full pose is over-determined, its position is not
+    target = pinik.Target.position(M.translation) if r.dof < 6 else pinik.Target.pose(M)
+    res = pinik.solve(r, target, seed=seed)
+    assert res.reached
+    perr, oerr = target.errors(r, res.best.q)
+    assert perr <= 1e-6 and oerr <= 1e-6
+    assert res.best.position_error == pytest.approx(perr, abs=1e-12)
+    assert np.all(r.theta_from_q(res.best.q) >= r.lower - 1e-12)
+    assert np.all(r.theta_from_q(res.best.q) <= r.upper + 1e-12)
+
+
+def test_upright_targets_on_the_paper_arm(paper_arm):
+    target = pinik.Target.upright([0.5, 0.4, 0.3])
+    res = pinik.solve(paper_arm, target, max_solutions=25, seed=1)
+    assert res.reached and len(res.solutions) == 25
+    for s in res.solutions:
+        M = paper_arm.fk(s.q)
+        assert np.linalg.norm(M.translation - target.position_goal) <= 1e-6
+        assert np.arccos(np.clip(M.rotation[:, 2] @ [0, 0, 1], -1, 1)) <= 1e-6
+
+
+def test_all_solutions_are_distinct_verified_and_sorted(ur5):
+    rng = np.random.default_rng(12)
+    M = ur5.fk(ur5.random_configuration(rng))
+    res = pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, seed=3)
+    assert 2 <= len(res.solutions) <= 8  # a 6R arm with this geometry has at most 8
+    thetas = [ur5.theta_from_q(s.q) for s in res.solutions]
+    for i in range(len(thetas)):
+        for j in range(i):
+            assert ur5.distance(thetas[i], thetas[j]) >= 0.2
+    costs = [s.cost for s in res.solutions]
+    assert costs == sorted(costs)
+    for s in res.solutions:
+        assert np.allclose(ur5.fk(s.q).homogeneous, M.homogeneous, atol=1e-5)
+    assert res.stats.stop_reason == "bayes"
+
+
+def test_all_solutions_of_a_ur5_pose_match_the_analytic_set(ur5):
+    """Eight solutions of an arm pose away from singularities, each found."""
+    q = np.array([0.4, -1.1, 1.3, -0.9, 1.2, 0.5])
+    res = pinik.solve(ur5, pinik.Target.pose(ur5.fk(q)), all_solutions=True, seed=0)
+    assert len(res.solutions) == 8
+    found = np.array([ur5.theta_from_q(s.q) for s in res.solutions])
+    assert np.min(ur5.distance(found, q)) < 1e-5
+
+
+def test_max_solutions_and_distinct(paper_arm):
+    t = pinik.Target.upright([0.6, 0.2, 0.4])
+    res = pinik.solve(paper_arm, t, max_solutions=5, distinct=0.5, seed=0)
+    assert len(res.solutions) == 5
+    th = [paper_arm.theta_from_q(s.q) for s in res.solutions]
+    assert min(paper_arm.distance(a, b) for i, a in enumerate(th) for b in th[:i]) >= 0.5
+
+
+def test_unreachable_target_returns_the_closest_stretched_configuration(ur5):
+    target = pinik.Target.position([3.0, 0.0, 0.5])
+    res = pinik.solve(ur5, target, seed=0)
+    assert not res.reached and res.solutions == ()
+    best = res.best
+    assert not best.reached and best.position_error > 2.0
+    # the closest configuration points the stretched arm at the target: no random start does better
+    rng = np.random.default_rng(0)
+    others = [target.errors(ur5, ur5.random_configuration(rng))[0] for _ in range(2000)]
+    assert best.position_error <= min(others)
+    tip = ur5.fk(best.q).translation
+    shoulder = ur5.chain.links[0, 9:] + np.array([0, 0, 0])
+    direction = (target.position_goal - shoulder) / np.linalg.norm(target.position_goal - shoulder)
+    assert (tip - shoulder) @ direction / np.linalg.norm(tip - shoulder) > 0.95
+    assert np.linalg.norm(tip - shoulder) > 0.8  # stretched out (UR5 reach ≈ 0.85 m)
+
+
+def test_same_seed_same_answer(ur5, kinova):
+    rng = np.random.default_rng(4)
+    for r in (ur5, kinova):
+        t = pinik.Target.pose(r.fk(r.random_configuration(rng)))
+        for kwargs in ({}, {"all_solutions": True}):
+            a = pinik.solve(r, t, seed=17, **kwargs)
+            b = pinik.solve(r, t, seed=17, **kwargs)
+            assert [s.q.tolist() for s in a.solutions] == [s.q.tolist() for s in b.solutions]
+
+
+def test_compiled_first_solution_equals_generic_search(ur5, kinova, paper_arm):
+    """The fused single-solution kernel is the generic MLSL, step for step."""
+    settings_ = resolve_settings(None)
+    options = search_options(settings_, first_only=True)
+    rng = np.random.default_rng(8)
+    for r in (ur5, kinova, paper_arm):
+        for i in range(40):
+            M = r.fk(r.random_configuration(rng))
+            t = pinik.Target.pose(M) if i % 4 else pinik.Target.position(M.translation * (1 + 3 * (i % 8 == 0)))
+            problem = ChainProblem(r, t, settings_)
+            a = problem.first_solution(Stream(i), options)
+            b = minimize(problem, problem.box, Stream(i), options)
+            assert (a.rounds, a.local_searches, len(a.minima)) == (b.rounds, b.local_searches, len(b.minima))
+            assert np.array_equal(a.closest.x, b.closest.x)
+
+
+def test_paper_preset(paper_arm):
+    t = pinik.Target.upright([0.5, -0.3, 0.2])
+    res = pinik.solve(paper_arm, t, all_solutions=True, preset="paper", seed=0)
+    assert res.reached
+    # reached at the paper's 20 mm tolerance, yet the local search converged tightly
+    assert all(s.position_error < 1e-5 for s in res.solutions)
+    assert pinik.PRESETS["paper"].tolerance == 0.02 and pinik.PRESETS["paper"].gamma == pytest.approx(1 / 3)
+
+
+def test_time_limit_is_honoured(paper_arm):
+    import time
+
+    t = pinik.Target.upright([0.5, -0.3, 0.2])
+    start = time.perf_counter()
+    res = pinik.solve(paper_arm, t, all_solutions=True, time_limit=0.05, seed=0)
+    assert time.perf_counter() - start < 1.0
+    assert res.stats.stop_reason == "time_limit" and res.reached
+
+
+def test_se3_target_is_accepted(ur5):
+    M = ur5.fk(ur5.neutral())
+    assert pinik.solve(ur5, M, seed=0).reached
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"target": "up"}, "must be a pinik.Target"),
+        ({"time_limit": -1.0}, "time_limit"),
+        ({"tolerance": 0.0}, "tolerance"),
+        ({"max_solutions": 0}, "max_solutions"),
+        ({"preset": "fast"}, "unknown preset"),
+    ],
+)
+def test_bad_arguments_raise_before_search(ur5, kwargs, match):
+    kwargs = dict(kwargs)
+    target = kwargs.pop("target", pinik.Target.position([0.3, 0.2, 0.3]))
+    with pytest.raises(pinik.PinikError, match=match):
+        pinik.solve(ur5, target, **kwargs)
+
+
+def test_robot_argument_checked():
+    with pytest.raises(pinik.InvalidArgumentError, match="pinik.Robot"):
+        pinik.solve("ur5", pinik.Target.position([0, 0, 0]))
