@@ -268,7 +268,7 @@ class ChainProblem:
             self.box = Box.from_array(self.box_array)
         self.opts = kernel_options(settings)
         self.goal = target.goal
-        self._geodesic = settings.metric.value == kernels.GEODESIC
+        self._geodesic = bool(self.opts[6] == kernels.GEODESIC)
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
         """The paper's objective (with the repulsion r from ``known``) at each row of ``x``."""
@@ -300,7 +300,7 @@ class ChainProblem:
             f = perr + self.settings.alpha * oerr
         else:
             f = self.objective(x, np.empty((0, x.shape[1])))
-        return LocalRuns(x, f, success)
+        return LocalRuns(x, f, success, np.column_stack([perr, oerr]))
 
     def first_solution(self, stream: Stream, options: SearchOptions) -> SearchResult:
         """The first-solution search of :func:`pinik.search.minimize` in one compiled call.
@@ -312,15 +312,17 @@ class ChainProblem:
         start = time.perf_counter()
         box = self.box
         n_round = options.samples_per_round or default_samples(box.dim, True)
-        out = np.empty(box.dim + 2)
+        out = np.empty(box.dim + 4)
         found, rounds, local_count, successes = first_solution(
             self.links, self.axes, self.box_array, self.goal, self.opts, stream.state,
             box.sample_low, box.sample_span, box.scale, box.periodic,
             n_round, options.keep_fraction, options.sigma, options.max_rounds,
             options.max_local, out,
         )
-        x = out[: box.dim].copy()
-        best = Minimum(x, float(out[box.dim]), bool(out[box.dim + 1] > 0.5)) if local_count else None
+        d = box.dim
+        best = None
+        if local_count:
+            best = Minimum(out[:d].copy(), float(out[d]), bool(out[d + 1] > 0.5), info=out[d + 2 :])
         if found:
             reason = "first_solution"
         elif local_count >= options.max_local:
@@ -351,9 +353,9 @@ def first_solution(
     reduced points with no better point within the critical distance, stop at the
     first local search that meets the tolerances. Used by :func:`pinik.solve`
     for single solutions without a time limit, where Python's per-round overhead
-    would cost more than the search itself. ``out`` receives (x, f, success) of
-    the solution or, without one, of the closest end point:
-    ``out[:d]`` = x, ``out[d]`` = f, ``out[d + 1]`` = success.
+    would cost more than the search itself. ``out`` receives x, f, success,
+    position and orientation error of the solution or, without one, of the
+    closest end point: ``out[:d]``, ``out[d]``, ``out[d + 1]``, ``out[d + 2 :]``.
 
     Returns (found, rounds, local searches, successes).
     """
@@ -437,17 +439,15 @@ def first_solution(
                 kernels.objective_batch(one, links, axes, box, goal, opts, no_minima, 0, 0.0, 1.0, one_f)
                 f = one_f[0]
             ok = st == 1 and pe <= tol_p and oe <= tol_o
-            if not have_closest or f < best_f:
+            if ok or not have_closest or f < best_f:
                 have_closest = True
                 best_f = f
                 for j in range(d):
                     out[j] = trial[j]
                 out[d] = f
                 out[d + 1] = 1.0 if ok else 0.0
+                out[d + 2] = pe
+                out[d + 3] = oe
             if ok:
-                for j in range(d):
-                    out[j] = trial[j]
-                out[d] = f
-                out[d + 1] = 1.0
                 return True, rounds, local_count, 1
     return False, rounds, local_count, 0

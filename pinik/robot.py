@@ -323,6 +323,8 @@ class Robot:
     def q_from_theta(self, theta: np.ndarray) -> np.ndarray:
         """Pinocchio configuration(s) from tangent coordinates; accepts (dof,) or (n, dof)."""
         theta = np.asarray(theta, dtype=float)
+        if not self._cont_v.size:
+            return theta.copy()
         q = np.empty(theta.shape[:-1] + (self.nq,))
         q[..., self._plain_q] = theta[..., self._plain_v]
         if self._cont_v.size:

@@ -96,12 +96,15 @@ class LocalRuns:
     """What a batch of local searches returned, in the order they ran.
 
     ``x`` are the end points, ``f`` the objective there (without repulsion) and
-    ``success`` whether the end point meets the problem's tolerance.
+    ``success`` whether the end point meets the problem's tolerance. ``info``
+    (optional, one row per run) is carried to the minima untouched, for the
+    problem's own use (an IK problem keeps its position and orientation errors).
     """
 
     x: np.ndarray
     f: np.ndarray
     success: np.ndarray
+    info: np.ndarray | None = None
 
 
 class Problem(Protocol):
@@ -116,14 +119,15 @@ class Problem(Protocol):
         ...
 
 
-@dataclass
+@dataclass(slots=True)
 class Minimum:
-    """A local minimum found by the search."""
+    """A local minimum found by the search (``info``: the problem's extra values, see LocalRuns)."""
 
     x: np.ndarray
     f: float
     success: bool
     hits: int = 1
+    info: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -158,7 +162,7 @@ class SearchOptions:
     bayes: bool = True
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class SearchResult:
     """Minima found (best first) and how the search went."""
 
@@ -169,7 +173,7 @@ class SearchResult:
     successes: int
     stop_reason: str
     elapsed: float
-    closest: Minimum | None = field(default=None)
+    closest: Minimum | None = None
 
     @property
     def solutions(self) -> list[Minimum]:
@@ -284,6 +288,9 @@ class Stream:
     __slots__ = ("state",)
 
     def __init__(self, seed: int | np.random.Generator | None = None) -> None:
+        if type(seed) is int and seed >= 0:
+            self.state = np.array([seed & 0xFFFFFFFFFFFFFFFF], dtype=np.uint64)
+            return
         if isinstance(seed, Stream):
             self.state = seed.state
             return
@@ -391,9 +398,10 @@ def minimize(
         if nseeds:
             runs = problem.local(xs[seeds], options.first_only)
             local_count += runs.x.shape[0]
-            for x, f, ok in zip(runs.x, runs.f, runs.success):
+            for k, (x, f, ok) in enumerate(zip(runs.x, runs.f, runs.success)):
+                info = None if runs.info is None else runs.info[k]
                 if closest is None or f < closest.f:
-                    closest = Minimum(x.copy(), float(f), bool(ok))
+                    closest = Minimum(x.copy(), float(f), bool(ok), info=info)
                 if not ok:
                     continue
                 success_count += 1
@@ -403,10 +411,10 @@ def minimize(
                     if dist[j] < options.distinct:
                         minima[j].hits += 1
                         if f < minima[j].f:
-                            minima[j].x, minima[j].f = x.copy(), float(f)
+                            minima[j].x, minima[j].f, minima[j].info = x.copy(), float(f), info
                             known_x[j] = x
                         continue
-                minima.append(Minimum(x.copy(), float(f), True))
+                minima.append(Minimum(x.copy(), float(f), True, info=info))
                 known_x = np.concatenate([known_x, x[None]])
                 solutions += 1
                 best_new = min(best_new, float(f))

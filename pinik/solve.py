@@ -23,7 +23,7 @@ import pinocchio as pin
 from .errors import InvalidArgumentError
 from .local import ChainProblem
 from .robot import Robot
-from .search import Minimum, SearchOptions, Stream, minimize
+from .search import Minimum, SearchOptions, SearchResult, Stream, minimize
 from .settings import Settings, resolve_settings
 from .targets import Target
 
@@ -58,19 +58,6 @@ class Solution:
 
 
 @dataclass(frozen=True)
-class SearchStats:
-    """How the global search went."""
-
-    rounds: int
-    samples: int
-    local_searches: int
-    successful_searches: int
-    estimated_solutions: float
-    stop_reason: str
-    elapsed: float
-
-
-@dataclass(frozen=True)
 class IKResult:
     """The answer of :func:`solve`.
 
@@ -80,14 +67,15 @@ class IKResult:
         solutions: reached configurations, best first, pairwise ``distinct`` apart
             (empty when not reached).
         target: the target solved for.
-        stats: search statistics.
+        stats: how the global search went (rounds, samples, local searches,
+            successful ones, stop reason, time); see :class:`pinik.search.SearchResult`.
     """
 
     reached: bool
     best: Solution
     solutions: tuple[Solution, ...]
     target: Target = field(repr=False)
-    stats: SearchStats = field(repr=False)
+    stats: SearchResult = field(repr=False)
 
     def __len__(self) -> int:
         return len(self.solutions)
@@ -97,7 +85,15 @@ class IKResult:
             "reached": self.reached,
             "best": self.best.to_dict(),
             "solutions": [s.to_dict() for s in self.solutions],
-            "stats": self.stats.__dict__,
+            "stats": {
+                "rounds": self.stats.rounds,
+                "samples": self.stats.samples,
+                "local_searches": self.stats.local_searches,
+                "successful_searches": self.stats.successes,
+                "estimated_solutions": self.stats.estimated_minima,
+                "stop_reason": self.stats.stop_reason,
+                "elapsed": self.stats.elapsed,
+            },
         }
 
 
@@ -142,12 +138,20 @@ def search_options(settings: Settings, **changes) -> SearchOptions:
     )
 
 
-def make_solution(robot: Robot, target: Target, settings: Settings, x: np.ndarray, cost: float) -> Solution:
-    """A :class:`Solution` at tangent coordinates ``x``, with errors re-measured by Pinocchio."""
-    q = robot.q_from_theta(x)
-    perr, oerr = target.placement_errors(robot.placement(q))
+def make_solution(robot: Robot, target: Target, settings: Settings, minimum: Minimum) -> Solution:
+    """A :class:`Solution` from a minimum of the search.
+
+    The errors are the ones the compiled chain measured at the end of the local
+    search (the tests hold them to Pinocchio's FK); without them they are
+    measured with Pinocchio here.
+    """
+    q = robot.q_from_theta(minimum.x)
+    if minimum.info is not None:
+        perr, oerr = float(minimum.info[0]), float(minimum.info[1])
+    else:
+        perr, oerr = target.placement_errors(robot.placement(q))
     reached = perr <= settings.tolerance and oerr <= settings.orientation_tolerance
-    return Solution(q, perr, oerr, float(cost), bool(reached))
+    return Solution(q, perr, oerr, float(minimum.f), reached)
 
 
 def solve(
@@ -200,37 +204,33 @@ def solve(
         found = problem.first_solution(stream, options)
     else:
         found = minimize(problem, problem.box, stream, options)
-    return assemble(robot, target, settings, found.solutions, found.closest, found, max_solutions)
+    return assemble(robot, target, settings, found, max_solutions)
 
 
 def assemble(
     robot: Robot,
     target: Target,
     settings: Settings,
-    minima: list[Minimum],
-    closest: Minimum | None,
-    found,
+    found: SearchResult,
     max_solutions: int | None = None,
 ) -> IKResult:
-    """Verify minima with Pinocchio and package them as an :class:`IKResult`."""
-    solutions = [make_solution(robot, target, settings, m.x, m.f) for m in minima]
+    """Package the minima of a search as an :class:`IKResult`: reached ones, best first, distinct."""
+    minima = [m for m in found.minima if m.success]
+    if len(minima) > 1:
+        minima.sort(key=lambda m: m.f)
+        kept: list[Minimum] = []
+        for m in minima:  # merged minima may have moved: keep each at least `distinct` from better ones
+            if all(robot.distance(m.x, k.x) >= settings.distinct for k in kept):
+                kept.append(m)
+        minima = kept
+    solutions = [make_solution(robot, target, settings, m) for m in minima]
     solutions = [s for s in solutions if s.reached]
-    solutions.sort(key=lambda s: s.cost)
     if max_solutions is not None:
         solutions = solutions[: int(max_solutions)]
     if solutions:
         best = solutions[0]
+    elif found.closest is not None:
+        best = make_solution(robot, target, settings, found.closest)
     else:
-        x = closest.x if closest is not None else robot.theta_from_q(robot.neutral())
-        cost = closest.f if closest is not None else math.inf
-        best = make_solution(robot, target, settings, x, cost)
-    stats = SearchStats(
-        rounds=found.rounds,
-        samples=found.samples,
-        local_searches=found.local_searches,
-        successful_searches=found.successes,
-        estimated_solutions=found.estimated_minima,
-        stop_reason=found.stop_reason,
-        elapsed=found.elapsed,
-    )
-    return IKResult(bool(solutions), best, tuple(solutions), target, stats)
+        best = make_solution(robot, target, settings, Minimum(robot.theta_from_q(robot.neutral()), math.inf, False))
+    return IKResult(bool(solutions), best, tuple(solutions), target, found)

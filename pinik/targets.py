@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from . import chain as kernels
 from .errors import InvalidTargetError
@@ -55,7 +56,7 @@ def _vector(value, name: str, size: int = 3) -> np.ndarray:
         raise InvalidTargetError(f"{name} must be {size} numbers, got {value!r}") from None
     if arr.shape != (size,):
         raise InvalidTargetError(f"{name} must have shape ({size},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not math.isfinite(arr.sum()):
         raise InvalidTargetError(f"{name} contains NaN or infinite entries: {arr}")
     return arr
 
@@ -75,16 +76,31 @@ def _rotation(value) -> np.ndarray:
         raise InvalidTargetError(f"rotation must be a 3x3 matrix, got {value!r}") from None
     if R.shape != (3, 3):
         raise InvalidTargetError(f"rotation must have shape (3, 3), got {R.shape}")
-    if not np.all(np.isfinite(R)):
-        raise InvalidTargetError("rotation contains NaN or infinite entries")
-    ortho = np.abs(R.T @ R - np.eye(3)).max()
-    if ortho > 1e-6 or np.linalg.det(R) < 0:
-        raise InvalidTargetError(
-            f"rotation is not a rotation matrix (|RᵀR − I| = {ortho:.2g}, det = {np.linalg.det(R):.3g})"
-        )
-    # re-orthonormalise so tiny input noise does not limit the accuracy
-    u, _, vt = np.linalg.svd(R)
-    return u @ vt
+    ortho, det = _orthonormality(R)  # NaN propagates into both
+    if not ortho <= 1e-6:
+        if not np.all(np.isfinite(R)):
+            raise InvalidTargetError("rotation contains NaN or infinite entries")
+        raise InvalidTargetError(f"rotation is not a rotation matrix (|RᵀR − I| = {ortho:.2g})")
+    if det < 0:
+        raise InvalidTargetError("rotation is not a rotation matrix (det = -1: a reflection)")
+    if ortho > 1e-12:  # re-orthonormalise so small input noise does not limit the accuracy
+        u, _, vt = np.linalg.svd(R)
+        R = u @ vt
+    return R
+
+
+@njit(cache=True)
+def _orthonormality(R):
+    """Largest entry of |RᵀR − I| and the determinant of R."""
+    worst = 0.0
+    for i in range(3):
+        for j in range(3):
+            v = R[0, i] * R[0, j] + R[1, i] * R[1, j] + R[2, i] * R[2, j] - (1.0 if i == j else 0.0)
+            worst = max(worst, abs(v)) if v == v else np.nan
+    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+           - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+    return worst, det
 
 
 @dataclass(frozen=True, eq=False)
