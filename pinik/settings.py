@@ -50,7 +50,7 @@ class Settings:
     max_local: int = 2000
     samples_per_round: int | None = None
     keep_fraction: float = 0.1
-    sigma: float = 1.0
+    sigma: float = 0.25
 
     def __post_init__(self) -> None:
         for name in ("tolerance", "orientation_tolerance", "alpha", "distinct", "weight", "damping"):
