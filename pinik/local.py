@@ -87,8 +87,10 @@ def lm(theta, links, axes, box, goal, opts, work):
 
     Steps that leave the box are clamped (bounded joints) or wrapped (periodic
     joints); a step is kept only if it lowers the squared residual, otherwise the
-    damping grows. Returns (status, position error, orientation error, iterations)
-    with status 1 when both tolerances are met, 0 when the search stalled.
+    damping grows. Once within 1000 tolerances of a solution the iteration limit
+    grows fivefold: near singular solutions convergence is only linear. Returns
+    (status, position error, orientation error, iterations) with status 1 when
+    both tolerances are met, 0 when the search stalled.
     """
     n = axes.shape[0]
     tol_p, tol_o, weight = opts[0], opts[1], opts[2]
@@ -102,9 +104,13 @@ def lm(theta, links, axes, box, goal, opts, work):
         cost += e[i] * e[i]
     have_jac = False
     it = 0
-    while it < max_iter:
+    limit = max_iter
+    while it < limit:
         if perr <= tol_p and oerr <= tol_o:
             return 1, perr, oerr, it
+        if limit == max_iter and perr <= 1e3 * tol_p and oerr <= 1e3 * tol_o:
+            # close to a solution but converging slowly (a singular one): allow more steps
+            limit = 5 * max_iter
         if not have_jac:
             jacobian(p, origins, zaxes, axes, J)
             residual_jacobian(R, tmp3, goal, weight, J, Jr, tmp33)
@@ -241,6 +247,17 @@ def kernel_options(settings: Settings) -> np.ndarray:
     return opts
 
 
+_NO_HINTS: dict[int, np.ndarray] = {}
+
+
+def _hints(hints: np.ndarray | None, d: int) -> np.ndarray:
+    if hints is None:
+        if d not in _NO_HINTS:
+            _NO_HINTS[d] = np.empty((0, d))
+        return _NO_HINTS[d]
+    return np.ascontiguousarray(hints, dtype=float).reshape(-1, d)
+
+
 class ChainProblem:
     """A robot, a target and settings seen as a box and a function (see :class:`pinik.search.Problem`).
 
@@ -302,7 +319,9 @@ class ChainProblem:
             f = self.objective(x, np.empty((0, x.shape[1])))
         return LocalRuns(x, f, success, np.column_stack([perr, oerr]))
 
-    def first_solution(self, stream: Stream, options: SearchOptions) -> SearchResult:
+    def first_solution(
+        self, stream: Stream, options: SearchOptions, hints: np.ndarray | None = None
+    ) -> SearchResult:
         """The first-solution search of :func:`pinik.search.minimize` in one compiled call.
 
         Gives the same result as ``minimize(self, self.box, stream, options)`` with
@@ -311,15 +330,15 @@ class ChainProblem:
         """
         start = time.perf_counter()
         box = self.box
-        n_round = options.samples_per_round or default_samples(box.dim, True)
-        out = np.empty(box.dim + 4)
+        d = box.dim
+        n_round = options.samples_per_round or default_samples(d, True)
+        out = np.empty(d + 4)
         found, rounds, local_count, successes = first_solution(
             self.links, self.axes, self.box_array, self.goal, self.opts, stream.state,
             box.sample_low, box.sample_span, box.scale, box.periodic,
             n_round, options.keep_fraction, options.sigma, options.max_rounds,
-            options.max_local, out,
+            options.max_local, _hints(hints, d), out,
         )
-        d = box.dim
         best = None
         if local_count:
             best = Minimum(out[:d].copy(), float(out[d]), bool(out[d + 1] > 0.5), info=out[d + 2 :])
@@ -332,7 +351,7 @@ class ChainProblem:
         return SearchResult(
             minima=[best] if found else [],
             rounds=int(rounds),
-            samples=int(rounds) * n_round,
+            samples=int(rounds) * n_round + (0 if hints is None else len(hints)),
             local_searches=int(local_count),
             successes=int(successes),
             stop_reason=reason,
@@ -344,7 +363,7 @@ class ChainProblem:
 @njit(cache=True)
 def first_solution(
     links, axes, box, goal, opts, state, low, span, scale, periodic,
-    n_round, keep_fraction, sigma, max_rounds, max_local, out,
+    n_round, keep_fraction, sigma, max_rounds, max_local, hints, out,
 ):
     """:func:`pinik.search.minimize` in first-solution mode, fused with the chain kernels.
 
@@ -364,7 +383,8 @@ def first_solution(
     geodesic = int(opts[6]) == kernels.GEODESIC
     tol_p = opts[7]
     tol_o = opts[8]
-    cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
+    nh = hints.shape[0]
+    cap = int(math.ceil(keep_fraction * (n_round * max_rounds + nh))) + n_round + nh + 1
     xs = np.empty((cap, d))
     fs = np.empty(cap)
     used = np.zeros(cap, dtype=np.bool_)
@@ -373,8 +393,8 @@ def first_solution(
     tmp_f = np.empty(cap)
     tmp_u = np.zeros(cap, dtype=np.bool_)
     tmp_b = np.full(cap, np.inf)
-    new_x = np.empty((n_round, d))
-    new_f = np.empty(n_round)
+    all_x = np.empty((n_round + nh, d))
+    all_f = np.empty(n_round + nh)
     no_minima = np.empty((0, d))
     seeds = np.empty(cap, dtype=np.int64)
     work = make_work(d)
@@ -390,7 +410,12 @@ def first_solution(
         room = max_local - local_count
         if room <= 0:
             break
-        fill_uniform(state, low, span, new_x)
+        extra = nh if rounds == 1 else 0
+        new_x = all_x[: n_round + extra]
+        new_f = all_f[: n_round + extra]
+        for i in range(extra):
+            new_x[i] = hints[i]
+        fill_uniform(state, low, span, new_x[extra:])
         kernels.objective_batch(new_x, links, axes, box, goal, opts, no_minima, 0, 0.0, 1.0, new_f)
         # merge the reduced sample with the new points and keep the best fraction
         for i in range(count):
@@ -398,13 +423,13 @@ def first_solution(
             tmp_f[i] = fs[i]
             tmp_u[i] = used[i]
             tmp_b[i] = block[i]
-        for i in range(n_round):
+        for i in range(n_round + extra):
             tmp_x[count + i] = new_x[i]
             tmp_f[count + i] = new_f[i]
             tmp_u[count + i] = False
             tmp_b[count + i] = np.inf
-        merged = count + n_round
-        total = rounds * n_round
+        merged = count + n_round + extra
+        total = rounds * n_round + nh
         keep = min(merged, max(1, int(math.ceil(keep_fraction * total))))
         order = np.argsort(tmp_f[:merged], kind="mergesort")[:keep]
         for i in range(keep):

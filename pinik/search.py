@@ -312,9 +312,13 @@ class Stream:
         fill_uniform(self.state, low, span, out)
         return out
 
+    def next_seed(self) -> int:
+        """A seed drawn from this stream, for a sub-search of its own."""
+        return int(_next_u64(self.state) >> np.uint64(1))
+
     def spawn(self) -> Stream:
         """An independent stream seeded from this one."""
-        return Stream(int(_next_u64(self.state)))
+        return Stream(self.next_seed())
 
 
 def default_samples(dim: int, first_only: bool) -> int:
@@ -329,6 +333,7 @@ def minimize(
     options: SearchOptions = SearchOptions(),
     *,
     known: list[Minimum] | None = None,
+    hints: np.ndarray | None = None,
     on_round: Callable[[int, list[Minimum]], None] | None = None,
 ) -> SearchResult:
     """Find the minima of ``problem`` in ``box`` by multi-level single linkage.
@@ -340,6 +345,8 @@ def minimize(
             stream's seed, unless a time limit cuts it short).
         options: budgets and parameters.
         known: minima found earlier (e.g. in another box) to merge with and repel from.
+        hints: points (k, d) added to the first round's samples, e.g. a configuration
+            the answer should preferably be near; they are ranked like samples.
         on_round: called after every round with the round number and the minima so far.
 
     Returns:
@@ -348,6 +355,7 @@ def minimize(
     start = time.perf_counter()
     dim = box.dim
     n_round = options.samples_per_round or default_samples(dim, options.first_only)
+    n_hints = 0 if hints is None else int(np.asarray(hints).reshape(-1, dim).shape[0])
     minima: list[Minimum] = list(known or [])
     known_x = np.array([m.x for m in minima]) if minima else np.empty((0, dim))
     closest: Minimum | None = None
@@ -366,6 +374,8 @@ def minimize(
             reason = "max_local"
             break
         new_x = box.sample(stream, n_round)
+        if rounds == 1 and n_hints:
+            new_x = np.concatenate([np.asarray(hints, dtype=float).reshape(-1, dim), new_x])
         new_f = problem.objective(new_x, known_x)
         # The reduced sample: the best fraction γ of all kN points so far, sorted
         # best first. Points that fall out of it are dropped, so it is kept
@@ -376,9 +386,9 @@ def minimize(
             used = np.concatenate([used, np.zeros(n_round, dtype=bool)])
             block = np.concatenate([block, np.full(n_round, np.inf)])
         else:
-            used = np.zeros(n_round, dtype=bool)
-            block = np.full(n_round, np.inf)
-        total = rounds * n_round
+            used = np.zeros(new_x.shape[0], dtype=bool)
+            block = np.full(new_x.shape[0], np.inf)
+        total = rounds * n_round + n_hints
         keep = min(new_x.shape[0], max(1, int(math.ceil(options.keep_fraction * total))))
         order = np.argsort(new_f, kind="stable")[:keep]
         xs, fs, used, block = new_x[order], new_f[order], used[order], block[order]
@@ -439,7 +449,7 @@ def minimize(
     return SearchResult(
         minima=minima,
         rounds=rounds,
-        samples=rounds * n_round,
+        samples=rounds * n_round + n_hints,
         local_searches=local_count,
         successes=success_count,
         stop_reason=reason,

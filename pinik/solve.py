@@ -154,6 +154,26 @@ def make_solution(robot: Robot, target: Target, settings: Settings, minimum: Min
     return Solution(q, perr, oerr, float(minimum.f), reached)
 
 
+def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
+    q = np.asarray(start, dtype=float)
+    if q.ndim == 1:
+        q = q[None]
+    if q.ndim != 2 or q.shape[1] != robot.nq:
+        raise InvalidArgumentError(
+            f"start must be a configuration of size nq={robot.nq} (or several), got shape {np.shape(start)}"
+        )
+    if not np.all(np.isfinite(q)):
+        raise InvalidArgumentError("start contains NaN or infinite entries")
+    theta = robot.theta_from_q(q)
+    box = problem.box
+    periodic = box.periodic
+    low, high = box.lower, box.upper
+    c = box.center
+    theta[:, periodic] = c[periodic] + np.mod(theta[:, periodic] - c[periodic] + np.pi, 2 * np.pi) - np.pi
+    theta[:, ~periodic] = np.clip(theta[:, ~periodic], low[~periodic], high[~periodic])
+    return np.ascontiguousarray(theta)
+
+
 def solve(
     robot: Robot,
     target: Target,
@@ -167,6 +187,7 @@ def solve(
     seed: int | np.random.Generator | None = None,
     time_limit: float | None = None,
     box: np.ndarray | None = None,
+    start: np.ndarray | None = None,
 ) -> IKResult:
     """Find inverse kinematics solutions of ``target`` over the robot's whole joint box.
 
@@ -183,6 +204,10 @@ def solve(
         time_limit: wall-clock budget [s]; the best answer so far is returned.
         box: search box as a (dof, 4) array (lower, upper, periodic, centre) for
             searches inside part of the joint space; default the whole box.
+        start: optional configuration(s) (nq,) or (k, nq) added to the first
+            round's samples: the search still covers the whole box, but a
+            solution near ``start`` is found first when one exists (useful when
+            the robot's current configuration is known).
 
     Returns:
         An :class:`IKResult`. ``reached`` is False when no configuration meets the
@@ -196,14 +221,15 @@ def solve(
         raise InvalidArgumentError(f"max_solutions must be at least 1, got {max_solutions!r}")
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
     problem = ChainProblem(robot, target, settings, box)
+    hints = None if start is None else _start_points(robot, problem, start)
     options = _search_options(
         settings, not several, max_solutions if several else None, time_limit
     )
     stream = Stream(seed)
     if options.first_only and time_limit is None:
-        found = problem.first_solution(stream, options)
+        found = problem.first_solution(stream, options, hints)
     else:
-        found = minimize(problem, problem.box, stream, options)
+        found = minimize(problem, problem.box, stream, options, hints=hints)
     return assemble(robot, target, settings, found, max_solutions)
 
 

@@ -1,5 +1,7 @@
 """solve(): reaching FK targets, several and all solutions, unreachable targets, determinism, errors."""
 
+import os
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -13,6 +15,8 @@ from pinik.search import Stream, minimize
 from pinik.settings import resolve_settings
 from pinik.solve import search_options
 
+# PINIK_EXAMPLES=400 explores more (and random) examples; CI runs a fixed set
+EXAMPLES = int(os.environ.get("PINIK_EXAMPLES", 25))
 ROBOTS = [("ur5", "tool0"), ("panda", "panda_hand"), ("kinova", None), ("paper_arm", None), ("rprr", None)]
 
 
@@ -21,7 +25,8 @@ def _robot(name, tip, rprr):
 
 
 @pytest.mark.parametrize("name, tip", ROBOTS)
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=EXAMPLES, deadline=None, derandomize=EXAMPLES <= 25,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(fraction=st.lists(st.floats(0.0, 1.0), min_size=8, max_size=8), seed=st.integers(0, 2**31))
 def test_solve_reaches_fk_of_random_configurations(name, tip, rprr, fraction, seed):
     r = _robot(name, tip, rprr)
@@ -118,8 +123,9 @@ def test_compiled_first_solution_equals_generic_search(ur5, kinova, paper_arm):
             M = r.fk(r.random_configuration(rng))
             t = pinik.Target.pose(M) if i % 4 else pinik.Target.position(M.translation * (1 + 3 * (i % 8 == 0)))
             problem = ChainProblem(r, t, settings_)
-            a = problem.first_solution(Stream(i), options)
-            b = minimize(problem, problem.box, Stream(i), options)
+            hints = None if i % 3 else rng.uniform(r.lower, r.upper, size=(1 + i % 2, r.dof))
+            a = problem.first_solution(Stream(i), options, hints)
+            b = minimize(problem, problem.box, Stream(i), options, hints=hints)
             assert (a.rounds, a.local_searches, len(a.minima)) == (b.rounds, b.local_searches, len(b.minima))
             assert np.array_equal(a.closest.x, b.closest.x)
 
@@ -168,3 +174,14 @@ def test_bad_arguments_raise_before_search(ur5, kwargs, match):
 def test_robot_argument_checked():
     with pytest.raises(pinik.InvalidArgumentError, match="pinik.Robot"):
         pinik.solve("ur5", pinik.Target.position([0, 0, 0]))
+
+
+def test_start_configuration_finds_the_nearby_solution(ur5):
+    q = np.array([0.4, -1.1, 1.3, -0.9, 1.2, 0.5])
+    target = pinik.Target.pose(ur5.fk(q))
+    near = q + 0.05
+    for seed in range(5):
+        res = pinik.solve(ur5, target, start=near, seed=seed)
+        assert res.reached and ur5.distance(ur5.theta_from_q(res.best.q), q) < 1e-5
+    with pytest.raises(pinik.InvalidArgumentError, match="start"):
+        pinik.solve(ur5, target, start=np.zeros(4))
