@@ -13,8 +13,14 @@ from .robot import Robot, load_robot
 from .settings import PRESETS, Settings
 from .solve import IKResult, Solution, solve
 from .targets import OrientationMetric, Target, TargetKind
+from .tunnel import PathResult, track
+from .datasets import Dataset, load_dataset
 
 __all__ = [
+    "Dataset",
+    "PathResult",
+    "load_dataset",
+    "track",
     "IKResult",
     "OrientationMetric",
     "PRESETS",

@@ -80,6 +80,20 @@ def build_parser() -> argparse.ArgumentParser:
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_solve)
 
+    p = sub.add_parser("track", help="track a path with smooth joint motion (adaptive tunneling)")
+    _add_robot_arguments(p)
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--dataset", help="shipped data set: I or II")
+    src.add_argument("--points", help="a .npy or .csv file of (n, 3) positions [m] in the base frame")
+    p.add_argument("--trajectory", default="0", help="trajectory of the data set: name or index (default 0)")
+    p.add_argument("--target", choices=("upright", "position"), default="upright",
+                   help="keep the tip's z axis along --axis (upright, default) or only reach positions")
+    p.add_argument("--axis", nargs=3, type=_finite_float, default=(0.0, 0.0, -1.0), metavar=("X", "Y", "Z"),
+                   help="world direction of the tip's z axis for upright targets (default 0 0 -1)")
+    p.add_argument("--k-best", type=int, default=8, help="solutions of the first point to start from")
+    _add_solver_arguments(p)
+    p.set_defaults(func=cmd_track)
+
     p = sub.add_parser("info", help="show a robot's chain: joints, limits, tip, frames")
     _add_robot_arguments(p)
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -175,6 +189,63 @@ def cmd_solve(args: argparse.Namespace) -> int:
         _print_json(payload)
     else:
         print(_result_table(robot, result, elapsed))
+    return 0
+
+
+def _path_points(args: argparse.Namespace, robot):
+    import numpy as np
+
+    from .errors import InvalidArgumentError
+
+    if args.dataset is not None:
+        from .datasets import load_dataset
+
+        data = load_dataset(args.dataset)
+        key = int(args.trajectory) if args.trajectory.lstrip("-").isdigit() else args.trajectory
+        trajectory = data.trajectory(key)
+        return data.in_base_frame(trajectory.points), f"data set {data.name}, {trajectory.name} ({trajectory.kind})"
+    try:
+        if args.points.endswith(".npy"):
+            points = np.load(args.points)
+        else:
+            points = np.loadtxt(args.points, delimiter=",", ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise InvalidArgumentError(f"cannot read points from {args.points}: {exc}") from None
+    return points, args.points
+
+
+def cmd_track(args: argparse.Namespace) -> int:
+    from . import Target, load_robot
+    from .errors import InvalidArgumentError
+    from .tunnel import as_targets, track
+
+    robot = load_robot(args.robot, tip=args.tip, base=args.base)
+    points, label = _path_points(args, robot)
+    targets = as_targets(points)  # checks the shape
+    if args.target == "upright":
+        targets = [Target.upright(t.position_goal, axis=args.axis) for t in targets]
+    if args.k_best < 1:
+        raise InvalidArgumentError("--k-best must be at least 1")
+    path = track(
+        robot, targets, k_best=args.k_best, seed=args.seed, time_limit=args.time_limit,
+        preset=args.preset, tolerance=args.tolerance, orientation_tolerance=args.orientation_tolerance,
+    )
+    if args.json:
+        payload = {"robot": robot.name, "tip": robot.tip, "joints": list(robot.joint_names), "path": label}
+        payload.update(path.to_dict())
+        _print_json(payload)
+        return 0
+    print(f"robot {robot.name} (tip {robot.tip!r}), {label}: {len(targets)} targets, "
+          f"{int(path.reached.sum())} reached, max joint step {path.max_joint_step:.4f}, "
+          f"mean {path.mean_joint_step:.4f}, {path.elapsed:.3f} s")
+    steps = [0.0] + list(path.step_sizes)
+    rows = [
+        [str(i), "yes" if r else "NO", f"{pe * 1e3:.2e}", f"{oe:.2e}", f"{st:.4f}", str(a)]
+        for i, (r, pe, oe, st, a) in enumerate(
+            zip(path.reached, path.position_errors, path.orientation_errors, steps, path.attempts)
+        )
+    ]
+    print(_format_table(["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]", "boxes"], rows))
     return 0
 
 

@@ -87,3 +87,25 @@ def test_demo_runs(capsys):
     data = json.loads(out)
     assert code == 0 and len(data) == 4
     assert data[0]["reached"] and not data[-1]["reached"]
+
+
+def test_track_dataset_json(capsys):
+    code, out, err = run(capsys, "track", "ur5", "--tip", "tool0", "--dataset", "I", "--trajectory", "0",
+                         "--json", "--k-best", "2")
+    assert code == 0, err
+    data = json.loads(out)
+    assert all(data["reached"]) and len(data["q"]) == 20 and data["max_joint_step"] < 0.25
+
+
+def test_track_points_file_and_errors(capsys, tmp_path):
+    pts = np.linspace([0.35, -0.2, 0.2], [0.45, 0.2, 0.2], 6)
+    path = tmp_path / "p.csv"
+    np.savetxt(path, pts, delimiter=",")
+    code, out, _ = run(capsys, "track", "ur5", "--points", str(path), "--target", "position")
+    assert code == 0 and "6 targets, 6 reached" in out
+    bad = tmp_path / "bad.csv"
+    bad.write_text("1,2\n3,4\n")
+    code, _, err = run(capsys, "track", "ur5", "--points", str(bad))
+    assert code == 2 and "(n, 3)" in err
+    code, _, err = run(capsys, "track", "ur5", "--dataset", "III")
+    assert code == 2 and "unknown data set" in err

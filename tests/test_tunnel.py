@@ -1,0 +1,128 @@
+"""Adaptive tunneling: paths tracked with small steps, unreachable points, starts, determinism."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pinik
+from pinik.tunnel import TunnelParameters, track, tunnel_box
+
+
+def _line(a, b, n=20):
+    return np.linspace(a, b, n)
+
+
+def _arc(a, b, height, n=20):
+    s = np.linspace(0, 1, n)[:, None]
+    pts = (1 - s) * np.asarray(a) + s * np.asarray(b)
+    pts[:, 2] += height * np.sin(np.pi * s[:, 0])
+    return pts
+
+
+PATHS = {
+    "ur5": [("straight", _line([0.35, -0.2, 0.1], [0.45, 0.2, 0.1])),
+            ("arc", _arc([0.3, -0.15, 0.1], [0.5, 0.15, 0.1], 0.2))],
+    "paper_arm": [("straight", _line([0.4, -0.2, 0.0], [0.6, 0.2, 0.0])),
+                  ("arc", _arc([0.4, 0.2, 0.0], [0.6, -0.1, 0.0], 0.2))],
+}
+
+
+@pytest.mark.parametrize("arm, kind", [(a, k) for a in PATHS for k in (0, 1)])
+def test_paths_are_reached_with_small_steps(arm, kind, ur5, paper_arm):
+    robot = ur5 if arm == "ur5" else paper_arm
+    name, points = PATHS[arm][kind]
+    targets = [pinik.Target.upright(p, axis=(0, 0, -1)) for p in points]
+    path = track(robot, targets, seed=0)
+    assert path.all_reached, name
+    for q, t in zip(path.q, targets):  # verified with Pinocchio's FK
+        perr, tilt = t.errors(robot, q)
+        assert perr <= 1e-6 and tilt <= 1e-6
+    spacing = np.linalg.norm(np.diff(points, axis=0), axis=1).max()
+    assert path.max_joint_step < 0.25 and spacing < 0.05
+    assert path.q.shape == (20, robot.nq) and path.joint_steps.shape == (19, robot.dof)
+    # the reported steps are the configurations' differences
+    assert np.allclose(path.joint_steps[3], pin.difference(robot.model, path.q[3], path.q[4]))
+    assert path.max_joint_step == pytest.approx(np.abs(path.joint_steps).max())
+
+
+def test_tunnel_beats_jumping_between_solutions(ur5):
+    """Picking any solution per point jumps; the tunnel keeps steps small."""
+    points = _line([0.35, -0.2, 0.1], [0.45, 0.2, 0.1])
+    targets = [pinik.Target.upright(p, axis=(0, 0, -1)) for p in points]
+    path = track(ur5, targets, seed=1)
+    jumps = [pinik.solve(ur5, t, seed=i).best.q for i, t in enumerate(targets)]
+    jump = max(np.abs(pin.difference(ur5.model, a, b)).max() for a, b in zip(jumps, jumps[1:]))
+    assert path.max_joint_step < jump
+
+
+def test_unreachable_middle_point_is_marked_and_the_path_goes_on(ur5):
+    points = _line([0.35, -0.2, 0.2], [0.45, 0.2, 0.2], 9)
+    targets = [pinik.Target.position(p) for p in points]
+    targets[4] = pinik.Target.position([2.5, 0.0, 0.2])  # far beyond the UR5's reach
+    path = track(ur5, targets, seed=0)
+    assert not path.reached[4] and path.reached[[0, 1, 2, 3, 5, 6, 7, 8]].all()
+    assert path.position_errors[4] > 1.5
+    # the closest configuration stretches towards the far point
+    assert np.linalg.norm(ur5.fk(path.q[4]).translation) > 0.8
+
+
+def test_start_configuration_is_honoured(ur5):
+    points = _line([0.35, -0.2, 0.2], [0.4, 0.0, 0.2], 8)
+    targets = [pinik.Target.upright(p, axis=(0, 0, -1)) for p in points]
+    first = pinik.solve(ur5, targets[0], all_solutions=True, seed=0).solutions
+    for sol in first[:3]:
+        start = sol.q + 0.01
+        path = track(ur5, targets, start=start, seed=0)
+        assert path.all_reached
+        assert np.abs(pin.difference(ur5.model, start, path.q[0])).max() < 0.1
+        assert ur5.distance(ur5.theta_from_q(path.q[0]), ur5.theta_from_q(sol.q)) < 0.1
+
+
+def test_same_seed_same_path(paper_arm):
+    points = _arc([0.4, 0.2, 0.0], [0.6, -0.1, 0.0], 0.2, 10)
+    targets = [pinik.Target.upright(p, axis=(0, 0, -1)) for p in points]
+    a, b = track(paper_arm, targets, seed=4), track(paper_arm, targets, seed=4)
+    assert np.array_equal(a.q, b.q)
+
+
+def test_continuous_joint_steps_take_the_short_way(kinova):
+    # a path that turns the first (continuous) joint through ±π
+    r = 0.45
+    angles = np.linspace(np.pi - 0.3, np.pi + 0.3, 12)
+    points = np.column_stack([r * np.cos(angles), r * np.sin(angles), np.full(12, 0.4)])
+    path = track(kinova, points, seed=0)
+    assert path.all_reached
+    assert path.max_joint_step < 0.3
+
+
+def test_tunnel_box_is_eq4_cut_at_the_limits(panda, kinova):
+    theta = panda.lower + 0.01
+    box, whole = tunnel_box(panda, theta, np.full(panda.dof, 0.05))
+    assert np.allclose(box[:, 0], panda.lower) and np.allclose(box[:, 1], theta + 0.05)
+    assert not whole
+    box, whole = tunnel_box(panda, theta, np.full(panda.dof, 10.0))
+    assert whole and np.allclose(box[:, :2], np.column_stack([panda.lower, panda.upper]))
+    theta = kinova.center.copy()
+    box, whole = tunnel_box(kinova, theta, np.full(kinova.dof, 4.0))
+    assert box[kinova.continuous, 2].all() and whole
+
+
+def test_paper_preset_and_bad_input(ur5):
+    points = _line([0.35, -0.2, 0.2], [0.45, 0.2, 0.2], 6)
+    path = track(ur5, points, preset="paper", seed=0)
+    assert path.all_reached and path.position_errors.max() <= 0.02
+    with pytest.raises(pinik.PinikError, match="positions"):
+        track(ur5, np.zeros((4, 2)))
+    with pytest.raises(pinik.PinikError, match="k_best"):
+        track(ur5, points, k_best=0)
+    with pytest.raises(pinik.PinikError):
+        TunnelParameters(l_c=-1)
+    with pytest.raises(pinik.PinikError, match="single Target"):
+        track(ur5, pinik.Target.position([0.3, 0, 0.3]))
+
+
+def test_time_limit_ends_the_path(ur5):
+    points = _line([0.35, -0.2, 0.2], [0.45, 0.2, 0.2], 5000)
+    path = track(ur5, points, seed=0, time_limit=0.05)
+    assert path.stop_reason == "time_limit" and not path.all_reached
+    assert path.elapsed < 1.0
