@@ -351,13 +351,42 @@ class ChainProblem:
         return SearchResult(
             minima=[best] if found else [],
             rounds=int(rounds),
-            samples=int(rounds) * n_round + (0 if hints is None else len(hints)),
+            samples=int(rounds) * n_round,
             local_searches=int(local_count),
             successes=int(successes),
             stop_reason=reason,
             elapsed=time.perf_counter() - start,
             closest=best,
         )
+
+
+@njit(cache=True)
+def _descend(start, links, axes, box, goal, opts, work, trial, one, one_f, no_minima, out, best_f):
+    """One local search of :func:`first_solution`; keeps the closest end point in ``out``.
+
+    Returns (success, the best objective so far).
+    """
+    d = axes.shape[0]
+    for j in range(d):
+        trial[j] = start[j]
+    st, pe, oe, _ = lm(trial, links, axes, box, goal, opts, work)
+    if int(opts[6]) == kernels.GEODESIC:
+        f = pe + opts[5] * oe
+    else:
+        for j in range(d):
+            one[0, j] = trial[j]
+        kernels.objective_batch(one, links, axes, box, goal, opts, no_minima, 0, 0.0, 1.0, one_f)
+        f = one_f[0]
+    ok = st == 1 and pe <= opts[7] and oe <= opts[8]
+    if ok or f < best_f:
+        best_f = f
+        for j in range(d):
+            out[j] = trial[j]
+        out[d] = f
+        out[d + 1] = 1.0 if ok else 0.0
+        out[d + 2] = pe
+        out[d + 3] = oe
+    return ok, best_f
 
 
 @njit(cache=True)
@@ -379,12 +408,7 @@ def first_solution(
     Returns (found, rounds, local searches, successes).
     """
     d = axes.shape[0]
-    alpha = opts[5]
-    geodesic = int(opts[6]) == kernels.GEODESIC
-    tol_p = opts[7]
-    tol_o = opts[8]
-    nh = hints.shape[0]
-    cap = int(math.ceil(keep_fraction * (n_round * max_rounds + nh))) + n_round + nh + 1
+    cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
     xs = np.empty((cap, d))
     fs = np.empty(cap)
     used = np.zeros(cap, dtype=np.bool_)
@@ -393,8 +417,8 @@ def first_solution(
     tmp_f = np.empty(cap)
     tmp_u = np.zeros(cap, dtype=np.bool_)
     tmp_b = np.full(cap, np.inf)
-    all_x = np.empty((n_round + nh, d))
-    all_f = np.empty(n_round + nh)
+    new_x = np.empty((n_round, d))
+    new_f = np.empty(n_round)
     no_minima = np.empty((0, d))
     seeds = np.empty(cap, dtype=np.int64)
     work = make_work(d)
@@ -404,18 +428,18 @@ def first_solution(
     count = 0
     local_count = 0
     best_f = np.inf
-    have_closest = False
     rounds = 0
+    for k in range(hints.shape[0]):
+        local_count += 1
+        ok, best_f = _descend(hints[k], links, axes, box, goal, opts, work, trial, one, one_f,
+                              no_minima, out, best_f)
+        if ok:
+            return True, 0, local_count, 1
     for rounds in range(1, max_rounds + 1):
         room = max_local - local_count
         if room <= 0:
             break
-        extra = nh if rounds == 1 else 0
-        new_x = all_x[: n_round + extra]
-        new_f = all_f[: n_round + extra]
-        for i in range(extra):
-            new_x[i] = hints[i]
-        fill_uniform(state, low, span, new_x[extra:])
+        fill_uniform(state, low, span, new_x)
         kernels.objective_batch(new_x, links, axes, box, goal, opts, no_minima, 0, 0.0, 1.0, new_f)
         # merge the reduced sample with the new points and keep the best fraction
         for i in range(count):
@@ -423,13 +447,13 @@ def first_solution(
             tmp_f[i] = fs[i]
             tmp_u[i] = used[i]
             tmp_b[i] = block[i]
-        for i in range(n_round + extra):
+        for i in range(n_round):
             tmp_x[count + i] = new_x[i]
             tmp_f[count + i] = new_f[i]
             tmp_u[count + i] = False
             tmp_b[count + i] = np.inf
-        merged = count + n_round + extra
-        total = rounds * n_round + nh
+        merged = count + n_round
+        total = rounds * n_round
         keep = min(merged, max(1, int(math.ceil(keep_fraction * total))))
         order = np.argsort(tmp_f[:merged], kind="mergesort")[:keep]
         for i in range(keep):
@@ -452,27 +476,57 @@ def first_solution(
         for k in range(nseeds):
             used[seeds[k]] = True
         for k in range(nseeds):
-            for j in range(d):
-                trial[j] = xs[seeds[k], j]
-            st, pe, oe, _ = lm(trial, links, axes, box, goal, opts, work)
             local_count += 1
-            if geodesic:
-                f = pe + alpha * oe
-            else:
-                for j in range(d):
-                    one[0, j] = trial[j]
-                kernels.objective_batch(one, links, axes, box, goal, opts, no_minima, 0, 0.0, 1.0, one_f)
-                f = one_f[0]
-            ok = st == 1 and pe <= tol_p and oe <= tol_o
-            if ok or not have_closest or f < best_f:
-                have_closest = True
-                best_f = f
-                for j in range(d):
-                    out[j] = trial[j]
-                out[d] = f
-                out[d + 1] = 1.0 if ok else 0.0
-                out[d + 2] = pe
-                out[d + 3] = oe
+            ok, best_f = _descend(xs[seeds[k]], links, axes, box, goal, opts, work, trial, one, one_f,
+                                  no_minima, out, best_f)
             if ok:
                 return True, rounds, local_count, 1
     return False, rounds, local_count, 0
+
+
+def nearest_solution(
+    problem: ChainProblem, theta: np.ndarray, reference: np.ndarray, iterations: int = 12
+) -> np.ndarray:
+    """Slide a solution along the target's solution set towards ``reference``.
+
+    For a redundant target (a 7-joint arm, an upright target on a 6-joint arm)
+    the solutions form a continuum; this moves ``theta`` to the one nearest
+    ``reference`` (in joint space) by steps ``δ = −J⁺e + (I − J⁺J)(reference − θ)``:
+    a Gauss-Newton correction of the residual plus the part of the way to the
+    reference that does not disturb it. Joints stay inside the problem's box.
+    The result is returned only if it still meets the tolerances and is nearer;
+    otherwise ``theta`` comes back unchanged.
+    """
+    links, axes, goal = problem.links, problem.axes, problem.goal
+    box = problem.box
+    weight = problem.settings.weight
+    d = theta.shape[0]
+    e = np.empty(6)
+    J = np.empty((6, d))
+    x = np.array(theta, dtype=float)
+    ref = np.asarray(reference, dtype=float)
+    delta = box.delta(x, ref)
+    start_dist = float(np.linalg.norm(delta))
+    if start_dist < 1e-9:
+        return np.array(theta, dtype=float)
+    for _ in range(iterations):
+        m, _, _ = kernels.residual_and_jacobian(x, links, axes, goal, weight, e, J)
+        Jm, em = J[:m], e[:m]
+        U, S, Vt = np.linalg.svd(Jm, full_matrices=False)
+        keep = S > 1e-6 * max(S[0], 1e-12)
+        Vk = Vt[keep]
+        correction = -Vk.T @ ((U[:, keep].T @ em) / S[keep])
+        pull = box.delta(x, ref)
+        pull -= Vk.T @ (Vk @ pull)
+        x = x + correction + pull
+        x = np.clip(x, box.lower, box.upper) if not box.periodic.any() else np.where(
+            box.periodic, x, np.clip(x, box.lower, box.upper))
+        if np.linalg.norm(pull) < 1e-9 and np.linalg.norm(correction) < 1e-12:
+            break
+    m, perr, oerr = kernels.residual_and_jacobian(x, links, axes, goal, weight, e, J)
+    # finish on the solution set with Levenberg-Marquardt from the slid point
+    runs = problem.local(x[None], True)
+    x_final = runs.x[0]
+    if runs.success[0] and np.linalg.norm(box.delta(x_final, ref)) < start_dist:
+        return x_final
+    return np.array(theta, dtype=float)

@@ -326,6 +326,58 @@ def default_samples(dim: int, first_only: bool) -> int:
     return dim + 4 if first_only else 10 * dim + 20
 
 
+class _Found:
+    """The minima found so far: merging, the closest end point, the counts."""
+
+    def __init__(self, box: Box, distinct: float, known: list[Minimum] | None) -> None:
+        self.box, self.distinct = box, distinct
+        self.minima: list[Minimum] = list(known or [])
+        self.x = np.array([m.x for m in self.minima]) if self.minima else np.empty((0, box.dim))
+        self.closest: Minimum | None = None
+        self.local_count = 0
+        self.success_count = 0
+        self.solutions = sum(1 for m in self.minima if m.success)
+
+    def absorb(self, runs: LocalRuns) -> float:
+        """Merge a batch of local searches; returns the best objective among new minima."""
+        self.local_count += runs.x.shape[0]
+        best_new = math.inf
+        for k, (x, f, ok) in enumerate(zip(runs.x, runs.f, runs.success)):
+            info = None if runs.info is None else runs.info[k]
+            if self.closest is None or f < self.closest.f:
+                self.closest = Minimum(x.copy(), float(f), bool(ok), info=info)
+            if not ok:
+                continue
+            self.success_count += 1
+            if self.minima:
+                dist = self.box.distance(self.x, x)
+                j = int(np.argmin(dist))
+                if dist[j] < self.distinct:
+                    m = self.minima[j]
+                    m.hits += 1
+                    if f < m.f:
+                        m.x, m.f, m.info = x.copy(), float(f), info
+                        self.x[j] = x
+                    continue
+            self.minima.append(Minimum(x.copy(), float(f), True, info=info))
+            self.x = np.concatenate([self.x, x[None]])
+            self.solutions += 1
+            best_new = min(best_new, float(f))
+        return best_new
+
+    def done(self, options: SearchOptions) -> str | None:
+        """The reason to stop now, if any (first solution, enough minima, Bayes)."""
+        if options.first_only and self.solutions:
+            return "first_solution"
+        if options.max_minima is not None and self.solutions >= options.max_minima:
+            return "max_minima"
+        if options.bayes and self.solutions and (
+            bayes_estimate(self.solutions, self.success_count) < self.solutions + 0.5
+        ):
+            return "bayes"
+        return None
+
+
 def minimize(
     problem: Problem,
     box: Box,
@@ -345,8 +397,8 @@ def minimize(
             stream's seed, unless a time limit cuts it short).
         options: budgets and parameters.
         known: minima found earlier (e.g. in another box) to merge with and repel from.
-        hints: points (k, d) added to the first round's samples, e.g. a configuration
-            the answer should preferably be near; they are ranked like samples.
+        hints: points (k, d) to start local searches from before the first round,
+            e.g. a configuration the answer should preferably be near.
         on_round: called after every round with the round number and the minima so far.
 
     Returns:
@@ -355,104 +407,68 @@ def minimize(
     start = time.perf_counter()
     dim = box.dim
     n_round = options.samples_per_round or default_samples(dim, options.first_only)
-    n_hints = 0 if hints is None else int(np.asarray(hints).reshape(-1, dim).shape[0])
-    minima: list[Minimum] = list(known or [])
-    known_x = np.array([m.x for m in minima]) if minima else np.empty((0, dim))
-    closest: Minimum | None = None
+    found = _Found(box, options.distinct, known)
     xs = np.empty((0, dim))
     fs = np.empty(0)
     used = np.empty(0, dtype=bool)
     block = np.empty(0)
-    local_count = 0
-    success_count = 0
-    solutions = sum(1 for m in minima if m.success)
-    reason = "max_rounds"
+    reason = None
     rounds = 0
-    for rounds in range(1, options.max_rounds + 1):
-        room = options.max_local - local_count
+    if hints is not None and len(hints):
+        found.absorb(problem.local(np.asarray(hints, dtype=float).reshape(-1, dim), options.first_only))
+        reason = found.done(options)
+    while reason is None and rounds < options.max_rounds:
+        rounds += 1
+        room = options.max_local - found.local_count
         if room <= 0:
             reason = "max_local"
             break
         new_x = box.sample(stream, n_round)
-        if rounds == 1 and n_hints:
-            new_x = np.concatenate([np.asarray(hints, dtype=float).reshape(-1, dim), new_x])
-        new_f = problem.objective(new_x, known_x)
+        new_f = problem.objective(new_x, found.x)
         # The reduced sample: the best fraction γ of all kN points so far, sorted
         # best first. Points that fall out of it are dropped, so it is kept
         # incrementally from the previous reduced sample and the new points.
         if rounds > 1:
             new_x = np.concatenate([xs, new_x])
             new_f = np.concatenate([fs, new_f])
-            used = np.concatenate([used, np.zeros(n_round, dtype=bool)])
-            block = np.concatenate([block, np.full(n_round, np.inf)])
-        else:
-            used = np.zeros(new_x.shape[0], dtype=bool)
-            block = np.full(new_x.shape[0], np.inf)
-        total = rounds * n_round + n_hints
+        used = np.concatenate([used, np.zeros(n_round, dtype=bool)])
+        block = np.concatenate([block, np.full(n_round, np.inf)])
+        total = rounds * n_round
         keep = min(new_x.shape[0], max(1, int(math.ceil(options.keep_fraction * total))))
         order = np.argsort(new_f, kind="stable")[:keep]
         xs, fs, used, block = new_x[order], new_f[order], used[order], block[order]
         radius = critical_distance(total, dim, options.sigma)
         seeds = np.empty(min(room, keep), dtype=np.int64)
         nseeds = select_seeds(
-            xs, used, block, radius, box.scale, box.periodic, known_x, known_x.shape[0],
+            xs, used, block, radius, box.scale, box.periodic, found.x, found.x.shape[0],
             seeds.shape[0], seeds,
         )
-        if nseeds == 0 and solutions == 0 and not used.all():
+        if nseeds == 0 and found.solutions == 0 and not used.all():
             # no seed yet: start from the best unused point so the search makes progress
             seeds[0] = int(np.argmin(used))
             nseeds = 1
         seeds = seeds[:nseeds]
         used[seeds] = True
-        best_new = math.inf
-        if nseeds:
-            runs = problem.local(xs[seeds], options.first_only)
-            local_count += runs.x.shape[0]
-            for k, (x, f, ok) in enumerate(zip(runs.x, runs.f, runs.success)):
-                info = None if runs.info is None else runs.info[k]
-                if closest is None or f < closest.f:
-                    closest = Minimum(x.copy(), float(f), bool(ok), info=info)
-                if not ok:
-                    continue
-                success_count += 1
-                if minima:
-                    dist = box.distance(known_x, x)
-                    j = int(np.argmin(dist))
-                    if dist[j] < options.distinct:
-                        minima[j].hits += 1
-                        if f < minima[j].f:
-                            minima[j].x, minima[j].f, minima[j].info = x.copy(), float(f), info
-                            known_x[j] = x
-                        continue
-                minima.append(Minimum(x.copy(), float(f), True, info=info))
-                known_x = np.concatenate([known_x, x[None]])
-                solutions += 1
-                best_new = min(best_new, float(f))
+        best_new = found.absorb(problem.local(xs[seeds], options.first_only)) if nseeds else math.inf
         if on_round is not None:
-            on_round(rounds, minima)
-        if options.first_only and solutions:
-            reason = "first_solution"
-            break
-        if options.max_minima is not None and solutions >= options.max_minima:
-            reason = "max_minima"
-            break
-        if options.bayes and solutions and bayes_estimate(solutions, success_count) < solutions + 0.5:
-            reason = "bayes"
-            break
-        if options.stop_value is not None and nseeds and best_new > options.stop_value and solutions:
+            on_round(rounds, found.minima)
+        reason = found.done(options)
+        if reason is None and options.stop_value is not None and nseeds and found.solutions and (
+            best_new > options.stop_value
+        ):
             reason = "stop_value"
-            break
-        if options.time_limit is not None and time.perf_counter() - start >= options.time_limit:
+        if reason is None and options.time_limit is not None and (
+            time.perf_counter() - start >= options.time_limit
+        ):
             reason = "time_limit"
-            break
-    minima.sort(key=lambda m: m.f)
+    minima = sorted(found.minima, key=lambda m: m.f)
     return SearchResult(
         minima=minima,
         rounds=rounds,
-        samples=rounds * n_round + n_hints,
-        local_searches=local_count,
-        successes=success_count,
-        stop_reason=reason,
+        samples=rounds * n_round,
+        local_searches=found.local_count,
+        successes=found.success_count,
+        stop_reason=reason or "max_rounds",
         elapsed=time.perf_counter() - start,
-        closest=closest,
+        closest=found.closest,
     )

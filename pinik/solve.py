@@ -204,10 +204,11 @@ def solve(
         time_limit: wall-clock budget [s]; the best answer so far is returned.
         box: search box as a (dof, 4) array (lower, upper, periodic, centre) for
             searches inside part of the joint space; default the whole box.
-        start: optional configuration(s) (nq,) or (k, nq) added to the first
-            round's samples: the search still covers the whole box, but a
-            solution near ``start`` is found first when one exists (useful when
-            the robot's current configuration is known).
+        start: optional configuration(s) (nq,) or (k, nq) to run local searches
+            from before the global rounds: a solution near ``start`` is found
+            first when one exists (useful when the robot's current configuration
+            is known), and periodic joints of the answers are given the turn
+            nearest the (first) start that the limits allow.
 
     Returns:
         An :class:`IKResult`. ``reached`` is False when no configuration meets the
@@ -230,7 +231,27 @@ def solve(
         found = problem.first_solution(stream, options, hints)
     else:
         found = minimize(problem, problem.box, stream, options, hints=hints)
+    if hints is not None:
+        _nearest_turns(robot, found, robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0]))
     return assemble(robot, target, settings, found, max_solutions)
+
+
+def _nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> None:
+    """Shift periodic joints of the minima by whole turns towards ``reference``, within the limits."""
+    periodic = robot.periodic
+    if not periodic.any():
+        return
+    for m in [*found.minima, found.closest]:
+        if m is None:
+            continue
+        x = m.x.copy()
+        turns = np.round((reference[periodic] - x[periodic]) / (2 * np.pi))
+        shifted = x[periodic] + 2 * np.pi * turns
+        ok = robot.continuous[periodic] | (
+            (shifted >= robot.lower[periodic]) & (shifted <= robot.upper[periodic])
+        )
+        x[periodic] = np.where(ok, shifted, x[periodic])
+        m.x = x
 
 
 def assemble(

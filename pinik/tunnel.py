@@ -12,6 +12,13 @@ search as :func:`pinik.solve` runs (seeded with the previous configuration), so
 the tunnel cannot get stuck in a local minimum the way a warm-started local
 solver can; the small box is what keeps consecutive configurations close.
 
+Where the target leaves freedom (a redundant arm, an upright target), the
+solution found in the box is slid along the target's solution set to the one
+nearest the previous configuration (:func:`pinik.local.nearest_solution`), which
+removes the paper's zig-zag. As the nearest step at every point is not always
+the path with the smallest largest step, each start is tunneled both with and
+without this sliding.
+
 The tunnel is run from the ``k_best`` most different solutions of the first
 target, and the path with the best statistics is kept: fewest missed points,
 then smallest largest joint step, then smallest orientation and position
@@ -27,7 +34,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -36,7 +43,8 @@ from .errors import InvalidArgumentError
 from .robot import Robot
 from .search import Stream
 from .settings import Settings, resolve_settings
-from .solve import IKResult, solve
+from .local import ChainProblem, nearest_solution
+from .solve import IKResult, Solution, solve
 from .targets import Target
 
 
@@ -93,6 +101,7 @@ class PathResult:
             was solved globally. Concatenated, they draw the tunnel (paper Fig. 2).
         attempts: boxes tried per target (n,).
         start_index: which solution of the first target the kept path starts from.
+        slid: whether the kept path slid its solutions towards the previous configuration.
         candidates: (unreached, max joint step) of every start that was tried;
             (-1, inf) for a start abandoned once it was worse than the best path.
         elapsed: wall-clock time [s].
@@ -107,6 +116,7 @@ class PathResult:
     box_sizes: np.ndarray
     attempts: np.ndarray
     start_index: int
+    slid: bool = True
     candidates: tuple[tuple[int, float], ...] = field(default=())
     elapsed: float = 0.0
     stop_reason: str = "done"
@@ -202,9 +212,10 @@ def _diverse(thetas: list[np.ndarray], robot: Robot, k: int) -> list[int]:
 class _Tracker:
     """One run of the tunnel along the targets from one start."""
 
-    def __init__(self, robot, targets, settings, params, stream, deadline):
+    def __init__(self, robot, targets, settings, params, stream, deadline, slide=True):
         self.robot, self.targets, self.settings = robot, targets, settings
         self.params, self.stream, self.deadline = params, stream, deadline
+        self.slide = slide
         self.box_settings = settings.with_(max_rounds=min(params.box_rounds, settings.max_rounds))
 
     def step(self, target: Target, theta_prev: np.ndarray) -> tuple[IKResult, np.ndarray, int]:
@@ -216,15 +227,31 @@ class _Tracker:
         while True:
             box, whole = tunnel_box(robot, theta_prev, half)
             attempts += 1
-            res = solve(
-                robot, target, preset=settings if whole else self.box_settings, box=box,
-                start=q_prev, seed=self.stream.next_seed(),
-            )
-            if res.reached or whole:
+            preset = settings if whole else self.box_settings
+            res = solve(robot, target, preset=preset, box=box, start=q_prev, seed=self.stream.next_seed())
+            if res.reached:
+                if self.slide:
+                    res = self.nearest(res, target, preset, box, theta_prev)
+                return res, half, attempts
+            if whole:
                 return res, half, attempts
             e = res.best.cost
             delta = params.m * abs(e - settings.tolerance) / robot.dof
             half = half + np.maximum(delta, params.min_growth * half)
+
+    def nearest(self, res: IKResult, target: Target, preset: Settings, box: np.ndarray,
+                theta_prev: np.ndarray) -> IKResult:
+        """The solution nearest the previous configuration on the target's solution set."""
+        robot = self.robot
+        problem = ChainProblem(robot, target, preset, box)
+        theta = robot.theta_from_q(res.best.q)
+        moved = nearest_solution(problem, theta, theta_prev)
+        if moved is theta or np.array_equal(moved, theta):
+            return res
+        q = robot.q_from_theta(moved)
+        perr, oerr = target.errors(robot, q)
+        best = Solution(q, perr, oerr, perr + preset.alpha * oerr, True)
+        return replace(res, best=best, solutions=(best,))
 
     def run(self, theta0: np.ndarray, first: IKResult | None, first_half: np.ndarray, bound=None):
         """The tunnel from ``theta0``; returns None as soon as it is worse than ``bound``.
@@ -366,8 +393,9 @@ def track(
 
     best: tuple | None = None
     candidates = []
-    for index, (theta0, first, half0) in enumerate(starts):
-        tracker = _Tracker(robot, targets, settings, params, Stream(stream.next_seed()), deadline)
+    runs = [(i, start, slide) for i, start in enumerate(starts) for slide in (True, False)]
+    for index, (theta0, first, half0), slide in runs:
+        tracker = _Tracker(robot, targets, settings, params, Stream(stream.next_seed()), deadline, slide)
         bound = None if best is None else best[0][:2]
         run = tracker.run(theta0, first, half0, bound)
         if run is None:  # pruned: already worse than the best path
@@ -380,10 +408,10 @@ def track(
         key = (int((~reached).sum()), max_step, float(oerr.max()), float(perr.max()))
         candidates.append((key[0], max_step))
         if best is None or key < best[0]:
-            best = (key, index, q, reached, perr, oerr, steps, halves, attempts, reason)
+            best = (key, index, q, reached, perr, oerr, steps, halves, attempts, reason, slide)
         if deadline is not None and time.perf_counter() > deadline:
             break
-    _, index, q, reached, perr, oerr, steps, halves, attempts, reason = best
+    _, index, q, reached, perr, oerr, steps, halves, attempts, reason, slid = best
     return PathResult(
         q=q,
         reached=reached,
@@ -393,6 +421,7 @@ def track(
         box_sizes=halves,
         attempts=attempts,
         start_index=index,
+        slid=slid,
         candidates=tuple(candidates),
         elapsed=time.perf_counter() - began,
         stop_reason=reason,

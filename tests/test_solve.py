@@ -185,3 +185,11 @@ def test_start_configuration_finds_the_nearby_solution(ur5):
         assert res.reached and ur5.distance(ur5.theta_from_q(res.best.q), q) < 1e-5
     with pytest.raises(pinik.InvalidArgumentError, match="start"):
         pinik.solve(ur5, target, start=np.zeros(4))
+
+
+def test_start_gives_the_turn_nearest_the_start(ur5):
+    """UR5 joints span ±2π: the answer near a start at 3.1 rad is 3.2, not 3.2 − 2π."""
+    q = np.array([3.2, -1.1, 1.3, -0.9, 1.2, -3.3])
+    target = pinik.Target.pose(ur5.fk(q))
+    res = pinik.solve(ur5, target, start=q + 0.02, seed=0)
+    assert np.allclose(res.best.q, q, atol=1e-5)

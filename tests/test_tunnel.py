@@ -126,3 +126,22 @@ def test_time_limit_ends_the_path(ur5):
     path = track(ur5, points, seed=0, time_limit=0.05)
     assert path.stop_reason == "time_limit" and not path.all_reached
     assert path.elapsed < 1.0
+
+
+def test_nearest_solution_slides_along_the_solution_set(paper_arm):
+    from pinik.local import ChainProblem, nearest_solution
+    from pinik.settings import resolve_settings
+
+    target = pinik.Target.upright([0.5, 0.3, 0.1], axis=(0, 0, -1))
+    sols = pinik.solve(paper_arm, target, max_solutions=10, seed=2).solutions
+    problem = ChainProblem(paper_arm, target, resolve_settings(None))
+    a, b = paper_arm.theta_from_q(sols[0].q), paper_arm.theta_from_q(sols[1].q)
+    reference = a + 0.05  # near one solution, off the solution set
+    moved = nearest_solution(problem, b + 0.0, reference)
+    # still a solution, and nearer the reference than where it started
+    perr, tilt = target.errors(paper_arm, paper_arm.q_from_theta(moved))
+    assert perr <= 1e-6 and tilt <= 1e-6
+    assert paper_arm.distance(moved, reference) <= paper_arm.distance(b, reference)
+    moved_a = nearest_solution(problem, a, reference)
+    assert paper_arm.distance(moved_a, reference) <= paper_arm.distance(a, reference)
+    assert paper_arm.distance(moved_a, reference) < 0.05 * np.sqrt(6)
