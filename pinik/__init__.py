@@ -15,8 +15,19 @@ from .solve import IKResult, Solution, solve
 from .targets import OrientationMetric, Target, TargetKind
 from .tunnel import PathResult, track
 from .datasets import Dataset, load_dataset
+from .grasp import GraspResult, grasp
+from .hand import Hand, load_hand
+from .objects import Box, Cylinder, Sphere, grasp_goals
 
 __all__ = [
+    "Box",
+    "Cylinder",
+    "GraspResult",
+    "Hand",
+    "Sphere",
+    "grasp",
+    "grasp_goals",
+    "load_hand",
     "Dataset",
     "PathResult",
     "load_dataset",

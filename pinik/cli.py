@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -93,6 +94,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--k-best", type=int, default=8, help="solutions of the first point to start from")
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("grasp", help="solve a grasp of an object with a multi-finger hand")
+    p.add_argument("hand", help="human_hand, paper_hand, an example-robot-data hand or a .urdf path")
+    p.add_argument("--thumb", help="thumb tip frame (default: the tip whose name says thumb)")
+    p.add_argument("--object", default="cylinder:0.03,0.15",
+                   help="cylinder:RADIUS,LENGTH, box:X,Y,Z or sphere:RADIUS [m] (default cylinder:0.03,0.15)")
+    p.add_argument("--at", nargs=3, type=_finite_float, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"),
+                   help="object centre [m] (default 0 0 0)")
+    p.add_argument("--side", nargs=3, type=_finite_float, default=(0.0, 1.0, 0.0), metavar=("X", "Y", "Z"),
+                   help="direction from the object's axis to the thumb (default 0 1 0)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_grasp)
 
     p = sub.add_parser("info", help="show a robot's chain: joints, limits, tip, frames")
     _add_robot_arguments(p)
@@ -249,6 +264,33 @@ def cmd_track(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_grasp(args: argparse.Namespace) -> int:
+    import numpy as np
+    import pinocchio as pin
+
+    from .grasp import grasp
+    from .hand import load_hand
+    from .objects import grasp_goals, parse_object
+
+    hand = load_hand(args.hand, thumb=args.thumb)
+    obj = parse_object(args.object, pin.SE3(np.eye(3), np.array(args.at)))
+    thumb, fingers = grasp_goals(obj, hand, side=args.side)
+    result = grasp(hand, thumb, fingers, obj=obj, seed=args.seed, time_limit=args.time_limit)
+    if args.json:
+        payload = {"hand": hand.name, "object": args.object}
+        payload.update(result.to_dict())
+        _print_json(payload)
+        return 0
+    state = "reached" if result.reached else "NOT reached (closest posture)"
+    print(f"hand {hand.name} grasping {args.object} at {list(args.at)}: {state}, "
+          f"{'collision-free' if result.collision_free else 'COLLIDING'}, {result.elapsed * 1e3:.1f} ms")
+    rows = [[tip, f"{e * 1e3:.4f}"] for tip, e in zip(result.tips, result.fingertip_errors)]
+    print(_format_table(["tip", "error [mm]"], rows))
+    w = result.wrist
+    print(f"wrist at {np.round(w.translation, 4).tolist()} m, rpy {np.round(pin.rpy.matrixToRpy(w.rotation), 4).tolist()} rad")
+    return 0
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     from . import load_robot
 
@@ -307,6 +349,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("pinik: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (e.g. `| head`): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

@@ -109,3 +109,14 @@ def test_track_points_file_and_errors(capsys, tmp_path):
     assert code == 2 and "(n, 3)" in err
     code, _, err = run(capsys, "track", "ur5", "--dataset", "III")
     assert code == 2 and "unknown data set" in err
+
+
+def test_grasp_json_and_errors(capsys):
+    code, out, err = run(capsys, "grasp", "human_hand", "--object", "cylinder:0.03,0.15", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["reached"] and data["collision_free"] and len(data["q"]) == 20
+    code, _, err = run(capsys, "grasp", "human_hand", "--object", "cone:1")
+    assert code == 2 and "cylinder:RADIUS" in err
+    code, _, err = run(capsys, "grasp", "allegro_right_hand")
+    assert code == 2 and "--thumb" in err and "link_15.0_tip" in err
