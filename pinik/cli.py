@@ -114,8 +114,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_info)
 
-    p = sub.add_parser("demo", help="the main job: solve a few targets on the paper's arm")
-    p.add_argument("--robot", default="paper_arm", help="robot to use (default paper_arm)")
+    p = sub.add_parser("demo", help="the main job: grasp and transport every task of a data set")
+    p.add_argument("--dataset", default="I", help="data set I (default) or II")
+    p.add_argument("--arm", default="paper_arm", help="arm (default paper_arm)")
+    p.add_argument("--hand", default="human_hand", help="hand (default human_hand)")
+    p.add_argument("--export", default="out/demo.html", help="HTML page to write (default out/demo.html)")
+    p.add_argument("--no-export", action="store_true", help="do not write the page")
+    p.add_argument("--open", action="store_true", help="also show a live meshcat viewer")
+    p.add_argument("--tasks", type=int, help="only the first N tasks")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_demo)
@@ -331,8 +337,15 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
+    from .errors import InvalidArgumentError
 
-    return run_demo(robot_name=args.robot, seed=args.seed, as_json=args.json)
+    if args.tasks is not None and args.tasks < 1:
+        raise InvalidArgumentError("--tasks must be at least 1")
+    return run_demo(
+        dataset=args.dataset, arm_name=args.arm, hand_name=args.hand,
+        export=None if args.no_export else args.export, open_viewer=args.open,
+        seed=args.seed, as_json=args.json, tasks=args.tasks,
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

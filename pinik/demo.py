@@ -1,52 +1,150 @@
-"""``pinik demo``: solve a few targets on a shipped arm and print the answers as tables."""
+"""``pinik demo``: the paper's experiment on a data set, end to end, and its scene as a web page.
+
+For every trajectory of the data set, an object is grasped at the trajectory's
+start with the virtual shut grasp, the arm is solved globally for the grasp's
+wrist placement (all solutions), and the object is carried along the trajectory,
+upright, by adaptive tunneling. A summary table closes the run; the scene (table,
+places, trajectories, the arm solutions of the first task in colours, the tunnel,
+and an animation of every transport) is written as one offline HTML page.
+"""
 
 from __future__ import annotations
 
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
+
+DEFAULT_EXPORT = Path("out/demo.html")
 
 
-def _targets(robot):
-    """Four targets that show what the solver answers: pose, position, upright, unreachable."""
-    from .targets import Target
-
-    pose = robot.fk(robot.q_from_theta(robot.lower + 0.37 * (robot.upper - robot.lower)))
-    reach_point = pose.translation
-    far = reach_point / np.linalg.norm(reach_point) * 10.0
-    return [
-        ("6D pose (one solution)", Target.pose(pose), dict()),
-        ("6D pose (all solutions)", Target.pose(pose), dict(all_solutions=True)),
-        ("upright, first 20 solutions", Target.upright(reach_point), dict(max_solutions=20)),
-        ("position 10 m away (unreachable)", Target.position(far), dict()),
-    ]
+def _progress(i: int, n: int, label: str) -> None:
+    stream = sys.stderr
+    width = 24
+    done = int(width * i / n)
+    stream.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} {label:<32}")
+    if i == n:
+        stream.write("\n")
+    stream.flush()
 
 
-def run_demo(robot_name: str = "paper_arm", seed: int = 0, as_json: bool = False) -> int:
-    """Solve the demo targets on ``robot_name`` and print the results."""
-    from .cli import _result_table
+def _table(headers, rows) -> str:
+    from .cli import _format_table
+
+    return _format_table(headers, rows)
+
+
+def run_demo(
+    dataset: str = "I",
+    arm_name: str = "paper_arm",
+    hand_name: str = "human_hand",
+    export: str | Path | None = DEFAULT_EXPORT,
+    open_viewer: bool = False,
+    seed: int = 0,
+    as_json: bool = False,
+    tasks: int | None = None,
+) -> int:
+    """Run the grasp-and-transport demo; returns the exit status (0: every task done)."""
+    from .datasets import load_dataset
+    from .hand import load_hand
+    from .objects import Cylinder
     from .robot import load_robot
-    from .solve import solve
+    from .transport import attach_hand, transport
 
-    robot = load_robot(robot_name)
-    report = []
-    for title, target, kwargs in _targets(robot):
-        start = time.perf_counter()
-        result = solve(robot, target, seed=seed, **kwargs)
-        elapsed = time.perf_counter() - start
-        if as_json:
-            entry = {"title": title, "time": elapsed}
-            entry.update(result.to_dict())
-            report.append(entry)
-            continue
-        print(f"\n== {title}: target at {np.round(target.position_goal, 4).tolist()} m")
-        if target.rotation_goal is not None:
-            print(f"   rpy {np.round(pin.rpy.matrixToRpy(target.rotation_goal), 4).tolist()} rad")
-        print(_result_table(robot, result, elapsed))
+    began = time.perf_counter()
+    data = load_dataset(dataset)
+    arm = load_robot(arm_name)
+    hand = load_hand(hand_name)
+    rig = attach_hand(arm, hand)
+    trajectories = list(data.trajectories)[: tasks or None]
+    obj = Cylinder(radius=0.03, length=0.12)
+    results = []
+    for i, trajectory in enumerate(trajectories):
+        if not as_json:
+            _progress(i, len(trajectories), trajectory.name)
+        started = time.perf_counter()
+        res = transport(rig, obj, data.in_base_frame(trajectory.points), seed=seed + i)
+        results.append((trajectory, res, time.perf_counter() - started))
+    if not as_json:
+        _progress(len(trajectories), len(trajectories), "done")
+    page = None
+    if export is not None or open_viewer:
+        page = _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name)
+    summary = []
+    for trajectory, res, elapsed in results:
+        summary.append({
+            "task": trajectory.name,
+            "kind": trajectory.kind,
+            "arm_solutions": 0 if res.arm is None else len(res.arm.solutions),
+            "path_reached": bool(res.path is not None and res.path.all_reached),
+            "max_joint_step": None if res.path is None else res.path.max_joint_step,
+            "fingertip_error": None if res.grasp is None else res.grasp.max_error,
+            "collision_free": bool(res.grasp is not None and res.grasp.collision_free),
+            "failed": res.failed,
+            "time": elapsed,
+        })
+    total = time.perf_counter() - began
+    ok = all(s["failed"] is None for s in summary)
     if as_json:
-        json.dump(report, sys.stdout, indent=2, default=float)
+        json.dump({"dataset": data.name, "arm": arm_name, "hand": hand_name, "tasks": summary,
+                   "all_reached": ok, "time": total, "export": None if page is None else str(page)},
+                  sys.stdout, indent=2, default=float)
         sys.stdout.write("\n")
-    return 0
+        return 0 if ok else 1
+    rows = [[s["task"], s["kind"], str(s["arm_solutions"]), "yes" if s["path_reached"] else "NO",
+             "-" if s["max_joint_step"] is None else f"{s['max_joint_step']:.3f}",
+             "-" if s["fingertip_error"] is None else f"{s['fingertip_error'] * 1e3:.4f}",
+             "yes" if s["collision_free"] else "NO", f"{s['time']:.2f}"] for s in summary]
+    print(f"pinik demo: data set {data.name}, {arm_name} with {hand_name}, {len(summary)} transport tasks")
+    print(_table(["task", "kind", "arm solutions", "path reached", "max joint step [rad]",
+                  "fingertip error [mm]", "collision-free", "time [s]"], rows))
+    failed = [s for s in summary if s["failed"]]
+    print(f"{len(summary) - len(failed)}/{len(summary)} tasks done in {total:.1f} s"
+          + ("" if not failed else "; failed: " + ", ".join(f"{s['task']} ({s['failed']})" for s in failed)))
+    if page is not None:
+        print(f"scene written to {page} (open it in a browser; it works offline)")
+    return 0 if ok else 1
+
+
+def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
+    from .viz import PALETTE, Scene
+
+    scene = Scene(f"pinik demo: data set {data.name}", live=open_viewer)
+    scene.add_dataset(data)
+    base = data.base
+    done = [(t, r) for t, r, _ in results if r.path is not None and r.grasp is not None]
+    tracks, placements = [], []
+    for trajectory, res in done:
+        tracks.append(res.configurations(rig))
+        placements.extend(base * M for M in res.object_placements(rig))
+    first_q = tracks[0][0] if tracks else rig.configuration(rig.arm.neutral(), rig.hand.neutral())
+    scene.add_robot("robot", rig.model, rig.visual_model, first_q, base=base)
+    if done:
+        trajectory, res = done[0]
+        for k, sol in enumerate(res.arm.solutions[1:4]):
+            scene.add_robot(f"solutions/{k}", rig.model, rig.visual_model,
+                            rig.configuration(sol.q, res.grasp.q), base=base, color=PALETTE[k])
+        carrier = rig.arm.with_tool(res.carry_tool, name="held_object")
+        scene.add_tunnel("tunnel", carrier, res.path, base)
+        scene.add_shape("object", obj, placement=placements[0])
+        scene.add_points("targets", [base.act(p) for p in res.points], radius=0.004)
+        scene.animate([("robot", np.vstack(tracks))], [("object", placements)])
+    centre = np.array([*data.table.center, data.table.height])
+    scene.set_camera(centre + np.array([0.25, -0.75, 0.5]), centre + np.array([-0.15, 0.0, 0.1]))
+    lines = [f"pinik: {arm_name} with {hand_name}, data set {data.name} — "
+             f"{len(done)} transport tasks (animation loops)."]
+    if done:
+        lines.append(f"Ghosts: {min(3, len(done[0][1].arm.solutions) - 1)} other arm solutions for the "
+                     "first grasp; purple: the tunnel of the first path; red: lifted, green: pushed.")
+    scene.caption = "\n".join(lines)
+    page = scene.export_html(export) if export is not None else None
+    if open_viewer:
+        print(f"live viewer at {scene.open()} (Ctrl-C to stop)")
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            scene.close()
+    return page

@@ -412,6 +412,23 @@ class Robot:
 
         return Chain.from_robot(self)
 
+    def with_tool(self, offset: pin.SE3, name: str = "tool_point") -> Robot:
+        """The same chain with a new tip frame at ``offset`` in the current tip frame.
+
+        Useful for a tool or a held object: targets then address that frame.
+        """
+        if not isinstance(offset, pin.SE3):
+            raise InvalidArgumentError("offset must be a pinocchio.SE3")
+        model = pin.Model(self.model)
+        tip = model.frames[self.tip_id]
+        if model.existFrame(name):
+            raise InvalidArgumentError(f"the model already has a frame named {name!r}")
+        model.addFrame(pin.Frame(name, tip.parentJoint, self.tip_id, tip.placement * offset,
+                                 pin.FrameType.OP_FRAME))
+        robot = Robot(model, name, base=self.base, name=self.name, source=self._source,
+                      locked=self._locked, reference=self._reference, full_model=self._full_model)
+        return robot
+
     # ---------------------------------------------------------------- geometry
     def geometry(self, kind: str = "visual") -> pin.GeometryModel:
         """Visual or collision geometry of the reduced model (loaded on first use)."""

@@ -327,8 +327,9 @@ def track(
         robot: the chain.
         targets: a sequence of :class:`~pinik.Target` (all kinds may be mixed), or an
             (n, 3) array of positions.
-        start: a configuration to start from: the first target is then tunneled
-            from it instead of being solved globally.
+        start: a configuration (nq,) to start from, or several (k, nq): the first
+            target is then tunneled from each instead of being solved globally, and
+            the best path is kept.
         k_best: how many of the first target's solutions to start tunnels from
             (the paper uses 3; tunnels that fall behind the best path are cut short,
             so more starts cost little).
@@ -379,8 +380,9 @@ def track(
     # where the tunnels start
     starts: list[tuple[np.ndarray, IKResult | None, np.ndarray]] = []
     if start is not None:
-        theta_start = robot.theta_from_q(robot.check_q(np.asarray(start, dtype=float)))
-        starts.append((theta_start, None, np.zeros(robot.dof)))
+        for q_start in np.atleast_2d(np.asarray(start, dtype=float)):
+            theta_start = robot.theta_from_q(robot.check_q(q_start))
+            starts.append((theta_start, None, np.zeros(robot.dof)))
     else:
         first = solve(
             robot, targets[0], max_solutions=params.first_solutions, preset=settings,

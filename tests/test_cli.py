@@ -82,11 +82,25 @@ def test_console_script_runs():
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "frames that exist" in bad.stderr
 
 
-def test_demo_runs(capsys):
-    code, out, _ = run(capsys, "demo", "--json")
+def test_demo_dataset_two_json(capsys, tmp_path):
+    page = tmp_path / "demo.html"
+    code, out, err = run(capsys, "demo", "--dataset", "II", "--json", "--export", str(page))
     data = json.loads(out)
-    assert code == 0 and len(data) == 4
-    assert data[0]["reached"] and not data[-1]["reached"]
+    assert code == 0, err
+    assert data["dataset"] == "II" and data["all_reached"] and len(data["tasks"]) >= 5
+    for task in data["tasks"]:
+        assert task["path_reached"] and task["collision_free"] and task["max_joint_step"] < 0.25
+        assert task["arm_solutions"] >= 1 and task["fingertip_error"] < 1e-3
+    assert page.is_file() and data["export"] == str(page)
+
+
+def test_demo_table_and_bad_options(capsys, tmp_path):
+    code, out, err = run(capsys, "demo", "--tasks", "1", "--export", str(tmp_path / "d.html"))
+    assert code == 0 and "1/1 tasks done" in out and "[" in err  # progress on stderr
+    code, _, err = run(capsys, "demo", "--arm", "nope")
+    assert code == 2 and "unknown robot" in err
+    code, _, err = run(capsys, "demo", "--tasks", "0")
+    assert code == 2 and "--tasks" in err
 
 
 def test_track_dataset_json(capsys):

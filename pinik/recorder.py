@@ -1,0 +1,101 @@
+"""A meshcat window that needs no server: it keeps the scene and writes it as one HTML page.
+
+``meshcat.Visualizer(window=...)`` sends every drawing command to its window.
+The usual window forwards them to a local server process; this one stores them
+in meshcat's own scene tree, exactly as that server does, and turns the tree
+into the same self-contained page meshcat's ``static_html()`` produces: the
+viewer's JavaScript inline, the commands as embedded ``data:`` blobs, no network
+access when the page is opened, and no process left running.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import meshcat
+import umsgpack
+from meshcat.servers.tree import SceneTree, find_node, walk
+from meshcat.servers.zmqserver import create_command
+
+VIEWER_JS = Path(meshcat.__file__).resolve().parent / "viewer" / "dist" / "main.min.js"
+
+_PAGE = """<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>{title}</title>
+<style>
+  body {{ margin: 0; font-family: sans-serif; }}
+  #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+  #caption {{ position: absolute; left: 12px; bottom: 12px; max-width: 60vw; padding: 6px 10px;
+             background: rgba(255, 255, 255, 0.85); border-radius: 4px; font-size: 13px; }}
+</style>
+</head>
+<body>
+<div id="meshcat-pane"></div>
+<div id="caption">{caption}</div>
+<script>
+{viewer_js}
+</script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+{commands}
+</script>
+</body>
+</html>
+"""
+
+
+class RecordingWindow:
+    """Stands in for meshcat's ViewerWindow: records the scene instead of serving it."""
+
+    def __init__(self) -> None:
+        self.tree = SceneTree()
+        self.web_url = None
+
+    def send(self, command) -> None:
+        data = command.lower()
+        kind = data["type"]
+        path = [p for p in data["path"].split("/") if p]
+        blob = umsgpack.packb(data)
+        if kind == "set_object":
+            node = find_node(self.tree, path)
+            node.object = blob
+            node.properties = []
+        elif kind == "set_transform":
+            find_node(self.tree, path).transform = blob
+        elif kind == "set_property":
+            find_node(self.tree, path).properties.append(blob)
+        elif kind == "set_animation":
+            find_node(self.tree, path).animation = blob
+        elif kind == "delete":
+            if path:
+                parent = find_node(self.tree, path[:-1])
+                parent.pop(path[-1], None)
+            else:
+                self.tree = SceneTree()
+
+    def commands(self) -> str:
+        parts = []
+        for node in walk(self.tree):
+            if node.object is not None:
+                parts.append(create_command(node.object))
+            parts.extend(create_command(p) for p in node.properties)
+            if node.transform is not None:
+                parts.append(create_command(node.transform))
+            if node.animation is not None:
+                parts.append(create_command(node.animation))
+        return "".join(parts)
+
+    def get_scene(self, title: str = "pinik", caption: str = "") -> str:
+        """The recorded scene as one self-contained HTML page."""
+        return _PAGE.format(title=title, caption=caption, viewer_js=VIEWER_JS.read_text(),
+                            commands=self.commands())
+
+    # the live window's other calls have no meaning without a browser attached
+    def open(self):
+        return self
+
+    def wait(self) -> str:
+        return "ok"
+
+    def get_image(self):
+        raise RuntimeError("a recorded scene has no browser to capture an image from")

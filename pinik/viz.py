@@ -1,0 +1,239 @@
+"""meshcat scenes of pinik's results: robots, hands, objects, data sets, tunnels, animations.
+
+A :class:`Scene` draws into meshcat. By default it records offline
+(:class:`pinik.recorder.RecordingWindow`) and :meth:`Scene.export_html` writes one
+self-contained page that works without network or server; ``Scene(live=True)``
+starts meshcat's server for a live viewer at a desk (:meth:`Scene.open`).
+Robot geometry is drawn by Pinocchio's own ``MeshcatVisualizer``. Visualisation
+only reads results; nothing here changes them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import html
+import io
+from pathlib import Path
+
+import meshcat
+import meshcat.animation
+import meshcat.geometry as g
+import meshcat.transformations as tf
+import numpy as np
+import pinocchio as pin
+from pinocchio.visualize import MeshcatVisualizer
+
+from .errors import InvalidArgumentError
+from .recorder import RecordingWindow
+
+ORANGE = (0.95, 0.45, 0.1, 1.0)
+PALETTE = [(0.2, 0.45, 0.85, 0.55), (0.85, 0.2, 0.25, 0.55), (0.2, 0.7, 0.35, 0.55),
+           (0.6, 0.3, 0.8, 0.55), (0.9, 0.75, 0.1, 0.55), (0.1, 0.7, 0.75, 0.55)]
+LIFT_COLOR = 0xD62728  # lifted objects' trajectories (red, as in the paper's Fig. 4)
+PUSH_COLOR = 0x2CA02C  # pushed objects' trajectories (green)
+PLACE_COLOR = 0x1F77B4
+TABLE_COLOR = 0xC8B49A
+
+
+def _hex(rgba) -> int:
+    r, gg, b = (int(round(255 * c)) for c in rgba[:3])
+    return (r << 16) | (gg << 8) | b
+
+
+def _material(color, opacity: float = 1.0):
+    color = _hex(color) if isinstance(color, tuple) else int(color)
+    return g.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1.0)
+
+
+def _matrix(placement) -> np.ndarray:
+    if isinstance(placement, pin.SE3):
+        return placement.homogeneous
+    M = np.eye(4)
+    M[:3, 3] = placement
+    return M
+
+
+class RobotView:
+    """A Pinocchio model drawn in a scene (Pinocchio's MeshcatVisualizer under one node)."""
+
+    def __init__(self, scene: Scene, name: str, model: pin.Model, visual_model: pin.GeometryModel,
+                 base: pin.SE3 | None = None, color=None) -> None:
+        self.scene = scene
+        self.name = name
+        self.viz = MeshcatVisualizer(model, None, visual_model)
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.viz.initViewer(viewer=scene.vis)
+            self.viz.loadViewerModel(rootNodeName=name, visual_color=list(color) if color else None)
+        scene.vis[name].set_transform(_matrix(base if base is not None else pin.SE3.Identity()))
+
+    def show(self, q: np.ndarray) -> None:
+        self.viz.display(np.asarray(q, dtype=float))
+
+    def record(self, frame, q: np.ndarray) -> None:
+        """Draw ``q`` into an animation frame."""
+        viewer = self.viz.viewer
+        self.viz.viewer = frame
+        try:
+            self.viz.display(np.asarray(q, dtype=float))
+        finally:
+            self.viz.viewer = viewer
+
+
+class Scene:
+    """A meshcat scene.
+
+    Args:
+        title: the page's title (and the caption's first line).
+        live: start meshcat's server for a live viewer instead of recording offline.
+    """
+
+    def __init__(self, title: str = "pinik", live: bool = False) -> None:
+        self.title = title
+        self.caption = ""
+        self.live = live
+        if live:
+            with contextlib.redirect_stdout(io.StringIO()):
+                self.vis = meshcat.Visualizer()
+            self.window = self.vis.window
+        else:
+            self.window = RecordingWindow()
+            self.vis = meshcat.Visualizer(window=self.window)
+        self.robots: dict[str, RobotView] = {}
+        self._animation: meshcat.animation.Animation | None = None
+
+    # ------------------------------------------------------------- drawing
+    def add_robot(self, name: str, model: pin.Model, visual_model: pin.GeometryModel,
+                  q: np.ndarray | None = None, base: pin.SE3 | None = None, color=None) -> RobotView:
+        """Draw a model (arm, hand, arm with hand) at configuration ``q``."""
+        view = RobotView(self, name, model, visual_model, base, color)
+        view.show(pin.neutral(model) if q is None else q)
+        self.robots[name] = view
+        return view
+
+    def add_box(self, name: str, size, placement=None, color=TABLE_COLOR, opacity: float = 1.0) -> None:
+        self.vis[name].set_object(g.Box(list(map(float, size))), _material(color, opacity))
+        self.vis[name].set_transform(_matrix(placement if placement is not None else np.zeros(3)))
+
+    def add_cylinder(self, name: str, radius: float, length: float, placement=None,
+                     color=ORANGE, opacity: float = 1.0) -> None:
+        """A cylinder along the placement's z axis (meshcat's own cylinders run along y)."""
+        self.vis[name].set_object(g.Cylinder(float(length), float(radius)), _material(color, opacity))
+        M = _matrix(placement if placement is not None else np.zeros(3)) @ tf.rotation_matrix(np.pi / 2, [1, 0, 0])
+        self.vis[name].set_transform(M)
+
+    def add_sphere(self, name: str, radius: float, position, color=PLACE_COLOR, opacity: float = 1.0) -> None:
+        self.vis[name].set_object(g.Sphere(float(radius)), _material(color, opacity))
+        self.vis[name].set_transform(_matrix(np.asarray(position, dtype=float)))
+
+    def add_shape(self, name: str, shape, color=(0.9, 0.8, 0.2, 1.0), placement: pin.SE3 | None = None) -> None:
+        """Draw a pinik Box, Cylinder or Sphere (at ``placement``, default its own)."""
+        from .objects import Box, Cylinder, Sphere
+
+        M = shape.placement if placement is None else placement
+        if isinstance(shape, Cylinder):
+            self.add_cylinder(name, shape.radius, shape.length, M, color)
+        elif isinstance(shape, Box):
+            self.add_box(name, shape.size, M, color)
+        elif isinstance(shape, Sphere):
+            self.vis[name].set_object(g.Sphere(shape.radius), _material(color))
+            self.vis[name].set_transform(M.homogeneous)
+        else:
+            raise InvalidArgumentError(f"cannot draw {type(shape).__name__}")
+
+    def add_line(self, name: str, points, color=LIFT_COLOR) -> None:
+        pts = np.asarray(points, dtype=float).T
+        self.vis[name].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=int(color))))
+
+    def add_points(self, name: str, points, radius: float = 0.006, color=0x333333) -> None:
+        for i, p in enumerate(np.asarray(points, dtype=float)):
+            self.add_sphere(f"{name}/{i}", radius, p, color)
+
+    def add_dataset(self, data, height_offset: float = 0.0) -> None:
+        """The table, the characteristic places and the trajectories of a data set (world frame)."""
+        t = data.table
+        top = np.array([t.center[0], t.center[1], t.height - 0.01 + height_offset])
+        self.add_box("table", [t.size[0] + 0.2, t.size[1] + 0.2, 0.02], top, TABLE_COLOR)
+        for place in data.places:
+            self.vis[f"places/{place.name}"].set_object(
+                g.Cylinder(0.004, 0.03), _material(PLACE_COLOR, 0.8))
+            M = _matrix(np.array([place.position[0], place.position[1], t.height + 0.002]))
+            self.vis[f"places/{place.name}"].set_transform(M @ tf.rotation_matrix(np.pi / 2, [1, 0, 0]))
+        for trajectory in data.trajectories:
+            color = LIFT_COLOR if trajectory.kind == "lift" else PUSH_COLOR
+            self.add_line(f"trajectories/{trajectory.name}", trajectory.points, color)
+
+    def add_tunnel(self, name: str, robot, path, base: pin.SE3 | None = None, color=0x7F7FFF) -> None:
+        """The tunnel of a tracked path as the tool sees it (paper Fig. 2, in task space).
+
+        At every point, a translucent sphere whose radius is how far the search
+        box around the previous configuration lets the tip move, to first order:
+        ``Σ_j |J_j| l_j`` (Jacobian columns times the box half-widths).
+        """
+        base = pin.SE3.Identity() if base is None else base
+        for i, (q, half) in enumerate(zip(path.q, path.box_sizes)):
+            if i == 0:
+                continue
+            J = robot.jacobian(q)[:3]
+            radius = float(min(np.sum(np.linalg.norm(J, axis=0) * half), 0.05))
+            self.add_sphere(f"{name}/{i}", max(radius, 1e-3), base.act(robot.fk(q).translation), color, 0.12)
+
+    def set_camera(self, position, target) -> None:
+        """Look at ``target`` from ``position`` (world frame) [m]."""
+        self.vis["/Cameras/default"].set_transform(tf.translation_matrix(np.asarray(target, float)))
+        offset = np.asarray(position, float) - np.asarray(target, float)
+        # meshcat's camera is y-up inside its rotated node: (x, y, z) → (x, z, −y)
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+
+    # ------------------------------------------------------------ animation
+    def animate(self, tracks, objects=(), frames_per_step: int = 8, fps: int = 30) -> None:
+        """Record an animation.
+
+        Args:
+            tracks: pairs (robot name, configurations (n × nq)); all as long as each other.
+            objects: pairs (node name, placements (n,)) moved along.
+            frames_per_step: animation frames between consecutive configurations
+                (meshcat interpolates between the key frames).
+            fps: frames per second of playback.
+        """
+        anim = meshcat.animation.Animation(default_framerate=fps)
+        lengths = {len(qs) for _, qs in tracks} | {len(p) for _, p in objects}
+        if len(lengths) != 1:
+            raise InvalidArgumentError("every track and object of an animation needs the same length")
+        for k in range(lengths.pop()):
+            with anim.at_frame(self.vis, k * frames_per_step) as frame:
+                for name, qs in tracks:
+                    self.robots[name].record(frame, qs[k])
+                for node, placements in objects:
+                    frame[node].set_transform(_matrix(placements[k]))
+        self._animation = anim
+        self.vis.set_animation(anim, play=True, repetitions=1000)
+
+    # ----------------------------------------------------------------- output
+    def html(self) -> str:
+        """The scene as one self-contained HTML page (recorded scenes only)."""
+        if self.live:
+            return self.vis.static_html()
+        caption = "<br>".join(html.escape(line) for line in self.caption.splitlines())
+        return self.window.get_scene(title=html.escape(self.title), caption=caption)
+
+    def export_html(self, path: str | Path) -> Path:
+        """Write :meth:`html` to ``path`` (folders created) and return the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(self.html())
+        return path
+
+    def open(self) -> str:
+        """Open a live viewer in the browser (live scenes only); returns its URL."""
+        if not self.live:
+            raise InvalidArgumentError("this scene records offline; build it with Scene(live=True) to open it")
+        self.vis.open()
+        return self.vis.url()
+
+    def close(self) -> None:
+        """Stop the live server, if any."""
+        proc = getattr(self.window, "server_proc", None)
+        if proc is not None:
+            proc.kill()
+            proc.wait()
