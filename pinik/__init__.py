@@ -14,12 +14,18 @@ from .settings import PRESETS, Settings
 from .solve import IKResult, Solution, solve
 from .targets import OrientationMetric, Target, TargetKind
 from .tunnel import PathResult, track
+from .batch import ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
 from .grasp import GraspResult, grasp
 from .hand import Hand, load_hand
 from .objects import Box, Cylinder, Sphere, grasp_goals
+from .reach import ReachabilityMap, reachability
 
 __all__ = [
+    "ErrorResult",
+    "ReachabilityMap",
+    "reachability",
+    "solve_many",
     "Box",
     "Cylinder",
     "GraspResult",

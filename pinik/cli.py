@@ -109,6 +109,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_grasp)
 
+    p = sub.add_parser("reach", help="map where a robot reaches (fraction of orientations, solutions)")
+    _add_robot_arguments(p)
+    p.add_argument("--region", nargs=6, type=_finite_float, metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"),
+                   help="box to map [m] (default: a cube of the robot's reach around its first joint)")
+    p.add_argument("--resolution", type=_positive_float, help="cell size [m] (default: 12 cells per axis)")
+    p.add_argument("--orientations", type=int, default=8,
+                   help="orientations sampled per cell; 0 for positions only (default 8)")
+    p.add_argument("--workers", type=int, help="processes (default: every core)")
+    p.add_argument("--npz", default="out/reach.npz", help="map file to write (default out/reach.npz)")
+    p.add_argument("--png", default="out/reach.png", help="slice plot to write (default out/reach.png)")
+    p.add_argument("--html", help="also write a meshcat page with the map as a point cloud")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.set_defaults(func=cmd_reach)
+
+    p = sub.add_parser("bench", help="run a benchmark script (ik, paths, hands, batch)")
+    p.add_argument("which", choices=("ik", "paths", "hands", "batch"), help="which benchmark")
+    p.add_argument("args", nargs=argparse.REMAINDER, help="arguments passed to the script (see its --help)")
+    p.set_defaults(func=cmd_bench)
+
     p = sub.add_parser("info", help="show a robot's chain: joints, limits, tip, frames")
     _add_robot_arguments(p)
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -295,6 +315,62 @@ def cmd_grasp(args: argparse.Namespace) -> int:
     w = result.wrist
     print(f"wrist at {np.round(w.translation, 4).tolist()} m, rpy {np.round(pin.rpy.matrixToRpy(w.rotation), 4).tolist()} rad")
     return 0
+
+
+def cmd_reach(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from . import load_robot
+    from .errors import InvalidArgumentError
+    from .reach import reachability
+
+    robot = load_robot(args.robot, tip=args.tip, base=args.base)
+    if args.region is None:
+        centre = robot.chain.links[0, 9:]
+        lower, upper = centre - robot.reach, centre + robot.reach
+    else:
+        lower, upper = np.array(args.region[:3]), np.array(args.region[3:])
+    resolution = args.resolution if args.resolution is not None else float(np.max(upper - lower)) / 12
+    if args.orientations < 0:
+        raise InvalidArgumentError("--orientations must be 0 (positions only) or more")
+    if args.workers is not None and args.workers < 1:
+        raise InvalidArgumentError("--workers must be at least 1")
+    rmap = reachability(robot, (lower, upper), resolution, args.orientations or None, seed=args.seed,
+                        workers=args.workers, progress=not args.json)
+    written = {"npz": str(rmap.save(args.npz))}
+    try:
+        written["png"] = str(rmap.plot_slice(args.png))
+    except InvalidArgumentError as exc:  # no matplotlib: the map itself is still written
+        print(f"pinik: note: {exc}", file=sys.stderr)
+    if args.html:
+        from .viz import Scene
+
+        scene = Scene(f"pinik reach: {robot.name}")
+        scene.add_robot("robot", robot.model, robot.geometry("visual"), robot.neutral())
+        rmap.add_to_scene(scene, point_size=float(resolution) * 0.6)
+        written["html"] = str(scene.export_html(args.html))
+    summary = {"robot": robot.name, "tip": robot.tip, "cells": int(rmap.fraction.size),
+               "reachable_cells": int((rmap.fraction > 0).sum()), "mean_fraction": float(rmap.fraction.mean()),
+               "max_solutions": float(rmap.solutions.max()), "files": written}
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"{robot.name}: {summary['reachable_cells']} of {summary['cells']} cells reachable "
+              f"(mean fraction {summary['mean_fraction']:.3f}); wrote {', '.join(written.values())}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    import runpy
+    from pathlib import Path
+
+    from .errors import PinikError
+
+    script = Path(__file__).resolve().parent.parent / "scripts" / f"bench_{args.which}.py"
+    if not script.is_file():
+        raise PinikError(f"benchmark script {script} is missing (benchmarks run from a source checkout)")
+    namespace = runpy.run_path(str(script))
+    return int(namespace["main"](list(args.args)) or 0)
 
 
 def cmd_info(args: argparse.Namespace) -> int:

@@ -20,16 +20,6 @@ import numpy as np
 DEFAULT_EXPORT = Path("out/demo.html")
 
 
-def _progress(i: int, n: int, label: str) -> None:
-    stream = sys.stderr
-    width = 24
-    done = int(width * i / n)
-    stream.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} {label:<32}")
-    if i == n:
-        stream.write("\n")
-    stream.flush()
-
-
 def _table(headers, rows) -> str:
     from .cli import _format_table
 
@@ -50,6 +40,7 @@ def run_demo(
     from .datasets import load_dataset
     from .hand import load_hand
     from .objects import Cylinder
+    from .progress import Progress
     from .robot import load_robot
     from .transport import attach_hand, transport
 
@@ -61,14 +52,13 @@ def run_demo(
     trajectories = list(data.trajectories)[: tasks or None]
     obj = Cylinder(radius=0.03, length=0.12)
     results = []
+    bar = Progress(len(trajectories), enabled=not as_json)
     for i, trajectory in enumerate(trajectories):
-        if not as_json:
-            _progress(i, len(trajectories), trajectory.name)
+        bar.update(i, trajectory.name)
         started = time.perf_counter()
         res = transport(rig, obj, data.in_base_frame(trajectory.points), seed=seed + i)
         results.append((trajectory, res, time.perf_counter() - started))
-    if not as_json:
-        _progress(len(trajectories), len(trajectories), "done")
+    bar.update(len(trajectories), "done")
     page = None
     if export is not None or open_viewer:
         page = _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name)

@@ -247,6 +247,31 @@ def kernel_options(settings: Settings) -> np.ndarray:
     return opts
 
 
+def first_result(out: np.ndarray, found, rounds, local_count, successes, n_round: int,
+                 options: SearchOptions, elapsed: float) -> SearchResult:
+    """The :class:`SearchResult` of a compiled first-solution search from its ``out`` row."""
+    d = out.shape[0] - 4
+    best = None
+    if local_count:
+        best = Minimum(out[:d].copy(), float(out[d]), bool(out[d + 1] > 0.5), info=out[d + 2 :].copy())
+    if found:
+        reason = "first_solution"
+    elif local_count >= options.max_local:
+        reason = "max_local"
+    else:
+        reason = "max_rounds"
+    return SearchResult(
+        minima=[best] if found else [],
+        rounds=int(rounds),
+        samples=int(rounds) * n_round,
+        local_searches=int(local_count),
+        successes=int(successes),
+        stop_reason=reason,
+        elapsed=elapsed,
+        closest=best,
+    )
+
+
 _NO_HINTS: dict[int, np.ndarray] = {}
 
 
@@ -339,25 +364,8 @@ class ChainProblem:
             n_round, options.keep_fraction, options.sigma, options.max_rounds,
             options.max_local, _hints(hints, d), out,
         )
-        best = None
-        if local_count:
-            best = Minimum(out[:d].copy(), float(out[d]), bool(out[d + 1] > 0.5), info=out[d + 2 :])
-        if found:
-            reason = "first_solution"
-        elif local_count >= options.max_local:
-            reason = "max_local"
-        else:
-            reason = "max_rounds"
-        return SearchResult(
-            minima=[best] if found else [],
-            rounds=int(rounds),
-            samples=int(rounds) * n_round,
-            local_searches=int(local_count),
-            successes=int(successes),
-            stop_reason=reason,
-            elapsed=time.perf_counter() - start,
-            closest=best,
-        )
+        return first_result(out, found, rounds, local_count, successes, n_round, options,
+                            time.perf_counter() - start)
 
 
 @njit(cache=True)
@@ -530,3 +538,27 @@ def nearest_solution(
     if runs.success[0] and np.linalg.norm(box.delta(x_final, ref)) < start_dist:
         return x_final
     return np.array(theta, dtype=float)
+
+
+@njit(cache=True)
+def first_solution_batch(
+    links, axes, box, goals, opts, seeds, low, span, scale, periodic,
+    n_round, keep_fraction, sigma, max_rounds, max_local, hints, out, meta,
+):
+    """:func:`first_solution` for many targets: row i of ``goals`` with stream seed ``seeds[i]``.
+
+    ``out[i]`` gets target i's (x, f, success, errors) and ``meta[i]`` its
+    (found, rounds, local searches, successes): exactly what one call per target
+    would give, without the per-call overhead.
+    """
+    state = np.empty(1, dtype=np.uint64)
+    for i in range(goals.shape[0]):
+        state[0] = seeds[i]
+        found, rounds, local_count, successes = first_solution(
+            links, axes, box, goals[i], opts, state, low, span, scale, periodic,
+            n_round, keep_fraction, sigma, max_rounds, max_local, hints, out[i],
+        )
+        meta[i, 0] = 1 if found else 0
+        meta[i, 1] = rounds
+        meta[i, 2] = local_count
+        meta[i, 3] = successes

@@ -319,6 +319,11 @@ class Robot:
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, tip={self.tip!r}, dof={self.dof}, joints={list(self.joint_names)})"
 
+    def __reduce__(self):
+        # rebuilt from the model (Pinocchio models pickle); caches are recomputed
+        return (_rebuild_robot, (self.model, self.tip, self.base, self.name, self._source,
+                                 self._locked, self._reference, self._full_model))
+
     # ----------------------------------------------------- coordinate changes
     def q_from_theta(self, theta: np.ndarray) -> np.ndarray:
         """Pinocchio configuration(s) from tangent coordinates; accepts (dof,) or (n, dof)."""
@@ -412,6 +417,14 @@ class Robot:
 
         return Chain.from_robot(self)
 
+    @functools.cached_property
+    def reach(self) -> float:
+        """An upper bound on the distance from the first joint to the tip [m]."""
+        chain = self.chain
+        links = float(np.linalg.norm(chain.links[1:, 9:], axis=1).sum())
+        strokes = np.maximum(np.abs(self.lower), np.abs(self.upper))[chain.axes[:, 3] > 0.5].sum()
+        return links + float(strokes)
+
     def with_tool(self, offset: pin.SE3, name: str = "tool_point") -> Robot:
         """The same chain with a new tip frame at ``offset`` in the current tip frame.
 
@@ -452,6 +465,11 @@ class Robot:
         if self._locked:
             _, geom = pin.buildReducedModel(full, geom, list(self._locked), self._reference)
         return geom
+
+
+def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model) -> Robot:
+    return Robot(model, tip, base=base, name=name, source=source, locked=locked,
+                 reference=reference, full_model=full_model)
 
 
 def load_robot(

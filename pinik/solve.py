@@ -262,6 +262,10 @@ def assemble(
     max_solutions: int | None = None,
 ) -> IKResult:
     """Package the minima of a search as an :class:`IKResult`: reached ones, best first, distinct."""
+    if len(found.minima) == 1 and found.minima[0].success and max_solutions in (None, 1):
+        solution = make_solution(robot, target, settings, found.minima[0])  # one solution: the common case
+        if solution.reached:
+            return IKResult(True, solution, (solution,), target, found)
     minima = [m for m in found.minima if m.success]
     if len(minima) > 1:
         minima.sort(key=lambda m: m.f)
@@ -281,3 +285,47 @@ def assemble(
     else:
         best = make_solution(robot, target, settings, Minimum(robot.theta_from_q(robot.neutral()), math.inf, False))
     return IKResult(bool(solutions), best, tuple(solutions), target, found)
+
+
+def assemble_batch(
+    robot: Robot,
+    targets: list[Target],
+    settings: Settings,
+    rows: np.ndarray,
+    meta: np.ndarray,
+    n_round: int,
+    max_local: int,
+    elapsed: float,
+) -> list[IKResult]:
+    """:func:`assemble` of many compiled first-solution searches at once.
+
+    ``rows[i]`` and ``meta[i]`` are what :func:`pinik.local.first_solution_batch`
+    wrote for ``targets[i]``; the result is the same as packaging each search
+    with :func:`pinik.local.first_result` and :func:`assemble` (the tests check
+    ``solve_many`` against ``solve``), with the per-target work vectorised.
+    """
+    d = robot.dof
+    theta = rows[:, :d]
+    q_all = robot.q_from_theta(theta)
+    f = rows[:, d].tolist()
+    ok = (rows[:, d + 1] > 0.5).tolist()
+    perr, oerr = rows[:, d + 2], rows[:, d + 3]
+    reached = ((perr <= settings.tolerance) & (oerr <= settings.orientation_tolerance)).tolist()
+    perr, oerr = perr.tolist(), oerr.tolist()
+    share = elapsed / max(len(targets), 1)
+    out = []
+    for k, (found, rounds, local_count, successes) in enumerate(meta.tolist()):
+        if local_count:
+            best = Minimum(theta[k], f[k], ok[k], 1, rows[k, d + 2:])
+        else:
+            best = None
+        reason = "first_solution" if found else ("max_local" if local_count >= max_local else "max_rounds")
+        stats = SearchResult([best] if found else [], rounds, rounds * n_round, local_count, successes,
+                             reason, share, best)
+        if best is None:
+            out.append(assemble(robot, targets[k], settings, stats))
+            continue
+        solution = Solution(q_all[k], perr[k], oerr[k], f[k], reached[k])
+        hit = bool(found) and reached[k]
+        out.append(IKResult(hit, solution, (solution,) if hit else (), targets[k], stats))
+    return out

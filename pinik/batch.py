@@ -1,0 +1,393 @@
+"""Many targets at once: ``solve_many`` on every core here, or on a Dask cluster.
+
+Results come back in target order and are exactly ``solve(robot, targets[i],
+seed=seed + i)``. Targets are cut into chunks; single-solution chunks run the
+compiled search for all their targets in one call (no per-target Python
+overhead), and chunks are spread over processes
+(:class:`concurrent.futures.ProcessPoolExecutor`) or, with a
+``dask.distributed.Client``, submitted as Dask tasks.
+
+Faults: a target that raises gives an :class:`ErrorResult` in its place; a
+worker process that dies loses nothing, its chunks are run again in a new pool
+(Dask reschedules them itself); Ctrl-C returns what is done (``None`` for the
+rest). With ``checkpoint=folder`` every finished chunk is written there as an
+``.npz`` file and a later call with the same arguments resumes from them.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import os
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InvalidArgumentError, PinikError
+from .local import first_solution_batch, kernel_options
+from .progress import Progress
+from .robot import Robot
+from .search import SearchResult, Stream
+from .settings import Settings, resolve_settings
+from .solve import IKResult, Solution, _check_inputs, _search_options, assemble_batch, solve
+
+
+@dataclass(frozen=True)
+class ErrorResult:
+    """The answer for a target that could not be solved (bad input, or a lost worker)."""
+
+    index: int
+    message: str
+    reached: bool = False
+    best: None = None
+    solutions: tuple = ()
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "error": self.message, "reached": False}
+
+
+def _validate(robot: Robot, targets: list, first_index: int) -> tuple[list, dict]:
+    """Checked targets (None where invalid) and the error results of the invalid ones."""
+    checked, errors = [], {}
+    for k, target in enumerate(targets):
+        try:
+            checked.append(_check_inputs(robot, target, None))
+        except PinikError as exc:
+            checked.append(None)
+            errors[k] = ErrorResult(first_index + k, str(exc))
+    return checked, errors
+
+
+def kernel_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings):
+    """Compiled single-solution searches for the ``goals`` rows (runs in any process)."""
+    options = _search_options(settings, True, None, None)
+    chain = robot.chain
+    box, d = chain.search_box, robot.dof
+    n_round = options.samples_per_round or (d + 4)
+    rows = np.empty((len(goals), d + 4))
+    meta = np.zeros((len(goals), 4), dtype=np.int64)
+    began = time.perf_counter()
+    first_solution_batch(
+        chain.links, chain.axes, chain.box, np.ascontiguousarray(goals), kernel_options(settings),
+        np.asarray(seeds, dtype=np.uint64), box.sample_low, box.sample_span, box.scale, box.periodic,
+        n_round, options.keep_fraction, options.sigma, options.max_rounds, options.max_local,
+        np.empty((0, d)), rows, meta,
+    )
+    return rows, meta, time.perf_counter() - began
+
+
+def full_chunk(robot: Robot, targets: list, seeds: list[int], settings: Settings,
+               max_solutions: int | None) -> dict:
+    """Several-solution searches, one :func:`pinik.solve` per target, packed as arrays."""
+    out = []
+    for k, target in enumerate(targets):
+        try:
+            out.append(solve(robot, target, all_solutions=max_solutions is None,
+                             max_solutions=max_solutions, preset=settings, seed=seeds[k]))
+        except Exception as exc:  # keep the batch going; the answer says what happened
+            out.append(ErrorResult(k, f"{type(exc).__name__}: {exc}"))
+    return _pack(out)
+
+
+class _Chunk:
+    """One chunk's work: what to send to a worker and how to turn its answer into results."""
+
+    def __init__(self, robot, targets, first, seed, settings, several, max_solutions) -> None:
+        self.robot, self.first, self.settings = robot, first, settings
+        self.several, self.max_solutions = several, max_solutions
+        self.checked, self.errors = _validate(robot, targets, first)
+        self.valid = [k for k, t in enumerate(self.checked) if t is not None]
+        self.seeds = [seed + first + k for k in self.valid]
+
+    def job(self):
+        if self.several:
+            return full_chunk, ([self.checked[k] for k in self.valid], self.seeds, self.settings,
+                                self.max_solutions)
+        goals = np.array([self.checked[k].goal for k in self.valid]).reshape(-1, 19)
+        seeds = np.array([Stream(s).state[0] for s in self.seeds], dtype=np.uint64)
+        return kernel_chunk, (goals, seeds, self.settings)
+
+    def results(self, answer) -> list:
+        out = [self.errors.get(k) for k in range(len(self.checked))]
+        if not self.valid:
+            return out
+        if self.several:
+            for k, r in zip(self.valid, _unpack(answer, [self.checked[k] for k in self.valid], 0)):
+                out[k] = replace(r, index=self.first + k) if isinstance(r, ErrorResult) else r
+            return out
+        rows, meta, elapsed = answer
+        options = _search_options(self.settings, True, None, None)
+        n_round = options.samples_per_round or (self.robot.dof + 4)
+        done = assemble_batch(self.robot, [self.checked[k] for k in self.valid], self.settings, rows, meta,
+                              n_round, options.max_local, elapsed)
+        for k, result in zip(self.valid, done):
+            out[k] = result
+        return out
+
+
+def _run(robot, fn, fn_args):
+    return fn(robot, *fn_args)
+
+
+# ------------------------------------------------------------ checkpoints
+def _pack(results: list) -> dict:
+    """Results as flat arrays (for .npz checkpoints)."""
+    n = len(results)
+    reached = np.zeros(n, dtype=bool)
+    error = np.array([r.message if isinstance(r, ErrorResult) else "" for r in results], dtype=str)
+    counts = np.zeros(n, dtype=np.int64)
+    qs, numbers, stats, stops = [], [], np.zeros((n, 5)), []
+    for i, r in enumerate(results):
+        stops.append(r.stats.stop_reason if isinstance(r, IKResult) else "")
+        if not isinstance(r, IKResult):
+            continue
+        reached[i] = r.reached
+        sols = list(r.solutions) if r.reached else [r.best]
+        counts[i] = len(sols)
+        for s in sols:
+            qs.append(s.q)
+            numbers.append([s.position_error, s.orientation_error, s.cost, float(s.reached)])
+        st = r.stats
+        stats[i] = [st.rounds, st.samples, st.local_searches, st.successes, st.elapsed]
+    nq = len(qs[0]) if qs else 0
+    return {
+        "reached": reached, "error": error, "counts": counts,
+        "q": np.array(qs).reshape(-1, nq), "numbers": np.array(numbers).reshape(-1, 4),
+        "stats": stats, "stop": np.array(stops, dtype=str),
+    }
+
+
+def _unpack(arrays, targets: list, first_index: int) -> list:
+    out = []
+    offset = 0
+    for i, target in enumerate(targets):
+        if arrays["error"][i]:
+            out.append(ErrorResult(first_index + i, str(arrays["error"][i])))
+            continue
+        n = int(arrays["counts"][i])
+        sols = tuple(Solution(arrays["q"][offset + j].copy(), *map(float, arrays["numbers"][offset + j][:3]),
+                              bool(arrays["numbers"][offset + j][3])) for j in range(n))
+        offset += n
+        st = arrays["stats"][i]
+        stats = SearchResult([], int(st[0]), int(st[1]), int(st[2]), int(st[3]), str(arrays["stop"][i]),
+                             float(st[4]))
+        reached = bool(arrays["reached"][i])
+        out.append(IKResult(reached, sols[0], sols if reached else (), target, stats))
+    return out
+
+
+class _Checkpoint:
+    """A folder of finished chunks (``chunk_000012.npz``) and what they belong to."""
+
+    def __init__(self, folder: str | os.PathLike, signature: dict) -> None:
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        meta = self.folder / "batch.json"
+        if meta.is_file():
+            saved = json.loads(meta.read_text())
+            if saved != signature:
+                raise InvalidArgumentError(
+                    f"checkpoint {self.folder} belongs to another batch ({saved}); "
+                    "use a new folder or the same arguments"
+                )
+        else:
+            meta.write_text(json.dumps(signature))
+
+    def path(self, k: int) -> Path:
+        return self.folder / f"chunk_{k:06d}.npz"
+
+    def load(self, k: int, targets: list, first_index: int) -> list | None:
+        p = self.path(k)
+        if not p.is_file():
+            return None
+        with np.load(p) as arrays:
+            return _unpack(arrays, targets, first_index)
+
+    def save(self, k: int, results: list) -> None:
+        tmp = self.path(k).with_suffix(".tmp.npz")
+        np.savez(tmp, **_pack(results))
+        tmp.replace(self.path(k))
+
+
+# ----------------------------------------------------------------- runners
+_WORKER_ROBOT: Robot | None = None
+
+
+def _init_worker(robot: Robot) -> None:
+    global _WORKER_ROBOT
+    _WORKER_ROBOT = robot
+
+
+def _worker_job(k: int, fn, fn_args):
+    return k, fn(_WORKER_ROBOT, *fn_args)
+
+
+def _dask_job(robot, k: int, fn, fn_args):
+    return k, fn(robot, *fn_args)
+
+
+def solve_many(
+    robot: Robot,
+    targets,
+    *,
+    seed: int = 0,
+    all_solutions: bool = False,
+    max_solutions: int | None = None,
+    tolerance: float | None = None,
+    orientation_tolerance: float | None = None,
+    preset: str | Settings | None = None,
+    workers: int | None = None,
+    client=None,
+    chunk_size: int | None = None,
+    progress: bool = True,
+    checkpoint: str | os.PathLike | None = None,
+    retries: int = 2,
+) -> list:
+    """Solve many targets; ``results[i] == solve(robot, targets[i], seed=seed + i, ...)``.
+
+    Args:
+        robot: the chain.
+        targets: a sequence of Targets (or SE3 poses).
+        seed: seed of the first target; target i uses ``seed + i``.
+        all_solutions, max_solutions: as in :func:`pinik.solve`.
+        tolerance, orientation_tolerance, preset: as in :func:`pinik.solve`.
+        workers: processes on this machine (default: every core; 1: this process only).
+        client: a ``dask.distributed.Client``; chunks then run as Dask tasks.
+        chunk_size: targets per chunk (default: about eight chunks per worker).
+        progress: show a progress bar on standard error.
+        checkpoint: folder to write finished chunks to and resume from.
+        retries: how often a chunk whose worker died is run again.
+
+    Returns:
+        One entry per target, in order: an :class:`~pinik.IKResult`, an
+        :class:`ErrorResult` for a target that could not be solved, or ``None``
+        for targets not done when the batch was interrupted (Ctrl-C).
+    """
+    if not isinstance(robot, Robot):
+        raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
+    targets = list(targets)
+    n = len(targets)
+    if n == 0:
+        return []
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidArgumentError(f"seed must be a non-negative integer, got {seed!r}")
+    settings = resolve_settings(preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance)
+    several = all_solutions or (max_solutions is not None and max_solutions > 1)
+    if max_solutions is not None and int(max_solutions) < 1:
+        raise InvalidArgumentError(f"max_solutions must be at least 1, got {max_solutions!r}")
+    if client is None:
+        workers = os.cpu_count() or 1 if workers is None else int(workers)
+        if workers < 1:
+            raise InvalidArgumentError(f"workers must be at least 1, got {workers}")
+    slots = len(client.scheduler_info()["workers"]) if client is not None else workers
+    size = int(chunk_size) if chunk_size else max(16, min(2000, -(-n // (8 * max(slots, 1)))))
+    if size < 1:
+        raise InvalidArgumentError(f"chunk_size must be at least 1, got {chunk_size}")
+    chunks = [(k, i, min(i + size, n)) for k, i in enumerate(range(0, n, size))]
+    results: list = [None] * n
+    store = None
+    if checkpoint is not None:
+        store = _Checkpoint(checkpoint, {"targets": n, "chunk_size": size, "seed": int(seed),
+                                         "robot": robot.name, "tip": robot.tip, "several": bool(several),
+                                         "max_solutions": max_solutions})
+    todo = []
+    for k, i, j in chunks:
+        done = store.load(k, targets[i:j], i) if store is not None else None
+        if done is not None:
+            results[i:j] = done
+        else:
+            todo.append((k, i, j))
+    bar = Progress(n, enabled=progress)
+    finished = n - sum(j - i for _, i, j in todo)
+    bar.update(finished, "resumed" if finished else "")
+
+    def accept(k: int, chunk_results: list) -> None:
+        nonlocal finished
+        _, i, j = chunks[k]
+        results[i:j] = chunk_results
+        if store is not None:
+            store.save(k, chunk_results)
+        finished += j - i
+        bar.update(finished)
+
+    def job(k):
+        _, i, j = chunks[k]
+        work = _Chunk(robot, targets[i:j], i, int(seed), settings, several, max_solutions)
+        return work, work.job()
+
+    try:
+        if client is not None:
+            _run_dask(client, robot, todo, job, accept, retries)
+        elif workers == 1 or len(todo) <= 1:
+            for k, _, _ in todo:
+                work, (fn, fn_args) = job(k)
+                accept(k, work.results(fn(robot, *fn_args)))
+        else:
+            _run_pool(robot, workers, todo, job, accept, retries)
+    except KeyboardInterrupt:
+        if bar.enabled:
+            print(f"\ninterrupted: {finished} of {n} targets done", flush=True)
+    return results
+
+
+def _run_pool(robot, workers, todo, job, accept, retries) -> None:
+    pending = {k: job(k)[0] for k, _, _ in todo}
+    attempts = dict.fromkeys(pending, 0)
+    while pending:
+        # Forked workers share this process's heap copy-on-write; frozen objects are
+        # left alone by the workers' garbage collector, so those pages stay shared.
+        gc.freeze()
+        try:
+            pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(robot,))
+            futures = {pool.submit(_worker_job, k, *work.job()): k for k, work in pending.items()}
+        finally:
+            gc.unfreeze()
+        broken = False
+        try:
+            waiting = set(futures)
+            while waiting:
+                done, waiting = wait(waiting, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    k = futures[fut]
+                    try:
+                        _, answer = fut.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        continue
+                    accept(k, pending.pop(k).results(answer))
+        except KeyboardInterrupt:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=not broken, cancel_futures=True)
+        if not broken:
+            break
+        for k in list(pending):  # a worker died: its chunk (and those queued with it) run again
+            attempts[k] += 1
+            if attempts[k] > retries:
+                work = pending.pop(k)
+                accept(k, [ErrorResult(work.first + m, "the worker process died on this chunk")
+                           for m in range(len(work.checked))])
+
+
+def _run_dask(client, robot, todo, job, accept, retries) -> None:
+    try:
+        from dask.distributed import as_completed
+    except ImportError:  # pragma: no cover - the client itself needs it
+        raise InvalidArgumentError("client= needs dask.distributed: pip install 'pinik[dask]'") from None
+    shared = client.scatter(robot, broadcast=True)
+    works, futures = {}, {}
+    for k, _, _ in todo:
+        work, (fn, fn_args) = job(k)
+        works[k] = work
+        futures[client.submit(_dask_job, shared, k, fn, fn_args, retries=retries, pure=False)] = k
+    try:
+        for fut in as_completed(futures):
+            k, answer = fut.result()
+            accept(k, works[k].results(answer))
+    except KeyboardInterrupt:
+        client.cancel(list(futures))
+        raise

@@ -1,0 +1,201 @@
+"""Reachability maps: which cells of a workspace grid a robot reaches, and in how many ways.
+
+For each cell centre of a grid over a box, targets are built for a set of
+orientations (or the position alone) and solved with :func:`pinik.solve_many`:
+the map holds, per cell, the fraction of orientations reached and the mean
+number of distinct solutions of the reached ones. Maps save to ``.npz``, plot as
+PNG slices (matplotlib, optional) and draw as a meshcat point cloud.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .batch import solve_many
+from .errors import InvalidArgumentError
+from .robot import Robot
+from .targets import Target
+
+
+def sample_rotations(count: int, seed: int = 0) -> np.ndarray:
+    """``count`` rotations drawn uniformly (random unit quaternions), reproducibly."""
+    rng = np.random.default_rng(seed)
+    quats = rng.normal(size=(int(count), 4))
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    return np.array([pin.Quaternion(w, x, y, z).matrix() for x, y, z, w in quats])
+
+
+@dataclass(frozen=True)
+class ReachabilityMap:
+    """A reachability map over a grid.
+
+    Attributes:
+        centers: cell centres (nx, ny, nz, 3) [m], in the robot's base frame.
+        fraction: fraction of the orientations reached per cell (nx, ny, nz).
+        solutions: mean number of distinct solutions over the reached samples (0: none).
+        orientations: the orientations sampled (k, 3, 3), or None for position targets.
+        robot: the robot's name and tip, for the record.
+    """
+
+    centers: np.ndarray
+    fraction: np.ndarray
+    solutions: np.ndarray
+    orientations: np.ndarray | None
+    robot: str = ""
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return tuple(self.fraction.shape)
+
+    def save(self, path: str | Path) -> Path:
+        """Write the map as ``.npz``."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, centers=self.centers, fraction=self.fraction, solutions=self.solutions,
+                 orientations=np.zeros((0, 3, 3)) if self.orientations is None else self.orientations,
+                 robot=np.array(self.robot))
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> ReachabilityMap:
+        with np.load(path) as data:
+            orientations = data["orientations"]
+            return cls(data["centers"], data["fraction"], data["solutions"],
+                       orientations if len(orientations) else None, str(data["robot"]))
+
+    def _slice_index(self, axis: str, value: float | None) -> tuple[int, int]:
+        if axis not in "xyz" or len(axis) != 1:
+            raise InvalidArgumentError("axis must be 'x', 'y' or 'z'")
+        a = "xyz".index(axis)
+        coords = np.moveaxis(self.centers[..., a], a, 0)[:, 0, 0]
+        index = len(coords) // 2 if value is None else int(np.argmin(np.abs(coords - value)))
+        return a, index
+
+    def plot_slice(self, path: str | Path, axis: str = "z", value: float | None = None) -> Path:
+        """A PNG of the slice through the cells nearest ``value`` along ``axis`` (default: the middle)."""
+        try:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+        except ImportError:
+            raise InvalidArgumentError("plots need matplotlib: pip install 'pinik[plot]'") from None
+        a, index = self._slice_index(axis, value)
+        frac = np.take(self.fraction, index, axis=a)
+        sols = np.take(self.solutions, index, axis=a)
+        centers = np.take(self.centers, index, axis=a)
+        u, v = [k for k in range(3) if k != a]
+        extent = [centers[..., u].min(), centers[..., u].max(), centers[..., v].min(), centers[..., v].max()]
+        fig, axes = plt.subplots(1, 2, figsize=(9, 4), dpi=90)
+        for ax, data, title, cmap in ((axes[0], frac, "reached fraction of orientations", "viridis"),
+                                      (axes[1], sols, "distinct solutions (mean)", "magma")):
+            im = ax.imshow(data.T, origin="lower", extent=extent, cmap=cmap, aspect="equal")
+            ax.set_xlabel(f"{'xyz'[u]} [m]")
+            ax.set_ylabel(f"{'xyz'[v]} [m]")
+            ax.set_title(title, fontsize=10)
+            fig.colorbar(im, ax=ax, shrink=0.8)
+        level = centers[0, 0, a]
+        fig.suptitle(f"{self.robot}: slice {axis} = {level:.3f} m")
+        fig.tight_layout()
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path)
+        plt.close(fig)
+        return path
+
+    def add_to_scene(self, scene, name: str = "reachability", base: pin.SE3 | None = None,
+                     point_size: float = 0.02) -> None:
+        """Draw the reached cells as a point cloud coloured by reached fraction (meshcat)."""
+        import meshcat.geometry as g
+
+        base = pin.SE3.Identity() if base is None else base
+        mask = self.fraction > 0
+        points = self.centers[mask] @ base.rotation.T + base.translation
+        f = self.fraction[mask]
+        colors = np.column_stack([1.0 - f, 0.3 + 0.5 * f, 0.2 + 0.6 * f])
+        scene.vis[name].set_object(
+            g.PointCloud(position=points.T.astype(np.float32), color=colors.T.astype(np.float32),
+                         size=point_size))
+
+
+def grid(lower, upper, resolution) -> np.ndarray:
+    """Cell centres (nx, ny, nz, 3) of a box cut into cells of ``resolution`` [m] (or counts per axis)."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    if lower.shape != (3,) or upper.shape != (3,) or np.any(upper < lower):
+        raise InvalidArgumentError("region must be (lower xyz, upper xyz) with lower <= upper")
+    res = np.asarray(resolution, dtype=float)
+    if res.ndim == 0:
+        if not res > 0:
+            raise InvalidArgumentError(f"resolution must be a positive cell size [m], got {resolution!r}")
+        counts = np.maximum(1, np.round((upper - lower) / res)).astype(int)
+    else:
+        counts = res.astype(int)
+        if counts.shape != (3,) or np.any(counts < 1):
+            raise InvalidArgumentError("resolution as counts must be three positive integers")
+    axes = [lo + (np.arange(c) + 0.5) * (hi - lo) / c for lo, hi, c in zip(lower, upper, counts)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+
+def reachability(
+    robot: Robot,
+    region,
+    resolution=0.05,
+    orientations=None,
+    *,
+    max_solutions: int = 16,
+    seed: int = 0,
+    workers: int | None = None,
+    client=None,
+    progress: bool = True,
+) -> ReachabilityMap:
+    """Map where ``robot`` reaches.
+
+    Args:
+        robot: the chain.
+        region: (lower, upper) corners of the box to map [m], base frame.
+        resolution: cell size [m], or three cell counts.
+        orientations: None (position targets), a number of uniformly sampled
+            orientations, or rotation matrices (k, 3, 3).
+        max_solutions: distinct solutions counted at most per sample (redundant
+            targets have infinitely many).
+        seed, workers, client, progress: as in :func:`pinik.solve_many`.
+    """
+    lower, upper = region
+    centers = grid(lower, upper, resolution)
+    if orientations is None:
+        rotations = None
+    elif np.isscalar(orientations):
+        if int(orientations) < 1:
+            raise InvalidArgumentError("orientations must be at least 1")
+        rotations = sample_rotations(int(orientations), seed)
+    else:
+        rotations = np.asarray(orientations, dtype=float).reshape(-1, 3, 3)
+    points = centers.reshape(-1, 3)
+    k = 1 if rotations is None else len(rotations)
+    # beyond the chain's reach nothing is reachable: no search there
+    within = np.linalg.norm(points - robot.chain.links[0, 9:], axis=1) <= robot.reach + 1e-9
+    cells = np.flatnonzero(within)
+    if rotations is None:
+        targets = [Target.position(points[c]) for c in cells]
+    else:
+        targets = [Target.pose(points[c], R) for c in cells for R in rotations]
+    # one fast single-solution pass says what is reachable; solutions are counted only there
+    first = solve_many(robot, targets, seed=seed, workers=workers, client=client, progress=progress)
+    hit = [i for i, r in enumerate(first) if r is not None and r.reached]
+    counted = solve_many(robot, [targets[i] for i in hit], seed=seed, max_solutions=max_solutions,
+                         workers=workers, client=client, progress=progress) if hit else []
+    reached = np.zeros((len(points), k), dtype=bool)
+    counts = np.zeros((len(points), k))
+    for i, r in zip(hit, counted):
+        cell, o = cells[i // k], i % k
+        reached[cell, o] = True
+        counts[cell, o] = max(1, len(r.solutions)) if r is not None and r.reached else 1
+    fraction = reached.mean(axis=1)
+    mean_solutions = np.where(reached.any(axis=1), counts.sum(axis=1) / np.maximum(reached.sum(axis=1), 1), 0.0)
+    shape = centers.shape[:3]
+    return ReachabilityMap(centers, fraction.reshape(shape), mean_solutions.reshape(shape), rotations,
+                           f"{robot.name} ({robot.tip})")
