@@ -126,8 +126,10 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
     lines = [f"pinik: {arm_name} with {hand_name}, data set {data.name} — "
              f"{len(done)} transport tasks (animation loops)."]
     if done:
-        lines.append(f"Ghosts: {min(3, len(done[0][1].arm.solutions) - 1)} other arm solutions for the "
-                     "first grasp; purple: the tunnel of the first path; red: lifted, green: pushed.")
+        ghosts = min(3, len(done[0][1].arm.solutions) - 1)
+        lines.append(f"Ghost{'s' if ghosts != 1 else ''} in colour: {ghosts} other arm "
+                     f"solution{'s' if ghosts != 1 else ''} for the first grasp; purple: the tunnel of the "
+                     "first path; red: lifted, green: pushed trajectories.")
     scene.caption = "\n".join(lines)
     page = scene.export_html(export) if export is not None else None
     if open_viewer:

@@ -120,6 +120,9 @@ def _goal_array(value, name: str, rows: int | None = None) -> np.ndarray:
 
 FINGER_SETTINGS = PRESETS["precise"].with_(max_rounds=20)
 """A finger has few joints: a short global search finds its solutions, or shows there are none."""
+APPROXIMATE_CHAIN = PRESETS["precise"].with_(tolerance=1e-2, orientation_tolerance=0.1, convergence=1e-6)
+"""Where the virtual chain cannot reach its target exactly, postures within 1 cm and 0.1 rad of it
+are the candidates (the mean finger is only an approximation of the real ones)."""
 NEAR_MARGIN = 3e-3
 """Pairs closer than this are looked at by the polish [m]."""
 CLEARANCE = 0.0
@@ -363,8 +366,11 @@ def grasp(
     else:  # one finger: no spread to align; keep the stick where it is at the hand's neutral posture
         aim = chain.stick_in_palm
     target = Target.upright(finger_goals.mean(axis=0) - thumb_goal, axis=aim, body_axis=chain.stick)
-    vres = solve(chain.robot, target, max_solutions=candidates, seed=stream.next_seed(),
-                 time_limit=None if time_limit is None else 0.5 * time_limit)
+    chain_budget = None if time_limit is None else 0.25 * time_limit
+    vres = solve(chain.robot, target, max_solutions=candidates, seed=stream.next_seed(), time_limit=chain_budget)
+    if not vres.reached:  # the mean finger cannot reach the mean goal: take its nearest postures
+        vres = solve(chain.robot, target, max_solutions=candidates, preset=APPROXIMATE_CHAIN,
+                     seed=stream.next_seed(), time_limit=chain_budget)
     options = list(vres.solutions) or [vres.best]
     grasper = _Grasper(hand, goals, obj, tolerance, stream, deadline)
     best = None
@@ -379,12 +385,20 @@ def grasp(
         if key[:2] == (False, False) or grasper.out_of_time():
             break
     # where the mean finger is a poor model of the goals, restart from nearby wrists
+    # (every other restart also moves the thumb and palm joints, which the fingers'
+    # stage keeps from the virtual chain)
     restart = np.random.default_rng(stream.next_seed())
-    for _ in range(restarts):
+    span = hand.upper - hand.lower
+    own = np.array([hand.model.joints[j].idx_q for j in (*chain.hand_thumb, *chain.hand_palm)], dtype=int)
+    for k in range(restarts):
         if best[0][:2] == (False, False) or grasper.out_of_time():
             break
         _, q0, w0, *_, theta = best
         nudge = pin.Motion(restart.normal(scale=0.01, size=3), restart.normal(scale=0.4, size=3))
+        q0 = q0.copy()
+        if k % 2 and own.size:
+            q0[own] = np.clip(q0[own] + restart.normal(scale=0.25, size=own.size) * span[own],
+                              hand.lower[own], hand.upper[own])
         q, wrist, errors, report = grasper.attempt(q0, pin.exp6(nudge) * w0, rounds=2)
         key = grasper.key(errors, report)
         if key < best[0]:
