@@ -72,22 +72,45 @@ def kernel_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: S
     meta = np.zeros((len(goals), 4), dtype=np.int64)
     began = time.perf_counter()
     first_solution_batch(
-        chain.links, chain.axes, chain.box, np.ascontiguousarray(goals), kernel_options(settings),
-        np.asarray(seeds, dtype=np.uint64), box.sample_low, box.sample_span, box.scale, box.periodic,
-        n_round, options.keep_fraction, options.sigma, options.max_rounds, options.max_local,
-        np.empty((0, d)), rows, meta,
+        chain.links,
+        chain.axes,
+        chain.box,
+        np.ascontiguousarray(goals),
+        kernel_options(settings),
+        np.asarray(seeds, dtype=np.uint64),
+        box.sample_low,
+        box.sample_span,
+        box.scale,
+        box.periodic,
+        n_round,
+        options.keep_fraction,
+        options.sigma,
+        options.max_rounds,
+        options.max_local,
+        np.empty((0, d)),
+        rows,
+        meta,
     )
     return rows, meta, time.perf_counter() - began
 
 
-def full_chunk(robot: Robot, targets: list, seeds: list[int], settings: Settings,
-               max_solutions: int | None) -> dict:
+def full_chunk(
+    robot: Robot, targets: list, seeds: list[int], settings: Settings, max_solutions: int | None
+) -> dict:
     """Several-solution searches, one :func:`pinik.solve` per target, packed as arrays."""
     out = []
     for k, target in enumerate(targets):
         try:
-            out.append(solve(robot, target, all_solutions=max_solutions is None,
-                             max_solutions=max_solutions, preset=settings, seed=seeds[k]))
+            out.append(
+                solve(
+                    robot,
+                    target,
+                    all_solutions=max_solutions is None,
+                    max_solutions=max_solutions,
+                    preset=settings,
+                    seed=seeds[k],
+                )
+            )
         except Exception as exc:  # keep the batch going; the answer says what happened
             out.append(ErrorResult(k, f"{type(exc).__name__}: {exc}"))
     return _pack(out)
@@ -105,8 +128,12 @@ class _Chunk:
 
     def job(self):
         if self.several:
-            return full_chunk, ([self.checked[k] for k in self.valid], self.seeds, self.settings,
-                                self.max_solutions)
+            return full_chunk, (
+                [self.checked[k] for k in self.valid],
+                self.seeds,
+                self.settings,
+                self.max_solutions,
+            )
         goals = np.array([self.checked[k].goal for k in self.valid]).reshape(-1, 19)
         seeds = np.array([Stream(s).state[0] for s in self.seeds], dtype=np.uint64)
         return kernel_chunk, (goals, seeds, self.settings)
@@ -122,8 +149,16 @@ class _Chunk:
         rows, meta, elapsed = answer
         options = _search_options(self.settings, True, None, None)
         n_round = options.samples_per_round or (self.robot.dof + 4)
-        done = assemble_batch(self.robot, [self.checked[k] for k in self.valid], self.settings, rows, meta,
-                              n_round, options.max_local, elapsed)
+        done = assemble_batch(
+            self.robot,
+            [self.checked[k] for k in self.valid],
+            self.settings,
+            rows,
+            meta,
+            n_round,
+            options.max_local,
+            elapsed,
+        )
         for k, result in zip(self.valid, done):
             out[k] = result
         return out
@@ -155,9 +190,13 @@ def _pack(results: list) -> dict:
         stats[i] = [st.rounds, st.samples, st.local_searches, st.successes, st.elapsed]
     nq = len(qs[0]) if qs else 0
     return {
-        "reached": reached, "error": error, "counts": counts,
-        "q": np.array(qs).reshape(-1, nq), "numbers": np.array(numbers).reshape(-1, 4),
-        "stats": stats, "stop": np.array(stops, dtype=str),
+        "reached": reached,
+        "error": error,
+        "counts": counts,
+        "q": np.array(qs).reshape(-1, nq),
+        "numbers": np.array(numbers).reshape(-1, 4),
+        "stats": stats,
+        "stop": np.array(stops, dtype=str),
     }
 
 
@@ -169,12 +208,19 @@ def _unpack(arrays, targets: list, first_index: int) -> list:
             out.append(ErrorResult(first_index + i, str(arrays["error"][i])))
             continue
         n = int(arrays["counts"][i])
-        sols = tuple(Solution(arrays["q"][offset + j].copy(), *map(float, arrays["numbers"][offset + j][:3]),
-                              bool(arrays["numbers"][offset + j][3])) for j in range(n))
+        sols = tuple(
+            Solution(
+                arrays["q"][offset + j].copy(),
+                *map(float, arrays["numbers"][offset + j][:3]),
+                bool(arrays["numbers"][offset + j][3]),
+            )
+            for j in range(n)
+        )
         offset += n
         st = arrays["stats"][i]
-        stats = SearchResult([], int(st[0]), int(st[1]), int(st[2]), int(st[3]), str(arrays["stop"][i]),
-                             float(st[4]))
+        stats = SearchResult(
+            [], int(st[0]), int(st[1]), int(st[2]), int(st[3]), str(arrays["stop"][i]), float(st[4])
+        )
         reached = bool(arrays["reached"][i])
         out.append(IKResult(reached, sols[0], sols if reached else (), target, stats))
     return out
@@ -275,7 +321,9 @@ def solve_many(
         return []
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InvalidArgumentError(f"seed must be a non-negative integer, got {seed!r}")
-    settings = resolve_settings(preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance)
+    settings = resolve_settings(
+        preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+    )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
     if max_solutions is not None and int(max_solutions) < 1:
         raise InvalidArgumentError(f"max_solutions must be at least 1, got {max_solutions!r}")
@@ -291,9 +339,18 @@ def solve_many(
     results: list = [None] * n
     store = None
     if checkpoint is not None:
-        store = _Checkpoint(checkpoint, {"targets": n, "chunk_size": size, "seed": int(seed),
-                                         "robot": robot.name, "tip": robot.tip, "several": bool(several),
-                                         "max_solutions": max_solutions})
+        store = _Checkpoint(
+            checkpoint,
+            {
+                "targets": n,
+                "chunk_size": size,
+                "seed": int(seed),
+                "robot": robot.name,
+                "tip": robot.tip,
+                "several": bool(several),
+                "max_solutions": max_solutions,
+            },
+        )
     todo = []
     for k, i, j in chunks:
         done = store.load(k, targets[i:j], i) if store is not None else None
@@ -342,7 +399,9 @@ def _run_pool(robot, workers, todo, job, accept, retries) -> None:
         # left alone by the workers' garbage collector, so those pages stay shared.
         gc.freeze()
         try:
-            pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(robot,))
+            pool = ProcessPoolExecutor(
+                max_workers=workers, initializer=_init_worker, initargs=(robot,)
+            )
             futures = {pool.submit(_worker_job, k, *work.job()): k for k, work in pending.items()}
         finally:
             gc.unfreeze()
@@ -369,15 +428,22 @@ def _run_pool(robot, workers, todo, job, accept, retries) -> None:
             attempts[k] += 1
             if attempts[k] > retries:
                 work = pending.pop(k)
-                accept(k, [ErrorResult(work.first + m, "the worker process died on this chunk")
-                           for m in range(len(work.checked))])
+                accept(
+                    k,
+                    [
+                        ErrorResult(work.first + m, "the worker process died on this chunk")
+                        for m in range(len(work.checked))
+                    ],
+                )
 
 
 def _run_dask(client, robot, todo, job, accept, retries) -> None:
     try:
         from dask.distributed import as_completed
     except ImportError:  # pragma: no cover - the client itself needs it
-        raise InvalidArgumentError("client= needs dask.distributed: pip install 'pinik[dask]'") from None
+        raise InvalidArgumentError(
+            "client= needs dask.distributed: pip install 'pinik[dask]'"
+        ) from None
     shared = client.scatter(robot, broadcast=True)
     works, futures = {}, {}
     for k, _, _ in todo:

@@ -101,7 +101,9 @@ class Chain:
         box = np.column_stack(
             [robot.lower, robot.upper, robot.periodic.astype(float), robot.center]
         )
-        return cls(np.ascontiguousarray(links), np.ascontiguousarray(axes), np.ascontiguousarray(box))
+        return cls(
+            np.ascontiguousarray(links), np.ascontiguousarray(axes), np.ascontiguousarray(box)
+        )
 
 
 def encode_goal(kind: int, position, rotation=None, axis=None, body_axis=None) -> np.ndarray:
@@ -325,7 +327,11 @@ def residual(R, p, goal, weight, e, tmp3, tmp33):
         # E = R R_d^T
         for i in range(3):
             for j in range(3):
-                tmp33[i, j] = R[i, 0] * goal[4 + 3 * j] + R[i, 1] * goal[5 + 3 * j] + R[i, 2] * goal[6 + 3 * j]
+                tmp33[i, j] = (
+                    R[i, 0] * goal[4 + 3 * j]
+                    + R[i, 1] * goal[5 + 3 * j]
+                    + R[i, 2] * goal[6 + 3 * j]
+                )
         theta = log3(tmp33, tmp3)
         e[3] = weight * tmp3[0]
         e[4] = weight * tmp3[1]

@@ -51,7 +51,9 @@ def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
 def _add_solver_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default=None, help="settings preset: precise (default) or paper")
     p.add_argument("--tolerance", type=_positive_float, help="position tolerance [m]")
-    p.add_argument("--orientation-tolerance", type=_positive_float, help="orientation tolerance [rad]")
+    p.add_argument(
+        "--orientation-tolerance", type=_positive_float, help="orientation tolerance [rad]"
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -68,16 +70,32 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("solve", help="solve one target: one, several or all solutions")
     _add_robot_arguments(p)
-    p.add_argument("--position", nargs=3, type=_finite_float, metavar=("X", "Y", "Z"), required=True,
-                   help="target position [m]")
+    p.add_argument(
+        "--position",
+        nargs=3,
+        type=_finite_float,
+        metavar=("X", "Y", "Z"),
+        required=True,
+        help="target position [m]",
+    )
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--rpy", nargs=3, type=_finite_float, metavar=("R", "P", "Y"),
-                       help="target orientation as roll, pitch, yaw [rad] (full 6D pose)")
-    group.add_argument("--upright", action="store_true",
-                       help="keep the tip's z axis vertical; rotation about it is free")
+    group.add_argument(
+        "--rpy",
+        nargs=3,
+        type=_finite_float,
+        metavar=("R", "P", "Y"),
+        help="target orientation as roll, pitch, yaw [rad] (full 6D pose)",
+    )
+    group.add_argument(
+        "--upright",
+        action="store_true",
+        help="keep the tip's z axis vertical; rotation about it is free",
+    )
     p.add_argument("--all", action="store_true", help="find all distinct solutions")
     p.add_argument("--max-solutions", type=int, help="stop after this many distinct solutions")
-    p.add_argument("--distinct", type=_positive_float, help="minimal joint distance between solutions [rad]")
+    p.add_argument(
+        "--distinct", type=_positive_float, help="minimal joint distance between solutions [rad]"
+    )
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_solve)
 
@@ -85,40 +103,90 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot_arguments(p)
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--dataset", help="shipped data set: I or II")
-    src.add_argument("--points", help="a .npy or .csv file of (n, 3) positions [m] in the base frame")
-    p.add_argument("--trajectory", default="0", help="trajectory of the data set: name or index (default 0)")
-    p.add_argument("--target", choices=("upright", "position"), default="upright",
-                   help="keep the tip's z axis along --axis (upright, default) or only reach positions")
-    p.add_argument("--axis", nargs=3, type=_finite_float, default=(0.0, 0.0, -1.0), metavar=("X", "Y", "Z"),
-                   help="world direction of the tip's z axis for upright targets (default 0 0 -1)")
-    p.add_argument("--k-best", type=int, default=8, help="solutions of the first point to start from")
+    src.add_argument(
+        "--points", help="a .npy or .csv file of (n, 3) positions [m] in the base frame"
+    )
+    p.add_argument(
+        "--trajectory", default="0", help="trajectory of the data set: name or index (default 0)"
+    )
+    p.add_argument(
+        "--target",
+        choices=("upright", "position"),
+        default="upright",
+        help="keep the tip's z axis along --axis (upright, default) or only reach positions",
+    )
+    p.add_argument(
+        "--axis",
+        nargs=3,
+        type=_finite_float,
+        default=(0.0, 0.0, -1.0),
+        metavar=("X", "Y", "Z"),
+        help="world direction of the tip's z axis for upright targets (default 0 0 -1)",
+    )
+    p.add_argument(
+        "--k-best", type=int, default=8, help="solutions of the first point to start from"
+    )
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("grasp", help="solve a grasp of an object with a multi-finger hand")
-    p.add_argument("hand", help="human_hand, paper_hand, an example-robot-data hand or a .urdf path")
+    p.add_argument(
+        "hand", help="human_hand, paper_hand, an example-robot-data hand or a .urdf path"
+    )
     p.add_argument("--thumb", help="thumb tip frame (default: the tip whose name says thumb)")
-    p.add_argument("--object", default="cylinder:0.03,0.15",
-                   help="cylinder:RADIUS,LENGTH, box:X,Y,Z or sphere:RADIUS [m] (default cylinder:0.03,0.15)")
-    p.add_argument("--at", nargs=3, type=_finite_float, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"),
-                   help="object centre [m] (default 0 0 0)")
-    p.add_argument("--side", nargs=3, type=_finite_float, default=(0.0, 1.0, 0.0), metavar=("X", "Y", "Z"),
-                   help="direction from the object's axis to the thumb (default 0 1 0)")
+    p.add_argument(
+        "--object",
+        default="cylinder:0.03,0.15",
+        help="cylinder:RADIUS,LENGTH, box:X,Y,Z or sphere:RADIUS [m] (default cylinder:0.03,0.15)",
+    )
+    p.add_argument(
+        "--at",
+        nargs=3,
+        type=_finite_float,
+        default=(0.0, 0.0, 0.0),
+        metavar=("X", "Y", "Z"),
+        help="object centre [m] (default 0 0 0)",
+    )
+    p.add_argument(
+        "--side",
+        nargs=3,
+        type=_finite_float,
+        default=(0.0, 1.0, 0.0),
+        metavar=("X", "Y", "Z"),
+        help="direction from the object's axis to the thumb (default 0 1 0)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_grasp)
 
-    p = sub.add_parser("reach", help="map where a robot reaches (fraction of orientations, solutions)")
+    p = sub.add_parser(
+        "reach", help="map where a robot reaches (fraction of orientations, solutions)"
+    )
     _add_robot_arguments(p)
-    p.add_argument("--region", nargs=6, type=_finite_float, metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"),
-                   help="box to map [m] (default: a cube of the robot's reach around its first joint)")
-    p.add_argument("--resolution", type=_positive_float, help="cell size [m] (default: 12 cells per axis)")
-    p.add_argument("--orientations", type=int, default=8,
-                   help="orientations sampled per cell; 0 for positions only (default 8)")
+    p.add_argument(
+        "--region",
+        nargs=6,
+        type=_finite_float,
+        metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"),
+        help="box to map [m] (default: a cube of the robot's reach around its first joint)",
+    )
+    p.add_argument(
+        "--resolution", type=_positive_float, help="cell size [m] (default: 12 cells per axis)"
+    )
+    p.add_argument(
+        "--orientations",
+        type=int,
+        default=8,
+        help="orientations sampled per cell; 0 for positions only (default 8)",
+    )
     p.add_argument("--workers", type=int, help="processes (default: every core)")
-    p.add_argument("--npz", default="out/reach.npz", help="map file to write (default out/reach.npz)")
-    p.add_argument("--png", default="out/reach.png", help="slice plot to write (default out/reach.png)")
+    p.add_argument(
+        "--npz", default="out/reach.npz", help="map file to write (default out/reach.npz)"
+    )
+    p.add_argument(
+        "--png", default="out/reach.png", help="slice plot to write (default out/reach.png)"
+    )
     p.add_argument("--html", help="also write a meshcat page with the map as a point cloud")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -126,7 +194,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="run a benchmark script (ik, paths, hands, batch)")
     p.add_argument("which", choices=("ik", "paths", "hands", "batch"), help="which benchmark")
-    p.add_argument("args", nargs=argparse.REMAINDER, help="arguments passed to the script (see its --help)")
+    p.add_argument(
+        "args", nargs=argparse.REMAINDER, help="arguments passed to the script (see its --help)"
+    )
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("info", help="show a robot's chain: joints, limits, tip, frames")
@@ -138,7 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dataset", default="I", help="data set I (default) or II")
     p.add_argument("--arm", default="paper_arm", help="arm (default paper_arm)")
     p.add_argument("--hand", default="human_hand", help="hand (default human_hand)")
-    p.add_argument("--export", default="out/demo.html", help="HTML page to write (default out/demo.html)")
+    p.add_argument(
+        "--export", default="out/demo.html", help="HTML page to write (default out/demo.html)"
+    )
     p.add_argument("--no-export", action="store_true", help="do not write the page")
     p.add_argument("--open", action="store_true", help="also show a live meshcat viewer")
     p.add_argument("--tasks", type=int, help="only the first N tasks")
@@ -150,7 +222,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # ----------------------------------------------------------------- output
 def _format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)]
+    widths = [
+        max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)
+    ]
     line = "  ".join(h.rjust(w) for h, w in zip(headers, widths))
     out = [line, "  ".join("-" * w for w in widths)]
     out += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
@@ -178,11 +252,17 @@ def _result_table(robot, result, elapsed: float) -> str:
         )
         shown = (result.best,)
     theta = [robot.theta_from_q(s.q) for s in shown]
-    headers = ["#"] + [f"q{i} [rad]" if not robot.chain.axes[i, 3] else f"q{i} [m]" for i in range(robot.dof)]
+    headers = ["#"] + [
+        f"q{i} [rad]" if not robot.chain.axes[i, 3] else f"q{i} [m]" for i in range(robot.dof)
+    ]
     headers += ["pos err [mm]", "rot err [rad]"]
     rows = []
     for k, (s, th) in enumerate(zip(shown, theta), start=1):
-        rows.append([str(k)] + [f"{v:+.4f}" for v in th] + [f"{s.position_error * 1e3:.2e}", f"{s.orientation_error:.2e}"])
+        rows.append(
+            [str(k)]
+            + [f"{v:+.4f}" for v in th]
+            + [f"{s.position_error * 1e3:.2e}", f"{s.orientation_error:.2e}"]
+        )
     lines.append(_format_table(headers, rows))
     return "\n".join(lines)
 
@@ -244,7 +324,9 @@ def _path_points(args: argparse.Namespace, robot):
         data = load_dataset(args.dataset)
         key = int(args.trajectory) if args.trajectory.lstrip("-").isdigit() else args.trajectory
         trajectory = data.trajectory(key)
-        return data.in_base_frame(trajectory.points), f"data set {data.name}, {trajectory.name} ({trajectory.kind})"
+        return data.in_base_frame(
+            trajectory.points
+        ), f"data set {data.name}, {trajectory.name} ({trajectory.kind})"
     try:
         if args.points.endswith(".npy"):
             points = np.load(args.points)
@@ -268,17 +350,30 @@ def cmd_track(args: argparse.Namespace) -> int:
     if args.k_best < 1:
         raise InvalidArgumentError("--k-best must be at least 1")
     path = track(
-        robot, targets, k_best=args.k_best, seed=args.seed, time_limit=args.time_limit,
-        preset=args.preset, tolerance=args.tolerance, orientation_tolerance=args.orientation_tolerance,
+        robot,
+        targets,
+        k_best=args.k_best,
+        seed=args.seed,
+        time_limit=args.time_limit,
+        preset=args.preset,
+        tolerance=args.tolerance,
+        orientation_tolerance=args.orientation_tolerance,
     )
     if args.json:
-        payload = {"robot": robot.name, "tip": robot.tip, "joints": list(robot.joint_names), "path": label}
+        payload = {
+            "robot": robot.name,
+            "tip": robot.tip,
+            "joints": list(robot.joint_names),
+            "path": label,
+        }
         payload.update(path.to_dict())
         _print_json(payload)
         return 0
-    print(f"robot {robot.name} (tip {robot.tip!r}), {label}: {len(targets)} targets, "
-          f"{int(path.reached.sum())} reached, max joint step {path.max_joint_step:.4f}, "
-          f"mean {path.mean_joint_step:.4f}, {path.elapsed:.3f} s")
+    print(
+        f"robot {robot.name} (tip {robot.tip!r}), {label}: {len(targets)} targets, "
+        f"{int(path.reached.sum())} reached, max joint step {path.max_joint_step:.4f}, "
+        f"mean {path.mean_joint_step:.4f}, {path.elapsed:.3f} s"
+    )
     steps = [0.0] + list(path.step_sizes)
     rows = [
         [str(i), "yes" if r else "NO", f"{pe * 1e3:.2e}", f"{oe:.2e}", f"{st:.4f}", str(a)]
@@ -286,7 +381,11 @@ def cmd_track(args: argparse.Namespace) -> int:
             zip(path.reached, path.position_errors, path.orientation_errors, steps, path.attempts)
         )
     ]
-    print(_format_table(["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]", "boxes"], rows))
+    print(
+        _format_table(
+            ["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]", "boxes"], rows
+        )
+    )
     return 0
 
 
@@ -308,12 +407,16 @@ def cmd_grasp(args: argparse.Namespace) -> int:
         _print_json(payload)
         return 0
     state = "reached" if result.reached else "NOT reached (closest posture)"
-    print(f"hand {hand.name} grasping {args.object} at {list(args.at)}: {state}, "
-          f"{'collision-free' if result.collision_free else 'COLLIDING'}, {result.elapsed * 1e3:.1f} ms")
+    print(
+        f"hand {hand.name} grasping {args.object} at {list(args.at)}: {state}, "
+        f"{'collision-free' if result.collision_free else 'COLLIDING'}, {result.elapsed * 1e3:.1f} ms"
+    )
     rows = [[tip, f"{e * 1e3:.4f}"] for tip, e in zip(result.tips, result.fingertip_errors)]
     print(_format_table(["tip", "error [mm]"], rows))
     w = result.wrist
-    print(f"wrist at {np.round(w.translation, 4).tolist()} m, rpy {np.round(pin.rpy.matrixToRpy(w.rotation), 4).tolist()} rad")
+    print(
+        f"wrist at {np.round(w.translation, 4).tolist()} m, rpy {np.round(pin.rpy.matrixToRpy(w.rotation), 4).tolist()} rad"
+    )
     return 0
 
 
@@ -330,13 +433,22 @@ def cmd_reach(args: argparse.Namespace) -> int:
         lower, upper = centre - robot.reach, centre + robot.reach
     else:
         lower, upper = np.array(args.region[:3]), np.array(args.region[3:])
-    resolution = args.resolution if args.resolution is not None else float(np.max(upper - lower)) / 12
+    resolution = (
+        args.resolution if args.resolution is not None else float(np.max(upper - lower)) / 12
+    )
     if args.orientations < 0:
         raise InvalidArgumentError("--orientations must be 0 (positions only) or more")
     if args.workers is not None and args.workers < 1:
         raise InvalidArgumentError("--workers must be at least 1")
-    rmap = reachability(robot, (lower, upper), resolution, args.orientations or None, seed=args.seed,
-                        workers=args.workers, progress=not args.json)
+    rmap = reachability(
+        robot,
+        (lower, upper),
+        resolution,
+        args.orientations or None,
+        seed=args.seed,
+        workers=args.workers,
+        progress=not args.json,
+    )
     written = {"npz": str(rmap.save(args.npz))}
     try:
         written["png"] = str(rmap.plot_slice(args.png))
@@ -349,14 +461,22 @@ def cmd_reach(args: argparse.Namespace) -> int:
         scene.add_robot("robot", robot.model, robot.geometry("visual"), robot.neutral())
         rmap.add_to_scene(scene, point_size=float(resolution) * 0.6)
         written["html"] = str(scene.export_html(args.html))
-    summary = {"robot": robot.name, "tip": robot.tip, "cells": int(rmap.fraction.size),
-               "reachable_cells": int((rmap.fraction > 0).sum()), "mean_fraction": float(rmap.fraction.mean()),
-               "max_solutions": float(rmap.solutions.max()), "files": written}
+    summary = {
+        "robot": robot.name,
+        "tip": robot.tip,
+        "cells": int(rmap.fraction.size),
+        "reachable_cells": int((rmap.fraction > 0).sum()),
+        "mean_fraction": float(rmap.fraction.mean()),
+        "max_solutions": float(rmap.solutions.max()),
+        "files": written,
+    }
     if args.json:
         _print_json(summary)
     else:
-        print(f"{robot.name}: {summary['reachable_cells']} of {summary['cells']} cells reachable "
-              f"(mean fraction {summary['mean_fraction']:.3f}); wrote {', '.join(written.values())}")
+        print(
+            f"{robot.name}: {summary['reachable_cells']} of {summary['cells']} cells reachable "
+            f"(mean fraction {summary['mean_fraction']:.3f}); wrote {', '.join(written.values())}"
+        )
     return 0
 
 
@@ -368,7 +488,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     script = Path(__file__).resolve().parent.parent / "scripts" / f"bench_{args.which}.py"
     if not script.is_file():
-        raise PinikError(f"benchmark script {script} is missing (benchmarks run from a source checkout)")
+        raise PinikError(
+            f"benchmark script {script} is missing (benchmarks run from a source checkout)"
+        )
     namespace = runpy.run_path(str(script))
     return int(namespace["main"](list(args.args)) or 0)
 
@@ -400,10 +522,16 @@ def cmd_info(args: argparse.Namespace) -> int:
     if args.json:
         _print_json(info)
         return 0
-    print(f"robot {robot.name}: tip {robot.tip!r}, base {robot.base or 'world'!r}, {robot.dof} DoF, nq={robot.nq}")
+    print(
+        f"robot {robot.name}: tip {robot.tip!r}, base {robot.base or 'world'!r}, {robot.dof} DoF, nq={robot.nq}"
+    )
     rows = [
-        [j["name"], f"{j['lower']:+.4f}", f"{j['upper']:+.4f}",
-         "continuous" if j["continuous"] else ("periodic" if j["periodic"] else "")]
+        [
+            j["name"],
+            f"{j['lower']:+.4f}",
+            f"{j['upper']:+.4f}",
+            "continuous" if j["continuous"] else ("periodic" if j["periodic"] else ""),
+        ]
         for j in info["joints"]
     ]
     print(_format_table(["joint", "lower", "upper", ""], rows))
@@ -418,9 +546,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if args.tasks is not None and args.tasks < 1:
         raise InvalidArgumentError("--tasks must be at least 1")
     return run_demo(
-        dataset=args.dataset, arm_name=args.arm, hand_name=args.hand,
-        export=None if args.no_export else args.export, open_viewer=args.open,
-        seed=args.seed, as_json=args.json, tasks=args.tasks,
+        dataset=args.dataset,
+        arm_name=args.arm,
+        hand_name=args.hand,
+        export=None if args.no_export else args.export,
+        open_viewer=args.open,
+        seed=args.seed,
+        as_json=args.json,
+        tasks=args.tasks,
     )
 
 

@@ -114,8 +114,9 @@ class HandCollisions:
         tolerance: allowed overlap [m].
     """
 
-    def __init__(self, model: pin.Model, geometry: pin.GeometryModel,
-                 tolerance: float = CONTACT_TOLERANCE) -> None:
+    def __init__(
+        self, model: pin.Model, geometry: pin.GeometryModel, tolerance: float = CONTACT_TOLERANCE
+    ) -> None:
         self.model = model
         self.data = model.createData()
         self.tolerance = tolerance
@@ -127,7 +128,10 @@ class HandCollisions:
                 ja, jb = int(objs[a].parentJoint), int(objs[b].parentJoint)
                 if ja == jb:
                     continue
-                if _geometric_parent(model, ja, joints) == jb or _geometric_parent(model, jb, joints) == ja:
+                if (
+                    _geometric_parent(model, ja, joints) == jb
+                    or _geometric_parent(model, jb, joints) == ja
+                ):
                     continue
                 geom.addCollisionPair(pin.CollisionPair(a, b))
         self.hand_geoms = len(objs)
@@ -161,16 +165,17 @@ class HandCollisions:
         )
         return scene
 
-
     def free(self, q: np.ndarray, shape=None, placement: pin.SE3 | None = None) -> bool:
         """True when no pair overlaps by more than the tolerance."""
         scene = self._scene(shape, placement)
         scene.set_margin(-self.tolerance)
-        return not pin.computeCollisions(self.model, self.data, scene.geometry, scene.data,
-                                         np.asarray(q, dtype=float), True)
+        return not pin.computeCollisions(
+            self.model, self.data, scene.geometry, scene.data, np.asarray(q, dtype=float), True
+        )
 
-    def near(self, q: np.ndarray, margin: float, shape=None,
-             placement: pin.SE3 | None = None) -> list[Proximity]:
+    def near(
+        self, q: np.ndarray, margin: float, shape=None, placement: pin.SE3 | None = None
+    ) -> list[Proximity]:
         """Pairs closer than ``margin`` [m], with their witness points (model frame)."""
         q = np.asarray(q, dtype=float)
         scene = self._scene(shape, placement)
@@ -181,18 +186,34 @@ class HandCollisions:
             if result.min_distance >= margin:
                 continue
             pair = scene.geometry.collisionPairs[k]
-            out.append(Proximity(k, pair.first, pair.second, float(result.min_distance),
-                                 np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2()),
-                                 np.array(result.normal)))
+            out.append(
+                Proximity(
+                    k,
+                    pair.first,
+                    pair.second,
+                    float(result.min_distance),
+                    np.array(result.getNearestPoint1()),
+                    np.array(result.getNearestPoint2()),
+                    np.array(result.normal),
+                )
+            )
         return out
 
-    def check(self, q: np.ndarray, shape=None, placement: pin.SE3 | None = None,
-              report_margin: float = 2e-3) -> CollisionReport:
+    def check(
+        self,
+        q: np.ndarray,
+        shape=None,
+        placement: pin.SE3 | None = None,
+        report_margin: float = 2e-3,
+    ) -> CollisionReport:
         """Full report for configuration ``q``, with ``shape`` (coal geometry) at ``placement``."""
         scene = self._scene(shape, placement)
         close = self.near(q, report_margin, shape, placement)
         names = scene.geometry.geometryObjects
-        bad = tuple((names[p.first].name, names[p.second].name, p.distance)
-                    for p in close if p.distance < -self.tolerance)
+        bad = tuple(
+            (names[p.first].name, names[p.second].name, p.distance)
+            for p in close
+            if p.distance < -self.tolerance
+        )
         lowest = min((p.distance for p in close), default=float("inf"))
         return CollisionReport(not bad, lowest, bad)

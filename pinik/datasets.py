@@ -38,8 +38,10 @@ class UnknownDatasetError(PinikError):
 
     def __init__(self, name: str, known: Sequence[str] = DATASET_NAMES) -> None:
         self.name, self.known = name, list(known)
-        super().__init__(f"unknown data set {name!r}: known data sets are {', '.join(self.known)} "
-                         "(case-insensitive, also 1 and 2), or pass a path to a JSON file")
+        super().__init__(
+            f"unknown data set {name!r}: known data sets are {', '.join(self.known)} "
+            "(case-insensitive, also 1 and 2), or pass a path to a JSON file"
+        )
 
 
 class InvalidDatasetError(PinikError):
@@ -260,10 +262,15 @@ def _parse(doc: Any, source: str) -> Dataset:
     if not isinstance(doc, dict):
         raise ValueError("the top level must be a JSON object")
     t = doc["table"]
-    table = Table(_array(t["center"], (2,), "table center"),
-                  _array(t["size"], (2,), "table size"), float(t["height"]))
-    places = tuple(Place(str(p["name"]), _array(p["position"], (3,), f"place {p['name']!r}"))
-                   for p in doc["places"])
+    table = Table(
+        _array(t["center"], (2,), "table center"),
+        _array(t["size"], (2,), "table size"),
+        float(t["height"]),
+    )
+    places = tuple(
+        Place(str(p["name"]), _array(p["position"], (3,), f"place {p['name']!r}"))
+        for p in doc["places"]
+    )
     names = [p.name for p in places]
     trajectories = []
     for tr in doc["trajectories"]:
@@ -284,5 +291,13 @@ def _parse(doc: Any, source: str) -> Dataset:
     rpy = _array(b.get("rpy", [0.0] * 3), (3,), "base.rpy")
     base = pin.SE3(pin.rpy.rpyToMatrix(*rpy), _array(b.get("position", [0.0] * 3), (3,), "base"))
     height = float(doc.get("object", {}).get("height", 0.1))
-    return Dataset(str(doc["name"]), str(doc.get("description", "")), table, places,
-                   tuple(trajectories), base, height, source)
+    return Dataset(
+        str(doc["name"]),
+        str(doc.get("description", "")),
+        table,
+        places,
+        tuple(trajectories),
+        base,
+        height,
+        source,
+    )

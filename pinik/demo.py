@@ -64,35 +64,78 @@ def run_demo(
         page = _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name)
     summary = []
     for trajectory, res, elapsed in results:
-        summary.append({
-            "task": trajectory.name,
-            "kind": trajectory.kind,
-            "arm_solutions": 0 if res.arm is None else len(res.arm.solutions),
-            "path_reached": bool(res.path is not None and res.path.all_reached),
-            "max_joint_step": None if res.path is None else res.path.max_joint_step,
-            "fingertip_error": None if res.grasp is None else res.grasp.max_error,
-            "collision_free": bool(res.grasp is not None and res.grasp.collision_free),
-            "failed": res.failed,
-            "time": elapsed,
-        })
+        summary.append(
+            {
+                "task": trajectory.name,
+                "kind": trajectory.kind,
+                "arm_solutions": 0 if res.arm is None else len(res.arm.solutions),
+                "path_reached": bool(res.path is not None and res.path.all_reached),
+                "max_joint_step": None if res.path is None else res.path.max_joint_step,
+                "fingertip_error": None if res.grasp is None else res.grasp.max_error,
+                "collision_free": bool(res.grasp is not None and res.grasp.collision_free),
+                "failed": res.failed,
+                "time": elapsed,
+            }
+        )
     total = time.perf_counter() - began
     ok = all(s["failed"] is None for s in summary)
     if as_json:
-        json.dump({"dataset": data.name, "arm": arm_name, "hand": hand_name, "tasks": summary,
-                   "all_reached": ok, "time": total, "export": None if page is None else str(page)},
-                  sys.stdout, indent=2, default=float)
+        json.dump(
+            {
+                "dataset": data.name,
+                "arm": arm_name,
+                "hand": hand_name,
+                "tasks": summary,
+                "all_reached": ok,
+                "time": total,
+                "export": None if page is None else str(page),
+            },
+            sys.stdout,
+            indent=2,
+            default=float,
+        )
         sys.stdout.write("\n")
         return 0 if ok else 1
-    rows = [[s["task"], s["kind"], str(s["arm_solutions"]), "yes" if s["path_reached"] else "NO",
-             "-" if s["max_joint_step"] is None else f"{s['max_joint_step']:.3f}",
-             "-" if s["fingertip_error"] is None else f"{s['fingertip_error'] * 1e3:.4f}",
-             "yes" if s["collision_free"] else "NO", f"{s['time']:.2f}"] for s in summary]
-    print(f"pinik demo: data set {data.name}, {arm_name} with {hand_name}, {len(summary)} transport tasks")
-    print(_table(["task", "kind", "arm solutions", "path reached", "max joint step [rad]",
-                  "fingertip error [mm]", "collision-free", "time [s]"], rows))
+    rows = [
+        [
+            s["task"],
+            s["kind"],
+            str(s["arm_solutions"]),
+            "yes" if s["path_reached"] else "NO",
+            "-" if s["max_joint_step"] is None else f"{s['max_joint_step']:.3f}",
+            "-" if s["fingertip_error"] is None else f"{s['fingertip_error'] * 1e3:.4f}",
+            "yes" if s["collision_free"] else "NO",
+            f"{s['time']:.2f}",
+        ]
+        for s in summary
+    ]
+    print(
+        f"pinik demo: data set {data.name}, {arm_name} with {hand_name}, {len(summary)} transport tasks"
+    )
+    print(
+        _table(
+            [
+                "task",
+                "kind",
+                "arm solutions",
+                "path reached",
+                "max joint step [rad]",
+                "fingertip error [mm]",
+                "collision-free",
+                "time [s]",
+            ],
+            rows,
+        )
+    )
     failed = [s for s in summary if s["failed"]]
-    print(f"{len(summary) - len(failed)}/{len(summary)} tasks done in {total:.1f} s"
-          + ("" if not failed else "; failed: " + ", ".join(f"{s['task']} ({s['failed']})" for s in failed)))
+    print(
+        f"{len(summary) - len(failed)}/{len(summary)} tasks done in {total:.1f} s"
+        + (
+            ""
+            if not failed
+            else "; failed: " + ", ".join(f"{s['task']} ({s['failed']})" for s in failed)
+        )
+    )
     if page is not None:
         print(f"scene written to {page} (open it in a browser; it works offline)")
     return 0 if ok else 1
@@ -106,7 +149,7 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
     base = data.base
     done = [(t, r) for t, r, _ in results if r.path is not None and r.grasp is not None]
     tracks, placements = [], []
-    for trajectory, res in done:
+    for _, res in done:
         tracks.append(res.configurations(rig))
         placements.extend(base * M for M in res.object_placements(rig))
     first_q = tracks[0][0] if tracks else rig.configuration(rig.arm.neutral(), rig.hand.neutral())
@@ -114,8 +157,14 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
     if done:
         trajectory, res = done[0]
         for k, sol in enumerate(res.arm.solutions[1:4]):
-            scene.add_robot(f"solutions/{k}", rig.model, rig.visual_model,
-                            rig.configuration(sol.q, res.grasp.q), base=base, color=PALETTE[k])
+            scene.add_robot(
+                f"solutions/{k}",
+                rig.model,
+                rig.visual_model,
+                rig.configuration(sol.q, res.grasp.q),
+                base=base,
+                color=PALETTE[k],
+            )
         carrier = rig.arm.with_tool(res.carry_tool, name="held_object")
         scene.add_tunnel("tunnel", carrier, res.path, base)
         scene.add_shape("object", obj, placement=placements[0])
@@ -123,13 +172,17 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
         scene.animate([("robot", np.vstack(tracks))], [("object", placements)])
     centre = np.array([*data.table.center, data.table.height])
     scene.set_camera(centre + np.array([0.25, -0.75, 0.5]), centre + np.array([-0.15, 0.0, 0.1]))
-    lines = [f"pinik: {arm_name} with {hand_name}, data set {data.name} — "
-             f"{len(done)} transport tasks (animation loops)."]
+    lines = [
+        f"pinik: {arm_name} with {hand_name}, data set {data.name} — "
+        f"{len(done)} transport tasks (animation loops)."
+    ]
     if done:
         ghosts = min(3, len(done[0][1].arm.solutions) - 1)
-        lines.append(f"Ghost{'s' if ghosts != 1 else ''} in colour: {ghosts} other arm "
-                     f"solution{'s' if ghosts != 1 else ''} for the first grasp; purple: the tunnel of the "
-                     "first path; red: lifted, green: pushed trajectories.")
+        lines.append(
+            f"Ghost{'s' if ghosts != 1 else ''} in colour: {ghosts} other arm "
+            f"solution{'s' if ghosts != 1 else ''} for the first grasp; purple: the tunnel of the "
+            "first path; red: lifted, green: pushed trajectories."
+        )
     scene.caption = "\n".join(lines)
     page = scene.export_html(export) if export is not None else None
     if open_viewer:

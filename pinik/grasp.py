@@ -89,7 +89,10 @@ class GraspResult:
     def to_dict(self) -> dict:
         return {
             "q": self.q.tolist(),
-            "wrist": {"position": self.wrist.translation.tolist(), "rotation": self.wrist.rotation.tolist()},
+            "wrist": {
+                "position": self.wrist.translation.tolist(),
+                "rotation": self.wrist.rotation.tolist(),
+            },
             "fingertip_errors": dict(zip(self.tips, map(float, self.fingertip_errors))),
             "reached": self.reached,
             "collision_free": self.collision_free,
@@ -120,7 +123,9 @@ def _goal_array(value, name: str, rows: int | None = None) -> np.ndarray:
 
 FINGER_SETTINGS = PRESETS["precise"].with_(max_rounds=20)
 """A finger has few joints: a short global search finds its solutions, or shows there are none."""
-APPROXIMATE_CHAIN = PRESETS["precise"].with_(tolerance=1e-2, orientation_tolerance=0.1, convergence=1e-6)
+APPROXIMATE_CHAIN = PRESETS["precise"].with_(
+    tolerance=1e-2, orientation_tolerance=0.1, convergence=1e-6
+)
 """Where the virtual chain cannot reach its target exactly, postures within 1 cm and 0.1 rad of it
 are the candidates (the mean finger is only an approximation of the real ones)."""
 NEAR_MARGIN = 3e-3
@@ -136,8 +141,15 @@ COLLISION_WEIGHT = 10.0
 class _Grasper:
     """The stages of one grasp, sharing the hand, goals, object and random stream."""
 
-    def __init__(self, hand: Hand, goals: np.ndarray, obj: Shape | None, tolerance: float,
-                 stream: Stream, deadline: float | None) -> None:
+    def __init__(
+        self,
+        hand: Hand,
+        goals: np.ndarray,
+        obj: Shape | None,
+        tolerance: float,
+        stream: Stream,
+        deadline: float | None,
+    ) -> None:
         self.hand, self.goals, self.obj = hand, goals, obj
         self.tolerance, self.stream, self.deadline = tolerance, stream, deadline
         self.checker = _checker(hand)
@@ -171,8 +183,13 @@ class _Grasper:
             robot = hand.digit_robot(tip)
             base = wrist * self.data.oMf[model.getFrameId(digit.base)]
             local = base.actInv(self.goals[k])
-            res = solve(robot, Target.position(local), max_solutions=6, preset=FINGER_SETTINGS,
-                        seed=self.stream.next_seed())
+            res = solve(
+                robot,
+                Target.position(local),
+                max_solutions=6,
+                preset=FINGER_SETTINGS,
+                seed=self.stream.next_seed(),
+            )
             options = list(res.solutions) or [res.best]
             idx = [model.joints[model.getJointId(n)].idx_q for n in robot.joint_names]
             best, best_key = None, None
@@ -190,7 +207,7 @@ class _Grasper:
 
     def _residual(self, q: np.ndarray, wrist: pin.SE3, clearance: bool = True):
         """Fingertip residuals and (with ``clearance``) those of pairs that are too close."""
-        hand, model, data = self.hand, self.hand.model, self.data
+        hand = self.hand
         tips = (hand.fingertips(q, wrist) - self.goals).reshape(-1)
         if not clearance:
             return tips, []
@@ -200,15 +217,18 @@ class _Grasper:
         rows = []
         for prox in close:
             j1 = int(geoms[prox.first].parentJoint)
-            j2 = int(geoms[prox.second].parentJoint) if prox.second < self.checker.hand_geoms else -1
+            j2 = (
+                int(geoms[prox.second].parentJoint) if prox.second < self.checker.hand_geoms else -1
+            )
             wanted = -PAD_PRESS if (j2 == -1 and j1 in self.distal) else CLEARANCE
             if prox.distance < wanted:
                 rows.append((prox, j1, j2, wanted))
         extra = np.array([COLLISION_WEIGHT * (wanted - p.distance) for p, _, _, wanted in rows])
         return np.concatenate([tips, extra]), rows
 
-    def polish(self, q: np.ndarray, wrist: pin.SE3, iterations: int = 40,
-               clearance: bool = True) -> tuple[np.ndarray, pin.SE3]:
+    def polish(
+        self, q: np.ndarray, wrist: pin.SE3, iterations: int = 40, clearance: bool = True
+    ) -> tuple[np.ndarray, pin.SE3]:
         """Levenberg-Marquardt on the fingertip residuals over all joints and the wrist.
 
         Pairs closer than a small clearance add residuals (the missing clearance,
@@ -230,11 +250,13 @@ class _Grasper:
             pin.updateFramePlacements(model, data)
             J = np.zeros((len(r), nq + 6))
             for k, fid in enumerate(tips):
-                Jf = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+                Jf = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[
+                    :3
+                ]
                 p_world = wrist.act(data.oMf[fid].translation)
-                J[3 * k:3 * k + 3, :nq] = wrist.rotation @ Jf
-                J[3 * k:3 * k + 3, nq:nq + 3] = np.eye(3)
-                J[3 * k:3 * k + 3, nq + 3:] = -pin.skew(p_world)
+                J[3 * k : 3 * k + 3, :nq] = wrist.rotation @ Jf
+                J[3 * k : 3 * k + 3, nq : nq + 3] = np.eye(3)
+                J[3 * k : 3 * k + 3, nq + 3 :] = -pin.skew(p_world)
             for i, (prox, j1, j2, _) in enumerate(rows):
                 row = 3 * nt + i
                 n = prox.normal
@@ -246,8 +268,8 @@ class _Grasper:
                     n_w = wrist.rotation @ n
                     p_w = wrist.act(prox.point1)
                     J[row, :nq] = -COLLISION_WEIGHT * g
-                    J[row, nq:nq + 3] = COLLISION_WEIGHT * n_w
-                    J[row, nq + 3:] = COLLISION_WEIGHT * np.cross(p_w, n_w)
+                    J[row, nq : nq + 3] = COLLISION_WEIGHT * n_w
+                    J[row, nq + 3 :] = COLLISION_WEIGHT * np.cross(p_w, n_w)
             grad = J.T @ r
             free = np.ones(nq + 6, dtype=bool)
             at_low, at_high = q <= lower + 1e-12, q >= upper - 1e-12
@@ -259,7 +281,7 @@ class _Grasper:
                 step = np.zeros(nq + 6)
                 step[free] = -np.linalg.solve(A, Jf_.T @ r)
                 q_new = np.clip(q + step[:nq], lower, upper)
-                W_new = pin.exp6(pin.Motion(step[nq:nq + 3], step[nq + 3:])) * wrist
+                W_new = pin.exp6(pin.Motion(step[nq : nq + 3], step[nq + 3 :])) * wrist
                 r_new, rows_new = self._residual(q_new, W_new, clearance)
                 cost_new = float(r_new @ r_new)
                 if cost_new < cost:
@@ -275,7 +297,9 @@ class _Grasper:
         """Jacobian (3 × nq) of a point fixed to ``joint`` (model frame), after computeJointJacobians."""
         if joint == 0:
             return np.zeros((3, self.hand.nq))
-        J = pin.getJointJacobian(self.hand.model, self.data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        J = pin.getJointJacobian(
+            self.hand.model, self.data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
         origin = self.data.oMi[joint].translation
         return J[:3] - pin.skew(point - origin) @ J[3:]
 
@@ -347,13 +371,17 @@ def grasp(
         when the goals cannot all be reached.
     """
     if not isinstance(hand, Hand):
-        raise InvalidArgumentError(f"hand must be a pinik.Hand (from pinik.load_hand), got {type(hand).__name__}")
+        raise InvalidArgumentError(
+            f"hand must be a pinik.Hand (from pinik.load_hand), got {type(hand).__name__}"
+        )
     thumb_goal = _goal_array(thumb_goal, "thumb_goal")
     finger_goals = _goal_array(finger_goals, "finger_goals", len(hand.fingers))
     if not (tolerance > 0):
         raise InvalidArgumentError(f"tolerance must be positive, got {tolerance!r}")
     if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
-        raise InvalidArgumentError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+        raise InvalidArgumentError(
+            f"time_limit must be a positive number of seconds, got {time_limit!r}"
+        )
     if obj is not None and not isinstance(obj, Shape):
         raise InvalidArgumentError("obj must be a pinik Box, Cylinder or Sphere")
     began = time.perf_counter()
@@ -367,10 +395,22 @@ def grasp(
         aim = chain.stick_in_palm
     target = Target.upright(finger_goals.mean(axis=0) - thumb_goal, axis=aim, body_axis=chain.stick)
     chain_budget = None if time_limit is None else 0.25 * time_limit
-    vres = solve(chain.robot, target, max_solutions=candidates, seed=stream.next_seed(), time_limit=chain_budget)
+    vres = solve(
+        chain.robot,
+        target,
+        max_solutions=candidates,
+        seed=stream.next_seed(),
+        time_limit=chain_budget,
+    )
     if not vres.reached:  # the mean finger cannot reach the mean goal: take its nearest postures
-        vres = solve(chain.robot, target, max_solutions=candidates, preset=APPROXIMATE_CHAIN,
-                     seed=stream.next_seed(), time_limit=chain_budget)
+        vres = solve(
+            chain.robot,
+            target,
+            max_solutions=candidates,
+            preset=APPROXIMATE_CHAIN,
+            seed=stream.next_seed(),
+            time_limit=chain_budget,
+        )
     options = list(vres.solutions) or [vres.best]
     grasper = _Grasper(hand, goals, obj, tolerance, stream, deadline)
     best = None
@@ -389,7 +429,9 @@ def grasp(
     # stage keeps from the virtual chain)
     restart = np.random.default_rng(stream.next_seed())
     span = hand.upper - hand.lower
-    own = np.array([hand.model.joints[j].idx_q for j in (*chain.hand_thumb, *chain.hand_palm)], dtype=int)
+    own = np.array(
+        [hand.model.joints[j].idx_q for j in (*chain.hand_thumb, *chain.hand_palm)], dtype=int
+    )
     for k in range(restarts):
         if best[0][:2] == (False, False) or grasper.out_of_time():
             break
@@ -397,8 +439,11 @@ def grasp(
         nudge = pin.Motion(restart.normal(scale=0.01, size=3), restart.normal(scale=0.4, size=3))
         q0 = q0.copy()
         if k % 2 and own.size:
-            q0[own] = np.clip(q0[own] + restart.normal(scale=0.25, size=own.size) * span[own],
-                              hand.lower[own], hand.upper[own])
+            q0[own] = np.clip(
+                q0[own] + restart.normal(scale=0.25, size=own.size) * span[own],
+                hand.lower[own],
+                hand.upper[own],
+            )
         q, wrist, errors, report = grasper.attempt(q0, pin.exp6(nudge) * w0, rounds=2)
         key = grasper.key(errors, report)
         if key < best[0]:

@@ -57,8 +57,16 @@ class Hand:
         lower, upper: joint limits (model.nq entries; revolute joints only).
     """
 
-    def __init__(self, model: pin.Model, thumb: str, fingers: tuple[str, ...], *, wrist: str,
-                 name: str = "hand", source=None) -> None:
+    def __init__(
+        self,
+        model: pin.Model,
+        thumb: str,
+        fingers: tuple[str, ...],
+        *,
+        wrist: str,
+        name: str = "hand",
+        source=None,
+    ) -> None:
         self.name = name
         self.model = model
         self.data = model.createData()
@@ -86,7 +94,7 @@ class Hand:
         thumb_own = tuple(j for j in thumb_path if j not in common)
         self.digits[thumb] = Digit(thumb, thumb_path, thumb_own, self._parent_frame(thumb_own[0]))
         for tip, joints in zip(self.fingers, paths):
-            own = tuple(joints[len(common):])
+            own = tuple(joints[len(common) :])
             if not own:
                 raise PinikError(f"finger {tip!r} has no joint of its own beyond the palm joints")
             self.digits[tip] = Digit(tip, joints, own, self._parent_frame(own[0]))
@@ -108,7 +116,9 @@ class Hand:
         return best if best is not None else self.wrist
 
     def __repr__(self) -> str:
-        return f"Hand({self.name!r}, thumb={self.thumb!r}, fingers={list(self.fingers)}, nq={self.nq})"
+        return (
+            f"Hand({self.name!r}, thumb={self.thumb!r}, fingers={list(self.fingers)}, nq={self.nq})"
+        )
 
     @property
     def nq(self) -> int:
@@ -122,7 +132,9 @@ class Hand:
         """Positions of the thumb tip and the fingertips (thumb first) [m], shape (1 + fingers, 3)."""
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,):
-            raise InvalidArgumentError(f"hand configuration must have shape ({self.nq},), got {q.shape}")
+            raise InvalidArgumentError(
+                f"hand configuration must have shape ({self.nq},), got {q.shape}"
+            )
         pin.framesForwardKinematics(self.model, self.data, q)
         tips = np.array([self.data.oMf[i].translation for i in self.tip_ids])
         if wrist is not None:
@@ -141,7 +153,9 @@ class Hand:
         gtype = pin.GeometryType.COLLISION
         dirs = list(self._source.package_dirs)
         if self._source.text is not None:
-            return pin.buildGeomFromUrdfString(self.model, self._source.text, gtype, package_dirs=dirs)
+            return pin.buildGeomFromUrdfString(
+                self.model, self._source.text, gtype, package_dirs=dirs
+            )
         return pin.buildGeomFromUrdf(self.model, self._source.path, gtype, package_dirs=dirs)
 
     @functools.cached_property
@@ -152,7 +166,9 @@ class Hand:
         gtype = pin.GeometryType.VISUAL
         dirs = list(self._source.package_dirs)
         if self._source.text is not None:
-            return pin.buildGeomFromUrdfString(self.model, self._source.text, gtype, package_dirs=dirs)
+            return pin.buildGeomFromUrdfString(
+                self.model, self._source.text, gtype, package_dirs=dirs
+            )
         return pin.buildGeomFromUrdf(self.model, self._source.path, gtype, package_dirs=dirs)
 
 
@@ -194,6 +210,7 @@ def _leaf_tips(model: pin.Model, root_joint: int = 0) -> list[str]:
 
 def _order_fingers(names: list[str]) -> list[str]:
     """Index first, little last, when the names say which is which; else model order."""
+
     def rank(name: str) -> int:
         low = name.lower()
         for i, key in enumerate(_FINGER_ORDER):
@@ -236,10 +253,14 @@ def load_hand(
     tips = _leaf_tips(model)
     for role, name in (("thumb", thumb), ("wrist", wrist)):
         if name is not None and not model.existFrame(name):
-            raise FrameNotFoundError(name, tips + [n for n in names if n not in tips], f"{role} frame")
+            raise FrameNotFoundError(
+                name, tips + [n for n in names if n not in tips], f"{role} frame"
+            )
     for name in fingers or ():
         if not model.existFrame(name):
-            raise FrameNotFoundError(name, tips + [n for n in names if n not in tips], "finger frame")
+            raise FrameNotFoundError(
+                name, tips + [n for n in names if n not in tips], "finger frame"
+            )
     if thumb is None:
         candidates = [t for t in tips if any(k in t.lower() for k in _THUMB_NAMES)]
         if len(candidates) != 1:
@@ -254,9 +275,13 @@ def load_hand(
     if thumb in fingers:
         raise PinikError(f"{thumb!r} is given both as the thumb and as a finger")
     if len(fingers) < 1:
-        raise PinikError(f"{src.label}: a hand needs a thumb and at least one finger; tips found: {tips}")
+        raise PinikError(
+            f"{src.label}: a hand needs a thumb and at least one finger; tips found: {tips}"
+        )
     if wrist is None:
-        wrist = next((f.name for f in model.frames if f.type == pin.FrameType.BODY), model.frames[0].name)
+        wrist = next(
+            (f.name for f in model.frames if f.type == pin.FrameType.BODY), model.frames[0].name
+        )
     elif model.frames[model.getFrameId(wrist)].parentJoint != 0:
         raise PinikError(f"wrist frame {wrist!r} must be fixed to the hand's root, not on a digit")
     return Hand(model, thumb, fingers, wrist=wrist, name=src.label, source=src)

@@ -147,7 +147,9 @@ def lm(theta, links, axes, box, goal, opts, work):
             changed = False
             for a in range(n):
                 if free[a] == 1.0 and box[a, 2] < 0.5:
-                    if (theta[a] <= box[a, 0] and dq[a] < 0.0) or (theta[a] >= box[a, 1] and dq[a] > 0.0):
+                    if (theta[a] <= box[a, 0] and dq[a] < 0.0) or (
+                        theta[a] >= box[a, 1] and dq[a] > 0.0
+                    ):
                         free[a] = 0.0
                         changed = True
             if not changed:
@@ -227,7 +229,6 @@ def lm_batch(thetas, links, axes, box, goal, opts, first_only, status, perr, oer
     return count
 
 
-
 @functools.lru_cache(maxsize=64)
 def kernel_options(settings: Settings) -> np.ndarray:
     """The kernels' ``opts`` array for a set of settings (cached; do not modify it)."""
@@ -247,13 +248,23 @@ def kernel_options(settings: Settings) -> np.ndarray:
     return opts
 
 
-def first_result(out: np.ndarray, found, rounds, local_count, successes, n_round: int,
-                 options: SearchOptions, elapsed: float) -> SearchResult:
+def first_result(
+    out: np.ndarray,
+    found,
+    rounds,
+    local_count,
+    successes,
+    n_round: int,
+    options: SearchOptions,
+    elapsed: float,
+) -> SearchResult:
     """The :class:`SearchResult` of a compiled first-solution search from its ``out`` row."""
     d = out.shape[0] - 4
     best = None
     if local_count:
-        best = Minimum(out[:d].copy(), float(out[d]), bool(out[d + 1] > 0.5), info=out[d + 2 :].copy())
+        best = Minimum(
+            out[:d].copy(), float(out[d]), bool(out[d + 1] > 0.5), info=out[d + 2 :].copy()
+        )
     if found:
         reason = "first_solution"
     elif local_count >= options.max_local:
@@ -317,8 +328,17 @@ class ChainProblem:
         out = np.empty(x.shape[0])
         known = np.ascontiguousarray(known, dtype=float).reshape(-1, x.shape[1])
         kernels.objective_batch(
-            np.ascontiguousarray(x), self.links, self.axes, self.box_array, self.goal, self.opts,
-            known, known.shape[0], self.settings.gamma, self.settings.distinct, out,
+            np.ascontiguousarray(x),
+            self.links,
+            self.axes,
+            self.box_array,
+            self.goal,
+            self.opts,
+            known,
+            known.shape[0],
+            self.settings.gamma,
+            self.settings.distinct,
+            out,
         )
         return out
 
@@ -331,12 +351,23 @@ class ChainProblem:
         oerr = np.zeros(k)
         iters = np.zeros(k, dtype=np.int64)
         ran = lm_batch(
-            x, self.links, self.axes, self.box_array, self.goal, self.opts, first_only,
-            status, perr, oerr, iters,
+            x,
+            self.links,
+            self.axes,
+            self.box_array,
+            self.goal,
+            self.opts,
+            first_only,
+            status,
+            perr,
+            oerr,
+            iters,
         )
         x, perr, oerr = x[:ran], perr[:ran], oerr[:ran]
-        success = (status[:ran] == 1) & (perr <= self.settings.tolerance) & (
-            oerr <= self.settings.orientation_tolerance
+        success = (
+            (status[:ran] == 1)
+            & (perr <= self.settings.tolerance)
+            & (oerr <= self.settings.orientation_tolerance)
         )
         if self._geodesic:
             f = perr + self.settings.alpha * oerr
@@ -359,13 +390,34 @@ class ChainProblem:
         n_round = options.samples_per_round or default_samples(d, True)
         out = np.empty(d + 4)
         found, rounds, local_count, successes = first_solution(
-            self.links, self.axes, self.box_array, self.goal, self.opts, stream.state,
-            box.sample_low, box.sample_span, box.scale, box.periodic,
-            n_round, options.keep_fraction, options.sigma, options.max_rounds,
-            options.max_local, _hints(hints, d), out,
+            self.links,
+            self.axes,
+            self.box_array,
+            self.goal,
+            self.opts,
+            stream.state,
+            box.sample_low,
+            box.sample_span,
+            box.scale,
+            box.periodic,
+            n_round,
+            options.keep_fraction,
+            options.sigma,
+            options.max_rounds,
+            options.max_local,
+            _hints(hints, d),
+            out,
         )
-        return first_result(out, found, rounds, local_count, successes, n_round, options,
-                            time.perf_counter() - start)
+        return first_result(
+            out,
+            found,
+            rounds,
+            local_count,
+            successes,
+            n_round,
+            options,
+            time.perf_counter() - start,
+        )
 
 
 @njit(cache=True)
@@ -399,8 +451,23 @@ def _descend(start, links, axes, box, goal, opts, work, trial, one, one_f, no_mi
 
 @njit(cache=True)
 def first_solution(
-    links, axes, box, goal, opts, state, low, span, scale, periodic,
-    n_round, keep_fraction, sigma, max_rounds, max_local, hints, out,
+    links,
+    axes,
+    box,
+    goal,
+    opts,
+    state,
+    low,
+    span,
+    scale,
+    periodic,
+    n_round,
+    keep_fraction,
+    sigma,
+    max_rounds,
+    max_local,
+    hints,
+    out,
 ):
     """:func:`pinik.search.minimize` in first-solution mode, fused with the chain kernels.
 
@@ -439,8 +506,9 @@ def first_solution(
     rounds = 0
     for k in range(hints.shape[0]):
         local_count += 1
-        ok, best_f = _descend(hints[k], links, axes, box, goal, opts, work, trial, one, one_f,
-                              no_minima, out, best_f)
+        ok, best_f = _descend(
+            hints[k], links, axes, box, goal, opts, work, trial, one, one_f, no_minima, out, best_f
+        )
         if ok:
             return True, 0, local_count, 1
     for rounds in range(1, max_rounds + 1):
@@ -472,8 +540,16 @@ def first_solution(
         count = keep
         radius = critical_distance(total, d, sigma)
         nseeds = select_seeds(
-            xs[:count], used[:count], block[:count], radius, scale, periodic, no_minima, 0,
-            min(room, keep), seeds,
+            xs[:count],
+            used[:count],
+            block[:count],
+            radius,
+            scale,
+            periodic,
+            no_minima,
+            0,
+            min(room, keep),
+            seeds,
         )
         if nseeds == 0:
             for i in range(count):
@@ -485,8 +561,21 @@ def first_solution(
             used[seeds[k]] = True
         for k in range(nseeds):
             local_count += 1
-            ok, best_f = _descend(xs[seeds[k]], links, axes, box, goal, opts, work, trial, one, one_f,
-                                  no_minima, out, best_f)
+            ok, best_f = _descend(
+                xs[seeds[k]],
+                links,
+                axes,
+                box,
+                goal,
+                opts,
+                work,
+                trial,
+                one,
+                one_f,
+                no_minima,
+                out,
+                best_f,
+            )
             if ok:
                 return True, rounds, local_count, 1
     return False, rounds, local_count, 0
@@ -527,8 +616,11 @@ def nearest_solution(
         pull = box.delta(x, ref)
         pull -= Vk.T @ (Vk @ pull)
         x = x + correction + pull
-        x = np.clip(x, box.lower, box.upper) if not box.periodic.any() else np.where(
-            box.periodic, x, np.clip(x, box.lower, box.upper))
+        x = (
+            np.clip(x, box.lower, box.upper)
+            if not box.periodic.any()
+            else np.where(box.periodic, x, np.clip(x, box.lower, box.upper))
+        )
         if np.linalg.norm(pull) < 1e-9 and np.linalg.norm(correction) < 1e-12:
             break
     m, perr, oerr = kernels.residual_and_jacobian(x, links, axes, goal, weight, e, J)
@@ -542,8 +634,24 @@ def nearest_solution(
 
 @njit(cache=True)
 def first_solution_batch(
-    links, axes, box, goals, opts, seeds, low, span, scale, periodic,
-    n_round, keep_fraction, sigma, max_rounds, max_local, hints, out, meta,
+    links,
+    axes,
+    box,
+    goals,
+    opts,
+    seeds,
+    low,
+    span,
+    scale,
+    periodic,
+    n_round,
+    keep_fraction,
+    sigma,
+    max_rounds,
+    max_local,
+    hints,
+    out,
+    meta,
 ):
     """:func:`first_solution` for many targets: row i of ``goals`` with stream seed ``seeds[i]``.
 
@@ -555,8 +663,23 @@ def first_solution_batch(
     for i in range(goals.shape[0]):
         state[0] = seeds[i]
         found, rounds, local_count, successes = first_solution(
-            links, axes, box, goals[i], opts, state, low, span, scale, periodic,
-            n_round, keep_fraction, sigma, max_rounds, max_local, hints, out[i],
+            links,
+            axes,
+            box,
+            goals[i],
+            opts,
+            state,
+            low,
+            span,
+            scale,
+            periodic,
+            n_round,
+            keep_fraction,
+            sigma,
+            max_rounds,
+            max_local,
+            hints,
+            out[i],
         )
         meta[i, 0] = 1 if found else 0
         meta[i, 1] = rounds

@@ -66,7 +66,9 @@ class Box(Shape):
     def half_width(self, direction: np.ndarray) -> float:
         d = np.abs(np.asarray(direction, float))
         hx, hy = self.size[0] / 2, self.size[1] / 2
-        return float(min(hx / d[0] if d[0] > 1e-12 else np.inf, hy / d[1] if d[1] > 1e-12 else np.inf))
+        return float(
+            min(hx / d[0] if d[0] > 1e-12 else np.inf, hy / d[1] if d[1] > 1e-12 else np.inf)
+        )
 
     @property
     def height(self) -> float:
@@ -157,7 +159,8 @@ def fingertip_radius(hand: Hand, tip: str) -> float:
     radii = [
         obj.geometry.radius
         for obj in hand.collision_model.geometryObjects
-        if obj.parentJoint == joint and isinstance(obj.geometry, coal.Sphere)
+        if obj.parentJoint == joint
+        and isinstance(obj.geometry, coal.Sphere)
         and np.linalg.norm(obj.placement.translation - tip_pos) < obj.geometry.radius + 1e-6
     ]
     return float(max(radii)) if radii else 0.0
@@ -208,7 +211,11 @@ def grasp_goals(
         )
     thumb_z = float(np.mean(zs[: max(1, n // 2)]))
     thumb = side * (obj.surface_offset(thumb_z, side) + pads[0]) + np.array([0, 0, thumb_z])
-    fingers = np.array([-side * (obj.surface_offset(z, -side) + r) + np.array([0, 0, z])
-                        for z, r in zip(zs, pads[1:])])
+    fingers = np.array(
+        [
+            -side * (obj.surface_offset(z, -side) + r) + np.array([0, 0, z])
+            for z, r in zip(zs, pads[1:])
+        ]
+    )
     M = obj.placement
     return M.act(thumb), np.array([M.act(f) for f in fingers])

@@ -25,8 +25,10 @@ class Progress:
         self.shown = now
         filled = int(self.width * done / self.total)
         rate = done / max(now - self.began, 1e-9)
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (self.width - filled)}] {done}/{self.total} "
-                         f"{label:<28} {rate:8.1f}/s")
+        sys.stderr.write(
+            f"\r[{'#' * filled}{'.' * (self.width - filled)}] {done}/{self.total} "
+            f"{label:<28} {rate:8.1f}/s"
+        )
         if done >= self.total:
             sys.stderr.write("\n")
         sys.stderr.flush()

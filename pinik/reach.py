@@ -55,17 +55,27 @@ class ReachabilityMap:
         """Write the map as ``.npz``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(path, centers=self.centers, fraction=self.fraction, solutions=self.solutions,
-                 orientations=np.zeros((0, 3, 3)) if self.orientations is None else self.orientations,
-                 robot=np.array(self.robot))
+        np.savez(
+            path,
+            centers=self.centers,
+            fraction=self.fraction,
+            solutions=self.solutions,
+            orientations=np.zeros((0, 3, 3)) if self.orientations is None else self.orientations,
+            robot=np.array(self.robot),
+        )
         return path
 
     @classmethod
     def load(cls, path: str | Path) -> ReachabilityMap:
         with np.load(path) as data:
             orientations = data["orientations"]
-            return cls(data["centers"], data["fraction"], data["solutions"],
-                       orientations if len(orientations) else None, str(data["robot"]))
+            return cls(
+                data["centers"],
+                data["fraction"],
+                data["solutions"],
+                orientations if len(orientations) else None,
+                str(data["robot"]),
+            )
 
     def _slice_index(self, axis: str, value: float | None) -> tuple[int, int]:
         if axis not in "xyz" or len(axis) != 1:
@@ -89,10 +99,17 @@ class ReachabilityMap:
         sols = np.take(self.solutions, index, axis=a)
         centers = np.take(self.centers, index, axis=a)
         u, v = [k for k in range(3) if k != a]
-        extent = [centers[..., u].min(), centers[..., u].max(), centers[..., v].min(), centers[..., v].max()]
+        extent = [
+            centers[..., u].min(),
+            centers[..., u].max(),
+            centers[..., v].min(),
+            centers[..., v].max(),
+        ]
         fig, axes = plt.subplots(1, 2, figsize=(9, 4), dpi=90)
-        for ax, data, title, cmap in ((axes[0], frac, "reached fraction of orientations", "viridis"),
-                                      (axes[1], sols, "distinct solutions (mean)", "magma")):
+        for ax, data, title, cmap in (
+            (axes[0], frac, "reached fraction of orientations", "viridis"),
+            (axes[1], sols, "distinct solutions (mean)", "magma"),
+        ):
             im = ax.imshow(data.T, origin="lower", extent=extent, cmap=cmap, aspect="equal")
             ax.set_xlabel(f"{'xyz'[u]} [m]")
             ax.set_ylabel(f"{'xyz'[v]} [m]")
@@ -107,8 +124,13 @@ class ReachabilityMap:
         plt.close(fig)
         return path
 
-    def add_to_scene(self, scene, name: str = "reachability", base: pin.SE3 | None = None,
-                     point_size: float = 0.02) -> None:
+    def add_to_scene(
+        self,
+        scene,
+        name: str = "reachability",
+        base: pin.SE3 | None = None,
+        point_size: float = 0.02,
+    ) -> None:
         """Draw the reached cells as a point cloud coloured by reached fraction (meshcat)."""
         import meshcat.geometry as g
 
@@ -118,8 +140,12 @@ class ReachabilityMap:
         f = self.fraction[mask]
         colors = np.column_stack([1.0 - f, 0.3 + 0.5 * f, 0.2 + 0.6 * f])
         scene.vis[name].set_object(
-            g.PointCloud(position=points.T.astype(np.float32), color=colors.T.astype(np.float32),
-                         size=point_size))
+            g.PointCloud(
+                position=points.T.astype(np.float32),
+                color=colors.T.astype(np.float32),
+                size=point_size,
+            )
+        )
 
 
 def grid(lower, upper, resolution) -> np.ndarray:
@@ -130,7 +156,9 @@ def grid(lower, upper, resolution) -> np.ndarray:
     res = np.asarray(resolution, dtype=float)
     if res.ndim == 0:
         if not res > 0:
-            raise InvalidArgumentError(f"resolution must be a positive cell size [m], got {resolution!r}")
+            raise InvalidArgumentError(
+                f"resolution must be a positive cell size [m], got {resolution!r}"
+            )
         counts = np.maximum(1, np.round((upper - lower) / res)).astype(int)
     else:
         counts = res.astype(int)
@@ -186,8 +214,19 @@ def reachability(
     # one fast single-solution pass says what is reachable; solutions are counted only there
     first = solve_many(robot, targets, seed=seed, workers=workers, client=client, progress=progress)
     hit = [i for i, r in enumerate(first) if r is not None and r.reached]
-    counted = solve_many(robot, [targets[i] for i in hit], seed=seed, max_solutions=max_solutions,
-                         workers=workers, client=client, progress=progress) if hit else []
+    counted = (
+        solve_many(
+            robot,
+            [targets[i] for i in hit],
+            seed=seed,
+            max_solutions=max_solutions,
+            workers=workers,
+            client=client,
+            progress=progress,
+        )
+        if hit
+        else []
+    )
     reached = np.zeros((len(points), k), dtype=bool)
     counts = np.zeros((len(points), k))
     for i, r in zip(hit, counted):
@@ -195,7 +234,14 @@ def reachability(
         reached[cell, o] = True
         counts[cell, o] = max(1, len(r.solutions)) if r is not None and r.reached else 1
     fraction = reached.mean(axis=1)
-    mean_solutions = np.where(reached.any(axis=1), counts.sum(axis=1) / np.maximum(reached.sum(axis=1), 1), 0.0)
+    mean_solutions = np.where(
+        reached.any(axis=1), counts.sum(axis=1) / np.maximum(reached.sum(axis=1), 1), 0.0
+    )
     shape = centers.shape[:3]
-    return ReachabilityMap(centers, fraction.reshape(shape), mean_solutions.reshape(shape), rotations,
-                           f"{robot.name} ({robot.tip})")
+    return ReachabilityMap(
+        centers,
+        fraction.reshape(shape),
+        mean_solutions.reshape(shape),
+        rotations,
+        f"{robot.name} ({robot.tip})",
+    )

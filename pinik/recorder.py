@@ -87,8 +87,9 @@ class RecordingWindow:
 
     def get_scene(self, title: str = "pinik", caption: str = "") -> str:
         """The recorded scene as one self-contained HTML page."""
-        return _PAGE.format(title=title, caption=caption, viewer_js=VIEWER_JS.read_text(),
-                            commands=self.commands())
+        return _PAGE.format(
+            title=title, caption=caption, viewer_js=VIEWER_JS.read_text(), commands=self.commands()
+        )
 
     # the live window's other calls have no meaning without a browser attached
     def open(self):

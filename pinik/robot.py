@@ -321,8 +321,19 @@ class Robot:
 
     def __reduce__(self):
         # rebuilt from the model (Pinocchio models pickle); caches are recomputed
-        return (_rebuild_robot, (self.model, self.tip, self.base, self.name, self._source,
-                                 self._locked, self._reference, self._full_model))
+        return (
+            _rebuild_robot,
+            (
+                self.model,
+                self.tip,
+                self.base,
+                self.name,
+                self._source,
+                self._locked,
+                self._reference,
+                self._full_model,
+            ),
+        )
 
     # ----------------------------------------------------- coordinate changes
     def q_from_theta(self, theta: np.ndarray) -> np.ndarray:
@@ -355,7 +366,9 @@ class Robot:
         """Periodic joints moved into one turn around the centre of their range."""
         theta = np.array(theta, dtype=float)
         c = self.center[self.periodic]
-        theta[..., self.periodic] = c + np.mod(theta[..., self.periodic] - c + np.pi, TWO_PI) - np.pi
+        theta[..., self.periodic] = (
+            c + np.mod(theta[..., self.periodic] - c + np.pi, TWO_PI) - np.pi
+        )
         return theta
 
     def joint_delta(self, theta_a: np.ndarray, theta_b: np.ndarray) -> np.ndarray:
@@ -436,10 +449,21 @@ class Robot:
         tip = model.frames[self.tip_id]
         if model.existFrame(name):
             raise InvalidArgumentError(f"the model already has a frame named {name!r}")
-        model.addFrame(pin.Frame(name, tip.parentJoint, self.tip_id, tip.placement * offset,
-                                 pin.FrameType.OP_FRAME))
-        robot = Robot(model, name, base=self.base, name=self.name, source=self._source,
-                      locked=self._locked, reference=self._reference, full_model=self._full_model)
+        model.addFrame(
+            pin.Frame(
+                name, tip.parentJoint, self.tip_id, tip.placement * offset, pin.FrameType.OP_FRAME
+            )
+        )
+        robot = Robot(
+            model,
+            name,
+            base=self.base,
+            name=self.name,
+            source=self._source,
+            locked=self._locked,
+            reference=self._reference,
+            full_model=self._full_model,
+        )
         return robot
 
     # ---------------------------------------------------------------- geometry
@@ -468,8 +492,16 @@ class Robot:
 
 
 def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model) -> Robot:
-    return Robot(model, tip, base=base, name=name, source=source, locked=locked,
-                 reference=reference, full_model=full_model)
+    return Robot(
+        model,
+        tip,
+        base=base,
+        name=name,
+        source=source,
+        locked=locked,
+        reference=reference,
+        full_model=full_model,
+    )
 
 
 def load_robot(

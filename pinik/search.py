@@ -371,8 +371,10 @@ class _Found:
             return "first_solution"
         if options.max_minima is not None and self.solutions >= options.max_minima:
             return "max_minima"
-        if options.bayes and self.solutions and (
-            bayes_estimate(self.solutions, self.success_count) < self.solutions + 0.5
+        if (
+            options.bayes
+            and self.solutions
+            and (bayes_estimate(self.solutions, self.success_count) < self.solutions + 0.5)
         ):
             return "bayes"
         return None
@@ -415,7 +417,9 @@ def minimize(
     reason = None
     rounds = 0
     if hints is not None and len(hints):
-        found.absorb(problem.local(np.asarray(hints, dtype=float).reshape(-1, dim), options.first_only))
+        found.absorb(
+            problem.local(np.asarray(hints, dtype=float).reshape(-1, dim), options.first_only)
+        )
         reason = found.done(options)
     while reason is None and rounds < options.max_rounds:
         rounds += 1
@@ -440,8 +444,16 @@ def minimize(
         radius = critical_distance(total, dim, options.sigma)
         seeds = np.empty(min(room, keep), dtype=np.int64)
         nseeds = select_seeds(
-            xs, used, block, radius, box.scale, box.periodic, found.x, found.x.shape[0],
-            seeds.shape[0], seeds,
+            xs,
+            used,
+            block,
+            radius,
+            box.scale,
+            box.periodic,
+            found.x,
+            found.x.shape[0],
+            seeds.shape[0],
+            seeds,
         )
         if nseeds == 0 and found.solutions == 0 and not used.all():
             # no seed yet: start from the best unused point so the search makes progress
@@ -449,16 +461,24 @@ def minimize(
             nseeds = 1
         seeds = seeds[:nseeds]
         used[seeds] = True
-        best_new = found.absorb(problem.local(xs[seeds], options.first_only)) if nseeds else math.inf
+        best_new = (
+            found.absorb(problem.local(xs[seeds], options.first_only)) if nseeds else math.inf
+        )
         if on_round is not None:
             on_round(rounds, found.minima)
         reason = found.done(options)
-        if reason is None and options.stop_value is not None and nseeds and found.solutions and (
-            best_new > options.stop_value
+        if (
+            reason is None
+            and options.stop_value is not None
+            and nseeds
+            and found.solutions
+            and (best_new > options.stop_value)
         ):
             reason = "stop_value"
-        if reason is None and options.time_limit is not None and (
-            time.perf_counter() - start >= options.time_limit
+        if (
+            reason is None
+            and options.time_limit is not None
+            and (time.perf_counter() - start >= options.time_limit)
         ):
             reason = "time_limit"
     minima = sorted(found.minima, key=lambda m: m.f)

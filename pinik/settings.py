@@ -53,7 +53,14 @@ class Settings:
     sigma: float = 0.25
 
     def __post_init__(self) -> None:
-        for name in ("tolerance", "orientation_tolerance", "alpha", "distinct", "weight", "damping"):
+        for name in (
+            "tolerance",
+            "orientation_tolerance",
+            "alpha",
+            "distinct",
+            "weight",
+            "damping",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
                 raise InvalidArgumentError(f"{name} must be a positive number, got {value!r}")
@@ -94,7 +101,9 @@ def _metric(name: str) -> OrientationMetric:
         return OrientationMetric[name.upper()]
     except KeyError:
         choices = [m.name.lower() for m in OrientationMetric]
-        raise InvalidArgumentError(f"unknown orientation metric {name!r}; use one of {choices}") from None
+        raise InvalidArgumentError(
+            f"unknown orientation metric {name!r}; use one of {choices}"
+        ) from None
 
 
 PRESETS: dict[str, Settings] = {

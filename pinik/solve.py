@@ -110,7 +110,9 @@ def _check_inputs(robot: Robot, target: Target, time_limit: float | None) -> Tar
             f"got {type(target).__name__}"
         )
     if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
-        raise InvalidArgumentError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+        raise InvalidArgumentError(
+            f"time_limit must be a positive number of seconds, got {time_limit!r}"
+        )
     return target
 
 
@@ -169,7 +171,9 @@ def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
     periodic = box.periodic
     low, high = box.lower, box.upper
     c = box.center
-    theta[:, periodic] = c[periodic] + np.mod(theta[:, periodic] - c[periodic] + np.pi, 2 * np.pi) - np.pi
+    theta[:, periodic] = (
+        c[periodic] + np.mod(theta[:, periodic] - c[periodic] + np.pi, 2 * np.pi) - np.pi
+    )
     theta[:, ~periodic] = np.clip(theta[:, ~periodic], low[~periodic], high[~periodic])
     return np.ascontiguousarray(theta)
 
@@ -223,9 +227,7 @@ def solve(
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
     problem = ChainProblem(robot, target, settings, box)
     hints = None if start is None else _start_points(robot, problem, start)
-    options = _search_options(
-        settings, not several, max_solutions if several else None, time_limit
-    )
+    options = _search_options(settings, not several, max_solutions if several else None, time_limit)
     stream = Stream(seed)
     if options.first_only and time_limit is None:
         found = problem.first_solution(stream, options, hints)
@@ -263,14 +265,18 @@ def assemble(
 ) -> IKResult:
     """Package the minima of a search as an :class:`IKResult`: reached ones, best first, distinct."""
     if len(found.minima) == 1 and found.minima[0].success and max_solutions in (None, 1):
-        solution = make_solution(robot, target, settings, found.minima[0])  # one solution: the common case
+        solution = make_solution(
+            robot, target, settings, found.minima[0]
+        )  # one solution: the common case
         if solution.reached:
             return IKResult(True, solution, (solution,), target, found)
     minima = [m for m in found.minima if m.success]
     if len(minima) > 1:
         minima.sort(key=lambda m: m.f)
         kept: list[Minimum] = []
-        for m in minima:  # merged minima may have moved: keep each at least `distinct` from better ones
+        for (
+            m
+        ) in minima:  # merged minima may have moved: keep each at least `distinct` from better ones
             if all(robot.distance(m.x, k.x) >= settings.distinct for k in kept):
                 kept.append(m)
         minima = kept
@@ -283,7 +289,9 @@ def assemble(
     elif found.closest is not None:
         best = make_solution(robot, target, settings, found.closest)
     else:
-        best = make_solution(robot, target, settings, Minimum(robot.theta_from_q(robot.neutral()), math.inf, False))
+        best = make_solution(
+            robot, target, settings, Minimum(robot.theta_from_q(robot.neutral()), math.inf, False)
+        )
     return IKResult(bool(solutions), best, tuple(solutions), target, found)
 
 
@@ -316,12 +324,24 @@ def assemble_batch(
     out = []
     for k, (found, rounds, local_count, successes) in enumerate(meta.tolist()):
         if local_count:
-            best = Minimum(theta[k], f[k], ok[k], 1, rows[k, d + 2:])
+            best = Minimum(theta[k], f[k], ok[k], 1, rows[k, d + 2 :])
         else:
             best = None
-        reason = "first_solution" if found else ("max_local" if local_count >= max_local else "max_rounds")
-        stats = SearchResult([best] if found else [], rounds, rounds * n_round, local_count, successes,
-                             reason, share, best)
+        reason = (
+            "first_solution"
+            if found
+            else ("max_local" if local_count >= max_local else "max_rounds")
+        )
+        stats = SearchResult(
+            [best] if found else [],
+            rounds,
+            rounds * n_round,
+            local_count,
+            successes,
+            reason,
+            share,
+            best,
+        )
         if best is None:
             out.append(assemble(robot, targets[k], settings, stats))
             continue

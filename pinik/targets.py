@@ -97,9 +97,11 @@ def _orthonormality(R):
         for j in range(3):
             v = R[0, i] * R[0, j] + R[1, i] * R[1, j] + R[2, i] * R[2, j] - (1.0 if i == j else 0.0)
             worst = max(worst, abs(v)) if v == v else np.nan
-    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
-           - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
-           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+    det = (
+        R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+        - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+        + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0])
+    )
     return worst, det
 
 
@@ -230,9 +232,7 @@ class Target:
         return float(np.linalg.norm(d))
 
 
-def repulsion(
-    robot: Robot, theta: np.ndarray, known: np.ndarray, gamma: float, u: float
-) -> float:
+def repulsion(robot: Robot, theta: np.ndarray, known: np.ndarray, gamma: float, u: float) -> float:
     """The residual r of the paper's Eq. 2 for tangent coordinates ``theta``.
 
     For every known solution closer than ``u`` (Euclidean joint distance e_C,

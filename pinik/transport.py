@@ -70,10 +70,12 @@ def attach_hand(arm: Robot, hand: Hand, mount: pin.SE3 | None = None) -> ArmHand
     mount = pin.SE3.Identity() if mount is None else mount
     if not isinstance(mount, pin.SE3):
         raise InvalidArgumentError("mount must be a pinocchio.SE3")
-    model, visual = pin.appendModel(arm.model, hand.model, arm.geometry("visual"),
-                                    hand.visual_model, arm.tip_id, mount)
-    _, collision = pin.appendModel(arm.model, hand.model, arm.geometry("collision"),
-                                   hand.collision_model, arm.tip_id, mount)
+    model, visual = pin.appendModel(
+        arm.model, hand.model, arm.geometry("visual"), hand.visual_model, arm.tip_id, mount
+    )
+    _, collision = pin.appendModel(
+        arm.model, hand.model, arm.geometry("collision"), hand.collision_model, arm.tip_id, mount
+    )
     return ArmHand(arm, hand, mount, model, visual, collision)
 
 
@@ -159,8 +161,15 @@ def transport(
             carry is kept.
     """
     points = np.asarray(points, dtype=float)
-    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 1 or not np.all(np.isfinite(points)):
-        raise InvalidArgumentError(f"points must be a finite (n, 3) array, got shape {points.shape}")
+    if (
+        points.ndim != 2
+        or points.shape[1] != 3
+        or len(points) < 1
+        or not np.all(np.isfinite(points))
+    ):
+        raise InvalidArgumentError(
+            f"points must be a finite (n, 3) array, got shape {points.shape}"
+        )
     if not isinstance(rig, ArmHand):
         raise InvalidArgumentError("rig must come from pinik.transport.attach_hand(arm, hand)")
     start = pin.SE3(obj.placement.rotation, points[0])
@@ -195,8 +204,17 @@ def transport(
         starts = np.array([s.q for s in arm.solutions[: max(1, int(k_best))]])
         path = track(carrier, targets, start=starts, seed=seed, time_limit=time_limit)
         times["path"] += time.perf_counter() - began
-        result = TransportResult(g, arm, path, start, points, None if path.all_reached else "path",
-                                 side, dict(times), carry_tool)
+        result = TransportResult(
+            g,
+            arm,
+            path,
+            start,
+            points,
+            None if path.all_reached else "path",
+            side,
+            dict(times),
+            carry_tool,
+        )
         if best is None or _rank(result) < _rank(best):
             best = result
         if path.all_reached and path.max_joint_step <= smooth:

@@ -69,8 +69,13 @@ class TunnelParameters:
     box_rounds: int = 6
 
     def __post_init__(self) -> None:
-        if not (self.l_c > 0 and self.m >= 0 and self.min_growth > 0 and self.first_solutions >= 1
-                and self.box_rounds >= 1):
+        if not (
+            self.l_c > 0
+            and self.m >= 0
+            and self.min_growth > 0
+            and self.first_solutions >= 1
+            and self.box_rounds >= 1
+        ):
             raise InvalidArgumentError(
                 "tunnel parameters need l_c > 0, m >= 0, min_growth > 0, first_solutions >= 1 "
                 "and box_rounds >= 1"
@@ -177,7 +182,9 @@ def as_targets(targets) -> list[Target]:
         raise InvalidArgumentError("track needs at least one target")
     for t in targets:
         if not isinstance(t, Target):
-            raise InvalidArgumentError(f"every target must be a pinik.Target, got {type(t).__name__}")
+            raise InvalidArgumentError(
+                f"every target must be a pinik.Target, got {type(t).__name__}"
+            )
     return targets
 
 
@@ -204,7 +211,9 @@ def _diverse(thetas: list[np.ndarray], robot: Robot, k: int) -> list[int]:
     """Indices of k mutually far solutions: the best, then farthest-point picks."""
     chosen = [0]
     while len(chosen) < min(k, len(thetas)):
-        dist = [min(robot.distance(thetas[i], thetas[c]) for c in chosen) for i in range(len(thetas))]
+        dist = [
+            min(robot.distance(thetas[i], thetas[c]) for c in chosen) for i in range(len(thetas))
+        ]
         chosen.append(int(np.argmax(dist)))
     return chosen
 
@@ -228,7 +237,9 @@ class _Tracker:
             box, whole = tunnel_box(robot, theta_prev, half)
             attempts += 1
             preset = settings if whole else self.box_settings
-            res = solve(robot, target, preset=preset, box=box, start=q_prev, seed=self.stream.next_seed())
+            res = solve(
+                robot, target, preset=preset, box=box, start=q_prev, seed=self.stream.next_seed()
+            )
             if res.reached:
                 if self.slide:
                     res = self.nearest(res, target, preset, box, theta_prev)
@@ -239,8 +250,14 @@ class _Tracker:
             delta = params.m * abs(e - settings.tolerance) / robot.dof
             half = half + np.maximum(delta, params.min_growth * half)
 
-    def nearest(self, res: IKResult, target: Target, preset: Settings, box: np.ndarray,
-                theta_prev: np.ndarray) -> IKResult:
+    def nearest(
+        self,
+        res: IKResult,
+        target: Target,
+        preset: Settings,
+        box: np.ndarray,
+        theta_prev: np.ndarray,
+    ) -> IKResult:
         """The solution nearest the previous configuration on the target's solution set."""
         robot = self.robot
         problem = ChainProblem(robot, target, preset, box)
@@ -356,7 +373,9 @@ def track(
         params = TUNNEL_PRESETS.get(name, TUNNEL_PRESETS["precise"])
     elif isinstance(tunnel, str):
         if tunnel not in TUNNEL_PRESETS:
-            raise InvalidArgumentError(f"unknown tunnel preset {tunnel!r}; use one of {sorted(TUNNEL_PRESETS)}")
+            raise InvalidArgumentError(
+                f"unknown tunnel preset {tunnel!r}; use one of {sorted(TUNNEL_PRESETS)}"
+            )
         params = TUNNEL_PRESETS[tunnel]
     else:
         params = tunnel
@@ -371,7 +390,9 @@ def track(
     if int(k_best) < 1:
         raise InvalidArgumentError(f"k_best must be at least 1, got {k_best!r}")
     if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
-        raise InvalidArgumentError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+        raise InvalidArgumentError(
+            f"time_limit must be a positive number of seconds, got {time_limit!r}"
+        )
     began = time.perf_counter()
     deadline = None if time_limit is None else began + time_limit
     stream = Stream(seed)
@@ -385,8 +406,12 @@ def track(
             starts.append((theta_start, None, np.zeros(robot.dof)))
     else:
         first = solve(
-            robot, targets[0], max_solutions=params.first_solutions, preset=settings,
-            seed=stream.next_seed(), time_limit=None if deadline is None else max(time_limit / 4, 1e-3),
+            robot,
+            targets[0],
+            max_solutions=params.first_solutions,
+            preset=settings,
+            seed=stream.next_seed(),
+            time_limit=None if deadline is None else max(time_limit / 4, 1e-3),
         )
         pool = first.solutions if first.reached else (first.best,)
         thetas = [robot.theta_from_q(s.q) for s in pool]
@@ -397,7 +422,9 @@ def track(
     candidates = []
     runs = [(i, start, slide) for i, start in enumerate(starts) for slide in (True, False)]
     for index, (theta0, first, half0), slide in runs:
-        tracker = _Tracker(robot, targets, settings, params, Stream(stream.next_seed()), deadline, slide)
+        tracker = _Tracker(
+            robot, targets, settings, params, Stream(stream.next_seed()), deadline, slide
+        )
         bound = None if best is None else best[0][:2]
         run = tracker.run(theta0, first, half0, bound)
         if run is None:  # pruned: already worse than the best path

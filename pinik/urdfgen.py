@@ -43,7 +43,9 @@ def _segment_origin(start, end) -> tuple[np.ndarray, float]:
 def cylinder_between(start, end, radius: float, mat: yourdfpy.Material | None = None):
     """A visual and a collision cylinder of ``radius`` [m] from ``start`` to ``end`` (link frame)."""
     T, length = _segment_origin(start, end)
-    geometry = yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=radius, length=max(length, 1e-4)))
+    geometry = yourdfpy.Geometry(
+        cylinder=yourdfpy.Cylinder(radius=radius, length=max(length, 1e-4))
+    )
     return (
         yourdfpy.Visual(origin=T, geometry=geometry, material=mat),
         yourdfpy.Collision(name=None, origin=T, geometry=geometry),

@@ -131,12 +131,23 @@ def virtual_finger(hand: Hand) -> VirtualFinger:
             carry = pin.SE3.Identity()
         else:
             q0 = float(np.clip(0.0, lower[k], upper[k]))
-            motion = pin.exp6(pin.Motion(axes[k] * q0 if prismatic[k] else np.zeros(3),
-                                         np.zeros(3) if prismatic[k] else axes[k] * q0))
+            motion = pin.exp6(
+                pin.Motion(
+                    axes[k] * q0 if prismatic[k] else np.zeros(3),
+                    np.zeros(3) if prismatic[k] else axes[k] * q0,
+                )
+            )
             carry = P * motion
             folded += 1
-    return VirtualFinger(tuple(keep_p), tuple(keep_a), tuple(keep_pr), np.array(keep_lo),
-                         np.array(keep_hi), tip, folded)
+    return VirtualFinger(
+        tuple(keep_p),
+        tuple(keep_a),
+        tuple(keep_pr),
+        np.array(keep_lo),
+        np.array(keep_hi),
+        tip,
+        folded,
+    )
 
 
 @dataclass(frozen=True)
@@ -167,7 +178,9 @@ class VirtualChain:
     root_offsets: np.ndarray
     wrist_frame: str = "wrist"
 
-    def hand_configuration(self, hand: Hand, theta: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+    def hand_configuration(
+        self, hand: Hand, theta: np.ndarray, q: np.ndarray | None = None
+    ) -> np.ndarray:
         """Hand joint values of the thumb and palm joints from a chain solution (others from ``q``)."""
         out = hand.neutral() if q is None else np.array(q, dtype=float)
         for jv, jh in zip(self.thumb_joints, self.hand_thumb):
@@ -180,12 +193,27 @@ class VirtualChain:
         """Placement of the hand's root in the world for a chain solution."""
         model, data = self.robot.model, self.robot.data
         pin.framesForwardKinematics(model, data, self.robot.q_from_theta(theta))
-        return pin.SE3(np.eye(3), np.asarray(thumb_goal, float)) * data.oMf[model.getFrameId(self.wrist_frame)]
+        return (
+            pin.SE3(np.eye(3), np.asarray(thumb_goal, float))
+            * data.oMf[model.getFrameId(self.wrist_frame)]
+        )
 
 
-def _add_joint(model: pin.Model, parent: int, axis: np.ndarray, prismatic: bool, placement: pin.SE3,
-               name: str, lower: float, upper: float) -> int:
-    jm = pin.JointModelPrismaticUnaligned(axis) if prismatic else pin.JointModelRevoluteUnaligned(axis)
+def _add_joint(
+    model: pin.Model,
+    parent: int,
+    axis: np.ndarray,
+    prismatic: bool,
+    placement: pin.SE3,
+    name: str,
+    lower: float,
+    upper: float,
+) -> int:
+    jm = (
+        pin.JointModelPrismaticUnaligned(axis)
+        if prismatic
+        else pin.JointModelRevoluteUnaligned(axis)
+    )
     big = np.array([1e3])
     j = model.addJoint(parent, jm, placement, name, big, big, np.array([lower]), np.array([upper]))
     model.appendBodyToJoint(j, pin.Inertia.FromSphere(0.01, 0.005), pin.SE3.Identity())
@@ -233,14 +261,31 @@ def virtual_chain(hand: Hand) -> VirtualChain:
         axis, prismatic = _joint_axis(model_h, data_h, jh)
         lo = float(model_h.lowerPositionLimit[model_h.joints[jh].idx_q])
         hi = float(model_h.upperPositionLimit[model_h.joints[jh].idx_q])
-        j = _add_joint(model, j, axis, prismatic, carry * model_h.jointPlacements[jh], model_h.names[jh], lo, hi)
+        j = _add_joint(
+            model,
+            j,
+            axis,
+            prismatic,
+            carry * model_h.jointPlacements[jh],
+            model_h.names[jh],
+            lo,
+            hi,
+        )
         palm.append(j)
         carry = pin.SE3.Identity()
     palm_frame_in_last = carry
     # the virtual finger
     for k, (P, a, pr) in enumerate(zip(finger.placements, finger.axes, finger.prismatic)):
-        j = _add_joint(model, j, a, pr, (carry * P) if k == 0 else P, f"virtual_{k}",
-                       float(finger.lower[k]), float(finger.upper[k]))
+        j = _add_joint(
+            model,
+            j,
+            a,
+            pr,
+            (carry * P) if k == 0 else P,
+            f"virtual_{k}",
+            float(finger.lower[k]),
+            float(finger.upper[k]),
+        )
         carry = pin.SE3.Identity()
     model.addFrame(pin.Frame("virtual_tip", j, 0, finger.tip, pin.FrameType.OP_FRAME))
     robot = Robot(model, "virtual_tip", name=model.name)
@@ -263,11 +308,15 @@ def virtual_chain(hand: Hand) -> VirtualChain:
     for _ in range(3):
         theta = rng.uniform(robot.lower, robot.upper)
         pin.framesForwardKinematics(model, data, robot.q_from_theta(theta))
-        palm_frame = data.oMi[palm[-1]] if palm else data.oMi[chain_thumb[-1][1]] * palm_frame_in_last
+        palm_frame = (
+            data.oMi[palm[-1]] if palm else data.oMi[chain_thumb[-1][1]] * palm_frame_in_last
+        )
         R_tip = data.oMf[model.getFrameId("virtual_tip")].rotation
         samples.append(R_tip.T @ palm_frame.rotation @ stick_palm)
     if max(np.linalg.norm(s - samples[0]) for s in samples) > 1e-6:
-        raise PinikError("the virtual finger does not move in one plane; cannot place the orientation stick")
+        raise PinikError(
+            "the virtual finger does not move in one plane; cannot place the orientation stick"
+        )
     chain = VirtualChain(
         robot=robot,
         finger=finger,

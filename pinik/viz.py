@@ -27,8 +27,14 @@ from .errors import InvalidArgumentError
 from .recorder import RecordingWindow
 
 ORANGE = (0.95, 0.45, 0.1, 1.0)
-PALETTE = [(0.2, 0.45, 0.85, 0.55), (0.85, 0.2, 0.25, 0.55), (0.2, 0.7, 0.35, 0.55),
-           (0.6, 0.3, 0.8, 0.55), (0.9, 0.75, 0.1, 0.55), (0.1, 0.7, 0.75, 0.55)]
+PALETTE = [
+    (0.2, 0.45, 0.85, 0.55),
+    (0.85, 0.2, 0.25, 0.55),
+    (0.2, 0.7, 0.35, 0.55),
+    (0.6, 0.3, 0.8, 0.55),
+    (0.9, 0.75, 0.1, 0.55),
+    (0.1, 0.7, 0.75, 0.55),
+]
 LIFT_COLOR = 0xD62728  # lifted objects' trajectories (red, as in the paper's Fig. 4)
 PUSH_COLOR = 0x2CA02C  # pushed objects' trajectories (green)
 PLACE_COLOR = 0x1F77B4
@@ -56,8 +62,15 @@ def _matrix(placement) -> np.ndarray:
 class RobotView:
     """A Pinocchio model drawn in a scene (Pinocchio's MeshcatVisualizer under one node)."""
 
-    def __init__(self, scene: Scene, name: str, model: pin.Model, visual_model: pin.GeometryModel,
-                 base: pin.SE3 | None = None, color=None) -> None:
+    def __init__(
+        self,
+        scene: Scene,
+        name: str,
+        model: pin.Model,
+        visual_model: pin.GeometryModel,
+        base: pin.SE3 | None = None,
+        color=None,
+    ) -> None:
         self.scene = scene
         self.name = name
         self.viz = MeshcatVisualizer(model, None, visual_model)
@@ -102,30 +115,54 @@ class Scene:
         self._animation: meshcat.animation.Animation | None = None
 
     # ------------------------------------------------------------- drawing
-    def add_robot(self, name: str, model: pin.Model, visual_model: pin.GeometryModel,
-                  q: np.ndarray | None = None, base: pin.SE3 | None = None, color=None) -> RobotView:
+    def add_robot(
+        self,
+        name: str,
+        model: pin.Model,
+        visual_model: pin.GeometryModel,
+        q: np.ndarray | None = None,
+        base: pin.SE3 | None = None,
+        color=None,
+    ) -> RobotView:
         """Draw a model (arm, hand, arm with hand) at configuration ``q``."""
         view = RobotView(self, name, model, visual_model, base, color)
         view.show(pin.neutral(model) if q is None else q)
         self.robots[name] = view
         return view
 
-    def add_box(self, name: str, size, placement=None, color=TABLE_COLOR, opacity: float = 1.0) -> None:
+    def add_box(
+        self, name: str, size, placement=None, color=TABLE_COLOR, opacity: float = 1.0
+    ) -> None:
         self.vis[name].set_object(g.Box(list(map(float, size))), _material(color, opacity))
         self.vis[name].set_transform(_matrix(placement if placement is not None else np.zeros(3)))
 
-    def add_cylinder(self, name: str, radius: float, length: float, placement=None,
-                     color=ORANGE, opacity: float = 1.0) -> None:
+    def add_cylinder(
+        self,
+        name: str,
+        radius: float,
+        length: float,
+        placement=None,
+        color=ORANGE,
+        opacity: float = 1.0,
+    ) -> None:
         """A cylinder along the placement's z axis (meshcat's own cylinders run along y)."""
-        self.vis[name].set_object(g.Cylinder(float(length), float(radius)), _material(color, opacity))
-        M = _matrix(placement if placement is not None else np.zeros(3)) @ tf.rotation_matrix(np.pi / 2, [1, 0, 0])
+        self.vis[name].set_object(
+            g.Cylinder(float(length), float(radius)), _material(color, opacity)
+        )
+        M = _matrix(placement if placement is not None else np.zeros(3)) @ tf.rotation_matrix(
+            np.pi / 2, [1, 0, 0]
+        )
         self.vis[name].set_transform(M)
 
-    def add_sphere(self, name: str, radius: float, position, color=PLACE_COLOR, opacity: float = 1.0) -> None:
+    def add_sphere(
+        self, name: str, radius: float, position, color=PLACE_COLOR, opacity: float = 1.0
+    ) -> None:
         self.vis[name].set_object(g.Sphere(float(radius)), _material(color, opacity))
         self.vis[name].set_transform(_matrix(np.asarray(position, dtype=float)))
 
-    def add_shape(self, name: str, shape, color=(0.9, 0.8, 0.2, 1.0), placement: pin.SE3 | None = None) -> None:
+    def add_shape(
+        self, name: str, shape, color=(0.9, 0.8, 0.2, 1.0), placement: pin.SE3 | None = None
+    ) -> None:
         """Draw a pinik Box, Cylinder or Sphere (at ``placement``, default its own)."""
         from .objects import Box, Cylinder, Sphere
 
@@ -142,7 +179,9 @@ class Scene:
 
     def add_line(self, name: str, points, color=LIFT_COLOR) -> None:
         pts = np.asarray(points, dtype=float).T
-        self.vis[name].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=int(color))))
+        self.vis[name].set_object(
+            g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=int(color)))
+        )
 
     def add_points(self, name: str, points, radius: float = 0.006, color=0x333333) -> None:
         for i, p in enumerate(np.asarray(points, dtype=float)):
@@ -155,14 +194,19 @@ class Scene:
         self.add_box("table", [t.size[0] + 0.2, t.size[1] + 0.2, 0.02], top, TABLE_COLOR)
         for place in data.places:
             self.vis[f"places/{place.name}"].set_object(
-                g.Cylinder(0.004, 0.03), _material(PLACE_COLOR, 0.8))
+                g.Cylinder(0.004, 0.03), _material(PLACE_COLOR, 0.8)
+            )
             M = _matrix(np.array([place.position[0], place.position[1], t.height + 0.002]))
-            self.vis[f"places/{place.name}"].set_transform(M @ tf.rotation_matrix(np.pi / 2, [1, 0, 0]))
+            self.vis[f"places/{place.name}"].set_transform(
+                M @ tf.rotation_matrix(np.pi / 2, [1, 0, 0])
+            )
         for trajectory in data.trajectories:
             color = LIFT_COLOR if trajectory.kind == "lift" else PUSH_COLOR
             self.add_line(f"trajectories/{trajectory.name}", trajectory.points, color)
 
-    def add_tunnel(self, name: str, robot, path, base: pin.SE3 | None = None, color=0x7F7FFF) -> None:
+    def add_tunnel(
+        self, name: str, robot, path, base: pin.SE3 | None = None, color=0x7F7FFF
+    ) -> None:
         """The tunnel of a tracked path as the tool sees it (paper Fig. 2, in task space).
 
         At every point, a translucent sphere whose radius is how far the search
@@ -175,7 +219,9 @@ class Scene:
                 continue
             J = robot.jacobian(q)[:3]
             radius = float(min(np.sum(np.linalg.norm(J, axis=0) * half), 0.05))
-            self.add_sphere(f"{name}/{i}", max(radius, 1e-3), base.act(robot.fk(q).translation), color, 0.12)
+            self.add_sphere(
+                f"{name}/{i}", max(radius, 1e-3), base.act(robot.fk(q).translation), color, 0.12
+            )
 
     def set_camera(self, position, target) -> None:
         """Look at ``target`` from ``position`` (world frame) [m]."""
@@ -183,7 +229,8 @@ class Scene:
         offset = np.asarray(position, float) - np.asarray(target, float)
         # meshcat's camera is y-up inside its rotated node: (x, y, z) → (x, z, −y)
         self.vis["/Cameras/default/rotated/<object>"].set_property(
-            "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
+        )
 
     # ------------------------------------------------------------ animation
     def animate(self, tracks, objects=(), frames_per_step: int = 8, fps: int = 30) -> None:
@@ -199,7 +246,9 @@ class Scene:
         anim = meshcat.animation.Animation(default_framerate=fps)
         lengths = {len(qs) for _, qs in tracks} | {len(p) for _, p in objects}
         if len(lengths) != 1:
-            raise InvalidArgumentError("every track and object of an animation needs the same length")
+            raise InvalidArgumentError(
+                "every track and object of an animation needs the same length"
+            )
         for k in range(lengths.pop()):
             with anim.at_frame(self.vis, k * frames_per_step) as frame:
                 for name, qs in tracks:
@@ -227,7 +276,9 @@ class Scene:
     def open(self) -> str:
         """Open a live viewer in the browser (live scenes only); returns its URL."""
         if not self.live:
-            raise InvalidArgumentError("this scene records offline; build it with Scene(live=True) to open it")
+            raise InvalidArgumentError(
+                "this scene records offline; build it with Scene(live=True) to open it"
+            )
         self.vis.open()
         return self.vis.url()
 

@@ -45,9 +45,12 @@ def _check(robot, theta, M) -> bool:
     if theta is None:
         return False
     F = robot.fk(robot.q_from_theta(theta))
-    return bool(np.linalg.norm(F.translation - M.translation) <= TOL
-                and np.linalg.norm(pin.log3(F.rotation.T @ M.rotation)) <= TOL
-                and np.all(theta >= robot.lower - 1e-9) and np.all(theta <= robot.upper + 1e-9))
+    return bool(
+        np.linalg.norm(F.translation - M.translation) <= TOL
+        and np.linalg.norm(pin.log3(F.rotation.T @ M.rotation)) <= TOL
+        and np.all(theta >= robot.lower - 1e-9)
+        and np.all(theta <= robot.upper + 1e-9)
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -66,24 +69,37 @@ def main(argv: list[str] | None = None) -> int:
     mats = [M.homogeneous for M in poses]
     kw = dict(tolerance=TOL, orientation_tolerance=TOL)
     # warm up the compiled kernels
-    pinik.solve_many(robot, [pinik.Target.pose(mats[0][:3, 3], mats[0][:3, :3])], workers=1, progress=False, **kw)
+    pinik.solve_many(
+        robot, [pinik.Target.pose(mats[0][:3, 3], mats[0][:3, :3])], workers=1, progress=False, **kw
+    )
 
     rows = {}
     targets, t_build = _timed(lambda: [pinik.Target.pose(H[:3, 3], H[:3, :3]) for H in mats])
-    seq, t = _timed(lambda: [pinik.solve(robot, pinik.Target.pose(H[:3, 3], H[:3, :3]), seed=i, **kw)
-                             for i, H in enumerate(mats)])
+    seq, t = _timed(
+        lambda: [
+            pinik.solve(robot, pinik.Target.pose(H[:3, 3], H[:3, :3]), seed=i, **kw)
+            for i, H in enumerate(mats)
+        ]
+    )
     rows["pinik sequential (solve in a loop)"] = (t, np.mean([r.reached for r in seq]))
 
     def batch(**extra):
-        return pinik.solve_many(robot, [pinik.Target.pose(H[:3, 3], H[:3, :3]) for H in mats],
-                                progress=False, **kw, **extra)
+        return pinik.solve_many(
+            robot,
+            [pinik.Target.pose(H[:3, 3], H[:3, :3]) for H in mats],
+            progress=False,
+            **kw,
+            **extra,
+        )
 
     one, t = _timed(lambda: batch(workers=1))
     rows["solve_many, 1 process"] = (t, np.mean([r.reached for r in one]))
     pool, t_pool = _timed(lambda: batch(workers=args.workers))
     rows[f"solve_many, {args.workers} processes"] = (t_pool, np.mean([r.reached for r in pool]))
-    same = all(np.array_equal(a.best.q, b.best.q) and np.array_equal(a.best.q, c.best.q)
-               for a, b, c in zip(seq, one, pool))
+    same = all(
+        np.array_equal(a.best.q, b.best.q) and np.array_equal(a.best.q, c.best.q)
+        for a, b, c in zip(seq, one, pool)
+    )
 
     try:
         from roboticstoolbox import ET  # noqa: F401
@@ -94,7 +110,10 @@ def main(argv: list[str] | None = None) -> int:
         rtb = rtb_solver(robot)
         rtb(mats[0])
         sols, t = _timed(lambda: [rtb(H) for H in mats])
-        rows["roboticstoolbox ik_LM (C++) in a loop"] = (t, np.mean([_check(robot, s, M) for s, M in zip(sols, poses)]))
+        rows["roboticstoolbox ik_LM (C++) in a loop"] = (
+            t,
+            np.mean([_check(robot, s, M) for s, M in zip(sols, poses)]),
+        )
     except ImportError:
         print("roboticstoolbox not installed: skipped", file=sys.stderr)
 
@@ -103,19 +122,35 @@ def main(argv: list[str] | None = None) -> int:
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
-            print("dask.distributed not installed: skipped (pip install 'pinik[dask]')", file=sys.stderr)
+            print(
+                "dask.distributed not installed: skipped (pip install 'pinik[dask]')",
+                file=sys.stderr,
+            )
         else:
-            (cluster, client), t_start = _timed(lambda: (lambda c: (c, Client(c)))(
-                LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                             dashboard_address=None)))
+            (cluster, client), t_start = _timed(
+                lambda: (lambda c: (c, Client(c)))(
+                    LocalCluster(
+                        n_workers=args.workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                    )
+                )
+            )
             try:
-                batch(client=client, chunk_size=max(16, args.targets // (8 * args.workers)))  # workers warm up
+                batch(
+                    client=client, chunk_size=max(16, args.targets // (8 * args.workers))
+                )  # workers warm up
                 res, t = _timed(lambda: batch(client=client))
                 rows[f"solve_many, Dask LocalCluster ({args.workers} workers)"] = (
-                    t, np.mean([r.reached for r in res]))
+                    t,
+                    np.mean([r.reached for r in res]),
+                )
                 same = same and all(np.array_equal(a.best.q, b.best.q) for a, b in zip(seq, res))
-                dask_note = (f"Dask overhead against the process pool: {100 * (t / t_pool - 1):+.1f} % "
-                             f"(cluster start-up {t_start:.2f} s, not counted).")
+                dask_note = (
+                    f"Dask overhead against the process pool: {100 * (t / t_pool - 1):+.1f} % "
+                    f"(cluster start-up {t_start:.2f} s, not counted)."
+                )
             finally:
                 client.close()
                 cluster.close()
@@ -123,16 +158,25 @@ def main(argv: list[str] | None = None) -> int:
     t_seq = rows["pinik sequential (solve in a loop)"][0]
     t_rtb = rows.get("roboticstoolbox ik_LM (C++) in a loop", (None,))[0]
     n = args.targets
-    lines = [f"Command: `python scripts/bench_batch.py {' '.join(argv or sys.argv[1:])}`".rstrip(), "",
-             f"UR5 (tool0), {n} random 6D targets, tolerance 1e-5, single solution; "
-             f"{platform.machine()}, Python {platform.python_version()}, Pinocchio {pin.__version__}.", "",
-             "| method | time [s] | targets/s | reached | vs pinik sequential | vs rtb sequential |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        f"Command: `python scripts/bench_batch.py {' '.join(argv or sys.argv[1:])}`".rstrip(),
+        "",
+        f"UR5 (tool0), {n} random 6D targets, tolerance 1e-5, single solution; "
+        f"{platform.machine()}, Python {platform.python_version()}, Pinocchio {pin.__version__}.",
+        "",
+        "| method | time [s] | targets/s | reached | vs pinik sequential | vs rtb sequential |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, (t, ok) in rows.items():
         vs_rtb = f"{t_rtb / t:.2f}×" if t_rtb else "–"
-        lines.append(f"| {name} | {t:.2f} | {n / t:,.0f} | {ok:.2%} | {t_seq / t:.2f}× | {vs_rtb} |")
-    lines += ["", f"Building the {n} Target objects takes {t_build:.2f} s of each pinik run above.",
-              f"The batch answers equal the sequential loop's: {'yes' if same else 'NO'}."]
+        lines.append(
+            f"| {name} | {t:.2f} | {n / t:,.0f} | {ok:.2%} | {t_seq / t:.2f}× | {vs_rtb} |"
+        )
+    lines += [
+        "",
+        f"Building the {n} Target objects takes {t_build:.2f} s of each pinik run above.",
+        f"The batch answers equal the sequential loop's: {'yes' if same else 'NO'}.",
+    ]
     if dask_note:
         lines.append(dask_note)
     text = "\n".join(lines)
@@ -140,7 +184,9 @@ def main(argv: list[str] | None = None) -> int:
     args.md.parent.mkdir(parents=True, exist_ok=True)
     args.md.write_text(text + "\n")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({k: {"time": v[0], "reached": v[1]} for k, v in rows.items()}, indent=2))
+    args.out.write_text(
+        json.dumps({k: {"time": v[0], "reached": v[1]} for k, v in rows.items()}, indent=2)
+    )
     return 0
 
 

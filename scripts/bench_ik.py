@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import platform
 import sys
 import time
@@ -72,13 +71,20 @@ def rtb_solver(robot: pinik.Robot):
         else:  # align z with the axis, move about z, align back
             A = np.eye(4)
             A[:3, :3] = pin.Quaternion.FromTwoVectors(np.array([0, 0, 1.0]), axis).matrix()
-            ets = ets * ET.SE3(A) * (ET.tz(qlim=qlim) if prismatic else ET.Rz(qlim=qlim)) * ET.SE3(A.T)
+            ets = (
+                ets
+                * ET.SE3(A)
+                * (ET.tz(qlim=qlim) if prismatic else ET.Rz(qlim=qlim))
+                * ET.SE3(A.T)
+            )
     T = np.eye(4)
     T[:3, :3] = chain.links[-1, :9].reshape(3, 3)
     T[:3, 3] = chain.links[-1, 9:]
     ets = ets * ET.SE3(T)
     theta = robot.lower + 0.3 * (robot.upper - robot.lower)
-    assert np.allclose(ets.fkine(theta).A, robot.fk(robot.q_from_theta(theta)).homogeneous, atol=1e-10)
+    assert np.allclose(
+        ets.fkine(theta).A, robot.fk(robot.q_from_theta(theta)).homogeneous, atol=1e-10
+    )
 
     def solve(H: np.ndarray) -> np.ndarray | None:
         sol = ets.ik_LM(H, tol=1e-10)
@@ -124,13 +130,19 @@ def ikpy_solver(robot: pinik.Robot):
     start = np.concatenate([[0.0], 0.5 * (robot.lower + robot.upper), [0.0]])
     theta = robot.lower + 0.3 * (robot.upper - robot.lower)
     full = np.concatenate([[0.0], theta, [0.0]])
-    assert np.allclose(ik_chain.forward_kinematics(full), robot.fk(robot.q_from_theta(theta)).homogeneous, atol=1e-9)
+    assert np.allclose(
+        ik_chain.forward_kinematics(full),
+        robot.fk(robot.q_from_theta(theta)).homogeneous,
+        atol=1e-9,
+    )
 
     def solve(H: np.ndarray) -> np.ndarray | None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             q = ik_chain.inverse_kinematics(
-                target_position=H[:3, 3], target_orientation=H[:3, :3], orientation_mode="all",
+                target_position=H[:3, 3],
+                target_orientation=H[:3, :3],
+                orientation_mode="all",
                 initial_position=start,
             )
         return np.asarray(q[1:-1], dtype=float)
@@ -145,8 +157,10 @@ def check(robot: pinik.Robot, theta: np.ndarray | None, M: pin.SE3) -> bool:
     if np.any(theta < robot.lower - 1e-9) or np.any(theta > robot.upper + 1e-9):
         return False
     F = robot.fk(robot.q_from_theta(theta))
-    return bool(np.linalg.norm(F.translation - M.translation) <= TOL
-                and np.linalg.norm(pin.log3(F.rotation.T @ M.rotation)) <= TOL)
+    return bool(
+        np.linalg.norm(F.translation - M.translation) <= TOL
+        and np.linalg.norm(pin.log3(F.rotation.T @ M.rotation)) <= TOL
+    )
 
 
 def stats(times: list[float], ok: list[bool]) -> dict:
@@ -174,12 +188,20 @@ def part_single(n_targets: int, n_ikpy: int, seed: int) -> list[dict]:
         times, ok = [], []
         for i, H in enumerate(mats):
             start = time.perf_counter()
-            res = pinik.solve(robot, pinik.Target.pose(H[:3, 3], H[:3, :3]), seed=i,
-                              tolerance=TOL, orientation_tolerance=TOL)
+            res = pinik.solve(
+                robot,
+                pinik.Target.pose(H[:3, 3], H[:3, :3]),
+                seed=i,
+                tolerance=TOL,
+                orientation_tolerance=TOL,
+            )
             times.append(time.perf_counter() - start)
             ok.append(res.reached and check(robot, robot.theta_from_q(res.best.q), poses[i]))
         row["pinik"] = stats(times, ok)
-        for peer, make, count in (("rtb ik_LM", rtb_solver, n_targets), ("IKPy", ikpy_solver, n_ikpy)):
+        for peer, make, count in (
+            ("rtb ik_LM", rtb_solver, n_targets),
+            ("IKPy", ikpy_solver, n_ikpy),
+        ):
             solver = make(robot) if count else None
             if solver is None:
                 continue
@@ -192,9 +214,15 @@ def part_single(n_targets: int, n_ikpy: int, seed: int) -> list[dict]:
                 ok.append(check(robot, theta, poses[i]))
             row[peer] = stats(times, ok)
         rows.append(row)
-        print(f"  {name}: pinik {row['pinik']['success']:.2%} {row['pinik']['median_ms']:.3f} ms"
-              + "".join(f"; {p} {row[p]['success']:.2%} {row[p]['median_ms']:.3f} ms"
-                        for p in ("rtb ik_LM", "IKPy") if p in row), file=sys.stderr)
+        print(
+            f"  {name}: pinik {row['pinik']['success']:.2%} {row['pinik']['median_ms']:.3f} ms"
+            + "".join(
+                f"; {p} {row[p]['success']:.2%} {row[p]['median_ms']:.3f} ms"
+                for p in ("rtb ik_LM", "IKPy")
+                if p in row
+            ),
+            file=sys.stderr,
+        )
     return rows
 
 
@@ -233,7 +261,9 @@ def part_all(n_targets: int, seed: int) -> dict | None:
     u = pinik.PRESETS["precise"].distinct
     for i in range(n_targets):
         M = robot.fk(robot.random_configuration(rng))
-        truth = [np.asarray(s) for s in ur_analytic_ik.ur5.inverse_kinematics((turn * M).homogeneous)]
+        truth = [
+            np.asarray(s) for s in ur_analytic_ik.ur5.inverse_kinematics((turn * M).homogeneous)
+        ]
         truth = [s for s in truth if check(robot, robot.theta_from_q(robot.q_from_theta(s)), M)]
         start = time.perf_counter()
         res = pinik.solve(robot, pinik.Target.pose(M), all_solutions=True, seed=i)
@@ -277,9 +307,14 @@ def part_paper(seed: int) -> dict:
             res = pinik.solve(robot, target, all_solutions=True, preset=preset, seed=seed + i)
             times.append(time.perf_counter() - start)
             thetas = [robot.theta_from_q(s.q) for s in res.solutions]
-            verified = [s for s in res.solutions if target.errors(robot, s.q)[0] <= 1e-5
-                        and target.errors(robot, s.q)[1] <= 1e-5]
-            apart = all(robot.distance(a, b) >= 0.2 for k, a in enumerate(thetas) for b in thetas[:k])
+            verified = [
+                s
+                for s in res.solutions
+                if target.errors(robot, s.q)[0] <= 1e-5 and target.errors(robot, s.q)[1] <= 1e-5
+            ]
+            apart = all(
+                robot.distance(a, b) >= 0.2 for k, a in enumerate(thetas) for b in thetas[:k]
+            )
             counts.append(len(verified) if apart else 0)
         out[preset] = {
             "places": len(counts),
@@ -304,39 +339,61 @@ def markdown(single: list[dict], all_sol: dict | None, paper: dict) -> str:
     lines += [head, sep]
     for r in single:
         pk = r["pinik"]
-        line = (f"| {r['robot']} ({r['tip']}) | {r['dof']} | {pk['success']:.1%} | "
-                f"{pk['median_ms']:.3f} / {pk['mean_ms']:.3f} |")
+        line = (
+            f"| {r['robot']} ({r['tip']}) | {r['dof']} | {pk['success']:.1%} | "
+            f"{pk['median_ms']:.3f} / {pk['mean_ms']:.3f} |"
+        )
         for p in peers:
             s = r.get(p)
             if s is None:
                 line += " – | – | – |"
                 continue
-            line += (f" {s['success']:.1%} (n={s['n']}) | {s['median_ms']:.3f} / {s['mean_ms']:.3f} |"
-                     f" {s['median_ms'] / pk['median_ms']:.1f}× |")
+            line += (
+                f" {s['success']:.1%} (n={s['n']}) | {s['median_ms']:.3f} / {s['mean_ms']:.3f} |"
+                f" {s['median_ms'] / pk['median_ms']:.1f}× |"
+            )
         lines.append(line)
     lines.append("")
     lines.append("median ratio: the peer's median time over pinik's (above 1: pinik is faster).")
     if all_sol:
-        lines += ["", "### All solutions, UR5, against the analytic set (ur-analytic-ik)", "",
-                  "| targets | recall (solutions ≥ 0.2 rad apart) | strict recall (1e-3 rad) | "
-                  "median / mean / max [ms] | mean found |", "|---|---|---|---|---|",
-                  f"| {all_sol['targets']} | {all_sol['recall']:.2%} | {all_sol['recall_strict']:.2%} | "
-                  f"{all_sol['median_ms']:.2f} / {all_sol['mean_ms']:.2f} / {all_sol['max_ms']:.1f} | "
-                  f"{all_sol['mean_found']:.2f} |"]
-    lines += ["", "### Paper arm, upright targets at 20 places (distinct: u = 0.2 rad)", "",
-              "| preset | solutions min / median / max | time median / max [s] |", "|---|---|---|"]
+        lines += [
+            "",
+            "### All solutions, UR5, against the analytic set (ur-analytic-ik)",
+            "",
+            "| targets | recall (solutions ≥ 0.2 rad apart) | strict recall (1e-3 rad) | "
+            "median / mean / max [ms] | mean found |",
+            "|---|---|---|---|---|",
+            f"| {all_sol['targets']} | {all_sol['recall']:.2%} | {all_sol['recall_strict']:.2%} | "
+            f"{all_sol['median_ms']:.2f} / {all_sol['mean_ms']:.2f} / {all_sol['max_ms']:.1f} | "
+            f"{all_sol['mean_found']:.2f} |",
+        ]
+    lines += [
+        "",
+        "### Paper arm, upright targets at 20 places (distinct: u = 0.2 rad)",
+        "",
+        "| preset | solutions min / median / max | time median / max [s] |",
+        "|---|---|---|",
+    ]
     for preset, s in paper.items():
-        lines.append(f"| {preset} | {s['min_solutions']} / {s['median_solutions']:.0f} / {s['max_solutions']} | "
-                     f"{s['median_s']:.3f} / {s['max_s']:.3f} |")
+        lines.append(
+            f"| {preset} | {s['min_solutions']} / {s['median_solutions']:.0f} / {s['max_solutions']} | "
+            f"{s['median_s']:.3f} / {s['max_s']:.3f} |"
+        )
     lines.append("| paper (C/C++, Core2 Duo) | 20–80 | 15–60 |")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--targets", type=int, default=1000, help="targets per robot (single solution)")
-    parser.add_argument("--ikpy-targets", type=int, default=1000, help="of those, how many IKPy gets")
-    parser.add_argument("--all-targets", type=int, default=300, help="UR5 targets for all solutions")
+    parser.add_argument(
+        "--targets", type=int, default=1000, help="targets per robot (single solution)"
+    )
+    parser.add_argument(
+        "--ikpy-targets", type=int, default=1000, help="of those, how many IKPy gets"
+    )
+    parser.add_argument(
+        "--all-targets", type=int, default=300, help="UR5 targets for all solutions"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("out/bench_ik.json"))
     args = parser.parse_args(argv)
@@ -349,9 +406,15 @@ def main(argv: list[str] | None = None) -> int:
     text = markdown(single, all_sol, paper)
     print(text)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    meta = {"python": platform.python_version(), "machine": platform.machine(),
-            "pinocchio": pin.__version__, "command": "python scripts/bench_ik.py " + " ".join(argv or sys.argv[1:])}
-    args.out.write_text(json.dumps({"meta": meta, "single": single, "all": all_sol, "paper": paper}, indent=2))
+    meta = {
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "pinocchio": pin.__version__,
+        "command": "python scripts/bench_ik.py " + " ".join(argv or sys.argv[1:]),
+    }
+    args.out.write_text(
+        json.dumps({"meta": meta, "single": single, "all": all_sol, "paper": paper}, indent=2)
+    )
     return 0
 
 

@@ -442,7 +442,9 @@ def checks(arm: dict) -> dict:
                 "ok": s["max_step"] <= sb["max_step"] + WORSE_SLACK
                 and s["median_max_step"] <= sb["median_max_step"] + WORSE_SLACK,
             }
-    out["aggregate_ok"] = all(v["ok"] for b, v in out["aggregate"].items() if b in VERDICT_BASELINES)
+    out["aggregate_ok"] = all(
+        v["ok"] for b, v in out["aggregate"].items() if b in VERDICT_BASELINES
+    )
     return out
 
 

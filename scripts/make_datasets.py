@@ -104,8 +104,10 @@ def lift_path(start: np.ndarray, end: np.ndarray, apex_z: float) -> np.ndarray:
     dense = mid - np.cos(phi)[:, None] * half + np.sin(phi)[:, None] * np.array([0.0, 0.0, rise])
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     phi_even = np.interp(np.linspace(0.0, arc[-1], N_POINTS), arc, phi)
-    return mid - np.cos(phi_even)[:, None] * half + np.sin(phi_even)[:, None] * np.array(
-        [0.0, 0.0, rise]
+    return (
+        mid
+        - np.cos(phi_even)[:, None] * half
+        + np.sin(phi_even)[:, None] * np.array([0.0, 0.0, rise])
     )
 
 

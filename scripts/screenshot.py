@@ -14,8 +14,16 @@ import sys
 import tempfile
 from pathlib import Path
 
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--disable-quic"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-quic",
+]
 
 
 def screenshot(page: Path, out: Path, size=(1200, 800), wait_ms: int = 6000) -> Path:
@@ -25,9 +33,20 @@ def screenshot(page: Path, out: Path, size=(1200, 800), wait_ms: int = 6000) -> 
         raise SystemExit("Chromium is not installed (apt-get install chromium)")
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as profile:
-        subprocess.run([browser, *FLAGS, f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
-                        f"--virtual-time-budget={wait_ms}", f"--screenshot={out.resolve()}",
-                        page.resolve().as_uri()], check=True, capture_output=True, timeout=300)
+        subprocess.run(
+            [
+                browser,
+                *FLAGS,
+                f"--user-data-dir={profile}",
+                f"--window-size={size[0]},{size[1]}",
+                f"--virtual-time-budget={wait_ms}",
+                f"--screenshot={out.resolve()}",
+                page.resolve().as_uri(),
+            ],
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
     return out
 
 

@@ -1,7 +1,6 @@
 """solve_many on processes and Dask, faults, checkpoints, and reachability maps."""
 
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -45,7 +44,9 @@ def test_bad_target_gives_an_error_result(ur5):
     targets = _targets(ur5, 10)
     targets[3] = "not a target"
     batch = solve_many(ur5, targets, workers=1, progress=False)
-    assert isinstance(batch[3], ErrorResult) and batch[3].index == 3 and "Target" in batch[3].message
+    assert (
+        isinstance(batch[3], ErrorResult) and batch[3].index == 3 and "Target" in batch[3].message
+    )
     assert all(r.reached for k, r in enumerate(batch) if k != 3)
 
 
@@ -82,44 +83,79 @@ def test_killed_worker_chunk_is_retried(ur5):
 
 def test_checkpoint_resumes(ur5, tmp_path):
     targets = _targets(ur5, 25)
-    first = solve_many(ur5, targets, workers=1, chunk_size=10, checkpoint=tmp_path / "ck", progress=False)
+    first = solve_many(
+        ur5, targets, workers=1, chunk_size=10, checkpoint=tmp_path / "ck", progress=False
+    )
     chunks = sorted((tmp_path / "ck").glob("chunk_*.npz"))
     assert len(chunks) == 3
     chunks[1].unlink()
-    again = solve_many(ur5, targets, workers=1, chunk_size=10, checkpoint=tmp_path / "ck", progress=False)
+    again = solve_many(
+        ur5, targets, workers=1, chunk_size=10, checkpoint=tmp_path / "ck", progress=False
+    )
     for a, b in zip(first, again):
         _same(a, b)
     with pytest.raises(pinik.PinikError, match="another batch"):
-        solve_many(ur5, targets, workers=1, chunk_size=5, checkpoint=tmp_path / "ck", progress=False)
+        solve_many(
+            ur5, targets, workers=1, chunk_size=5, checkpoint=tmp_path / "ck", progress=False
+        )
 
 
 def test_dask_local_cluster(ur5):
     distributed = pytest.importorskip("dask.distributed")
     targets = _targets(ur5, 20)
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         batch = solve_many(ur5, targets, client=client, chunk_size=6, progress=False)
     for i, (t, r) in enumerate(zip(targets, batch)):
         _same(r, pinik.solve(ur5, t, seed=i))
 
 
 def _planar_arm(l1=0.5, l2=0.3):
-    links = [yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in ("base", "l1", "l2", "tip")]
+    links = [
+        yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in ("base", "l1", "l2", "tip")
+    ]
     limit = yourdfpy.Limit(effort=1, velocity=1, lower=-np.pi, upper=np.pi)
     joints = [
-        yourdfpy.Joint(name="j1", type="revolute", parent="base", child="l1", origin=np.eye(4),
-                       axis=np.array([0, 0, 1.0]), limit=limit),
-        yourdfpy.Joint(name="j2", type="revolute", parent="l1", child="l2",
-                       origin=urdfgen.placement((l1, 0, 0)), axis=np.array([0, 0, 1.0]), limit=limit),
-        yourdfpy.Joint(name="tip_joint", type="fixed", parent="l2", child="tip",
-                       origin=urdfgen.placement((l2, 0, 0))),
+        yourdfpy.Joint(
+            name="j1",
+            type="revolute",
+            parent="base",
+            child="l1",
+            origin=np.eye(4),
+            axis=np.array([0, 0, 1.0]),
+            limit=limit,
+        ),
+        yourdfpy.Joint(
+            name="j2",
+            type="revolute",
+            parent="l1",
+            child="l2",
+            origin=urdfgen.placement((l1, 0, 0)),
+            axis=np.array([0, 0, 1.0]),
+            limit=limit,
+        ),
+        yourdfpy.Joint(
+            name="tip_joint",
+            type="fixed",
+            parent="l2",
+            child="tip",
+            origin=urdfgen.placement((l2, 0, 0)),
+        ),
     ]
-    return pinik.load_robot(urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints)))
+    return pinik.load_robot(
+        urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
+    )
 
 
 def test_reachability_of_a_planar_arm_is_its_annulus(tmp_path):
     arm = _planar_arm(0.5, 0.3)
-    rmap = reachability(arm, ([-0.9, -0.9, 0.0], [0.9, 0.9, 0.0]), (18, 18, 1), progress=False, workers=1)
+    rmap = reachability(
+        arm, ([-0.9, -0.9, 0.0], [0.9, 0.9, 0.0]), (18, 18, 1), progress=False, workers=1
+    )
     r = np.linalg.norm(rmap.centers[..., :2], axis=-1)
     inside = (r > 0.2 + 0.03) & (r < 0.8 - 0.03)
     outside = (r < 0.2 - 0.03) | (r > 0.8 + 0.03)
@@ -134,7 +170,9 @@ def test_reachability_of_a_planar_arm_is_its_annulus(tmp_path):
 
 
 def test_reachability_with_orientations_and_scene(ur5):
-    rmap = reachability(ur5, ([0.2, -0.2, 0.2], [0.6, 0.2, 0.4]), 0.2, orientations=4, progress=False, workers=1)
+    rmap = reachability(
+        ur5, ([0.2, -0.2, 0.2], [0.6, 0.2, 0.4]), 0.2, orientations=4, progress=False, workers=1
+    )
     assert rmap.fraction.shape == (2, 2, 1) and rmap.orientations.shape == (4, 3, 3)
     assert np.all((rmap.fraction >= 0) & (rmap.fraction <= 1)) and rmap.fraction.max() > 0
     from pinik.viz import Scene

@@ -11,8 +11,16 @@ from PIL import Image
 from pinik.demo import run_demo
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--disable-quic"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-quic",
+]
 
 needs_browser = pytest.mark.skipif(
     CHROMIUM is None and not os.environ.get("PINIK_REQUIRE_BROWSER"),
@@ -22,8 +30,15 @@ needs_browser = pytest.mark.skipif(
 
 def screenshot(page, out, tmp_path, size=(1000, 700)):
     assert CHROMIUM is not None, "PINIK_REQUIRE_BROWSER is set but Chromium is missing"
-    cmd = [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}", f"--window-size={size[0]},{size[1]}",
-           "--virtual-time-budget=6000", f"--screenshot={out}", page.resolve().as_uri()]
+    cmd = [
+        CHROMIUM,
+        *FLAGS,
+        f"--user-data-dir={tmp_path / 'profile'}",
+        f"--window-size={size[0]},{size[1]}",
+        "--virtual-time-budget=6000",
+        f"--screenshot={out}",
+        page.resolve().as_uri(),
+    ]
     subprocess.run(cmd, check=True, capture_output=True, timeout=180)
     return np.asarray(Image.open(out).convert("RGB"))
 
@@ -41,7 +56,11 @@ def test_demo_page_shows_the_robot(tmp_path, capsys):
     # the arm's orange links, the hand's magenta fingers and the table are on screen
     orange = (pixels[:, 0] > 200) & (pixels[:, 1] > 70) & (pixels[:, 1] < 150) & (pixels[:, 2] < 80)
     magenta = (pixels[:, 0] > 150) & (pixels[:, 1] < 90) & (pixels[:, 2] > 120)
-    table = (np.abs(pixels[:, 0] - 200) < 30) & (np.abs(pixels[:, 1] - 180) < 30) & (np.abs(pixels[:, 2] - 154) < 35)
+    table = (
+        (np.abs(pixels[:, 0] - 200) < 30)
+        & (np.abs(pixels[:, 1] - 180) < 30)
+        & (np.abs(pixels[:, 2] - 154) < 35)
+    )
     assert orange.sum() > 1500, orange.sum()
     assert magenta.sum() > 100, magenta.sum()
     assert table.sum() > 20000, table.sum()

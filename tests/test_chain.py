@@ -8,8 +8,14 @@ from helpers import robot
 from pinik import chain as K
 from pinik import local
 
-ROBOTS = [("ur5", "tool0"), ("panda", "panda_hand"), ("kinova", None), ("talos_arm", None),
-          ("paper_arm", None), ("baxter", None)]
+ROBOTS = [
+    ("ur5", "tool0"),
+    ("panda", "panda_hand"),
+    ("kinova", None),
+    ("talos_arm", None),
+    ("paper_arm", None),
+    ("baxter", None),
+]
 
 
 def _random_theta(r, rng, n):
@@ -41,7 +47,9 @@ def test_fk_with_base_frame(rprr):
         R, p = np.empty((1, 3, 3)), np.empty((1, 3))
         K.fk_batch(theta[None], r.chain.links, r.chain.axes, R, p)
         M = r.fk(r.q_from_theta(theta))
-        assert np.allclose(R[0], M.rotation, atol=1e-12) and np.allclose(p[0], M.translation, atol=1e-12)
+        assert np.allclose(R[0], M.rotation, atol=1e-12) and np.allclose(
+            p[0], M.translation, atol=1e-12
+        )
 
 
 def test_prismatic_and_continuous_kernel(rprr):
@@ -89,7 +97,10 @@ def test_left_jacobian_inverse_by_finite_differences():
         K.jlog_left_inverse(w, out)
         h = 1e-7
         fd = np.column_stack(
-            [(pin.log3(pin.exp3(h * e) @ R) - pin.log3(pin.exp3(-h * e) @ R)) / (2 * h) for e in np.eye(3)]
+            [
+                (pin.log3(pin.exp3(h * e) @ R) - pin.log3(pin.exp3(-h * e) @ R)) / (2 * h)
+                for e in np.eye(3)
+            ]
         )
         assert np.allclose(out, fd, atol=1e-5)
         assert np.allclose(out, pin.Jlog3(R).T, atol=1e-9)
@@ -108,8 +119,19 @@ def test_lm_reaches_fk_targets_and_stays_in_box(panda):
         x = rng.uniform(panda.lower, panda.upper, size=(20, panda.dof))
         status = np.zeros(20, np.int64)
         perr, oerr, iters = np.zeros(20), np.zeros(20), np.zeros(20, np.int64)
-        ran = local.lm_batch(x, panda.chain.links, panda.chain.axes, panda.chain.box, target.goal,
-                             opts, True, status, perr, oerr, iters)
+        ran = local.lm_batch(
+            x,
+            panda.chain.links,
+            panda.chain.axes,
+            panda.chain.box,
+            target.goal,
+            opts,
+            True,
+            status,
+            perr,
+            oerr,
+            iters,
+        )
         assert np.all(x[:ran] >= panda.lower - 1e-12) and np.all(x[:ran] <= panda.upper + 1e-12)
         if status[ran - 1] == 1:
             ok += 1

@@ -18,8 +18,24 @@ def run(capsys, *argv):
 
 
 def test_solve_json_reaches(capsys):
-    code, out, err = run(capsys, "solve", "ur5", "--tip", "tool0", "--position", "0.4", "0.2", "0.3",
-                         "--rpy", "3.14159", "0", "0", "--json", "--seed", "3")
+    code, out, err = run(
+        capsys,
+        "solve",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--position",
+        "0.4",
+        "0.2",
+        "0.3",
+        "--rpy",
+        "3.14159",
+        "0",
+        "0",
+        "--json",
+        "--seed",
+        "3",
+    )
     assert code == 0, err
     data = json.loads(out)
     assert data["reached"] is True and data["tip"] == "tool0"
@@ -29,8 +45,18 @@ def test_solve_json_reaches(capsys):
 
 
 def test_solve_all_table(capsys):
-    code, out, _ = run(capsys, "solve", "paper_arm", "--position", "0.5", "0.3", "0.2", "--upright",
-                       "--max-solutions", "4")
+    code, out, _ = run(
+        capsys,
+        "solve",
+        "paper_arm",
+        "--position",
+        "0.5",
+        "0.3",
+        "0.2",
+        "--upright",
+        "--max-solutions",
+        "4",
+    )
     assert code == 0
     assert "reached: 4 distinct solution(s)" in out
     assert out.count("\n") >= 6
@@ -74,11 +100,42 @@ def test_info_json(capsys):
 
 
 def test_console_script_runs():
-    proc = subprocess.run([sys.executable, "-m", "pinik.cli", "solve", "ur5", "--position", "0.3", "0.3",
-                           "0.3", "--json"], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pinik.cli",
+            "solve",
+            "ur5",
+            "--position",
+            "0.3",
+            "0.3",
+            "0.3",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0 and json.loads(proc.stdout)["reached"]
-    bad = subprocess.run([sys.executable, "-m", "pinik.cli", "solve", "ur5", "--tip", "hand",
-                          "--position", "0", "0", "0"], capture_output=True, text=True, timeout=300)
+    bad = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pinik.cli",
+            "solve",
+            "ur5",
+            "--tip",
+            "hand",
+            "--position",
+            "0",
+            "0",
+            "0",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "frames that exist" in bad.stderr
 
 
@@ -104,8 +161,20 @@ def test_demo_table_and_bad_options(capsys, tmp_path):
 
 
 def test_track_dataset_json(capsys):
-    code, out, err = run(capsys, "track", "ur5", "--tip", "tool0", "--dataset", "I", "--trajectory", "0",
-                         "--json", "--k-best", "2")
+    code, out, err = run(
+        capsys,
+        "track",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--dataset",
+        "I",
+        "--trajectory",
+        "0",
+        "--json",
+        "--k-best",
+        "2",
+    )
     assert code == 0, err
     data = json.loads(out)
     assert all(data["reached"]) and len(data["q"]) == 20 and data["max_joint_step"] < 0.25

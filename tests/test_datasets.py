@@ -34,8 +34,10 @@ def _script():
     return module
 
 
-@pytest.mark.parametrize("alias,name", [("I", "I"), ("i", "I"), ("1", "I"), ("II", "II"),
-                                        ("ii", "II"), ("2", "II"), (" Ii ", "II")])
+@pytest.mark.parametrize(
+    "alias,name",
+    [("I", "I"), ("i", "I"), ("1", "I"), ("II", "II"), ("ii", "II"), ("2", "II"), (" Ii ", "II")],
+)
 def test_names_and_aliases(alias, name):
     assert load_dataset(alias).name == name
 

@@ -143,12 +143,22 @@ def test_looping_finger_is_a_collision():
     assert not checker.free(q)
 
 
-@pytest.mark.parametrize("obj", [Cylinder(radius=0.03, length=0.15), Cylinder(radius=0.02, length=0.12),
-                                 Box(size=(0.05, 0.05, 0.12))])
+@pytest.mark.parametrize(
+    "obj",
+    [
+        Cylinder(radius=0.03, length=0.15),
+        Cylinder(radius=0.02, length=0.12),
+        Box(size=(0.05, 0.05, 0.12)),
+    ],
+)
 def test_object_grasps_touch_without_penetrating(obj):
     h = hand("human_hand")
-    placed = type(obj)(**{**obj.__dict__, "placement": pin.SE3(pin.rpy.rpyToMatrix(0.2, 0, 0.4),
-                                                             np.array([0.3, 0.1, 0.2]))})
+    placed = type(obj)(
+        **{
+            **obj.__dict__,
+            "placement": pin.SE3(pin.rpy.rpyToMatrix(0.2, 0, 0.4), np.array([0.3, 0.1, 0.2])),
+        }
+    )
     thumb, fingers = grasp_goals(placed, h)
     g = grasp(h, thumb, fingers, obj=placed, seed=0)
     assert g.reached and g.collision_free

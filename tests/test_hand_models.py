@@ -308,9 +308,7 @@ def test_collision_geometry_loads(hand, collisions):
         for link in digit.links:
             assert per_link.get(link, 0) >= 1, link
     assert len(geom.collisionPairs) > 500  # the filter keeps all non-adjacent pairs
-    visual = pin.buildGeomFromUrdf(
-        model, str(MODELS / f"{hand[0]}.urdf"), pin.GeometryType.VISUAL
-    )
+    visual = pin.buildGeomFromUrdf(model, str(MODELS / f"{hand[0]}.urdf"), pin.GeometryType.VISUAL)
     assert visual.ngeoms == geom.ngeoms
     assert all(np.any(g.meshColor[:3] > 0) for g in visual.geometryObjects)  # coloured
 

@@ -23,7 +23,9 @@ def test_tree_gives_one_arm():
     baxter = robot("baxter")
     assert baxter.dof == 8  # seven arm joints and the gripper finger on its path
     side = baxter.joint_names[0].split("_")[0]
-    assert all(name.startswith(side) or name.startswith(side[0] + "_") for name in baxter.joint_names)
+    assert all(
+        name.startswith(side) or name.startswith(side[0] + "_") for name in baxter.joint_names
+    )
 
 
 def test_base_frame_locks_upstream_joints_and_expresses_targets_in_it():
@@ -34,7 +36,9 @@ def test_base_frame_locks_upstream_joints_and_expresses_targets_in_it():
     q_full = full.neutral()
     q_full[2:] = [0.3, -1.2, 0.4, 1.5, -0.7]
     pin.framesForwardKinematics(full.model, full.data, q_full)
-    expected = full.data.oMf[full.model.getFrameId("panda_link2")].inverse() * full.data.oMf[full.tip_id]
+    expected = (
+        full.data.oMf[full.model.getFrameId("panda_link2")].inverse() * full.data.oMf[full.tip_id]
+    )
     assert np.allclose(sub.fk(q_full[2:]).homogeneous, expected.homogeneous, atol=1e-12)
 
 
@@ -122,7 +126,10 @@ def test_frame_not_found_lists_frames():
 @pytest.mark.parametrize(
     "source, reason",
     [
-        ("<robot name='x'><link name='a'/><joint name='j' type='revolute'></joint></robot>", "URDF text"),
+        (
+            "<robot name='x'><link name='a'/><joint name='j' type='revolute'></joint></robot>",
+            "URDF text",
+        ),
         ("<robot name='x'><link", "URDF text"),
         ("/no/such/file.urdf", "no such file"),
     ],

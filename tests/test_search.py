@@ -7,13 +7,23 @@ import pytest
 import scipy.optimize
 
 import pinik
-from pinik.search import Box, LocalRuns, SearchOptions, Stream, bayes_estimate, critical_distance, minimize
+from pinik.search import (
+    Box,
+    LocalRuns,
+    SearchOptions,
+    Stream,
+    bayes_estimate,
+    critical_distance,
+    minimize,
+)
 
 
 class Himmelblau:
     """(x² + y − 11)² + (x + y² − 7)²: four minima of value 0 in [-5, 5]²."""
 
-    minima = np.array([[3.0, 2.0], [-2.805118, 3.131312], [-3.779310, -3.283186], [3.584428, -1.848127]])
+    minima = np.array(
+        [[3.0, 2.0], [-2.805118, 3.131312], [-3.779310, -3.283186], [3.584428, -1.848127]]
+    )
 
     def __init__(self):
         self.local_calls = 0
@@ -63,7 +73,8 @@ def test_same_seed_same_result_other_seed_other_path():
     assert [m.x.tolist() for m in a.minima] == [m.x.tolist() for m in b.minima]
     assert a.local_searches == b.local_searches
     assert (a.local_searches, a.rounds) != (c.local_searches, c.rounds) or not np.allclose(
-        a.closest.x, c.closest.x)
+        a.closest.x, c.closest.x
+    )
 
 
 def test_first_only_stops_at_first_success_and_budgets_hold():
@@ -89,9 +100,13 @@ class Periodic:
 
 
 def test_periodic_coordinates_merge_modulo_two_pi():
-    box = Box(np.array([-np.pi, -np.pi]), np.array([np.pi, np.pi]), np.array([True, True]), np.zeros(2))
+    box = Box(
+        np.array([-np.pi, -np.pi]), np.array([np.pi, np.pi]), np.array([True, True]), np.zeros(2)
+    )
     result = minimize(Periodic(), box, Stream(3), SearchOptions(distinct=0.1))
-    wrapped = {tuple(np.round(np.mod(m.x, 2 * np.pi) / np.pi).astype(int) % 2) for m in result.solutions}
+    wrapped = {
+        tuple(np.round(np.mod(m.x, 2 * np.pi) / np.pi).astype(int) % 2) for m in result.solutions
+    }
     assert wrapped == {(0, 0), (0, 1), (1, 0), (1, 1)} and len(result.solutions) == 4
 
 
@@ -101,7 +116,8 @@ def test_bayes_estimate_and_critical_distance():
     r = [critical_distance(n, 6, 1.0) for n in (100, 1000, 10000)]
     assert r[0] > r[1] > r[2] > 0  # shrinks as samples accumulate
     assert critical_distance(1000, 2, 1.0) == pytest.approx(
-        math.sqrt(math.gamma(2) * math.log(1000) / 1000 / math.pi))
+        math.sqrt(math.gamma(2) * math.log(1000) / 1000 / math.pi)
+    )
 
 
 def test_stream_is_reproducible_and_uniform():

@@ -3,7 +3,6 @@
 import os
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from helpers import robot
 from hypothesis import HealthCheck, given, settings
@@ -17,7 +16,13 @@ from pinik.solve import search_options
 
 # PINIK_EXAMPLES=400 explores more (and random) examples; CI runs a fixed set
 EXAMPLES = int(os.environ.get("PINIK_EXAMPLES", 25))
-ROBOTS = [("ur5", "tool0"), ("panda", "panda_hand"), ("kinova", None), ("paper_arm", None), ("rprr", None)]
+ROBOTS = [
+    ("ur5", "tool0"),
+    ("panda", "panda_hand"),
+    ("kinova", None),
+    ("paper_arm", None),
+    ("rprr", None),
+]
 
 
 def _robot(name, tip, rprr):
@@ -25,8 +30,12 @@ def _robot(name, tip, rprr):
 
 
 @pytest.mark.parametrize("name, tip", ROBOTS)
-@settings(max_examples=EXAMPLES, deadline=None, derandomize=EXAMPLES <= 25,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    derandomize=EXAMPLES <= 25,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(fraction=st.lists(st.floats(0.0, 1.0), min_size=8, max_size=8), seed=st.integers(0, 2**31))
 def test_solve_reaches_fk_of_random_configurations(name, tip, rprr, fraction, seed):
     r = _robot(name, tip, rprr)
@@ -121,12 +130,20 @@ def test_compiled_first_solution_equals_generic_search(ur5, kinova, paper_arm):
     for r in (ur5, kinova, paper_arm):
         for i in range(40):
             M = r.fk(r.random_configuration(rng))
-            t = pinik.Target.pose(M) if i % 4 else pinik.Target.position(M.translation * (1 + 3 * (i % 8 == 0)))
+            t = (
+                pinik.Target.pose(M)
+                if i % 4
+                else pinik.Target.position(M.translation * (1 + 3 * (i % 8 == 0)))
+            )
             problem = ChainProblem(r, t, settings_)
             hints = None if i % 3 else rng.uniform(r.lower, r.upper, size=(1 + i % 2, r.dof))
             a = problem.first_solution(Stream(i), options, hints)
             b = minimize(problem, problem.box, Stream(i), options, hints=hints)
-            assert (a.rounds, a.local_searches, len(a.minima)) == (b.rounds, b.local_searches, len(b.minima))
+            assert (a.rounds, a.local_searches, len(a.minima)) == (
+                b.rounds,
+                b.local_searches,
+                len(b.minima),
+            )
             assert np.array_equal(a.closest.x, b.closest.x)
 
 
@@ -136,7 +153,9 @@ def test_paper_preset(paper_arm):
     assert res.reached
     # reached at the paper's 20 mm tolerance, yet the local search converged tightly
     assert all(s.position_error < 1e-5 for s in res.solutions)
-    assert pinik.PRESETS["paper"].tolerance == 0.02 and pinik.PRESETS["paper"].gamma == pytest.approx(1 / 3)
+    assert pinik.PRESETS["paper"].tolerance == 0.02 and pinik.PRESETS[
+        "paper"
+    ].gamma == pytest.approx(1 / 3)
 
 
 def test_time_limit_is_honoured(paper_arm):

@@ -31,16 +31,23 @@ def test_residual_jacobians_by_finite_differences(name, tip):
             q = r.q_from_theta(theta)
             J = target.jacobian(r, q, weight=0.7)
             h = 1e-6
-            fd = np.column_stack([
-                (target.residual(r, r.q_from_theta(theta + h * e), 0.7)
-                 - target.residual(r, r.q_from_theta(theta - h * e), 0.7)) / (2 * h)
-                for e in np.eye(r.dof)
-            ])
+            fd = np.column_stack(
+                [
+                    (
+                        target.residual(r, r.q_from_theta(theta + h * e), 0.7)
+                        - target.residual(r, r.q_from_theta(theta - h * e), 0.7)
+                    )
+                    / (2 * h)
+                    for e in np.eye(r.dof)
+                ]
+            )
             assert np.allclose(J, fd, atol=2e-6), target.kind
             # the compiled residual and Jacobian agree with the Pinocchio reference
             e = np.empty(6)
             Jr = np.empty((6, r.dof))
-            m, perr, oerr = K.residual_and_jacobian(theta, r.chain.links, r.chain.axes, target.goal, 0.7, e, Jr)
+            m, perr, oerr = K.residual_and_jacobian(
+                theta, r.chain.links, r.chain.axes, target.goal, 0.7, e, Jr
+            )
             assert m == target.rows
             assert np.allclose(e[:m], target.residual(r, q, 0.7), atol=1e-12)
             assert np.allclose(Jr[:m], J, atol=1e-10)
@@ -51,8 +58,11 @@ def test_residual_vanishes_at_fk(ur5):
     rng = np.random.default_rng(2)
     q = ur5.random_configuration(rng)
     M = ur5.fk(q)
-    for target in (pinik.Target.pose(M), pinik.Target.position(M.translation),
-                   pinik.Target.upright(M.translation, axis=M.rotation[:, 2])):
+    for target in (
+        pinik.Target.pose(M),
+        pinik.Target.position(M.translation),
+        pinik.Target.upright(M.translation, axis=M.rotation[:, 2]),
+    ):
         assert np.allclose(target.residual(ur5, q), 0, atol=1e-12)
         assert target.errors(ur5, q) == pytest.approx((0, 0), abs=1e-7)
 
@@ -115,8 +125,19 @@ def test_compiled_objective_matches_reference(ur5):
         for target in _targets_for(ur5, rng):
             problem = ChainProblem(ur5, target, settings)
             got = problem.objective(thetas, known)
-            ref = [objective(ur5, target, ur5.q_from_theta(t), alpha=settings.alpha, metric=metric,
-                             known=known, gamma=settings.gamma, u=settings.distinct) for t in thetas]
+            ref = [
+                objective(
+                    ur5,
+                    target,
+                    ur5.q_from_theta(t),
+                    alpha=settings.alpha,
+                    metric=metric,
+                    known=known,
+                    gamma=settings.gamma,
+                    u=settings.distinct,
+                )
+                for t in thetas
+            ]
             assert np.allclose(got, ref, atol=1e-10)
 
 
@@ -128,5 +149,7 @@ def test_euler_metric_is_zyx_distance(ur5):
     zyx = pin.rpy.matrixToRpy(M.rotation)[::-1]
     zyx_d = pin.rpy.matrixToRpy(R)[::-1]
     d = np.mod(zyx - zyx_d + np.pi, 2 * np.pi) - np.pi
-    assert target.orientation_term(ur5, q, OrientationMetric.EULER_ZYX) == pytest.approx(np.linalg.norm(d))
+    assert target.orientation_term(ur5, q, OrientationMetric.EULER_ZYX) == pytest.approx(
+        np.linalg.norm(d)
+    )
     assert target.orientation_term(ur5, q) == pytest.approx(0.1)

@@ -25,7 +25,7 @@ def test_attached_hand_follows_the_arm_tip():
     data = r.model.createData()
     pin.framesForwardKinematics(r.model, data, q)
     wrist = r.wrist(q_arm)
-    tips = r.hand.fingertips(q[r.arm.nq:], wrist)
+    tips = r.hand.fingertips(q[r.arm.nq :], wrist)
     for name, tip in zip(r.hand.tips, tips):
         assert np.allclose(data.oMf[r.model.getFrameId(name)].translation, tip, atol=1e-12)
     assert r.visual_model.ngeoms == r.arm.geometry("visual").ngeoms + r.hand.visual_model.ngeoms

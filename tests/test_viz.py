@@ -13,8 +13,10 @@ from pinik.viz import Scene
 
 
 def _commands(html):
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in
-            re.findall(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)', html)]
+    return [
+        umsgpack.unpackb(base64.b64decode(b))
+        for b in re.findall(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)', html)
+    ]
 
 
 def test_export_holds_the_scene_and_needs_no_network(tmp_path):
@@ -23,7 +25,9 @@ def test_export_holds_the_scene_and_needs_no_network(tmp_path):
     scene.add_robot("robot", arm.model, arm.geometry("visual"), arm.neutral())
     scene.add_box("table", [0.5, 0.5, 0.02], np.array([0.4, 0, -0.01]))
     scene.add_line("path", np.linspace([0.3, -0.2, 0.1], [0.5, 0.2, 0.1], 5))
-    qs = [arm.q_from_theta(arm.lower + t * (arm.upper - arm.lower)) for t in np.linspace(0.3, 0.4, 4)]
+    qs = [
+        arm.q_from_theta(arm.lower + t * (arm.upper - arm.lower)) for t in np.linspace(0.3, 0.4, 4)
+    ]
     scene.animate([("robot", qs)])
     page = scene.export_html(tmp_path / "scene.html")
     html = page.read_text()
@@ -49,7 +53,11 @@ def test_transform_of_a_placed_robot(tmp_path):
     scene = Scene()
     base = pin.SE3(pin.rpy.rpyToMatrix(0, 0, 0.3), np.array([0.1, 0.2, 0.0]))
     scene.add_robot("robot", arm.model, arm.geometry("visual"), base=base)
-    cmd = next(c for c in _commands(scene.html()) if c["path"] == "/meshcat/robot" and c["type"] == "set_transform")
+    cmd = next(
+        c
+        for c in _commands(scene.html())
+        if c["path"] == "/meshcat/robot" and c["type"] == "set_transform"
+    )
     assert np.allclose(np.array(cmd["matrix"]).reshape(4, 4).T, base.homogeneous)
 
 
