@@ -1,5 +1,7 @@
 """pinik: global inverse kinematics for any serial chain, built on Pinocchio."""
 
+from .batch import ErrorResult, solve_many
+from .datasets import Dataset, load_dataset
 from .errors import (
     FrameNotFoundError,
     InvalidArgumentError,
@@ -9,17 +11,15 @@ from .errors import (
     UnknownRobotError,
     UnsupportedJointError,
 )
+from .grasp import GraspResult, grasp
+from .hand import Hand, load_hand
+from .objects import Box, Cylinder, Sphere, grasp_goals
+from .reach import ReachabilityMap, reachability
 from .robot import Robot, load_robot
 from .settings import PRESETS, Settings
 from .solve import IKResult, Solution, solve
 from .targets import OrientationMetric, Target, TargetKind
 from .tunnel import PathResult, track
-from .batch import ErrorResult, solve_many
-from .datasets import Dataset, load_dataset
-from .grasp import GraspResult, grasp
-from .hand import Hand, load_hand
-from .objects import Box, Cylinder, Sphere, grasp_goals
-from .reach import ReachabilityMap, reachability
 
 __all__ = [
     "ErrorResult",

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InvalidArgumentError, PinikError
-from .local import first_solution_batch, kernel_options
+from .local import first_solution_batch, kernel_options, search_arguments
 from .progress import Progress
 from .robot import Robot
 from .search import SearchResult, Stream
@@ -47,6 +47,7 @@ class ErrorResult:
     solutions: tuple = ()
 
     def to_dict(self) -> dict:
+        """The error as a JSON-ready dictionary."""
         return {"index": self.index, "error": self.message, "reached": False}
 
 
@@ -66,31 +67,15 @@ def kernel_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: S
     """Compiled single-solution searches for the ``goals`` rows (runs in any process)."""
     options = _search_options(settings, True, None, None)
     chain = robot.chain
-    box, d = chain.search_box, robot.dof
-    n_round = options.samples_per_round or (d + 4)
+    d = robot.dof
     rows = np.empty((len(goals), d + 4))
     meta = np.zeros((len(goals), 4), dtype=np.int64)
     began = time.perf_counter()
     first_solution_batch(
-        chain.links,
-        chain.axes,
-        chain.box,
-        np.ascontiguousarray(goals),
-        kernel_options(settings),
-        np.asarray(seeds, dtype=np.uint64),
-        box.sample_low,
-        box.sample_span,
-        box.scale,
-        box.periodic,
-        n_round,
-        options.keep_fraction,
-        options.sigma,
-        options.max_rounds,
-        options.max_local,
-        np.empty((0, d)),
-        rows,
-        meta,
-    )
+        chain.links, chain.axes, chain.box, np.ascontiguousarray(goals), kernel_options(settings),
+        np.asarray(seeds, dtype=np.uint64), *search_arguments(chain.search_box, options),
+        np.empty((0, d)), rows, meta,
+    )  # fmt: skip
     return rows, meta, time.perf_counter() - began
 
 
@@ -148,7 +133,7 @@ class _Chunk:
             return out
         rows, meta, elapsed = answer
         options = _search_options(self.settings, True, None, None)
-        n_round = options.samples_per_round or (self.robot.dof + 4)
+        n_round = search_arguments(self.robot.chain.search_box, options)[4]
         done = assemble_batch(
             self.robot,
             [self.checked[k] for k in self.valid],
@@ -299,8 +284,11 @@ def solve_many(
         robot: the chain.
         targets: a sequence of Targets (or SE3 poses).
         seed: seed of the first target; target i uses ``seed + i``.
-        all_solutions, max_solutions: as in :func:`pinik.solve`.
-        tolerance, orientation_tolerance, preset: as in :func:`pinik.solve`.
+        all_solutions: look for every distinct solution (as in :func:`pinik.solve`).
+        max_solutions: stop after this many distinct solutions.
+        tolerance: position tolerance [m].
+        orientation_tolerance: orientation tolerance [rad].
+        preset: settings preset or Settings (as in :func:`pinik.solve`).
         workers: processes on this machine (default: every core; 1: this process only).
         client: a ``dask.distributed.Client``; chunks then run as Dask tasks.
         chunk_size: targets per chunk (default: about eight chunks per worker).

@@ -58,6 +58,7 @@ class Chain:
 
     @property
     def dof(self) -> int:
+        """Number of joints of the chain."""
         return int(self.axes.shape[0])
 
     @functools.cached_property

@@ -274,6 +274,7 @@ def _print_json(payload) -> None:
 
 # --------------------------------------------------------------- commands
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``pinik solve``: one target, one/several/all solutions."""
     import numpy as np
     import pinocchio as pin
 
@@ -338,6 +339,7 @@ def _path_points(args: argparse.Namespace, robot):
 
 
 def cmd_track(args: argparse.Namespace) -> int:
+    """``pinik track``: a data-set trajectory or a file of points, by adaptive tunneling."""
     from . import Target, load_robot
     from .errors import InvalidArgumentError
     from .tunnel import as_targets, track
@@ -390,6 +392,7 @@ def cmd_track(args: argparse.Namespace) -> int:
 
 
 def cmd_grasp(args: argparse.Namespace) -> int:
+    """``pinik grasp``: a hand grasping an object (goals on its surface)."""
     import numpy as np
     import pinocchio as pin
 
@@ -421,6 +424,7 @@ def cmd_grasp(args: argparse.Namespace) -> int:
 
 
 def cmd_reach(args: argparse.Namespace) -> int:
+    """``pinik reach``: a reachability map as .npz, PNG slice and optional page."""
     import numpy as np
 
     from . import load_robot
@@ -481,6 +485,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    """``pinik bench``: run one of the benchmark scripts with its own arguments."""
     import runpy
     from pathlib import Path
 
@@ -496,6 +501,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    """``pinik info``: the chain's joints, limits and frames."""
     from . import load_robot
 
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
@@ -540,6 +546,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    """``pinik demo``: grasp and transport every task of a data set."""
     from .demo import run_demo
     from .errors import InvalidArgumentError
 

@@ -195,7 +195,7 @@ class Dataset(_Value):
 
     @property
     def rest_height(self) -> float:
-        """z of the centre of an object standing on the table [m]."""
+        """Z of the centre of an object standing on the table [m]."""
         return self.table.height + self.object_height / 2
 
     def place(self, name: str) -> Place:

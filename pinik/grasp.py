@@ -16,7 +16,9 @@
    back to the largest collision-free part of its step.
 4. Where the mean finger is a poor model of the goals and no candidate reaches
    them all, the fingers and the polish are restarted from wrist placements
-   near the best one found.
+   near the best one found; if that fails too, a global search over all joints
+   and the wrist at once (:func:`whole_hand_search`, the slow general way) gets a
+   short budget.
 
 Goals that cannot all be reached give ``reached=False`` and the closest
 collision-free posture found.
@@ -35,7 +37,7 @@ from .collision import CollisionReport, HandCollisions
 from .errors import InvalidArgumentError, InvalidTargetError
 from .hand import Hand
 from .objects import Shape
-from .search import Stream
+from .search import LocalRuns, Stream
 from .settings import PRESETS
 from .solve import IKResult, solve
 from .targets import Target
@@ -84,9 +86,11 @@ class GraspResult:
 
     @property
     def max_error(self) -> float:
+        """The largest fingertip error [m]."""
         return float(np.max(self.fingertip_errors))
 
     def to_dict(self) -> dict:
+        """The grasp as a JSON-ready dictionary."""
         return {
             "q": self.q.tolist(),
             "wrist": {
@@ -315,8 +319,11 @@ class _Grasper:
         return q, wrist, self.errors(q, wrist), report
 
     def safe_polish(self, q, wrist):
-        """Polish (first without, then if needed with the clearance residuals); if the
-        result collides where the start did not, cut back along the step."""
+        """Polish, cut back along the step if it collides where the start did not.
+
+        The fast fit without clearance residuals comes first; only if it collides
+        is the fit repeated with them.
+        """
         before = self.collisions(q, wrist)
         q2, W2 = self.polish(q, wrist, clearance=False)
         after = self.collisions(q2, W2)
@@ -340,6 +347,84 @@ class _Grasper:
         return best
 
 
+class WholeHandProblem:
+    """A grasp as one box-and-function problem for :func:`pinik.search.minimize`.
+
+    The coordinates are ``x = [hand q (nq), wrist position (3), wrist rotation vector (3)]``;
+    the objective is the sum of the fingertips' distances to their goals and the
+    local search is the polish from the start's posture and wrist. A local
+    search succeeds when every tip is within the tolerance and, with
+    ``collision_free``, the posture is collision-free.
+    """
+
+    def __init__(
+        self, grasper: _Grasper, collision_free: bool = True, deadline: float | None = None
+    ):
+        self.grasper, self.collision_free, self.deadline = grasper, collision_free, deadline
+        self.hand = grasper.hand
+        self.polishes = 0
+
+    def box(self, spread: float = 0.25):
+        """Joint limits, the wrist within ``spread`` [m] of the goals' centre, any rotation."""
+        from .search import Box
+
+        centre = self.grasper.goals.mean(axis=0)
+        lower = np.concatenate([self.hand.lower, centre - spread, np.full(3, -np.pi)])
+        upper = np.concatenate([self.hand.upper, centre + spread, np.full(3, np.pi)])
+        return Box(lower, upper, np.zeros(lower.shape[0], dtype=bool), 0.5 * (lower + upper))
+
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, pin.SE3]:
+        nq = self.hand.nq
+        return x[:nq].copy(), pin.SE3(pin.exp3(x[nq + 3 : nq + 6]), x[nq : nq + 3].copy())
+
+    def join(self, q: np.ndarray, wrist: pin.SE3) -> np.ndarray:
+        return np.concatenate([q, wrist.translation, pin.log3(wrist.rotation)])
+
+    def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
+        return np.array([self.grasper.errors(*self.split(row)).sum() for row in x])
+
+    def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
+        xs, fs, ok = [], [], []
+        for row in x0:
+            if self.deadline is not None and time.perf_counter() > self.deadline:
+                xs.append(row.copy())  # out of time: report the start itself
+                fs.append(self.grasper.errors(*self.split(row)).sum())
+                ok.append(False)
+                continue
+            q, wrist = self.grasper.polish(*self.split(row))
+            self.polishes += 1
+            e = self.grasper.errors(q, wrist)
+            success = bool(e.max() <= self.grasper.tolerance)
+            if success and self.collision_free:
+                success = self.grasper.free(q, wrist)
+            xs.append(self.join(q, wrist))
+            fs.append(float(e.sum()))
+            ok.append(success)
+            if success and first_only:
+                break
+        return LocalRuns(np.array(xs), np.array(fs), np.array(ok))
+
+
+def whole_hand_search(
+    grasper: _Grasper, *, seed: int, time_limit: float, start=None, collision_free: bool = True
+) -> tuple[np.ndarray, pin.SE3]:
+    """One global search over all joints plus the wrist (MLSL, first solution, ``time_limit`` [s]).
+
+    ``start`` (q, wrist) is tried first. Returns the solution, or the closest posture found.
+    """
+    from .search import SearchOptions, minimize
+
+    deadline = time.perf_counter() + time_limit
+    problem = WholeHandProblem(grasper, collision_free, deadline)
+    hints = None if start is None else problem.join(*start)[None]
+    options = SearchOptions(first_only=True, max_rounds=100000, time_limit=time_limit)
+    res = minimize(problem, problem.box(), Stream(seed), options, hints=hints)
+    best = res.solutions[0] if res.solutions else res.closest
+    if best is None:
+        return start if start is not None else (grasper.hand.neutral(), pin.SE3.Identity())
+    return problem.split(best.x)
+
+
 def grasp(
     hand: Hand,
     thumb_goal,
@@ -351,6 +436,7 @@ def grasp(
     tolerance: float = 1e-4,
     candidates: int = 12,
     restarts: int = 12,
+    fallback_time: float = 1.0,
 ) -> GraspResult:
     """Solve a grasp: thumb and finger tips on their goals, a wrist placement, no self-collision.
 
@@ -365,6 +451,8 @@ def grasp(
         candidates: solutions of the virtual shut chain to try.
         restarts: if no candidate reaches every goal, how many times to restart
             the fingers and the polish from a wrist placement near the best one.
+        fallback_time: if that fails too, budget [s] of a global search over all
+            joints and the wrist at once (:func:`whole_hand_search`).
 
     Returns:
         A :class:`GraspResult`; ``reached`` is False (with the closest posture)
@@ -448,6 +536,20 @@ def grasp(
         key = grasper.key(errors, report)
         if key < best[0]:
             best = (key, q, wrist, errors, report, theta)
+    # still not there: search the whole hand with the wrist at once (the slow, general way)
+    if best[0][:2] != (False, False) and not grasper.out_of_time():
+        budget = (
+            fallback_time
+            if deadline is None
+            else min(fallback_time, deadline - time.perf_counter())
+        )
+        if budget > 0:
+            q, wrist = whole_hand_search(grasper, seed=stream.next_seed(), time_limit=budget,
+                                         start=(best[1], best[2]))  # fmt: skip
+            errors, report = grasper.errors(q, wrist), grasper.collisions(q, wrist)
+            key = grasper.key(errors, report)
+            if key < best[0]:
+                best = (key, q, wrist, errors, report, best[5])
     _, q, wrist, errors, report, theta = best
     virtual = VirtualGrasp(chain, theta, target, vres, thumb_goal, aim)
     return GraspResult(

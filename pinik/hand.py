@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import FrameNotFoundError, InvalidArgumentError, PinikError
-from .robot import Robot, build_model, frame_names, load_robot, resolve_source
+from .robot import Robot, build_geometry, build_model, frame_names, load_robot, resolve_source
 
 _THUMB_NAMES = ("thumb", "pollex")
 _FINGER_ORDER = ("index", "middle", "ring", "little", "pinky")
@@ -122,6 +122,7 @@ class Hand:
 
     @property
     def nq(self) -> int:
+        """Size of a hand configuration."""
         return int(self.model.nq)
 
     def neutral(self) -> np.ndarray:
@@ -148,28 +149,12 @@ class Hand:
     @functools.cached_property
     def collision_model(self) -> pin.GeometryModel:
         """Collision geometry of the hand (coal primitives from the URDF)."""
-        if self._source is None:
-            return pin.GeometryModel()
-        gtype = pin.GeometryType.COLLISION
-        dirs = list(self._source.package_dirs)
-        if self._source.text is not None:
-            return pin.buildGeomFromUrdfString(
-                self.model, self._source.text, gtype, package_dirs=dirs
-            )
-        return pin.buildGeomFromUrdf(self.model, self._source.path, gtype, package_dirs=dirs)
+        return build_geometry(self.model, self._source, "collision")
 
     @functools.cached_property
     def visual_model(self) -> pin.GeometryModel:
         """Visual geometry of the hand."""
-        if self._source is None:
-            return pin.GeometryModel()
-        gtype = pin.GeometryType.VISUAL
-        dirs = list(self._source.package_dirs)
-        if self._source.text is not None:
-            return pin.buildGeomFromUrdfString(
-                self.model, self._source.text, gtype, package_dirs=dirs
-            )
-        return pin.buildGeomFromUrdf(self.model, self._source.path, gtype, package_dirs=dirs)
+        return build_geometry(self.model, self._source, "visual")
 
 
 def _digit_robot(hand: Hand, tip: str) -> Robot:

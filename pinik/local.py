@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from . import chain as kernels
-from .chain import fk, residual, residual_jacobian, jacobian
+from .chain import fk, jacobian, residual, residual_jacobian
 from .robot import Robot
 from .search import (
     Box,
@@ -185,6 +185,7 @@ def lm(theta, links, axes, box, goal, opts, work):
 
 @njit(cache=True)
 def make_work(n):
+    """Scratch arrays of one Levenberg-Marquardt search on an n-joint chain."""
     return (
         np.empty((3, 3)),
         np.empty(3),
@@ -246,6 +247,18 @@ def kernel_options(settings: Settings) -> np.ndarray:
     )
     opts.flags.writeable = False
     return opts
+
+
+def search_arguments(box: Box, options: SearchOptions) -> tuple:
+    """The search part of :func:`first_solution`'s arguments (after links, axes, box, goal, opts, state).
+
+    (sample low, sample span, scale, periodic, points per round, keep fraction,
+    σ, rounds, local searches): :func:`pinik.search.minimize`'s options, for the
+    compiled loop.
+    """
+    n_round = options.samples_per_round or default_samples(box.dim, True)
+    return (box.sample_low, box.sample_span, box.scale, box.periodic, n_round, options.keep_fraction,
+            options.sigma, options.max_rounds, options.max_local)  # fmt: skip
 
 
 def first_result(
@@ -385,39 +398,15 @@ class ChainProblem:
         watch a time limit, so callers with one use :func:`~pinik.search.minimize`.
         """
         start = time.perf_counter()
-        box = self.box
-        d = box.dim
-        n_round = options.samples_per_round or default_samples(d, True)
+        d = self.box.dim
         out = np.empty(d + 4)
+        search = search_arguments(self.box, options)
         found, rounds, local_count, successes = first_solution(
-            self.links,
-            self.axes,
-            self.box_array,
-            self.goal,
-            self.opts,
-            stream.state,
-            box.sample_low,
-            box.sample_span,
-            box.scale,
-            box.periodic,
-            n_round,
-            options.keep_fraction,
-            options.sigma,
-            options.max_rounds,
-            options.max_local,
-            _hints(hints, d),
-            out,
-        )
-        return first_result(
-            out,
-            found,
-            rounds,
-            local_count,
-            successes,
-            n_round,
-            options,
-            time.perf_counter() - start,
-        )
+            self.links, self.axes, self.box_array, self.goal, self.opts, stream.state,
+            *search, _hints(hints, d), out,
+        )  # fmt: skip
+        return first_result(out, found, rounds, local_count, successes, search[4], options,
+                            time.perf_counter() - start)  # fmt: skip
 
 
 @njit(cache=True)

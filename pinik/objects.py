@@ -36,6 +36,7 @@ class Shape:
     placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
 
     def geometry(self):  # pragma: no cover - implemented by the shapes
+        """The shape as a coal collision geometry."""
         raise NotImplementedError
 
     def half_width(self, direction: np.ndarray) -> float:  # pragma: no cover
@@ -44,6 +45,7 @@ class Shape:
 
     @property
     def height(self) -> float:  # pragma: no cover
+        """Extent along the object's z axis [m]."""
         raise NotImplementedError
 
     def surface_offset(self, z: float, direction: np.ndarray) -> float:
@@ -61,9 +63,11 @@ class Box(Shape):
         object.__setattr__(self, "size", tuple(_positive("box size", s) for s in self.size))
 
     def geometry(self):
+        """The shape as coal's box."""
         return coal.Box(*self.size)
 
     def half_width(self, direction: np.ndarray) -> float:
+        """Distance to the side faces along ``direction`` (the nearer face's)."""
         d = np.abs(np.asarray(direction, float))
         hx, hy = self.size[0] / 2, self.size[1] / 2
         return float(
@@ -72,6 +76,7 @@ class Box(Shape):
 
     @property
     def height(self) -> float:
+        """The box's z size [m]."""
         return self.size[2]
 
 
@@ -87,13 +92,16 @@ class Cylinder(Shape):
         object.__setattr__(self, "length", _positive("cylinder length", self.length))
 
     def geometry(self):
+        """The shape as coal's cylinder."""
         return coal.Cylinder(self.radius, self.length)
 
     def half_width(self, direction: np.ndarray) -> float:
+        """The radius, in every horizontal direction."""
         return self.radius
 
     @property
     def height(self) -> float:
+        """The cylinder's length [m]."""
         return self.length
 
 
@@ -107,16 +115,20 @@ class Sphere(Shape):
         object.__setattr__(self, "radius", _positive("sphere radius", self.radius))
 
     def geometry(self):
+        """The shape as coal's sphere."""
         return coal.Sphere(self.radius)
 
     def half_width(self, direction: np.ndarray) -> float:
+        """The radius, in every horizontal direction."""
         return self.radius
 
     @property
     def height(self) -> float:
+        """The diameter [m]."""
         return 2 * self.radius
 
     def surface_offset(self, z: float, direction: np.ndarray) -> float:
+        """Radius of the sphere's horizontal circle at height z [m]."""
         return float(np.sqrt(max(self.radius**2 - z * z, 0.0)))
 
 

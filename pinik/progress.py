@@ -17,6 +17,7 @@ class Progress:
         self.shown = -1.0
 
     def update(self, done: int, label: str = "") -> None:
+        """Redraw the bar with ``done`` of the total finished."""
         if not self.enabled:
             return
         now = time.perf_counter()

@@ -49,6 +49,7 @@ class ReachabilityMap:
 
     @property
     def shape(self) -> tuple[int, int, int]:
+        """Cells along x, y and z."""
         return tuple(self.fraction.shape)
 
     def save(self, path: str | Path) -> Path:
@@ -67,6 +68,7 @@ class ReachabilityMap:
 
     @classmethod
     def load(cls, path: str | Path) -> ReachabilityMap:
+        """Read a map written by :meth:`save`."""
         with np.load(path) as data:
             orientations = data["orientations"]
             return cls(
@@ -190,7 +192,10 @@ def reachability(
             orientations, or rotation matrices (k, 3, 3).
         max_solutions: distinct solutions counted at most per sample (redundant
             targets have infinitely many).
-        seed, workers, client, progress: as in :func:`pinik.solve_many`.
+        seed: seed of the first target (as in :func:`pinik.solve_many`).
+        workers: processes on this machine.
+        client: a ``dask.distributed.Client`` to run on instead.
+        progress: show progress bars.
     """
     lower, upper = region
     centers = grid(lower, upper, resolution)

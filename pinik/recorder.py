@@ -52,6 +52,7 @@ class RecordingWindow:
         self.web_url = None
 
     def send(self, command) -> None:
+        """Record a meshcat command in the scene tree, as meshcat's server does."""
         data = command.lower()
         kind = data["type"]
         path = [p for p in data["path"].split("/") if p]
@@ -74,6 +75,7 @@ class RecordingWindow:
                 self.tree = SceneTree()
 
     def commands(self) -> str:
+        """The recorded scene as the page's JavaScript drawing commands."""
         parts = []
         for node in walk(self.tree):
             if node.object is not None:
@@ -93,10 +95,13 @@ class RecordingWindow:
 
     # the live window's other calls have no meaning without a browser attached
     def open(self):
+        """Nothing to open: a recorded scene is looked at through its exported page."""
         return self
 
     def wait(self) -> str:
+        """No browser to wait for."""
         return "ok"
 
     def get_image(self):
+        """Not available: there is no browser to capture from."""
         raise RuntimeError("a recorded scene has no browser to capture an image from")

@@ -50,6 +50,7 @@ class URDFSource:
     package_dirs: tuple[str, ...] = ()
 
     def read_text(self) -> str:
+        """The URDF text (read from the file when the source is a path)."""
         if self.text is not None:
             return self.text
         assert self.path is not None
@@ -145,6 +146,17 @@ def build_model(src: URDFSource) -> pin.Model:
             detail = detail.split(" at line ")[0]
             reason = f"{reason} ({detail})"
         raise InvalidURDFError(src.label, reason) from None
+
+
+def build_geometry(model: pin.Model, src: URDFSource | None, kind: str) -> pin.GeometryModel:
+    """Visual or collision geometry of ``model`` from its URDF (empty without a source)."""
+    if src is None:
+        return pin.GeometryModel()
+    gtype = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
+    dirs = list(src.package_dirs)
+    if src.text is not None:
+        return pin.buildGeomFromUrdfString(model, src.text, gtype, package_dirs=dirs)
+    return pin.buildGeomFromUrdf(model, src.path, gtype, package_dirs=dirs)
 
 
 def _frame_depth(model: pin.Model, fid: int) -> int:
@@ -383,6 +395,7 @@ class Robot:
 
     # -------------------------------------------------------------- kinematics
     def check_q(self, q: np.ndarray) -> np.ndarray:
+        """``q`` as a float array, checked for shape (nq,) and finite entries."""
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,):
             raise InvalidArgumentError(
@@ -477,16 +490,9 @@ class Robot:
         return cache[kind]
 
     def _load_geometry(self, kind: str) -> pin.GeometryModel:
-        if self._source is None:
-            return pin.GeometryModel()
-        gtype = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
         full = self.full_model
-        dirs = list(self._source.package_dirs)
-        if self._source.text is not None:
-            geom = pin.buildGeomFromUrdfString(full, self._source.text, gtype, package_dirs=dirs)
-        else:
-            geom = pin.buildGeomFromUrdf(full, self._source.path, gtype, package_dirs=dirs)
-        if self._locked:
+        geom = build_geometry(full, self._source, kind)
+        if self._locked and self._source is not None:
             _, geom = pin.buildReducedModel(full, geom, list(self._locked), self._reference)
         return geom
 

@@ -68,16 +68,18 @@ class Box:
         return cls(box[:, 0].copy(), box[:, 1].copy(), box[:, 2] > 0.5, box[:, 3].copy())
 
     def as_array(self) -> np.ndarray:
+        """The (d, 4) layout of :mod:`pinik.chain`: lower, upper, periodic, centre."""
         return np.ascontiguousarray(
             np.column_stack([self.lower, self.upper, self.periodic.astype(float), self.center])
         )
 
     @property
     def dim(self) -> int:
+        """Number of coordinates."""
         return int(self.lower.shape[0])
 
     def sample(self, stream: Stream, n: int) -> np.ndarray:
-        """n points drawn uniformly (periodic coordinates over one turn)."""
+        """N points drawn uniformly (periodic coordinates over one turn)."""
         return stream.uniform(self.sample_low, self.sample_span, n)
 
     def delta(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -177,6 +179,7 @@ class SearchResult:
 
     @property
     def solutions(self) -> list[Minimum]:
+        """The minima that meet the problem's tolerance."""
         return [m for m in self.minima if m.success]
 
     @property
@@ -307,7 +310,7 @@ class Stream:
         self.state = np.array([value], dtype=np.uint64)
 
     def uniform(self, low: np.ndarray, span: np.ndarray, n: int) -> np.ndarray:
-        """n points uniform in the box ``low + [0, span)``."""
+        """N points uniform in the box ``low + [0, span)``."""
         out = np.empty((n, low.shape[0]))
         fill_uniform(self.state, low, span, out)
         return out

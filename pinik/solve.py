@@ -48,6 +48,7 @@ class Solution:
     reached: bool
 
     def to_dict(self) -> dict:
+        """The solution as a JSON-ready dictionary."""
         return {
             "q": [float(v) for v in self.q],
             "position_error": self.position_error,
@@ -81,6 +82,7 @@ class IKResult:
         return len(self.solutions)
 
     def to_dict(self) -> dict:
+        """The result as a JSON-ready dictionary."""
         return {
             "reached": self.reached,
             "best": self.best.to_dict(),

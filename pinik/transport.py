@@ -106,6 +106,7 @@ class TransportResult:
 
     @property
     def ok(self) -> bool:
+        """Every stage succeeded."""
         return self.failed is None
 
     def configurations(self, rig: ArmHand) -> np.ndarray:

@@ -40,10 +40,10 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidArgumentError
+from .local import ChainProblem, nearest_solution
 from .robot import Robot
 from .search import Stream
 from .settings import Settings, resolve_settings
-from .local import ChainProblem, nearest_solution
 from .solve import IKResult, Solution, solve
 from .targets import Target
 
@@ -128,6 +128,7 @@ class PathResult:
 
     @property
     def all_reached(self) -> bool:
+        """Every target of the path was reached."""
         return bool(np.all(self.reached))
 
     @property
@@ -150,6 +151,7 @@ class PathResult:
         return float(steps.mean()) if steps.size else 0.0
 
     def to_dict(self) -> dict:
+        """The path as a JSON-ready dictionary."""
         return {
             "q": self.q.tolist(),
             "reached": self.reached.tolist(),
@@ -354,8 +356,10 @@ def track(
         time_limit: wall-clock budget [s] for the whole call.
         preset: solver settings preset (``"precise"`` or ``"paper"``) or a Settings.
         tunnel: tunnel parameters or a preset name; default follows ``preset``.
-        tolerance, orientation_tolerance: override the preset's tolerances [m, rad].
-        l_c, m: override the initial box half-width and its growth rate.
+        tolerance: override the preset's position tolerance [m].
+        orientation_tolerance: override the preset's orientation tolerance [rad].
+        l_c: override the initial box half-width [rad or m].
+        m: override the box's growth per metre of residual [rad/m].
 
     Returns:
         A :class:`PathResult`. A target that cannot be reached even in the whole

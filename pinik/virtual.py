@@ -76,6 +76,7 @@ class VirtualFinger:
 
     @property
     def root(self) -> pin.SE3:
+        """Placement of the first joint in the frame the fingers hang from."""
         return self.placements[0]
 
 

@@ -80,6 +80,7 @@ class RobotView:
         scene.vis[name].set_transform(_matrix(base if base is not None else pin.SE3.Identity()))
 
     def show(self, q: np.ndarray) -> None:
+        """Draw the model at configuration ``q``."""
         self.viz.display(np.asarray(q, dtype=float))
 
     def record(self, frame, q: np.ndarray) -> None:
@@ -133,6 +134,7 @@ class Scene:
     def add_box(
         self, name: str, size, placement=None, color=TABLE_COLOR, opacity: float = 1.0
     ) -> None:
+        """A box of ``size`` (x, y, z) [m] at ``placement`` (an SE3 or a position)."""
         self.vis[name].set_object(g.Box(list(map(float, size))), _material(color, opacity))
         self.vis[name].set_transform(_matrix(placement if placement is not None else np.zeros(3)))
 
@@ -157,6 +159,7 @@ class Scene:
     def add_sphere(
         self, name: str, radius: float, position, color=PLACE_COLOR, opacity: float = 1.0
     ) -> None:
+        """A sphere of ``radius`` [m] at ``position``."""
         self.vis[name].set_object(g.Sphere(float(radius)), _material(color, opacity))
         self.vis[name].set_transform(_matrix(np.asarray(position, dtype=float)))
 
@@ -178,12 +181,14 @@ class Scene:
             raise InvalidArgumentError(f"cannot draw {type(shape).__name__}")
 
     def add_line(self, name: str, points, color=LIFT_COLOR) -> None:
+        """A polyline through ``points`` (n × 3) [m]."""
         pts = np.asarray(points, dtype=float).T
         self.vis[name].set_object(
             g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=int(color)))
         )
 
     def add_points(self, name: str, points, radius: float = 0.006, color=0x333333) -> None:
+        """A small sphere at each of ``points`` (n × 3) [m]."""
         for i, p in enumerate(np.asarray(points, dtype=float)):
             self.add_sphere(f"{name}/{i}", radius, p, color)
 
@@ -288,3 +293,38 @@ class Scene:
         if proc is not None:
             proc.kill()
             proc.wait()
+
+
+CHROMIUM_FLAGS = (
+    "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--disable-quic",
+)  # fmt: skip
+"""Flags for a headless Chromium that makes no network connections of its own."""
+
+
+def chromium() -> str | None:
+    """Path of Debian's Chromium (or ``chromium-browser``), or None."""
+    import shutil
+
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def render_png(page: str | Path, out: str | Path, size=(1200, 800), wait_ms: int = 6000) -> Path:
+    """Screenshot of an exported page by headless Chromium (software WebGL), written to ``out``."""
+    import subprocess
+    import tempfile
+
+    browser = chromium()
+    if browser is None:
+        raise InvalidArgumentError(
+            "rendering a page needs Chromium (Debian: apt-get install chromium)"
+        )
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run(
+            [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
+             f"--virtual-time-budget={wait_ms}", f"--screenshot={out.resolve()}", Path(page).resolve().as_uri()],
+            check=True, capture_output=True, timeout=300,
+        )  # fmt: skip
+    return out

@@ -75,10 +75,9 @@ import pinocchio as pin
 
 import pinik
 from pinik.collision import HandCollisions
-from pinik.grasp import _Grasper
+from pinik.grasp import WholeHandProblem, _Grasper
 from pinik.robot import MODELS_DIR
-from pinik.search import Box as SearchBox
-from pinik.search import LocalRuns, SearchOptions, Stream, minimize
+from pinik.search import SearchOptions, Stream, minimize
 
 HANDS = {
     "human_hand": ("human_hand", {}),
@@ -218,69 +217,14 @@ def run_virtual(hand, goals, obj, seed, args):
     )
 
 
-class WholeHandProblem:
-    """Baseline G as a :class:`pinik.search.Problem`.
-
-    x = [hand q (nq), wrist position (3), wrist rotation vector (3)].
-    """
-
-    def __init__(
-        self, hand: pinik.Hand, goals: np.ndarray, obj, seed: int, deadline: float
-    ) -> None:
-        self.hand, self.goals, self.nq = hand, goals, hand.nq
-        self.grasper = _Grasper(hand, goals, obj, TOL, Stream(seed), None)
-        self.deadline = deadline
-        self.polishes = 0
-
-    def split(self, x: np.ndarray) -> tuple[np.ndarray, pin.SE3]:
-        nq = self.nq
-        return x[:nq].copy(), pin.SE3(pin.exp3(x[nq + 3 : nq + 6]), x[nq : nq + 3].copy())
-
-    def join(self, q: np.ndarray, wrist: pin.SE3) -> np.ndarray:
-        return np.concatenate([q, wrist.translation, pin.log3(wrist.rotation)])
-
-    def errors(self, x: np.ndarray) -> np.ndarray:
-        q, wrist = self.split(x)
-        return np.linalg.norm(self.hand.fingertips(q, wrist) - self.goals, axis=1)
-
-    def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
-        return np.array([self.errors(row).sum() for row in x])
-
-    def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
-        xs, fs, ok = [], [], []
-        for row in x0:
-            if time.perf_counter() > self.deadline:  # keep the attempt bounded: report the start
-                e = self.errors(row)
-                xs.append(row.copy())
-                fs.append(e.sum())
-                ok.append(False)
-                continue
-            q, wrist = self.grasper.polish(*self.split(row))
-            self.polishes += 1
-            x = self.join(q, wrist)
-            e = self.errors(x)
-            xs.append(x)
-            fs.append(e.sum())
-            ok.append(bool(e.max() <= TOL))
-            if ok[-1] and first_only:
-                break
-        return LocalRuns(np.array(xs), np.array(fs), np.array(ok))
-
-
 def run_global(hand, goals, obj, seed, args):
+    grasper = _Grasper(hand, goals, obj, TOL, Stream(seed), None)
     began = time.perf_counter()
-    problem = WholeHandProblem(hand, goals, obj, seed, began + args.global_time)
-    centre = goals.mean(axis=0)
-    lower = np.concatenate([hand.lower, centre - WRIST_SPREAD, np.full(3, -np.pi)])
-    upper = np.concatenate([hand.upper, centre + WRIST_SPREAD, np.full(3, np.pi)])
-    box = SearchBox(lower, upper, np.zeros(lower.shape[0], dtype=bool), 0.5 * (lower + upper))
+    problem = WholeHandProblem(grasper, collision_free=False, deadline=began + args.global_time)
     options = SearchOptions(first_only=True, max_rounds=100000, time_limit=args.global_time)
-    res = minimize(problem, box, Stream(seed), options)
+    res = minimize(problem, problem.box(WRIST_SPREAD), Stream(seed), options)
     best = res.solutions[0] if res.solutions else res.closest
-    if best is None:  # no local search ran: the best sample is all there is
-        x = 0.5 * (lower + upper)
-    else:
-        x = best.x
+    x = best.x if best is not None else 0.5 * (problem.box().lower + problem.box().upper)
     q, wrist = problem.split(x)
     return (
         q,

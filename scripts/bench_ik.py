@@ -396,6 +396,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("out/bench_ik.json"))
+    parser.add_argument("--md", type=Path, default=Path("docs/bench_ik.md"))
     args = parser.parse_args(argv)
     print("single solution ...", file=sys.stderr)
     single = part_single(args.targets, args.ikpy_targets, args.seed)
@@ -403,8 +404,15 @@ def main(argv: list[str] | None = None) -> int:
     all_sol = part_all(args.all_targets, args.seed)
     print("paper arm ...", file=sys.stderr)
     paper = part_paper(args.seed)
-    text = markdown(single, all_sol, paper)
+    command = "python scripts/bench_ik.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    text = (
+        f"Command: `{command.strip()}` ({platform.machine()}, Python {platform.python_version()}, "
+        f"Pinocchio {pin.__version__}; {args.targets} targets per robot, IKPy on "
+        f"{args.ikpy_targets}).\n\n" + markdown(single, all_sol, paper)
+    )
     print(text)
+    args.md.parent.mkdir(parents=True, exist_ok=True)
+    args.md.write_text(text + "\n")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     meta = {
         "python": platform.python_version(),

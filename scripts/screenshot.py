@@ -8,46 +8,10 @@ Usage:
 from __future__ import annotations
 
 import argparse
-import shutil
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-quic",
-]
-
-
-def screenshot(page: Path, out: Path, size=(1200, 800), wait_ms: int = 6000) -> Path:
-    """Screenshot of ``page`` by Debian's Chromium (software WebGL), written to ``out``."""
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
-    if browser is None:
-        raise SystemExit("Chromium is not installed (apt-get install chromium)")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory() as profile:
-        subprocess.run(
-            [
-                browser,
-                *FLAGS,
-                f"--user-data-dir={profile}",
-                f"--window-size={size[0]},{size[1]}",
-                f"--virtual-time-budget={wait_ms}",
-                f"--screenshot={out.resolve()}",
-                page.resolve().as_uri(),
-            ],
-            check=True,
-            capture_output=True,
-            timeout=300,
-        )
-    return out
+from pinik.viz import render_png
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,7 +26,7 @@ def main(argv: list[str] | None = None) -> int:
 
         page = Path("out/demo.html")
         run_demo(export=page)
-    print(f"wrote {screenshot(page, args.out, tuple(args.size))}")
+    print(f"wrote {render_png(page, args.out, tuple(args.size))}")
     return 0
 
 
