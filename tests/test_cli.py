@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -203,3 +204,47 @@ def test_grasp_json_and_errors(capsys):
     assert code == 2 and "cylinder:RADIUS" in err
     code, _, err = run(capsys, "grasp", "allegro_right_hand")
     assert code == 2 and "--thumb" in err and "link_15.0_tip" in err
+
+
+def test_reach_json(capsys, tmp_path):
+    code, out, err = run(
+        capsys,
+        "reach",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--region",
+        "0.2",
+        "-0.2",
+        "0.2",
+        "0.6",
+        "0.2",
+        "0.4",
+        "--resolution",
+        "0.2",
+        "--orientations",
+        "2",
+        "--workers",
+        "1",
+        "--npz",
+        str(tmp_path / "r.npz"),
+        "--png",
+        str(tmp_path / "r.png"),
+        "--html",
+        str(tmp_path / "r.html"),
+        "--json",
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["cells"] == 4 and 0 < data["reachable_cells"] <= 4
+    assert all(Path(p).is_file() for p in data["files"].values())
+    code, _, err = run(capsys, "reach", "ur5", "--orientations", "-3")
+    assert code == 2 and "--orientations" in err
+
+
+def test_bench_needs_a_known_benchmark(capsys):
+    try:
+        code = main(["bench", "fastest"])
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 2 and "invalid choice" in capsys.readouterr().err
