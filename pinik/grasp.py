@@ -139,6 +139,8 @@ CLEARANCE = 0.0
 PAD_PRESS = 5e-4
 """How far a fingertip may press into the object [m] (it is meant to touch it)."""
 COLLISION_WEIGHT = 10.0
+FALLBACK_SEARCHES = 4
+"""Whole-hand searches the fallback's budget is split into."""
 """Weight of a missing clearance against a fingertip residual."""
 
 
@@ -536,16 +538,24 @@ def grasp(
         key = grasper.key(errors, report)
         if key < best[0]:
             best = (key, q, wrist, errors, report, theta)
-    # still not there: search the whole hand with the wrist at once (the slow, general way)
+    # still not there: search the whole hand with the wrist at once (the slow, general way),
+    # as a few short searches with their own seeds: in this many dimensions the first
+    # seeds of one search decide much, so several short ones are surer than one long one
     if best[0][:2] != (False, False) and not grasper.out_of_time():
-        budget = (
-            fallback_time
-            if deadline is None
-            else min(fallback_time, deadline - time.perf_counter())
-        )
-        if budget > 0:
-            q, wrist = whole_hand_search(grasper, seed=stream.next_seed(), time_limit=budget,
-                                         start=(best[1], best[2]))  # fmt: skip
+        budget = fallback_time
+        if deadline is not None:
+            budget = min(fallback_time, deadline - time.perf_counter())
+        stop = time.perf_counter() + budget
+        for _ in range(FALLBACK_SEARCHES):
+            left = stop - time.perf_counter()
+            if left <= 0 or best[0][:2] == (False, False):
+                break
+            q, wrist = whole_hand_search(
+                grasper,
+                seed=stream.next_seed(),
+                time_limit=min(left, budget / FALLBACK_SEARCHES),
+                start=(best[1], best[2]),
+            )
             errors, report = grasper.errors(q, wrist), grasper.collisions(q, wrist)
             key = grasper.key(errors, report)
             if key < best[0]:
