@@ -149,10 +149,6 @@ class _Chunk:
         return out
 
 
-def _run(robot, fn, fn_args):
-    return fn(robot, *fn_args)
-
-
 # ------------------------------------------------------------ checkpoints
 def _pack(results: list) -> dict:
     """Results as flat arrays (for .npz checkpoints)."""

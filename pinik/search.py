@@ -67,12 +67,6 @@ class Box:
         """From the (d, 4) layout of :mod:`pinik.chain` (lower, upper, periodic, centre)."""
         return cls(box[:, 0].copy(), box[:, 1].copy(), box[:, 2] > 0.5, box[:, 3].copy())
 
-    def as_array(self) -> np.ndarray:
-        """The (d, 4) layout of :mod:`pinik.chain`: lower, upper, periodic, centre."""
-        return np.ascontiguousarray(
-            np.column_stack([self.lower, self.upper, self.periodic.astype(float), self.center])
-        )
-
     @property
     def dim(self) -> int:
         """Number of coordinates."""
@@ -318,10 +312,6 @@ class Stream:
     def next_seed(self) -> int:
         """A seed drawn from this stream, for a sub-search of its own."""
         return int(_next_u64(self.state) >> np.uint64(1))
-
-    def spawn(self) -> Stream:
-        """An independent stream seeded from this one."""
-        return Stream(self.next_seed())
 
 
 def default_samples(dim: int, first_only: bool) -> int:

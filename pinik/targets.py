@@ -174,12 +174,6 @@ class Target:
         """Number of residual rows."""
         return 3 if self.kind is TargetKind.POSITION else 6
 
-    def translated(self, position) -> Target:
-        """The same kind of target with another position."""
-        return Target(
-            self.kind, _vector(position, "position"), self.rotation_goal, self.axis, self.body_axis
-        )
-
     # ------------------------------------------------- Pinocchio reference
     def residual(self, robot: Robot, q: np.ndarray, weight: float = 1.0) -> np.ndarray:
         """Residual e(q); orientation rows scaled by ``weight`` [m/rad]."""
