@@ -115,3 +115,27 @@ def write(robot: yourdfpy.Robot, path: str | Path, header: str = "") -> str:
     text = to_xml(robot, header)
     Path(path).write_text(text)
     return text
+
+
+def sync_generated(files: dict, check: bool) -> int:
+    """Write generated files, or with ``check`` compare them with the shipped ones.
+
+    Args:
+        files: path → text of every generated file.
+        check: only compare; print which files differ from the generator.
+
+    Returns:
+        The exit status: 1 if a checked file differs or is missing, else 0.
+    """
+    status = 0
+    for path, text in files.items():
+        path = Path(path)
+        if check:
+            same = path.is_file() and path.read_text() == text
+            print(f"{path}: {'up to date' if same else 'differs from the generator'}")
+            status |= 0 if same else 1
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text)
+            print(f"wrote {path}")
+    return status

@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pinik import urdfgen
+
 OUT = Path(__file__).resolve().parent.parent / "models" / "scenes"
 N_POINTS = 20
 TABLE = {"center": [0.45, 0.0], "size": [0.4, 0.4], "height": 0.0}
@@ -169,19 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="compare with the shipped files")
     parser.add_argument("--out", type=Path, default=OUT, help="folder (default: models/scenes/)")
     args = parser.parse_args(argv)
-    status = 0
-    for name in SETS:
-        path = args.out / f"{name}.json"
-        text = to_text(build(name))
-        if args.check:
-            same = path.is_file() and path.read_text() == text
-            print(f"{path}: {'up to date' if same else 'differs from the generator'}")
-            status |= 0 if same else 1
-        else:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text)
-            print(f"wrote {path}")
-    return status
+    files = {args.out / f"{name}.json": to_text(build(name)) for name in SETS}
+    return urdfgen.sync_generated(files, args.check)
 
 
 if __name__ == "__main__":

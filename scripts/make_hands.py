@@ -407,19 +407,8 @@ def main(argv: list[str] | None = None) -> int:
         "--out-dir", type=Path, default=OUT_DIR, help="where to write (default: models/)"
     )
     args = parser.parse_args(argv)
-    status = 0
-    for name in HANDS:
-        path = args.out_dir / f"{name}.urdf"
-        text = urdf_text(name)
-        if args.check:
-            same = path.is_file() and path.read_text() == text
-            print(f"{path}: {'up to date' if same else 'differs from the generator'}")
-            status |= 0 if same else 1
-        else:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text)
-            print(f"wrote {path}")
-    return status
+    files = {args.out_dir / f"{name}.urdf": urdf_text(name) for name in HANDS}
+    return urdfgen.sync_generated(files, args.check)
 
 
 if __name__ == "__main__":

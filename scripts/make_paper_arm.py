@@ -111,15 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="compare with the shipped file")
     parser.add_argument("--out", type=Path, default=OUT, help="where to write (default: models/)")
     args = parser.parse_args(argv)
-    text = urdfgen.to_xml(build(), HEADER)
-    if args.check:
-        same = args.out.is_file() and args.out.read_text() == text
-        print(f"{args.out}: {'up to date' if same else 'differs from the generator'}")
-        return 0 if same else 1
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
-    print(f"wrote {args.out}")
-    return 0
+    return urdfgen.sync_generated({args.out: urdfgen.to_xml(build(), HEADER)}, args.check)
 
 
 if __name__ == "__main__":
