@@ -467,17 +467,8 @@ class Robot:
                 name, tip.parentJoint, self.tip_id, tip.placement * offset, pin.FrameType.OP_FRAME
             )
         )
-        robot = Robot(
-            model,
-            name,
-            base=self.base,
-            name=self.name,
-            source=self._source,
-            locked=self._locked,
-            reference=self._reference,
-            full_model=self._full_model,
-        )
-        return robot
+        return _rebuild_robot(model, name, self.base, self.name, self._source, self._locked,
+                              self._reference, self._full_model)  # fmt: skip
 
     # ---------------------------------------------------------------- geometry
     def geometry(self, kind: str = "visual") -> pin.GeometryModel:
