@@ -1,5 +1,6 @@
 """pinik: global inverse kinematics for any serial chain, built on Pinocchio."""
 
+from ._version import __version__
 from .batch import ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
 from .errors import (
@@ -22,6 +23,7 @@ from .targets import OrientationMetric, Target, TargetKind
 from .tunnel import PathResult, track
 
 __all__ = [
+    "__version__",
     "ErrorResult",
     "ReachabilityMap",
     "reachability",

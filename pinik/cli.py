@@ -15,6 +15,9 @@ import sys
 import time
 from collections.abc import Sequence
 
+from ._version import __version__
+from .tables import format_table
+
 EXIT_USAGE = 2
 
 
@@ -42,6 +45,28 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _count(minimum: int):
+    """An argparse type: a whole number of at least ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}: {text!r}")
+        return value
+
+    parse.__name__ = "count"
+    return parse
+
+
+def _add_seed_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--seed", type=_count(0), default=0, help="random seed, a whole number >= 0 (default 0)"
+    )
+
+
 def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", help="shipped or example-robot-data name, .urdf path")
     p.add_argument("--tip", help="end-effector frame (default: deepest frame of the longest chain)")
@@ -54,7 +79,7 @@ def _add_solver_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--orientation-tolerance", type=_positive_float, help="orientation tolerance [rad]"
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_seed_argument(p)
     p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
@@ -65,6 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="pinik",
         description="Global inverse kinematics for any serial chain from a URDF (on Pinocchio).",
     )
+    parser.add_argument("--version", action="version", version=f"pinik {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -92,7 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="keep the tip's z axis vertical; rotation about it is free",
     )
     p.add_argument("--all", action="store_true", help="find all distinct solutions")
-    p.add_argument("--max-solutions", type=int, help="stop after this many distinct solutions")
+    p.add_argument(
+        "--max-solutions", type=_count(1), help="stop after this many distinct solutions"
+    )
     p.add_argument(
         "--distinct", type=_positive_float, help="minimal joint distance between solutions [rad]"
     )
@@ -124,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="world direction of the tip's z axis for upright targets (default 0 0 -1)",
     )
     p.add_argument(
-        "--k-best", type=int, default=8, help="solutions of the first point to start from"
+        "--k-best", type=_count(1), default=8, help="solutions of the first point to start from"
     )
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_track)
@@ -155,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("X", "Y", "Z"),
         help="direction from the object's axis to the thumb (default 0 1 0)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_seed_argument(p)
     p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_grasp)
@@ -176,11 +204,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--orientations",
-        type=int,
+        type=_count(0),
         default=8,
         help="orientations sampled per cell; 0 for positions only (default 8)",
     )
-    p.add_argument("--workers", type=int, help="processes (default: every core)")
+    p.add_argument("--workers", type=_count(1), help="processes (default: every core)")
     p.add_argument(
         "--npz", default="out/reach.npz", help="map file to write (default out/reach.npz)"
     )
@@ -188,7 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--png", default="out/reach.png", help="slice plot to write (default out/reach.png)"
     )
     p.add_argument("--html", help="also write a meshcat page with the map as a point cloud")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_seed_argument(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=cmd_reach)
 
@@ -213,24 +241,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-export", action="store_true", help="do not write the page")
     p.add_argument("--open", action="store_true", help="also show a live meshcat viewer")
-    p.add_argument("--tasks", type=int, help="only the first N tasks")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--tasks", type=_count(1), help="only the first N tasks")
+    _add_seed_argument(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_demo)
     return parser
 
 
 # ----------------------------------------------------------------- output
-def _format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    widths = [
-        max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)
-    ]
-    line = "  ".join(h.rjust(w) for h, w in zip(headers, widths))
-    out = [line, "  ".join("-" * w for w in widths)]
-    out += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
-    return "\n".join(out)
-
-
 def _result_table(robot, result, elapsed: float) -> str:
     from .robot import Robot  # noqa: F401  (type only)
 
@@ -263,7 +281,7 @@ def _result_table(robot, result, elapsed: float) -> str:
             + [f"{v:+.4f}" for v in th]
             + [f"{s.position_error * 1e3:.2e}", f"{s.orientation_error:.2e}"]
         )
-    lines.append(_format_table(headers, rows))
+    lines.append(format_table(headers, rows))
     return "\n".join(lines)
 
 
@@ -279,7 +297,6 @@ def cmd_solve(args: argparse.Namespace) -> int:
     import pinocchio as pin
 
     from . import Target, load_robot, solve
-    from .errors import InvalidArgumentError
 
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     if args.rpy is not None:
@@ -288,8 +305,6 @@ def cmd_solve(args: argparse.Namespace) -> int:
         target = Target.upright(args.position)
     else:
         target = Target.position(args.position)
-    if args.max_solutions is not None and args.max_solutions < 1:
-        raise InvalidArgumentError("--max-solutions must be at least 1")
     start = time.perf_counter()
     result = solve(
         robot,
@@ -341,7 +356,6 @@ def _path_points(args: argparse.Namespace, robot):
 def cmd_track(args: argparse.Namespace) -> int:
     """``pinik track``: a data-set trajectory or a file of points, by adaptive tunneling."""
     from . import Target, load_robot
-    from .errors import InvalidArgumentError
     from .tunnel import as_targets, track
 
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
@@ -349,8 +363,6 @@ def cmd_track(args: argparse.Namespace) -> int:
     targets = as_targets(points)  # checks the shape
     if args.target == "upright":
         targets = [Target.upright(t.position_goal, axis=args.axis) for t in targets]
-    if args.k_best < 1:
-        raise InvalidArgumentError("--k-best must be at least 1")
     path = track(
         robot,
         targets,
@@ -384,9 +396,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         )
     ]
     print(
-        _format_table(
-            ["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]", "boxes"], rows
-        )
+        format_table(["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]", "boxes"], rows)
     )
     return 0
 
@@ -415,7 +425,7 @@ def cmd_grasp(args: argparse.Namespace) -> int:
         f"{'collision-free' if result.collision_free else 'COLLIDING'}, {result.elapsed * 1e3:.1f} ms"
     )
     rows = [[tip, f"{e * 1e3:.4f}"] for tip, e in zip(result.tips, result.fingertip_errors)]
-    print(_format_table(["tip", "error [mm]"], rows))
+    print(format_table(["tip", "error [mm]"], rows))
     w = result.wrist
     print(
         f"wrist at {np.round(w.translation, 4).tolist()} m, rpy {np.round(pin.rpy.matrixToRpy(w.rotation), 4).tolist()} rad"
@@ -429,8 +439,12 @@ def cmd_reach(args: argparse.Namespace) -> int:
 
     from . import load_robot
     from .errors import InvalidArgumentError
+    from .output import writable_path
     from .reach import reachability
 
+    npz = writable_path(args.npz, "map file")
+    png = writable_path(args.png, "plot")
+    html = None if args.html is None else writable_path(args.html, "page")
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     if args.region is None:
         centre = robot.chain.links[0, 9:]
@@ -440,10 +454,6 @@ def cmd_reach(args: argparse.Namespace) -> int:
     resolution = (
         args.resolution if args.resolution is not None else float(np.max(upper - lower)) / 12
     )
-    if args.orientations < 0:
-        raise InvalidArgumentError("--orientations must be 0 (positions only) or more")
-    if args.workers is not None and args.workers < 1:
-        raise InvalidArgumentError("--workers must be at least 1")
     rmap = reachability(
         robot,
         (lower, upper),
@@ -453,18 +463,18 @@ def cmd_reach(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=not args.json,
     )
-    written = {"npz": str(rmap.save(args.npz))}
+    written = {"npz": str(rmap.save(npz))}
     try:
-        written["png"] = str(rmap.plot_slice(args.png))
+        written["png"] = str(rmap.plot_slice(png))
     except InvalidArgumentError as exc:  # no matplotlib: the map itself is still written
         print(f"pinik: note: {exc}", file=sys.stderr)
-    if args.html:
+    if html is not None:
         from .viz import Scene
 
         scene = Scene(f"pinik reach: {robot.name}")
         scene.add_robot("robot", robot.model, robot.geometry("visual"), robot.neutral())
         rmap.add_to_scene(scene, point_size=float(resolution) * 0.6)
-        written["html"] = str(scene.export_html(args.html))
+        written["html"] = str(scene.export_html(html))
     summary = {
         "robot": robot.name,
         "tip": robot.tip,
@@ -485,18 +495,25 @@ def cmd_reach(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    """``pinik bench``: run one of the benchmark scripts with its own arguments."""
+    """``pinik bench``: run one of the benchmark scripts of a source checkout with its arguments.
+
+    The scripts are not part of the installed package; they are looked for in
+    ``scripts/`` of the current folder and of the checkout the package runs from.
+    """
     import runpy
     from pathlib import Path
 
     from .errors import PinikError
 
-    script = Path(__file__).resolve().parent.parent / "scripts" / f"bench_{args.which}.py"
-    if not script.is_file():
+    name = f"bench_{args.which}.py"
+    places = [Path.cwd() / "scripts", Path(__file__).resolve().parent.parent / "scripts"]
+    script = next((p / name for p in places if (p / name).is_file()), None)
+    if script is None:
         raise PinikError(
-            f"benchmark script {script} is missing (benchmarks run from a source checkout)"
+            f"the benchmark scripts are not installed with the package; in a pinik source "
+            f"checkout run: python scripts/{name} {' '.join(args.args)}".rstrip()
         )
-    namespace = runpy.run_path(str(script))
+    namespace = runpy.run_path(str(script), run_name="pinik_bench")
     return int(namespace["main"](list(args.args)) or 0)
 
 
@@ -540,7 +557,7 @@ def cmd_info(args: argparse.Namespace) -> int:
         ]
         for j in info["joints"]
     ]
-    print(_format_table(["joint", "lower", "upper", ""], rows))
+    print(format_table(["joint", "lower", "upper", ""], rows))
     print(f"frames: {', '.join(info['frames'])}")
     return 0
 
@@ -548,10 +565,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     """``pinik demo``: grasp and transport every task of a data set."""
     from .demo import run_demo
-    from .errors import InvalidArgumentError
 
-    if args.tasks is not None and args.tasks < 1:
-        raise InvalidArgumentError("--tasks must be at least 1")
     return run_demo(
         dataset=args.dataset,
         arm_name=args.arm,

@@ -22,9 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidArgumentError, PinikError
-
-SCENES_DIR = Path(__file__).resolve().parent.parent / "models" / "scenes"
-"""Folder of the shipped data sets (``I.json``, ``II.json``)."""
+from .resources import scenes_dir
 
 DATASET_NAMES = ("I", "II")
 """Names of the shipped data sets."""
@@ -232,7 +230,7 @@ def load_dataset(name_or_path: str | os.PathLike[str]) -> Dataset:
     """
     key = os.fspath(name_or_path)
     canonical = _ALIASES.get(key.strip().lower())
-    path = SCENES_DIR / f"{canonical}.json" if canonical else Path(key)
+    path = scenes_dir() / f"{canonical}.json" if canonical else Path(key)
     if not path.is_file():
         if canonical:
             raise InvalidDatasetError(str(path), "the shipped file is missing")

@@ -17,13 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .output import writable_path
+from .tables import format_table
+
 DEFAULT_EXPORT = Path("out/demo.html")
-
-
-def _table(headers, rows) -> str:
-    from .cli import _format_table
-
-    return _format_table(headers, rows)
 
 
 def run_demo(
@@ -36,7 +33,13 @@ def run_demo(
     as_json: bool = False,
     tasks: int | None = None,
 ) -> int:
-    """Run the grasp-and-transport demo; returns the exit status (0: every task done)."""
+    """Run the grasp-and-transport demo; returns the exit status (0: every task done).
+
+    Raises:
+        OutputPathError: ``export`` cannot be written (checked before any work).
+    """
+    if export is not None:
+        export = writable_path(export, "page")
     from .datasets import load_dataset
     from .hand import load_hand
     from .objects import Cylinder
@@ -113,7 +116,7 @@ def run_demo(
         f"pinik demo: data set {data.name}, {arm_name} with {hand_name}, {len(summary)} transport tasks"
     )
     print(
-        _table(
+        format_table(
             [
                 "task",
                 "kind",

@@ -70,3 +70,12 @@ class InvalidTargetError(PinikError):
 
 class InvalidArgumentError(PinikError, ValueError):
     """An argument outside its allowed range (a negative tolerance, a wrong-sized configuration, ...)."""
+
+
+class OutputPathError(PinikError):
+    """A file pinik was asked to write that cannot be written (checked before any work)."""
+
+    def __init__(self, path: str, reason: str, what: str = "output file") -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"cannot write {what} {path}: {reason}")

@@ -33,9 +33,7 @@ from .errors import (
     UnknownRobotError,
     UnsupportedJointError,
 )
-
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-"""Folder of the URDFs that ship with pinik (``paper_arm``, the hands, ...)."""
+from .resources import models_dir, shipped_names
 
 TWO_PI = 2.0 * np.pi
 
@@ -55,11 +53,6 @@ class URDFSource:
             return self.text
         assert self.path is not None
         return Path(self.path).read_text()
-
-
-def shipped_names() -> list[str]:
-    """Names of the URDF models shipped in ``models/``."""
-    return sorted(p.stem for p in MODELS_DIR.glob("*.urdf"))
 
 
 def example_robot_names() -> list[str]:
@@ -101,9 +94,9 @@ def resolve_source(source: str | os.PathLike[str]) -> URDFSource:
         if not path.is_file():
             raise InvalidURDFError(str(path), "no such file")
         return URDFSource(label=str(path), path=str(path), package_dirs=(str(path.parent),))
-    shipped = MODELS_DIR / f"{text}.urdf"
+    shipped = models_dir() / f"{text}.urdf"
     if shipped.is_file():
-        return URDFSource(label=text, path=str(shipped), package_dirs=(str(MODELS_DIR),))
+        return URDFSource(label=text, path=str(shipped), package_dirs=(str(models_dir()),))
     found = _example_robot_source(text)
     if found is not None:
         return found

@@ -76,7 +76,7 @@ import pinocchio as pin
 import pinik
 from pinik.collision import HandCollisions
 from pinik.grasp import WholeHandProblem, _Grasper
-from pinik.robot import MODELS_DIR
+from pinik.resources import models_dir
 from pinik.search import SearchOptions, Stream, minimize
 
 HANDS = {
@@ -292,7 +292,7 @@ class PinkHand:
         import pink
 
         src = hand._source
-        path = src.path if src is not None and src.path else str(MODELS_DIR / f"{hand.name}.urdf")
+        path = src.path if src is not None and src.path else str(models_dir() / f"{hand.name}.urdf")
         self.model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
         self.data = self.model.createData()
         self.idx = np.array(

@@ -1,5 +1,6 @@
 """The pinik command: exit codes, one-line errors, --json output."""
 
+import importlib.metadata
 import json
 import subprocess
 import sys
@@ -13,7 +14,10 @@ from pinik.cli import main
 
 
 def run(capsys, *argv):
-    code = main(list(argv))
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse exits itself on bad options
+        code = exc.code
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -248,3 +252,69 @@ def test_bench_needs_a_known_benchmark(capsys):
     except SystemExit as exc:
         code = exc.code
     assert code == 2 and "invalid choice" in capsys.readouterr().err
+
+
+def test_version_is_the_package_version(capsys):
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and out.strip() == f"pinik {pinik.__version__}"
+    assert pinik.__version__ == importlib.metadata.version("pinik")
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["solve", "ur5", "--position", "0.3", "0", "0.3", "--seed", "-1"], "--seed"),
+        (["solve", "ur5", "--position", "0.3", "0", "0.3", "--max-solutions", "0"], "at least 1"),
+        (["solve", "ur5", "--position", "0.3", "0", "0.3", "--max-solutions", "3x"], "whole"),
+        (["demo", "--seed", "1.5"], "--seed"),
+        (["reach", "ur5", "--workers", "0"], "--workers"),
+    ],
+)
+def test_counts_and_seeds_are_checked_while_parsing(capsys, argv, message):
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["demo", "--export", "/proc/pinik/x.html"],
+        ["reach", "ur5", "--npz", "/proc/x.npz"],
+        ["reach", "ur5", "--png", "/proc/x.png"],
+        ["reach", "ur5", "--html", "/proc/x.html"],
+    ],
+)
+def test_unwritable_outputs_fail_before_the_work(capsys, argv, monkeypatch):
+    import pinik.robot
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the work started before the output path was checked")
+
+    monkeypatch.setattr(pinik.robot, "load_robot", no_work)
+    monkeypatch.setattr(pinik, "load_robot", no_work)
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and "cannot write" in err and "/proc/" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_output_check_leaves_no_file_and_refuses_folders(tmp_path):
+    from pinik.errors import OutputPathError
+    from pinik.output import writable_path
+
+    target = tmp_path / "new" / "deeper" / "page.html"
+    assert writable_path(target) == target
+    assert target.parent.is_dir() and not target.exists()
+    with pytest.raises(OutputPathError, match="folder"):
+        writable_path(tmp_path)
+
+
+def test_bench_outside_a_checkout_says_what_to_run(capsys, tmp_path, monkeypatch):
+    import pinik.cli
+
+    monkeypatch.chdir(tmp_path)
+    fake = tmp_path / "site" / "pinik" / "cli.py"
+    fake.parent.mkdir(parents=True)
+    monkeypatch.setattr(pinik.cli, "__file__", str(fake))
+    code, _, err = run(capsys, "bench", "paths", "--seeds", "1")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "python scripts/bench_paths.py --seeds 1" in err

@@ -8,13 +8,13 @@ import pytest
 
 from pinik.datasets import (
     DATASET_NAMES,
-    SCENES_DIR,
     Dataset,
     InvalidDatasetError,
     UnknownDatasetError,
     load_dataset,
 )
 from pinik.errors import PinikError
+from pinik.resources import scenes_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 NAMES = ["I", "II"]
@@ -44,8 +44,8 @@ def test_names_and_aliases(alias, name):
 
 def test_load_by_path_equals_by_name():
     for name in NAMES:
-        assert load_dataset(SCENES_DIR / f"{name}.json") == load_dataset(name)
-        assert load_dataset(str(SCENES_DIR / f"{name}.json")) == load_dataset(name)
+        assert load_dataset(scenes_dir() / f"{name}.json") == load_dataset(name)
+        assert load_dataset(str(scenes_dir() / f"{name}.json")) == load_dataset(name)
 
 
 def test_table_area(ds):
@@ -185,7 +185,7 @@ def test_malformed_files(tmp_path):
     bad.write_text("{not json")
     with pytest.raises(InvalidDatasetError, match="broken.json"):
         load_dataset(bad)
-    doc = json.loads((SCENES_DIR / "I.json").read_text())
+    doc = json.loads((scenes_dir() / "I.json").read_text())
     cases = {
         "shape": lambda d: d["trajectories"][0].__setitem__("points", [[0.0, 1.0]] * 20),
         "kind": lambda d: d["trajectories"][0].__setitem__("kind", "throw"),
@@ -220,6 +220,6 @@ def test_generator_is_deterministic(tmp_path):
     assert module.main(["--out", str(tmp_path)]) == 0
     for name in NAMES:
         written = (tmp_path / f"{name}.json").read_bytes()
-        assert written == (SCENES_DIR / f"{name}.json").read_bytes()
+        assert written == (scenes_dir() / f"{name}.json").read_bytes()
     (tmp_path / "II.json").write_text("{}")
     assert module.main(["--check", "--out", str(tmp_path)]) == 1

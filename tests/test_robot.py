@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -106,7 +108,7 @@ def test_paper_arm_is_the_papers_arm(paper_arm):
 def test_paper_arm_generator_is_up_to_date():
     import runpy
 
-    gen = runpy.run_path(str(pinik.robot.MODELS_DIR.parent / "scripts" / "make_paper_arm.py"))
+    gen = runpy.run_path(str(Path(__file__).resolve().parent.parent / "scripts" / "make_paper_arm.py"))
     assert gen["main"](["--check"]) == 0
 
 
