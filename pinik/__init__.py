@@ -4,10 +4,15 @@ from .batch import ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
 from .errors import (
     FrameNotFoundError,
+    FrameNotOnPathError,
     InvalidArgumentError,
     InvalidTargetError,
     InvalidURDFError,
+    JointLimitError,
+    MissingDependencyError,
+    NoMovableJointError,
     PinikError,
+    PinikWarning,
     UnknownRobotError,
     UnsupportedJointError,
 )
@@ -51,6 +56,11 @@ __all__ = [
     "InvalidTargetError",
     "InvalidURDFError",
     "PinikError",
+    "JointLimitError",
+    "NoMovableJointError",
+    "FrameNotOnPathError",
+    "MissingDependencyError",
+    "PinikWarning",
     "Robot",
     "UnknownRobotError",
     "UnsupportedJointError",

@@ -70,3 +70,23 @@ class InvalidTargetError(PinikError):
 
 class InvalidArgumentError(PinikError, ValueError):
     """An argument outside its allowed range (a negative tolerance, a wrong-sized configuration, ...)."""
+
+
+class JointLimitError(PinikError):
+    """Joint limits on the chain that cannot make a search box (lower above upper, none at all)."""
+
+
+class NoMovableJointError(PinikError):
+    """A model, or the path from base to tip, without a joint that moves."""
+
+
+class FrameNotOnPathError(PinikError):
+    """A base frame that is not on the path from the model's root to the tip."""
+
+
+class MissingDependencyError(PinikError, ImportError):
+    """An optional package needed for this input is not installed (the message names the extra)."""
+
+
+class PinikWarning(UserWarning):
+    """A problem pinik worked around, such as a URDF fault repaired away from the chain."""
