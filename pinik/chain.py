@@ -7,6 +7,8 @@ arrays read off the reduced Pinocchio model:
 
 * each joint's placement in its parent (``model.jointPlacements``),
 * each joint's axis (its motion subspace ``S`` at the neutral configuration),
+* each joint's coupling to the search coordinates: a mimic joint
+  (``pinocchio.JointModelMimic``) moves by ``scaling * theta[leader] + offset``,
 * the tip frame's placement in the last joint.
 
 Nothing here is a second kinematic model: :meth:`Chain.from_robot` reads every
@@ -15,10 +17,14 @@ residuals to Pinocchio's own values.
 
 Layouts (all float64, C-contiguous):
 
-* ``links`` (dof + 1, 12): rows ``[R (9, row-major), t (3)]``; row i is joint i's
-  placement in joint i-1 (row 0 already includes the base frame's inverse), the
-  last row the tip frame in the last joint.
-* ``axes`` (dof, 4): the joint axis in its own frame and 1.0 for prismatic joints.
+* ``links`` (n + 1, 12): rows ``[R (9, row-major), t (3)]`` for the n joints on the
+  path from the base to the tip; row i is joint i's placement in joint i-1 (row 0
+  already includes the base frame's inverse), the last row the tip frame in the
+  last joint. Without mimic joints n = dof.
+* ``axes`` (n, 7): the joint axis in its own frame, 1.0 for prismatic joints, the
+  column of ``theta`` that drives the joint, and the scaling and offset of that
+  coupling (1 and 0 except for mimic joints): the joint moves by
+  ``scaling * theta[column] + offset``.
 * ``box`` (dof, 4): lower, upper, 1.0 if periodic, centre of the periodic window.
 * ``goal`` (GOAL_SIZE,): target kind, position, rotation (row-major), world axis,
   body axis.
@@ -58,8 +64,15 @@ class Chain:
 
     @property
     def dof(self) -> int:
-        """Number of joints of the chain."""
-        return int(self.axes.shape[0])
+        """Number of degrees of freedom (entries of ``theta``)."""
+        return int(self.box.shape[0])
+
+    @property
+    def prismatic(self) -> np.ndarray:
+        """(dof,) True where the degree of freedom is a length [m], False for an angle [rad]."""
+        out = np.zeros(self.dof, dtype=bool)
+        out[self.axes[:, 4].astype(int)] = self.axes[:, 3] > 0.5
+        return out
 
     @functools.cached_property
     def search_box(self):  # -> pinik.search.Box
@@ -70,32 +83,31 @@ class Chain:
 
     @classmethod
     def from_robot(cls, robot: Robot) -> Chain:
-        """Read joint placements, axes and the tip placement off the robot's Pinocchio model."""
+        """Read joint placements, axes, couplings and the tip placement off the robot's model."""
         model = robot.model
         data = model.createData()
         pin.forwardKinematics(model, data, pin.neutral(model))
-        joints = [j for j in range(1, model.njoints) if model.joints[j].nv > 0]
-        for k, j in enumerate(joints):
-            parent = model.parents[j]
-            if parent != (joints[k - 1] if k else 0):
-                raise ValueError("the reduced model is not a serial chain")
-        if model.frames[robot.tip_id].parentJoint != joints[-1]:
+        tip_joint = model.frames[robot.tip_id].parentJoint
+        path = [int(j) for j in model.supports[tip_joint] if j != 0 and _moves(model.joints[j])]
+        if not path or path[-1] != tip_joint:
             raise ValueError("the tip frame is not attached to the last joint of the chain")
-        n = len(joints)
+        for k, j in enumerate(path):
+            if model.parents[j] != (path[k - 1] if k else 0):
+                raise ValueError("the reduced model is not a serial chain")
+        columns = {int(model.joints[j].idx_v) for j in path}
+        for j in range(1, model.njoints):
+            if model.joints[j].nv and int(model.joints[j].idx_v) not in columns:
+                raise ValueError(f"joint {model.names[j]!r} does not move the tip")
+        n = len(path)
         links = np.zeros((n + 1, 12))
-        axes = np.zeros((n, 4))
-        for k, j in enumerate(joints):
+        axes = np.zeros((n, 7))
+        for k, j in enumerate(path):
             placement = model.jointPlacements[j]
             if k == 0:
                 placement = robot.base_placement.inverse() * placement
             links[k, :9] = placement.rotation.reshape(-1)
             links[k, 9:] = placement.translation
-            motion = np.asarray(data.joints[j].S).reshape(6)
-            if np.linalg.norm(motion[3:]) > 0.5:
-                axes[k, :3] = motion[3:] / np.linalg.norm(motion[3:])
-            else:
-                axes[k, :3] = motion[:3] / np.linalg.norm(motion[:3])
-                axes[k, 3] = 1.0
+            axes[k] = _axis_row(model.joints[j], np.asarray(data.joints[j].S).reshape(6))
         tip = model.frames[robot.tip_id].placement
         links[n, :9] = tip.rotation.reshape(-1)
         links[n, 9:] = tip.translation
@@ -105,6 +117,28 @@ class Chain:
         return cls(
             np.ascontiguousarray(links), np.ascontiguousarray(axes), np.ascontiguousarray(box)
         )
+
+
+def _moves(joint) -> bool:
+    """A joint that moves (one with a degree of freedom, or a mimic joint)."""
+    return bool(joint.nv or joint.shortname() == "JointModelMimic")
+
+
+def _axis_row(joint, motion: np.ndarray) -> np.ndarray:
+    """One row of ``axes`` from a joint model and its motion subspace at neutral."""
+    row = np.zeros(7)
+    scaling, offset = 1.0, 0.0
+    if joint.shortname() == "JointModelMimic":
+        inner = joint.extract()
+        scaling, offset = float(inner.scaling), float(inner.offset)
+        motion = motion / scaling  # Pinocchio's mimic S is the leader's rate times scaling
+    if np.linalg.norm(motion[3:]) > 0.5:
+        row[:3] = motion[3:] / np.linalg.norm(motion[3:])
+    else:
+        row[:3] = motion[:3] / np.linalg.norm(motion[:3])
+        row[3] = 1.0
+    row[4:] = joint.idx_v, scaling, offset
+    return row
 
 
 def encode_goal(kind: int, position, rotation=None, axis=None, body_axis=None) -> np.ndarray:
@@ -255,7 +289,7 @@ def fk(theta, links, axes, R, p, origins, zaxes):
         zz = r20 * ax + r21 * ay + r22 * az
         origins[i, 0], origins[i, 1], origins[i, 2] = px, py, pz
         zaxes[i, 0], zaxes[i, 1], zaxes[i, 2] = zx, zy, zz
-        q = theta[i]
+        q = axes[i, 5] * theta[int(axes[i, 4])] + axes[i, 6]
         if axes[i, 3] > 0.5:
             px += zx * q
             py += zy * q
@@ -292,21 +326,33 @@ def fk(theta, links, axes, R, p, origins, zaxes):
 
 @njit(cache=True)
 def jacobian(p, origins, zaxes, axes, J):
-    """World-aligned tip Jacobian (6 × dof): linear velocity at the tip, then angular."""
+    """World-aligned tip Jacobian (6 × dof): linear velocity at the tip, then angular.
+
+    Each joint on the path adds its column, times its scaling, to the column of
+    the degree of freedom that drives it (a mimic joint to its leader's).
+    """
     n = axes.shape[0]
+    for k in range(J.shape[1]):
+        for r in range(6):
+            J[r, k] = 0.0
     for i in range(n):
-        zx, zy, zz = zaxes[i, 0], zaxes[i, 1], zaxes[i, 2]
+        c = int(axes[i, 4])
+        s = axes[i, 5]
+        zx, zy, zz = s * zaxes[i, 0], s * zaxes[i, 1], s * zaxes[i, 2]
         if axes[i, 3] > 0.5:
-            J[0, i], J[1, i], J[2, i] = zx, zy, zz
-            J[3, i] = J[4, i] = J[5, i] = 0.0
+            J[0, c] += zx
+            J[1, c] += zy
+            J[2, c] += zz
         else:
             dx = p[0] - origins[i, 0]
             dy = p[1] - origins[i, 1]
             dz = p[2] - origins[i, 2]
-            J[0, i] = zy * dz - zz * dy
-            J[1, i] = zz * dx - zx * dz
-            J[2, i] = zx * dy - zy * dx
-            J[3, i], J[4, i], J[5, i] = zx, zy, zz
+            J[0, c] += zy * dz - zz * dy
+            J[1, c] += zz * dx - zx * dz
+            J[2, c] += zx * dy - zy * dx
+            J[3, c] += zx
+            J[4, c] += zy
+            J[5, c] += zz
 
 
 @njit(cache=True)
@@ -466,7 +512,7 @@ def residual_and_jacobian(theta, links, axes, goal, weight, e, Jr):
     p = np.empty(3)
     origins = np.empty((n, 3))
     zaxes = np.empty((n, 3))
-    J = np.empty((6, n))
+    J = np.empty((6, theta.shape[0]))
     tmp3 = np.empty(3)
     tmp33 = np.empty((3, 3))
     fk(theta, links, axes, R, p, origins, zaxes)

@@ -19,7 +19,8 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import FrameNotFoundError, InvalidArgumentError, PinikError
-from .robot import Robot, build_geometry, build_model, frame_names, load_robot, resolve_source
+from .robot import Robot, find_frame, frame_names, load_robot, resolve_source
+from .sources import build_geometry, read_description
 
 _THUMB_NAMES = ("thumb", "pollex")
 _FINGER_ORDER = ("index", "middle", "ring", "little", "pinky")
@@ -99,10 +100,10 @@ class Hand:
                 raise PinikError(f"finger {tip!r} has no joint of its own beyond the palm joints")
             self.digits[tip] = Digit(tip, joints, own, self._parent_frame(own[0]))
         self.tips = (thumb, *self.fingers)
-        self.tip_ids = tuple(model.getFrameId(t) for t in self.tips)
+        self.tip_ids = tuple(find_frame(model, t, "tip frame") for t in self.tips)
 
     def _path(self, tip: str) -> tuple[int, ...]:
-        joint = self.model.frames[self.model.getFrameId(tip)].parentJoint
+        joint = self.model.frames[find_frame(self.model, tip, "tip frame")].parentJoint
         return tuple(int(j) for j in self.model.supports[joint] if j != 0)
 
     def _parent_frame(self, joint: int) -> str:
@@ -230,8 +231,8 @@ def load_hand(
         FrameNotFoundError: a named frame does not exist (the message lists the tips found).
         PinikError: the thumb cannot be told from the fingers, or fewer than two fingers.
     """
-    src = resolve_source(source)
-    model = build_model(src)
+    desc = read_description(resolve_source(source))
+    model, src = desc.model, desc.source
     if model.nv == 0:
         raise PinikError(f"{src.label} has no joints; a hand needs moving digits")
     names = frame_names(model)
@@ -267,6 +268,6 @@ def load_hand(
         wrist = next(
             (f.name for f in model.frames if f.type == pin.FrameType.BODY), model.frames[0].name
         )
-    elif model.frames[model.getFrameId(wrist)].parentJoint != 0:
+    elif model.frames[find_frame(model, wrist, "wrist frame")].parentJoint != 0:
         raise PinikError(f"wrist frame {wrist!r} must be fixed to the hand's root, not on a digit")
     return Hand(model, thumb, fingers, wrist=wrist, name=src.label, source=src)

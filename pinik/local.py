@@ -92,7 +92,7 @@ def lm(theta, links, axes, box, goal, opts, work):
     (status, position error, orientation error, iterations) with status 1 when
     both tolerances are met, 0 when the search stalled.
     """
-    n = axes.shape[0]
+    n = box.shape[0]
     tol_p, tol_o, weight = opts[0], opts[1], opts[2]
     max_iter = int(opts[3])
     lam = opts[4]
@@ -184,13 +184,13 @@ def lm(theta, links, axes, box, goal, opts, work):
 
 
 @njit(cache=True)
-def make_work(n):
-    """Scratch arrays of one Levenberg-Marquardt search on an n-joint chain."""
+def make_work(n, rows):
+    """Scratch arrays of one Levenberg-Marquardt search: n degrees of freedom, ``rows`` joints."""
     return (
         np.empty((3, 3)),
         np.empty(3),
-        np.empty((n, 3)),
-        np.empty((n, 3)),
+        np.empty((rows, 3)),
+        np.empty((rows, 3)),
         np.empty((6, n)),
         np.empty((6, n)),
         np.empty(6),
@@ -215,8 +215,7 @@ def lm_batch(thetas, links, axes, box, goal, opts, first_only, status, perr, oer
     With ``first_only`` the batch stops after the first converged row. Returns
     how many rows were run.
     """
-    n = axes.shape[0]
-    work = make_work(n)
+    work = make_work(box.shape[0], axes.shape[0])
     count = 0
     for s in range(thetas.shape[0]):
         st, pe, oe, it = lm(thetas[s], links, axes, box, goal, opts, work)
@@ -415,7 +414,7 @@ def _descend(start, links, axes, box, goal, opts, work, trial, one, one_f, no_mi
 
     Returns (success, the best objective so far).
     """
-    d = axes.shape[0]
+    d = box.shape[0]
     for j in range(d):
         trial[j] = start[j]
     st, pe, oe, _ = lm(trial, links, axes, box, goal, opts, work)
@@ -471,7 +470,7 @@ def first_solution(
 
     Returns (found, rounds, local searches, successes).
     """
-    d = axes.shape[0]
+    d = box.shape[0]
     cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
     xs = np.empty((cap, d))
     fs = np.empty(cap)
@@ -485,7 +484,7 @@ def first_solution(
     new_f = np.empty(n_round)
     no_minima = np.empty((0, d))
     seeds = np.empty(cap, dtype=np.int64)
-    work = make_work(d)
+    work = make_work(d, axes.shape[0])
     trial = np.empty(d)
     one = np.empty((1, d))
     one_f = np.empty(1)

@@ -1,10 +1,13 @@
 """Robots: a URDF reduced to one serial chain, with its tip frame and joint box.
 
 :func:`load_robot` accepts a shipped model name (``"paper_arm"``), an
-example-robot-data name (``"ur5"``, ``"panda"``, ...), a path to a ``.urdf``
-file, or URDF text. It builds the Pinocchio model with a fixed base, keeps the
-joints on the path from ``base`` to ``tip`` and locks every other joint at its
-neutral value (:func:`pinocchio.buildReducedModel`).
+example-robot-data name (``"ur5"``, ``"panda"``, ...), a path to a URDF, MJCF
+or ``.xacro`` file, URDF or MJCF text, a ``pinocchio.Model`` or a
+``pinocchio.RobotWrapper`` (reading descriptions: :mod:`pinik.sources`). It
+builds the Pinocchio model with a fixed base, keeps the joints on the path from
+``base`` to ``tip`` and locks every other joint at its neutral value
+(:func:`pinocchio.buildReducedModel`). Mimic joints on the chain follow their
+leader (:mod:`pinik.mimic`); :meth:`Robot.urdf_q` gives them back their entries.
 
 The search works in *tangent* coordinates ``theta`` (one entry per degree of
 freedom): a continuous joint is one angle there and two entries (cos, sin) in a
@@ -14,47 +17,37 @@ Pinocchio configuration ``q``. :meth:`Robot.q_from_theta` and
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import os
-import sys
-import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from . import sources
 from .errors import (
     FrameNotFoundError,
+    FrameNotOnPathError,
     InvalidArgumentError,
     InvalidURDFError,
+    JointLimitError,
+    NoMovableJointError,
     PinikError,
+    PinikWarning,
     UnknownRobotError,
     UnsupportedJointError,
 )
+from .mimic import CoupledModel, MimicJoint, held_configuration
+from .mimic import couple as couple_mimic
+from .mimic import leaders as mimic_leaders
+from .sources import URDFSource, build_geometry, read_description
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 """Folder of the URDFs that ship with pinik (``paper_arm``, the hands, ...)."""
 
 TWO_PI = 2.0 * np.pi
-
-
-@dataclass(frozen=True)
-class URDFSource:
-    """Where a model came from, kept so geometry can be loaded later on demand."""
-
-    label: str
-    path: str | None = None
-    text: str | None = None
-    package_dirs: tuple[str, ...] = ()
-
-    def read_text(self) -> str:
-        """The URDF text (read from the file when the source is a path)."""
-        if self.text is not None:
-            return self.text
-        assert self.path is not None
-        return Path(self.path).read_text()
 
 
 def shipped_names() -> list[str]:
@@ -85,22 +78,62 @@ def _example_robot_source(name: str) -> URDFSource | None:
     )
 
 
-def resolve_source(source: str | os.PathLike[str]) -> URDFSource:
-    """Tell what ``source`` names: URDF text, a file, a shipped model or an example-robot-data robot."""
+_NAME_LIMIT = 255
+"""Longest robot name or file name accepted; longer strings that are not XML are no source."""
+
+
+def _preview(text: str, size: int = 40) -> str:
+    """A short, printable excerpt of ``text`` for an error message."""
+    head = repr(text[:size]) + ("..." if len(text) > size else "")
+    return f"text of {len(text)} characters ({head})"
+
+
+def _decode(data: bytes) -> str:
+    """Bytes as text, if they are text; binary data is no robot source."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = ""
+    if not text or "\0" in text:
+        raise InvalidURDFError(f"binary data of {len(data)} bytes", "not URDF text")
+    return text
+
+
+def _file_source(path: Path) -> URDFSource:
+    """A URDF, MJCF or xacro file; the format is told by the root element, not the suffix."""
+    if not path.is_file():
+        raise InvalidURDFError(str(path), "no such file")
+    dirs = (str(path.parent),)
+    if path.suffix.lower() == ".xacro":
+        text = sources.expand_xacro(path)
+        return URDFSource(label=str(path), path=str(path), text=text, package_dirs=dirs)
+    head = URDFSource(label=str(path), path=str(path)).read_text()
+    fmt = "mjcf" if sources.root_tag(head) == "mujoco" else "urdf"
+    return URDFSource(label=str(path), path=str(path), package_dirs=dirs, format=fmt)
+
+
+def resolve_source(source: str | os.PathLike[str] | bytes) -> URDFSource:
+    """Tell what ``source`` names: URDF or MJCF text, a file, or a shipped or named robot."""
     if isinstance(source, os.PathLike):
         source = os.fspath(source)
+    if isinstance(source, (bytes, bytearray)):
+        source = _decode(bytes(source))
     if not isinstance(source, str) or not source.strip():
         raise InvalidArgumentError(
-            f"robot source must be a name, a .urdf path or URDF text, not {source!r}"
+            f"robot source must be a name, a .urdf path or URDF text, not {source!r:.80}"
         )
     text = source.strip()
-    if text.startswith("<") or "<robot" in text:
+    if text.startswith("<") or "<robot" in text or "<mujoco" in text:
+        if sources.root_tag(text) == "mujoco":
+            return URDFSource(label="MJCF text", text=source, format="mjcf")
         return URDFSource(label="URDF text", text=source)
+    if len(text) > _NAME_LIMIT or not text.isprintable():
+        raise InvalidURDFError(
+            _preview(text), "not URDF text (no <robot> element), nor a file path or robot name"
+        )
     path = Path(text).expanduser()
-    if path.suffix.lower() in (".urdf", ".xml") or os.sep in text:
-        if not path.is_file():
-            raise InvalidURDFError(str(path), "no such file")
-        return URDFSource(label=str(path), path=str(path), package_dirs=(str(path.parent),))
+    if path.suffix.lower() in (".urdf", ".xml", ".xacro", ".mjcf") or os.sep in text:
+        return _file_source(path)
     shipped = MODELS_DIR / f"{text}.urdf"
     if shipped.is_file():
         return URDFSource(label=text, path=str(shipped), package_dirs=(str(MODELS_DIR),))
@@ -108,55 +141,6 @@ def resolve_source(source: str | os.PathLike[str]) -> URDFSource:
     if found is not None:
         return found
     raise UnknownRobotError(text, shipped_names(), example_robot_names())
-
-
-@contextlib.contextmanager
-def _captured_stderr():
-    """Capture what C++ code writes to file descriptor 2 (urdfdom prints its parse errors there)."""
-    captured: list[str] = []
-    try:
-        fd = sys.stderr.fileno()
-    except (AttributeError, OSError, ValueError):
-        yield captured
-        return
-    sys.stderr.flush()
-    saved = os.dup(fd)
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        os.dup2(tmp.fileno(), fd)
-        try:
-            yield captured
-        finally:
-            os.dup2(saved, fd)
-            os.close(saved)
-            tmp.seek(0)
-            captured.append(tmp.read().decode(errors="replace"))
-
-
-def build_model(src: URDFSource) -> pin.Model:
-    """Pinocchio model of a URDF with a fixed base (no free-flyer root joint)."""
-    try:
-        with _captured_stderr() as log:
-            if src.text is not None:
-                return pin.buildModelFromXML(src.text)
-            return pin.buildModelFromUrdf(src.path)
-    except (RuntimeError, ValueError, OSError) as exc:
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        detail = " ".join(" ".join(log).split())
-        if detail:
-            detail = detail.split(" at line ")[0]
-            reason = f"{reason} ({detail})"
-        raise InvalidURDFError(src.label, reason) from None
-
-
-def build_geometry(model: pin.Model, src: URDFSource | None, kind: str) -> pin.GeometryModel:
-    """Visual or collision geometry of ``model`` from its URDF (empty without a source)."""
-    if src is None:
-        return pin.GeometryModel()
-    gtype = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
-    dirs = list(src.package_dirs)
-    if src.text is not None:
-        return pin.buildGeomFromUrdfString(model, src.text, gtype, package_dirs=dirs)
-    return pin.buildGeomFromUrdf(model, src.path, gtype, package_dirs=dirs)
 
 
 def _frame_depth(model: pin.Model, fid: int) -> int:
@@ -179,7 +163,7 @@ def _default_tip(model: pin.Model, base_joint: int) -> str:
         if best is None or key > best:
             best = key
     if best is None or best[0] <= 1:
-        raise PinikError("the model has no movable joint below its base; nothing to solve")
+        raise NoMovableJointError("the model has no movable joint below its base; nothing to solve")
     return model.frames[best[2]].name
 
 
@@ -192,10 +176,51 @@ def frame_names(model: pin.Model) -> list[str]:
     ]
 
 
-def _frame_id(model: pin.Model, name: str, role: str) -> int:
-    if not isinstance(name, str) or not model.existFrame(name):
-        raise FrameNotFoundError(str(name), frame_names(model), role)
-    return model.getFrameId(name)
+_FRAME_PREFERENCE = (
+    pin.FrameType.BODY,
+    pin.FrameType.OP_FRAME,
+    pin.FrameType.JOINT,
+    pin.FrameType.FIXED_JOINT,
+    pin.FrameType.SENSOR,
+)
+
+
+def find_frame(model: pin.Model, name: str, role: str = "frame") -> int:
+    """Index of the frame called ``name``; links and operational frames win over joint frames.
+
+    A URDF may give a link and a joint the same name (Baxter's ``left_hand``);
+    Pinocchio then has two frames of that name, and ``model.getFrameId(name)``
+    refuses to choose. Here the body (link) or operational frame is taken.
+
+    Args:
+        model: the Pinocchio model.
+        name: the frame's name.
+        role: what the frame is for, used in the error message ("tip frame", ...).
+
+    Raises:
+        FrameNotFoundError: no frame has that name (the message lists those that exist).
+    """
+    if isinstance(name, str):
+        for kind in _FRAME_PREFERENCE:
+            if model.existFrame(name, kind):
+                return int(model.getFrameId(name, kind))
+    raise FrameNotFoundError(str(name), frame_names(model), role)
+
+
+def _joint_range(name: str, lo: float, hi: float, prismatic: bool) -> tuple[float, float]:
+    """The search range of a revolute or prismatic joint from its URDF limits."""
+    kind = "prismatic joint" if prismatic else "joint"
+    if np.isfinite(lo) and np.isfinite(hi) and hi < lo:
+        raise JointLimitError(
+            f"{kind} {name!r} has its lower limit {lo:g} above its upper limit {hi:g}"
+        )
+    if prismatic:
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            raise JointLimitError(f"prismatic joint {name!r} needs finite limits in the URDF")
+        return lo, hi
+    if not (np.isfinite(lo) and np.isfinite(hi)) or hi - lo >= TWO_PI * 10:
+        return -np.pi, np.pi
+    return lo, hi
 
 
 class Robot:
@@ -211,6 +236,8 @@ class Robot:
         base_placement: placement of ``base`` in the world (identity without a base).
         lower, upper: the search box in tangent coordinates [rad or m], one entry per DoF.
         periodic: True for joints whose range is a full turn or more; these are compared modulo 2π.
+        mimic: the chain's mimic joints (followers), each tied to a degree of freedom;
+            they have no entry in ``q`` (see :meth:`urdf_q`).
     """
 
     def __init__(
@@ -224,22 +251,26 @@ class Robot:
         locked: tuple[int, ...] = (),
         reference: np.ndarray | None = None,
         full_model: pin.Model | None = None,
+        urdf_model: pin.Model | None = None,
+        geometry: dict[str, pin.GeometryModel] | None = None,
     ) -> None:
         self.name = name
         self.model = model
         self.data = model.createData()
         self.tip = tip
-        self.tip_id = _frame_id(model, tip, "tip frame")
+        self.tip_id = find_frame(model, tip, "tip frame")
         self.base = base
         self._source = source
         self._locked = locked
         self._reference = reference
         self._full_model = full_model
+        self._urdf_model = urdf_model
+        self._full_geometry = geometry
         pin.framesForwardKinematics(model, self.data, pin.neutral(model))
         if base is None:
             self.base_placement = pin.SE3.Identity()
         else:
-            self.base_placement = self.data.oMf[_frame_id(model, base, "base frame")].copy()
+            self.base_placement = self.data.oMf[find_frame(model, base, "base frame")].copy()
         self._base_inv = self.base_placement.inverse()
         self._setup_joints()
 
@@ -269,23 +300,12 @@ class Robot:
                 upper.append(np.pi)
                 periodic.append(True)
                 continuous.append(True)
-            elif np.linalg.norm(angular) > 0.5:  # revolute
-                if not (np.isfinite(lo) and np.isfinite(hi)) or hi - lo >= TWO_PI * 10:
-                    lo, hi = -np.pi, np.pi
-                if hi < lo:
-                    raise PinikError(f"joint {model.names[j]!r} has lower limit above upper limit")
+            elif np.linalg.norm(angular) > 0.5 or np.linalg.norm(linear) > 0.5:
+                prismatic = np.linalg.norm(angular) <= 0.5
+                lo, hi = _joint_range(model.names[j], lo, hi, prismatic)
                 lower.append(lo)
                 upper.append(hi)
-                periodic.append(hi - lo >= TWO_PI - 1e-9)
-                continuous.append(False)
-            elif np.linalg.norm(linear) > 0.5:  # prismatic
-                if not (np.isfinite(lo) and np.isfinite(hi)) or hi < lo:
-                    raise PinikError(
-                        f"prismatic joint {model.names[j]!r} needs finite limits in the URDF"
-                    )
-                lower.append(lo)
-                upper.append(hi)
-                periodic.append(False)
+                periodic.append(not prismatic and hi - lo >= TWO_PI - 1e-9)
                 continuous.append(False)
             else:
                 raise UnsupportedJointError(f"joint {model.names[j]!r} ({kind}) has no usable axis")
@@ -312,6 +332,74 @@ class Robot:
         self._cos_q = np.array(cos_index, dtype=int)
         self._sin_q = np.array(sin_index, dtype=int)
         self._cont_v = np.array(cont_v, dtype=int)
+        self._setup_mimic()
+
+    def _setup_mimic(self) -> None:
+        """Followers of the model's mimic joints, and the map from ``q`` to :meth:`urdf_q`."""
+        model = self.model
+        mimic, source, scale, offset, names = [], [], [], [], []
+        for j in range(1, model.njoints):
+            jm = model.joints[j]
+            if jm.shortname() == "JointModelMimic":
+                inner = jm.extract()
+                leader = next(
+                    k for k in range(1, model.njoints)
+                    if model.joints[k].nv and model.joints[k].idx_q == inner.idx_q
+                )  # fmt: skip
+                mimic.append(MimicJoint(model.names[j], model.names[leader],
+                                        float(inner.scaling), float(inner.offset)))  # fmt: skip
+                source.append(inner.idx_q)
+                scale.append(inner.scaling)
+                offset.append(inner.offset)
+                names.append(model.names[j])
+                continue
+            if jm.nq == 0:
+                continue
+            source.extend(range(jm.idx_q, jm.idx_q + jm.nq))
+            scale.extend([1.0] * jm.nq)
+            offset.extend([0.0] * jm.nq)
+            names.append(model.names[j])
+        self.mimic: tuple[MimicJoint, ...] = tuple(mimic)
+        self.urdf_joint_names: tuple[str, ...] = tuple(names)
+        """Names of the joints of :attr:`urdf_model`, in the order of :meth:`urdf_q`."""
+        self._urdf_source = np.array(source, dtype=int)
+        self._urdf_scale = np.array(scale, dtype=float)
+        self._urdf_offset = np.array(offset, dtype=float)
+
+    def urdf_q(self, q: np.ndarray) -> np.ndarray:
+        """The configuration with one entry per URDF joint, mimic followers included.
+
+        A mimic follower is no degree of freedom: it has no entry in ``q``. This
+        adds it back, as ``multiplier * q_leader + offset``, so the result is a
+        configuration of :attr:`urdf_model` (the same chain, built without mimic
+        coupling). Without mimic joints on the chain it is ``q`` itself.
+
+        Args:
+            q: configuration(s) of :attr:`model`, shape (nq,) or (n, nq).
+
+        Returns:
+            Configuration(s) of :attr:`urdf_model`, shape (nq + len(mimic),) or (n, ...).
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape[-1] != self.nq:
+            raise InvalidArgumentError(
+                f"configuration has {q.shape[-1]} entries; {self.name} needs nq={self.nq}"
+            )
+        if not self.mimic:
+            return q.copy()
+        return q[..., self._urdf_source] * self._urdf_scale + self._urdf_offset
+
+    @property
+    def urdf_model(self) -> pin.Model | None:
+        """The reduced model without mimic coupling: every follower is a joint of its own.
+
+        Its configurations are those of :meth:`urdf_q`. It is :attr:`model` when the
+        chain has no mimic joint, and ``None`` when the robot was made from a
+        Pinocchio model that already had mimic joints.
+        """
+        if not self.mimic:
+            return self.model
+        return self._urdf_model
 
     @property
     def nq(self) -> int:
@@ -333,10 +421,23 @@ class Robot:
 
     def __reduce__(self):
         # rebuilt from the model (Pinocchio models pickle); caches are recomputed
+        model: pin.Model | CoupledModel = self.model
+        if self.mimic:  # Pinocchio 4.1 pickles mimic joints wrongly: couple again on loading
+            if self._urdf_model is None:
+                raise PinikError(
+                    f"{self.name}: a robot made from a Pinocchio model with mimic joints cannot "
+                    "be pickled (Pinocchio 4.1 pickles mimic joints wrongly); load it from its URDF"
+                )
+            ranges = tuple((m.leader, (float(self.model.lowerPositionLimit[k]),
+                                       float(self.model.upperPositionLimit[k])))
+                           for m in self.mimic
+                           for k in [self.model.joints[self.model.getJointId(m.leader)].idx_q]
+                           )  # fmt: skip
+            model = CoupledModel(self._urdf_model, self.mimic, ranges)
         return (
             _rebuild_robot,
             (
-                self.model,
+                model,
                 self.tip,
                 self.base,
                 self.name,
@@ -344,6 +445,8 @@ class Robot:
                 self._locked,
                 self._reference,
                 self._full_model,
+                self._urdf_model,
+                self._full_geometry,
             ),
         )
 
@@ -448,8 +551,11 @@ class Robot:
         """An upper bound on the distance from the first joint to the tip [m]."""
         chain = self.chain
         links = float(np.linalg.norm(chain.links[1:, 9:], axis=1).sum())
-        strokes = np.maximum(np.abs(self.lower), np.abs(self.upper))[chain.axes[:, 3] > 0.5].sum()
-        return links + float(strokes)
+        stroke = np.maximum(np.abs(self.lower), np.abs(self.upper))
+        slides = chain.axes[:, 3] > 0.5
+        columns = chain.axes[slides, 4].astype(int)
+        strokes = np.abs(chain.axes[slides, 5]) * stroke[columns] + np.abs(chain.axes[slides, 6])
+        return links + float(strokes.sum())
 
     def with_tool(self, offset: pin.SE3, name: str = "tool_point") -> Robot:
         """The same chain with a new tip frame at ``offset`` in the current tip frame.
@@ -462,13 +568,17 @@ class Robot:
         tip = model.frames[self.tip_id]
         if model.existFrame(name):
             raise InvalidArgumentError(f"the model already has a frame named {name!r}")
-        model.addFrame(
-            pin.Frame(
-                name, tip.parentJoint, self.tip_id, tip.placement * offset, pin.FrameType.OP_FRAME
-            )
+        frame = pin.Frame(
+            name, tip.parentJoint, self.tip_id, tip.placement * offset, pin.FrameType.OP_FRAME
         )
+        model.addFrame(frame)
+        urdf_model = self._urdf_model
+        if urdf_model is not None:
+            urdf_model = pin.Model(urdf_model)
+            urdf_model.addFrame(frame)
         return _rebuild_robot(model, name, self.base, self.name, self._source, self._locked,
-                              self._reference, self._full_model)  # fmt: skip
+                              self._reference, self._full_model, urdf_model,
+                              self._full_geometry)  # fmt: skip
 
     # ---------------------------------------------------------------- geometry
     def geometry(self, kind: str = "visual") -> pin.GeometryModel:
@@ -482,13 +592,20 @@ class Robot:
 
     def _load_geometry(self, kind: str) -> pin.GeometryModel:
         full = self.full_model
-        geom = build_geometry(full, self._source, kind)
-        if self._locked and self._source is not None:
+        if self._full_geometry is not None:
+            given = self._full_geometry.get(kind)
+            geom = pin.GeometryModel() if given is None else given.copy()
+        else:
+            geom = build_geometry(full, self._source, kind)
+        if self._locked and geom.ngeoms:
             _, geom = pin.buildReducedModel(full, geom, list(self._locked), self._reference)
         return geom
 
 
-def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model) -> Robot:
+def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model,
+                   urdf_model=None, geometry=None) -> Robot:  # fmt: skip
+    if isinstance(model, CoupledModel):
+        model = model.build()
     return Robot(
         model,
         tip,
@@ -498,59 +615,169 @@ def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model
         locked=locked,
         reference=reference,
         full_model=full_model,
+        urdf_model=urdf_model,
+        geometry=geometry,
     )
 
 
+_FLOATING_ROOTS = ("JointModelFreeFlyer", "JointModelPlanar")
+
+
+@dataclass(frozen=True)
+class _Full:
+    """The unreduced model of any source, with what reduction needs to know."""
+
+    model: pin.Model
+    label: str
+    source: URDFSource | None = None
+    mimic: tuple[MimicJoint, ...] = ()
+    unlimited: tuple[str, ...] = ()
+    geometry: dict[str, pin.GeometryModel] | None = None
+
+    @functools.cached_property
+    def leaders(self) -> dict[int, tuple[int, float, float]]:
+        """Each mimic follower's joint index -> (its leader's index, multiplier, offset)."""
+        return mimic_leaders(self.model, self.mimic, self.label)
+
+
+def _full_model(source, visual_model, collision_model) -> _Full:
+    """The full model of a name, path, text, ``pin.Model`` or ``RobotWrapper``."""
+    model = getattr(source, "model", None) if not isinstance(source, pin.Model) else source
+    if isinstance(model, pin.Model):  # a Pinocchio model, or a RobotWrapper holding one
+        visual = visual_model if visual_model is not None else getattr(source, "visual_model", None)
+        collision = (
+            collision_model if collision_model is not None
+            else getattr(source, "collision_model", None)
+        )  # fmt: skip
+        pairs = (("visual", visual), ("collision", collision))
+        geometry = {k: g for k, g in pairs if g is not None}
+        label = model.name or "Pinocchio model"
+        return _Full(pin.Model(model), label, geometry=geometry)
+    if visual_model is not None or collision_model is not None:
+        raise InvalidArgumentError("visual_model= and collision_model= go with a pinocchio.Model")
+    src = resolve_source(source)
+    desc = read_description(src)
+    return _Full(desc.model, src.label, desc.source, desc.mimic, desc.unlimited)
+
+
+def _chain_joints(full: _Full, tip: str | None, base: str | None) -> tuple[str, set[int]]:
+    """The tip frame and the joints to keep: base to tip, plus the leaders of followers there."""
+    model = full.model
+    if model.nv == 0:
+        raise NoMovableJointError(f"{full.label} has no movable joint; nothing to solve")
+    base_joint = 0
+    if base is not None:
+        base_joint = model.frames[find_frame(model, base, "base frame")].parentJoint
+    if tip is None:
+        tip = _default_tip(model, base_joint)
+    support = list(model.supports[model.frames[find_frame(model, tip, "tip frame")].parentJoint])
+    if base_joint not in support:
+        raise FrameNotOnPathError(
+            f"base {base!r} is not on the path from the root to tip {tip!r}; "
+            f"choose a base among the tip's ancestors"
+        )
+    keep = set(support[support.index(base_joint) + 1 :])
+    if base is None:  # a floating root (a RobotWrapper's free flyer) is held: the base is fixed
+        keep -= {j for j in keep if model.parents[j] == 0
+                 and model.joints[j].shortname() in _FLOATING_ROOTS}  # fmt: skip
+    leaders = full.leaders
+    keep |= {leaders[j][0] for j in keep if j in leaders}
+    if not any(model.joints[j].nv or j in leaders for j in keep):
+        raise NoMovableJointError(
+            f"no movable joint between base {base or 'world'!r} and tip {tip!r}"
+        )
+    return tip, keep
+
+
+def _reduce(
+    full: _Full, keep: set[int]
+) -> tuple[pin.Model, pin.Model, tuple[int, ...], np.ndarray]:
+    """The chain model (mimic-coupled), the same uncoupled, the locked joints and their values."""
+    model = full.model
+    locked = tuple(j for j in range(1, model.njoints) if j not in keep)
+    rules = full.leaders if full.mimic else {}  # a given mimic model is coupled already
+    reference = held_configuration(model, rules)
+    try:
+        reduced = pin.buildReducedModel(model, list(locked), reference) if locked else model
+        coupled = couple_mimic(model, rules, keep, reduced, full.label)
+    except (InvalidURDFError, UnsupportedJointError):
+        raise
+    except Exception as exc:
+        raise InvalidURDFError(full.label, f"cannot reduce it to the chain: {exc}") from None
+    return coupled, reduced, locked, reference
+
+
 def load_robot(
-    source: str | os.PathLike[str], tip: str | None = None, base: str | None = None
+    source: str | os.PathLike[str] | bytes | pin.Model | pin.RobotWrapper,
+    tip: str | None = None,
+    base: str | None = None,
+    *,
+    visual_model: pin.GeometryModel | None = None,
+    collision_model: pin.GeometryModel | None = None,
 ) -> Robot:
     """Load a robot as one serial chain.
 
     Args:
         source: a shipped model name (``"paper_arm"``), an example-robot-data name
-            (``"ur5"``, ``"panda"``, ...), a path to a ``.urdf`` file, or URDF text.
+            (``"ur5"``, ``"panda"``, ...), a path to a URDF, MJCF (MuJoCo XML,
+            told by its ``<mujoco>`` root) or ``.xacro`` file (needs the
+            ``xacro`` package), URDF or MJCF text, a ``pinocchio.Model``, or a
+            ``pinocchio.RobotWrapper`` (what ``example_robot_data.load`` returns;
+            its geometry comes along, a free-flyer root is held fixed).
         tip: the end-effector frame. Default: the deepest frame of the longest chain.
         base: the frame targets are expressed in; it must lie on the path to ``tip``.
             Joints upstream of it are locked. Default: the model's world frame.
+        visual_model: visual geometry of a ``pinocchio.Model`` source.
+        collision_model: collision geometry of a ``pinocchio.Model`` source.
 
     Returns:
         A :class:`Robot` whose model keeps only the joints from ``base`` to ``tip``;
-        every other joint is locked at its neutral value.
+        every other joint is locked at its neutral value. URDF mimic joints on the
+        chain become Pinocchio mimic joints: they follow their leader and are no
+        degree of freedom (see :meth:`Robot.urdf_q`).
 
     Raises:
         UnknownRobotError: ``source`` is no known name, file or URDF text.
-        InvalidURDFError: the file cannot be read or parsed.
+        InvalidURDFError: the file cannot be read or parsed, or is no tree.
         FrameNotFoundError: ``tip`` or ``base`` is not a frame of the model.
+        FrameNotOnPathError: ``base`` is not upstream of ``tip``.
+        NoMovableJointError: no joint moves between ``base`` and ``tip``.
+        JointLimitError: a joint on the chain has no usable limits.
+        MissingDependencyError: a ``.xacro`` file without the ``xacro`` package.
+
+    Warns:
+        PinikWarning: a URDF fault that does not touch the chain was repaired.
     """
-    src = resolve_source(source)
-    full = build_model(src)
-    if full.nv == 0:
-        raise PinikError(f"{src.label} has no movable joint; nothing to solve")
-    base_joint = 0
-    if base is not None:
-        base_joint = full.frames[_frame_id(full, base, "base frame")].parentJoint
-    if tip is None:
-        tip = _default_tip(full, base_joint)
-    tip_joint = full.frames[_frame_id(full, tip, "tip frame")].parentJoint
-    support = list(full.supports[tip_joint])
-    if base_joint not in support:
-        raise PinikError(
-            f"base {base!r} is not on the path from the root to tip {tip!r}; "
-            f"choose a base among the tip's ancestors"
-        )
-    keep = set(support[support.index(base_joint) + 1 :])
-    if not any(full.joints[j].nv for j in keep):
-        raise PinikError(f"no movable joint between base {base or 'world'!r} and tip {tip!r}")
-    locked = tuple(j for j in range(1, full.njoints) if j not in keep)
-    reference = pin.neutral(full)
-    model = pin.buildReducedModel(full, list(locked), reference) if locked else full
+    full = _full_model(source, visual_model, collision_model)
+    tip, keep = _chain_joints(full, tip, base)
+    _check_unlimited(full, keep)
+    model, reduced, locked, reference = _reduce(full, keep)
     return Robot(
         model,
         tip,
         base=base,
-        name=src.label,
-        source=src,
+        name=full.label,
+        source=full.source,
         locked=locked,
         reference=reference,
-        full_model=full,
+        full_model=full.model,
+        urdf_model=reduced if model is not reduced else None,
+        geometry=full.geometry,
     )
+
+
+def _check_unlimited(full: _Full, keep: set[int]) -> None:
+    """Joints without ``<limit>``: an error on the chain, a warning elsewhere (they are locked)."""
+    names = {full.model.names[j] for j in keep}
+    for joint in full.unlimited:
+        if joint in names:
+            raise JointLimitError(
+                f"{full.label}: joint {joint!r} is on the chain but has no <limit> in the URDF; "
+                "give it lower and upper limits"
+            )
+        warnings.warn(
+            f"{full.label}: joint {joint!r} has no <limit> (urdfdom rejects that); "
+            "it is not on the chain, so it is locked",
+            PinikWarning,
+            stacklevel=3,
+        )
