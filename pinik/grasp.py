@@ -37,6 +37,7 @@ from .collision import CollisionReport, HandCollisions
 from .errors import InvalidArgumentError, InvalidTargetError
 from .hand import Hand
 from .objects import Shape
+from .robot import find_frame
 from .search import LocalRuns, Stream
 from .settings import PRESETS
 from .solve import IKResult, solve
@@ -187,7 +188,7 @@ class _Grasper:
         for k, tip in enumerate(hand.fingers, start=1):
             digit = hand.digits[tip]
             robot = hand.digit_robot(tip)
-            base = wrist * self.data.oMf[model.getFrameId(digit.base)]
+            base = wrist * self.data.oMf[find_frame(model, digit.base)]
             local = base.actInv(self.goals[k])
             res = solve(
                 robot,

@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidArgumentError
+from .robot import find_frame
 
 if TYPE_CHECKING:
     from .hand import Hand
@@ -165,7 +166,7 @@ def finger_spacing(hand: Hand) -> float:
 def fingertip_radius(hand: Hand, tip: str) -> float:
     """Radius of the sphere that ends a digit's last phalanx (0 if its geometry has none) [m]."""
     model = hand.model
-    fid = model.getFrameId(tip)
+    fid = find_frame(model, tip, "tip frame")
     joint = model.frames[fid].parentJoint
     tip_pos = model.frames[fid].placement.translation
     radii = [

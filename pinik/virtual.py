@@ -30,7 +30,7 @@ import pinocchio as pin
 
 from .errors import PinikError
 from .hand import Hand
-from .robot import Robot
+from .robot import Robot, find_frame
 
 FREE_AXES = ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0))
 
@@ -113,7 +113,7 @@ def virtual_finger(hand: Hand) -> VirtualFinger:
         prismatic.append(ax[0][1])
         lower.append(np.mean([model.lowerPositionLimit[model.joints[j].idx_q] for j in joints]))
         upper.append(np.mean([model.upperPositionLimit[model.joints[j].idx_q] for j in joints]))
-    tip = mean_placement([model.frames[model.getFrameId(f)].placement for f in hand.fingers])
+    tip = mean_placement([model.frames[find_frame(model, f)].placement for f in hand.fingers])
     # fold the joints whose axis is not parallel to the flexion (last) axis
     flexion = axes[-1]
     keep_p, keep_a, keep_pr, keep_lo, keep_hi = [], [], [], [], []
@@ -196,7 +196,7 @@ class VirtualChain:
         pin.framesForwardKinematics(model, data, self.robot.q_from_theta(theta))
         return (
             pin.SE3(np.eye(3), np.asarray(thumb_goal, float))
-            * data.oMf[model.getFrameId(self.wrist_frame)]
+            * data.oMf[find_frame(model, self.wrist_frame)]
         )
 
 
@@ -243,7 +243,7 @@ def virtual_chain(hand: Hand) -> VirtualChain:
         j = _add_joint(model, j, np.array(axis), False, pin.SE3.Identity(), name, -np.pi, np.pi)
     # the thumb, reversed: tip → wrist
     thumb_joints = list(thumb.joints)
-    placement = model_h.frames[model_h.getFrameId(hand.thumb)].placement.inverse()
+    placement = model_h.frames[find_frame(model_h, hand.thumb)].placement.inverse()
     chain_thumb = []
     for k in range(len(thumb_joints) - 1, -1, -1):
         jh = thumb_joints[k]
@@ -312,7 +312,7 @@ def virtual_chain(hand: Hand) -> VirtualChain:
         palm_frame = (
             data.oMi[palm[-1]] if palm else data.oMi[chain_thumb[-1][1]] * palm_frame_in_last
         )
-        R_tip = data.oMf[model.getFrameId("virtual_tip")].rotation
+        R_tip = data.oMf[find_frame(model, "virtual_tip")].rotation
         samples.append(R_tip.T @ palm_frame.rotation @ stick_palm)
     if max(np.linalg.norm(s - samples[0]) for s in samples) > 1e-6:
         raise PinikError(
