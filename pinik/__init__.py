@@ -5,10 +5,15 @@ from .batch import ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
 from .errors import (
     FrameNotFoundError,
+    FrameNotOnPathError,
     InvalidArgumentError,
     InvalidTargetError,
     InvalidURDFError,
+    JointLimitError,
+    MissingDependencyError,
+    NoMovableJointError,
     PinikError,
+    PinikWarning,
     UnknownRobotError,
     UnsupportedJointError,
 )
@@ -53,6 +58,11 @@ __all__ = [
     "InvalidTargetError",
     "InvalidURDFError",
     "PinikError",
+    "JointLimitError",
+    "NoMovableJointError",
+    "FrameNotOnPathError",
+    "MissingDependencyError",
+    "PinikWarning",
     "Robot",
     "UnknownRobotError",
     "UnsupportedJointError",

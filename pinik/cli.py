@@ -271,7 +271,7 @@ def _result_table(robot, result, elapsed: float) -> str:
         shown = (result.best,)
     theta = [robot.theta_from_q(s.q) for s in shown]
     headers = ["#"] + [
-        f"q{i} [rad]" if not robot.chain.axes[i, 3] else f"q{i} [m]" for i in range(robot.dof)
+        f"q{i} [rad]" if not robot.chain.prismatic[i] else f"q{i} [m]" for i in range(robot.dof)
     ]
     headers += ["pos err [mm]", "rot err [rad]"]
     rows = []
