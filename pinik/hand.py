@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import FrameNotFoundError, InvalidArgumentError, PinikError
+from .errors import FrameNotFoundError, InvalidArgumentError, PinikError, UnsupportedJointError
 from .robot import Robot, find_frame, frame_names, load_robot, resolve_source
 from .sources import build_geometry, read_description
 
@@ -233,6 +233,12 @@ def load_hand(
     """
     desc = read_description(resolve_source(source))
     model, src = desc.model, desc.source
+    if desc.mimic:
+        followers = ", ".join(m.follower for m in desc.mimic)
+        raise UnsupportedJointError(
+            f"{src.label} has mimic joints ({followers}); grasps treat every hand joint as "
+            "independent and would break the coupling, so hands with mimic joints are refused"
+        )
     if model.nv == 0:
         raise PinikError(f"{src.label} has no joints; a hand needs moving digits")
     names = frame_names(model)

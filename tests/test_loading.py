@@ -486,3 +486,9 @@ def test_xacro_file(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "xacro", None)  # as if xacro were not installed
     with pytest.raises(MissingDependencyError, match=r"pinik\[xacro\]"):
         pinik.load_robot(path)
+
+
+def test_hand_with_mimic_joints_is_refused_not_decoupled():
+    # a grasp moves every hand joint on its own; a coupled hand must not come back decoupled
+    with pytest.raises(pinik.UnsupportedJointError, match="mimic joints .*fb"):
+        pinik.load_hand(gripper_urdf(), thumb="finger_tip", fingers=["right_tip", "left_jaw"])
