@@ -56,17 +56,19 @@ def _vector(value, name: str, size: int = 3) -> np.ndarray:
         raise InvalidTargetError(f"{name} must be {size} numbers, got {value!r}") from None
     if arr.shape != (size,):
         raise InvalidTargetError(f"{name} must have shape ({size},), got {arr.shape}")
-    if not math.isfinite(arr.sum()):
+    if not math.isfinite(arr.sum()) and not np.all(np.isfinite(arr)):  # the sum may overflow
         raise InvalidTargetError(f"{name} contains NaN or infinite entries: {arr}")
     return arr
 
 
 def _unit(value, name: str) -> np.ndarray:
+    """A direction scaled to unit length; any finite non-zero vector is one (no overflow)."""
     arr = _vector(value, name)
-    norm = np.linalg.norm(arr)
-    if norm < 1e-9:
-        raise InvalidTargetError(f"{name} must be a non-zero direction")
-    return arr / norm
+    largest = float(np.max(np.abs(arr)))
+    if largest == 0.0:
+        raise InvalidTargetError(f"{name} must be a non-zero direction, got {arr}")
+    arr = arr / largest  # largest entry ±1: the norm neither overflows nor underflows
+    return arr / math.sqrt(float(arr @ arr))
 
 
 def _rotation(value) -> np.ndarray:
@@ -105,13 +107,25 @@ def _orthonormality(R):
     return worst, det
 
 
+_UP = (0.0, 0.0, 1.0)
+
+
 @dataclass(frozen=True, eq=False)
 class Target:
     """A goal for the tip frame, in the robot's base frame.
 
-    Build one with :meth:`position`, :meth:`pose` or :meth:`upright`; they check
-    their inputs and raise :class:`~pinik.InvalidTargetError` on NaN, wrong
-    shapes or a matrix that is not a rotation.
+    Build one with :meth:`position`, :meth:`pose` or :meth:`upright`. They and the
+    plain constructor ``Target(kind, position_goal, ...)`` check their inputs and
+    raise :class:`~pinik.InvalidTargetError` on NaN, wrong shapes, a matrix that
+    is not a rotation, a zero axis, or parts the kind does not use.
+
+    Attributes:
+        kind: what part of the tip pose the target fixes.
+        position_goal: target position [m], shape (3,).
+        rotation_goal: target orientation (3x3 rotation) of a pose target, else None.
+        axis: world direction (unit) the body axis points along for an upright target.
+        body_axis: the tip frame's axis (unit) that stays upright.
+        goal: the target packed for the compiled kernels (derived).
     """
 
     kind: TargetKind
@@ -122,10 +136,53 @@ class Target:
     goal: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        goal = kernels.encode_goal(
-            self.kind.value, self.position_goal, self.rotation_goal, self.axis, self.body_axis
-        )
+        # the plain constructor: check everything (the classmethods build through _checked)
+        kind = self.kind
+        if not isinstance(kind, TargetKind):
+            try:
+                kind = TargetKind[kind.upper()] if isinstance(kind, str) else TargetKind(kind)
+            except (KeyError, ValueError, TypeError):
+                choices = [k.name.lower() for k in TargetKind]
+                raise InvalidTargetError(
+                    f"kind must be a TargetKind (one of {choices}), got {kind!r}"
+                ) from None
+        position = _vector(self.position_goal, "position_goal")
+        rotation, axis, body_axis = self.rotation_goal, self.axis, self.body_axis
+        unused = {
+            TargetKind.POSITION: ("rotation_goal", "axis", "body_axis"),
+            TargetKind.POSE: ("axis", "body_axis"),
+            TargetKind.UPRIGHT: ("rotation_goal",),
+        }[kind]
+        given = [name for name in unused if getattr(self, name) is not None]
+        if given:
+            raise InvalidTargetError(
+                f"a {kind.name.lower()} target has no {', '.join(given)}; "
+                "use Target.position, Target.pose or Target.upright"
+            )
+        if kind is TargetKind.POSE:
+            if rotation is None:
+                raise InvalidTargetError("a pose target needs a rotation_goal (3x3)")
+            rotation = _rotation(rotation)
+        elif kind is TargetKind.UPRIGHT:
+            axis = _unit(_UP if axis is None else axis, "axis")
+            body_axis = _unit(_UP if body_axis is None else body_axis, "body_axis")
+        self._set(kind, position, rotation, axis, body_axis)
+
+    def _set(self, kind, position, rotation, axis, body_axis) -> None:
+        object.__setattr__(self, "kind", kind)
+        object.__setattr__(self, "position_goal", position)
+        object.__setattr__(self, "rotation_goal", rotation)
+        object.__setattr__(self, "axis", axis)
+        object.__setattr__(self, "body_axis", body_axis)
+        goal = kernels.encode_goal(kind.value, position, rotation, axis, body_axis)
         object.__setattr__(self, "goal", goal)
+
+    @classmethod
+    def _checked(cls, kind, position, rotation=None, axis=None, body_axis=None) -> Target:
+        """A target from parts already checked by a classmethod (skips __post_init__'s checks)."""
+        self = object.__new__(cls)
+        self._set(kind, position, rotation, axis, body_axis)
+        return self
 
     # ------------------------------------------------------------ constructors
     @classmethod
@@ -135,7 +192,7 @@ class Target:
         Args:
             position: target position [m], shape (3,).
         """
-        return cls(TargetKind.POSITION, _vector(position, "position"))
+        return cls._checked(TargetKind.POSITION, _vector(position, "position"))
 
     @classmethod
     def pose(cls, position, rotation=None) -> Target:
@@ -151,7 +208,7 @@ class Target:
             position, rotation = position.translation, position.rotation
         if rotation is None:
             raise InvalidTargetError("a pose target needs a rotation (3x3) or an SE3")
-        return cls(TargetKind.POSE, _vector(position, "position"), _rotation(rotation))
+        return cls._checked(TargetKind.POSE, _vector(position, "position"), _rotation(rotation))
 
     @classmethod
     def upright(cls, position, axis=(0.0, 0.0, 1.0), body_axis=(0.0, 0.0, 1.0)) -> Target:
@@ -162,7 +219,7 @@ class Target:
             axis: world direction the body axis must point along (default: up).
             body_axis: the tip frame's axis that must stay upright (default: its z).
         """
-        return cls(
+        return cls._checked(
             TargetKind.UPRIGHT,
             _vector(position, "position"),
             axis=_unit(axis, "axis"),
