@@ -19,6 +19,7 @@ from numba import njit
 
 from . import chain as kernels
 from .chain import fk, jacobian, residual, residual_jacobian
+from .checks import check_box
 from .robot import Robot
 from .search import (
     Box,
@@ -314,8 +315,10 @@ class ChainProblem:
         robot: the chain.
         target: the goal of its tip.
         settings: tolerances and weights.
-        box: search box as a (dof, 4) array (lower, upper, periodic, centre);
-            default: the robot's whole joint box. Local searches stay inside it.
+        box: search box as a (dof, 4) array (lower, upper, periodic, centre) or a
+            :class:`pinik.search.Box`; default: the robot's whole joint box. It is
+            checked (:func:`pinik.checks.check_box`) and cut at the joint limits;
+            local searches stay inside it.
     """
 
     def __init__(
@@ -330,7 +333,7 @@ class ChainProblem:
         if box is None:
             self.box_array, self.box = chain.box, chain.search_box
         else:
-            self.box_array = np.ascontiguousarray(box, dtype=float)
+            self.box_array = check_box(box, robot.lower, robot.upper, robot.continuous)
             self.box = Box.from_array(self.box_array)
         self.opts = kernel_options(settings)
         self.goal = target.goal

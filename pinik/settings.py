@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass, fields, replace
 
+from .checks import check_count, check_number
 from .errors import InvalidArgumentError
 from .targets import OrientationMetric
 
@@ -53,28 +54,28 @@ class Settings:
     sigma: float = 0.25
 
     def __post_init__(self) -> None:
-        for name in (
-            "tolerance",
-            "orientation_tolerance",
-            "alpha",
-            "distinct",
-            "weight",
-            "damping",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
-                raise InvalidArgumentError(f"{name} must be a positive number, got {value!r}")
-        if self.convergence is not None and not self.convergence > 0:
-            raise InvalidArgumentError(f"convergence must be positive, got {self.convergence!r}")
-        if not self.gamma >= 0:
-            raise InvalidArgumentError(f"gamma must be non-negative, got {self.gamma!r}")
+        positive = ("tolerance", "orientation_tolerance", "alpha", "distinct", "weight", "damping")
+        for name in positive:
+            object.__setattr__(self, name, check_number(getattr(self, name), name))
+        object.__setattr__(self, "gamma", check_number(self.gamma, "gamma", strict=False))
+        object.__setattr__(self, "sigma", check_number(self.sigma, "sigma"))
+        for name in ("convergence", "stop_factor"):
+            object.__setattr__(self, name, check_number(getattr(self, name), name, none=True))
         for name in ("max_iterations", "max_rounds", "max_local"):
-            if int(getattr(self, name)) < 1:
-                raise InvalidArgumentError(f"{name} must be at least 1")
-        if not 0 < self.keep_fraction <= 1:
-            raise InvalidArgumentError("keep_fraction must be in (0, 1]")
+            object.__setattr__(self, name, check_count(getattr(self, name), name))
+        object.__setattr__(
+            self, "samples_per_round", check_count(self.samples_per_round, "samples_per_round", none=True)
+        )
+        keep = check_number(self.keep_fraction, "keep_fraction")
+        if keep > 1:
+            raise InvalidArgumentError(f"keep_fraction must be in (0, 1], got {keep!r}")
+        object.__setattr__(self, "keep_fraction", keep)
         if isinstance(self.metric, str):
             object.__setattr__(self, "metric", _metric(self.metric))
+        elif not isinstance(self.metric, OrientationMetric):
+            raise InvalidArgumentError(
+                f"metric must be an OrientationMetric or its name, got {self.metric!r}"
+            )
 
     @property
     def local_tolerances(self) -> tuple[float, float]:
@@ -137,12 +138,14 @@ def resolve_settings(preset: str | Settings | None = None, **overrides) -> Setti
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if not overrides:
         return base
+    # the key holds each value's type: True == 1 == 1.0 must not share an entry
+    key = tuple((name, type(value), value) for name, value in sorted(overrides.items()))
     try:
-        return _with_cached(base, tuple(sorted(overrides.items())))
+        return _with_cached(base, key)
     except TypeError:  # an unhashable value: build without the cache
         return base.with_(**overrides)
 
 
 @functools.lru_cache(maxsize=256)
 def _with_cached(base: Settings, overrides: tuple) -> Settings:
-    return base.with_(**dict(overrides))
+    return base.with_(**{name: value for name, _, value in overrides})
