@@ -33,6 +33,7 @@ from typing import Protocol
 import numpy as np
 from numba import njit
 
+from .checks import check_seed
 from .errors import InvalidArgumentError
 
 _TWO_PI = 2.0 * np.pi
@@ -43,7 +44,14 @@ class Box:
     """A search box: bounds per coordinate, and which coordinates are periodic.
 
     A periodic coordinate is sampled over one turn centred on ``center`` and
-    compared modulo 2π.
+    compared modulo 2π. The bounds must be finite, one per coordinate, with
+    ``lower <= upper``; anything else raises :class:`~pinik.InvalidArgumentError`.
+
+    Attributes:
+        lower: lower bound per coordinate.
+        upper: upper bound per coordinate.
+        periodic: which coordinates are angles compared modulo 2π.
+        center: centre of the sampled turn of each periodic coordinate.
     """
 
     lower: np.ndarray
@@ -55,7 +63,29 @@ class Box:
     scale: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        parts = {}
+        for name in ("lower", "upper", "center"):
+            try:
+                parts[name] = np.asarray(getattr(self, name), dtype=float)
+            except (TypeError, ValueError):
+                raise InvalidArgumentError(f"box {name} must be numbers") from None
+        lower, upper, center = parts["lower"], parts["upper"], parts["center"]
         periodic = np.asarray(self.periodic, dtype=bool)
+        if lower.ndim != 1 or any(a.shape != lower.shape for a in (upper, center, periodic)):
+            raise InvalidArgumentError(
+                "box lower, upper, periodic and center must be 1-D and of one length, got shapes "
+                f"{lower.shape}, {upper.shape}, {periodic.shape}, {center.shape}"
+            )
+        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+            raise InvalidArgumentError("box bounds contain NaN or infinite entries")
+        if not np.all(np.isfinite(center)):
+            raise InvalidArgumentError("box centre contains NaN or infinite entries")
+        if np.any(lower > upper):
+            bad = np.flatnonzero(lower > upper).tolist()
+            raise InvalidArgumentError(f"box lower bound above the upper bound in rows {bad}")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+        object.__setattr__(self, "center", center)
         object.__setattr__(self, "periodic", periodic)
         object.__setattr__(self, "sample_low", np.where(periodic, self.center - np.pi, self.lower))
         span = np.where(periodic, _TWO_PI, self.upper - self.lower)
@@ -139,7 +169,7 @@ class SearchOptions:
         sigma: σ of the critical distance; larger is more cautious.
         max_rounds: rounds before giving up (the paper stops after 200 iterations).
         max_local: local searches before giving up.
-        time_limit: wall-clock budget [s] checked between rounds.
+        time_limit: wall-clock budget [s], checked between slices of local searches.
         stop_value: stop when a round finds no new minimum with an objective
             below this (the paper's 2.5·t rule); None disables it.
         bayes: use the Bayesian stopping rule.
@@ -251,6 +281,41 @@ def select_seeds(xs, used, block, radius, scale, periodic, minima, nminima, max_
 
 
 @njit(cache=True)
+def distinct_rows(xs, periodic, distinct, limit):
+    """Indices of the rows of ``xs`` (sorted best first) kept by a greedy merge.
+
+    A row is kept when it is at least ``distinct`` (Euclidean, periodic
+    coordinates modulo 2π) from every row kept before it; at most ``limit`` rows.
+    The compiled form of ``[x for x in xs if all(dist(x, k) >= distinct for k in kept)]``.
+    """
+    n, d = xs.shape
+    kept = np.empty(n, dtype=np.int64)
+    count = 0
+    r2 = distinct * distinct
+    for i in range(n):
+        if count >= limit:
+            break
+        near = False
+        for k in range(count):
+            j = kept[k]
+            s = 0.0
+            for c in range(d):
+                t = xs[i, c] - xs[j, c]
+                if periodic[c]:
+                    t = (t + np.pi) % (2.0 * np.pi) - np.pi
+                s += t * t
+                if s >= r2:
+                    break
+            if s < r2:
+                near = True
+                break
+        if not near:
+            kept[count] = i
+            count += 1
+    return kept[:count]
+
+
+@njit(cache=True)
 def _next_u64(state):
     """Next 64-bit word of a splitmix64 stream (state: one uint64, advanced in place)."""
     z = state[0] + np.uint64(0x9E3779B97F4A7C15)
@@ -277,30 +342,29 @@ def fill_uniform(state, low, span, out):
 class Stream:
     """The search's random numbers: a splitmix64 stream, cheap to seed and shared with compiled code.
 
-    The same seed gives the same stream on every platform. ``Stream(None)``
-    draws a seed from the operating system; a ``numpy.random.Generator`` seeds
-    the stream from its next number.
+    The same seed gives the same stream on every platform. A seed is a whole
+    number in [0, 2**64); ``Stream(None)`` draws one from the operating system; a
+    ``numpy.random.Generator`` seeds the stream from its next number. Anything
+    else (a negative number, a bool, a string) raises
+    :class:`~pinik.InvalidArgumentError`.
     """
 
     __slots__ = ("state",)
 
     def __init__(self, seed: int | np.random.Generator | None = None) -> None:
-        if type(seed) is int and seed >= 0:
-            self.state = np.array([seed & 0xFFFFFFFFFFFFFFFF], dtype=np.uint64)
+        if type(seed) is int and 0 <= seed < 1 << 64:
+            self.state = np.array([seed], dtype=np.uint64)
             return
         if isinstance(seed, Stream):
             self.state = seed.state
             return
+        seed = check_seed(seed)
         if isinstance(seed, np.random.Generator):
             value = int(seed.integers(0, 2**63))
         elif seed is None:
             value = int(np.random.SeedSequence().entropy) & ((1 << 64) - 1)
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            value = int(seed) & ((1 << 64) - 1)
         else:
-            raise InvalidArgumentError(
-                f"seed must be an integer, a numpy Generator or None, not {seed!r}"
-            )
+            value = seed
         self.state = np.array([value], dtype=np.uint64)
 
     def uniform(self, low: np.ndarray, span: np.ndarray, n: int) -> np.ndarray:
@@ -373,6 +437,33 @@ class _Found:
         return None
 
 
+def _timed_local(
+    problem: Problem, x0: np.ndarray, first_only: bool, found: _Found, deadline: float
+) -> tuple[float, int]:
+    """Local searches from the rows of ``x0`` in slices, until done or ``deadline``.
+
+    Each slice is sized from the time per local search measured so far, to end
+    at about half the time left; returns (best new objective, rows run).
+    """
+    best_new = math.inf
+    ran = 0
+    per_run = None
+    while ran < x0.shape[0]:
+        now = time.perf_counter()
+        if ran and now >= deadline:
+            break
+        size = 1 if per_run is None else int(0.5 * (deadline - now) / per_run)
+        size = min(max(size, 1), x0.shape[0] - ran)
+        runs = problem.local(x0[ran : ran + size], first_only)
+        count = runs.x.shape[0]
+        best_new = min(best_new, found.absorb(runs))
+        ran += size
+        per_run = max((time.perf_counter() - now) / max(count, 1), 1e-7)
+        if first_only and runs.success.any():
+            break
+    return best_new, ran
+
+
 def minimize(
     problem: Problem,
     box: Box,
@@ -382,6 +473,7 @@ def minimize(
     known: list[Minimum] | None = None,
     hints: np.ndarray | None = None,
     on_round: Callable[[int, list[Minimum]], None] | None = None,
+    deadline: float | None = None,
 ) -> SearchResult:
     """Find the minima of ``problem`` in ``box`` by multi-level single linkage.
 
@@ -395,11 +487,18 @@ def minimize(
         hints: points (k, d) to start local searches from before the first round,
             e.g. a configuration the answer should preferably be near.
         on_round: called after every round with the round number and the minima so far.
+        deadline: a ``time.perf_counter()`` time to stop at, besides
+            ``options.time_limit`` (the earlier of the two counts). With either, a
+            round's local searches run in slices sized to the time left, so the
+            search ends within about one local search of it.
 
     Returns:
         A :class:`SearchResult` with the minima sorted by objective, best first.
     """
     start = time.perf_counter()
+    if options.time_limit is not None:
+        limit = start + options.time_limit
+        deadline = limit if deadline is None else min(deadline, limit)
     dim = box.dim
     n_round = options.samples_per_round or default_samples(dim, options.first_only)
     found = _Found(box, options.distinct, known)
@@ -454,9 +553,15 @@ def minimize(
             nseeds = 1
         seeds = seeds[:nseeds]
         used[seeds] = True
-        best_new = (
-            found.absorb(problem.local(xs[seeds], options.first_only)) if nseeds else math.inf
-        )
+        if deadline is None:
+            best_new = (
+                found.absorb(problem.local(xs[seeds], options.first_only)) if nseeds else math.inf
+            )
+            late = False
+        else:
+            best_new, ran = _timed_local(problem, xs[seeds], options.first_only, found, deadline)
+            used[seeds[ran:]] = False
+            late = ran < nseeds or time.perf_counter() >= deadline
         if on_round is not None:
             on_round(rounds, found.minima)
         reason = found.done(options)
@@ -468,11 +573,7 @@ def minimize(
             and (best_new > options.stop_value)
         ):
             reason = "stop_value"
-        if (
-            reason is None
-            and options.time_limit is not None
-            and (time.perf_counter() - start >= options.time_limit)
-        ):
+        if reason is None and late:
             reason = "time_limit"
     minima = sorted(found.minima, key=lambda m: m.f)
     return SearchResult(

@@ -15,15 +15,17 @@ from __future__ import annotations
 
 import functools
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
+from .checks import check_count, check_flag, check_seed, check_time_limit
 from .errors import InvalidArgumentError
 from .local import ChainProblem
 from .robot import Robot
-from .search import Minimum, SearchOptions, SearchResult, Stream, minimize
+from .search import Minimum, SearchOptions, SearchResult, Stream, distinct_rows, minimize
 from .settings import Settings, resolve_settings
 from .targets import Target
 
@@ -111,10 +113,7 @@ def _check_inputs(robot: Robot, target: Target, time_limit: float | None) -> Tar
             "target must be a pinik.Target (Target.pose, Target.position or Target.upright), "
             f"got {type(target).__name__}"
         )
-    if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
-        raise InvalidArgumentError(
-            f"time_limit must be a positive number of seconds, got {time_limit!r}"
-        )
+    check_time_limit(time_limit)
     return target
 
 
@@ -156,6 +155,29 @@ def make_solution(robot: Robot, target: Target, settings: Settings, minimum: Min
         perr, oerr = target.placement_errors(robot.placement(q))
     reached = perr <= settings.tolerance and oerr <= settings.orientation_tolerance
     return Solution(q, perr, oerr, float(minimum.f), reached)
+
+
+def make_solutions(
+    robot: Robot, target: Target, settings: Settings, minima: list[Minimum]
+) -> list[Solution]:
+    """:func:`make_solution` for many minima at once (one array conversion for all).
+
+    Minima without the chain's measured errors (``info``) are measured with
+    Pinocchio one by one.
+    """
+    if not minima:
+        return []
+    if any(m.info is None for m in minima):
+        return [make_solution(robot, target, settings, m) for m in minima]
+    q = robot.q_from_theta(np.array([m.x for m in minima], dtype=float))
+    info = np.array([m.info[:2] for m in minima], dtype=float)
+    reached = (
+        (info[:, 0] <= settings.tolerance) & (info[:, 1] <= settings.orientation_tolerance)
+    ).tolist()
+    perr, oerr = info[:, 0].tolist(), info[:, 1].tolist()
+    return [
+        Solution(q[i], perr[i], oerr[i], float(m.f), reached[i]) for i, m in enumerate(minima)
+    ]
 
 
 def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
@@ -220,12 +242,17 @@ def solve(
         An :class:`IKResult`. ``reached`` is False when no configuration meets the
         tolerances; ``best`` is then the closest configuration found.
     """
+    began = time.perf_counter()
     target = _check_inputs(robot, target, time_limit)
+    if all_solutions is not False:
+        all_solutions = check_flag(all_solutions, "all_solutions")
+    if max_solutions is not None:
+        max_solutions = check_count(max_solutions, "max_solutions")
+    if seed is not None and type(seed) is not int:
+        seed = check_seed(seed)
     settings = resolve_settings(
         preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
-    if max_solutions is not None and int(max_solutions) < 1:
-        raise InvalidArgumentError(f"max_solutions must be at least 1, got {max_solutions!r}")
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
     problem = ChainProblem(robot, target, settings, box)
     hints = None if start is None else _start_points(robot, problem, start)
@@ -233,11 +260,24 @@ def solve(
     stream = Stream(seed)
     if options.first_only and time_limit is None:
         found = problem.first_solution(stream, options, hints)
-    else:
-        found = minimize(problem, problem.box, stream, options, hints=hints)
+        if hints is not None:
+            _nearest_turns(robot, found, robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0]))
+        result = assemble(robot, target, settings, found, max_solutions)
+        found.elapsed = time.perf_counter() - began
+        return result
+    # a time limit covers the whole call: the search stops early enough to leave
+    # time for packaging the answer (merging the minima, measuring them)
+    deadline = None if time_limit is None else began + SEARCH_SHARE * time_limit
+    found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline)
     if hints is not None:
         _nearest_turns(robot, found, robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0]))
-    return assemble(robot, target, settings, found, max_solutions)
+    result = assemble(robot, target, settings, found, max_solutions)
+    found.elapsed = time.perf_counter() - began
+    return result
+
+
+SEARCH_SHARE = 0.85
+"""Share of a ``time_limit`` given to the search; the rest is kept for packaging its answer."""
 
 
 def _nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> None:
@@ -245,17 +285,18 @@ def _nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> 
     periodic = robot.periodic
     if not periodic.any():
         return
-    for m in [*found.minima, found.closest]:
-        if m is None:
-            continue
-        x = m.x.copy()
-        turns = np.round((reference[periodic] - x[periodic]) / (2 * np.pi))
-        shifted = x[periodic] + 2 * np.pi * turns
-        ok = robot.continuous[periodic] | (
-            (shifted >= robot.lower[periodic]) & (shifted <= robot.upper[periodic])
-        )
-        x[periodic] = np.where(ok, shifted, x[periodic])
-        m.x = x
+    minima = [m for m in [*found.minima, found.closest] if m is not None]
+    if not minima:
+        return
+    x = np.array([m.x for m in minima], dtype=float)
+    turns = np.round((reference[periodic] - x[:, periodic]) / (2 * np.pi))
+    shifted = x[:, periodic] + 2 * np.pi * turns
+    ok = robot.continuous[periodic] | (
+        (shifted >= robot.lower[periodic]) & (shifted <= robot.upper[periodic])
+    )
+    x[:, periodic] = np.where(ok, shifted, x[:, periodic])
+    for m, row in zip(minima, x):
+        m.x = row
 
 
 def assemble(
@@ -272,20 +313,17 @@ def assemble(
         )  # one solution: the common case
         if solution.reached:
             return IKResult(True, solution, (solution,), target, found)
-    minima = [m for m in found.minima if m.success]
-    if len(minima) > 1:
-        minima.sort(key=lambda m: m.f)
-        kept: list[Minimum] = []
-        for (
-            m
-        ) in minima:  # merged minima may have moved: keep each at least `distinct` from better ones
-            if all(robot.distance(m.x, k.x) >= settings.distinct for k in kept):
-                kept.append(m)
-        minima = kept
-    solutions = [make_solution(robot, target, settings, m) for m in minima]
-    solutions = [s for s in solutions if s.reached]
-    if max_solutions is not None:
-        solutions = solutions[: int(max_solutions)]
+    minima = sorted((m for m in found.minima if m.success), key=lambda m: m.f)
+    made = make_solutions(robot, target, settings, minima)
+    hits = [i for i, s in enumerate(made) if s.reached]
+    limit = len(hits) if max_solutions is None else int(max_solutions)
+    if len(hits) > 1 and limit > 1:
+        # merged minima may have moved: keep each at least `distinct` from better ones
+        thetas = np.array([minima[i].x for i in hits], dtype=float)
+        keep = distinct_rows(thetas, robot.periodic, float(settings.distinct), limit)
+        solutions = [made[hits[k]] for k in keep.tolist()]
+    else:
+        solutions = [made[i] for i in hits[:limit]]
     if solutions:
         best = solutions[0]
     elif found.closest is not None:
