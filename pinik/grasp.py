@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from .collision import CollisionReport, HandCollisions
+from .checks import check_count, check_number, check_seed, check_time_limit
 from .errors import InvalidArgumentError, InvalidTargetError
 from .hand import Hand
 from .objects import Shape
@@ -139,9 +140,11 @@ CLEARANCE = 0.0
 PAD_PRESS = 5e-4
 """How far a fingertip may press into the object [m] (it is meant to touch it)."""
 COLLISION_WEIGHT = 10.0
+"""Weight of a missing clearance against a fingertip residual."""
 FALLBACK_SEARCHES = 4
 """Whole-hand searches the fallback's budget is split into."""
-"""Weight of a missing clearance against a fingertip residual."""
+STAGE_SHARE = 0.9
+"""Share of a ``time_limit`` the stages of a grasp work in; the rest is for packaging the answer."""
 
 
 class _Grasper:
@@ -166,6 +169,12 @@ class _Grasper:
     def out_of_time(self) -> bool:
         return self.deadline is not None and time.perf_counter() > self.deadline
 
+    def time_left(self, share: float = 1.0) -> float | None:
+        """``share`` of the time left before the deadline [s] (None: no deadline)."""
+        if self.deadline is None:
+            return None
+        return max(share * (self.deadline - time.perf_counter()), 1e-4)
+
     def collisions(self, q: np.ndarray, wrist: pin.SE3) -> CollisionReport:
         if self.shape is None:
             return self.checker.check(q)
@@ -185,6 +194,8 @@ class _Grasper:
         pin.framesForwardKinematics(model, self.data, q)
         q = q.copy()
         for k, tip in enumerate(hand.fingers, start=1):
+            if self.out_of_time():  # the remaining fingers keep the posture they have
+                break
             digit = hand.digits[tip]
             robot = hand.digit_robot(tip)
             base = wrist * self.data.oMf[model.getFrameId(digit.base)]
@@ -195,6 +206,7 @@ class _Grasper:
                 max_solutions=6,
                 preset=FINGER_SETTINGS,
                 seed=self.stream.next_seed(),
+                time_limit=self.time_left(1.0 / (len(hand.fingers) - k + 2)),
             )
             options = list(res.solutions) or [res.best]
             idx = [model.joints[model.getJointId(n)].idx_q for n in robot.joint_names]
@@ -233,15 +245,24 @@ class _Grasper:
         return np.concatenate([tips, extra]), rows
 
     def polish(
-        self, q: np.ndarray, wrist: pin.SE3, iterations: int = 40, clearance: bool = True
+        self,
+        q: np.ndarray,
+        wrist: pin.SE3,
+        iterations: int = 40,
+        clearance: bool = True,
+        deadline: float | None = None,
     ) -> tuple[np.ndarray, pin.SE3]:
         """Levenberg-Marquardt on the fingertip residuals over all joints and the wrist.
 
         Pairs closer than a small clearance add residuals (the missing clearance,
         with the signed distance's gradient from the witness points), so the
         polish pushes digits out of each other and out of the object while it
-        moves the tips onto their goals.
+        moves the tips onto their goals. It stops at the grasp's deadline, or at
+        ``deadline`` (a ``time.perf_counter()`` time) if that is earlier.
         """
+        stop = self.deadline
+        if deadline is not None:
+            stop = deadline if stop is None else min(stop, deadline)
         hand, model, data = self.hand, self.hand.model, self.data
         lower, upper = hand.lower, hand.upper
         tips = hand.tip_ids
@@ -251,6 +272,8 @@ class _Grasper:
         lam = 1e-3
         for _ in range(iterations):
             if not rows and math.sqrt(cost / nt) < 0.05 * self.tolerance:
+                break
+            if stop is not None and time.perf_counter() > stop:
                 break
             pin.computeJointJacobians(model, data, q)
             pin.updateFramePlacements(model, data)
@@ -393,7 +416,7 @@ class WholeHandProblem:
                 fs.append(self.grasper.errors(*self.split(row)).sum())
                 ok.append(False)
                 continue
-            q, wrist = self.grasper.polish(*self.split(row))
+            q, wrist = self.grasper.polish(*self.split(row), deadline=self.deadline)
             self.polishes += 1
             e = self.grasper.errors(q, wrist)
             success = bool(e.max() <= self.grasper.tolerance)
@@ -460,22 +483,23 @@ def grasp(
         A :class:`GraspResult`; ``reached`` is False (with the closest posture)
         when the goals cannot all be reached.
     """
+    began = time.perf_counter()
     if not isinstance(hand, Hand):
         raise InvalidArgumentError(
             f"hand must be a pinik.Hand (from pinik.load_hand), got {type(hand).__name__}"
         )
     thumb_goal = _goal_array(thumb_goal, "thumb_goal")
     finger_goals = _goal_array(finger_goals, "finger_goals", len(hand.fingers))
-    if not (tolerance > 0):
-        raise InvalidArgumentError(f"tolerance must be positive, got {tolerance!r}")
-    if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
-        raise InvalidArgumentError(
-            f"time_limit must be a positive number of seconds, got {time_limit!r}"
-        )
+    tolerance = check_number(tolerance, "tolerance")
+    time_limit = check_time_limit(time_limit)
+    candidates = check_count(candidates, "candidates")
+    restarts = check_count(restarts, "restarts", minimum=0)
+    fallback_time = check_number(fallback_time, "fallback_time", strict=False)
+    seed = check_seed(seed)
     if obj is not None and not isinstance(obj, Shape):
         raise InvalidArgumentError("obj must be a pinik Box, Cylinder or Sphere")
-    began = time.perf_counter()
-    deadline = None if time_limit is None else began + time_limit
+    # the stages work to a deadline a little before the limit: packaging the answer takes time too
+    deadline = None if time_limit is None else began + STAGE_SHARE * time_limit
     stream = Stream(seed)
     goals = np.vstack([thumb_goal, finger_goals])
     chain = virtual_chain(hand)
@@ -484,13 +508,15 @@ def grasp(
     else:  # one finger: no spread to align; keep the stick where it is at the hand's neutral posture
         aim = chain.stick_in_palm
     target = Target.upright(finger_goals.mean(axis=0) - thumb_goal, axis=aim, body_axis=chain.stick)
-    chain_budget = None if time_limit is None else 0.25 * time_limit
+    def chain_budget() -> float | None:  # a quarter of what is left for each virtual-chain search
+        return None if deadline is None else max(0.25 * (deadline - time.perf_counter()), 1e-4)
+
     vres = solve(
         chain.robot,
         target,
         max_solutions=candidates,
         seed=stream.next_seed(),
-        time_limit=chain_budget,
+        time_limit=chain_budget(),
     )
     if not vres.reached:  # the mean finger cannot reach the mean goal: take its nearest postures
         vres = solve(
@@ -499,7 +525,7 @@ def grasp(
             max_solutions=candidates,
             preset=APPROXIMATE_CHAIN,
             seed=stream.next_seed(),
-            time_limit=chain_budget,
+            time_limit=chain_budget(),
         )
     options = list(vres.solutions) or [vres.best]
     grasper = _Grasper(hand, goals, obj, tolerance, stream, deadline)

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from .batch import solve_many
+from .checks import check_count, check_seed
 from .errors import InvalidArgumentError
 from .robot import Robot
 from .targets import Target
@@ -150,22 +151,42 @@ class ReachabilityMap:
         )
 
 
+MAX_CELLS = 10_000_000
+"""Largest grid :func:`reachability` builds (cells)."""
+
+
 def grid(lower, upper, resolution) -> np.ndarray:
     """Cell centres (nx, ny, nz, 3) of a box cut into cells of ``resolution`` [m] (or counts per axis)."""
-    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    if lower.shape != (3,) or upper.shape != (3,) or np.any(upper < lower):
+    try:
+        lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+        res = np.asarray(resolution, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("region and resolution must be numbers") from None
+    if lower.shape != (3,) or upper.shape != (3,) or not np.all(upper >= lower):
         raise InvalidArgumentError("region must be (lower xyz, upper xyz) with lower <= upper")
-    res = np.asarray(resolution, dtype=float)
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+        raise InvalidArgumentError("region contains NaN or infinite entries")
+    if isinstance(resolution, (bool, np.bool_)):
+        raise InvalidArgumentError("resolution must be a cell size [m] or three counts, not a bool")
     if res.ndim == 0:
-        if not res > 0:
+        if not (res > 0 and np.isfinite(res)):
             raise InvalidArgumentError(
                 f"resolution must be a positive cell size [m], got {resolution!r}"
             )
-        counts = np.maximum(1, np.round((upper - lower) / res)).astype(int)
+        counts = np.maximum(1.0, np.round((upper - lower) / res))
     else:
-        counts = res.astype(int)
-        if counts.shape != (3,) or np.any(counts < 1):
-            raise InvalidArgumentError("resolution as counts must be three positive integers")
+        if res.shape != (3,) or not np.all(np.isfinite(res)) or np.any(res != np.round(res)):
+            raise InvalidArgumentError("resolution as counts must be three positive whole numbers")
+        if np.any(res < 1):
+            raise InvalidArgumentError("resolution as counts must be three positive whole numbers")
+        counts = res
+    cells = float(np.prod(counts))
+    if cells > MAX_CELLS:
+        raise InvalidArgumentError(
+            f"the grid would have {cells:.3g} cells (more than {MAX_CELLS:,}); "
+            "choose a coarser resolution or a smaller region"
+        )
+    counts = counts.astype(int)
     axes = [lo + (np.arange(c) + 0.5) * (hi - lo) / c for lo, hi, c in zip(lower, upper, counts)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
 
@@ -197,16 +218,28 @@ def reachability(
         client: a ``dask.distributed.Client`` to run on instead.
         progress: show progress bars.
     """
-    lower, upper = region
+    if not isinstance(robot, Robot):
+        raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
+    max_solutions = check_count(max_solutions, "max_solutions")
+    seed = check_seed(seed, generator=False, none=False)
+    try:
+        lower, upper = region
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("region must be a pair (lower xyz, upper xyz) [m]") from None
     centers = grid(lower, upper, resolution)
     if orientations is None:
         rotations = None
-    elif np.isscalar(orientations):
-        if int(orientations) < 1:
-            raise InvalidArgumentError("orientations must be at least 1")
-        rotations = sample_rotations(int(orientations), seed)
+    elif np.ndim(orientations) == 0:
+        rotations = sample_rotations(check_count(orientations, "orientations"), seed)
     else:
-        rotations = np.asarray(orientations, dtype=float).reshape(-1, 3, 3)
+        try:
+            rotations = np.asarray(orientations, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError("orientations must be a count or rotations (k, 3, 3)") from None
+        if rotations.ndim != 3 or rotations.shape[1:] != (3, 3) or len(rotations) == 0:
+            raise InvalidArgumentError(
+                f"orientations must be a count or rotations (k, 3, 3), got shape {rotations.shape}"
+            )
     points = centers.reshape(-1, 3)
     k = 1 if rotations is None else len(rotations)
     # beyond the chain's reach nothing is reachable: no search there

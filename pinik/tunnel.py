@@ -39,6 +39,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pinocchio as pin
 
+from .checks import check_count, check_number, check_seed, check_time_limit
 from .errors import InvalidArgumentError
 from .local import ChainProblem, nearest_solution
 from .robot import Robot
@@ -69,17 +70,11 @@ class TunnelParameters:
     box_rounds: int = 6
 
     def __post_init__(self) -> None:
-        if not (
-            self.l_c > 0
-            and self.m >= 0
-            and self.min_growth > 0
-            and self.first_solutions >= 1
-            and self.box_rounds >= 1
-        ):
-            raise InvalidArgumentError(
-                "tunnel parameters need l_c > 0, m >= 0, min_growth > 0, first_solutions >= 1 "
-                "and box_rounds >= 1"
-            )
+        object.__setattr__(self, "l_c", check_number(self.l_c, "l_c"))
+        object.__setattr__(self, "m", check_number(self.m, "m", strict=False))
+        object.__setattr__(self, "min_growth", check_number(self.min_growth, "min_growth"))
+        for name in ("first_solutions", "box_rounds"):
+            object.__setattr__(self, name, check_count(getattr(self, name), name))
 
 
 TUNNEL_PRESETS: dict[str, TunnelParameters] = {
@@ -211,12 +206,13 @@ def tunnel_box(robot: Robot, theta: np.ndarray, half: np.ndarray) -> tuple[np.nd
 
 def _diverse(thetas: list[np.ndarray], robot: Robot, k: int) -> list[int]:
     """Indices of k mutually far solutions: the best, then farthest-point picks."""
+    points = np.asarray(thetas, dtype=float)
     chosen = [0]
-    while len(chosen) < min(k, len(thetas)):
-        dist = [
-            min(robot.distance(thetas[i], thetas[c]) for c in chosen) for i in range(len(thetas))
-        ]
-        chosen.append(int(np.argmax(dist)))
+    nearest = robot.distance(points, points[0])  # distance of each to its nearest chosen one
+    while len(chosen) < min(k, len(points)):
+        pick = int(np.argmax(nearest))
+        chosen.append(pick)
+        nearest = np.minimum(nearest, robot.distance(points, points[pick]))
     return chosen
 
 
@@ -229,6 +225,12 @@ class _Tracker:
         self.slide = slide
         self.box_settings = settings.with_(max_rounds=min(params.box_rounds, settings.max_rounds))
 
+    def time_left(self) -> float | None:
+        """Seconds to the deadline (at least 1 ms), or None without one."""
+        if self.deadline is None:
+            return None
+        return max(self.deadline - time.perf_counter(), 1e-3)
+
     def step(self, target: Target, theta_prev: np.ndarray) -> tuple[IKResult, np.ndarray, int]:
         """Search ``target`` in boxes growing around ``theta_prev`` (Eq. 4–6)."""
         robot, params, settings = self.robot, self.params, self.settings
@@ -240,13 +242,19 @@ class _Tracker:
             attempts += 1
             preset = settings if whole else self.box_settings
             res = solve(
-                robot, target, preset=preset, box=box, start=q_prev, seed=self.stream.next_seed()
+                robot,
+                target,
+                preset=preset,
+                box=box,
+                start=q_prev,
+                seed=self.stream.next_seed(),
+                time_limit=self.time_left(),
             )
             if res.reached:
                 if self.slide:
                     res = self.nearest(res, target, preset, box, theta_prev)
                 return res, half, attempts
-            if whole:
+            if whole or (self.deadline is not None and time.perf_counter() > self.deadline):
                 return res, half, attempts
             e = res.best.cost
             delta = params.m * abs(e - settings.tolerance) / robot.dof
@@ -366,9 +374,13 @@ def track(
         joint space is marked unreached and the path goes on from the closest
         configuration.
     """
+    began = time.perf_counter()
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
     targets = as_targets(targets)
+    k_best = check_count(k_best, "k_best")
+    time_limit = check_time_limit(time_limit)
+    seed = check_seed(seed)
     settings = resolve_settings(
         preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
@@ -381,8 +393,13 @@ def track(
                 f"unknown tunnel preset {tunnel!r}; use one of {sorted(TUNNEL_PRESETS)}"
             )
         params = TUNNEL_PRESETS[tunnel]
-    else:
+    elif isinstance(tunnel, TunnelParameters):
         params = tunnel
+    else:
+        raise InvalidArgumentError(
+            f"tunnel must be a TunnelParameters or a preset name {sorted(TUNNEL_PRESETS)}, "
+            f"got {type(tunnel).__name__}"
+        )
     if l_c is not None or m is not None:
         params = TunnelParameters(
             l_c=params.l_c if l_c is None else l_c,
@@ -391,13 +408,6 @@ def track(
             first_solutions=params.first_solutions,
             box_rounds=params.box_rounds,
         )
-    if int(k_best) < 1:
-        raise InvalidArgumentError(f"k_best must be at least 1, got {k_best!r}")
-    if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
-        raise InvalidArgumentError(
-            f"time_limit must be a positive number of seconds, got {time_limit!r}"
-        )
-    began = time.perf_counter()
     deadline = None if time_limit is None else began + time_limit
     stream = Stream(seed)
     full = np.where(robot.continuous, np.pi, robot.upper - robot.lower)
