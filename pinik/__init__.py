@@ -3,6 +3,7 @@
 from .batch import ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
 from .errors import (
+    CheckpointMismatchError,
     FrameNotFoundError,
     InvalidArgumentError,
     InvalidTargetError,
@@ -46,6 +47,7 @@ __all__ = [
     "Target",
     "TargetKind",
     "solve",
+    "CheckpointMismatchError",
     "FrameNotFoundError",
     "InvalidArgumentError",
     "InvalidTargetError",

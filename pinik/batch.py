@@ -10,15 +10,22 @@ overhead), and chunks are spread over processes
 Faults: a target that raises gives an :class:`ErrorResult` in its place; a
 worker process that dies loses nothing, its chunks are run again in a new pool
 (Dask reschedules them itself); Ctrl-C returns what is done (``None`` for the
-rest). With ``checkpoint=folder`` every finished chunk is written there as an
-``.npz`` file and a later call with the same arguments resumes from them.
+rest); the worker processes ignore Ctrl-C themselves, so an interrupted batch
+prints no tracebacks. With ``checkpoint=folder`` every finished chunk is written
+there as an ``.npz`` file and a later call with the same arguments resumes from
+them. The folder is keyed by a digest of everything that determines the answers
+(the model's chain, tip and base, the targets, the settings, the seed and the
+solve options); a folder made for other work is refused with
+:class:`~pinik.CheckpointMismatchError` instead of handing back its answers.
 """
 
 from __future__ import annotations
 
 import gc
+import hashlib
 import json
 import os
+import signal
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -26,14 +33,17 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
-from .errors import InvalidArgumentError, PinikError
+from .checks import check_count, check_flag, check_seed
+from .errors import CheckpointMismatchError, InvalidArgumentError, PinikError
 from .local import first_solution_batch, kernel_options, search_arguments
 from .progress import Progress
 from .robot import Robot
 from .search import SearchResult, Stream
 from .settings import Settings, resolve_settings
 from .solve import IKResult, Solution, _check_inputs, _search_options, assemble_batch, solve
+from .targets import Target
 
 
 @dataclass(frozen=True)
@@ -120,7 +130,7 @@ class _Chunk:
                 self.max_solutions,
             )
         goals = np.array([self.checked[k].goal for k in self.valid]).reshape(-1, 19)
-        seeds = np.array([Stream(s).state[0] for s in self.seeds], dtype=np.uint64)
+        seeds = np.array(self.seeds, dtype=np.uint64)  # the states Stream(seed) starts from
         return kernel_chunk, (goals, seeds, self.settings)
 
     def results(self, answer) -> list:
@@ -207,22 +217,97 @@ def _unpack(arrays, targets: list, first_index: int) -> list:
     return out
 
 
-class _Checkpoint:
-    """A folder of finished chunks (``chunk_000012.npz``) and what they belong to."""
+def _hash(*chunks) -> str:
+    h = hashlib.sha256()
+    for c in chunks:
+        h.update(c if isinstance(c, bytes) else str(c).encode())
+        h.update(b"\x00")
+    return h.hexdigest()
 
-    def __init__(self, folder: str | os.PathLike, signature: dict) -> None:
+
+def model_digest(robot: Robot) -> str:
+    """A digest of what a robot's answers depend on: joints, placements, limits, tip and base.
+
+    Two robots with the same digest give the same IK answers; it ignores what
+    does not change them (inertias, geometry, the name or path the model came from).
+    """
+    model = robot.model
+    parts: list = [model.nq, model.nv, robot.tip, robot.base]
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        parts += [
+            model.names[j],
+            joint.shortname(),
+            model.parents[j],
+            joint.idx_q,
+            joint.idx_v,
+            model.jointPlacements[j].homogeneous.tobytes(),
+        ]
+    tip = model.frames[robot.tip_id]
+    chain = robot.chain
+    parts += [
+        tip.parentJoint,
+        tip.placement.homogeneous.tobytes(),
+        robot.base_placement.homogeneous.tobytes(),
+        np.asarray(model.lowerPositionLimit, dtype=float).tobytes(),
+        np.asarray(model.upperPositionLimit, dtype=float).tobytes(),
+        chain.links.tobytes(),
+        chain.axes.tobytes(),
+        chain.box.tobytes(),
+        robot.continuous.tobytes(),
+    ]
+    return _hash(*parts)
+
+
+def targets_digest(targets: list) -> str:
+    """A digest of a batch's targets (their kernel goals; anything else by type and text)."""
+    h = hashlib.sha256()
+    for t in targets:
+        if isinstance(t, Target):
+            h.update(b"T")
+            h.update(t.goal.tobytes())
+        elif isinstance(t, pin.SE3):
+            h.update(b"S")
+            h.update(t.homogeneous.tobytes())
+        else:
+            h.update(f"?{type(t).__qualname__}:{t!r}"[:200].encode())
+        h.update(b"\x00")
+    return h.hexdigest()
+
+
+def batch_key(robot: Robot, targets: list, settings: Settings, **options) -> dict:
+    """What a checkpoint folder is for: a digest per part, and one over all of them."""
+    parts = {
+        "model": model_digest(robot),
+        "targets": targets_digest(targets),
+        "settings": _hash(repr(settings)),
+        **{name: repr(value) for name, value in sorted(options.items())},
+    }
+    return {"format": 2, "key": _hash(*(f"{k}={v}" for k, v in sorted(parts.items()))), "parts": parts}
+
+
+class _Checkpoint:
+    """A folder of finished chunks (``chunk_000012.npz``) and the key of the work they belong to."""
+
+    def __init__(self, folder: str | os.PathLike, key: dict) -> None:
         self.folder = Path(folder)
+        if self.folder.exists() and not self.folder.is_dir():
+            raise InvalidArgumentError(f"checkpoint {self.folder} is a file, not a folder")
         self.folder.mkdir(parents=True, exist_ok=True)
         meta = self.folder / "batch.json"
         if meta.is_file():
-            saved = json.loads(meta.read_text())
-            if saved != signature:
-                raise InvalidArgumentError(
-                    f"checkpoint {self.folder} belongs to another batch ({saved}); "
-                    "use a new folder or the same arguments"
-                )
+            try:
+                saved = json.loads(meta.read_text())
+            except (OSError, ValueError):
+                saved = {}
+            if not isinstance(saved, dict) or saved.get("key") != key["key"]:
+                raise CheckpointMismatchError(self.folder, _differences(saved, key))
+        elif any(self.folder.glob("chunk_*.npz")):
+            raise CheckpointMismatchError(self.folder, ["batch.json is missing"])
         else:
-            meta.write_text(json.dumps(signature))
+            tmp = meta.with_suffix(".tmp")
+            tmp.write_text(json.dumps(key, indent=1))
+            tmp.replace(meta)
 
     def path(self, k: int) -> Path:
         return self.folder / f"chunk_{k:06d}.npz"
@@ -231,8 +316,13 @@ class _Checkpoint:
         p = self.path(k)
         if not p.is_file():
             return None
-        with np.load(p) as arrays:
-            return _unpack(arrays, targets, first_index)
+        try:
+            with np.load(p) as arrays:
+                if len(arrays["reached"]) != len(targets):
+                    return None  # not this chunk's (a torn write): solve it again
+                return _unpack(arrays, targets, first_index)
+        except (OSError, ValueError, KeyError):
+            return None
 
     def save(self, k: int, results: list) -> None:
         tmp = self.path(k).with_suffix(".tmp.npz")
@@ -240,11 +330,23 @@ class _Checkpoint:
         tmp.replace(self.path(k))
 
 
+def _differences(saved, key: dict) -> list[str]:
+    """Names of the parts of ``key`` that ``saved`` (a folder's batch.json) has otherwise."""
+    parts = saved.get("parts") if isinstance(saved, dict) else None
+    if not isinstance(parts, dict):
+        return ["it was written by another pinik version"]
+    names = sorted(set(parts) | set(key["parts"]))
+    return [n for n in names if parts.get(n) != key["parts"].get(n)] or ["key"]
+
+
 # ----------------------------------------------------------------- runners
 _WORKER_ROBOT: Robot | None = None
 
 
 def _init_worker(robot: Robot) -> None:
+    # Ctrl-C reaches every process of the terminal's group: the parent handles it
+    # (it stops the pool and returns what is done), the workers must not print tracebacks
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     global _WORKER_ROBOT
     _WORKER_ROBOT = robot
 
@@ -299,42 +401,50 @@ def solve_many(
     """
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
-    targets = list(targets)
+    if isinstance(targets, (Target, pin.SE3, str, bytes)):
+        raise InvalidArgumentError("targets must be a sequence of Targets (or SE3 poses), not one")
+    try:
+        targets = list(targets)
+    except TypeError:
+        raise InvalidArgumentError(
+            f"targets must be a sequence of Targets (or SE3 poses), got {type(targets).__name__}"
+        ) from None
     n = len(targets)
-    if n == 0:
-        return []
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InvalidArgumentError(f"seed must be a non-negative integer, got {seed!r}")
+    seed = check_seed(seed, generator=False, none=False)
+    if seed + n > 2**64:
+        raise InvalidArgumentError(f"seed + number of targets must stay below 2**64, got {seed}")
+    all_solutions = check_flag(all_solutions, "all_solutions")
+    max_solutions = check_count(max_solutions, "max_solutions", none=True)
+    progress = check_flag(progress, "progress")
+    retries = check_count(retries, "retries", minimum=0)
+    chunk_size = check_count(chunk_size, "chunk_size", none=True)
     settings = resolve_settings(
         preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
-    if max_solutions is not None and int(max_solutions) < 1:
-        raise InvalidArgumentError(f"max_solutions must be at least 1, got {max_solutions!r}")
     if client is None:
-        workers = os.cpu_count() or 1 if workers is None else int(workers)
-        if workers < 1:
-            raise InvalidArgumentError(f"workers must be at least 1, got {workers}")
+        workers = check_count(workers, "workers", none=True)
+        workers = (os.cpu_count() or 1) if workers is None else workers
+    elif workers is not None:
+        raise InvalidArgumentError("pass either workers (processes here) or client (Dask), not both")
+    if n == 0:
+        return []
     slots = len(client.scheduler_info()["workers"]) if client is not None else workers
-    size = int(chunk_size) if chunk_size else max(16, min(2000, -(-n // (8 * max(slots, 1)))))
-    if size < 1:
-        raise InvalidArgumentError(f"chunk_size must be at least 1, got {chunk_size}")
+    size = chunk_size or max(16, min(2000, -(-n // (8 * max(slots, 1)))))
     chunks = [(k, i, min(i + size, n)) for k, i in enumerate(range(0, n, size))]
     results: list = [None] * n
     store = None
     if checkpoint is not None:
-        store = _Checkpoint(
-            checkpoint,
-            {
-                "targets": n,
-                "chunk_size": size,
-                "seed": int(seed),
-                "robot": robot.name,
-                "tip": robot.tip,
-                "several": bool(several),
-                "max_solutions": max_solutions,
-            },
+        key = batch_key(
+            robot,
+            targets,
+            settings,
+            seed=seed,
+            chunk_size=size,
+            several=bool(several),
+            max_solutions=max_solutions,
         )
+        store = _Checkpoint(checkpoint, key)
     todo = []
     for k, i, j in chunks:
         done = store.load(k, targets[i:j], i) if store is not None else None
@@ -403,7 +513,7 @@ def _run_pool(robot, workers, todo, job, accept, retries) -> None:
                         continue
                     accept(k, pending.pop(k).results(answer))
         except KeyboardInterrupt:
-            pool.shutdown(wait=False, cancel_futures=True)
+            _stop(pool)
             raise
         pool.shutdown(wait=not broken, cancel_futures=True)
         if not broken:
@@ -419,6 +529,17 @@ def _run_pool(robot, workers, todo, job, accept, retries) -> None:
                         for m in range(len(work.checked))
                     ],
                 )
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Shut an interrupted pool down now: cancel the queued chunks, end the running ones."""
+    processes = list(getattr(pool, "_processes", {}).values())  # no public handle before 3.14
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        if p.is_alive():
+            p.terminate()
+    for p in processes:
+        p.join(timeout=1.0)
 
 
 def _run_dask(client, robot, todo, job, accept, retries) -> None:

@@ -70,3 +70,16 @@ class InvalidTargetError(PinikError):
 
 class InvalidArgumentError(PinikError, ValueError):
     """An argument outside its allowed range (a negative tolerance, a wrong-sized configuration, ...)."""
+
+
+class CheckpointMismatchError(InvalidArgumentError):
+    """A checkpoint folder that holds the answers of other work (robot, targets, settings, ...)."""
+
+    def __init__(self, folder, differences: Iterable[str]) -> None:
+        self.folder = str(folder)
+        self.differences = list(differences)
+        super().__init__(
+            f"checkpoint folder {self.folder} belongs to another batch "
+            f"(differs in: {', '.join(self.differences)}); its answers are not for these "
+            "arguments: pass another folder, or delete this one to start over"
+        )
