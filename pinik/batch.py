@@ -40,7 +40,7 @@ from .errors import CheckpointMismatchError, InvalidArgumentError, PinikError
 from .local import first_solution_batch, kernel_options, search_arguments
 from .progress import Progress
 from .robot import Robot
-from .search import SearchResult, Stream
+from .search import SearchResult
 from .settings import Settings, resolve_settings
 from .solve import IKResult, Solution, _check_inputs, _search_options, assemble_batch, solve
 from .targets import Target
@@ -283,7 +283,11 @@ def batch_key(robot: Robot, targets: list, settings: Settings, **options) -> dic
         "settings": _hash(repr(settings)),
         **{name: repr(value) for name, value in sorted(options.items())},
     }
-    return {"format": 2, "key": _hash(*(f"{k}={v}" for k, v in sorted(parts.items()))), "parts": parts}
+    return {
+        "format": 2,
+        "key": _hash(*(f"{k}={v}" for k, v in sorted(parts.items()))),
+        "parts": parts,
+    }
 
 
 class _Checkpoint:
@@ -422,14 +426,18 @@ def solve_many(
         preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
+    slots = 1
     if client is None:
-        workers = check_count(workers, "workers", none=True)
-        workers = (os.cpu_count() or 1) if workers is None else workers
+        count = check_count(workers, "workers", none=True)
+        workers = slots = (os.cpu_count() or 1) if count is None else count
     elif workers is not None:
-        raise InvalidArgumentError("pass either workers (processes here) or client (Dask), not both")
+        raise InvalidArgumentError(
+            "pass either workers (processes here) or client (Dask), not both"
+        )
     if n == 0:
         return []
-    slots = len(client.scheduler_info()["workers"]) if client is not None else workers
+    if client is not None:
+        slots = len(client.scheduler_info()["workers"])
     size = chunk_size or max(16, min(2000, -(-n // (8 * max(slots, 1)))))
     chunks = [(k, i, min(i + size, n)) for k, i in enumerate(range(0, n, size))]
     results: list = [None] * n

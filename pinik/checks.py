@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 import numbers
+import operator
+from typing import Literal, overload
 
 import numpy as np
 
@@ -24,6 +26,14 @@ def _describe(value) -> str:
     return f"{value!r} ({type(value).__name__})"
 
 
+@overload
+def check_number(
+    value, name: str, *, minimum: float = ..., strict: bool = ..., none: Literal[False] = ...
+) -> float: ...
+@overload
+def check_number(
+    value, name: str, *, minimum: float = ..., strict: bool = ..., none: bool
+) -> float | None: ...
 def check_number(
     value, name: str, *, minimum: float = 0.0, strict: bool = True, none: bool = False
 ) -> float | None:
@@ -45,7 +55,9 @@ def check_number(
     number = float(value)
     if not math.isfinite(number) or number < minimum or (strict and number == minimum):
         bound = "above" if strict else "at least"
-        raise InvalidArgumentError(f"{name} must be a finite number {bound} {minimum:g}, got {value!r}")
+        raise InvalidArgumentError(
+            f"{name} must be a finite number {bound} {minimum:g}, got {value!r}"
+        )
     return number
 
 
@@ -67,6 +79,10 @@ def check_time_limit(value, name: str = "time_limit") -> float | None:
     return float(value)
 
 
+@overload
+def check_count(value, name: str, *, minimum: int = ..., none: Literal[False] = ...) -> int: ...
+@overload
+def check_count(value, name: str, *, minimum: int = ..., none: bool) -> int | None: ...
 def check_count(value, name: str, *, minimum: int = 1, none: bool = False) -> int | None:
     """A whole number at least ``minimum`` (``3.0`` passes as 3; ``"3"``, ``True``, 2.5 do not).
 
@@ -83,9 +99,9 @@ def check_count(value, name: str, *, minimum: int = 1, none: bool = False) -> in
     elif isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise InvalidArgumentError(f"{name} must be a whole number, got {_describe(value)}")
     elif isinstance(value, numbers.Integral):
-        count = int(value)
+        count = operator.index(value)
     elif math.isfinite(float(value)) and float(value).is_integer():
-        count = int(value)
+        count = int(float(value))
     else:
         raise InvalidArgumentError(f"{name} must be a whole number, got {value!r}")
     if count < minimum:
@@ -119,15 +135,17 @@ def check_seed(value, *, generator: bool = True, none: bool = True):
         return None
     if generator and isinstance(value, np.random.Generator):
         return value
-    allowed = "a non-negative whole number" + (
-        ", a numpy Generator" if generator else ""
-    ) + (" or None" if none else "")
+    allowed = (
+        "a non-negative whole number"
+        + (", a numpy Generator" if generator else "")
+        + (" or None" if none else "")
+    )
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise InvalidArgumentError(f"seed must be {allowed}, got {_describe(value)}")
     if isinstance(value, numbers.Integral):
-        seed = int(value)
+        seed = operator.index(value)
     elif math.isfinite(float(value)) and float(value).is_integer():
-        seed = int(value)
+        seed = int(float(value))
     else:
         raise InvalidArgumentError(f"seed must be {allowed}, got {value!r}")
     if not 0 <= seed < _MAX_SEED:
@@ -201,7 +219,8 @@ def check_box(box, lower: np.ndarray, upper: np.ndarray, continuous: np.ndarray)
         arr[bounded, 1] = hi[bounded]
         turn = bounded & (flags == 1.0)
         if turn.any() and np.any(
-            (arr[turn, 3] - np.pi < lower[turn] - 1e-9) | (arr[turn, 3] + np.pi > upper[turn] + 1e-9)
+            (arr[turn, 3] - np.pi < lower[turn] - 1e-9)
+            | (arr[turn, 3] + np.pi > upper[turn] + 1e-9)
         ):
             raise InvalidArgumentError(
                 "a periodic box row of a bounded joint needs a full turn around its centre "

@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .collision import CollisionReport, HandCollisions
 from .checks import check_count, check_number, check_seed, check_time_limit
+from .collision import CollisionReport, HandCollisions
 from .errors import InvalidArgumentError, InvalidTargetError
 from .hand import Hand
 from .objects import Shape
@@ -508,6 +508,7 @@ def grasp(
     else:  # one finger: no spread to align; keep the stick where it is at the hand's neutral posture
         aim = chain.stick_in_palm
     target = Target.upright(finger_goals.mean(axis=0) - thumb_goal, axis=aim, body_axis=chain.stick)
+
     def chain_budget() -> float | None:  # a quarter of what is left for each virtual-chain search
         return None if deadline is None else max(0.25 * (deadline - time.perf_counter()), 1e-4)
 

@@ -235,7 +235,9 @@ def reachability(
         try:
             rotations = np.asarray(orientations, dtype=float)
         except (TypeError, ValueError):
-            raise InvalidArgumentError("orientations must be a count or rotations (k, 3, 3)") from None
+            raise InvalidArgumentError(
+                "orientations must be a count or rotations (k, 3, 3)"
+            ) from None
         if rotations.ndim != 3 or rotations.shape[1:] != (3, 3) or len(rotations) == 0:
             raise InvalidArgumentError(
                 f"orientations must be a count or rotations (k, 3, 3), got shape {rotations.shape}"

@@ -64,7 +64,9 @@ class Settings:
         for name in ("max_iterations", "max_rounds", "max_local"):
             object.__setattr__(self, name, check_count(getattr(self, name), name))
         object.__setattr__(
-            self, "samples_per_round", check_count(self.samples_per_round, "samples_per_round", none=True)
+            self,
+            "samples_per_round",
+            check_count(self.samples_per_round, "samples_per_round", none=True),
         )
         keep = check_number(self.keep_fraction, "keep_fraction")
         if keep > 1:

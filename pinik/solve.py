@@ -170,14 +170,12 @@ def make_solutions(
     if any(m.info is None for m in minima):
         return [make_solution(robot, target, settings, m) for m in minima]
     q = robot.q_from_theta(np.array([m.x for m in minima], dtype=float))
-    info = np.array([m.info[:2] for m in minima], dtype=float)
+    info = np.array([m.info[:2] for m in minima if m.info is not None], dtype=float)
     reached = (
         (info[:, 0] <= settings.tolerance) & (info[:, 1] <= settings.orientation_tolerance)
     ).tolist()
     perr, oerr = info[:, 0].tolist(), info[:, 1].tolist()
-    return [
-        Solution(q[i], perr[i], oerr[i], float(m.f), reached[i]) for i, m in enumerate(minima)
-    ]
+    return [Solution(q[i], perr[i], oerr[i], float(m.f), reached[i]) for i, m in enumerate(minima)]
 
 
 def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
@@ -261,7 +259,9 @@ def solve(
     if options.first_only and time_limit is None:
         found = problem.first_solution(stream, options, hints)
         if hints is not None:
-            _nearest_turns(robot, found, robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0]))
+            _nearest_turns(
+                robot, found, robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
+            )
         result = assemble(robot, target, settings, found, max_solutions)
         found.elapsed = time.perf_counter() - began
         return result

@@ -425,7 +425,7 @@ def track(
             max_solutions=params.first_solutions,
             preset=settings,
             seed=stream.next_seed(),
-            time_limit=None if deadline is None else max(time_limit / 4, 1e-3),
+            time_limit=None if time_limit is None else max(time_limit / 4, 1e-3),
         )
         pool = first.solutions if first.reached else (first.best,)
         thetas = [robot.theta_from_q(s.q) for s in pool]
