@@ -4,6 +4,7 @@ from ._version import __version__
 from .batch import ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
 from .errors import (
+    CheckpointMismatchError,
     FrameNotFoundError,
     FrameNotOnPathError,
     InvalidArgumentError,
@@ -12,6 +13,7 @@ from .errors import (
     JointLimitError,
     MissingDependencyError,
     NoMovableJointError,
+    OutputPathError,
     PinikError,
     PinikWarning,
     UnknownRobotError,
@@ -53,6 +55,7 @@ __all__ = [
     "Target",
     "TargetKind",
     "solve",
+    "CheckpointMismatchError",
     "FrameNotFoundError",
     "InvalidArgumentError",
     "InvalidTargetError",
@@ -60,6 +63,7 @@ __all__ = [
     "PinikError",
     "JointLimitError",
     "NoMovableJointError",
+    "OutputPathError",
     "FrameNotOnPathError",
     "MissingDependencyError",
     "PinikWarning",

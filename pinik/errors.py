@@ -99,3 +99,16 @@ class MissingDependencyError(PinikError, ImportError):
 
 class PinikWarning(UserWarning):
     """A problem pinik worked around, such as a URDF fault repaired away from the chain."""
+
+
+class CheckpointMismatchError(InvalidArgumentError):
+    """A checkpoint folder that holds the answers of other work (robot, targets, settings, ...)."""
+
+    def __init__(self, folder, differences: Iterable[str]) -> None:
+        self.folder = str(folder)
+        self.differences = list(differences)
+        super().__init__(
+            f"checkpoint folder {self.folder} belongs to another batch "
+            f"(differs in: {', '.join(self.differences)}); its answers are not for these "
+            "arguments: pass another folder, or delete this one to start over"
+        )
