@@ -1,6 +1,7 @@
 # pinik — the two commands of the quick start, and a few helpers.
 #   make demo   creates .venv, installs pinik, runs the main job
 #   make test   creates .venv, installs pinik with test extras, runs the tests
+#   make lint   ruff (lint and format) and mypy on pinik/
 #   make docs   creates .venv, installs the docs tools, builds the site into site/
 
 PYTHON ?= python3
@@ -8,7 +9,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 
-.PHONY: demo test bench docs install clean
+.PHONY: demo test lint bench docs install clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,6 +25,10 @@ $(VENV)/.installed-bench: $(VENV)/.installed
 	$(PIP) install --quiet -e '.[bench]'
 	touch $@
 
+$(VENV)/.installed-lint: $(VENV)/.installed
+	$(PIP) install --quiet -e '.[lint]'
+	touch $@
+
 $(VENV)/.installed-docs: $(VENV)/.installed
 	$(PIP) install --quiet -e '.[docs]'
 	touch $@
@@ -35,6 +40,11 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed-test
 	$(PY) -m pytest
+
+lint: $(VENV)/.installed-lint
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 bench: $(VENV)/.installed-bench
 	$(PY) scripts/bench_ik.py
