@@ -81,36 +81,36 @@ def _add_solver_arguments(p: argparse.ArgumentParser) -> None:
     )
     _add_seed_argument(p)
     p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
-    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    _add_json_argument(p, "print JSON instead of a table")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``pinik`` command."""
-    parser = _Parser(
-        prog="pinik",
-        description="Global inverse kinematics for any serial chain from a URDF (on Pinocchio).",
+def _add_xyz(p, flag: str, help: str, *, default=None, required=False, names=("X", "Y", "Z")):
+    """An option of three finite numbers (a point, a direction or roll-pitch-yaw)."""
+    return p.add_argument(
+        flag,
+        nargs=3,
+        type=_finite_float,
+        default=default,
+        required=required,
+        metavar=names,
+        help=help,
     )
-    parser.add_argument("--version", action="version", version=f"pinik {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    sub.required = True
 
+
+def _add_json_argument(p: argparse.ArgumentParser, help: str = "print JSON") -> None:
+    p.add_argument("--json", action="store_true", help=help)
+
+
+def _add_solve_parser(sub) -> None:
     p = sub.add_parser("solve", help="solve one target: one, several or all solutions")
     _add_robot_arguments(p)
-    p.add_argument(
-        "--position",
-        nargs=3,
-        type=_finite_float,
-        metavar=("X", "Y", "Z"),
-        required=True,
-        help="target position [m]",
-    )
+    _add_xyz(p, "--position", "target position [m]", required=True)
     group = p.add_mutually_exclusive_group()
-    group.add_argument(
+    _add_xyz(
+        group,
         "--rpy",
-        nargs=3,
-        type=_finite_float,
-        metavar=("R", "P", "Y"),
-        help="target orientation as roll, pitch, yaw [rad] (full 6D pose)",
+        "target orientation as roll, pitch, yaw [rad] (full 6D pose)",
+        names=("R", "P", "Y"),
     )
     group.add_argument(
         "--upright",
@@ -127,6 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_solve)
 
+
+def _add_track_parser(sub) -> None:
     p = sub.add_parser("track", help="track a path with smooth joint motion (adaptive tunneling)")
     _add_robot_arguments(p)
     src = p.add_mutually_exclusive_group(required=True)
@@ -143,13 +145,11 @@ def build_parser() -> argparse.ArgumentParser:
         default="upright",
         help="keep the tip's z axis along --axis (upright, default) or only reach positions",
     )
-    p.add_argument(
+    _add_xyz(
+        p,
         "--axis",
-        nargs=3,
-        type=_finite_float,
+        "world direction of the tip's z axis for upright targets (default 0 0 -1)",
         default=(0.0, 0.0, -1.0),
-        metavar=("X", "Y", "Z"),
-        help="world direction of the tip's z axis for upright targets (default 0 0 -1)",
     )
     p.add_argument(
         "--k-best", type=_count(1), default=8, help="solutions of the first point to start from"
@@ -157,6 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_track)
 
+
+def _add_grasp_parser(sub) -> None:
     p = sub.add_parser("grasp", help="solve a grasp of an object with a multi-finger hand")
     p.add_argument(
         "hand", help="human_hand, paper_hand, an example-robot-data hand or a .urdf path"
@@ -167,27 +169,20 @@ def build_parser() -> argparse.ArgumentParser:
         default="cylinder:0.03,0.15",
         help="cylinder:RADIUS,LENGTH, box:X,Y,Z or sphere:RADIUS [m] (default cylinder:0.03,0.15)",
     )
-    p.add_argument(
-        "--at",
-        nargs=3,
-        type=_finite_float,
-        default=(0.0, 0.0, 0.0),
-        metavar=("X", "Y", "Z"),
-        help="object centre [m] (default 0 0 0)",
-    )
-    p.add_argument(
+    _add_xyz(p, "--at", "object centre [m] (default 0 0 0)", default=(0.0, 0.0, 0.0))
+    _add_xyz(
+        p,
         "--side",
-        nargs=3,
-        type=_finite_float,
+        "direction from the object's axis to the thumb (default 0 1 0)",
         default=(0.0, 1.0, 0.0),
-        metavar=("X", "Y", "Z"),
-        help="direction from the object's axis to the thumb (default 0 1 0)",
     )
     _add_seed_argument(p)
     p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    _add_json_argument(p)
     p.set_defaults(func=cmd_grasp)
 
+
+def _add_reach_parser(sub) -> None:
     p = sub.add_parser(
         "reach", help="map where a robot reaches (fraction of orientations, solutions)"
     )
@@ -217,9 +212,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--html", help="also write a meshcat page with the map as a point cloud")
     _add_seed_argument(p)
-    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    _add_json_argument(p, "print a JSON summary")
     p.set_defaults(func=cmd_reach)
 
+
+def _add_bench_parser(sub) -> None:
     p = sub.add_parser("bench", help="run a benchmark script (ik, paths, hands, batch)")
     p.add_argument("which", choices=("ik", "paths", "hands", "batch"), help="which benchmark")
     p.add_argument(
@@ -227,11 +224,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_bench)
 
+
+def _add_info_parser(sub) -> None:
     p = sub.add_parser("info", help="show a robot's chain: joints, limits, tip, frames")
     _add_robot_arguments(p)
-    p.add_argument("--json", action="store_true", help="print JSON")
+    _add_json_argument(p)
     p.set_defaults(func=cmd_info)
 
+
+def _add_demo_parser(sub) -> None:
     p = sub.add_parser("demo", help="the main job: grasp and transport every task of a data set")
     p.add_argument("--dataset", default="I", help="data set I (default) or II")
     p.add_argument("--arm", default="paper_arm", help="arm (default paper_arm)")
@@ -243,8 +244,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--open", action="store_true", help="also show a live meshcat viewer")
     p.add_argument("--tasks", type=_count(1), help="only the first N tasks")
     _add_seed_argument(p)
-    p.add_argument("--json", action="store_true", help="print JSON")
+    _add_json_argument(p)
     p.set_defaults(func=cmd_demo)
+
+
+_SUBCOMMANDS = (
+    _add_solve_parser,
+    _add_track_parser,
+    _add_grasp_parser,
+    _add_reach_parser,
+    _add_bench_parser,
+    _add_info_parser,
+    _add_demo_parser,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``pinik`` command, one sub-parser per subcommand."""
+    parser = _Parser(
+        prog="pinik",
+        description="Global inverse kinematics for any serial chain from a URDF (on Pinocchio).",
+    )
+    parser.add_argument("--version", action="version", version=f"pinik {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for add in _SUBCOMMANDS:
+        add(sub)
     return parser
 
 
@@ -320,7 +345,11 @@ def cmd_solve(args: argparse.Namespace) -> int:
     )
     elapsed = time.perf_counter() - start
     if args.json:
-        payload = {"robot": robot.name, "tip": robot.tip, "joints": list(robot.joint_names)}
+        payload: dict[str, object] = {
+            "robot": robot.name,
+            "tip": robot.tip,
+            "joints": list(robot.joint_names),
+        }
         payload.update(result.to_dict())
         payload["time"] = elapsed
         _print_json(payload)
@@ -420,16 +449,16 @@ def cmd_grasp(args: argparse.Namespace) -> int:
         _print_json(payload)
         return 0
     state = "reached" if result.reached else "NOT reached (closest posture)"
+    contact = "collision-free" if result.collision_free else "COLLIDING"
     print(
         f"hand {hand.name} grasping {args.object} at {list(args.at)}: {state}, "
-        f"{'collision-free' if result.collision_free else 'COLLIDING'}, {result.elapsed * 1e3:.1f} ms"
+        f"{contact}, {result.elapsed * 1e3:.1f} ms"
     )
     rows = [[tip, f"{e * 1e3:.4f}"] for tip, e in zip(result.tips, result.fingertip_errors)]
     print(format_table(["tip", "error [mm]"], rows))
     w = result.wrist
-    print(
-        f"wrist at {np.round(w.translation, 4).tolist()} m, rpy {np.round(pin.rpy.matrixToRpy(w.rotation), 4).tolist()} rad"
-    )
+    rpy = np.round(pin.rpy.matrixToRpy(w.rotation), 4).tolist()
+    print(f"wrist at {np.round(w.translation, 4).tolist()} m, rpy {rpy} rad")
     return 0
 
 
@@ -522,43 +551,47 @@ def cmd_info(args: argparse.Namespace) -> int:
     from . import load_robot
 
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
-    info = {
-        "robot": robot.name,
-        "tip": robot.tip,
-        "base": robot.base,
-        "dof": robot.dof,
-        "nq": robot.nq,
-        "joints": [
-            {
-                "name": n,
-                "lower": float(lo),
-                "upper": float(hi),
-                "periodic": bool(p),
-                "continuous": bool(c),
-            }
-            for n, lo, hi, p, c in zip(
-                robot.joint_names, robot.lower, robot.upper, robot.periodic, robot.continuous
-            )
-        ],
-        "frames": [f.name for f in robot.model.frames][1:],
-    }
+    joints = [
+        {
+            "name": n,
+            "lower": float(lo),
+            "upper": float(hi),
+            "periodic": bool(p),
+            "continuous": bool(c),
+        }
+        for n, lo, hi, p, c in zip(
+            robot.joint_names, robot.lower, robot.upper, robot.periodic, robot.continuous
+        )
+    ]
+    frames = [f.name for f in robot.model.frames][1:]
     if args.json:
-        _print_json(info)
+        _print_json(
+            {
+                "robot": robot.name,
+                "tip": robot.tip,
+                "base": robot.base,
+                "dof": robot.dof,
+                "nq": robot.nq,
+                "joints": joints,
+                "frames": frames,
+            }
+        )
         return 0
     print(
-        f"robot {robot.name}: tip {robot.tip!r}, base {robot.base or 'world'!r}, {robot.dof} DoF, nq={robot.nq}"
+        f"robot {robot.name}: tip {robot.tip!r}, base {robot.base or 'world'!r}, "
+        f"{robot.dof} DoF, nq={robot.nq}"
     )
     rows = [
         [
-            j["name"],
+            str(j["name"]),
             f"{j['lower']:+.4f}",
             f"{j['upper']:+.4f}",
             "continuous" if j["continuous"] else ("periodic" if j["periodic"] else ""),
         ]
-        for j in info["joints"]
+        for j in joints
     ]
     print(format_table(["joint", "lower", "upper", ""], rows))
-    print(f"frames: {', '.join(info['frames'])}")
+    print(f"frames: {', '.join(frames)}")
     return 0
 
 

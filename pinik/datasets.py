@@ -21,7 +21,7 @@ from typing import Any, TypeVar
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidArgumentError, PinikError
+from .errors import InvalidArgumentError, InvalidDatasetError, UnknownDatasetError
 from .resources import scenes_dir
 
 DATASET_NAMES = ("I", "II")
@@ -29,25 +29,6 @@ DATASET_NAMES = ("I", "II")
 
 KINDS = ("lift", "push")
 _ALIASES = {"i": "I", "1": "I", "ii": "II", "2": "II"}
-
-
-class UnknownDatasetError(PinikError):
-    """A data-set name that is neither shipped nor a path to an existing file."""
-
-    def __init__(self, name: str, known: Sequence[str] = DATASET_NAMES) -> None:
-        self.name, self.known = name, list(known)
-        super().__init__(
-            f"unknown data set {name!r}: known data sets are {', '.join(self.known)} "
-            "(case-insensitive, also 1 and 2), or pass a path to a JSON file"
-        )
-
-
-class InvalidDatasetError(PinikError):
-    """A data-set file that cannot be read, or lacks what a data set needs."""
-
-    def __init__(self, source: str, reason: str) -> None:
-        self.source, self.reason = source, reason
-        super().__init__(f"cannot load data set {source}: {reason}")
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -70,7 +51,8 @@ class _Value:
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
             return NotImplemented
-        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+        names = [f.name for f in fields(self)]  # type: ignore[arg-type]  # subclasses are dataclasses
+        return all(_same(getattr(self, n), getattr(other, n)) for n in names)
 
     __hash__ = None  # type: ignore[assignment]
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,58 @@ from .output import writable_path
 from .tables import format_table
 
 DEFAULT_EXPORT = Path("out/demo.html")
+
+
+@dataclass(frozen=True)
+class TaskSummary:
+    """How one transport task of the demo went (one row of its table).
+
+    Attributes:
+        task: the trajectory's name.
+        kind: ``"lift"`` or ``"push"``.
+        arm_solutions: distinct arm solutions for the grasp's wrist placement.
+        path_reached: every point of the carry was reached.
+        max_joint_step: largest joint step along the carry [rad] (None without a path).
+        fingertip_error: largest fingertip error of the grasp [m] (None without a grasp).
+        collision_free: the grasp is free of collisions.
+        failed: why the task failed, or None.
+        time: wall-clock time of the task [s].
+    """
+
+    task: str
+    kind: str
+    arm_solutions: int
+    path_reached: bool
+    max_joint_step: float | None
+    fingertip_error: float | None
+    collision_free: bool
+    failed: str | None
+    time: float
+
+    def row(self) -> list[str]:
+        """The task as a row of the demo's table."""
+        return [
+            self.task,
+            self.kind,
+            str(self.arm_solutions),
+            "yes" if self.path_reached else "NO",
+            "-" if self.max_joint_step is None else f"{self.max_joint_step:.3f}",
+            "-" if self.fingertip_error is None else f"{self.fingertip_error * 1e3:.4f}",
+            "yes" if self.collision_free else "NO",
+            f"{self.time:.2f}",
+        ]
+
+
+_HEADERS = [
+    "task",
+    "kind",
+    "arm solutions",
+    "path reached",
+    "max joint step [rad]",
+    "fingertip error [mm]",
+    "collision-free",
+    "time [s]",
+]
 
 
 def run_demo(
@@ -43,105 +96,84 @@ def run_demo(
     from .datasets import load_dataset
     from .hand import load_hand
     from .objects import Cylinder
-    from .progress import Progress
     from .robot import load_robot
-    from .transport import attach_hand, transport
+    from .transport import attach_hand
 
     began = time.perf_counter()
     data = load_dataset(dataset)
-    arm = load_robot(arm_name)
-    hand = load_hand(hand_name)
-    rig = attach_hand(arm, hand)
-    trajectories = list(data.trajectories)[: tasks or None]
+    rig = attach_hand(load_robot(arm_name), load_hand(hand_name))
     obj = Cylinder(radius=0.03, length=0.12)
+    results = _run_tasks(data, rig, obj, list(data.trajectories)[: tasks or None], seed, as_json)
+    page = None
+    if export is not None or open_viewer:
+        page = _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name)
+    summary = [_summarise(trajectory, res, elapsed) for trajectory, res, elapsed in results]
+    total = time.perf_counter() - began
+    ok = all(s.failed is None for s in summary)
+    if as_json:
+        _print_json(data.name, arm_name, hand_name, summary, ok, total, page)
+    else:
+        _print_report(data.name, arm_name, hand_name, summary, total, page)
+    return 0 if ok else 1
+
+
+def _run_tasks(data, rig, obj, trajectories, seed: int, quiet: bool) -> list:
+    """Grasp and carry ``obj`` along each trajectory: (trajectory, TransportResult, time)."""
+    from .progress import Progress
+    from .transport import transport
+
     results = []
-    bar = Progress(len(trajectories), enabled=not as_json)
+    bar = Progress(len(trajectories), enabled=not quiet)
     for i, trajectory in enumerate(trajectories):
         bar.update(i, trajectory.name)
         started = time.perf_counter()
         res = transport(rig, obj, data.in_base_frame(trajectory.points), seed=seed + i)
         results.append((trajectory, res, time.perf_counter() - started))
     bar.update(len(trajectories), "done")
-    page = None
-    if export is not None or open_viewer:
-        page = _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name)
-    summary = []
-    for trajectory, res, elapsed in results:
-        summary.append(
-            {
-                "task": trajectory.name,
-                "kind": trajectory.kind,
-                "arm_solutions": 0 if res.arm is None else len(res.arm.solutions),
-                "path_reached": bool(res.path is not None and res.path.all_reached),
-                "max_joint_step": None if res.path is None else res.path.max_joint_step,
-                "fingertip_error": None if res.grasp is None else res.grasp.max_error,
-                "collision_free": bool(res.grasp is not None and res.grasp.collision_free),
-                "failed": res.failed,
-                "time": elapsed,
-            }
-        )
-    total = time.perf_counter() - began
-    ok = all(s["failed"] is None for s in summary)
-    if as_json:
-        json.dump(
-            {
-                "dataset": data.name,
-                "arm": arm_name,
-                "hand": hand_name,
-                "tasks": summary,
-                "all_reached": ok,
-                "time": total,
-                "export": None if page is None else str(page),
-            },
-            sys.stdout,
-            indent=2,
-            default=float,
-        )
-        sys.stdout.write("\n")
-        return 0 if ok else 1
-    rows = [
-        [
-            s["task"],
-            s["kind"],
-            str(s["arm_solutions"]),
-            "yes" if s["path_reached"] else "NO",
-            "-" if s["max_joint_step"] is None else f"{s['max_joint_step']:.3f}",
-            "-" if s["fingertip_error"] is None else f"{s['fingertip_error'] * 1e3:.4f}",
-            "yes" if s["collision_free"] else "NO",
-            f"{s['time']:.2f}",
-        ]
-        for s in summary
-    ]
-    print(
-        f"pinik demo: data set {data.name}, {arm_name} with {hand_name}, {len(summary)} transport tasks"
+    return results
+
+
+def _summarise(trajectory, res, elapsed: float) -> TaskSummary:
+    return TaskSummary(
+        task=trajectory.name,
+        kind=trajectory.kind,
+        arm_solutions=0 if res.arm is None else len(res.arm.solutions),
+        path_reached=bool(res.path is not None and res.path.all_reached),
+        max_joint_step=None if res.path is None else float(res.path.max_joint_step),
+        fingertip_error=None if res.grasp is None else float(res.grasp.max_error),
+        collision_free=bool(res.grasp is not None and res.grasp.collision_free),
+        failed=res.failed,
+        time=elapsed,
     )
+
+
+def _print_json(dataset, arm_name, hand_name, summary, ok, total, page) -> None:
+    payload = {
+        "dataset": dataset,
+        "arm": arm_name,
+        "hand": hand_name,
+        "tasks": [asdict(s) for s in summary],
+        "all_reached": ok,
+        "time": total,
+        "export": None if page is None else str(page),
+    }
+    json.dump(payload, sys.stdout, indent=2, default=float)
+    sys.stdout.write("\n")
+
+
+def _print_report(dataset, arm_name, hand_name, summary, total, page) -> None:
     print(
-        format_table(
-            [
-                "task",
-                "kind",
-                "arm solutions",
-                "path reached",
-                "max joint step [rad]",
-                "fingertip error [mm]",
-                "collision-free",
-                "time [s]",
-            ],
-            rows,
-        )
+        f"pinik demo: data set {dataset}, {arm_name} with {hand_name}, "
+        f"{len(summary)} transport tasks"
     )
-    failed = [s for s in summary if s["failed"]]
-    print(
-        f"{len(summary) - len(failed)}/{len(summary)} tasks done in {total:.1f} s"
-        + (
-            ""
-            if not failed
-            else "; failed: " + ", ".join(f"{s['task']} ({s['failed']})" for s in failed)
-        )
-    )
+    print(format_table(_HEADERS, [s.row() for s in summary]))
+    failed = [s for s in summary if s.failed]
+    line = f"{len(summary) - len(failed)}/{len(summary)} tasks done in {total:.1f} s"
+    if failed:
+        line += "; failed: " + ", ".join(f"{s.task} ({s.failed})" for s in failed)
+    print(line)
     if page is not None:
         print(f"scene written to {page} (open it in a browser; it works offline)")
-    return 0 if ok else 1
 
 
 def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):

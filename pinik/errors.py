@@ -8,7 +8,7 @@ unreachable target is not an error: :func:`pinik.solve` answers it with
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 
 def _listing(names: Iterable[str], limit: int = 40) -> str:
@@ -69,7 +69,7 @@ class InvalidTargetError(PinikError):
 
 
 class InvalidArgumentError(PinikError, ValueError):
-    """An argument outside its allowed range (a negative tolerance, a wrong-sized configuration, ...)."""
+    """An argument outside its allowed range (a negative tolerance, a wrong-sized q, ...)."""
 
 
 class OutputPathError(PinikError):
@@ -112,3 +112,22 @@ class CheckpointMismatchError(InvalidArgumentError):
             f"(differs in: {', '.join(self.differences)}); its answers are not for these "
             "arguments: pass another folder, or delete this one to start over"
         )
+
+
+class UnknownDatasetError(PinikError):
+    """A data-set name that is neither shipped nor a path to an existing file."""
+
+    def __init__(self, name: str, known: Sequence[str] = ("I", "II")) -> None:
+        self.name, self.known = name, list(known)
+        super().__init__(
+            f"unknown data set {name!r}: known data sets are {', '.join(self.known)} "
+            "(case-insensitive, also 1 and 2), or pass a path to a JSON file"
+        )
+
+
+class InvalidDatasetError(PinikError):
+    """A data-set file that cannot be read, or lacks what a data set needs."""
+
+    def __init__(self, source: str, reason: str) -> None:
+        self.source, self.reason = source, reason
+        super().__init__(f"cannot load data set {source}: {reason}")
