@@ -532,13 +532,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
     import runpy
     from pathlib import Path
 
-    from .errors import PinikError
+    from .errors import MissingDependencyError
 
     name = f"bench_{args.which}.py"
     places = [Path.cwd() / "scripts", Path(__file__).resolve().parent.parent / "scripts"]
     script = next((p / name for p in places if (p / name).is_file()), None)
     if script is None:
-        raise PinikError(
+        raise MissingDependencyError(
             f"the benchmark scripts are not installed with the package; in a pinik source "
             f"checkout run: python scripts/{name} {' '.join(args.args)}".rstrip()
         )
