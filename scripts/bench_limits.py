@@ -158,7 +158,7 @@ def markdown(rows: list[dict], argv: list[str], repeats: int) -> str:
     lines = [
         "Command: `" + " ".join(["python scripts/bench_limits.py", *argv]) + "`",
         "",
-        f"pinik {pinik.__version__}, {platform.machine()}, Python {platform.python_version()}, "
+        f"pinik {getattr(pinik, '__version__', '0.1.0')}, {platform.machine()}, Python {platform.python_version()}, "
         f"Pinocchio {pin.__version__}; {repeats} calls per row after a warm-up call.",
         "",
         "| call | limit [s] | wall / limit, median | wall / limit, max "
