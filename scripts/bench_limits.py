@@ -34,6 +34,8 @@ import pinocchio as pin
 
 import pinik
 
+VERSION = getattr(pinik, "__version__", "0.1.0")  # versions before 0.2 had no __version__
+
 
 def long_chain_urdf(n: int = 60, link: float = 0.05) -> str:
     """URDF text of a serial chain of ``n`` revolute joints (axes alternate z and y)."""
@@ -158,7 +160,7 @@ def markdown(rows: list[dict], argv: list[str], repeats: int) -> str:
     lines = [
         "Command: `" + " ".join(["python scripts/bench_limits.py", *argv]) + "`",
         "",
-        f"pinik {getattr(pinik, '__version__', '0.1.0')}, {platform.machine()}, Python {platform.python_version()}, "
+        f"pinik {VERSION}, {platform.machine()}, Python {platform.python_version()}, "
         f"Pinocchio {pin.__version__}; {repeats} calls per row after a warm-up call.",
         "",
         "| call | limit [s] | wall / limit, median | wall / limit, max "
