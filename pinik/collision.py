@@ -40,7 +40,18 @@ class CollisionReport:
 
 @dataclass(frozen=True)
 class Proximity:
-    """A pair of shapes closer than a margin: witness points and normal in the model frame."""
+    """A pair of shapes closer than a margin: witness points and normal in the model frame.
+
+    Attributes:
+        pair: index of the pair in the checked scene.
+        first, second: geometry indices of the two shapes (``second`` may be the object).
+        distance: signed distance [m] (negative: overlap).
+        point1, point2: witness points on the first and the second shape (model frame) [m].
+        normal: unit normal from the first shape towards the second (model frame).
+        joint1, joint2: the joints (of the model) the shapes are fixed to; 0 for the
+            model's root and for the object.
+        on_object: the second shape is the held object (fixed in the world, not to the model).
+    """
 
     pair: int
     first: int
@@ -49,6 +60,9 @@ class Proximity:
     point1: np.ndarray
     point2: np.ndarray
     normal: np.ndarray
+    joint1: int = 0
+    joint2: int = 0
+    on_object: bool = False
 
 
 def _geometric_parent(model: pin.Model, joint: int, with_geometry: set[int]) -> int:
@@ -56,6 +70,30 @@ def _geometric_parent(model: pin.Model, joint: int, with_geometry: set[int]) -> 
     while parent != 0 and parent not in with_geometry:
         parent = model.parents[parent]
     return parent
+
+
+def self_collision_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list[tuple[int, int]]:
+    """The pairs of geometries a self-collision check looks at, as (first, second) indices.
+
+    Every pair except two shapes on the same joint and shapes on adjacent joints
+    (one hangs from the other, joints without geometry skipped): those always touch.
+    """
+    objs = geometry.geometryObjects
+    joints = [int(o.parentJoint) for o in objs]
+    with_geometry = set(joints)
+    pairs = []
+    for a in range(len(objs)):
+        for b in range(a + 1, len(objs)):
+            ja, jb = joints[a], joints[b]
+            if ja == jb:
+                continue
+            if (
+                _geometric_parent(model, ja, with_geometry) == jb
+                or _geometric_parent(model, jb, with_geometry) == ja
+            ):
+                continue
+            pairs.append((a, b))
+    return pairs
 
 
 class _Scene:
@@ -89,7 +127,7 @@ class _Scene:
         self.second = np.array([p.second for p in pairs], dtype=int)
 
     def candidates(self, margin: float) -> np.ndarray:
-        """Pairs whose bounding spheres are closer than ``margin`` (placements must be up to date)."""
+        """Pairs whose bounding spheres are closer than ``margin`` (placements up to date)."""
         if self.first.size == 0:
             return self.first
         oMg = self.data.oMg
@@ -121,23 +159,13 @@ class HandCollisions:
         self.data = model.createData()
         self.tolerance = tolerance
         geom = pin.GeometryModel(geometry)
-        joints = {int(o.parentJoint) for o in geom.geometryObjects}
-        objs = geom.geometryObjects
-        for a in range(len(objs)):
-            for b in range(a + 1, len(objs)):
-                ja, jb = int(objs[a].parentJoint), int(objs[b].parentJoint)
-                if ja == jb:
-                    continue
-                if (
-                    _geometric_parent(model, ja, joints) == jb
-                    or _geometric_parent(model, jb, joints) == ja
-                ):
-                    continue
-                geom.addCollisionPair(pin.CollisionPair(a, b))
-        self.hand_geoms = len(objs)
+        for a, b in self_collision_pairs(model, geom):
+            geom.addCollisionPair(pin.CollisionPair(a, b))
+        self.hand_geoms = len(geom.geometryObjects)
         self._hand = _Scene(geom)
         self._object_key: int | None = None
         self._object: _Scene | None = None
+        self._object_shape = None  # the object's coal geometry, kept alive while its scene is used
 
     @property
     def geometry(self) -> pin.GeometryModel:
@@ -158,7 +186,7 @@ class HandCollisions:
             for k in range(self.hand_geoms):
                 geom.addCollisionPair(pin.CollisionPair(k, oid))
             self._object, self._object_key = _Scene(geom), id(shape)
-            self._keep_alive = shape
+            self._object_shape = shape
         scene = self._object
         scene.geometry.geometryObjects[scene.geometry.ngeoms - 1].placement = (
             placement if placement is not None else pin.SE3.Identity()
@@ -180,12 +208,14 @@ class HandCollisions:
         q = np.asarray(q, dtype=float)
         scene = self._scene(shape, placement)
         pin.updateGeometryPlacements(self.model, self.data, scene.geometry, scene.data, q)
+        geoms = scene.geometry.geometryObjects
         out = []
         for k in scene.candidates(margin).tolist():
             result = pin.computeDistance(scene.geometry, scene.data, k)
             if result.min_distance >= margin:
                 continue
             pair = scene.geometry.collisionPairs[k]
+            on_object = pair.second >= self.hand_geoms
             out.append(
                 Proximity(
                     k,
@@ -195,6 +225,9 @@ class HandCollisions:
                     np.array(result.getNearestPoint1()),
                     np.array(result.getNearestPoint2()),
                     np.array(result.normal),
+                    joint1=int(geoms[pair.first].parentJoint),
+                    joint2=0 if on_object else int(geoms[pair.second].parentJoint),
+                    on_object=on_object,
                 )
             )
         return out
