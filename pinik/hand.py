@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .collision import HandCollisions
 from .errors import FrameNotFoundError, InvalidArgumentError, PinikError, UnsupportedJointError
 from .robot import Robot, find_frame, frame_names, load_robot, resolve_source
-from .sources import build_geometry, read_description
+from .sources import URDFSource, build_geometry, read_description
 
 _THUMB_NAMES = ("thumb", "pollex")
 _FINGER_ORDER = ("index", "middle", "ring", "little", "pinky")
@@ -75,6 +76,7 @@ class Hand:
         self.thumb = thumb
         self.fingers = tuple(fingers)
         self._source = source
+        self._digit_robots: dict[str, Robot] = {}
         for j in range(1, model.njoints):
             if model.joints[j].nq != 1 or model.joints[j].nv != 1:
                 raise PinikError(
@@ -131,7 +133,7 @@ class Hand:
         return np.clip(np.zeros(self.nq), self.lower, self.upper)
 
     def fingertips(self, q: np.ndarray, wrist: pin.SE3 | None = None) -> np.ndarray:
-        """Positions of the thumb tip and the fingertips (thumb first) [m], shape (1 + fingers, 3)."""
+        """Positions of the thumb tip and the fingertips (thumb first) [m], (1 + fingers) × 3."""
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,):
             raise InvalidArgumentError(
@@ -143,9 +145,24 @@ class Hand:
             tips = tips @ wrist.rotation.T + wrist.translation
         return tips
 
+    @property
+    def source(self) -> URDFSource | None:
+        """The URDF the hand was read from (None for a hand built from a bare model)."""
+        return self._source
+
     def digit_robot(self, tip: str) -> Robot:
-        """The digit's own joints as a :class:`~pinik.Robot` (base: the frame they hang from)."""
-        return _digit_robot(self, tip)
+        """The digit's own joints as a :class:`~pinik.Robot` (base: the frame they hang from).
+
+        Built once per digit and kept.
+        """
+        if tip not in self._digit_robots:
+            digit = self.digits[tip]
+            src = self._source
+            if src is None:
+                raise PinikError("this hand has no URDF source to build digit chains from")
+            text = src.text if src.text is not None else src.path
+            self._digit_robots[tip] = load_robot(text, tip=tip, base=digit.base)
+        return self._digit_robots[tip]
 
     @functools.cached_property
     def collision_model(self) -> pin.GeometryModel:
@@ -157,22 +174,15 @@ class Hand:
         """Visual geometry of the hand."""
         return build_geometry(self.model, self._source, "visual")
 
-
-def _digit_robot(hand: Hand, tip: str) -> Robot:
-    cache = hand.__dict__.setdefault("_digit_robots", {})
-    if tip not in cache:
-        digit = hand.digits[tip]
-        src = hand._source
-        if src is None:
-            raise PinikError("this hand has no URDF source to build digit chains from")
-        text = src.text if src.text is not None else src.path
-        cache[tip] = load_robot(text, tip=tip, base=digit.base)
-    return cache[tip]
+    @functools.cached_property
+    def collisions(self) -> HandCollisions:
+        """The hand's collision checker (finger–finger, finger–palm, hand–object), built once."""
+        return HandCollisions(self.model, self.collision_model)
 
 
 def _leaf_tips(model: pin.Model, root_joint: int = 0) -> list[str]:
     """The deepest frame below every leaf joint (a joint with no child joint)."""
-    children = {j: [] for j in range(model.njoints)}
+    children: dict[int, list[int]] = {j: [] for j in range(model.njoints)}
     for j in range(1, model.njoints):
         children[model.parents[j]].append(j)
     tips = []
