@@ -23,6 +23,7 @@ fingertip frame, which makes it an upright-type target of the chain's tip
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -182,7 +183,7 @@ class VirtualChain:
     def hand_configuration(
         self, hand: Hand, theta: np.ndarray, q: np.ndarray | None = None
     ) -> np.ndarray:
-        """Hand joint values of the thumb and palm joints from a chain solution (others from ``q``)."""
+        """Hand configuration with the thumb and palm joints of a chain solution (rest: ``q``)."""
         out = hand.neutral() if q is None else np.array(q, dtype=float)
         for jv, jh in zip(self.thumb_joints, self.hand_thumb):
             out[hand.model.joints[jh].idx_q] = theta[jv]
@@ -221,116 +222,154 @@ def _add_joint(
     return j
 
 
+_CHAINS: weakref.WeakKeyDictionary[Hand, VirtualChain] = weakref.WeakKeyDictionary()
+"""Virtual shut chains already built, by hand (a hand's chain depends only on its model)."""
+
+
 def virtual_chain(hand: Hand) -> VirtualChain:
-    """Build the virtual shut chain of ``hand`` (cached on the hand)."""
-    cached = hand.__dict__.get("_virtual_chain")
-    if cached is not None:
-        return cached
-    model_h = hand.model
-    data_h = model_h.createData()
-    pin.forwardKinematics(model_h, data_h, hand.neutral())
+    """Build the virtual shut chain of ``hand`` (built once per hand, then reused)."""
+    cached = _CHAINS.get(hand)
+    if cached is None:
+        cached = _CHAINS[hand] = _build_chain(hand)
+    return cached
+
+
+def _limits(model: pin.Model, joint: int) -> tuple[float, float]:
+    i = model.joints[joint].idx_q
+    return float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+
+
+def _build_chain(hand: Hand) -> VirtualChain:
+    """The chain as named stages: free orientation, reversed thumb, palm, virtual finger, stick."""
     thumb = hand.digits[hand.thumb]
     if set(thumb.joints) & set(hand.palm_joints):
         raise PinikError(
             f"the thumb of {hand.name} shares joints with the fingers; the virtual shut chain "
             "needs the thumb and the fingers to branch at the hand's root"
         )
+    data_h = hand.model.createData()
+    pin.forwardKinematics(hand.model, data_h, hand.neutral())
     finger = virtual_finger(hand)
     model = pin.Model()
     model.name = f"virtual shut chain of {hand.name}"
     j = 0
     for name, axis in zip(("free_z", "free_y", "free_x"), FREE_AXES):
         j = _add_joint(model, j, np.array(axis), False, pin.SE3.Identity(), name, -np.pi, np.pi)
-    # the thumb, reversed: tip → wrist
-    thumb_joints = list(thumb.joints)
-    placement = model_h.frames[find_frame(model_h, hand.thumb)].placement.inverse()
-    chain_thumb = []
-    for k in range(len(thumb_joints) - 1, -1, -1):
-        jh = thumb_joints[k]
-        axis, prismatic = _joint_axis(model_h, data_h, jh)
-        lo = float(model_h.lowerPositionLimit[model_h.joints[jh].idx_q])
-        hi = float(model_h.upperPositionLimit[model_h.joints[jh].idx_q])
-        j = _add_joint(model, j, -axis, prismatic, placement, f"thumb_r{k}", lo, hi)
-        chain_thumb.append((k, j))
-        placement = model_h.jointPlacements[jh].inverse()
-    wrist_in_last = placement  # the hand's root in the frame of the last reversed joint
+    j, chain_thumb, wrist_in_last = _add_reversed_thumb(model, j, hand, data_h)
     model.addFrame(pin.Frame("wrist", j, 0, wrist_in_last, pin.FrameType.OP_FRAME))
-    # the palm joints, forward
-    palm = []
-    carry = wrist_in_last
-    for jh in hand.palm_joints:
-        axis, prismatic = _joint_axis(model_h, data_h, jh)
-        lo = float(model_h.lowerPositionLimit[model_h.joints[jh].idx_q])
-        hi = float(model_h.upperPositionLimit[model_h.joints[jh].idx_q])
-        j = _add_joint(
-            model,
-            j,
-            axis,
-            prismatic,
-            carry * model_h.jointPlacements[jh],
-            model_h.names[jh],
-            lo,
-            hi,
-        )
-        palm.append(j)
-        carry = pin.SE3.Identity()
+    j, palm, carry = _add_palm(model, j, hand, data_h, wrist_in_last)
     palm_frame_in_last = carry
-    # the virtual finger
     for k, (P, a, pr) in enumerate(zip(finger.placements, finger.axes, finger.prismatic)):
-        j = _add_joint(
-            model,
-            j,
-            a,
-            pr,
-            (carry * P) if k == 0 else P,
-            f"virtual_{k}",
-            float(finger.lower[k]),
-            float(finger.upper[k]),
-        )
+        lo, hi = float(finger.lower[k]), float(finger.upper[k])
+        j = _add_joint(model, j, a, pr, (carry * P) if k == 0 else P, f"virtual_{k}", lo, hi)
         carry = pin.SE3.Identity()
     model.addFrame(pin.Frame("virtual_tip", j, 0, finger.tip, pin.FrameType.OP_FRAME))
     robot = Robot(model, "virtual_tip", name=model.name)
     # tangent index of each joint: joints are added in order, one DoF each
-    index = {jid: jid - 1 for jid in range(1, model.njoints)}
-    hand_thumb = tuple(thumb_joints)
-    chain_index = {k: index[jv] for k, jv in chain_thumb}
-    thumb_idx = tuple(chain_index[k] for k in range(len(thumb_joints)))
-    # the orientation stick: along the flexion axis, towards the last finger's root
+    chain_index = {k: jv - 1 for k, jv in chain_thumb}
+    stick_palm, roots = _orientation_stick(hand, finger)
+    palm_joint = palm[-1] if palm else None
+    stick = _stick_in_tip(robot, palm_joint, chain_thumb[-1][1], palm_frame_in_last, stick_palm)
+    centre = np.mean(roots, axis=0)
+    return VirtualChain(
+        robot=robot,
+        finger=finger,
+        thumb_joints=tuple(chain_index[k] for k in range(len(thumb.joints))),
+        palm_joints=tuple(jv - 1 for jv in palm),
+        hand_thumb=tuple(thumb.joints),
+        hand_palm=tuple(hand.palm_joints),
+        stick=stick,
+        stick_in_palm=stick_palm,
+        root_offsets=np.array([(r - centre) @ stick_palm for r in roots]),
+    )
+
+
+def _add_reversed_thumb(
+    model: pin.Model, j: int, hand: Hand, data_h: pin.Data
+) -> tuple[int, list[tuple[int, int]], pin.SE3]:
+    """The thumb from its tip back to the wrist: each joint's placement inverted, its axis negated.
+
+    Returns the last joint added, (thumb position, chain joint) pairs in the order
+    added, and the hand's root in the frame of the last reversed joint.
+    """
+    model_h = hand.model
+    thumb_joints = hand.digits[hand.thumb].joints
+    placement = model_h.frames[find_frame(model_h, hand.thumb)].placement.inverse()
+    added = []
+    for k in range(len(thumb_joints) - 1, -1, -1):
+        jh = thumb_joints[k]
+        axis, prismatic = _joint_axis(model_h, data_h, jh)
+        lo, hi = _limits(model_h, jh)
+        j = _add_joint(model, j, -axis, prismatic, placement, f"thumb_r{k}", lo, hi)
+        added.append((k, j))
+        placement = model_h.jointPlacements[jh].inverse()
+    return j, added, placement
+
+
+def _add_palm(
+    model: pin.Model, j: int, hand: Hand, data_h: pin.Data, carry: pin.SE3
+) -> tuple[int, list[int], pin.SE3]:
+    """The palm joints, forward from the wrist.
+
+    Returns the last joint added, the palm joints and the placement still to apply
+    before the next joint (``carry`` if there are no palm joints).
+    """
+    model_h = hand.model
+    palm = []
+    for jh in hand.palm_joints:
+        axis, prismatic = _joint_axis(model_h, data_h, jh)
+        lo, hi = _limits(model_h, jh)
+        placement = carry * model_h.jointPlacements[jh]
+        j = _add_joint(model, j, axis, prismatic, placement, model_h.names[jh], lo, hi)
+        palm.append(j)
+        carry = pin.SE3.Identity()
+    return j, palm, carry
+
+
+def _orientation_stick(hand: Hand, finger: VirtualFinger) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The orientation stick in the palm frame, and the finger roots it is measured against.
+
+    The stick lies along the flexion axis, pointing towards the last finger's root.
+    """
+    model_h = hand.model
     roots = [model_h.jointPlacements[hand.digits[f].own[0]].translation for f in hand.fingers]
     flexion_in_root = finger.root.rotation @ finger.axes[0]
     towards_last = roots[-1] - np.mean(roots, axis=0)
     if np.linalg.norm(towards_last) < 1e-9 and len(roots) > 1:
         towards_last = roots[-1] - roots[0]
-    stick_palm = flexion_in_root * (1.0 if flexion_in_root @ towards_last >= 0 else -1.0)
-    # the same direction in the virtual fingertip frame (constant: the finger only flexes about it)
+    stick = flexion_in_root * (1.0 if flexion_in_root @ towards_last >= 0 else -1.0)
+    return stick, roots
+
+
+def _stick_in_tip(
+    robot: Robot,
+    palm_joint: int | None,
+    last_thumb_joint: int,
+    palm_frame_in_last: pin.SE3,
+    stick_palm: np.ndarray,
+) -> np.ndarray:
+    """The stick in the virtual fingertip frame (constant: the finger only flexes about it).
+
+    Checked on a few random postures of the chain.
+    """
+    model = robot.model
     data = model.createData()
-    samples = []
+    tip = find_frame(model, "virtual_tip")
     rng = np.random.default_rng(0)
+    samples = []
     for _ in range(3):
         theta = rng.uniform(robot.lower, robot.upper)
         pin.framesForwardKinematics(model, data, robot.q_from_theta(theta))
-        palm_frame = (
-            data.oMi[palm[-1]] if palm else data.oMi[chain_thumb[-1][1]] * palm_frame_in_last
-        )
-        R_tip = data.oMf[find_frame(model, "virtual_tip")].rotation
-        samples.append(R_tip.T @ palm_frame.rotation @ stick_palm)
+        if palm_joint is not None:
+            palm_frame = data.oMi[palm_joint]
+        else:
+            palm_frame = data.oMi[last_thumb_joint] * palm_frame_in_last
+        samples.append(data.oMf[tip].rotation.T @ palm_frame.rotation @ stick_palm)
     if max(np.linalg.norm(s - samples[0]) for s in samples) > 1e-6:
         raise PinikError(
             "the virtual finger does not move in one plane; cannot place the orientation stick"
         )
-    chain = VirtualChain(
-        robot=robot,
-        finger=finger,
-        thumb_joints=thumb_idx,
-        palm_joints=tuple(index[j] for j in palm),
-        hand_thumb=hand_thumb,
-        hand_palm=tuple(hand.palm_joints),
-        stick=samples[0],
-        stick_in_palm=stick_palm,
-        root_offsets=np.array([(r - np.mean(roots, axis=0)) @ stick_palm for r in roots]),
-    )
-    hand.__dict__["_virtual_chain"] = chain
-    return chain
+    return samples[0]
 
 
 def aim_direction(finger_goals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
