@@ -17,7 +17,7 @@
 4. Where the mean finger is a poor model of the goals and no candidate reaches
    them all, the fingers and the polish are restarted from wrist placements
    near the best one found; if that fails too, a global search over all joints
-   and the wrist at once (:func:`whole_hand_search`, the slow general way) gets a
+   and the wrist at once (:func:`search_whole_hand`, the slow general way) gets a
    short budget.
 
 Goals that cannot all be reached give ``reached=False`` and the closest
@@ -34,14 +34,14 @@ import numpy as np
 import pinocchio as pin
 
 from .checks import check_count, check_number, check_seed, check_time_limit
-from .collision import CollisionReport, HandCollisions
-from .errors import InvalidArgumentError, InvalidTargetError
+from .collision import CollisionReport, Proximity
+from .errors import InvalidArgumentError, InvalidTargetError, PinikError
 from .hand import Hand
 from .objects import Shape
-from .robot import find_frame
-from .search import LocalRuns, Stream
+from .robot import Robot, find_frame
+from .search import Box, LocalRuns, SearchOptions, SearchResult, Stream, minimize
 from .settings import PRESETS
-from .solve import IKResult, solve
+from .solve import IKResult, Solution, solve
 from .targets import Target
 from .virtual import VirtualChain, aim_direction, virtual_chain
 
@@ -59,6 +59,26 @@ class VirtualGrasp:
 
 
 @dataclass(frozen=True)
+class GraspStats:
+    """What the stages of a grasp did.
+
+    Attributes:
+        candidates: virtual-chain solutions the fingers were solved from.
+        restarts: restarts from wrist placements near the best posture.
+        fallback_searches: whole-hand searches of the fallback.
+        polishes: joint-space polishes run (the whole-hand searches' included).
+        cut_backs: polishes that collided and were cut back to the collision-free
+            part of their step.
+    """
+
+    candidates: int = 0
+    restarts: int = 0
+    fallback_searches: int = 0
+    polishes: int = 0
+    cut_backs: int = 0
+
+
+@dataclass(frozen=True)
 class GraspResult:
     """A hand posture for a grasp.
 
@@ -73,6 +93,7 @@ class GraspResult:
         tips: the tip frame names, thumb first.
         virtual: the solved virtual shut chain.
         elapsed: wall-clock time [s].
+        stats: what the stages did (candidates tried, restarts, polishes, cut-backs).
     """
 
     q: np.ndarray
@@ -85,6 +106,7 @@ class GraspResult:
     tips: tuple[str, ...] = ()
     virtual: VirtualGrasp | None = field(default=None, repr=False)
     elapsed: float = 0.0
+    stats: GraspStats = field(default_factory=GraspStats)
 
     @property
     def max_error(self) -> float:
@@ -105,13 +127,6 @@ class GraspResult:
             "collisions": [list(c) for c in self.collisions],
             "elapsed": self.elapsed,
         }
-
-
-def _checker(hand: Hand) -> HandCollisions:
-    cached = hand.__dict__.get("_collisions")
-    if cached is None:
-        cached = hand.__dict__["_collisions"] = HandCollisions(hand.model, hand.collision_model)
-    return cached
 
 
 def _goal_array(value, name: str, rows: int | None = None) -> np.ndarray:
@@ -148,8 +163,21 @@ STAGE_SHARE = 0.9
 """Share of a ``time_limit`` the stages of a grasp work in; the rest is for packaging the answer."""
 
 
-class _Grasper:
-    """The stages of one grasp, sharing the hand, goals, object and random stream."""
+class Grasper:
+    """The stages of one grasp, sharing the hand, goals, object and random stream.
+
+    Args:
+        hand: the hand.
+        goals: thumb goal first, then the finger goals (tips × 3) [m], world frame.
+        obj: the object held, or None.
+        tolerance: a tip is on its goal within this distance [m].
+        stream: the random stream the stages draw their seeds from.
+        deadline: ``time.perf_counter()`` time the stages stop at (None: no deadline).
+
+    Attributes:
+        polishes: polishes run so far.
+        cut_backs: polishes cut back to the collision-free part of their step so far.
+    """
 
     def __init__(
         self,
@@ -162,12 +190,15 @@ class _Grasper:
     ) -> None:
         self.hand, self.goals, self.obj = hand, goals, obj
         self.tolerance, self.stream, self.deadline = tolerance, stream, deadline
-        self.checker = _checker(hand)
+        self.checker = hand.collisions
         self.shape = obj.geometry() if obj is not None else None
         self.data = hand.model.createData()
         self.distal = {int(hand.model.frames[f].parentJoint) for f in hand.tip_ids}
+        self.polishes = 0
+        self.cut_backs = 0
 
     def out_of_time(self) -> bool:
+        """The grasp's deadline has passed."""
         return self.deadline is not None and time.perf_counter() > self.deadline
 
     def time_left(self, share: float = 1.0) -> float | None:
@@ -176,17 +207,24 @@ class _Grasper:
             return None
         return max(share * (self.deadline - time.perf_counter()), 1e-4)
 
+    def _object_in_hand(self, wrist: pin.SE3) -> pin.SE3 | None:
+        """The object's placement in the hand's root frame (None without an object)."""
+        return None if self.obj is None else wrist.actInv(self.obj.placement)
+
     def collisions(self, q: np.ndarray, wrist: pin.SE3) -> CollisionReport:
+        """Full collision report of a posture (the object included)."""
         if self.shape is None:
             return self.checker.check(q)
-        return self.checker.check(q, self.shape, wrist.actInv(self.obj.placement))
+        return self.checker.check(q, self.shape, self._object_in_hand(wrist))
 
     def free(self, q: np.ndarray, wrist: pin.SE3) -> bool:
+        """The posture is collision-free (the object included)."""
         if self.shape is None:
             return self.checker.free(q)
-        return self.checker.free(q, self.shape, wrist.actInv(self.obj.placement))
+        return self.checker.free(q, self.shape, self._object_in_hand(wrist))
 
     def errors(self, q: np.ndarray, wrist: pin.SE3) -> np.ndarray:
+        """Distance of every tip from its goal [m], thumb first."""
         return np.linalg.norm(self.hand.fingertips(q, wrist) - self.goals, axis=1)
 
     def fingers(self, q: np.ndarray, wrist: pin.SE3) -> np.ndarray:
@@ -197,53 +235,106 @@ class _Grasper:
         for k, tip in enumerate(hand.fingers, start=1):
             if self.out_of_time():  # the remaining fingers keep the posture they have
                 break
-            digit = hand.digits[tip]
             robot = hand.digit_robot(tip)
-            base = wrist * self.data.oMf[find_frame(model, digit.base)]
-            local = base.actInv(self.goals[k])
+            base = wrist * self.data.oMf[find_frame(model, hand.digits[tip].base)]
             res = solve(
                 robot,
-                Target.position(local),
+                Target.position(base.actInv(self.goals[k])),
                 max_solutions=6,
                 preset=FINGER_SETTINGS,
                 seed=self.stream.next_seed(),
                 time_limit=self.time_left(1.0 / (len(hand.fingers) - k + 2)),
             )
-            options = list(res.solutions) or [res.best]
-            idx = [model.joints[model.getJointId(n)].idx_q for n in robot.joint_names]
-            best, best_key = None, None
-            for sol in options:
-                trial = q.copy()
-                trial[idx] = robot.theta_from_q(sol.q)
-                free = self.free(trial, wrist)
-                key = (not free, sol.position_error)
-                if best_key is None or key < best_key:
-                    best, best_key = trial, key
-                if free and sol.reached:
-                    break
-            q = best
+            q = self._pick_finger(q, wrist, robot, list(res.solutions) or [res.best])
         return q
 
-    def _residual(self, q: np.ndarray, wrist: pin.SE3, clearance: bool = True):
-        """Fingertip residuals and (with ``clearance``) those of pairs that are too close."""
-        hand = self.hand
-        tips = (hand.fingertips(q, wrist) - self.goals).reshape(-1)
+    def _pick_finger(
+        self, q: np.ndarray, wrist: pin.SE3, robot: Robot, options: list[Solution]
+    ) -> np.ndarray:
+        """``q`` with the finger's joints from the best option: collision-free first, nearest."""
+        model = self.hand.model
+        idx = [model.joints[model.getJointId(n)].idx_q for n in robot.joint_names]
+        best, best_key = q, None
+        for sol in options:
+            trial = q.copy()
+            trial[idx] = robot.theta_from_q(sol.q)
+            free = self.free(trial, wrist)
+            key = (not free, sol.position_error)
+            if best_key is None or key < best_key:
+                best, best_key = trial, key
+            if free and sol.reached:
+                break
+        return best
+
+    def _residual(
+        self, q: np.ndarray, wrist: pin.SE3, clearance: bool = True
+    ) -> tuple[np.ndarray, list[tuple[Proximity, float]]]:
+        """Fingertip residuals and (with ``clearance``) those of pairs that are too close.
+
+        Returns the residual and, for each pair closer than it should be, the pair and
+        the signed distance it should keep [m].
+        """
+        tips = (self.hand.fingertips(q, wrist) - self.goals).reshape(-1)
         if not clearance:
             return tips, []
-        placement = None if self.shape is None else wrist.actInv(self.obj.placement)
-        close = self.checker.near(q, NEAR_MARGIN, self.shape, placement)
-        geoms = self.checker._scene(self.shape, placement).geometry.geometryObjects
+        close = self.checker.near(q, NEAR_MARGIN, self.shape, self._object_in_hand(wrist))
         rows = []
         for prox in close:
-            j1 = int(geoms[prox.first].parentJoint)
-            j2 = (
-                int(geoms[prox.second].parentJoint) if prox.second < self.checker.hand_geoms else -1
-            )
-            wanted = -PAD_PRESS if (j2 == -1 and j1 in self.distal) else CLEARANCE
+            pad = prox.on_object and prox.joint1 in self.distal
+            wanted = -PAD_PRESS if pad else CLEARANCE
             if prox.distance < wanted:
-                rows.append((prox, j1, j2, wanted))
-        extra = np.array([COLLISION_WEIGHT * (wanted - p.distance) for p, _, _, wanted in rows])
+                rows.append((prox, wanted))
+        extra = np.array([COLLISION_WEIGHT * (wanted - p.distance) for p, wanted in rows])
         return np.concatenate([tips, extra]), rows
+
+    def _jacobian(
+        self, q: np.ndarray, wrist: pin.SE3, rows: list[tuple[Proximity, float]]
+    ) -> np.ndarray:
+        """Jacobian of :meth:`_residual` over ``[q, wrist twist]`` (twist in the world frame)."""
+        hand, model, data = self.hand, self.hand.model, self.data
+        nq, nt = hand.nq, len(hand.tip_ids)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        J = np.zeros((3 * nt + len(rows), nq + 6))
+        for k, fid in enumerate(hand.tip_ids):
+            Jf = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+            p_world = wrist.act(data.oMf[fid].translation)
+            J[3 * k : 3 * k + 3, :nq] = wrist.rotation @ Jf
+            J[3 * k : 3 * k + 3, nq : nq + 3] = np.eye(3)
+            J[3 * k : 3 * k + 3, nq + 3 :] = -pin.skew(p_world)
+        for i, (prox, _) in enumerate(rows):
+            J[3 * nt + i] = self._clearance_row(prox, wrist)
+        return J
+
+    def _clearance_row(self, prox: Proximity, wrist: pin.SE3) -> np.ndarray:
+        """Jacobian row of one pair's missing-clearance residual."""
+        nq = self.hand.nq
+        row = np.zeros(nq + 6)
+        n = prox.normal
+        g = -self._point_velocity(prox.joint1, prox.point1).T @ n
+        if not prox.on_object:
+            g += self._point_velocity(prox.joint2, prox.point2).T @ n
+            row[:nq] = -COLLISION_WEIGHT * g
+        else:  # the object is fixed in the world: the wrist moves the hand against it
+            n_w = wrist.rotation @ n
+            p_w = wrist.act(prox.point1)
+            row[:nq] = -COLLISION_WEIGHT * g
+            row[nq : nq + 3] = COLLISION_WEIGHT * n_w
+            row[nq + 3 :] = COLLISION_WEIGHT * np.cross(p_w, n_w)
+        return row
+
+    def _point_velocity(self, joint: int, point: np.ndarray) -> np.ndarray:
+        """Jacobian (3 × nq) of a point fixed to ``joint`` (model frame).
+
+        Reads the joint Jacobians of the last ``computeJointJacobians``.
+        """
+        if joint == 0:
+            return np.zeros((3, self.hand.nq))
+        J = pin.getJointJacobian(
+            self.hand.model, self.data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        origin = self.data.oMi[joint].translation
+        return J[:3] - pin.skew(point - origin) @ J[3:]
 
     def polish(
         self,
@@ -261,13 +352,11 @@ class _Grasper:
         moves the tips onto their goals. It stops at the grasp's deadline, or at
         ``deadline`` (a ``time.perf_counter()`` time) if that is earlier.
         """
+        self.polishes += 1
         stop = self.deadline
         if deadline is not None:
             stop = deadline if stop is None else min(stop, deadline)
-        hand, model, data = self.hand, self.hand.model, self.data
-        lower, upper = hand.lower, hand.upper
-        tips = hand.tip_ids
-        nq, nt = hand.nq, len(tips)
+        nt = len(self.hand.tip_ids)
         r, rows = self._residual(q, wrist, clearance)
         cost = float(r @ r)
         lam = 1e-3
@@ -276,42 +365,10 @@ class _Grasper:
                 break
             if stop is not None and time.perf_counter() > stop:
                 break
-            pin.computeJointJacobians(model, data, q)
-            pin.updateFramePlacements(model, data)
-            J = np.zeros((len(r), nq + 6))
-            for k, fid in enumerate(tips):
-                Jf = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[
-                    :3
-                ]
-                p_world = wrist.act(data.oMf[fid].translation)
-                J[3 * k : 3 * k + 3, :nq] = wrist.rotation @ Jf
-                J[3 * k : 3 * k + 3, nq : nq + 3] = np.eye(3)
-                J[3 * k : 3 * k + 3, nq + 3 :] = -pin.skew(p_world)
-            for i, (prox, j1, j2, _) in enumerate(rows):
-                row = 3 * nt + i
-                n = prox.normal
-                g = -self._point_velocity(j1, prox.point1).T @ n
-                if j2 >= 0:
-                    g += self._point_velocity(j2, prox.point2).T @ n
-                    J[row, :nq] = -COLLISION_WEIGHT * g
-                else:  # the object is fixed in the world: the wrist moves the hand against it
-                    n_w = wrist.rotation @ n
-                    p_w = wrist.act(prox.point1)
-                    J[row, :nq] = -COLLISION_WEIGHT * g
-                    J[row, nq : nq + 3] = COLLISION_WEIGHT * n_w
-                    J[row, nq + 3 :] = COLLISION_WEIGHT * np.cross(p_w, n_w)
-            grad = J.T @ r
-            free = np.ones(nq + 6, dtype=bool)
-            at_low, at_high = q <= lower + 1e-12, q >= upper - 1e-12
-            free[:nq] = ~((at_low & (grad[:nq] > 0)) | (at_high & (grad[:nq] < 0)))
-            while True:
-                Jf_ = J[:, free]
-                A = Jf_.T @ Jf_
-                A[np.diag_indices_from(A)] += lam * (np.diag(A) + 1e-9)
-                step = np.zeros(nq + 6)
-                step[free] = -np.linalg.solve(A, Jf_.T @ r)
-                q_new = np.clip(q + step[:nq], lower, upper)
-                W_new = pin.exp6(pin.Motion(step[nq : nq + 3], step[nq + 3 :])) * wrist
+            J = self._jacobian(q, wrist, rows)
+            free = self._free_coordinates(q, J.T @ r)
+            while True:  # raise the damping until a step lowers the cost
+                q_new, W_new = self._step(q, wrist, J[:, free], r, free, lam)
                 r_new, rows_new = self._residual(q_new, W_new, clearance)
                 cost_new = float(r_new @ r_new)
                 if cost_new < cost:
@@ -323,28 +380,54 @@ class _Grasper:
                     return q, wrist
         return q, wrist
 
-    def _point_velocity(self, joint: int, point: np.ndarray) -> np.ndarray:
-        """Jacobian (3 × nq) of a point fixed to ``joint`` (model frame), after computeJointJacobians."""
-        if joint == 0:
-            return np.zeros((3, self.hand.nq))
-        J = pin.getJointJacobian(
-            self.hand.model, self.data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )
-        origin = self.data.oMi[joint].translation
-        return J[:3] - pin.skew(point - origin) @ J[3:]
+    def _free_coordinates(self, q: np.ndarray, grad: np.ndarray) -> np.ndarray:
+        """Coordinates a step may move: all but joints at a limit the gradient pushes into."""
+        nq = self.hand.nq
+        free = np.ones(nq + 6, dtype=bool)
+        at_low, at_high = q <= self.hand.lower + 1e-12, q >= self.hand.upper - 1e-12
+        free[:nq] = ~((at_low & (grad[:nq] > 0)) | (at_high & (grad[:nq] < 0)))
+        return free
+
+    def _step(
+        self,
+        q: np.ndarray,
+        wrist: pin.SE3,
+        J: np.ndarray,
+        r: np.ndarray,
+        free: np.ndarray,
+        lam: float,
+    ) -> tuple[np.ndarray, pin.SE3]:
+        """One damped Gauss-Newton step over the ``free`` coordinates (``J``: their columns)."""
+        nq = self.hand.nq
+        A = J.T @ J
+        A[np.diag_indices_from(A)] += lam * (np.diag(A) + 1e-9)
+        step = np.zeros(nq + 6)
+        step[free] = -np.linalg.solve(A, J.T @ r)
+        q_new = np.clip(q + step[:nq], self.hand.lower, self.hand.upper)
+        return q_new, pin.exp6(pin.Motion(step[nq : nq + 3], step[nq + 3 :])) * wrist
 
     def key(self, errors: np.ndarray, report: CollisionReport) -> tuple:
         """Ranking of postures: collision-free first, then reached, then the total error."""
         return (not report.free, bool(np.max(errors) > self.tolerance), float(np.sum(errors)))
 
-    def attempt(self, q: np.ndarray, wrist: pin.SE3, rounds: int = 1):
+    def attempt(self, q: np.ndarray, wrist: pin.SE3, rounds: int = 1) -> _Posture:
         """Fingers solved globally at this wrist, then the polish; ``rounds`` times over."""
         for _ in range(rounds):
             q = self.fingers(q, wrist)
             q, wrist, report = self.safe_polish(q, wrist)
-        return q, wrist, self.errors(q, wrist), report
+        return self.posture(q, wrist, report)
 
-    def safe_polish(self, q, wrist):
+    def posture(
+        self, q: np.ndarray, wrist: pin.SE3, report: CollisionReport | None = None
+    ) -> _Posture:
+        """A posture with its errors, collision report and ranking key."""
+        errors = self.errors(q, wrist)
+        report = self.collisions(q, wrist) if report is None else report
+        return _Posture(self.key(errors, report), q, wrist, errors, report)
+
+    def safe_polish(
+        self, q: np.ndarray, wrist: pin.SE3
+    ) -> tuple[np.ndarray, pin.SE3, CollisionReport]:
         """Polish, cut back along the step if it collides where the start did not.
 
         The fast fit without clearance residuals comes first; only if it collides
@@ -358,19 +441,52 @@ class _Grasper:
             after = self.collisions(q2, W2)
         if after.free or not before.free:
             return q2, W2, after
+        return self.cut_back(q, wrist, before, q2, W2)
+
+    def cut_back(
+        self,
+        q: np.ndarray,
+        wrist: pin.SE3,
+        report: CollisionReport,
+        q2: np.ndarray,
+        W2: pin.SE3,
+        halvings: int = 6,
+    ) -> tuple[np.ndarray, pin.SE3, CollisionReport]:
+        """The largest collision-free part of the step from ``(q, wrist)`` to ``(q2, W2)``.
+
+        ``(q, wrist)`` is collision-free (``report`` is its report); the part is found
+        by bisection along the joint step and the wrist's twist.
+        """
+        self.cut_backs += 1
         twist = pin.log6(wrist.inverse() * W2)
         lo, hi = 0.0, 1.0
-        best = (q, wrist, before)
-        for _ in range(6):
+        best = (q, wrist, report)
+        for _ in range(halvings):
             mid = 0.5 * (lo + hi)
             qm = q + mid * (q2 - q)
             Wm = wrist * pin.exp6(mid * twist)
-            report = self.collisions(qm, Wm)
-            if report.free:
-                lo, best = mid, (qm, Wm, report)
+            trial = self.collisions(qm, Wm)
+            if trial.free:
+                lo, best = mid, (qm, Wm, trial)
             else:
                 hi = mid
         return best
+
+
+@dataclass(frozen=True)
+class _Posture:
+    """A hand posture at a wrist placement, ranked by :meth:`Grasper.key`."""
+
+    key: tuple
+    q: np.ndarray
+    wrist: pin.SE3
+    errors: np.ndarray
+    report: CollisionReport
+
+    @property
+    def done(self) -> bool:
+        """Collision-free with every tip on its goal."""
+        return self.key[:2] == (False, False)
 
 
 class WholeHandProblem:
@@ -384,32 +500,34 @@ class WholeHandProblem:
     """
 
     def __init__(
-        self, grasper: _Grasper, collision_free: bool = True, deadline: float | None = None
+        self, grasper: Grasper, collision_free: bool = True, deadline: float | None = None
     ):
         self.grasper, self.collision_free, self.deadline = grasper, collision_free, deadline
         self.hand = grasper.hand
         self.polishes = 0
 
-    def box(self, spread: float = 0.25):
+    def box(self, spread: float = 0.25) -> Box:
         """Joint limits, the wrist within ``spread`` [m] of the goals' centre, any rotation."""
-        from .search import Box
-
         centre = self.grasper.goals.mean(axis=0)
         lower = np.concatenate([self.hand.lower, centre - spread, np.full(3, -np.pi)])
         upper = np.concatenate([self.hand.upper, centre + spread, np.full(3, np.pi)])
         return Box(lower, upper, np.zeros(lower.shape[0], dtype=bool), 0.5 * (lower + upper))
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, pin.SE3]:
+        """Hand configuration and wrist placement of a point of the box."""
         nq = self.hand.nq
         return x[:nq].copy(), pin.SE3(pin.exp3(x[nq + 3 : nq + 6]), x[nq : nq + 3].copy())
 
     def join(self, q: np.ndarray, wrist: pin.SE3) -> np.ndarray:
+        """The point of the box of a hand configuration and wrist placement."""
         return np.concatenate([q, wrist.translation, pin.log3(wrist.rotation)])
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
+        """Sum of the tip distances of each row of ``x`` [m]."""
         return np.array([self.grasper.errors(*self.split(row)).sum() for row in x])
 
     def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
+        """The polish from each row of ``x0`` (until the deadline)."""
         xs, fs, ok = [], [], []
         for row in x0:
             if self.deadline is not None and time.perf_counter() > self.deadline:
@@ -431,24 +549,194 @@ class WholeHandProblem:
         return LocalRuns(np.array(xs), np.array(fs), np.array(ok))
 
 
-def whole_hand_search(
-    grasper: _Grasper, *, seed: int, time_limit: float, start=None, collision_free: bool = True
-) -> tuple[np.ndarray, pin.SE3]:
+@dataclass(frozen=True)
+class WholeHandSearch:
+    """The outcome of :func:`search_whole_hand`.
+
+    Attributes:
+        q: the hand configuration found (or the start, or the neutral posture, if none).
+        wrist: its wrist placement.
+        search: the global search's own result (rounds, local searches, stop reason).
+        polishes: local searches (polishes) run.
+    """
+
+    q: np.ndarray
+    wrist: pin.SE3
+    search: SearchResult
+    polishes: int
+
+
+def search_whole_hand(
+    grasper: Grasper,
+    *,
+    seed: int,
+    time_limit: float,
+    start: tuple[np.ndarray, pin.SE3] | None = None,
+    collision_free: bool = True,
+    spread: float = 0.25,
+) -> WholeHandSearch:
     """One global search over all joints plus the wrist (MLSL, first solution, ``time_limit`` [s]).
 
-    ``start`` (q, wrist) is tried first. Returns the solution, or the closest posture found.
-    """
-    from .search import SearchOptions, minimize
+    Args:
+        grasper: the grasp's goals, object and tolerance.
+        seed: seed of the search.
+        time_limit: budget [s].
+        start: ``(q, wrist)`` tried first.
+        collision_free: a solution must also be collision-free.
+        spread: the wrist is searched within this distance of the goals' centre [m].
 
+    Returns:
+        The solution, or the closest posture found.
+    """
     deadline = time.perf_counter() + time_limit
     problem = WholeHandProblem(grasper, collision_free, deadline)
     hints = None if start is None else problem.join(*start)[None]
     options = SearchOptions(first_only=True, max_rounds=100000, time_limit=time_limit)
-    res = minimize(problem, problem.box(), Stream(seed), options, hints=hints)
+    res = minimize(problem, problem.box(spread), Stream(seed), options, hints=hints)
     best = res.solutions[0] if res.solutions else res.closest
-    if best is None:
-        return start if start is not None else (grasper.hand.neutral(), pin.SE3.Identity())
-    return problem.split(best.x)
+    if best is not None:
+        q, wrist = problem.split(best.x)
+    elif start is not None:
+        q, wrist = start
+    else:
+        q, wrist = grasper.hand.neutral(), pin.SE3.Identity()
+    return WholeHandSearch(q, wrist, res, problem.polishes)
+
+
+def whole_hand_search(
+    grasper: Grasper,
+    *,
+    seed: int,
+    time_limit: float,
+    start: tuple[np.ndarray, pin.SE3] | None = None,
+    collision_free: bool = True,
+) -> tuple[np.ndarray, pin.SE3]:
+    """:func:`search_whole_hand`'s posture and wrist only."""
+    found = search_whole_hand(
+        grasper, seed=seed, time_limit=time_limit, start=start, collision_free=collision_free
+    )
+    return found.q, found.wrist
+
+
+def _chain_target(
+    chain: VirtualChain, thumb_goal: np.ndarray, finger_goals: np.ndarray
+) -> tuple[Target, np.ndarray]:
+    """The virtual chain's target and the aim stick's direction (paper §III-C)."""
+    if len(finger_goals) > 1:
+        aim = aim_direction(finger_goals, chain.root_offsets)
+    else:  # one finger: no spread to align; the stick stays where the neutral hand has it
+        aim = chain.stick_in_palm
+    target = Target.upright(finger_goals.mean(axis=0) - thumb_goal, axis=aim, body_axis=chain.stick)
+    return target, aim
+
+
+def _solve_chain(
+    chain: VirtualChain, target: Target, candidates: int, stream: Stream, deadline: float | None
+) -> IKResult:
+    """Stage 1: distinct solutions of the virtual chain (near ones if none reaches the target)."""
+
+    def budget() -> float | None:  # a quarter of what is left for each virtual-chain search
+        return None if deadline is None else max(0.25 * (deadline - time.perf_counter()), 1e-4)
+
+    vres = solve(
+        chain.robot, target, max_solutions=candidates, seed=stream.next_seed(), time_limit=budget()
+    )
+    if not vres.reached:  # the mean finger cannot reach the mean goal: take its nearest postures
+        vres = solve(
+            chain.robot,
+            target,
+            max_solutions=candidates,
+            preset=APPROXIMATE_CHAIN,
+            seed=stream.next_seed(),
+            time_limit=budget(),
+        )
+    return vres
+
+
+def _candidates_stage(
+    grasper: Grasper, chain: VirtualChain, vres: IKResult, thumb_goal: np.ndarray
+) -> tuple[_Posture, np.ndarray, int]:
+    """Stage 2: the fingers and the polish from each chain solution, until one grasp succeeds.
+
+    Returns the best posture, the chain solution it came from and the candidates tried.
+    """
+    options = list(vres.solutions) or [vres.best]
+    best: _Posture | None = None
+    best_theta = chain.robot.theta_from_q(options[0].q)
+    tried = 0
+    for sol in options:
+        theta = chain.robot.theta_from_q(sol.q)
+        q = chain.hand_configuration(grasper.hand, theta)
+        found = grasper.attempt(q, chain.wrist(theta, thumb_goal))
+        tried += 1
+        if best is None or found.key < best.key:
+            best, best_theta = found, theta
+        if found.done or grasper.out_of_time():
+            break
+    if best is None:  # not reached: there is always at least one option
+        raise PinikError("the virtual shut chain gave no posture to start from")
+    return best, best_theta, tried
+
+
+def _restart_stage(
+    grasper: Grasper, chain: VirtualChain, best: _Posture, restarts: int
+) -> tuple[_Posture, int]:
+    """Stage 3: where the mean finger is a poor model of the goals, restart from nearby wrists.
+
+    Every other restart also moves the thumb and palm joints, which the fingers'
+    stage keeps from the virtual chain. Returns the best posture and the restarts run.
+    """
+    hand = grasper.hand
+    rng = np.random.default_rng(grasper.stream.next_seed())
+    span = hand.upper - hand.lower
+    own = np.array(
+        [hand.model.joints[j].idx_q for j in (*chain.hand_thumb, *chain.hand_palm)], dtype=int
+    )
+    run = 0
+    for k in range(restarts):
+        if best.done or grasper.out_of_time():
+            break
+        nudge = pin.Motion(rng.normal(scale=0.01, size=3), rng.normal(scale=0.4, size=3))
+        q0 = best.q.copy()
+        if k % 2 and own.size:
+            moved = q0[own] + rng.normal(scale=0.25, size=own.size) * span[own]
+            q0[own] = np.clip(moved, hand.lower[own], hand.upper[own])
+        found = grasper.attempt(q0, pin.exp6(nudge) * best.wrist, rounds=2)
+        run += 1
+        if found.key < best.key:
+            best = found
+    return best, run
+
+
+def _fallback_stage(grasper: Grasper, best: _Posture, fallback_time: float) -> tuple[_Posture, int]:
+    """Stage 4: still not there: search the whole hand with the wrist at once (the slow way).
+
+    As a few short searches with their own seeds: in this many dimensions the first
+    seeds of one search decide much, so several short ones are surer than one long
+    one. Returns the best posture and the searches run.
+    """
+    if best.done or grasper.out_of_time():
+        return best, 0
+    budget = fallback_time
+    if grasper.deadline is not None:
+        budget = min(fallback_time, grasper.deadline - time.perf_counter())
+    stop = time.perf_counter() + budget
+    run = 0
+    for _ in range(FALLBACK_SEARCHES):
+        left = stop - time.perf_counter()
+        if left <= 0 or best.done:
+            break
+        found = search_whole_hand(
+            grasper,
+            seed=grasper.stream.next_seed(),
+            time_limit=min(left, budget / FALLBACK_SEARCHES),
+            start=(best.q, best.wrist),
+        )
+        run += 1
+        posture = grasper.posture(found.q, found.wrist)
+        if posture.key < best.key:
+            best = posture
+    return best, run
 
 
 def grasp(
@@ -478,7 +766,7 @@ def grasp(
         restarts: if no candidate reaches every goal, how many times to restart
             the fingers and the polish from a wrist placement near the best one.
         fallback_time: if that fails too, budget [s] of a global search over all
-            joints and the wrist at once (:func:`whole_hand_search`).
+            joints and the wrist at once (:func:`search_whole_hand`).
 
     Returns:
         A :class:`GraspResult`; ``reached`` is False (with the closest posture)
@@ -496,109 +784,29 @@ def grasp(
     candidates = check_count(candidates, "candidates")
     restarts = check_count(restarts, "restarts", minimum=0)
     fallback_time = check_number(fallback_time, "fallback_time", strict=False)
-    seed = check_seed(seed)
+    stream = Stream(check_seed(seed))
     if obj is not None and not isinstance(obj, Shape):
         raise InvalidArgumentError("obj must be a pinik Box, Cylinder or Sphere")
     # the stages work to a deadline a little before the limit: packaging the answer takes time too
     deadline = None if time_limit is None else began + STAGE_SHARE * time_limit
-    stream = Stream(seed)
     goals = np.vstack([thumb_goal, finger_goals])
     chain = virtual_chain(hand)
-    if len(hand.fingers) > 1:
-        aim = aim_direction(finger_goals, chain.root_offsets)
-    else:  # one finger: no spread to align; keep the stick where it is at the hand's neutral posture
-        aim = chain.stick_in_palm
-    target = Target.upright(finger_goals.mean(axis=0) - thumb_goal, axis=aim, body_axis=chain.stick)
-
-    def chain_budget() -> float | None:  # a quarter of what is left for each virtual-chain search
-        return None if deadline is None else max(0.25 * (deadline - time.perf_counter()), 1e-4)
-
-    vres = solve(
-        chain.robot,
-        target,
-        max_solutions=candidates,
-        seed=stream.next_seed(),
-        time_limit=chain_budget(),
-    )
-    if not vres.reached:  # the mean finger cannot reach the mean goal: take its nearest postures
-        vres = solve(
-            chain.robot,
-            target,
-            max_solutions=candidates,
-            preset=APPROXIMATE_CHAIN,
-            seed=stream.next_seed(),
-            time_limit=chain_budget(),
-        )
-    options = list(vres.solutions) or [vres.best]
-    grasper = _Grasper(hand, goals, obj, tolerance, stream, deadline)
-    best = None
-    for sol in options:
-        theta = chain.robot.theta_from_q(sol.q)
-        wrist = chain.wrist(theta, thumb_goal)
-        q = chain.hand_configuration(hand, theta)
-        q, wrist, errors, report = grasper.attempt(q, wrist)
-        key = grasper.key(errors, report)
-        if best is None or key < best[0]:
-            best = (key, q, wrist, errors, report, theta)
-        if key[:2] == (False, False) or grasper.out_of_time():
-            break
-    # where the mean finger is a poor model of the goals, restart from nearby wrists
-    # (every other restart also moves the thumb and palm joints, which the fingers'
-    # stage keeps from the virtual chain)
-    restart = np.random.default_rng(stream.next_seed())
-    span = hand.upper - hand.lower
-    own = np.array(
-        [hand.model.joints[j].idx_q for j in (*chain.hand_thumb, *chain.hand_palm)], dtype=int
-    )
-    for k in range(restarts):
-        if best[0][:2] == (False, False) or grasper.out_of_time():
-            break
-        _, q0, w0, *_, theta = best
-        nudge = pin.Motion(restart.normal(scale=0.01, size=3), restart.normal(scale=0.4, size=3))
-        q0 = q0.copy()
-        if k % 2 and own.size:
-            q0[own] = np.clip(
-                q0[own] + restart.normal(scale=0.25, size=own.size) * span[own],
-                hand.lower[own],
-                hand.upper[own],
-            )
-        q, wrist, errors, report = grasper.attempt(q0, pin.exp6(nudge) * w0, rounds=2)
-        key = grasper.key(errors, report)
-        if key < best[0]:
-            best = (key, q, wrist, errors, report, theta)
-    # still not there: search the whole hand with the wrist at once (the slow, general way),
-    # as a few short searches with their own seeds: in this many dimensions the first
-    # seeds of one search decide much, so several short ones are surer than one long one
-    if best[0][:2] != (False, False) and not grasper.out_of_time():
-        budget = fallback_time
-        if deadline is not None:
-            budget = min(fallback_time, deadline - time.perf_counter())
-        stop = time.perf_counter() + budget
-        for _ in range(FALLBACK_SEARCHES):
-            left = stop - time.perf_counter()
-            if left <= 0 or best[0][:2] == (False, False):
-                break
-            q, wrist = whole_hand_search(
-                grasper,
-                seed=stream.next_seed(),
-                time_limit=min(left, budget / FALLBACK_SEARCHES),
-                start=(best[1], best[2]),
-            )
-            errors, report = grasper.errors(q, wrist), grasper.collisions(q, wrist)
-            key = grasper.key(errors, report)
-            if key < best[0]:
-                best = (key, q, wrist, errors, report, best[5])
-    _, q, wrist, errors, report, theta = best
-    virtual = VirtualGrasp(chain, theta, target, vres, thumb_goal, aim)
+    target, aim = _chain_target(chain, thumb_goal, finger_goals)
+    vres = _solve_chain(chain, target, candidates, stream, deadline)
+    grasper = Grasper(hand, goals, obj, tolerance, stream, deadline)
+    best, theta, tried = _candidates_stage(grasper, chain, vres, thumb_goal)
+    best, restarted = _restart_stage(grasper, chain, best, restarts)
+    best, searches = _fallback_stage(grasper, best, fallback_time)
     return GraspResult(
-        q=q,
-        wrist=wrist,
-        fingertip_errors=errors,
-        reached=bool(np.max(errors) <= tolerance),
-        collision_free=report.free,
-        collisions=report.collisions,
+        q=best.q,
+        wrist=best.wrist,
+        fingertip_errors=best.errors,
+        reached=bool(np.max(best.errors) <= tolerance),
+        collision_free=best.report.free,
+        collisions=best.report.collisions,
         goals=goals,
         tips=hand.tips,
-        virtual=virtual,
+        virtual=VirtualGrasp(chain, theta, target, vres, thumb_goal, aim),
         elapsed=time.perf_counter() - began,
+        stats=GraspStats(tried, restarted, searches, grasper.polishes, grasper.cut_backs),
     )
