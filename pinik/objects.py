@@ -41,7 +41,10 @@ class Shape:
         raise NotImplementedError
 
     def half_width(self, direction: np.ndarray) -> float:  # pragma: no cover
-        """Distance from the centre to the surface along a horizontal unit direction (object frame)."""
+        """Distance from the centre to the surface along a horizontal unit direction.
+
+        ``direction`` is in the object frame.
+        """
         raise NotImplementedError
 
     @property
@@ -148,7 +151,7 @@ def parse_object(text: str, placement: pin.SE3 | None = None) -> Shape:
         )
     cls, _ = kinds[kind]
     if cls is Box:
-        return Box(placement, tuple(values))
+        return Box(placement, (values[0], values[1], values[2]))
     if cls is Cylinder:
         return Cylinder(placement, values[0], values[1])
     return Sphere(placement, values[0])
@@ -219,8 +222,8 @@ def grasp_goals(
     zs = z0 + spacing * ((n - 1) / 2 - np.arange(n))
     if np.any(np.abs(zs) > half):
         raise InvalidArgumentError(
-            f"the fingers span {spacing * (n - 1) * 1e3:.0f} mm around z = {z0:.3f} m, more than the "
-            f"object's {obj.height * 1e3:.0f} mm"
+            f"the fingers span {spacing * (n - 1) * 1e3:.0f} mm around z = {z0:.3f} m, "
+            f"more than the object's {obj.height * 1e3:.0f} mm"
         )
     thumb_z = float(np.mean(zs[: max(1, n // 2)]))
     thumb = side * (obj.surface_offset(thumb_z, side) + pads[0]) + np.array([0, 0, thumb_z])

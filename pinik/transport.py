@@ -161,61 +161,34 @@ def transport(
             at once; otherwise the other sides are tried too and the smoothest
             carry is kept.
     """
-    points = np.asarray(points, dtype=float)
-    if (
-        points.ndim != 2
-        or points.shape[1] != 3
-        or len(points) < 1
-        or not np.all(np.isfinite(points))
-    ):
-        raise InvalidArgumentError(
-            f"points must be a finite (n, 3) array, got shape {points.shape}"
-        )
+    points = _checked_points(points)
     if not isinstance(rig, ArmHand):
         raise InvalidArgumentError("rig must come from pinik.transport.attach_hand(arm, hand)")
     start = pin.SE3(obj.placement.rotation, points[0])
-    held = type(obj)(**{**obj.__dict__, "placement": start})
+    held = replace(obj, placement=start)
     times: dict[str, float] = {"grasp": 0.0, "arm": 0.0, "path": 0.0}
     best: TransportResult | None = None
-    last: TransportResult | None = None
+    last: TransportResult | None = None  # the furthest a failed side got
     for side in sides or _sides(points):
         side = np.asarray(side, dtype=float)
-        began = time.perf_counter()
-        try:
-            thumb, fingers = grasp_goals(held, rig.hand, side=start.rotation.T @ side)
-        except InvalidArgumentError:
+        g = _grasp_stage(rig, held, side, seed, times)
+        if g is None:
             continue
-        g = grasp(rig.hand, thumb, fingers, obj=held, seed=seed)
-        times["grasp"] += time.perf_counter() - began
         if not (g.reached and g.collision_free):
             last = last or TransportResult(g, None, None, start, points, "grasp", side, dict(times))
             continue
-        began = time.perf_counter()
         tip_goal = g.wrist * rig.mount.inverse()
-        arm = solve(rig.arm, Target.pose(tip_goal), all_solutions=True, seed=seed)
-        times["arm"] += time.perf_counter() - began
+        arm = _timed(
+            times, "arm", solve, rig.arm, Target.pose(tip_goal), all_solutions=True, seed=seed
+        )
         if not arm.reached:
             if last is None or last.failed == "grasp":
                 last = TransportResult(g, arm, None, start, points, "arm", side, dict(times))
             continue
-        began = time.perf_counter()
         carry_tool = tip_goal.inverse() * start  # the object in the arm's tip frame
-        carrier = rig.arm.with_tool(carry_tool, name="held_object")
-        targets = [Target.upright(p) for p in points]
-        starts = np.array([s.q for s in arm.solutions[: max(1, int(k_best))]])
-        path = track(carrier, targets, start=starts, seed=seed, time_limit=time_limit)
-        times["path"] += time.perf_counter() - began
-        result = TransportResult(
-            g,
-            arm,
-            path,
-            start,
-            points,
-            None if path.all_reached else "path",
-            side,
-            dict(times),
-            carry_tool,
-        )
+        path = _carry_stage(rig, carry_tool, arm, points, k_best, seed, time_limit, times)
+        failed = None if path.all_reached else "path"
+        result = TransportResult(g, arm, path, start, points, failed, side, dict(times), carry_tool)
         if best is None or _rank(result) < _rank(best):
             best = result
         if path.all_reached and path.max_joint_step <= smooth:
@@ -227,6 +200,65 @@ def transport(
     return last
 
 
+def _checked_points(points) -> np.ndarray:
+    points = np.asarray(points, dtype=float)
+    if (
+        points.ndim != 2
+        or points.shape[1] != 3
+        or len(points) < 1
+        or not np.all(np.isfinite(points))
+    ):
+        raise InvalidArgumentError(
+            f"points must be a finite (n, 3) array, got shape {points.shape}"
+        )
+    return points
+
+
+def _timed(times: dict[str, float], stage: str, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)``, its wall-clock time added to ``times[stage]``."""
+    began = time.perf_counter()
+    try:
+        return fn(*args, **kwargs)
+    finally:
+        times[stage] += time.perf_counter() - began
+
+
+def _grasp_stage(
+    rig: ArmHand, held: Shape, side: np.ndarray, seed: int | None, times: dict[str, float]
+) -> GraspResult | None:
+    """Grasp the object with the thumb on ``side`` (None: the fingers do not fit on it)."""
+    began = time.perf_counter()
+    try:
+        thumb, fingers = grasp_goals(held, rig.hand, side=held.placement.rotation.T @ side)
+    except InvalidArgumentError:
+        return None
+    g = grasp(rig.hand, thumb, fingers, obj=held, seed=seed)
+    times["grasp"] += time.perf_counter() - began
+    return g
+
+
+def _carry_stage(
+    rig: ArmHand,
+    carry_tool: pin.SE3,
+    arm: IKResult,
+    points: np.ndarray,
+    k_best: int,
+    seed: int | None,
+    time_limit: float | None,
+    times: dict[str, float],
+) -> PathResult:
+    """Carry the held object upright along ``points`` from the best ``k_best`` arm solutions."""
+    carrier = rig.arm.with_tool(carry_tool, name="held_object")
+    targets = [Target.upright(p) for p in points]
+    starts = np.array([s.q for s in arm.solutions[: max(1, int(k_best))]])
+    return _timed(
+        times, "path", track, carrier, targets, start=starts, seed=seed, time_limit=time_limit
+    )
+
+
 def _rank(result: TransportResult) -> tuple:
+    """Ranking of carries: fewest missed points, then the smallest largest joint step."""
     path = result.path
+    if path is None:
+        return (np.inf, np.inf)
     return (int((~path.reached).sum()), path.max_joint_step)
