@@ -21,12 +21,12 @@ Goal sets, the same for every method and deterministic from ``--seed``:
 Methods, same run, same goals:
 
 * **virtual shut grasp**: ``pinik.grasp(hand, thumb, fingers, obj=obj_or_None, seed=s)``;
-* **G, global over all joints + wrist**: one MLSL search (``pinik.search.minimize``,
+* **G, global over all joints + wrist**: one MLSL search (``pinik.grasp.search_whole_hand``,
   first solution, ``--global-time`` s) over x = [hand q, wrist position, wrist
   rotation vector]: joint limits, wrist position within ±0.25 m of the goals'
   centroid, rotation vector in [−π, π]³ (not periodic); objective = sum of the
   fingertip distances; local search = pinik's own polish
-  (``pinik.grasp._Grasper.polish``, Levenberg-Marquardt on all fingertips with
+  (``pinik.grasp.Grasper.polish``, Levenberg-Marquardt on all fingertips with
   collision residuals) from each start; a local search succeeds when every tip
   is within 1e-4 m;
 * **L, local from a neutral hand, pinik LM**: the same polish from the neutral hand
@@ -75,9 +75,9 @@ import pinocchio as pin
 
 import pinik
 from pinik.collision import HandCollisions
-from pinik.grasp import WholeHandProblem, _Grasper
+from pinik.grasp import Grasper, search_whole_hand
 from pinik.resources import models_dir
-from pinik.search import SearchOptions, Stream, minimize
+from pinik.search import Stream
 
 HANDS = {
     "human_hand": ("human_hand", {}),
@@ -218,22 +218,22 @@ def run_virtual(hand, goals, obj, seed, args):
 
 
 def run_global(hand, goals, obj, seed, args):
-    grasper = _Grasper(hand, goals, obj, TOL, Stream(seed), None)
-    began = time.perf_counter()
-    problem = WholeHandProblem(grasper, collision_free=False, deadline=began + args.global_time)
-    options = SearchOptions(first_only=True, max_rounds=100000, time_limit=args.global_time)
-    res = minimize(problem, problem.box(WRIST_SPREAD), Stream(seed), options)
-    best = res.solutions[0] if res.solutions else res.closest
-    x = best.x if best is not None else 0.5 * (problem.box().lower + problem.box().upper)
-    q, wrist = problem.split(x)
+    grasper = Grasper(hand, goals, obj, TOL, Stream(seed), None)
+    found = search_whole_hand(
+        grasper,
+        seed=seed,
+        time_limit=args.global_time,
+        collision_free=False,
+        spread=WRIST_SPREAD,
+    )
     return (
-        q,
-        wrist,
+        found.q,
+        found.wrist,
         {
-            "rounds": res.rounds,
-            "local_searches": res.local_searches,
-            "polishes": problem.polishes,
-            "stop_reason": res.stop_reason,
+            "rounds": found.search.rounds,
+            "local_searches": found.search.local_searches,
+            "polishes": found.polishes,
+            "stop_reason": found.search.stop_reason,
         },
     )
 
@@ -254,7 +254,7 @@ def neutral_start(
 
 def run_local_lm(hand, goals, obj, seed, args, checker, shape):
     q0, W0, c_hand, axis = neutral_start(hand, goals)
-    grasper = _Grasper(hand, goals, obj, TOL, Stream(seed), None)
+    grasper = Grasper(hand, goals, obj, TOL, Stream(seed), None)
     rng = np.random.default_rng(seed)
     best, tries = None, 0
     for k in range(1 + L_RESTARTS):
@@ -291,7 +291,7 @@ class PinkHand:
     def __init__(self, hand: pinik.Hand) -> None:
         import pink
 
-        src = hand._source
+        src = hand.source
         path = src.path if src is not None and src.path else str(models_dir() / f"{hand.name}.urdf")
         self.model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
         self.data = self.model.createData()
@@ -877,12 +877,12 @@ def markdown(result: dict) -> str:
         "",
         "Methods: **virtual shut grasp** = `pinik.grasp(hand, thumb, fingers, obj=…, seed=s)` "
         "(defaults); "
-        "**G** = one MLSL search (`pinik.search.minimize`, first solution, "
+        "**G** = one MLSL search (`pinik.grasp.search_whole_hand`, first solution, "
         f"{meta['global_time']:g} s budget) "
         "over the joints + wrist position (±0.25 m around the goals' centroid) + wrist rotation "
         "vector "
         "([−π, π]³), objective = sum of tip distances, local search = pinik's own polish "
-        "(`_Grasper.polish`, LM with collision residuals); **L** = the same polish from the "
+        "(`Grasper.polish`, LM with collision residuals); **L** = the same polish from the "
         "neutral hand, "
         "wrist aligning the neutral thumb → finger-centroid vector with the goals' one and the "
         "tips' "
