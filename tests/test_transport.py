@@ -5,13 +5,14 @@ import functools
 import numpy as np
 import pinocchio as pin
 import pytest
+from grasp_check import assert_valid_grasp
 
 import pinik
 from pinik.datasets import load_dataset
 from pinik.transport import attach_hand, transport
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def rig():
     return attach_hand(pinik.load_robot("paper_arm"), pinik.load_hand("human_hand"))
 
@@ -39,6 +40,8 @@ def test_one_task_end_to_end():
     res = transport(rig(), obj, points, seed=0)
     assert res.ok and res.failed is None
     assert res.grasp.reached and res.grasp.collision_free
+    held = pinik.Cylinder(pin.SE3(obj.placement.rotation, points[0]), 0.03, 0.12)
+    assert_valid_grasp(rig().hand, res.grasp, held)
     assert res.arm.reached and len(res.arm.solutions) >= 1
     assert res.path.all_reached and res.path.max_joint_step < 0.25
     # the held object follows the trajectory and stays upright (within tolerance)
