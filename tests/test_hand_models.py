@@ -14,6 +14,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from pinik.collision import self_collision_pairs
+
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "scripts" / "make_hands.py"
 MODELS = ROOT / "models"
@@ -249,30 +251,14 @@ def test_other_joint_signs(hand):
 
 
 def _collision_model(model, path: Path):
-    """Collision geometry with all pairs except those on adjacent links.
+    """Collision geometry with the pairs pinik's checker looks at (all but adjacent links).
 
-    Adjacent: joined by a joint, where a link without geometry (the knuckle link between a
-    finger's abduction and flexion joints) is skipped; pairs on one joint (e.g. the parts
-    of one capsule, or two bodies both fixed to the palm) are never added by Pinocchio.
+    The pair filter is the library's (:func:`pinik.collision.self_collision_pairs`);
+    tests/test_collision.py checks it against one written from the URDF's link tree.
     """
     geom = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.COLLISION)
-    geom.addAllCollisionPairs()
-    with_geometry = {g.parentJoint for g in geom.geometryObjects}
-
-    def geometric_parent(joint: int) -> int:
-        joint = model.parents[joint]
-        while joint != 0 and joint not in with_geometry:
-            joint = model.parents[joint]
-        return joint
-
-    drop = []
-    for pair in geom.collisionPairs:
-        a = geom.geometryObjects[pair.first].parentJoint
-        b = geom.geometryObjects[pair.second].parentJoint
-        if a == b or (a and geometric_parent(a) == b) or (b and geometric_parent(b) == a):
-            drop.append((pair.first, pair.second))
-    for first, second in drop:  # copy the indices first: removing shifts the pair vector
-        geom.removeCollisionPair(pin.CollisionPair(first, second))
+    for first, second in self_collision_pairs(model, geom):
+        geom.addCollisionPair(pin.CollisionPair(first, second))
     return geom
 
 
