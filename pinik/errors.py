@@ -131,3 +131,15 @@ class InvalidDatasetError(PinikError):
     def __init__(self, source: str, reason: str) -> None:
         self.source, self.reason = source, reason
         super().__init__(f"cannot load data set {source}: {reason}")
+
+
+class InvalidHandError(PinikError):
+    """A hand model pinik cannot grasp with.
+
+    For instance: the thumb cannot be told, too few fingers, a wrist on a digit,
+    or fingers of different structure for the virtual finger.
+    """
+
+
+class InvalidGoalError(InvalidTargetError):
+    """Grasp goals that define no grasp (finger goals that coincide: no aim stick)."""

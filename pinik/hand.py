@@ -19,7 +19,12 @@ import numpy as np
 import pinocchio as pin
 
 from .collision import HandCollisions
-from .errors import FrameNotFoundError, InvalidArgumentError, PinikError, UnsupportedJointError
+from .errors import (
+    FrameNotFoundError,
+    InvalidArgumentError,
+    InvalidHandError,
+    UnsupportedJointError,
+)
 from .robot import Robot, find_frame, frame_names, load_robot, resolve_source
 from .sources import URDFSource, build_geometry, read_description
 
@@ -79,7 +84,7 @@ class Hand:
         self._digit_robots: dict[str, Robot] = {}
         for j in range(1, model.njoints):
             if model.joints[j].nq != 1 or model.joints[j].nv != 1:
-                raise PinikError(
+                raise UnsupportedJointError(
                     f"hand joint {model.names[j]!r} is a {model.joints[j].shortname()}; "
                     "hands need 1-DoF revolute or prismatic joints"
                 )
@@ -99,7 +104,9 @@ class Hand:
         for tip, joints in zip(self.fingers, paths):
             own = tuple(joints[len(common) :])
             if not own:
-                raise PinikError(f"finger {tip!r} has no joint of its own beyond the palm joints")
+                raise InvalidHandError(
+                    f"finger {tip!r} has no joint of its own beyond the palm joints"
+                )
             self.digits[tip] = Digit(tip, joints, own, self._parent_frame(own[0]))
         self.tips = (thumb, *self.fingers)
         self.tip_ids = tuple(find_frame(model, t, "tip frame") for t in self.tips)
@@ -159,7 +166,7 @@ class Hand:
             digit = self.digits[tip]
             src = self._source
             if src is None:
-                raise PinikError("this hand has no URDF source to build digit chains from")
+                raise InvalidHandError("this hand has no URDF source to build digit chains from")
             text = src.text if src.text is not None else src.path
             self._digit_robots[tip] = load_robot(text, tip=tip, base=digit.base)
         return self._digit_robots[tip]
@@ -239,7 +246,7 @@ def load_hand(
 
     Raises:
         FrameNotFoundError: a named frame does not exist (the message lists the tips found).
-        PinikError: the thumb cannot be told from the fingers, or fewer than two fingers.
+        InvalidHandError: the thumb cannot be told from the fingers, or fewer than two fingers.
     """
     desc = read_description(resolve_source(source))
     model, src = desc.model, desc.source
@@ -250,7 +257,7 @@ def load_hand(
             "independent and would break the coupling, so hands with mimic joints are refused"
         )
     if model.nv == 0:
-        raise PinikError(f"{src.label} has no joints; a hand needs moving digits")
+        raise InvalidHandError(f"{src.label} has no joints; a hand needs moving digits")
     names = frame_names(model)
     tips = _leaf_tips(model)
     for role, name in (("thumb", thumb), ("wrist", wrist)):
@@ -266,7 +273,7 @@ def load_hand(
     if thumb is None:
         candidates = [t for t in tips if any(k in t.lower() for k in _THUMB_NAMES)]
         if len(candidates) != 1:
-            raise PinikError(
+            raise InvalidHandError(
                 f"cannot tell which digit of {src.label} is the thumb; name its tip frame "
                 f"(thumb= or --thumb), one of the tips found: {', '.join(tips)}"
             )
@@ -275,9 +282,9 @@ def load_hand(
         fingers = _order_fingers([t for t in tips if t != thumb])
     fingers = tuple(fingers)
     if thumb in fingers:
-        raise PinikError(f"{thumb!r} is given both as the thumb and as a finger")
+        raise InvalidHandError(f"{thumb!r} is given both as the thumb and as a finger")
     if len(fingers) < 1:
-        raise PinikError(
+        raise InvalidHandError(
             f"{src.label}: a hand needs a thumb and at least one finger; tips found: {tips}"
         )
     if wrist is None:
@@ -285,5 +292,7 @@ def load_hand(
             (f.name for f in model.frames if f.type == pin.FrameType.BODY), model.frames[0].name
         )
     elif model.frames[find_frame(model, wrist, "wrist frame")].parentJoint != 0:
-        raise PinikError(f"wrist frame {wrist!r} must be fixed to the hand's root, not on a digit")
+        raise InvalidHandError(
+            f"wrist frame {wrist!r} must be fixed to the hand's root, not on a digit"
+        )
     return Hand(model, thumb, fingers, wrist=wrist, name=src.label, source=src)

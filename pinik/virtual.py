@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import PinikError
+from .errors import InvalidGoalError, InvalidHandError
 from .hand import Hand
 from .robot import Robot, find_frame
 
@@ -96,7 +96,7 @@ def virtual_finger(hand: Hand) -> VirtualFinger:
     chains = [hand.digits[f].own for f in hand.fingers]
     counts = {len(c) for c in chains}
     if len(counts) != 1:
-        raise PinikError(
+        raise InvalidHandError(
             f"the fingers of {hand.name} have different numbers of joints "
             f"({', '.join(f'{f}: {len(c)}' for f, c in zip(hand.fingers, chains))}); "
             "the virtual finger needs fingers of the same structure"
@@ -108,7 +108,7 @@ def virtual_finger(hand: Hand) -> VirtualFinger:
         placements.append(mean_placement([model.jointPlacements[j] for j in joints]))
         ax = [_joint_axis(model, data, j) for j in joints]
         if len({p for _, p in ax}) != 1:
-            raise PinikError("fingers mix revolute and prismatic joints at the same place")
+            raise InvalidHandError("fingers mix revolute and prismatic joints at the same place")
         a = np.mean([v for v, _ in ax], axis=0)
         axes.append(a / np.linalg.norm(a))
         prismatic.append(ax[0][1])
@@ -243,7 +243,7 @@ def _build_chain(hand: Hand) -> VirtualChain:
     """The chain as named stages: free orientation, reversed thumb, palm, virtual finger, stick."""
     thumb = hand.digits[hand.thumb]
     if set(thumb.joints) & set(hand.palm_joints):
-        raise PinikError(
+        raise InvalidHandError(
             f"the thumb of {hand.name} shares joints with the fingers; the virtual shut chain "
             "needs the thumb and the fingers to branch at the hand's root"
         )
@@ -366,7 +366,7 @@ def _stick_in_tip(
             palm_frame = data.oMi[last_thumb_joint] * palm_frame_in_last
         samples.append(data.oMf[tip].rotation.T @ palm_frame.rotation @ stick_palm)
     if max(np.linalg.norm(s - samples[0]) for s in samples) > 1e-6:
-        raise PinikError(
+        raise InvalidHandError(
             "the virtual finger does not move in one plane; cannot place the orientation stick"
         )
     return samples[0]
@@ -395,7 +395,7 @@ def aim_direction(finger_goals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     if np.linalg.norm(normal) < 1e-12:
         normal = goals[-1] - goals[0]
     if np.linalg.norm(normal) < 1e-12:
-        raise PinikError("finger goals coincide: the aim stick has no direction")
+        raise InvalidGoalError("finger goals coincide: the aim stick has no direction")
     normal /= np.linalg.norm(normal)
     d = (goals - mean) @ normal
     side = np.sign(d[-1]) if abs(d[-1]) > 1e-12 else 1.0

@@ -26,8 +26,12 @@ def test_allegro_hand_structure():
 
 
 def test_load_hand_errors_name_the_frames():
-    with pytest.raises(pinik.PinikError, match="link_15.0_tip"):
+    with pytest.raises(pinik.InvalidHandError, match="link_15.0_tip"):
         load_hand("allegro_right_hand")  # no tip is called thumb: the message lists the tips
+    with pytest.raises(pinik.InvalidHandError, match="both as the thumb and as a finger"):
+        load_hand("human_hand", thumb="thumb_tip", fingers=["thumb_tip", "index_tip"])
+    with pytest.raises(pinik.InvalidHandError, match="fixed to the hand's root"):
+        load_hand("human_hand", wrist="index_tip")
     with pytest.raises(pinik.FrameNotFoundError, match="thumb_tip"):
         load_hand("human_hand", thumb="thumbtip")
     with pytest.raises(pinik.UnknownRobotError):
