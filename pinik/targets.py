@@ -239,6 +239,7 @@ class Target:
         if self.kind is TargetKind.POSITION:
             return e_pos
         if self.kind is TargetKind.POSE:
+            assert self.rotation_goal is not None  # a pose target always has one
             return np.concatenate([e_pos, weight * pin.log3(M.rotation @ self.rotation_goal.T)])
         return np.concatenate([e_pos, weight * (M.rotation @ self.body_axis - self.axis)])
 
@@ -250,6 +251,7 @@ class Target:
         M = robot.fk(q)
         if self.kind is TargetKind.POSE:
             # world-frame error E = R R_dᵀ moves as exp([ω dt]) E: d log E = Jl⁻¹ ω = Jr⁻¹ᵀ ω
+            assert self.rotation_goal is not None
             jl_inv = pin.Jlog3(M.rotation @ self.rotation_goal.T).T
             return np.vstack([J[:3], weight * jl_inv @ J[3:]])
         b = M.rotation @ self.body_axis
@@ -266,6 +268,7 @@ class Target:
         if self.kind is TargetKind.POSITION:
             return perr, 0.0
         if self.kind is TargetKind.POSE:
+            assert self.rotation_goal is not None
             w = pin.log3(M.rotation @ self.rotation_goal.T)
             return perr, math.sqrt(float(w @ w))
         c = float((M.rotation @ self.body_axis) @ self.axis)

@@ -41,7 +41,7 @@ def _segment_origin(start, end) -> tuple[np.ndarray, float]:
 
 
 def cylinder_between(start, end, radius: float, mat: yourdfpy.Material | None = None):
-    """A visual and a collision cylinder of ``radius`` [m] from ``start`` to ``end`` (link frame)."""
+    """A visual and a collision cylinder of ``radius`` [m] from ``start`` to ``end``."""
     T, length = _segment_origin(start, end)
     geometry = yourdfpy.Geometry(
         cylinder=yourdfpy.Cylinder(radius=radius, length=max(length, 1e-4))

@@ -296,7 +296,8 @@ class Scene:
 
 
 CHROMIUM_FLAGS = (
-    "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
+    "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+    "--disable-background-networking",
     "--disable-component-update", "--disable-sync", "--disable-quic",
 )  # fmt: skip
 """Flags for a headless Chromium that makes no network connections of its own."""
@@ -323,8 +324,9 @@ def render_png(page: str | Path, out: str | Path, size=(1200, 800), wait_ms: int
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as profile:
         subprocess.run(
-            [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
-             f"--virtual-time-budget={wait_ms}", f"--screenshot={out.resolve()}", Path(page).resolve().as_uri()],
+            [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
+             f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={wait_ms}",
+             f"--screenshot={out.resolve()}", Path(page).resolve().as_uri()],
             check=True, capture_output=True, timeout=300,
         )  # fmt: skip
     return out

@@ -376,8 +376,8 @@ def markdown(single: list[dict], all_sol: dict | None, paper: dict) -> str:
     ]
     for preset, s in paper.items():
         lines.append(
-            f"| {preset} | {s['min_solutions']} / {s['median_solutions']:.0f} / {s['max_solutions']} | "
-            f"{s['median_s']:.3f} / {s['max_s']:.3f} |"
+            f"| {preset} | {s['min_solutions']} / {s['median_solutions']:.0f} / "
+            f"{s['max_solutions']} | {s['median_s']:.3f} / {s['max_s']:.3f} |"
         )
     lines.append("| paper (C/C++, Core2 Duo) | 20–80 | 15–60 |")
     return "\n".join(lines)

@@ -560,7 +560,8 @@ def check_lines(arm: dict, c: dict) -> list[str]:
         f"{c['step_median']['value']:.3f}; {agg})"
     )
     lines.append(
-        f"- stricter, path by path: tunnel max joint step no worse than A's, B's or C's on the same path "
+        "- stricter, path by path: tunnel max joint step no worse than A's, B's or C's "
+        "on the same path "
         f"(slack {WORSE_SLACK:g} rad; a baseline path that misses points does not count): "
         f"{verdict(c['versus_ok'])} — " + "; ".join(parts)
     )

@@ -1,7 +1,7 @@
 """Render the demo page in headless Chromium and save a screenshot (docs/demo.png for the README).
 
 Usage:
-    python scripts/screenshot.py                   # runs the demo, writes out/demo.html and docs/demo.png
+    python scripts/screenshot.py       # runs the demo, writes out/demo.html and docs/demo.png
     python scripts/screenshot.py --page out/demo.html --out docs/demo.png --size 1200 800
 """
 

@@ -11,7 +11,7 @@ import pinik
 from pinik import urdfgen
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def robot(name: str, tip: str | None = None) -> pinik.Robot:
     return pinik.load_robot(name, tip=tip)
 

@@ -11,7 +11,7 @@ from pinik.viz import chromium, render_png
 
 needs_browser = pytest.mark.skipif(
     chromium() is None and not os.environ.get("PINIK_REQUIRE_BROWSER"),
-    reason="Chromium is not installed (.ci/run installs it; set PINIK_REQUIRE_BROWSER=1 to require it)",
+    reason="Chromium is not installed (.ci/run installs it; PINIK_REQUIRE_BROWSER=1 requires it)",
 )
 
 

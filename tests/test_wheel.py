@@ -101,7 +101,8 @@ def test_installed_wheel_loads_everything_from_another_folder(venv, tmp_path):
             q = robot.random_configuration(0)
             res = pinik.solve(robot, pinik.Target.position(robot.fk(q).translation), seed=0)
             robots[name] = [robot.dof, bool(res.reached)]
-        hands = {{n: len(pinik.load_hand(n).fingers) for n in {[s for s in SHIPPED if "hand" in s]!r}}}
+        hand_names = {[s for s in SHIPPED if "hand" in s]!r}
+        hands = {{n: len(pinik.load_hand(n).fingers) for n in hand_names}}
         sets = {{n: len(pinik.load_dataset(n).trajectories) for n in ("I", "II")}}
         print(json.dumps(dict(file=pinik.__file__, version=pinik.__version__,
                               shipped=shipped_names(), robots=robots, hands=hands, sets=sets)))
