@@ -186,7 +186,7 @@ def as_targets(targets) -> list[Target]:
 
 
 def tunnel_box(robot: Robot, theta: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, bool]:
-    """The search box of Eq. 4 around ``theta`` as a (dof, 4) array, and whether it is the whole space.
+    """The search box of Eq. 4 around ``theta`` as a (dof, 4) array, and if it is the whole space.
 
     Bounded joints (revolute with limits, prismatic) are cut at their limits;
     a continuous joint's box is periodic once it spans a full turn.
@@ -216,10 +216,76 @@ def _diverse(thetas: list[np.ndarray], robot: Robot, k: int) -> list[int]:
     return chosen
 
 
+@dataclass(frozen=True)
+class _Start:
+    """Where one tunnel starts: a joint vector, the first target's result if it was solved."""
+
+    theta: np.ndarray
+    first: IKResult | None
+    half: np.ndarray
+
+
+@dataclass(frozen=True)
+class PathCandidate:
+    """One tunnel run along the whole path, before the best one is kept.
+
+    Attributes:
+        index: which start the run began from.
+        slid: whether the run slid its solutions towards the previous configuration.
+        q: configurations (n × nq).
+        reached: whether each target was reached (n,).
+        position_errors: tip position residual per target [m] (n,).
+        orientation_errors: orientation residual per target [rad] (n,).
+        joint_steps: ``pin.difference`` between consecutive configurations (n − 1 × dof).
+        box_sizes: half-widths of the box in which each target was found (n × dof).
+        attempts: boxes tried per target (n,).
+        stop_reason: ``"done"`` or ``"time_limit"``.
+    """
+
+    index: int
+    slid: bool
+    q: np.ndarray
+    reached: np.ndarray
+    position_errors: np.ndarray
+    orientation_errors: np.ndarray
+    joint_steps: np.ndarray
+    box_sizes: np.ndarray
+    attempts: np.ndarray
+    stop_reason: str
+
+    @property
+    def misses(self) -> int:
+        """How many targets the run missed."""
+        return int((~self.reached).sum())
+
+    @property
+    def max_step(self) -> float:
+        """Largest joint move between consecutive targets [rad or m]."""
+        return float(np.abs(self.joint_steps).max()) if self.joint_steps.size else 0.0
+
+    def order_key(self) -> tuple[int, float, float, float]:
+        """Ranking, smaller is better: misses, largest step, orientation, position residual."""
+        return (
+            self.misses,
+            self.max_step,
+            float(self.orientation_errors.max()),
+            float(self.position_errors.max()),
+        )
+
+
 class _Tracker:
     """One run of the tunnel along the targets from one start."""
 
-    def __init__(self, robot, targets, settings, params, stream, deadline, slide=True):
+    def __init__(
+        self,
+        robot: Robot,
+        targets: list[Target],
+        settings: Settings,
+        params: TunnelParameters,
+        stream: Stream,
+        deadline: float | None,
+        slide: bool = True,
+    ) -> None:
         self.robot, self.targets, self.settings = robot, targets, settings
         self.params, self.stream, self.deadline = params, stream, deadline
         self.slide = slide
@@ -230,6 +296,10 @@ class _Tracker:
         if self.deadline is None:
             return None
         return max(self.deadline - time.perf_counter(), 1e-3)
+
+    def expired(self) -> bool:
+        """Whether the deadline has passed."""
+        return self.deadline is not None and time.perf_counter() > self.deadline
 
     def step(self, target: Target, theta_prev: np.ndarray) -> tuple[IKResult, np.ndarray, int]:
         """Search ``target`` in boxes growing around ``theta_prev`` (Eq. 4–6)."""
@@ -254,7 +324,7 @@ class _Tracker:
                 if self.slide:
                     res = self.nearest(res, target, preset, box, theta_prev)
                 return res, half, attempts
-            if whole or (self.deadline is not None and time.perf_counter() > self.deadline):
+            if whole or self.expired():
                 return res, half, attempts
             e = res.best.cost
             delta = params.m * abs(e - settings.tolerance) / robot.dof
@@ -280,8 +350,10 @@ class _Tracker:
         best = Solution(q, perr, oerr, perr + preset.alpha * oerr, True)
         return replace(res, best=best, solutions=(best,))
 
-    def run(self, theta0: np.ndarray, first: IKResult | None, first_half: np.ndarray, bound=None):
-        """The tunnel from ``theta0``; returns None as soon as it is worse than ``bound``.
+    def run(
+        self, index: int, start: _Start, bound: tuple[int, float] | None = None
+    ) -> PathCandidate | None:
+        """The tunnel from ``start``; returns None as soon as it is worse than ``bound``.
 
         ``bound`` is (unreached, max joint step) of the best path so far: a path
         that already misses more targets, or as many and has already made a
@@ -296,41 +368,133 @@ class _Tracker:
         attempts = np.zeros(n, dtype=int)
         reason = "done"
         begin = 0
-        if first is not None:
-            thetas[0] = theta0
-            reached[0] = first.reached
-            perr[0], oerr[0] = targets[0].errors(robot, robot.q_from_theta(theta0))
-            halves[0] = first_half
-            attempts[0] = 1
+        if start.first is not None:
+            thetas[0], reached[0] = start.theta, start.first.reached
+            perr[0], oerr[0] = targets[0].errors(robot, robot.q_from_theta(start.theta))
+            halves[0], attempts[0] = start.half, 1
             begin = 1
-        prev = theta0
+        prev = start.theta
         misses = int(begin and not reached[0])
         largest = 0.0
         for i in range(begin, n):
-            if self.deadline is not None and time.perf_counter() > self.deadline:
+            if self.expired():
                 thetas[i:] = prev
                 for j in range(i, n):
                     perr[j], oerr[j] = targets[j].errors(robot, robot.q_from_theta(prev))
                 reason = "time_limit"
                 break
             res, half, tries = self.step(targets[i], prev)
-            theta = robot.theta_from_q(res.best.q)
             misses += not res.reached
             step = pin.difference(robot.model, robot.q_from_theta(prev), res.best.q)
             largest = max(largest, float(np.abs(step).max()))
             if bound is not None and (misses, largest) > bound:
                 return None
+            theta = robot.theta_from_q(res.best.q)
             thetas[i], reached[i] = theta, res.reached
             perr[i], oerr[i] = res.best.position_error, res.best.orientation_error
             halves[i], attempts[i] = half, tries
             prev = theta
-        return thetas, reached, perr, oerr, halves, attempts, reason
+        q = robot.q_from_theta(thetas)
+        return PathCandidate(
+            index, self.slide, q, reached, perr, oerr, _steps(robot, q), halves, attempts, reason
+        )
 
 
 def _steps(robot: Robot, q: np.ndarray) -> np.ndarray:
     if len(q) < 2:
         return np.zeros((0, robot.dof))
     return np.array([pin.difference(robot.model, q[i], q[i + 1]) for i in range(len(q) - 1)])
+
+
+def _tunnel_parameters(
+    preset: str | Settings | None,
+    tunnel: str | TunnelParameters | None,
+    l_c: float | None,
+    m: float | None,
+) -> TunnelParameters:
+    """The tunnel parameters: a preset by name (default: the solver preset's), then overrides."""
+    name = preset if isinstance(preset, str) else "precise"
+    if tunnel is None:
+        params = TUNNEL_PRESETS.get(name, TUNNEL_PRESETS["precise"])
+    elif isinstance(tunnel, str):
+        if tunnel not in TUNNEL_PRESETS:
+            raise InvalidArgumentError(
+                f"unknown tunnel preset {tunnel!r}; use one of {sorted(TUNNEL_PRESETS)}"
+            )
+        params = TUNNEL_PRESETS[tunnel]
+    elif isinstance(tunnel, TunnelParameters):
+        params = tunnel
+    else:
+        raise InvalidArgumentError(
+            f"tunnel must be a TunnelParameters or a preset name {sorted(TUNNEL_PRESETS)}, "
+            f"got {type(tunnel).__name__}"
+        )
+    if l_c is not None or m is not None:
+        params = replace(
+            params, l_c=params.l_c if l_c is None else l_c, m=params.m if m is None else m
+        )
+    return params
+
+
+def _starts(
+    robot: Robot,
+    first_target: Target,
+    start: np.ndarray | None,
+    k_best: int,
+    settings: Settings,
+    params: TunnelParameters,
+    stream: Stream,
+    time_limit: float | None,
+) -> list[_Start]:
+    """Where the tunnels start: the given configurations, or k diverse first-target solutions."""
+    if start is not None:
+        return [
+            _Start(robot.theta_from_q(robot.check_q(q_start)), None, np.zeros(robot.dof))
+            for q_start in np.atleast_2d(np.asarray(start, dtype=float))
+        ]
+    first = solve(
+        robot,
+        first_target,
+        max_solutions=params.first_solutions,
+        preset=settings,
+        seed=stream.next_seed(),
+        time_limit=None if time_limit is None else max(time_limit / 4, 1e-3),
+    )
+    pool = first.solutions if first.reached else (first.best,)
+    thetas = [robot.theta_from_q(s.q) for s in pool]
+    full = np.where(robot.continuous, np.pi, robot.upper - robot.lower)
+    return [_Start(thetas[i], first, full) for i in _diverse(thetas, robot, k_best)]
+
+
+def _best_run(
+    robot: Robot,
+    targets: list[Target],
+    starts: list[_Start],
+    settings: Settings,
+    params: TunnelParameters,
+    stream: Stream,
+    deadline: float | None,
+) -> tuple[PathCandidate, tuple[tuple[int, float], ...]]:
+    """Tunnel from every start, with and without sliding; the best run and all runs' summaries."""
+    best: PathCandidate | None = None
+    summaries: list[tuple[int, float]] = []
+    runs = [(i, begin, slide) for i, begin in enumerate(starts) for slide in (True, False)]
+    for index, begin, slide in runs:
+        seed = stream.next_seed()
+        tracker = _Tracker(robot, targets, settings, params, Stream(seed), deadline, slide)
+        bound = None if best is None else (best.misses, best.max_step)
+        run = tracker.run(index, begin, bound)
+        if run is None:  # pruned: already worse than the best path
+            summaries.append((-1, math.inf))
+            continue
+        summaries.append((run.misses, run.max_step))
+        if best is None or run.order_key() < best.order_key():
+            best = run
+        if tracker.expired():
+            break
+    if best is None:  # the first run is never pruned
+        raise RuntimeError("no tunnel was run")
+    return best, tuple(summaries)
 
 
 def track(
@@ -384,88 +548,22 @@ def track(
     settings = resolve_settings(
         preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
-    name = preset if isinstance(preset, str) else "precise"
-    if tunnel is None:
-        params = TUNNEL_PRESETS.get(name, TUNNEL_PRESETS["precise"])
-    elif isinstance(tunnel, str):
-        if tunnel not in TUNNEL_PRESETS:
-            raise InvalidArgumentError(
-                f"unknown tunnel preset {tunnel!r}; use one of {sorted(TUNNEL_PRESETS)}"
-            )
-        params = TUNNEL_PRESETS[tunnel]
-    elif isinstance(tunnel, TunnelParameters):
-        params = tunnel
-    else:
-        raise InvalidArgumentError(
-            f"tunnel must be a TunnelParameters or a preset name {sorted(TUNNEL_PRESETS)}, "
-            f"got {type(tunnel).__name__}"
-        )
-    if l_c is not None or m is not None:
-        params = TunnelParameters(
-            l_c=params.l_c if l_c is None else l_c,
-            m=params.m if m is None else m,
-            min_growth=params.min_growth,
-            first_solutions=params.first_solutions,
-            box_rounds=params.box_rounds,
-        )
+    params = _tunnel_parameters(preset, tunnel, l_c, m)
     deadline = None if time_limit is None else began + time_limit
     stream = Stream(seed)
-    full = np.where(robot.continuous, np.pi, robot.upper - robot.lower)
-
-    # where the tunnels start
-    starts: list[tuple[np.ndarray, IKResult | None, np.ndarray]] = []
-    if start is not None:
-        for q_start in np.atleast_2d(np.asarray(start, dtype=float)):
-            theta_start = robot.theta_from_q(robot.check_q(q_start))
-            starts.append((theta_start, None, np.zeros(robot.dof)))
-    else:
-        first = solve(
-            robot,
-            targets[0],
-            max_solutions=params.first_solutions,
-            preset=settings,
-            seed=stream.next_seed(),
-            time_limit=None if time_limit is None else max(time_limit / 4, 1e-3),
-        )
-        pool = first.solutions if first.reached else (first.best,)
-        thetas = [robot.theta_from_q(s.q) for s in pool]
-        for i in _diverse(thetas, robot, int(k_best)):
-            starts.append((thetas[i], first, full))
-
-    best: tuple | None = None
-    candidates = []
-    runs = [(i, start, slide) for i, start in enumerate(starts) for slide in (True, False)]
-    for index, (theta0, first, half0), slide in runs:
-        tracker = _Tracker(
-            robot, targets, settings, params, Stream(stream.next_seed()), deadline, slide
-        )
-        bound = None if best is None else best[0][:2]
-        run = tracker.run(theta0, first, half0, bound)
-        if run is None:  # pruned: already worse than the best path
-            candidates.append((-1, math.inf))
-            continue
-        thetas, reached, perr, oerr, halves, attempts, reason = run
-        q = robot.q_from_theta(thetas)
-        steps = _steps(robot, q)
-        max_step = float(np.abs(steps).max()) if steps.size else 0.0
-        key = (int((~reached).sum()), max_step, float(oerr.max()), float(perr.max()))
-        candidates.append((key[0], max_step))
-        if best is None or key < best[0]:
-            best = (key, index, q, reached, perr, oerr, steps, halves, attempts, reason, slide)
-        if deadline is not None and time.perf_counter() > deadline:
-            break
-    _, index, q, reached, perr, oerr, steps, halves, attempts, reason, slid = best
+    starts = _starts(robot, targets[0], start, int(k_best), settings, params, stream, time_limit)
+    best, summaries = _best_run(robot, targets, starts, settings, params, stream, deadline)
     return PathResult(
-        q=q,
-        reached=reached,
-        position_errors=perr,
-        orientation_errors=oerr,
-        joint_steps=steps,
-        box_sizes=halves,
-        attempts=attempts,
-        start_index=index,
-        slid=slid,
-        candidates=tuple(candidates),
+        q=best.q,
+        reached=best.reached,
+        position_errors=best.position_errors,
+        orientation_errors=best.orientation_errors,
+        joint_steps=best.joint_steps,
+        box_sizes=best.box_sizes,
+        attempts=best.attempts,
+        start_index=best.index,
+        slid=best.slid,
+        candidates=summaries,
         elapsed=time.perf_counter() - began,
-        stop_reason=reason,
+        stop_reason=best.stop_reason,
     )
