@@ -149,3 +149,49 @@ def test_nearest_solution_slides_along_the_solution_set(paper_arm):
     moved_a = nearest_solution(problem, a, reference)
     assert paper_arm.distance(moved_a, reference) <= paper_arm.distance(a, reference)
     assert paper_arm.distance(moved_a, reference) < 0.05 * np.sqrt(6)
+
+
+def test_missed_targets_grow_the_box_by_eq6(ur5, monkeypatch):
+    """A jump wider than l_c makes the first boxes miss; each miss grows l_j by δ = m·|e − t|/M."""
+    import pinik.tunnel as tunnel_module
+
+    points = np.vstack([_line([0.35, -0.2, 0.2], [0.35, -0.1, 0.2], 3), [[0.45, 0.1, 0.3]]])
+    targets = [pinik.Target.position(p) for p in points]
+    params = TunnelParameters(l_c=0.01, m=20.0, min_growth=0.01)
+    boxes, results = [], []
+    real_box, real_solve = tunnel_module.tunnel_box, tunnel_module.solve
+
+    def spy_box(robot, theta, half):
+        boxes.append(np.array(half, dtype=float))
+        return real_box(robot, theta, half)
+
+    def spy_solve(*args, **kwargs):
+        res = real_solve(*args, **kwargs)
+        if "box" in kwargs:
+            results.append(res)
+        return res
+
+    monkeypatch.setattr(tunnel_module, "tunnel_box", spy_box)
+    monkeypatch.setattr(tunnel_module, "solve", spy_solve)
+    path = track(ur5, targets, tunnel=params, k_best=1, seed=0)
+    assert path.all_reached
+    for q, p in zip(path.q, points):  # checked with Pinocchio, not pinik's own flag
+        assert np.linalg.norm(ur5.fk(q).translation - p) <= 1e-6
+    assert path.attempts[3] > 1  # the jump missed at first
+    assert len(boxes) == len(results)
+    tol = pinik.settings.resolve_settings(None).tolerance
+    grown_by_delta = 0
+    for k in range(len(boxes) - 1):
+        if np.all(boxes[k + 1] == params.l_c):  # a new target starts from l_c again
+            continue
+        assert not results[k].reached
+        delta = params.m * abs(results[k].best.cost - tol) / ur5.dof  # Eq. 6
+        growth = boxes[k + 1] - boxes[k]
+        assert np.allclose(growth, max(delta, params.min_growth * boxes[k][0]), rtol=1e-12)
+        assert np.all(growth > 0)
+        grown_by_delta += delta >= params.min_growth * boxes[k][0]
+    assert grown_by_delta >= 1  # Eq. 6 itself, not only the minimum growth, was used
+    # the reported box of the jump is l_c plus the growth of every missed attempt
+    assert np.all(path.box_sizes[3] > params.l_c)
+    assert any(np.array_equal(path.box_sizes[3], b) for b in boxes)
+    assert np.allclose(path.box_sizes[3], path.box_sizes[3][0])  # every l_j grows alike
