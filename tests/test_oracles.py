@@ -1,0 +1,60 @@
+"""pinik against oracles that share none of its code: analytic inverse kinematics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.optimize import linear_sum_assignment
+
+import pinik
+
+
+def _wrap(d: np.ndarray) -> np.ndarray:
+    """Joint differences folded into [-π, π)."""
+    return np.mod(d + np.pi, 2 * np.pi) - np.pi
+
+
+def _dedupe(solutions: list[np.ndarray], u: float) -> list[np.ndarray]:
+    """Near-singular twins closer than u (modulo 2π) counted as one."""
+    kept: list[np.ndarray] = []
+    for s in solutions:
+        if all(np.linalg.norm(_wrap(s - k)) >= u for k in kept):
+            kept.append(s)
+    return kept
+
+
+def test_ur5_all_solutions_are_the_analytic_set(ur5):
+    """Full recall and no extras against ur-analytic-ik on 30 random reachable poses."""
+    ur_analytic_ik = pytest.importorskip("ur_analytic_ik")
+    turn = pin.SE3(pin.utils.rotate("z", np.pi), np.zeros(3))  # its base: base_link turned by Rz(π)
+    u = pinik.PRESETS["precise"].distinct
+    rng = np.random.default_rng(2024)
+    counts = []
+    for i in range(30):
+        M = ur5.fk(ur5.random_configuration(rng))
+        analytic = ur_analytic_ik.ur5.inverse_kinematics((turn * M).homogeneous)
+        truth = [np.asarray(s) for s in analytic]
+        assert truth
+        for s in truth:  # the oracle agrees with Pinocchio's FK
+            F = ur5.fk(ur5.q_from_theta(s))
+            assert np.linalg.norm(F.translation - M.translation) < 1e-6
+            assert np.linalg.norm(pin.log3(F.rotation.T @ M.rotation)) < 1e-6
+        res = pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, seed=i)
+        found = [ur5.theta_from_q(s.q) for s in res.solutions]
+        for sol in res.solutions:  # every returned solution holds by Pinocchio's FK
+            F = ur5.fk(sol.q)
+            assert np.linalg.norm(F.translation - M.translation) < 1e-5
+            assert np.linalg.norm(pin.log3(F.rotation.T @ M.rotation)) < 1e-5
+        # no extras: each found solution is an analytic one (modulo 2π), and none twice
+        D = np.array([[np.linalg.norm(_wrap(t - f)) for f in found] for t in truth])
+        assert D.min(axis=0).max() < 1e-4, f"pose {i}: a solution outside the analytic set"
+        twins = [np.linalg.norm(_wrap(a - b)) for k, a in enumerate(found) for b in found[:k]]
+        assert not twins or min(twins) > 1e-3, f"pose {i}: one solution returned twice"
+        # full recall: every analytic solution (twins closer than u as one) was found
+        distinct = _dedupe(truth, u)
+        Dd = np.array([[np.linalg.norm(_wrap(t - f)) for f in found] for t in distinct])
+        rows, cols = linear_sum_assignment(Dd)
+        assert len(rows) == len(distinct) and np.all(Dd[rows, cols] < u), f"pose {i}: missed"
+        counts.append(len(distinct))
+    assert sum(c == 8 for c in counts) >= 20  # mostly generic poses with all eight branches
