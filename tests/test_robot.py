@@ -3,11 +3,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import prismatic_urdf, robot
 
 import pinik
 from pinik.robot import example_robot_names, shipped_names
-
-from helpers import prismatic_urdf, robot
 
 
 def test_panda_with_hand_tip_has_seven_joints(panda):
@@ -53,8 +52,21 @@ def test_free_flyer_loader_gives_fixed_base():
     talos = pinik.load_robot("talos", tip="gripper_left_base_link")
     assert talos.model.joints[1].shortname() != "JointModelFreeFlyer"
     assert talos.dof == 9  # torso 2 + arm 7
-    q = talos.neutral()
-    assert np.allclose(talos.fk(q).homogeneous, talos.fk(q).homogeneous)
+    # FK against plain Pinocchio on the full model (free flyer at the origin, the other
+    # joints at neutral), built here from example-robot-data without pinik
+    import example_robot_data
+
+    full = example_robot_data.load("talos").model
+    data = full.createData()
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        q = talos.random_configuration(rng)
+        q_full = pin.neutral(full)
+        for j, name in enumerate(talos.joint_names):
+            q_full[full.joints[full.getJointId(name)].idx_q] = q[talos.model.joints[j + 1].idx_q]
+        pin.framesForwardKinematics(full, data, q_full)
+        expected = data.oMf[full.getFrameId("gripper_left_base_link")]
+        assert np.allclose(talos.fk(q).homogeneous, expected.homogeneous, atol=1e-12)
 
 
 def test_continuous_joints_have_two_entries_and_one_turn(kinova):
@@ -108,7 +120,8 @@ def test_paper_arm_is_the_papers_arm(paper_arm):
 def test_paper_arm_generator_is_up_to_date():
     import runpy
 
-    gen = runpy.run_path(str(Path(__file__).resolve().parent.parent / "scripts" / "make_paper_arm.py"))
+    script = Path(__file__).resolve().parent.parent / "scripts" / "make_paper_arm.py"
+    gen = runpy.run_path(str(script))
     assert gen["main"](["--check"]) == 0
 
 

@@ -141,15 +141,36 @@ def test_compiled_objective_matches_reference(ur5):
             assert np.allclose(got, ref, atol=1e-10)
 
 
+def _rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+
+
 def test_euler_metric_is_zyx_distance(ur5):
+    """Hand-computed Z-Y-X angles: the UR5's tool0 at neutral is Rz(π)·Rx(π/2)."""
     q = ur5.neutral()
-    M = ur5.fk(q)
-    R = M.rotation @ pin.rpy.rpyToMatrix(0.0, 0.0, 0.1)  # about the tool z: mixes Euler angles
-    target = pinik.Target.pose(M.translation, R)
-    zyx = pin.rpy.matrixToRpy(M.rotation)[::-1]
-    zyx_d = pin.rpy.matrixToRpy(R)[::-1]
-    d = np.mod(zyx - zyx_d + np.pi, 2 * np.pi) - np.pi
-    assert target.orientation_term(ur5, q, OrientationMetric.EULER_ZYX) == pytest.approx(
-        np.linalg.norm(d)
-    )
-    assert target.orientation_term(ur5, q) == pytest.approx(0.1)
+    assert np.allclose(ur5.fk(q).rotation, _rz(np.pi) @ _rx(np.pi / 2), atol=1e-9)
+    q[0] = 0.3  # the shoulder turns the tool about the base z: yaw π + 0.3 ≡ −π + 0.3
+    target_R = _rz(np.pi - 0.1) @ _ry(0.05) @ _rx(np.pi / 2 + 0.02)
+    target = pinik.Target.pose(ur5.fk(q).translation, target_R)
+    # yaw differs by 0.4 only modulo 2π, pitch by −0.05, roll by −0.02
+    expected = np.sqrt(0.4**2 + 0.05**2 + 0.02**2)
+    assert target.orientation_term(ur5, q, OrientationMetric.EULER_ZYX) == pytest.approx(expected)
+    # a turn about the tool z by 0.1: geodesic distance 0.1
+    M = ur5.fk(ur5.neutral())
+    turned = pinik.Target.pose(M.translation, M.rotation @ _rz(0.1))
+    assert turned.orientation_term(ur5, ur5.neutral()) == pytest.approx(0.1)
+    # Rz(π)·Rx(π/2)·Rz(0.1) = Rz(π)·Ry(−0.1)·Rx(π/2): the tool z turn is a pitch here
+    assert turned.orientation_term(
+        ur5, ur5.neutral(), OrientationMetric.EULER_ZYX
+    ) == pytest.approx(0.1)
