@@ -58,3 +58,30 @@ def test_ur5_all_solutions_are_the_analytic_set(ur5):
         assert len(rows) == len(distinct) and np.all(Dd[rows, cols] < u), f"pose {i}: missed"
         counts.append(len(distinct))
     assert sum(c == 8 for c in counts) >= 20  # mostly generic poses with all eight branches
+
+
+def test_critical_distance_ball_holds_its_share_of_the_cube():
+    """r_k is the radius of a ball of volume σ·log(kN)/(kN) (hand-written ball volumes)."""
+    from pinik.search import critical_distance
+
+    volume = {1: lambda r: 2 * r, 2: lambda r: np.pi * r**2, 3: lambda r: 4 / 3 * np.pi * r**3}
+    for k in (10, 100, 5000):
+        for sigma in (1.0, 4.0):
+            share = sigma * np.log(k) / k
+            for d, ball in volume.items():
+                assert ball(critical_distance(k, d, sigma)) == pytest.approx(share, rel=1e-12)
+    # 6 dimensions: V = π³ r⁶ / 6
+    r6 = critical_distance(1000, 6, 2.0)
+    assert np.pi**3 * r6**6 / 6 == pytest.approx(2.0 * np.log(1000) / 1000, rel=1e-12)
+    assert critical_distance(1, 3, 1.0) == np.inf
+
+
+def test_bayes_estimate_hand_values():
+    """W = w(n − 1)/(n − w − 2), worked by hand; no estimate while n ≤ w + 2."""
+    from pinik.search import bayes_estimate
+
+    assert bayes_estimate(2, 20) == pytest.approx(2.375)  # 2·19/16
+    assert bayes_estimate(5, 30) == pytest.approx(145 / 23)
+    assert bayes_estimate(1, 4) == pytest.approx(3.0)  # 1·3/1
+    assert bayes_estimate(3, 5) == np.inf and bayes_estimate(3, 4) == np.inf
+    assert bayes_estimate(4, 10**6) == pytest.approx(4.0, rel=1e-5)  # → w with many searches
