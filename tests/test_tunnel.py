@@ -19,6 +19,18 @@ def _arc(a, b, height, n=20):
     return pts
 
 
+def _assert_reached_by_pinocchio(robot, path, points, down=False, which=None):
+    """Re-check pinik's ``reached`` with Pinocchio's FK: tip on each point (and z down)."""
+    data = robot.model.createData()
+    frame = robot.model.getFrameId(robot.tip)
+    for i in range(len(points)) if which is None else which:
+        pin.framesForwardKinematics(robot.model, data, path.q[i])
+        M = data.oMf[frame]
+        assert np.linalg.norm(M.translation - points[i]) <= 1e-6, f"point {i}"
+        if down:
+            assert M.rotation[:, 2] @ [0, 0, -1] >= np.cos(1e-6), f"point {i} tilted"
+
+
 PATHS = {
     "ur5": [
         ("straight", _line([0.35, -0.2, 0.1], [0.45, 0.2, 0.1])),
@@ -38,6 +50,7 @@ def test_paths_are_reached_with_small_steps(arm, kind, ur5, paper_arm):
     targets = [pinik.Target.upright(p, axis=(0, 0, -1)) for p in points]
     path = track(robot, targets, seed=0)
     assert path.all_reached, name
+    _assert_reached_by_pinocchio(robot, path, points, down=True)
     for q, t in zip(path.q, targets):  # verified with Pinocchio's FK
         perr, tilt = t.errors(robot, q)
         assert perr <= 1e-6 and tilt <= 1e-6
@@ -65,6 +78,7 @@ def test_unreachable_middle_point_is_marked_and_the_path_goes_on(ur5):
     targets[4] = pinik.Target.position([2.5, 0.0, 0.2])  # far beyond the UR5's reach
     path = track(ur5, targets, seed=0)
     assert not path.reached[4] and path.reached[[0, 1, 2, 3, 5, 6, 7, 8]].all()
+    _assert_reached_by_pinocchio(ur5, path, points, which=[0, 1, 2, 3, 5, 6, 7, 8])
     assert path.position_errors[4] > 1.5
     # the closest configuration stretches towards the far point
     assert np.linalg.norm(ur5.fk(path.q[4]).translation) > 0.8
@@ -78,6 +92,7 @@ def test_start_configuration_is_honoured(ur5):
         start = sol.q + 0.01
         path = track(ur5, targets, start=start, seed=0)
         assert path.all_reached
+        _assert_reached_by_pinocchio(ur5, path, points, down=True)
         assert np.abs(pin.difference(ur5.model, start, path.q[0])).max() < 0.1
         assert ur5.distance(ur5.theta_from_q(path.q[0]), ur5.theta_from_q(sol.q)) < 0.1
 
@@ -96,6 +111,7 @@ def test_continuous_joint_steps_take_the_short_way(kinova):
     points = np.column_stack([r * np.cos(angles), r * np.sin(angles), np.full(12, 0.4)])
     path = track(kinova, points, seed=0)
     assert path.all_reached
+    _assert_reached_by_pinocchio(kinova, path, points)
     assert path.max_joint_step < 0.3
 
 
@@ -115,6 +131,8 @@ def test_paper_preset_and_bad_input(ur5):
     points = _line([0.35, -0.2, 0.2], [0.45, 0.2, 0.2], 6)
     path = track(ur5, points, preset="paper", seed=0)
     assert path.all_reached and path.position_errors.max() <= 0.02
+    for q, p in zip(path.q, points):  # the paper's tolerance, t = 20 mm, by Pinocchio's FK
+        assert np.linalg.norm(ur5.fk(q).translation - p) <= 0.02
     with pytest.raises(pinik.PinikError, match="positions"):
         track(ur5, np.zeros((4, 2)))
     with pytest.raises(pinik.PinikError, match="k_best"):
