@@ -1,0 +1,136 @@
+"""Reachability maps through the public API: a planar 2R arm reaches an annulus."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yourdfpy
+
+import pinik
+from pinik import urdfgen
+
+L1, L2 = 0.5, 0.3  # the annulus |L1 − L2| ≤ r ≤ L1 + L2
+
+
+def _planar_arm(elbow=(-np.pi, np.pi)) -> pinik.Robot:
+    """Two revolute joints about z, links L1 and L2 along x; the elbow range given."""
+    links = [yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in ("base", "a", "b", "tip")]
+
+    def revolute(name, parent, child, x, lower, upper):
+        return yourdfpy.Joint(
+            name=name,
+            type="revolute",
+            parent=parent,
+            child=child,
+            origin=urdfgen.placement((x, 0, 0)),
+            axis=np.array([0, 0, 1.0]),
+            limit=yourdfpy.Limit(effort=1, velocity=1, lower=lower, upper=upper),
+        )
+
+    joints = [
+        revolute("shoulder", "base", "a", 0.0, -np.pi, np.pi),
+        revolute("elbow", "a", "b", L1, *elbow),
+        yourdfpy.Joint(
+            name="tip_joint",
+            type="fixed",
+            parent="b",
+            child="tip",
+            origin=urdfgen.placement((L2, 0, 0)),
+        ),
+    ]
+    return pinik.load_robot(
+        urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
+    )
+
+
+REGION = ([-0.9, -0.9, -0.1], [0.9, 0.9, 0.1])
+
+
+@pytest.fixture(scope="module")
+def annulus_map():
+    return pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1)
+
+
+def test_cells_inside_the_annulus_are_reached_and_outside_are_not(annulus_map):
+    rmap = annulus_map
+    assert rmap.shape == (12, 12, 3) and rmap.centers.shape == (12, 12, 3, 3)
+    r = np.linalg.norm(rmap.centers[..., :2], axis=-1)
+    plane = np.isclose(rmap.centers[..., 2], 0.0)
+    inside = plane & (r > L1 - L2 + 0.02) & (r < L1 + L2 - 0.02)
+    outside = ~plane | (r < L1 - L2 - 0.02) | (r > L1 + L2 + 0.02)
+    assert inside.sum() > 40 and outside.sum() > 300  # both kinds are tested
+    assert np.all(rmap.fraction[inside] == 1.0)
+    assert np.all(rmap.fraction[outside] == 0.0)
+    assert np.all(rmap.solutions[outside] == 0.0)
+    # inside, strictly away from the rims, the elbow bends either way: two solutions
+    assert np.all(rmap.solutions[inside] == 2)
+    # the map's cells are the grid over the region: centres of 0.15 m cells, z layers ±0.0667, 0
+    assert np.allclose(np.unique(rmap.centers[..., 0]), -0.9 + 0.075 + 0.15 * np.arange(12))
+    assert np.allclose(np.unique(rmap.centers[..., 2]), [-0.2 / 3, 0.0, 0.2 / 3])
+
+
+def test_an_elbow_bent_one_way_leaves_one_solution():
+    arm = _planar_arm(elbow=(0.05, np.pi - 0.05))
+    rmap = pinik.reachability(arm, REGION, (12, 12, 1), progress=False, workers=1)
+    r = np.linalg.norm(rmap.centers[..., :2], axis=-1)
+    # the elbow's range [0.05, π − 0.05] reaches L1² + L2² + 2·L1·L2·cos θ₂ over that range
+    r_min = np.sqrt(L1**2 + L2**2 + 2 * L1 * L2 * np.cos(np.pi - 0.05))
+    r_max = np.sqrt(L1**2 + L2**2 + 2 * L1 * L2 * np.cos(0.05))
+    inside = (r > r_min + 0.02) & (r < r_max - 0.02)
+    assert inside.sum() > 20
+    assert np.all(rmap.fraction[inside] == 1.0) and np.all(rmap.solutions[inside] == 1)
+    assert np.all(rmap.fraction[(r < r_min - 0.02) | (r > r_max + 0.02)] == 0.0)
+
+
+def test_reached_cells_are_verified_by_forward_kinematics(annulus_map):
+    """Each reached cell really has a configuration putting the tip there (Pinocchio FK)."""
+    arm = _planar_arm()
+    for c in annulus_map.centers[annulus_map.fraction > 0][:10]:
+        res = pinik.solve(arm, pinik.Target.position(c), seed=0)
+        data = arm.model.createData()
+        pin.framesForwardKinematics(arm.model, data, res.best.q)
+        assert np.linalg.norm(data.oMf[arm.model.getFrameId(arm.tip)].translation - c) < 1e-6
+
+
+def test_save_and_load_round_trip(annulus_map, tmp_path):
+    path = annulus_map.save(tmp_path / "maps" / "annulus.npz")
+    assert path.exists()
+    back = pinik.ReachabilityMap.load(path)
+    assert np.array_equal(back.centers, annulus_map.centers)
+    assert np.array_equal(back.fraction, annulus_map.fraction)
+    assert np.array_equal(back.solutions, annulus_map.solutions)
+    assert back.orientations is None and back.robot == annulus_map.robot
+    rotations = np.stack([np.eye(3), pin.utils.rotate("z", 0.3)])
+    with_orientations = pinik.ReachabilityMap(
+        annulus_map.centers, annulus_map.fraction, annulus_map.solutions, rotations, "x"
+    )
+    again = pinik.ReachabilityMap.load(with_orientations.save(tmp_path / "o.npz"))
+    assert np.array_equal(again.orientations, rotations)
+
+
+def test_pose_targets_of_a_planar_arm_need_a_turn_about_z():
+    """With orientations, only rotations a planar arm can make count (fraction 1/2 here)."""
+    arm = _planar_arm()
+    # a cell at r = 0.6 on the x axis; the tip's heading there is fixed by the elbow's branch
+    c = np.array([0.6, 0.0, 0.0])
+    cos2 = (0.6**2 - L1**2 - L2**2) / (2 * L1 * L2)
+    t2 = np.arccos(cos2)
+    t1 = -np.arctan2(L2 * np.sin(t2), L1 + L2 * np.cos(t2))
+    heading = pin.utils.rotate("z", t1 + t2)  # elbow-up branch: a reachable orientation
+    tilted = pin.utils.rotate("x", 0.5)  # no planar arm turns its tip about x
+    rmap = pinik.reachability(
+        arm, (c, c), (1, 1, 1), orientations=np.stack([heading, tilted]), progress=False, workers=1
+    )
+    assert rmap.fraction[0, 0, 0] == pytest.approx(0.5)
+    assert rmap.solutions[0, 0, 0] == 1  # a full pose fixes the branch
+
+
+def test_bad_regions_are_errors():
+    arm = _planar_arm()
+    with pytest.raises(pinik.PinikError, match="lower <= upper"):
+        pinik.reachability(arm, ([1, 0, 0], [0, 0, 0]), 0.1, progress=False)
+    with pytest.raises(pinik.PinikError, match="cells"):
+        pinik.reachability(arm, ([-10, -10, -10], [10, 10, 10]), 1e-3, progress=False)
+    with pytest.raises(pinik.PinikError, match="orientations"):
+        pinik.reachability(arm, REGION, 0.5, orientations=np.eye(3), progress=False)
