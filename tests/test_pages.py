@@ -1,0 +1,71 @@
+"""Exported meshcat pages hold what was drawn: their embedded commands decoded and compared."""
+
+from __future__ import annotations
+
+import base64
+import re
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import umsgpack
+
+import pinik
+
+pytest.importorskip("meshcat")
+from pinik.viz import Scene  # noqa: E402
+
+BLOB = re.compile(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"')
+
+
+def page_commands(page: str) -> list[dict]:
+    """The meshcat commands embedded in an exported page, decoded from base64 msgpack."""
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in BLOB.findall(page)]
+
+
+def point_clouds(page: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per scene path, the (positions, colours) of every point cloud drawn on the page."""
+    clouds = {}
+    for cmd in page_commands(page):
+        if cmd.get("type") != "set_object":
+            continue
+        for geometry in cmd["object"].get("geometries", []):
+            attributes = geometry.get("data", {}).get("attributes", {})
+            if "position" in attributes and cmd["object"]["object"]["type"] == "Points":
+                arrays = [
+                    np.frombuffer(attributes[k]["array"].data, dtype=np.float32).reshape(-1, 3)
+                    for k in ("position", "color")
+                ]
+                clouds[cmd["path"]] = (arrays[0], arrays[1])
+    return clouds
+
+
+def _map() -> pinik.ReachabilityMap:
+    axis = np.array([0.1, 0.3])
+    centers = np.stack(np.meshgrid(axis, axis, [0.2], indexing="ij"), axis=-1)
+    fraction = np.array([[[1.0], [0.0]], [[0.5], [0.0]]])
+    return pinik.ReachabilityMap(centers, fraction, 2 * (fraction > 0), None, "hand-made")
+
+
+def test_reachability_page_holds_exactly_the_reached_cells():
+    rmap = _map()
+    scene = Scene()
+    rmap.add_to_scene(scene)
+    clouds = point_clouds(scene.html())
+    assert list(clouds) == ["/meshcat/reachability"]
+    positions, colors = clouds["/meshcat/reachability"]
+    expected = np.array([[0.1, 0.1, 0.2], [0.3, 0.1, 0.2]])  # fraction 1 and 0.5; 0 not drawn
+    assert np.allclose(positions, expected, atol=1e-7)
+    # the fully reached cell is greener and less red than the half-reached one
+    assert colors[0, 1] > colors[1, 1] and colors[0, 0] < colors[1, 0]
+    # without the map, the page has no point cloud at all
+    assert point_clouds(Scene().html()) == {}
+
+
+def test_reachability_page_places_the_cloud_at_the_base():
+    base = pin.SE3(pin.utils.rotate("z", np.pi / 2), np.array([1.0, 0.0, 0.0]))
+    scene = Scene()
+    _map().add_to_scene(scene, name="map", base=base)
+    positions, _ = point_clouds(scene.html())["/meshcat/map"]
+    # Rz(π/2) takes (x, y) to (−y, x), then the base is 1 m along x
+    assert np.allclose(positions, [[0.9, 0.1, 0.2], [0.9, 0.3, 0.2]], atol=1e-7)
