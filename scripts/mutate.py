@@ -58,8 +58,8 @@ MUTATIONS = [
     Mutation(
         "grasp-clearance-residual-dropped",
         "pinik/grasp.py",
-        "        return np.concatenate([tips, extra]), rows",
-        "        return tips, rows",
+        "            if prox.distance < wanted:\n                rows.append(",
+        "            if False:\n                rows.append(",
         ("tests/test_grasp.py",),
         "the polish ignores pairs that come too close",
     ),

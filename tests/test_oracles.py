@@ -25,14 +25,19 @@ def _dedupe(solutions: list[np.ndarray], u: float) -> list[np.ndarray]:
 
 
 def test_ur5_all_solutions_are_the_analytic_set(ur5):
-    """Full recall and no extras against ur-analytic-ik on 30 random reachable poses."""
+    """Full recall and no extras against ur-analytic-ik on 36 poses (6 near-singular)."""
     ur_analytic_ik = pytest.importorskip("ur_analytic_ik")
     turn = pin.SE3(pin.utils.rotate("z", np.pi), np.zeros(3))  # its base: base_link turned by Rz(π)
     u = pinik.PRESETS["precise"].distinct
     rng = np.random.default_rng(2024)
+    configurations = [ur5.random_configuration(rng) for _ in range(30)]
+    for k in range(6):  # elbow almost straight: near-singular twins 0.074 apart, one solution
+        q = ur5.random_configuration(rng)
+        q[2] = 0.03 if k % 2 else -0.03
+        configurations.append(q)
     counts = []
-    for i in range(30):
-        M = ur5.fk(ur5.random_configuration(rng))
+    for i, q in enumerate(configurations):
+        M = ur5.fk(q)
         analytic = ur_analytic_ik.ur5.inverse_kinematics((turn * M).homogeneous)
         truth = [np.asarray(s) for s in analytic]
         assert truth
@@ -56,8 +61,10 @@ def test_ur5_all_solutions_are_the_analytic_set(ur5):
         Dd = np.array([[np.linalg.norm(_wrap(t - f)) for f in found] for t in distinct])
         rows, cols = linear_sum_assignment(Dd)
         assert len(rows) == len(distinct) and np.all(Dd[rows, cols] < u), f"pose {i}: missed"
+        assert len(found) == len(distinct), f"pose {i}: twins closer than u returned twice"
         counts.append(len(distinct))
-    assert sum(c == 8 for c in counts) >= 20  # mostly generic poses with all eight branches
+    assert sum(c == 8 for c in counts[:30]) >= 20  # mostly generic poses with all eight branches
+    assert all(c < 8 for c in counts[30:])  # the twins were merged in the count
 
 
 def test_critical_distance_ball_holds_its_share_of_the_cube():
