@@ -133,7 +133,7 @@ MUTATIONS = [
         "pinik/chain.py",
         "        if d2 >= u * u:",
         "        if d2 >= u:",
-        ("tests/test_targets.py", "tests/test_oracles.py"),
+        ("tests/test_oracles.py", "tests/test_targets.py"),
         "Eq. 2: the compiled repulsion compares a squared distance against u, not u²",
     ),
     Mutation(

@@ -92,3 +92,22 @@ def test_bayes_estimate_hand_values():
     assert bayes_estimate(1, 4) == pytest.approx(3.0)  # 1·3/1
     assert bayes_estimate(3, 5) == np.inf and bayes_estimate(3, 4) == np.inf
     assert bayes_estimate(4, 10**6) == pytest.approx(4.0, rel=1e-5)  # → w with many searches
+
+
+def test_compiled_repulsion_is_eq2_by_hand(ur5):
+    """The compiled objective's repulsion, worked by hand: gated by the whole distance < u."""
+    from pinik.local import ChainProblem
+
+    settings = pinik.Settings()
+    u, gamma = settings.distinct, settings.gamma
+    known = np.array([[0.4, -1.1, 1.3, -0.9, 1.2, 0.5]])
+    target = pinik.Target.position(ur5.fk(ur5.q_from_theta(known[0])).translation)
+    problem = ChainProblem(ur5, target, settings)
+    offsets = np.zeros((3, 6))
+    offsets[0, 0] = 0.01  # every joint below u/M: each adds γ|e_j − u/M|
+    offsets[1, 0] = 1.5 * u  # beyond u as a whole: none, though five joints are at 0
+    offsets[2, :] = 0.9 * u / np.sqrt(6)  # within u, but no joint below u/M = u/6: none
+    thetas = known + offsets
+    extra = problem.objective(thetas, known) - problem.objective(thetas, np.empty((0, 6)))
+    expected = [gamma * ((u / 6 - 0.01) + 5 * u / 6), 0.0, 0.0]
+    assert np.allclose(extra, expected, atol=1e-12)
