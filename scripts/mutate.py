@@ -88,6 +88,14 @@ MUTATIONS = [
         "local minima 0.002–0.2 rad apart count as different solutions",
     ),
     Mutation(
+        "distinct-rows-threshold",
+        "pinik/search.py",
+        "    r2 = distinct * distinct",
+        "    r2 = 1e-4 * distinct * distinct",
+        ("tests/test_oracles.py", "tests/test_search.py"),
+        "the compiled filter keeps rows 0.002–0.2 apart as distinct solutions",
+    ),
+    Mutation(
         "critical-distance-exponent",
         "pinik/search.py",
         "    return value ** (1.0 / dim) / math.sqrt(math.pi)",
