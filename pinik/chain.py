@@ -1,9 +1,9 @@
-"""Compiled kinematics of a serial chain, derived from its Pinocchio model.
+"""A serial chain as the compiled kernels see it, read off its Pinocchio model.
 
 The global search evaluates thousands of configurations and runs hundreds of
 Levenberg-Marquardt iterations per target; one Pinocchio call from Python costs
-about a microsecond, so the inner loops run here, in numba-compiled code, on
-arrays read off the reduced Pinocchio model:
+about a microsecond, so the inner loops run in numba-compiled code
+(:mod:`pinik.kernels`) on arrays read off the reduced Pinocchio model:
 
 * each joint's placement in its parent (``model.jointPlacements``),
 * each joint's axis (its motion subspace ``S`` at the neutral configuration),
@@ -11,56 +11,48 @@ arrays read off the reduced Pinocchio model:
   (``pinocchio.JointModelMimic``) moves by ``scaling * theta[leader] + offset``,
 * the tip frame's placement in the last joint.
 
-Nothing here is a second kinematic model: :meth:`Chain.from_robot` reads every
+Nothing here is a second kinematic model: :meth:`Chain.from_model` reads every
 number from Pinocchio, and the tests hold forward kinematics, Jacobians and
-residuals to Pinocchio's own values.
-
-Layouts (all float64, C-contiguous):
-
-* ``links`` (n + 1, 12): rows ``[R (9, row-major), t (3)]`` for the n joints on the
-  path from the base to the tip; row i is joint i's placement in joint i-1 (row 0
-  already includes the base frame's inverse), the last row the tip frame in the
-  last joint. Without mimic joints n = dof.
-* ``axes`` (n, 7): the joint axis in its own frame, 1.0 for prismatic joints, the
-  column of ``theta`` that drives the joint, and the scaling and offset of that
-  coupling (1 and 0 except for mimic joints): the joint moves by
-  ``scaling * theta[column] + offset``.
-* ``box`` (dof, 4): lower, upper, 1.0 if periodic, centre of the periodic window.
-* ``goal`` (GOAL_SIZE,): target kind, position, rotation (row-major), world axis,
-  body axis.
-* ``opts`` (OPTS_SIZE,): position and orientation tolerances of the local search,
-  orientation weight, iteration limit, initial damping, objective weight α,
-  orientation metric, position and orientation tolerances of a solution.
+residuals to Pinocchio's own values. The arrays' layouts are in
+:mod:`pinik.kernels.layout`; outside :mod:`pinik.kernels` they are read
+through the named views of :class:`Chain`.
 """
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
-if TYPE_CHECKING:
-    from .robot import Robot
-
-POSITION, POSE, UPRIGHT = 0, 1, 2
-GEODESIC, EULER_ZYX = 0, 1
-GOAL_SIZE = 19
-OPTS_SIZE = 9
-_PI = np.pi
-_TWO_PI = 2.0 * np.pi
+from .kernels import box_array
+from .kernels.layout import (
+    AXIS_COLUMN,
+    AXIS_OFFSET,
+    AXIS_PRISMATIC,
+    AXIS_SCALING,
+    AXIS_SIZE,
+    LINK_SIZE,
+    LINK_TRANSLATION,
+)
+from .search import Box
 
 
 @dataclass(frozen=True)
 class Chain:
-    """Arrays describing a serial chain for the compiled kernels."""
+    """Arrays describing a serial chain for the compiled kernels.
+
+    Attributes:
+        links: joint and tip placements, see :mod:`pinik.kernels.layout`.
+        axes: joint axes and their couplings to the degrees of freedom.
+        box: the joint box in the kernels' layout.
+        search_box: the same joint box as a :class:`pinik.search.Box`.
+    """
 
     links: np.ndarray
     axes: np.ndarray
     box: np.ndarray
+    search_box: Box
 
     @property
     def dof(self) -> int:
@@ -71,23 +63,48 @@ class Chain:
     def prismatic(self) -> np.ndarray:
         """(dof,) True where the degree of freedom is a length [m], False for an angle [rad]."""
         out = np.zeros(self.dof, dtype=bool)
-        out[self.axes[:, 4].astype(int)] = self.axes[:, 3] > 0.5
+        out[self.columns] = self.axes[:, AXIS_PRISMATIC] > 0.5
         return out
 
-    @functools.cached_property
-    def search_box(self):  # -> pinik.search.Box
-        """The joint box as a :class:`pinik.search.Box`."""
-        from .search import Box
+    @property
+    def columns(self) -> np.ndarray:
+        """(n,) the degree of freedom that drives each joint on the path."""
+        return self.axes[:, AXIS_COLUMN].astype(int)
 
-        return Box.from_array(self.box)
+    @property
+    def base_position(self) -> np.ndarray:
+        """Origin of the first joint in the base frame [m]."""
+        return self.links[0, LINK_TRANSLATION:].copy()
+
+    @property
+    def link_lengths(self) -> np.ndarray:
+        """(n,) distance of each joint (and the tip) from the joint before it [m]."""
+        return np.linalg.norm(self.links[1:, LINK_TRANSLATION:], axis=1)
+
+    def strokes(self, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+        """Largest travel of each prismatic joint on the path for the box [lower, upper] [m]."""
+        slides = self.axes[:, AXIS_PRISMATIC] > 0.5
+        reach = np.maximum(np.abs(lower), np.abs(upper))[self.columns[slides]]
+        return np.abs(self.axes[slides, AXIS_SCALING]) * reach + np.abs(
+            self.axes[slides, AXIS_OFFSET]
+        )
 
     @classmethod
-    def from_robot(cls, robot: Robot) -> Chain:
-        """Read joint placements, axes, couplings and the tip placement off the robot's model."""
-        model = robot.model
+    def from_model(cls, model: pin.Model, tip_id: int, base_placement: pin.SE3, box: Box) -> Chain:
+        """Read joint placements, axes, couplings and the tip placement off a Pinocchio model.
+
+        Args:
+            model: the reduced model; every joint with a degree of freedom must move the tip.
+            tip_id: the tip frame's index in ``model``.
+            base_placement: placement of the frame targets are expressed in.
+            box: the joint box, one entry per degree of freedom.
+
+        Raises:
+            ValueError: the model is not one serial chain ending at the tip frame.
+        """
         data = model.createData()
         pin.forwardKinematics(model, data, pin.neutral(model))
-        tip_joint = model.frames[robot.tip_id].parentJoint
+        tip_joint = model.frames[tip_id].parentJoint
         path = [int(j) for j in model.supports[tip_joint] if j != 0 and _moves(model.joints[j])]
         if not path or path[-1] != tip_joint:
             raise ValueError("the tip frame is not attached to the last joint of the chain")
@@ -99,24 +116,26 @@ class Chain:
             if model.joints[j].nv and int(model.joints[j].idx_v) not in columns:
                 raise ValueError(f"joint {model.names[j]!r} does not move the tip")
         n = len(path)
-        links = np.zeros((n + 1, 12))
-        axes = np.zeros((n, 7))
+        links = np.zeros((n + 1, LINK_SIZE))
+        axes = np.zeros((n, AXIS_SIZE))
         for k, j in enumerate(path):
             placement = model.jointPlacements[j]
             if k == 0:
-                placement = robot.base_placement.inverse() * placement
-            links[k, :9] = placement.rotation.reshape(-1)
-            links[k, 9:] = placement.translation
-            axes[k] = _axis_row(model.joints[j], np.asarray(data.joints[j].S).reshape(6))
-        tip = model.frames[robot.tip_id].placement
-        links[n, :9] = tip.rotation.reshape(-1)
-        links[n, 9:] = tip.translation
-        box = np.column_stack(
-            [robot.lower, robot.upper, robot.periodic.astype(float), robot.center]
-        )
-        return cls(
-            np.ascontiguousarray(links), np.ascontiguousarray(axes), np.ascontiguousarray(box)
-        )
+                placement = base_placement.inverse() * placement
+            links[k] = _link_row(placement)
+            axes[k] = _axis_row(model.joints[j], joint_motion(data, j))
+        links[n] = _link_row(model.frames[tip_id].placement)
+        return cls(np.ascontiguousarray(links), np.ascontiguousarray(axes), box_array(box), box)
+
+
+def joint_motion(data: pin.Data, j: int) -> np.ndarray:
+    """Joint j's motion subspace ``S`` (6, nv) as Pinocchio computed it in ``data``.
+
+    Linear rows first, then angular; ``data`` must hold forward kinematics at the
+    neutral configuration. The one place joint axes are read off a model.
+    """
+    S = np.asarray(data.joints[j].S)
+    return S.reshape(6, -1)
 
 
 def _moves(joint) -> bool:
@@ -124,9 +143,17 @@ def _moves(joint) -> bool:
     return bool(joint.nv or joint.shortname() == "JointModelMimic")
 
 
+def _link_row(placement: pin.SE3) -> np.ndarray:
+    row = np.empty(LINK_SIZE)
+    row[:LINK_TRANSLATION] = placement.rotation.reshape(-1)
+    row[LINK_TRANSLATION:] = placement.translation
+    return row
+
+
 def _axis_row(joint, motion: np.ndarray) -> np.ndarray:
     """One row of ``axes`` from a joint model and its motion subspace at neutral."""
-    row = np.zeros(7)
+    motion = motion.reshape(6)
+    row = np.zeros(AXIS_SIZE)
     scaling, offset = 1.0, 0.0
     if joint.shortname() == "JointModelMimic":
         inner = joint.extract()
@@ -136,399 +163,8 @@ def _axis_row(joint, motion: np.ndarray) -> np.ndarray:
         row[:3] = motion[3:] / np.linalg.norm(motion[3:])
     else:
         row[:3] = motion[:3] / np.linalg.norm(motion[:3])
-        row[3] = 1.0
-    row[4:] = joint.idx_v, scaling, offset
+        row[AXIS_PRISMATIC] = 1.0
+    row[AXIS_COLUMN] = joint.idx_v
+    row[AXIS_SCALING] = scaling
+    row[AXIS_OFFSET] = offset
     return row
-
-
-def encode_goal(kind: int, position, rotation=None, axis=None, body_axis=None) -> np.ndarray:
-    """Pack a target into the kernel's ``goal`` array."""
-    goal = np.zeros(GOAL_SIZE)
-    goal[0] = kind
-    goal[1:4] = position
-    goal[4:13] = (np.eye(3) if rotation is None else np.asarray(rotation)).reshape(-1)
-    goal[13:16] = (0.0, 0.0, 1.0) if axis is None else axis
-    goal[16:19] = (0.0, 0.0, 1.0) if body_axis is None else body_axis
-    return goal
-
-
-def encode_opts(
-    tol_position: float,
-    tol_orientation: float,
-    *,
-    weight: float = 1.0,
-    max_iterations: int = 20,
-    damping: float = 0.1,
-    alpha: float = 0.3,
-    metric: int = GEODESIC,
-    reach_position: float | None = None,
-    reach_orientation: float | None = None,
-) -> np.ndarray:
-    """Pack solver options into the kernel's ``opts`` array.
-
-    ``tol_*`` stop a local search; ``reach_*`` (default: the same) decide
-    whether its end point counts as a solution.
-    """
-    return np.array(
-        [
-            tol_position,
-            tol_orientation,
-            weight,
-            max_iterations,
-            damping,
-            alpha,
-            metric,
-            tol_position if reach_position is None else reach_position,
-            tol_orientation if reach_orientation is None else reach_orientation,
-        ]
-    )
-
-
-# --------------------------------------------------------------------- SO(3)
-@njit(cache=True)
-def log3(R, out):
-    """Rotation vector of R (axis times angle, angle in [0, π]); robust near 0 and π."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    c = 0.5 * (tr - 1.0)
-    c = min(1.0, max(-1.0, c))
-    theta = np.arccos(c)
-    vx = R[2, 1] - R[1, 2]
-    vy = R[0, 2] - R[2, 0]
-    vz = R[1, 0] - R[0, 1]
-    if theta < 1e-5:
-        k = 0.5 * (1.0 + theta * theta / 6.0)
-        out[0], out[1], out[2] = k * vx, k * vy, k * vz
-    elif theta > _PI - 1e-3:
-        # axis from the symmetric part: (R + R^T)/2 - c I = (1 - c) n n^T
-        d0 = R[0, 0] - c
-        d1 = R[1, 1] - c
-        d2 = R[2, 2] - c
-        s = 1.0 - c
-        if d0 >= d1 and d0 >= d2:
-            n0 = np.sqrt(max(d0 / s, 0.0))
-            n1 = 0.5 * (R[0, 1] + R[1, 0]) / (s * n0)
-            n2 = 0.5 * (R[0, 2] + R[2, 0]) / (s * n0)
-            sign = 1.0 if vx >= 0.0 else -1.0
-        elif d1 >= d2:
-            n1 = np.sqrt(max(d1 / s, 0.0))
-            n0 = 0.5 * (R[0, 1] + R[1, 0]) / (s * n1)
-            n2 = 0.5 * (R[1, 2] + R[2, 1]) / (s * n1)
-            sign = 1.0 if vy >= 0.0 else -1.0
-        else:
-            n2 = np.sqrt(max(d2 / s, 0.0))
-            n0 = 0.5 * (R[0, 2] + R[2, 0]) / (s * n2)
-            n1 = 0.5 * (R[1, 2] + R[2, 1]) / (s * n2)
-            sign = 1.0 if vz >= 0.0 else -1.0
-        nn = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-        k = sign * theta / nn
-        out[0], out[1], out[2] = k * n0, k * n1, k * n2
-    else:
-        k = 0.5 * theta / np.sin(theta)
-        out[0], out[1], out[2] = k * vx, k * vy, k * vz
-    return theta
-
-
-@njit(cache=True)
-def jlog_left_inverse(w, out):
-    """Inverse left Jacobian of SO(3) at rotation vector w: d log(exp(δ) exp(w)) / dδ."""
-    t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
-    theta = np.sqrt(t2)
-    if theta < 1e-4:
-        b = 1.0 / 12.0 + t2 / 720.0
-    else:
-        b = 1.0 / t2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
-    # I - 0.5 [w]x + b [w]x^2 ; [w]x^2 = w w^T - t2 I
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = b * w[i] * w[j]
-        out[i, i] += 1.0 - b * t2
-    out[0, 1] += 0.5 * w[2]
-    out[0, 2] -= 0.5 * w[1]
-    out[1, 0] -= 0.5 * w[2]
-    out[1, 2] += 0.5 * w[0]
-    out[2, 0] += 0.5 * w[1]
-    out[2, 1] -= 0.5 * w[0]
-
-
-@njit(cache=True)
-def _euler_zyx(R, out):
-    out[0] = np.arctan2(R[1, 0], R[0, 0])
-    out[1] = np.arcsin(min(1.0, max(-1.0, -R[2, 0])))
-    out[2] = np.arctan2(R[2, 1], R[2, 2])
-
-
-# ---------------------------------------------------------------- kinematics
-@njit(cache=True)
-def fk(theta, links, axes, R, p, origins, zaxes):
-    """Tip rotation R and position p; joint origins and world axes for the Jacobian."""
-    n = axes.shape[0]
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-    px, py, pz = 0.0, 0.0, 0.0
-    for i in range(n + 1):
-        L = links[i]
-        # p += R t ; R = R Rl
-        tx, ty, tz = L[9], L[10], L[11]
-        px += r00 * tx + r01 * ty + r02 * tz
-        py += r10 * tx + r11 * ty + r12 * tz
-        pz += r20 * tx + r21 * ty + r22 * tz
-        a00 = r00 * L[0] + r01 * L[3] + r02 * L[6]
-        a01 = r00 * L[1] + r01 * L[4] + r02 * L[7]
-        a02 = r00 * L[2] + r01 * L[5] + r02 * L[8]
-        a10 = r10 * L[0] + r11 * L[3] + r12 * L[6]
-        a11 = r10 * L[1] + r11 * L[4] + r12 * L[7]
-        a12 = r10 * L[2] + r11 * L[5] + r12 * L[8]
-        a20 = r20 * L[0] + r21 * L[3] + r22 * L[6]
-        a21 = r20 * L[1] + r21 * L[4] + r22 * L[7]
-        a22 = r20 * L[2] + r21 * L[5] + r22 * L[8]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = a00, a01, a02, a10, a11, a12, a20, a21, a22
-        if i == n:
-            break
-        ax, ay, az = axes[i, 0], axes[i, 1], axes[i, 2]
-        zx = r00 * ax + r01 * ay + r02 * az
-        zy = r10 * ax + r11 * ay + r12 * az
-        zz = r20 * ax + r21 * ay + r22 * az
-        origins[i, 0], origins[i, 1], origins[i, 2] = px, py, pz
-        zaxes[i, 0], zaxes[i, 1], zaxes[i, 2] = zx, zy, zz
-        q = axes[i, 5] * theta[int(axes[i, 4])] + axes[i, 6]
-        if axes[i, 3] > 0.5:
-            px += zx * q
-            py += zy * q
-            pz += zz * q
-        else:
-            # R <- R exp([a] q) = c R + s R[a]x + (1 - c) (R a) a^T
-            c = np.cos(q)
-            s = np.sin(q)
-            v = 1.0 - c
-            # rows of R times [a]x: (r_i . [a]x) = r_i x ... : (R[a]x)_{ij} = (r_i x a)_j with sign
-            b00 = r01 * az - r02 * ay
-            b01 = r02 * ax - r00 * az
-            b02 = r00 * ay - r01 * ax
-            b10 = r11 * az - r12 * ay
-            b11 = r12 * ax - r10 * az
-            b12 = r10 * ay - r11 * ax
-            b20 = r21 * az - r22 * ay
-            b21 = r22 * ax - r20 * az
-            b22 = r20 * ay - r21 * ax
-            r00 = c * r00 + s * b00 + v * zx * ax
-            r01 = c * r01 + s * b01 + v * zx * ay
-            r02 = c * r02 + s * b02 + v * zx * az
-            r10 = c * r10 + s * b10 + v * zy * ax
-            r11 = c * r11 + s * b11 + v * zy * ay
-            r12 = c * r12 + s * b12 + v * zy * az
-            r20 = c * r20 + s * b20 + v * zz * ax
-            r21 = c * r21 + s * b21 + v * zz * ay
-            r22 = c * r22 + s * b22 + v * zz * az
-    R[0, 0], R[0, 1], R[0, 2] = r00, r01, r02
-    R[1, 0], R[1, 1], R[1, 2] = r10, r11, r12
-    R[2, 0], R[2, 1], R[2, 2] = r20, r21, r22
-    p[0], p[1], p[2] = px, py, pz
-
-
-@njit(cache=True)
-def jacobian(p, origins, zaxes, axes, J):
-    """World-aligned tip Jacobian (6 × dof): linear velocity at the tip, then angular.
-
-    Each joint on the path adds its column, times its scaling, to the column of
-    the degree of freedom that drives it (a mimic joint to its leader's).
-    """
-    n = axes.shape[0]
-    for k in range(J.shape[1]):
-        for r in range(6):
-            J[r, k] = 0.0
-    for i in range(n):
-        c = int(axes[i, 4])
-        s = axes[i, 5]
-        zx, zy, zz = s * zaxes[i, 0], s * zaxes[i, 1], s * zaxes[i, 2]
-        if axes[i, 3] > 0.5:
-            J[0, c] += zx
-            J[1, c] += zy
-            J[2, c] += zz
-        else:
-            dx = p[0] - origins[i, 0]
-            dy = p[1] - origins[i, 1]
-            dz = p[2] - origins[i, 2]
-            J[0, c] += zy * dz - zz * dy
-            J[1, c] += zz * dx - zx * dz
-            J[2, c] += zx * dy - zy * dx
-            J[3, c] += zx
-            J[4, c] += zy
-            J[5, c] += zz
-
-
-@njit(cache=True)
-def residual(R, p, goal, weight, e, tmp3, tmp33):
-    """Residual e of the target at tip pose (R, p); returns (rows, position error, orientation error).
-
-    Position rows are p - p_d. Pose rows add weight · log(R R_d^T); upright rows
-    add weight · (R b - a) for body axis b and world axis a. Orientation error is
-    the geodesic angle (pose) or the tilt angle (upright) [rad].
-    """
-    e[0] = p[0] - goal[1]
-    e[1] = p[1] - goal[2]
-    e[2] = p[2] - goal[3]
-    perr = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-    kind = int(goal[0])
-    if kind == POSITION:
-        return 3, perr, 0.0
-    if kind == POSE:
-        # E = R R_d^T
-        for i in range(3):
-            for j in range(3):
-                tmp33[i, j] = (
-                    R[i, 0] * goal[4 + 3 * j]
-                    + R[i, 1] * goal[5 + 3 * j]
-                    + R[i, 2] * goal[6 + 3 * j]
-                )
-        theta = log3(tmp33, tmp3)
-        e[3] = weight * tmp3[0]
-        e[4] = weight * tmp3[1]
-        e[5] = weight * tmp3[2]
-        return 6, perr, theta
-    bx, by, bz = goal[16], goal[17], goal[18]
-    wx = R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz
-    wy = R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
-    wz = R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz
-    dx, dy, dz = wx - goal[13], wy - goal[14], wz - goal[15]
-    e[3] = weight * dx
-    e[4] = weight * dy
-    e[5] = weight * dz
-    chord = np.sqrt(dx * dx + dy * dy + dz * dz)
-    tilt = 2.0 * np.arcsin(min(1.0, 0.5 * chord))
-    tmp3[0], tmp3[1], tmp3[2] = wx, wy, wz
-    return 6, perr, tilt
-
-
-@njit(cache=True)
-def residual_jacobian(R, tmp3, goal, weight, J, Jr, tmp33):
-    """Jacobian Jr of the residual from the tip Jacobian J (call right after :func:`residual`)."""
-    n = J.shape[1]
-    kind = int(goal[0])
-    for i in range(3):
-        for k in range(n):
-            Jr[i, k] = J[i, k]
-    if kind == POSITION:
-        return
-    if kind == POSE:
-        jlog_left_inverse(tmp3, tmp33)
-        for i in range(3):
-            for k in range(n):
-                Jr[3 + i, k] = weight * (
-                    tmp33[i, 0] * J[3, k] + tmp33[i, 1] * J[4, k] + tmp33[i, 2] * J[5, k]
-                )
-        return
-    # d(R b)/dq = w x (R b) = -(R b) x w
-    wx, wy, wz = tmp3[0], tmp3[1], tmp3[2]
-    for k in range(n):
-        ox, oy, oz = J[3, k], J[4, k], J[5, k]
-        Jr[3, k] = weight * (oy * wz - oz * wy)
-        Jr[4, k] = weight * (oz * wx - ox * wz)
-        Jr[5, k] = weight * (ox * wy - oy * wx)
-
-
-@njit(cache=True)
-def orientation_term(R, goal, tilt_or_angle, metric, tmp3, tmp3b):
-    """Orientation term of the objective: geodesic angle (default) or Z-Y-X Euler distance."""
-    kind = int(goal[0])
-    if kind != POSE or metric == GEODESIC:
-        return tilt_or_angle if kind != POSITION else 0.0
-    _euler_zyx(R, tmp3)
-    Rd = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            Rd[i, j] = goal[4 + 3 * i + j]
-    _euler_zyx(Rd, tmp3b)
-    s = 0.0
-    for i in range(3):
-        d = tmp3[i] - tmp3b[i]
-        d = (d + _PI) % _TWO_PI - _PI
-        s += d * d
-    return np.sqrt(s)
-
-
-@njit(cache=True)
-def repulsion(theta, known, nknown, box, gamma, u):
-    """The paper's residual r (Eq. 2) pushing ``theta`` away from known solutions."""
-    n = theta.shape[0]
-    r = 0.0
-    per_joint = u / n
-    for s in range(nknown):
-        d2 = 0.0
-        for j in range(n):
-            d = theta[j] - known[s, j]
-            if box[j, 2] > 0.5:
-                d = (d + _PI) % _TWO_PI - _PI
-            d2 += d * d
-        if d2 >= u * u:
-            continue
-        for j in range(n):
-            d = theta[j] - known[s, j]
-            if box[j, 2] > 0.5:
-                d = (d + _PI) % _TWO_PI - _PI
-            d = abs(d)
-            if d < per_joint:
-                r += gamma * (per_joint - d)
-    return r
-
-
-@njit(cache=True)
-def objective_batch(thetas, links, axes, box, goal, opts, known, nknown, gamma, u, out):
-    """The paper's objective O = ‖p_r − p_d‖ + α·‖o_r − o_d‖ + r for each row of ``thetas``."""
-    n = axes.shape[0]
-    R = np.empty((3, 3))
-    p = np.empty(3)
-    origins = np.empty((n, 3))
-    zaxes = np.empty((n, 3))
-    e = np.empty(6)
-    tmp3 = np.empty(3)
-    tmp3b = np.empty(3)
-    tmp33 = np.empty((3, 3))
-    alpha = opts[5]
-    metric = int(opts[6])
-    for s in range(thetas.shape[0]):
-        fk(thetas[s], links, axes, R, p, origins, zaxes)
-        _, perr, oerr = residual(R, p, goal, 1.0, e, tmp3, tmp33)
-        o = orientation_term(R, goal, oerr, metric, tmp3, tmp3b)
-        val = perr + alpha * o
-        if nknown > 0:
-            val += repulsion(thetas[s], known, nknown, box, gamma, u)
-        out[s] = val
-
-
-@njit(cache=True)
-def fk_batch(thetas, links, axes, Rs, ps):
-    """Tip rotations and positions for each row of ``thetas``."""
-    n = axes.shape[0]
-    origins = np.empty((n, 3))
-    zaxes = np.empty((n, 3))
-    for s in range(thetas.shape[0]):
-        fk(thetas[s], links, axes, Rs[s], ps[s], origins, zaxes)
-
-
-@njit(cache=True)
-def residual_and_jacobian(theta, links, axes, goal, weight, e, Jr):
-    """Residual and its Jacobian at one configuration (for tests and callers outside the LM)."""
-    n = axes.shape[0]
-    R = np.empty((3, 3))
-    p = np.empty(3)
-    origins = np.empty((n, 3))
-    zaxes = np.empty((n, 3))
-    J = np.empty((6, theta.shape[0]))
-    tmp3 = np.empty(3)
-    tmp33 = np.empty((3, 3))
-    fk(theta, links, axes, R, p, origins, zaxes)
-    m, perr, oerr = residual(R, p, goal, weight, e, tmp3, tmp33)
-    jacobian(p, origins, zaxes, axes, J)
-    residual_jacobian(R, tmp3, goal, weight, J, Jr, tmp33)
-    return m, perr, oerr
-
-
-@njit(cache=True)
-def tip_jacobian(theta, links, axes, J):
-    """World-aligned tip Jacobian at one configuration."""
-    n = axes.shape[0]
-    R = np.empty((3, 3))
-    p = np.empty(3)
-    origins = np.empty((n, 3))
-    zaxes = np.empty((n, 3))
-    fk(theta, links, axes, R, p, origins, zaxes)
-    jacobian(p, origins, zaxes, axes, J)

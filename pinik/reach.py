@@ -89,7 +89,7 @@ class ReachabilityMap:
         return a, index
 
     def plot_slice(self, path: str | Path, axis: str = "z", value: float | None = None) -> Path:
-        """A PNG of the slice through the cells nearest ``value`` along ``axis`` (default: the middle)."""
+        """A PNG of the slice through the cells nearest ``value`` along ``axis`` (default: mid)."""
         try:
             import matplotlib
 
@@ -156,7 +156,7 @@ MAX_CELLS = 10_000_000
 
 
 def grid(lower, upper, resolution) -> np.ndarray:
-    """Cell centres (nx, ny, nz, 3) of a box cut into cells of ``resolution`` [m] (or counts per axis)."""
+    """Cell centres (nx, ny, nz, 3) of a box cut into cells of ``resolution`` [m] (or counts)."""
     try:
         lower, upper = np.asarray(lower, float), np.asarray(upper, float)
         res = np.asarray(resolution, dtype=float)

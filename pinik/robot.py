@@ -27,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import sources
+from .chain import Chain, joint_motion
 from .errors import (
     FrameNotFoundError,
     FrameNotOnPathError,
@@ -43,11 +44,10 @@ from .mimic import CoupledModel, MimicJoint, held_configuration
 from .mimic import couple as couple_mimic
 from .mimic import leaders as mimic_leaders
 from .resources import models_dir, shipped_names
+from .search import Box
 from .sources import URDFSource, build_geometry, read_description
 
 TWO_PI = 2.0 * np.pi
-
-
 
 
 def example_robot_names() -> list[str]:
@@ -279,7 +279,7 @@ class Robot:
             jm = model.joints[j]
             if jm.nv == 0:
                 continue
-            motion = np.asarray(data.joints[j].S).reshape(6, -1)
+            motion = joint_motion(data, j)
             kind = jm.shortname()
             if jm.nv != 1 or motion.shape != (6, 1):
                 raise UnsupportedJointError(
@@ -297,7 +297,7 @@ class Robot:
                 continuous.append(True)
             elif np.linalg.norm(angular) > 0.5 or np.linalg.norm(linear) > 0.5:
                 prismatic = np.linalg.norm(angular) <= 0.5
-                lo, hi = _joint_range(model.names[j], lo, hi, prismatic)
+                lo, hi = _joint_range(model.names[j], lo, hi, bool(prismatic))
                 lower.append(lo)
                 upper.append(hi)
                 periodic.append(not prismatic and hi - lo >= TWO_PI - 1e-9)
@@ -412,7 +412,8 @@ class Robot:
         return self._full_model if self._full_model is not None else self.model
 
     def __repr__(self) -> str:
-        return f"Robot({self.name!r}, tip={self.tip!r}, dof={self.dof}, joints={list(self.joint_names)})"
+        joints = list(self.joint_names)
+        return f"Robot({self.name!r}, tip={self.tip!r}, dof={self.dof}, joints={joints})"
 
     def __reduce__(self):
         # rebuilt from the model (Pinocchio models pickle); caches are recomputed
@@ -483,13 +484,16 @@ class Robot:
 
     def joint_delta(self, theta_a: np.ndarray, theta_b: np.ndarray) -> np.ndarray:
         """Per-joint difference ``b - a``, periodic joints taken the short way round."""
-        d = np.asarray(theta_b, dtype=float) - np.asarray(theta_a, dtype=float)
-        d[..., self.periodic] = np.mod(d[..., self.periodic] + np.pi, TWO_PI) - np.pi
-        return d
+        return self.box.delta(theta_a, theta_b)
 
     def distance(self, theta_a: np.ndarray, theta_b: np.ndarray) -> np.ndarray:
         """Euclidean joint distance e_C, periodic joints compared modulo 2π."""
-        return np.linalg.norm(self.joint_delta(theta_a, theta_b), axis=-1)
+        return self.box.distance(theta_a, theta_b)
+
+    @functools.cached_property
+    def box(self) -> Box:
+        """The joint box (``lower``, ``upper``, ``periodic``, ``center``) as a search box."""
+        return Box(self.lower, self.upper, self.periodic, self.center)
 
     # -------------------------------------------------------------- kinematics
     def check_q(self, q: np.ndarray) -> np.ndarray:
@@ -535,22 +539,15 @@ class Robot:
         return self.q_from_theta(rng.uniform(self.lower, self.upper))
 
     @functools.cached_property
-    def chain(self):  # -> pinik.chain.Chain
+    def chain(self) -> Chain:
         """Compiled-kernel description of the chain (see :mod:`pinik.chain`)."""
-        from .chain import Chain
-
-        return Chain.from_robot(self)
+        return Chain.from_model(self.model, self.tip_id, self.base_placement, self.box)
 
     @functools.cached_property
     def reach(self) -> float:
         """An upper bound on the distance from the first joint to the tip [m]."""
         chain = self.chain
-        links = float(np.linalg.norm(chain.links[1:, 9:], axis=1).sum())
-        stroke = np.maximum(np.abs(self.lower), np.abs(self.upper))
-        slides = chain.axes[:, 3] > 0.5
-        columns = chain.axes[slides, 4].astype(int)
-        strokes = np.abs(chain.axes[slides, 5]) * stroke[columns] + np.abs(chain.axes[slides, 6])
-        return links + float(strokes.sum())
+        return float(chain.link_lengths.sum() + chain.strokes(self.lower, self.upper).sum())
 
     def with_tool(self, offset: pin.SE3, name: str = "tool_point") -> Robot:
         """The same chain with a new tip frame at ``offset`` in the current tip frame.

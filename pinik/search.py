@@ -28,13 +28,31 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
-from numba import njit
 
 from .checks import check_seed
 from .errors import InvalidArgumentError
+from .kernels.mlsl import critical_distance, distinct_rows, fill_uniform, next_u64, select_seeds
+
+__all__ = [
+    "Box",
+    "LocalRuns",
+    "Minimum",
+    "Problem",
+    "SearchOptions",
+    "SearchResult",
+    "SearchStats",
+    "Stream",
+    "bayes_estimate",
+    "critical_distance",
+    "default_samples",
+    "distinct_rows",
+    "fill_uniform",
+    "minimize",
+    "select_seeds",
+]
 
 _TWO_PI = 2.0 * np.pi
 
@@ -188,6 +206,33 @@ class SearchOptions:
     bayes: bool = True
 
 
+class SearchStats(NamedTuple):
+    """How a search went, without its minima (the statistics a result carries).
+
+    Attributes:
+        rounds: rounds run.
+        samples: points drawn.
+        local_searches: local searches run.
+        successes: local searches that met the tolerance.
+        stop_reason: why the search stopped.
+        elapsed: wall-clock time [s].
+        solutions: distinct successful minima found.
+    """
+
+    rounds: int
+    samples: int
+    local_searches: int
+    successes: int
+    stop_reason: str
+    elapsed: float
+    solutions: int = 0
+
+    @property
+    def estimated_minima(self) -> float:
+        """Bayesian estimate of the number of distinct successful minima."""
+        return bayes_estimate(self.solutions, self.successes)
+
+
 @dataclass(slots=True)
 class SearchResult:
     """Minima found (best first) and how the search went."""
@@ -211,6 +256,12 @@ class SearchResult:
         """Bayesian estimate of the number of distinct successful minima."""
         return bayes_estimate(len(self.solutions), self.successes)
 
+    def stats(self, elapsed: float | None = None) -> SearchStats:
+        """The statistics of this search (``elapsed`` [s] replaces its own time if given)."""
+        return SearchStats(self.rounds, self.samples, self.local_searches, self.successes,
+                           self.stop_reason, self.elapsed if elapsed is None else elapsed,
+                           len(self.solutions))  # fmt: skip
+
 
 def bayes_estimate(w: int, n: int) -> float:
     """Posterior estimate W = w(n − 1)/(n − w − 2) of the number of minima (∞ if n ≤ w + 2)."""
@@ -219,128 +270,8 @@ def bayes_estimate(w: int, n: int) -> float:
     return w * (n - 1) / (n - w - 2)
 
 
-@njit(cache=True)
-def critical_distance(k_samples: int, dim: int, sigma: float) -> float:
-    """MLSL critical distance in the unit cube for kN points in d dimensions."""
-    if k_samples < 2:
-        return np.inf
-    value = math.gamma(1 + dim / 2) * sigma * math.log(k_samples) / k_samples
-    return value ** (1.0 / dim) / math.sqrt(math.pi)
-
-
-@njit(cache=True)
-def _sq_distance(a, b, scale, periodic, limit):
-    """Squared scaled distance of a and b, or a value above ``limit`` once it exceeds it."""
-    s = 0.0
-    for c in range(a.shape[0]):
-        t = a[c] - b[c]
-        if periodic[c]:
-            t = (t + np.pi) % (2.0 * np.pi) - np.pi
-        t /= scale[c]
-        s += t * t
-        if s > limit:
-            return s
-    return s
-
-
-@njit(cache=True)
-def select_seeds(xs, used, block, radius, scale, periodic, minima, nminima, max_seeds, out):
-    """Seeds among the reduced points (sorted best first): no better point and no minimum within radius.
-
-    ``block[i]`` remembers the squared distance of a point or minimum that blocked
-    point i; better points never leave the reduced sample and minima are never
-    dropped, so the point stays blocked while that distance is within the
-    (shrinking) radius, and is not scanned again.
-    """
-    r2 = radius * radius
-    count = 0
-    for i in range(xs.shape[0]):
-        if used[i] or block[i] <= r2:
-            continue
-        blocked = False
-        for j in range(i):
-            s = _sq_distance(xs[i], xs[j], scale, periodic, r2)
-            if s <= r2:
-                block[i] = s
-                blocked = True
-                break
-        if not blocked:
-            for j in range(nminima):
-                s = _sq_distance(xs[i], minima[j], scale, periodic, r2)
-                if s <= r2:
-                    block[i] = s
-                    blocked = True
-                    break
-        if blocked:
-            continue
-        out[count] = i
-        count += 1
-        if count >= max_seeds:
-            break
-    return count
-
-
-@njit(cache=True)
-def distinct_rows(xs, periodic, distinct, limit):
-    """Indices of the rows of ``xs`` (sorted best first) kept by a greedy merge.
-
-    A row is kept when it is at least ``distinct`` (Euclidean, periodic
-    coordinates modulo 2π) from every row kept before it; at most ``limit`` rows.
-    The compiled form of ``[x for x in xs if all(dist(x, k) >= distinct for k in kept)]``.
-    """
-    n, d = xs.shape
-    kept = np.empty(n, dtype=np.int64)
-    count = 0
-    r2 = distinct * distinct
-    for i in range(n):
-        if count >= limit:
-            break
-        near = False
-        for k in range(count):
-            j = kept[k]
-            s = 0.0
-            for c in range(d):
-                t = xs[i, c] - xs[j, c]
-                if periodic[c]:
-                    t = (t + np.pi) % (2.0 * np.pi) - np.pi
-                s += t * t
-                if s >= r2:
-                    break
-            if s < r2:
-                near = True
-                break
-        if not near:
-            kept[count] = i
-            count += 1
-    return kept[:count]
-
-
-@njit(cache=True)
-def _next_u64(state):
-    """Next 64-bit word of a splitmix64 stream (state: one uint64, advanced in place)."""
-    z = state[0] + np.uint64(0x9E3779B97F4A7C15)
-    state[0] = z
-    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    return z ^ (z >> np.uint64(31))
-
-
-@njit(cache=True)
-def _next_uniform(state):
-    """Next number in [0, 1) of the stream."""
-    return float(_next_u64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
-
-
-@njit(cache=True)
-def fill_uniform(state, low, span, out):
-    """Fill ``out`` (n, d) with points drawn uniformly in ``low + [0, span)``."""
-    for i in range(out.shape[0]):
-        for j in range(out.shape[1]):
-            out[i, j] = low[j] + _next_uniform(state) * span[j]
-
-
 class Stream:
-    """The search's random numbers: a splitmix64 stream, cheap to seed and shared with compiled code.
+    """The search's random numbers: a splitmix64 stream, cheap to seed, shared with compiled code.
 
     The same seed gives the same stream on every platform. A seed is a whole
     number in [0, 2**64); ``Stream(None)`` draws one from the operating system; a
@@ -362,7 +293,8 @@ class Stream:
         if isinstance(seed, np.random.Generator):
             value = int(seed.integers(0, 2**63))
         elif seed is None:
-            value = int(np.random.SeedSequence().entropy) & ((1 << 64) - 1)
+            entropy = np.random.SeedSequence().entropy
+            value = int(entropy) & ((1 << 64) - 1)  # type: ignore[arg-type]
         else:
             value = seed
         self.state = np.array([value], dtype=np.uint64)
@@ -375,7 +307,7 @@ class Stream:
 
     def next_seed(self) -> int:
         """A seed drawn from this stream, for a sub-search of its own."""
-        return int(_next_u64(self.state) >> np.uint64(1))
+        return int(next_u64(self.state) >> np.uint64(1))
 
 
 def default_samples(dim: int, first_only: bool) -> int:
@@ -464,6 +396,70 @@ def _timed_local(
     return best_new, ran
 
 
+class _Reduced:
+    """The reduced sample: the best fraction γ of all kN points drawn so far, best first.
+
+    Points that fall out of it are dropped, so it is kept incrementally from the
+    previous reduced sample and each round's new points.
+    """
+
+    def __init__(self, dim: int) -> None:
+        self.xs = np.empty((0, dim))
+        self.fs = np.empty(0)
+        self.used = np.empty(0, dtype=bool)  # a local search started there
+        self.block = np.empty(0)  # squared distance of what blocked it (see select_seeds)
+
+    def add(self, new_x: np.ndarray, new_f: np.ndarray, keep_fraction: float, total: int) -> None:
+        """Merge a round's points and keep the best ``keep_fraction`` of ``total`` points drawn."""
+        n_round = new_x.shape[0]
+        xs = np.concatenate([self.xs, new_x]) if self.xs.shape[0] else new_x
+        fs = np.concatenate([self.fs, new_f]) if self.fs.shape[0] else new_f
+        used = np.concatenate([self.used, np.zeros(n_round, dtype=bool)])
+        block = np.concatenate([self.block, np.full(n_round, np.inf)])
+        keep = min(xs.shape[0], max(1, int(math.ceil(keep_fraction * total))))
+        order = np.argsort(fs, kind="stable")[:keep]
+        self.xs, self.fs, self.used, self.block = xs[order], fs[order], used[order], block[order]
+
+    def seeds(self, radius: float, box: Box, found: _Found, room: int) -> np.ndarray:
+        """Start points of this round's local searches (marked used), at most ``room``."""
+        seeds = np.empty(min(room, self.xs.shape[0]), dtype=np.int64)
+        nseeds = select_seeds(self.xs, self.used, self.block, radius, box.scale, box.periodic,
+                              found.x, found.x.shape[0], seeds.shape[0], seeds)  # fmt: skip
+        if nseeds == 0 and found.solutions == 0 and not self.used.all():
+            # no seed yet: start from the best unused point so the search makes progress
+            seeds[0] = int(np.argmin(self.used))
+            nseeds = 1
+        seeds = seeds[:nseeds]
+        self.used[seeds] = True
+        return seeds
+
+
+def _deadline(start: float, options: SearchOptions, deadline: float | None) -> float | None:
+    """The earlier of ``deadline`` and the end of ``options.time_limit``."""
+    if options.time_limit is None:
+        return deadline
+    limit = start + options.time_limit
+    return limit if deadline is None else min(deadline, limit)
+
+
+def _stop_reason(
+    found: _Found, options: SearchOptions, nseeds: int, best_new: float, late: bool
+) -> str | None:
+    """Why to stop after a round, if at all."""
+    reason = found.done(options)
+    if (
+        reason is None
+        and options.stop_value is not None
+        and nseeds
+        and found.solutions
+        and best_new > options.stop_value
+    ):
+        return "stop_value"
+    if reason is None and late:
+        return "time_limit"
+    return reason
+
+
 def minimize(
     problem: Problem,
     box: Box,
@@ -496,22 +492,15 @@ def minimize(
         A :class:`SearchResult` with the minima sorted by objective, best first.
     """
     start = time.perf_counter()
-    if options.time_limit is not None:
-        limit = start + options.time_limit
-        deadline = limit if deadline is None else min(deadline, limit)
-    dim = box.dim
-    n_round = options.samples_per_round or default_samples(dim, options.first_only)
+    deadline = _deadline(start, options, deadline)
+    n_round = options.samples_per_round or default_samples(box.dim, options.first_only)
     found = _Found(box, options.distinct, known)
-    xs = np.empty((0, dim))
-    fs = np.empty(0)
-    used = np.empty(0, dtype=bool)
-    block = np.empty(0)
+    sample = _Reduced(box.dim)
     reason = None
     rounds = 0
     if hints is not None and len(hints):
-        found.absorb(
-            problem.local(np.asarray(hints, dtype=float).reshape(-1, dim), options.first_only)
-        )
+        starts = np.asarray(hints, dtype=float).reshape(-1, box.dim)
+        found.absorb(problem.local(starts, options.first_only))
         reason = found.done(options)
     while reason is None and rounds < options.max_rounds:
         rounds += 1
@@ -520,64 +509,24 @@ def minimize(
             reason = "max_local"
             break
         new_x = box.sample(stream, n_round)
-        new_f = problem.objective(new_x, found.x)
-        # The reduced sample: the best fraction γ of all kN points so far, sorted
-        # best first. Points that fall out of it are dropped, so it is kept
-        # incrementally from the previous reduced sample and the new points.
-        if rounds > 1:
-            new_x = np.concatenate([xs, new_x])
-            new_f = np.concatenate([fs, new_f])
-        used = np.concatenate([used, np.zeros(n_round, dtype=bool)])
-        block = np.concatenate([block, np.full(n_round, np.inf)])
         total = rounds * n_round
-        keep = min(new_x.shape[0], max(1, int(math.ceil(options.keep_fraction * total))))
-        order = np.argsort(new_f, kind="stable")[:keep]
-        xs, fs, used, block = new_x[order], new_f[order], used[order], block[order]
-        radius = critical_distance(total, dim, options.sigma)
-        seeds = np.empty(min(room, keep), dtype=np.int64)
-        nseeds = select_seeds(
-            xs,
-            used,
-            block,
-            radius,
-            box.scale,
-            box.periodic,
-            found.x,
-            found.x.shape[0],
-            seeds.shape[0],
-            seeds,
-        )
-        if nseeds == 0 and found.solutions == 0 and not used.all():
-            # no seed yet: start from the best unused point so the search makes progress
-            seeds[0] = int(np.argmin(used))
-            nseeds = 1
-        seeds = seeds[:nseeds]
-        used[seeds] = True
+        sample.add(new_x, problem.objective(new_x, found.x), options.keep_fraction, total)
+        radius = critical_distance(total, box.dim, options.sigma)
+        seeds = sample.seeds(radius, box, found, room)
         if deadline is None:
-            best_new = (
-                found.absorb(problem.local(xs[seeds], options.first_only)) if nseeds else math.inf
-            )
+            runs = problem.local(sample.xs[seeds], options.first_only) if seeds.size else None
+            best_new = found.absorb(runs) if runs is not None else math.inf
             late = False
         else:
-            best_new, ran = _timed_local(problem, xs[seeds], options.first_only, found, deadline)
-            used[seeds[ran:]] = False
-            late = ran < nseeds or time.perf_counter() >= deadline
+            best_new, ran = _timed_local(problem, sample.xs[seeds], options.first_only, found,
+                                         deadline)  # fmt: skip
+            sample.used[seeds[ran:]] = False
+            late = ran < seeds.size or time.perf_counter() >= deadline
         if on_round is not None:
             on_round(rounds, found.minima)
-        reason = found.done(options)
-        if (
-            reason is None
-            and options.stop_value is not None
-            and nseeds
-            and found.solutions
-            and (best_new > options.stop_value)
-        ):
-            reason = "stop_value"
-        if reason is None and late:
-            reason = "time_limit"
-    minima = sorted(found.minima, key=lambda m: m.f)
+        reason = _stop_reason(found, options, seeds.size, best_new, late)
     return SearchResult(
-        minima=minima,
+        minima=sorted(found.minima, key=lambda m: m.f),
         rounds=rounds,
         samples=rounds * n_round,
         local_searches=found.local_count,

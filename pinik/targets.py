@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from . import chain as kernels
+from . import kernels
 from .errors import InvalidTargetError
 from .robot import Robot
 

@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 from helpers import robot
 
-from pinik import chain as K
+from pinik import kernels as K
 from pinik import local
 
 ROBOTS = [
@@ -78,7 +78,7 @@ def test_log3_matches_pinocchio():
     rng = np.random.default_rng(0)
     out = np.empty(3)
     for R in _rotations(rng, 200):
-        theta = K.log3(R, out)
+        theta = K.kinematics.log3(R, out)
         ref = pin.log3(R)
         assert theta == pytest.approx(np.linalg.norm(ref), abs=1e-9)
         # at exactly π both ±axis are valid logs
@@ -94,7 +94,7 @@ def test_left_jacobian_inverse_by_finite_differences():
         w = pin.log3(R)
         if np.linalg.norm(w) > np.pi - 1e-2:  # finite differences would cross the cut at π
             continue
-        K.jlog_left_inverse(w, out)
+        K.kinematics.jlog_left_inverse(w, out)
         h = 1e-7
         fd = np.column_stack(
             [
@@ -117,23 +117,12 @@ def test_lm_reaches_fk_targets_and_stays_in_box(panda):
         goal_theta = rng.uniform(panda.lower, panda.upper)
         target = pinik.Target.pose(panda.fk(panda.q_from_theta(goal_theta)))
         x = rng.uniform(panda.lower, panda.upper, size=(20, panda.dof))
-        status = np.zeros(20, np.int64)
-        perr, oerr, iters = np.zeros(20), np.zeros(20), np.zeros(20, np.int64)
-        ran = local.lm_batch(
-            x,
-            panda.chain.links,
-            panda.chain.axes,
-            panda.chain.box,
-            target.goal,
-            opts,
-            True,
-            status,
-            perr,
-            oerr,
-            iters,
-        )
+        k = K.kernel(panda.chain, target.goal, opts)
+        ends = K.local_searches(k, x, True)
+        x, perr, ran = ends.x, ends.position_error, ends.x.shape[0]
+        status = ends.converged
         assert np.all(x[:ran] >= panda.lower - 1e-12) and np.all(x[:ran] <= panda.upper + 1e-12)
-        if status[ran - 1] == 1:
+        if status[ran - 1]:
             ok += 1
             p, o = target.errors(panda, panda.q_from_theta(x[ran - 1]))
             assert p <= settings.tolerance and o <= settings.orientation_tolerance

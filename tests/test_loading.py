@@ -15,7 +15,7 @@ import pinocchio as pin
 import pytest
 
 import pinik
-from pinik import chain as K
+from pinik import kernels as K
 from pinik.errors import (
     FrameNotOnPathError,
     InvalidURDFError,

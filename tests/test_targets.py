@@ -6,7 +6,7 @@ import pytest
 from helpers import robot
 
 import pinik
-from pinik import chain as K
+from pinik import kernels as K
 from pinik.targets import OrientationMetric, objective, repulsion
 
 

@@ -1,0 +1,326 @@
+"""The compiled kernels (numba), behind a typed front.
+
+numba wants flat arrays; this package keeps them in one place. The modules
+hold the compiled code:
+
+* :mod:`~pinik.kernels.layout`: what each column of the flat arrays means,
+* :mod:`~pinik.kernels.kinematics`: forward kinematics, Jacobians, residuals and
+  the paper's objective of a chain read off its Pinocchio model,
+* :mod:`~pinik.kernels.descent`: Levenberg-Marquardt inside a joint box,
+* :mod:`~pinik.kernels.mlsl`: the compiled parts of the global search and the
+  fused first-solution search.
+
+This module is their front. Callers build a :class:`Kernel` (chain, box,
+goal, options) with :func:`kernel` and :class:`SearchArguments` with
+:func:`search_arguments`, call :func:`objective`, :func:`local_searches`,
+:func:`first_solution` or :func:`first_solutions`, and get named results
+back (:class:`LocalEnds`, :class:`FirstSolution`, :class:`FirstSolutions`).
+Nothing outside this package indexes into the kernels' arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from . import layout
+from .descent import lm_batch
+from .kinematics import fk_batch, objective_batch, residual_and_jacobian, tip_jacobian
+from .layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
+from .mlsl import first_solution as _first_solution
+from .mlsl import first_solution_batch
+
+if TYPE_CHECKING:
+    from ..chain import Chain
+    from ..search import Box, SearchOptions
+
+__all__ = [
+    "EULER_ZYX",
+    "GEODESIC",
+    "GOAL_SIZE",
+    "POSE",
+    "POSITION",
+    "UPRIGHT",
+    "FirstSolution",
+    "FirstSolutions",
+    "Kernel",
+    "LocalEnds",
+    "Options",
+    "SearchArguments",
+    "box_array",
+    "encode_goal",
+    "first_solution",
+    "first_solutions",
+    "fk_batch",
+    "kernel",
+    "local_searches",
+    "objective",
+    "residual_and_jacobian",
+    "search_arguments",
+    "stack_goals",
+    "tip_jacobian",
+]
+
+
+class Options(NamedTuple):
+    """Options of the local search and of what counts as a solution.
+
+    Attributes:
+        tol_position: a local search stops once the position error is within this [m] ...
+        tol_orientation: ... and the orientation error within this [rad].
+        weight: weight of the orientation rows of the residual [m/rad].
+        max_iterations: Levenberg-Marquardt iterations of one local search.
+        damping: initial Levenberg-Marquardt damping.
+        alpha: weight α of the orientation term of the objective [m/rad].
+        metric: :data:`GEODESIC` or :data:`EULER_ZYX`.
+        reach_position: an end point is a solution when its position error is within this [m] ...
+        reach_orientation: ... and its orientation error within this [rad].
+    """
+
+    tol_position: float
+    tol_orientation: float
+    weight: float
+    max_iterations: int
+    damping: float
+    alpha: float
+    metric: int
+    reach_position: float
+    reach_orientation: float
+
+    def array(self) -> np.ndarray:
+        """The kernels' ``opts`` array (read-only)."""
+        opts = np.zeros(layout.OPTS_SIZE)
+        opts[layout.TOL_POSITION] = self.tol_position
+        opts[layout.TOL_ORIENTATION] = self.tol_orientation
+        opts[layout.WEIGHT] = self.weight
+        opts[layout.MAX_ITERATIONS] = self.max_iterations
+        opts[layout.DAMPING] = self.damping
+        opts[layout.ALPHA] = self.alpha
+        opts[layout.METRIC] = self.metric
+        opts[layout.REACH_POSITION] = self.reach_position
+        opts[layout.REACH_ORIENTATION] = self.reach_orientation
+        opts.flags.writeable = False
+        return opts
+
+
+class Kernel(NamedTuple):
+    """What every compiled search reads: the chain, the search box, the goal and the options.
+
+    Built by :func:`kernel`; the arrays follow :mod:`pinik.kernels.layout`.
+    ``goal`` holds one target, or one row per target for :func:`first_solutions`.
+
+    Attributes:
+        links: joint and tip placements (n + 1, 12).
+        axes: joint axes and couplings (n, 7).
+        box: search box (dof, 4).
+        goal: the target(s) (GOAL_SIZE,) or (k, GOAL_SIZE).
+        opts: :meth:`Options.array`.
+    """
+
+    links: np.ndarray
+    axes: np.ndarray
+    box: np.ndarray
+    goal: np.ndarray
+    opts: np.ndarray
+
+    @property
+    def geodesic(self) -> bool:
+        """The objective's orientation term is the geodesic angle (the local search's error)."""
+        return bool(self.opts[layout.METRIC] == GEODESIC)
+
+
+class SearchArguments(NamedTuple):
+    """The global search's options in the form of the compiled first-solution search.
+
+    Attributes:
+        low: lower corner of the sampled box (periodic coordinates: one turn) (d,).
+        span: its size (d,).
+        scale: coordinate scales of the clustering distance (d,).
+        periodic: periodic coordinates (d,).
+        samples_per_round: N, points drawn per round.
+        keep_fraction: fraction of all points kept in the reduced sample.
+        sigma: σ of the critical distance.
+        max_rounds: rounds before giving up.
+        max_local: local searches before giving up.
+    """
+
+    low: np.ndarray
+    span: np.ndarray
+    scale: np.ndarray
+    periodic: np.ndarray
+    samples_per_round: int
+    keep_fraction: float
+    sigma: float
+    max_rounds: int
+    max_local: int
+
+
+class LocalEnds(NamedTuple):
+    """End points of a batch of local searches, in the order they ran.
+
+    Attributes:
+        x: end points (k, d).
+        converged: the local search met its stopping tolerances (k,).
+        position_error: [m] (k,).
+        orientation_error: [rad] (k,).
+    """
+
+    x: np.ndarray
+    converged: np.ndarray
+    position_error: np.ndarray
+    orientation_error: np.ndarray
+
+
+class FirstSolution(NamedTuple):
+    """What a compiled first-solution search found.
+
+    Attributes:
+        found: a local search met the tolerances.
+        rounds: rounds run.
+        local_searches: local searches run.
+        successes: successful local searches (0 or 1).
+        x: the solution or, without one, the closest end point; None if no local search ran.
+        f: the objective there.
+        success: ``x`` meets the tolerances.
+        position_error: at ``x`` [m].
+        orientation_error: at ``x`` [rad].
+    """
+
+    found: bool
+    rounds: int
+    local_searches: int
+    successes: int
+    x: np.ndarray | None
+    f: float
+    success: bool
+    position_error: float
+    orientation_error: float
+
+
+class FirstSolutions(NamedTuple):
+    """:class:`FirstSolution` of many targets, as arrays with one row per target."""
+
+    found: np.ndarray
+    rounds: np.ndarray
+    local_searches: np.ndarray
+    successes: np.ndarray
+    x: np.ndarray
+    f: np.ndarray
+    success: np.ndarray
+    position_error: np.ndarray
+    orientation_error: np.ndarray
+
+
+def encode_goal(kind: int, position, rotation=None, axis=None, body_axis=None) -> np.ndarray:
+    """Pack a target into the kernels' ``goal`` array.
+
+    Args:
+        kind: :data:`POSITION`, :data:`POSE` or :data:`UPRIGHT`.
+        position: target position (3,) [m].
+        rotation: target rotation (3, 3) (pose targets; default identity).
+        axis: world axis (3,) of an upright target (default +z).
+        body_axis: tip-frame axis (3,) that must point along ``axis`` (default +z).
+    """
+    goal = np.zeros(GOAL_SIZE)
+    goal[layout.GOAL_KIND] = kind
+    goal[layout.GOAL_POSITION : layout.GOAL_ROTATION] = position
+    rot = np.eye(3) if rotation is None else np.asarray(rotation)
+    goal[layout.GOAL_ROTATION : layout.GOAL_AXIS] = rot.reshape(-1)
+    goal[layout.GOAL_AXIS : layout.GOAL_BODY_AXIS] = (0.0, 0.0, 1.0) if axis is None else axis
+    goal[layout.GOAL_BODY_AXIS :] = (0.0, 0.0, 1.0) if body_axis is None else body_axis
+    return goal
+
+
+def stack_goals(goals: Sequence[np.ndarray]) -> np.ndarray:
+    """Goals (from :func:`encode_goal`) as one (k, GOAL_SIZE) array, for :func:`first_solutions`."""
+    return np.ascontiguousarray(np.array(goals, dtype=float).reshape(-1, GOAL_SIZE))
+
+
+def box_array(box: Box) -> np.ndarray:
+    """A :class:`pinik.search.Box` in the kernels' (d, 4) layout."""
+    out = np.empty((box.dim, layout.BOX_SIZE))
+    out[:, layout.BOX_LOWER] = box.lower
+    out[:, layout.BOX_UPPER] = box.upper
+    out[:, layout.BOX_PERIODIC] = box.periodic
+    out[:, layout.BOX_CENTER] = box.center
+    return out
+
+
+def kernel(
+    chain: Chain, goal: np.ndarray, opts: np.ndarray, box: np.ndarray | None = None
+) -> Kernel:
+    """The one place a :class:`Kernel` is built.
+
+    Args:
+        chain: the chain's arrays (:attr:`pinik.Robot.chain`).
+        goal: a target's goal (``Target.goal``) or :func:`stack_goals` of many.
+        opts: :meth:`Options.array`.
+        box: the search box in the (d, 4) layout (:func:`box_array`); default the chain's.
+    """
+    return Kernel(chain.links, chain.axes, chain.box if box is None else box, goal, opts)
+
+
+def search_arguments(box: Box, options: SearchOptions, samples_per_round: int) -> SearchArguments:
+    """The compiled search's arguments for ``box``, ``options`` and N points per round."""
+    return SearchArguments(
+        box.sample_low,
+        box.sample_span,
+        box.scale,
+        box.periodic,
+        int(samples_per_round),
+        float(options.keep_fraction),
+        float(options.sigma),
+        int(options.max_rounds),
+        int(options.max_local),
+    )
+
+
+def objective(k: Kernel, x: np.ndarray, known: np.ndarray, gamma: float, u: float) -> np.ndarray:
+    """The paper's objective at each row of ``x``, repelled (γ, u; Eq. 2) from ``known``."""
+    out = np.empty(x.shape[0])
+    known = np.ascontiguousarray(known, dtype=float).reshape(-1, x.shape[1])
+    objective_batch(tuple(k), np.ascontiguousarray(x), known, known.shape[0], gamma, u, out)
+    return out
+
+
+def local_searches(k: Kernel, x0: np.ndarray, first_only: bool) -> LocalEnds:
+    """Levenberg-Marquardt from each row of ``x0``; ``first_only``: up to the first converged."""
+    x = np.array(x0, dtype=float, order="C")
+    n = x.shape[0]
+    status = np.zeros(n, dtype=np.int64)
+    perr = np.zeros(n)
+    oerr = np.zeros(n)
+    iters = np.zeros(n, dtype=np.int64)
+    ran = lm_batch(tuple(k), x, first_only, status, perr, oerr, iters)
+    return LocalEnds(x[:ran], status[:ran] == 1, perr[:ran], oerr[:ran])
+
+
+def first_solution(
+    k: Kernel, search: SearchArguments, state: np.ndarray, hints: np.ndarray
+) -> FirstSolution:
+    """The compiled first-solution search (the stream ``state`` advances in place)."""
+    d = k.box.shape[0]
+    out = np.empty(d + 4)
+    found, rounds, local_count, successes = _first_solution(
+        tuple(k), state, tuple(search), hints, out
+    )
+    x = out[:d].copy() if local_count else None
+    return FirstSolution(bool(found), int(rounds), int(local_count), int(successes), x,
+                         float(out[d]), bool(out[d + 1] > 0.5), float(out[d + 2]),
+                         float(out[d + 3]))  # fmt: skip
+
+
+def first_solutions(
+    k: Kernel, search: SearchArguments, seeds: np.ndarray, hints: np.ndarray
+) -> FirstSolutions:
+    """:func:`first_solution` for each row of ``k.goal``, target i with stream seed ``seeds[i]``."""
+    d = k.box.shape[0]
+    n = k.goal.shape[0]
+    out = np.empty((n, d + 4))
+    meta = np.zeros((n, 4), dtype=np.int64)
+    first_solution_batch(tuple(k), np.asarray(seeds, dtype=np.uint64), tuple(search), hints, out,
+                         meta)  # fmt: skip
+    return FirstSolutions(meta[:, 0] == 1, meta[:, 1], meta[:, 2], meta[:, 3], out[:, :d],
+                          out[:, d], out[:, d + 1] > 0.5, out[:, d + 2], out[:, d + 3])  # fmt: skip

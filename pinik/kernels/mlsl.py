@@ -1,0 +1,313 @@
+"""Compiled parts of the global search, and the whole first-solution search fused with the chain.
+
+:func:`pinik.search.minimize` calls the first functions (critical distance,
+seed selection, merging, the random stream); :func:`first_solution` is the same
+search in first-solution mode in one compiled call, for :func:`pinik.solve`
+without a time limit and for :func:`pinik.batch.solve_many`.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .descent import Work, lm, make_work
+from .kinematics import objective_batch
+from .layout import ALPHA, GEODESIC, METRIC, REACH_ORIENTATION, REACH_POSITION
+
+
+@njit(cache=True)
+def critical_distance(k_samples: int, dim: int, sigma: float) -> float:
+    """MLSL critical distance in the unit cube for kN points in d dimensions."""
+    if k_samples < 2:
+        return np.inf
+    value = math.gamma(1 + dim / 2) * sigma * math.log(k_samples) / k_samples
+    return value ** (1.0 / dim) / math.sqrt(math.pi)
+
+
+@njit(cache=True)
+def _sq_distance(a, b, scale, periodic, limit):
+    """Squared scaled distance of a and b, or a value above ``limit`` once it exceeds it."""
+    s = 0.0
+    for c in range(a.shape[0]):
+        t = a[c] - b[c]
+        if periodic[c]:
+            t = (t + np.pi) % (2.0 * np.pi) - np.pi
+        t /= scale[c]
+        s += t * t
+        if s > limit:
+            return s
+    return s
+
+
+@njit(cache=True)
+def select_seeds(xs, used, block, radius, scale, periodic, minima, nminima, max_seeds, out):
+    """Seeds among the reduced points (best first): no better point, no minimum within radius.
+
+    ``block[i]`` remembers the squared distance of a point or minimum that blocked
+    point i; better points never leave the reduced sample and minima are never
+    dropped, so the point stays blocked while that distance is within the
+    (shrinking) radius, and is not scanned again.
+    """
+    r2 = radius * radius
+    count = 0
+    for i in range(xs.shape[0]):
+        if used[i] or block[i] <= r2:
+            continue
+        blocked = False
+        for j in range(i):
+            s = _sq_distance(xs[i], xs[j], scale, periodic, r2)
+            if s <= r2:
+                block[i] = s
+                blocked = True
+                break
+        if not blocked:
+            for j in range(nminima):
+                s = _sq_distance(xs[i], minima[j], scale, periodic, r2)
+                if s <= r2:
+                    block[i] = s
+                    blocked = True
+                    break
+        if blocked:
+            continue
+        out[count] = i
+        count += 1
+        if count >= max_seeds:
+            break
+    return count
+
+
+@njit(cache=True)
+def distinct_rows(xs, periodic, distinct, limit):
+    """Indices of the rows of ``xs`` (sorted best first) kept by a greedy merge.
+
+    A row is kept when it is at least ``distinct`` (Euclidean, periodic
+    coordinates modulo 2π) from every row kept before it; at most ``limit`` rows.
+    The compiled form of ``[x for x in xs if all(dist(x, k) >= distinct for k in kept)]``.
+    """
+    n, d = xs.shape
+    kept = np.empty(n, dtype=np.int64)
+    count = 0
+    r2 = distinct * distinct
+    for i in range(n):
+        if count >= limit:
+            break
+        near = False
+        for k in range(count):
+            j = kept[k]
+            s = 0.0
+            for c in range(d):
+                t = xs[i, c] - xs[j, c]
+                if periodic[c]:
+                    t = (t + np.pi) % (2.0 * np.pi) - np.pi
+                s += t * t
+                if s >= r2:
+                    break
+            if s < r2:
+                near = True
+                break
+        if not near:
+            kept[count] = i
+            count += 1
+    return kept[:count]
+
+
+@njit(cache=True)
+def next_u64(state):
+    """Next 64-bit word of a splitmix64 stream (state: one uint64, advanced in place)."""
+    z = state[0] + np.uint64(0x9E3779B97F4A7C15)
+    state[0] = z
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True)
+def next_uniform(state):
+    """Next number in [0, 1) of the stream."""
+    return float(next_u64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True)
+def fill_uniform(state, low, span, out):
+    """Fill ``out`` (n, d) with points drawn uniformly in ``low + [0, span)``."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = low[j] + next_uniform(state) * span[j]
+
+
+class _Scratch(NamedTuple):
+    """Scratch arrays of the local searches of :func:`first_solution`."""
+
+    work: Work
+    trial: np.ndarray  # the end point being computed (d,)
+    one: np.ndarray  # it as a batch of one, for the Euler objective (1, d)
+    one_f: np.ndarray  # (1,)
+    no_minima: np.ndarray  # (0, d): no repulsion
+
+
+class _Reduced(NamedTuple):
+    """The reduced sample (best first) and room to merge a round's points into it."""
+
+    xs: np.ndarray
+    fs: np.ndarray
+    used: np.ndarray  # a local search started there
+    block: np.ndarray  # squared distance of the point that blocked it (see select_seeds)
+    tmp_x: np.ndarray
+    tmp_f: np.ndarray
+    tmp_u: np.ndarray
+    tmp_b: np.ndarray
+
+
+@njit(cache=True)
+def _descend(start, problem, scratch, out, best_f):
+    """One local search of :func:`first_solution`; keeps the closest end point in ``out``.
+
+    Returns (success, the best objective so far).
+    """
+    opts = problem[4]
+    trial = scratch.trial
+    d = trial.shape[0]
+    for j in range(d):
+        trial[j] = start[j]
+    st, pe, oe, _ = lm(trial, problem, scratch.work)
+    if int(opts[METRIC]) == GEODESIC:
+        f = pe + opts[ALPHA] * oe
+    else:
+        for j in range(d):
+            scratch.one[0, j] = trial[j]
+        objective_batch(problem, scratch.one, scratch.no_minima, 0, 0.0, 1.0, scratch.one_f)
+        f = scratch.one_f[0]
+    ok = st == 1 and pe <= opts[REACH_POSITION] and oe <= opts[REACH_ORIENTATION]
+    if ok or f < best_f:
+        best_f = f
+        for j in range(d):
+            out[j] = trial[j]
+        out[d] = f
+        out[d + 1] = 1.0 if ok else 0.0
+        out[d + 2] = pe
+        out[d + 3] = oe
+    return ok, best_f
+
+
+@njit(cache=True)
+def _reduce(sample, count, new_x, new_f, keep_fraction, total):
+    """Merge a round's points into the reduced sample, keep the best fraction; returns its size."""
+    n_round = new_x.shape[0]
+    for i in range(count):
+        sample.tmp_x[i] = sample.xs[i]
+        sample.tmp_f[i] = sample.fs[i]
+        sample.tmp_u[i] = sample.used[i]
+        sample.tmp_b[i] = sample.block[i]
+    for i in range(n_round):
+        sample.tmp_x[count + i] = new_x[i]
+        sample.tmp_f[count + i] = new_f[i]
+        sample.tmp_u[count + i] = False
+        sample.tmp_b[count + i] = np.inf
+    merged = count + n_round
+    keep = min(merged, max(1, int(math.ceil(keep_fraction * total))))
+    order = np.argsort(sample.tmp_f[:merged], kind="mergesort")[:keep]
+    for i in range(keep):
+        sample.xs[i] = sample.tmp_x[order[i]]
+        sample.fs[i] = sample.tmp_f[order[i]]
+        sample.used[i] = sample.tmp_u[order[i]]
+        sample.block[i] = sample.tmp_b[order[i]]
+    return keep
+
+
+@njit(cache=True)
+def _seeds(sample, count, radius, scale, periodic, no_minima, max_seeds, seeds):
+    """Seeds of one round (marked used): :func:`select_seeds`, or the best unused point."""
+    used = sample.used[:count]
+    nseeds = select_seeds(
+        sample.xs[:count], used, sample.block[:count], radius, scale, periodic, no_minima, 0,
+        max_seeds, seeds,
+    )  # fmt: skip
+    if nseeds == 0:
+        for i in range(count):
+            if not used[i]:
+                seeds[0] = i
+                nseeds = 1
+                break
+    for k in range(nseeds):
+        used[seeds[k]] = True
+    return nseeds
+
+
+@njit(cache=True)
+def first_solution(problem, state, search, hints, out):
+    """:func:`pinik.search.minimize` in first-solution mode, fused with the chain kernels.
+
+    The same rounds, in the same order, with the same random stream: sample N
+    points, keep the best fraction of all points so far, seed local searches from
+    reduced points with no better point within the critical distance, stop at the
+    first local search that meets the tolerances. ``problem`` and ``search`` are
+    a :class:`pinik.kernels.Kernel` and :class:`pinik.kernels.SearchArguments`
+    as plain tuples; ``hints`` (k, d) are tried first. ``out`` (d + 4) receives
+    x, f, success, position and orientation error of the solution or, without
+    one, of the closest end point.
+
+    Returns (found, rounds, local searches, successes).
+    """
+    low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search
+    d = low.shape[0]
+    no_minima = np.empty((0, d))
+    scratch = _Scratch(
+        make_work(d, problem[1].shape[0]), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
+    )
+    local_count = 0
+    best_f = np.inf
+    for k in range(hints.shape[0]):
+        local_count += 1
+        ok, best_f = _descend(hints[k], problem, scratch, out, best_f)
+        if ok:
+            return True, 0, local_count, 1
+    cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
+    sample = _Reduced(
+        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
+        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
+    )  # fmt: skip
+    new_x = np.empty((n_round, d))
+    new_f = np.empty(n_round)
+    seeds = np.empty(cap, dtype=np.int64)
+    count = 0
+    rounds = 0
+    for rounds in range(1, max_rounds + 1):
+        room = max_local - local_count
+        if room <= 0:
+            break
+        fill_uniform(state, low, span, new_x)
+        objective_batch(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
+        total = rounds * n_round
+        count = _reduce(sample, count, new_x, new_f, keep_fraction, total)
+        radius = critical_distance(total, d, sigma)
+        nseeds = _seeds(sample, count, radius, scale, periodic, no_minima, min(room, count), seeds)
+        for k in range(nseeds):
+            local_count += 1
+            ok, best_f = _descend(sample.xs[seeds[k]], problem, scratch, out, best_f)
+            if ok:
+                return True, rounds, local_count, 1
+    return False, rounds, local_count, 0
+
+
+@njit(cache=True)
+def first_solution_batch(problem, seeds, search, hints, out, meta):
+    """:func:`first_solution` for many targets: ``problem``'s goal holds one row per target.
+
+    Target i runs with stream seed ``seeds[i]``; ``out[i]`` gets its (x, f,
+    success, errors) and ``meta[i]`` its (found, rounds, local searches,
+    successes): exactly what one call per target would give, without the
+    per-call overhead.
+    """
+    links, axes, box, goals, opts = problem
+    state = np.empty(1, dtype=np.uint64)
+    for i in range(goals.shape[0]):
+        state[0] = seeds[i]
+        found, rounds, local_count, successes = first_solution(
+            (links, axes, box, goals[i], opts), state, search, hints, out[i]
+        )
+        meta[i, 0] = 1 if found else 0
+        meta[i, 1] = rounds
+        meta[i, 2] = local_count
+        meta[i, 3] = successes
