@@ -35,14 +35,15 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .checks import check_count, check_flag, check_seed
 from .errors import CheckpointMismatchError, InvalidArgumentError, PinikError
-from .local import first_solution_batch, kernel_options, search_arguments
+from .local import kernel_options, no_hints, search_arguments
 from .progress import Progress
 from .robot import Robot
-from .search import SearchResult
+from .search import SearchStats
 from .settings import Settings, resolve_settings
-from .solve import IKResult, Solution, _check_inputs, _search_options, assemble_batch, solve
+from .solve import IKResult, Solution, assemble_batch, check_target, mode_options, solve
 from .targets import Target
 
 
@@ -63,10 +64,11 @@ class ErrorResult:
 
 def _validate(robot: Robot, targets: list, first_index: int) -> tuple[list, dict]:
     """Checked targets (None where invalid) and the error results of the invalid ones."""
-    checked, errors = [], {}
+    checked: list[Target | None] = []
+    errors: dict[int, ErrorResult] = {}
     for k, target in enumerate(targets):
         try:
-            checked.append(_check_inputs(robot, target, None))
+            checked.append(check_target(robot, target))
         except PinikError as exc:
             checked.append(None)
             errors[k] = ErrorResult(first_index + k, str(exc))
@@ -74,26 +76,23 @@ def _validate(robot: Robot, targets: list, first_index: int) -> tuple[list, dict
 
 
 def kernel_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings):
-    """Compiled single-solution searches for the ``goals`` rows (runs in any process)."""
-    options = _search_options(settings, True, None, None)
+    """Compiled single-solution searches for the ``goals`` rows (runs in any process).
+
+    Returns the :class:`pinik.kernels.FirstSolutions` and the time they took [s].
+    """
     chain = robot.chain
-    d = robot.dof
-    rows = np.empty((len(goals), d + 4))
-    meta = np.zeros((len(goals), 4), dtype=np.int64)
+    search = search_arguments(chain.search_box, mode_options(settings, True))
+    k = kernels.kernel(chain, goals, kernel_options(settings))
     began = time.perf_counter()
-    first_solution_batch(
-        chain.links, chain.axes, chain.box, np.ascontiguousarray(goals), kernel_options(settings),
-        np.asarray(seeds, dtype=np.uint64), *search_arguments(chain.search_box, options),
-        np.empty((0, d)), rows, meta,
-    )  # fmt: skip
-    return rows, meta, time.perf_counter() - began
+    found = kernels.first_solutions(k, search, seeds, no_hints(robot.dof))
+    return found, time.perf_counter() - began
 
 
 def full_chunk(
     robot: Robot, targets: list, seeds: list[int], settings: Settings, max_solutions: int | None
 ) -> dict:
     """Several-solution searches, one :func:`pinik.solve` per target, packed as arrays."""
-    out = []
+    out: list[IKResult | ErrorResult] = []
     for k, target in enumerate(targets):
         try:
             out.append(
@@ -129,7 +128,7 @@ class _Chunk:
                 self.settings,
                 self.max_solutions,
             )
-        goals = np.array([self.checked[k].goal for k in self.valid]).reshape(-1, 19)
+        goals = kernels.stack_goals([self.checked[k].goal for k in self.valid])
         seeds = np.array(self.seeds, dtype=np.uint64)  # the states Stream(seed) starts from
         return kernel_chunk, (goals, seeds, self.settings)
 
@@ -141,19 +140,10 @@ class _Chunk:
             for k, r in zip(self.valid, _unpack(answer, [self.checked[k] for k in self.valid], 0)):
                 out[k] = replace(r, index=self.first + k) if isinstance(r, ErrorResult) else r
             return out
-        rows, meta, elapsed = answer
-        options = _search_options(self.settings, True, None, None)
-        n_round = search_arguments(self.robot.chain.search_box, options)[4]
-        done = assemble_batch(
-            self.robot,
-            [self.checked[k] for k in self.valid],
-            self.settings,
-            rows,
-            meta,
-            n_round,
-            options.max_local,
-            elapsed,
-        )
+        found, elapsed = answer
+        search = search_arguments(self.robot.chain.search_box, mode_options(self.settings, True))
+        targets = [self.checked[k] for k in self.valid]
+        done = assemble_batch(self.robot, targets, self.settings, found, search, elapsed)
         for k, result in zip(self.valid, done):
             out[k] = result
         return out
@@ -192,7 +182,7 @@ def _pack(results: list) -> dict:
 
 
 def _unpack(arrays, targets: list, first_index: int) -> list:
-    out = []
+    out: list[IKResult | ErrorResult] = []
     offset = 0
     for i, target in enumerate(targets):
         if arrays["error"][i]:
@@ -200,21 +190,22 @@ def _unpack(arrays, targets: list, first_index: int) -> list:
             continue
         n = int(arrays["counts"][i])
         sols = tuple(
-            Solution(
-                arrays["q"][offset + j].copy(),
-                *map(float, arrays["numbers"][offset + j][:3]),
-                bool(arrays["numbers"][offset + j][3]),
-            )
+            Solution(arrays["q"][offset + j].copy(), *_numbers(arrays["numbers"][offset + j]))
             for j in range(n)
         )
         offset += n
         st = arrays["stats"][i]
-        stats = SearchResult(
-            [], int(st[0]), int(st[1]), int(st[2]), int(st[3]), str(arrays["stop"][i]), float(st[4])
+        stats = SearchStats(
+            int(st[0]), int(st[1]), int(st[2]), int(st[3]), str(arrays["stop"][i]), float(st[4])
         )
         reached = bool(arrays["reached"][i])
         out.append(IKResult(reached, sols[0], sols if reached else (), target, stats))
     return out
+
+
+def _numbers(row: np.ndarray) -> tuple[float, float, float, bool]:
+    """A packed solution's (position error, orientation error, cost, reached)."""
+    return float(row[0]), float(row[1]), float(row[2]), bool(row[3])
 
 
 def _hash(*chunks) -> str:

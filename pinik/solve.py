@@ -16,16 +16,26 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
 
 from .checks import check_count, check_flag, check_seed, check_time_limit
 from .errors import InvalidArgumentError
-from .local import ChainProblem
+from .kernels import FirstSolutions, SearchArguments
+from .local import ChainProblem, first_stop_reason
 from .robot import Robot
-from .search import Minimum, SearchOptions, SearchResult, Stream, distinct_rows, minimize
+from .search import (
+    Box,
+    Minimum,
+    SearchOptions,
+    SearchResult,
+    SearchStats,
+    Stream,
+    distinct_rows,
+    minimize,
+)
 from .settings import Settings, resolve_settings
 from .targets import Target
 
@@ -71,14 +81,16 @@ class IKResult:
             (empty when not reached).
         target: the target solved for.
         stats: how the global search went (rounds, samples, local searches,
-            successful ones, stop reason, time); see :class:`pinik.search.SearchResult`.
+            successful ones, stop reason, time of the whole call); see
+            :class:`pinik.search.SearchStats`. The configurations are in
+            ``solutions`` and ``best``, as Pinocchio ``q``.
     """
 
     reached: bool
     best: Solution
     solutions: tuple[Solution, ...]
     target: Target = field(repr=False)
-    stats: SearchResult = field(repr=False)
+    stats: SearchStats = field(repr=False)
 
     def __len__(self) -> int:
         return len(self.solutions)
@@ -101,7 +113,13 @@ class IKResult:
         }
 
 
-def _check_inputs(robot: Robot, target: Target, time_limit: float | None) -> Target:
+def check_target(robot: Robot, target: Target, time_limit: float | None = None) -> Target:
+    """The checked target of a solve (a ``pinocchio.SE3`` becomes a pose target).
+
+    Raises:
+        InvalidArgumentError: ``robot`` is no :class:`~pinik.Robot`, ``target`` no
+            target, or ``time_limit`` no positive number.
+    """
     if not isinstance(robot, Robot):
         raise InvalidArgumentError(
             f"robot must be a pinik.Robot (from pinik.load_robot), got {type(robot).__name__}"
@@ -118,7 +136,13 @@ def _check_inputs(robot: Robot, target: Target, time_limit: float | None) -> Tar
 
 
 @functools.lru_cache(maxsize=256)
-def _search_options(settings: Settings, first_only: bool, max_minima, time_limit) -> SearchOptions:
+def mode_options(
+    settings: Settings,
+    first_only: bool,
+    max_minima: int | None = None,
+    time_limit: float | None = None,
+) -> SearchOptions:
+    """:func:`search_options` for one mode of :func:`solve` (cached)."""
     return search_options(
         settings, first_only=first_only, max_minima=max_minima, time_limit=time_limit
     )
@@ -184,7 +208,8 @@ def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
         q = q[None]
     if q.ndim != 2 or q.shape[1] != robot.nq:
         raise InvalidArgumentError(
-            f"start must be a configuration of size nq={robot.nq} (or several), got shape {np.shape(start)}"
+            f"start must be a configuration of size nq={robot.nq} (or several), "
+            f"got shape {np.shape(start)}"
         )
     if not np.all(np.isfinite(q)):
         raise InvalidArgumentError("start contains NaN or infinite entries")
@@ -212,7 +237,7 @@ def solve(
     preset: str | Settings | None = None,
     seed: int | np.random.Generator | None = None,
     time_limit: float | None = None,
-    box: np.ndarray | None = None,
+    box: Box | np.ndarray | None = None,
     start: np.ndarray | None = None,
 ) -> IKResult:
     """Find inverse kinematics solutions of ``target`` over the robot's whole joint box.
@@ -228,8 +253,9 @@ def solve(
         preset: ``"precise"`` (default), ``"paper"`` or a :class:`~pinik.Settings`.
         seed: seed of the random search; the same seed gives the same result.
         time_limit: wall-clock budget [s]; the best answer so far is returned.
-        box: search box as a (dof, 4) array (lower, upper, periodic, centre) for
-            searches inside part of the joint space; default the whole box.
+        box: a :class:`pinik.search.Box` for searches inside part of the joint
+            space; default the whole box. (A (dof, 4) array of rows (lower, upper,
+            periodic, centre) is still accepted; it is deprecated.)
         start: optional configuration(s) (nq,) or (k, nq) to run local searches
             from before the global rounds: a solution near ``start`` is found
             first when one exists (useful when the robot's current configuration
@@ -241,7 +267,7 @@ def solve(
         tolerances; ``best`` is then the closest configuration found.
     """
     began = time.perf_counter()
-    target = _check_inputs(robot, target, time_limit)
+    target = check_target(robot, target, time_limit)
     if all_solutions is not False:
         all_solutions = check_flag(all_solutions, "all_solutions")
     if max_solutions is not None:
@@ -254,40 +280,35 @@ def solve(
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
     problem = ChainProblem(robot, target, settings, box)
     hints = None if start is None else _start_points(robot, problem, start)
-    options = _search_options(settings, not several, max_solutions if several else None, time_limit)
+    options = mode_options(settings, not several, max_solutions if several else None, time_limit)
     stream = Stream(seed)
     if options.first_only and time_limit is None:
         found = problem.first_solution(stream, options, hints)
-        if hints is not None:
-            _nearest_turns(
-                robot, found, robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
-            )
-        result = assemble(robot, target, settings, found, max_solutions)
-        found.elapsed = time.perf_counter() - began
-        return result
-    # a time limit covers the whole call: the search stops early enough to leave
-    # time for packaging the answer (merging the minima, measuring them)
-    deadline = None if time_limit is None else began + SEARCH_SHARE * time_limit
-    found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline)
+    else:
+        # a time limit covers the whole call: the search stops early enough to leave
+        # time for packaging the answer (merging the minima, measuring them)
+        deadline = None if time_limit is None else began + SEARCH_SHARE * time_limit
+        found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline)
     if hints is not None:
-        _nearest_turns(robot, found, robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0]))
+        reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
+        found = _nearest_turns(robot, found, reference)
     result = assemble(robot, target, settings, found, max_solutions)
-    found.elapsed = time.perf_counter() - began
-    return result
+    return replace(result, stats=found.stats(time.perf_counter() - began))
 
 
 SEARCH_SHARE = 0.85
 """Share of a ``time_limit`` given to the search; the rest is kept for packaging its answer."""
 
 
-def _nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> None:
-    """Shift periodic joints of the minima by whole turns towards ``reference``, within the limits."""
+def _nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> SearchResult:
+    """The search's minima with periodic joints shifted by whole turns towards ``reference``.
+
+    Shifts stay within the joint limits; the minima are copies (``found`` is not changed).
+    """
     periodic = robot.periodic
-    if not periodic.any():
-        return
     minima = [m for m in [*found.minima, found.closest] if m is not None]
-    if not minima:
-        return
+    if not periodic.any() or not minima:
+        return found
     x = np.array([m.x for m in minima], dtype=float)
     turns = np.round((reference[periodic] - x[:, periodic]) / (2 * np.pi))
     shifted = x[:, periodic] + 2 * np.pi * turns
@@ -295,8 +316,9 @@ def _nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> 
         (shifted >= robot.lower[periodic]) & (shifted <= robot.upper[periodic])
     )
     x[:, periodic] = np.where(ok, shifted, x[:, periodic])
-    for m, row in zip(minima, x):
-        m.x = row
+    moved = {id(m): replace(m, x=row) for m, row in zip(minima, x)}
+    closest = None if found.closest is None else moved[id(found.closest)]
+    return replace(found, minima=[moved[id(m)] for m in found.minima], closest=closest)
 
 
 def assemble(
@@ -306,13 +328,13 @@ def assemble(
     found: SearchResult,
     max_solutions: int | None = None,
 ) -> IKResult:
-    """Package the minima of a search as an :class:`IKResult`: reached ones, best first, distinct."""
+    """Package the minima of a search as an :class:`IKResult`: reached, best first, distinct."""
     if len(found.minima) == 1 and found.minima[0].success and max_solutions in (None, 1):
         solution = make_solution(
             robot, target, settings, found.minima[0]
         )  # one solution: the common case
         if solution.reached:
-            return IKResult(True, solution, (solution,), target, found)
+            return IKResult(True, solution, (solution,), target, found.stats())
     minima = sorted((m for m in found.minima if m.success), key=lambda m: m.f)
     made = make_solutions(robot, target, settings, minima)
     hits = [i for i, s in enumerate(made) if s.reached]
@@ -332,60 +354,45 @@ def assemble(
         best = make_solution(
             robot, target, settings, Minimum(robot.theta_from_q(robot.neutral()), math.inf, False)
         )
-    return IKResult(bool(solutions), best, tuple(solutions), target, found)
+    return IKResult(bool(solutions), best, tuple(solutions), target, found.stats())
 
 
 def assemble_batch(
     robot: Robot,
     targets: list[Target],
     settings: Settings,
-    rows: np.ndarray,
-    meta: np.ndarray,
-    n_round: int,
-    max_local: int,
+    found: FirstSolutions,
+    search: SearchArguments,
     elapsed: float,
 ) -> list[IKResult]:
     """:func:`assemble` of many compiled first-solution searches at once.
 
-    ``rows[i]`` and ``meta[i]`` are what :func:`pinik.local.first_solution_batch`
-    wrote for ``targets[i]``; the result is the same as packaging each search
-    with :func:`pinik.local.first_result` and :func:`assemble` (the tests check
-    ``solve_many`` against ``solve``), with the per-target work vectorised.
+    ``found`` is what :func:`pinik.kernels.first_solutions` returned for
+    ``targets`` with the arguments ``search``; the result is the same as
+    packaging each search with :func:`pinik.local.first_result` and
+    :func:`assemble` (the tests check ``solve_many`` against ``solve``), with
+    the per-target work vectorised.
     """
-    d = robot.dof
-    theta = rows[:, :d]
-    q_all = robot.q_from_theta(theta)
-    f = rows[:, d].tolist()
-    ok = (rows[:, d + 1] > 0.5).tolist()
-    perr, oerr = rows[:, d + 2], rows[:, d + 3]
+    q_all = robot.q_from_theta(found.x)
+    f = found.f.tolist()
+    perr, oerr = found.position_error, found.orientation_error
     reached = ((perr <= settings.tolerance) & (oerr <= settings.orientation_tolerance)).tolist()
     perr, oerr = perr.tolist(), oerr.tolist()
     share = elapsed / max(len(targets), 1)
+    n_round, max_local = search.samples_per_round, search.max_local
     out = []
-    for k, (found, rounds, local_count, successes) in enumerate(meta.tolist()):
-        if local_count:
-            best = Minimum(theta[k], f[k], ok[k], 1, rows[k, d + 2 :])
-        else:
-            best = None
-        reason = (
-            "first_solution"
-            if found
-            else ("max_local" if local_count >= max_local else "max_rounds")
-        )
-        stats = SearchResult(
-            [best] if found else [],
-            rounds,
-            rounds * n_round,
-            local_count,
-            successes,
-            reason,
-            share,
-            best,
-        )
-        if best is None:
-            out.append(assemble(robot, targets[k], settings, stats))
+    counts = zip(found.found.tolist(), found.rounds.tolist(), found.local_searches.tolist(),
+                 found.successes.tolist())  # fmt: skip
+    for k, (hit, rounds, local_count, successes) in enumerate(counts):
+        if not local_count:
+            search_result = SearchResult([], rounds, rounds * n_round, local_count, successes,
+                                 first_stop_reason(hit, local_count, max_local), share)  # fmt: skip
+            out.append(assemble(robot, targets[k], settings, search_result))
             continue
+        stats = SearchStats(rounds, rounds * n_round, local_count, successes,
+                            first_stop_reason(hit, local_count, max_local), share,
+                            int(hit))  # fmt: skip
         solution = Solution(q_all[k], perr[k], oerr[k], f[k], reached[k])
-        hit = bool(found) and reached[k]
+        hit = hit and reached[k]
         out.append(IKResult(hit, solution, (solution,) if hit else (), targets[k], stats))
     return out

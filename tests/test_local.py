@@ -1,0 +1,75 @@
+"""The IK problem the search sees: compiled objective and local searches against references."""
+
+import numpy as np
+import pytest
+from helpers import robot  # noqa: F401  (fixtures)
+
+import pinik
+from pinik.local import ChainProblem
+from pinik.search import Stream, minimize
+from pinik.settings import resolve_settings
+from pinik.solve import mode_options
+from pinik.targets import objective
+
+
+@pytest.mark.parametrize("distance", [0.05, 0.15, 0.199, 0.201, 0.25, 0.29, 0.31, 0.5])
+def test_compiled_objective_matches_the_reference_around_the_repulsion_cut_off(ur5, distance):
+    # Eq. 2 counts a known solution only within u = 0.2 rad (Euclidean joint distance):
+    # a point 0.29 rad away along one joint is outside, although 0.29 < sqrt(u) (the
+    # other joints, 0 apart, would add γ·u/M each, about 0.05 in all)
+    settings = resolve_settings("paper")
+    rng = np.random.default_rng(3)
+    known = rng.uniform(ur5.lower + 0.6, ur5.upper - 0.6)
+    target = pinik.Target.pose(ur5.fk(ur5.q_from_theta(known)))
+    problem = ChainProblem(ur5, target, settings)
+    for joint in range(ur5.dof):
+        theta = known.copy()
+        theta[joint] += distance
+        compiled = problem.objective(theta[None], known[None])[0]
+        plain = problem.objective(theta[None], np.empty((0, ur5.dof)))[0]
+        reference = objective(ur5, target, ur5.q_from_theta(theta), alpha=settings.alpha,
+                              metric=settings.metric, known=known[None], gamma=settings.gamma,
+                              u=settings.distinct)  # fmt: skip
+        assert compiled == pytest.approx(reference, abs=1e-9)
+        per_joint = settings.distinct / ur5.dof
+        if distance < settings.distinct:
+            expected = settings.gamma * ((ur5.dof - 1) * per_joint + max(per_joint - distance, 0))
+            assert compiled - plain == pytest.approx(expected, abs=1e-12)
+        else:
+            assert compiled == plain
+
+
+class _Recorder:
+    """A ChainProblem that remembers the end point of every local search."""
+
+    def __init__(self, problem):
+        self.problem = problem
+        self.ends = []
+
+    def objective(self, x, known):
+        return self.problem.objective(x, known)
+
+    def local(self, x0, first_only):
+        runs = self.problem.local(x0, first_only)
+        self.ends.extend(zip(runs.x, runs.f))
+        return runs
+
+
+def test_unreachable_best_is_the_closest_of_every_local_end_point(ur5):
+    settings = resolve_settings(None).with_(max_local=40)
+    target = pinik.Target.position([2.0, 0.5, 0.3])  # far out of reach
+    problem = ChainProblem(ur5, target, settings)
+    options = mode_options(settings, True)
+    recorder = _Recorder(problem)
+    generic = minimize(recorder, problem.box, Stream(11), options)
+    assert generic.stop_reason == "max_local" and len(recorder.ends) == 40
+    f_ends = np.array([f for _, f in recorder.ends])
+    assert len(np.unique(np.round(f_ends, 9))) > 1  # the end points differ: the choice matters
+    closest = int(np.argmin(f_ends))
+    compiled = problem.first_solution(Stream(11), options)
+    assert not compiled.minima and compiled.local_searches == 40
+    assert compiled.closest.f == pytest.approx(f_ends[closest], abs=1e-12)
+    assert np.allclose(compiled.closest.x, recorder.ends[closest][0], atol=1e-12)
+    res = pinik.solve(ur5, target, seed=11, preset=settings)
+    assert not res.reached and res.best.cost == pytest.approx(f_ends.min(), abs=1e-12)
+    assert res.best.cost <= f_ends.min() + 1e-12
