@@ -169,14 +169,10 @@ def test_reachability_of_a_planar_arm_is_its_annulus(tmp_path):
     assert png.stat().st_size > 5000
 
 
-def test_reachability_with_orientations_and_scene(ur5):
+def test_reachability_with_orientations(ur5):
     rmap = reachability(
         ur5, ([0.2, -0.2, 0.2], [0.6, 0.2, 0.4]), 0.2, orientations=4, progress=False, workers=1
     )
     assert rmap.fraction.shape == (2, 2, 1) and rmap.orientations.shape == (4, 3, 3)
     assert np.all((rmap.fraction >= 0) & (rmap.fraction <= 1)) and rmap.fraction.max() > 0
-    from pinik.viz import Scene
-
-    scene = Scene()
-    rmap.add_to_scene(scene)
-    assert "reachability" in scene.html() or len(scene.html()) > 10000
+    # the page's point cloud is decoded and checked in test_pages.py

@@ -121,7 +121,9 @@ def test_malformed_xml_is_invalid_urdf():
 
 
 def test_missing_mesh_is_an_error_naming_the_source():
-    visual = '<visual><geometry><mesh filename="package://nowhere/missing.stl"/></geometry></visual>'
+    visual = (
+        '<visual><geometry><mesh filename="package://nowhere/missing.stl"/></geometry></visual>'
+    )
     text = urdf(ARM_LINKS, arm_joints())
     text = text.replace('<link name="l3"/>', f'<link name="l3">{visual}</link>')
     robot = pinik.load_robot(text)

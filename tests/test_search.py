@@ -114,10 +114,7 @@ def test_bayes_estimate_and_critical_distance():
     assert bayes_estimate(3, 4) == math.inf
     assert bayes_estimate(2, 20) == pytest.approx(2 * 19 / 16)
     r = [critical_distance(n, 6, 1.0) for n in (100, 1000, 10000)]
-    assert r[0] > r[1] > r[2] > 0  # shrinks as samples accumulate
-    assert critical_distance(1000, 2, 1.0) == pytest.approx(
-        math.sqrt(math.gamma(2) * math.log(1000) / 1000 / math.pi)
-    )
+    assert r[0] > r[1] > r[2] > 0  # shrinks as samples accumulate (values: test_oracles.py)
 
 
 def test_stream_is_reproducible_and_uniform():

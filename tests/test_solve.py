@@ -1,4 +1,4 @@
-"""solve(): reaching FK targets, several and all solutions, unreachable targets, determinism, errors."""
+"""solve(): FK targets reached, several and all solutions, unreachable targets, determinism."""
 
 import os
 
@@ -78,8 +78,8 @@ def test_all_solutions_are_distinct_verified_and_sorted(ur5):
     assert res.stats.stop_reason == "bayes"
 
 
-def test_all_solutions_of_a_ur5_pose_match_the_analytic_set(ur5):
-    """Eight solutions of an arm pose away from singularities, each found."""
+def test_all_solutions_of_a_generic_ur5_pose_are_eight_and_include_q(ur5):
+    """Eight solutions of an arm pose away from singularities (the analytic check: test_oracles)."""
     q = np.array([0.4, -1.1, 1.3, -0.9, 1.2, 0.5])
     res = pinik.solve(ur5, pinik.Target.pose(ur5.fk(q)), all_solutions=True, seed=0)
     assert len(res.solutions) == 8
