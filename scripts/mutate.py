@@ -43,10 +43,7 @@ class Mutation:
 
 
 MUTATIONS = [
-    # ------------------------------------------------------------------------------------
-    # VOLATILE: grasp.py, local.py and search.py are being refactored; these snippets were
-    # written against the code of the day and may turn STALE. Refresh them after merging.
-    # ------------------------------------------------------------------------------------
+    # A mutation whose text is gone is reported STALE: refresh its snippet with the code.
     Mutation(
         "grasp-cutback-skipped",
         "pinik/grasp.py",
@@ -65,10 +62,10 @@ MUTATIONS = [
     ),
     Mutation(
         "descent-keeps-first-end-point",
-        "pinik/local.py",
+        "pinik/kernels/mlsl.py",
         "    if ok or f < best_f:\n        best_f = f",
         "    if ok or best_f == np.inf:\n        best_f = f",
-        ("tests/test_solve.py", "tests/test_tunnel.py"),
+        ("tests/test_local.py", "tests/test_solve.py", "tests/test_tunnel.py"),
         "the compiled first-solution search returns its first end point, not the closest",
     ),
     Mutation(
@@ -84,20 +81,30 @@ MUTATIONS = [
         "pinik/search.py",
         "                if dist[j] < self.distinct:",
         "                if dist[j] < 0.01 * self.distinct:",
-        ("tests/test_oracles.py", "tests/test_search.py"),
+        (
+            "tests/test_oracles.py",
+            "tests/test_search.py",
+            "tests/test_solve.py",
+            "tests/test_validation.py",
+        ),
         "local minima 0.002–0.2 rad apart count as different solutions",
     ),
     Mutation(
         "distinct-rows-threshold",
-        "pinik/search.py",
+        "pinik/kernels/mlsl.py",
         "    r2 = distinct * distinct",
         "    r2 = 1e-4 * distinct * distinct",
-        ("tests/test_oracles.py", "tests/test_search.py"),
+        (
+            "tests/test_oracles.py",
+            "tests/test_search.py",
+            "tests/test_solve.py",
+            "tests/test_validation.py",
+        ),
         "the compiled filter keeps rows 0.002–0.2 apart as distinct solutions",
     ),
     Mutation(
         "critical-distance-exponent",
-        "pinik/search.py",
+        "pinik/kernels/mlsl.py",
         "    return value ** (1.0 / dim) / math.sqrt(math.pi)",
         "    return value ** (0.5 / dim) / math.sqrt(math.pi)",
         ("tests/test_oracles.py",),
@@ -138,10 +145,10 @@ MUTATIONS = [
     ),
     Mutation(
         "repulsion-cutoff-u-not-u2",
-        "pinik/chain.py",
+        "pinik/kernels/kinematics.py",
         "        if d2 >= u * u:",
         "        if d2 >= u:",
-        ("tests/test_oracles.py", "tests/test_targets.py"),
+        ("tests/test_local.py", "tests/test_oracles.py", "tests/test_targets.py"),
         "Eq. 2: the compiled repulsion compares a squared distance against u, not u²",
     ),
     Mutation(
