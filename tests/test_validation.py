@@ -428,7 +428,8 @@ _INTERRUPTED = textwrap.dedent(
     pinik.solve_many(robot, targets[:2], all_solutions=True, workers=1, progress=False)
     print("ready", flush=True)
     out = pinik.solve_many(
-        robot, targets, all_solutions=True, workers=2, chunk_size=4, progress=False
+        robot, targets, all_solutions=True, workers=2, chunk_size=4, progress=False,
+        checkpoint=sys.argv[1],
     )
     done = sum(r is not None for r in out)
     print("done", done, len(out), flush=True)
@@ -437,10 +438,11 @@ _INTERRUPTED = textwrap.dedent(
 
 
 @pytest.mark.skipif(os.name != "posix", reason="process groups and SIGINT")
-def test_ctrl_c_stops_the_batch_quietly_and_returns_what_is_done():
+def test_ctrl_c_stops_the_batch_quietly_and_returns_what_is_done(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
+    folder = tmp_path / "chunks"
     proc = subprocess.Popen(
-        [sys.executable, "-c", _INTERRUPTED],
+        [sys.executable, "-c", _INTERRUPTED, str(folder)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -449,7 +451,11 @@ def test_ctrl_c_stops_the_batch_quietly_and_returns_what_is_done():
     )
     try:
         assert proc.stdout.readline().strip() == "ready"
-        time.sleep(1.0)
+        # interrupt once the workers have finished some chunks (they start slowly on a busy
+        # machine, or when they load the compiled kernels for the first time)
+        waited = time.perf_counter()
+        while not any(folder.glob("chunk_*.npz")) and time.perf_counter() - waited < 120:
+            time.sleep(0.05)
         os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole group gets it
         out, err = proc.communicate(timeout=20)
     finally:
