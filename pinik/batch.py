@@ -394,6 +394,57 @@ def solve_many(
         :class:`ErrorResult` for a target that could not be solved, or ``None``
         for targets not done when the batch was interrupted (Ctrl-C).
     """
+    batch = _check_batch(
+        robot,
+        targets,
+        seed=seed,
+        all_solutions=all_solutions,
+        max_solutions=max_solutions,
+        preset=preset,
+        tolerance=tolerance,
+        orientation_tolerance=orientation_tolerance,
+        workers=workers,
+        client=client,
+        chunk_size=chunk_size,
+        progress=progress,
+        retries=retries,
+    )
+    if not batch.targets:
+        return []
+    run = _Run(batch, checkpoint)
+    try:
+        if client is not None:
+            _run_dask(client, robot, run.todo, run.job, run.accept, batch.retries)
+        elif batch.workers == 1 or len(run.todo) <= 1:
+            _run_here(robot, run.todo, run.job, run.accept)
+        else:
+            _run_pool(robot, batch.workers, run.todo, run.job, run.accept, batch.retries)
+    except KeyboardInterrupt:
+        run.interrupted()
+    return run.results
+
+
+@dataclass(frozen=True)
+class _Batch:
+    """The checked arguments of one :func:`solve_many` call."""
+
+    robot: Robot
+    targets: list
+    seed: int
+    settings: Settings
+    several: bool
+    max_solutions: int | None
+    workers: int  # processes here (1 with a Dask client)
+    client: object
+    chunk_size: int | None
+    progress: bool
+    retries: int
+
+
+def _check_batch(
+    robot, targets, *, seed, all_solutions, max_solutions, workers, client, **rest
+) -> _Batch:
+    """Stage 1: the arguments of :func:`solve_many`, checked (or an error saying what to fix)."""
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
     if isinstance(targets, (Target, pin.SE3, str, bytes)):
@@ -404,87 +455,108 @@ def solve_many(
         raise InvalidArgumentError(
             f"targets must be a sequence of Targets (or SE3 poses), got {type(targets).__name__}"
         ) from None
-    n = len(targets)
     seed = check_seed(seed, generator=False, none=False)
-    if seed + n > 2**64:
+    if seed + len(targets) > 2**64:
         raise InvalidArgumentError(f"seed + number of targets must stay below 2**64, got {seed}")
     all_solutions = check_flag(all_solutions, "all_solutions")
     max_solutions = check_count(max_solutions, "max_solutions", none=True)
-    progress = check_flag(progress, "progress")
-    retries = check_count(retries, "retries", minimum=0)
-    chunk_size = check_count(chunk_size, "chunk_size", none=True)
+    progress = check_flag(rest["progress"], "progress")
+    retries = check_count(rest["retries"], "retries", minimum=0)
+    chunk_size = check_count(rest["chunk_size"], "chunk_size", none=True)
     settings = resolve_settings(
-        preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+        rest["preset"],
+        tolerance=rest["tolerance"],
+        orientation_tolerance=rest["orientation_tolerance"],
     )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
-    slots = 1
     if client is None:
         count = check_count(workers, "workers", none=True)
-        workers = slots = (os.cpu_count() or 1) if count is None else count
+        workers = (os.cpu_count() or 1) if count is None else count
     elif workers is not None:
         raise InvalidArgumentError(
             "pass either workers (processes here) or client (Dask), not both"
         )
-    if n == 0:
-        return []
-    if client is not None:
-        slots = len(client.scheduler_info()["workers"])
-    size = chunk_size or max(16, min(2000, -(-n // (8 * max(slots, 1)))))
-    chunks = [(k, i, min(i + size, n)) for k, i in enumerate(range(0, n, size))]
-    results: list = [None] * n
-    store = None
-    if checkpoint is not None:
-        key = batch_key(
-            robot,
-            targets,
-            settings,
-            seed=seed,
-            chunk_size=size,
-            several=bool(several),
-            max_solutions=max_solutions,
-        )
-        store = _Checkpoint(checkpoint, key)
-    todo = []
-    for k, i, j in chunks:
-        done = store.load(k, targets[i:j], i) if store is not None else None
-        if done is not None:
-            results[i:j] = done
-        else:
-            todo.append((k, i, j))
-    bar = Progress(n, enabled=progress)
-    finished = n - sum(j - i for _, i, j in todo)
-    bar.update(finished, "resumed" if finished else "")
+    else:
+        workers = 1
+    return _Batch(
+        robot, targets, int(seed), settings, bool(several), max_solutions,
+        workers, client, chunk_size, progress, retries,
+    )  # fmt: skip
 
-    def accept(k: int, chunk_results: list) -> None:
-        nonlocal finished
-        _, i, j = chunks[k]
-        results[i:j] = chunk_results
-        if store is not None:
-            store.save(k, chunk_results)
-        finished += j - i
-        bar.update(finished)
 
-    def job(k):
-        _, i, j = chunks[k]
-        work = _Chunk(robot, targets[i:j], i, int(seed), settings, several, max_solutions)
+class _Run:
+    """Stage 2: a batch cut into chunks, the chunks a checkpoint already holds, and progress.
+
+    ``todo`` lists the chunks ``(k, first, end)`` still to solve; ``job(k)`` gives a
+    chunk's work, ``accept(k, results)`` stores its answers (and checkpoints them).
+    """
+
+    def __init__(self, batch: _Batch, checkpoint: str | os.PathLike | None) -> None:
+        self.batch = batch
+        targets, n = batch.targets, len(batch.targets)
+        slots = batch.workers if batch.client is None else _dask_slots(batch.client)
+        size = batch.chunk_size or max(16, min(2000, -(-n // (8 * max(slots, 1)))))
+        self.chunks = [(k, i, min(i + size, n)) for k, i in enumerate(range(0, n, size))]
+        self.results: list = [None] * n
+        self.store = None
+        if checkpoint is not None:
+            key = batch_key(
+                batch.robot,
+                targets,
+                batch.settings,
+                seed=batch.seed,
+                chunk_size=size,
+                several=batch.several,
+                max_solutions=batch.max_solutions,
+            )
+            self.store = _Checkpoint(checkpoint, key)
+        self.todo = []
+        for k, i, j in self.chunks:
+            done = self.store.load(k, targets[i:j], i) if self.store is not None else None
+            if done is not None:
+                self.results[i:j] = done
+            else:
+                self.todo.append((k, i, j))
+        self.bar = Progress(n, enabled=batch.progress)
+        self.finished = n - sum(j - i for _, i, j in self.todo)
+        self.bar.update(self.finished, "resumed" if self.finished else "")
+
+    def job(self, k: int):
+        """Chunk k's work and the (function, arguments) a worker runs for it."""
+        b = self.batch
+        _, i, j = self.chunks[k]
+        work = _Chunk(b.robot, b.targets[i:j], i, b.seed, b.settings, b.several, b.max_solutions)
         return work, work.job()
 
-    try:
-        if client is not None:
-            _run_dask(client, robot, todo, job, accept, retries)
-        elif workers == 1 or len(todo) <= 1:
-            for k, _, _ in todo:
-                work, (fn, fn_args) = job(k)
-                accept(k, work.results(fn(robot, *fn_args)))
-        else:
-            _run_pool(robot, workers, todo, job, accept, retries)
-    except KeyboardInterrupt:
-        if bar.enabled:
-            print(f"\ninterrupted: {finished} of {n} targets done", flush=True)
-    return results
+    def accept(self, k: int, chunk_results: list) -> None:
+        """Chunk k's answers, in place, checkpointed, counted on the progress bar."""
+        _, i, j = self.chunks[k]
+        self.results[i:j] = chunk_results
+        if self.store is not None:
+            self.store.save(k, chunk_results)
+        self.finished += j - i
+        self.bar.update(self.finished)
+
+    def interrupted(self) -> None:
+        """Say how far an interrupted batch got (its results hold ``None`` for the rest)."""
+        if self.bar.enabled:
+            n = len(self.results)
+            print(f"\ninterrupted: {self.finished} of {n} targets done", flush=True)
+
+
+def _dask_slots(client) -> int:
+    return len(client.scheduler_info()["workers"])
+
+
+def _run_here(robot, todo, job, accept) -> None:
+    """Stage 3: every chunk in this process (single-solution chunks in one compiled call)."""
+    for k, _, _ in todo:
+        work, (fn, fn_args) = job(k)
+        accept(k, work.results(fn(robot, *fn_args)))
 
 
 def _run_pool(robot, workers, todo, job, accept, retries) -> None:
+    """Stage 3: the chunks on a process pool; chunks of a worker that died run again."""
     pending = {k: job(k)[0] for k, _, _ in todo}
     attempts = dict.fromkeys(pending, 0)
     while pending:
@@ -542,6 +614,7 @@ def _stop(pool: ProcessPoolExecutor) -> None:
 
 
 def _run_dask(client, robot, todo, job, accept, retries) -> None:
+    """Stage 3: the chunks as Dask tasks (Dask reschedules those of a lost worker)."""
     try:
         from dask.distributed import as_completed
     except ImportError:  # pragma: no cover - the client itself needs it
