@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .chain import joint_motion
 from .errors import InvalidGoalError, InvalidHandError
 from .hand import Hand
 from .robot import Robot, find_frame
@@ -81,8 +82,9 @@ class VirtualFinger:
         return self.placements[0]
 
 
-def _joint_axis(model: pin.Model, data: pin.Data, j: int) -> tuple[np.ndarray, bool]:
-    S = np.asarray(data.joints[j].S).reshape(6)
+def _joint_axis(data: pin.Data, j: int) -> tuple[np.ndarray, bool]:
+    """Joint j's unit axis and whether it is prismatic (``data`` at the neutral configuration)."""
+    S = joint_motion(data, j).reshape(6)
     if np.linalg.norm(S[3:]) > 0.5:
         return S[3:] / np.linalg.norm(S[3:]), False
     return S[:3] / np.linalg.norm(S[:3]), True
@@ -106,7 +108,7 @@ def virtual_finger(hand: Hand) -> VirtualFinger:
     for k in range(n):
         joints = [c[k] for c in chains]
         placements.append(mean_placement([model.jointPlacements[j] for j in joints]))
-        ax = [_joint_axis(model, data, j) for j in joints]
+        ax = [_joint_axis(data, j) for j in joints]
         if len({p for _, p in ax}) != 1:
             raise InvalidHandError("fingers mix revolute and prismatic joints at the same place")
         a = np.mean([v for v, _ in ax], axis=0)
@@ -298,7 +300,7 @@ def _add_reversed_thumb(
     added = []
     for k in range(len(thumb_joints) - 1, -1, -1):
         jh = thumb_joints[k]
-        axis, prismatic = _joint_axis(model_h, data_h, jh)
+        axis, prismatic = _joint_axis(data_h, jh)
         lo, hi = _limits(model_h, jh)
         j = _add_joint(model, j, -axis, prismatic, placement, f"thumb_r{k}", lo, hi)
         added.append((k, j))
@@ -317,7 +319,7 @@ def _add_palm(
     model_h = hand.model
     palm = []
     for jh in hand.palm_joints:
-        axis, prismatic = _joint_axis(model_h, data_h, jh)
+        axis, prismatic = _joint_axis(data_h, jh)
         lo, hi = _limits(model_h, jh)
         placement = carry * model_h.jointPlacements[jh]
         j = _add_joint(model, j, axis, prismatic, placement, model_h.names[jh], lo, hi)
