@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -278,6 +279,13 @@ def solve(
         preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
+    if isinstance(box, (np.ndarray, list, tuple)):
+        warnings.warn(
+            "solve(box=) with a (dof, 4) array is deprecated; pass a pinik.search.Box "
+            "(Box.from_array(array) converts one)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
     problem = ChainProblem(robot, target, settings, box)
     hints = None if start is None else _start_points(robot, problem, start)
     options = mode_options(settings, not several, max_solutions if several else None, time_limit)

@@ -43,7 +43,7 @@ from .checks import check_count, check_number, check_seed, check_time_limit
 from .errors import InvalidArgumentError
 from .local import ChainProblem, nearest_solution
 from .robot import Robot
-from .search import Stream
+from .search import Box, Stream
 from .settings import Settings, resolve_settings
 from .solve import IKResult, Solution, solve
 from .targets import Target
@@ -185,21 +185,21 @@ def as_targets(targets) -> list[Target]:
     return targets
 
 
-def tunnel_box(robot: Robot, theta: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, bool]:
-    """The search box of Eq. 4 around ``theta`` as a (dof, 4) array, and if it is the whole space.
+def tunnel_box(robot: Robot, theta: np.ndarray, half: np.ndarray) -> tuple[Box, bool]:
+    """The search box of Eq. 4 around ``theta`` (a :class:`~pinik.search.Box`), and if it is whole.
 
     Bounded joints (revolute with limits, prismatic) are cut at their limits;
     a continuous joint's box is periodic once it spans a full turn.
     """
     lo = theta - half
     hi = theta + half
-    box = np.empty((robot.dof, 4))
     cont = robot.continuous
-    box[:, 0] = np.where(cont, lo, np.maximum(robot.lower, lo))
-    box[:, 1] = np.where(cont, hi, np.minimum(robot.upper, hi))
-    full_turn = cont & (half >= np.pi)
-    box[:, 2] = full_turn
-    box[:, 3] = theta
+    box = Box(
+        np.where(cont, lo, np.maximum(robot.lower, lo)),
+        np.where(cont, hi, np.minimum(robot.upper, hi)),
+        cont & (half >= np.pi),
+        np.array(theta, dtype=float),
+    )
     whole = bool(np.all(np.where(cont, half >= np.pi, (lo <= robot.lower) & (hi >= robot.upper))))
     return box, whole
 
@@ -335,7 +335,7 @@ class _Tracker:
         res: IKResult,
         target: Target,
         preset: Settings,
-        box: np.ndarray,
+        box: Box,
         theta_prev: np.ndarray,
     ) -> IKResult:
         """The solution nearest the previous configuration on the target's solution set."""

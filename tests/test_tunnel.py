@@ -5,6 +5,7 @@ import pinocchio as pin
 import pytest
 
 import pinik
+from pinik.search import Box
 from pinik.tunnel import TunnelParameters, track, tunnel_box
 
 
@@ -118,13 +119,14 @@ def test_continuous_joint_steps_take_the_short_way(kinova):
 def test_tunnel_box_is_eq4_cut_at_the_limits(panda, kinova):
     theta = panda.lower + 0.01
     box, whole = tunnel_box(panda, theta, np.full(panda.dof, 0.05))
-    assert np.allclose(box[:, 0], panda.lower) and np.allclose(box[:, 1], theta + 0.05)
+    assert isinstance(box, Box)
+    assert np.allclose(box.lower, panda.lower) and np.allclose(box.upper, theta + 0.05)
     assert not whole
     box, whole = tunnel_box(panda, theta, np.full(panda.dof, 10.0))
-    assert whole and np.allclose(box[:, :2], np.column_stack([panda.lower, panda.upper]))
+    assert whole and np.allclose(box.lower, panda.lower) and np.allclose(box.upper, panda.upper)
     theta = kinova.center.copy()
     box, whole = tunnel_box(kinova, theta, np.full(kinova.dof, 4.0))
-    assert box[kinova.continuous, 2].all() and whole
+    assert box.periodic[kinova.continuous].all() and whole
 
 
 def test_paper_preset_and_bad_input(ur5):

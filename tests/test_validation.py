@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -219,21 +220,27 @@ def test_track_keeps_its_time_limit(ur5):
 # ------------------------------------------------------------------ boxes and targets
 def test_nan_box_is_refused(ur5):
     target = pinik.Target.position([0.3, 0.2, 0.4])
-    for box in (np.full((ur5.dof, 4), np.nan), np.zeros((2, 2)), np.zeros((ur5.dof, 3))):
+    whole = Box.from_array(ur5.chain.box)
+    nan = np.full(ur5.dof, np.nan)
+    with pytest.raises(InvalidArgumentError, match="box"):
+        pinik.solve(ur5, target, box=replace(whole, lower=nan))
+    for n in (2, ur5.dof + 1):  # one row per joint
         with pytest.raises(InvalidArgumentError, match="box"):
-            pinik.solve(ur5, target, box=box)
-    box = ur5.chain.box.copy()
-    box[1, :2] = box[1, 1], box[1, 0]  # lower above upper
+            pinik.solve(ur5, target, box=Box(np.zeros(n), np.ones(n), np.zeros(n), np.zeros(n)))
+    lower, upper = whole.lower.copy(), whole.upper.copy()
+    lower[1], upper[1] = whole.upper[1], whole.lower[1]  # lower above upper
     with pytest.raises(InvalidArgumentError, match="lower"):
-        pinik.solve(ur5, target, box=box)
-    box = ur5.chain.box.copy()
-    box[2, 2] = 0.5
+        pinik.solve(ur5, target, box=replace(whole, lower=lower, upper=upper))
+    periodic = np.zeros(ur5.dof, bool)
+    periodic[2] = True  # a bounded joint with less than a full turn around the centre
+    center = whole.center.copy()
+    center[2] = whole.upper[2] - 1.0
     with pytest.raises(InvalidArgumentError, match="periodic"):
-        pinik.solve(ur5, target, box=box)
-    box = ur5.chain.box.copy()
-    box[0, :2] = (10.0, 11.0)  # beyond the joint's limits: nothing left
+        pinik.solve(ur5, target, box=replace(whole, periodic=periodic, center=center))
+    lower, upper = whole.lower.copy(), whole.upper.copy()
+    lower[0], upper[0] = 10.0, 11.0  # beyond the joint's limits: nothing left
     with pytest.raises(InvalidArgumentError, match="limits"):
-        pinik.solve(ur5, target, box=box)
+        pinik.solve(ur5, target, box=replace(whole, lower=lower, upper=upper))
     with pytest.raises(InvalidArgumentError, match="box"):
         pinik.solve(ur5, target, box="all")
     with pytest.raises(InvalidArgumentError):
@@ -244,15 +251,29 @@ def test_box_is_cut_at_the_limits_and_answers_stay_inside(panda):
     q = panda.random_configuration(np.random.default_rng(4))
     theta = panda.theta_from_q(q)
     target = pinik.Target.position(_fk_position(panda, q))
-    box = np.column_stack([theta - 0.3, theta + 0.3, np.zeros(panda.dof), theta])
-    box[0, :2] = (-10.0, 10.0)  # wider than the joint's range: cut there
-    for given in (box, Box(box[:, 0], box[:, 1], box[:, 2] > 0.5, box[:, 3])):
-        res = pinik.solve(panda, target, box=given, seed=0)
-        assert res.reached
-        t = panda.theta_from_q(res.best.q)
-        assert np.all(t >= np.maximum(box[:, 0], panda.lower) - 1e-12)
-        assert np.all(t <= np.minimum(box[:, 1], panda.upper) + 1e-12)
-        assert np.linalg.norm(_fk_position(panda, res.best.q) - target.position_goal) <= 1e-6
+    lower, upper = theta - 0.3, theta + 0.3
+    lower[0], upper[0] = -10.0, 10.0  # wider than the joint's range: cut there
+    box = Box(lower, upper, np.zeros(panda.dof, bool), theta)
+    res = pinik.solve(panda, target, box=box, seed=0)
+    assert res.reached
+    t = panda.theta_from_q(res.best.q)
+    assert np.all(t >= np.maximum(lower, panda.lower) - 1e-12)
+    assert np.all(t <= np.minimum(upper, panda.upper) + 1e-12)
+    assert np.linalg.norm(_fk_position(panda, res.best.q) - target.position_goal) <= 1e-6
+
+
+def test_box_as_an_array_is_deprecated_and_gives_the_same_answer(panda):
+    q = panda.random_configuration(np.random.default_rng(4))
+    theta = panda.theta_from_q(q)
+    target = pinik.Target.position(_fk_position(panda, q))
+    array = np.column_stack([theta - 0.3, theta + 0.3, np.zeros(panda.dof), theta])
+    with pytest.warns(DeprecationWarning, match="Box"):
+        old = pinik.solve(panda, target, box=array, seed=0)
+    new = pinik.solve(panda, target, box=Box.from_array(array), seed=0)
+    assert np.array_equal(old.best.q, new.best.q) and old.reached == new.reached
+    array[2, 2] = 0.5  # the array layout's own checks still hold
+    with pytest.warns(DeprecationWarning), pytest.raises(InvalidArgumentError, match="periodic"):
+        pinik.solve(panda, target, box=array)
 
 
 def test_plain_target_constructor_checks_like_the_classmethods():
