@@ -591,7 +591,9 @@ def search_whole_hand(
     deadline = time.perf_counter() + time_limit
     problem = WholeHandProblem(grasper, collision_free, deadline)
     hints = None if start is None else problem.join(*start)[None]
-    options = SearchOptions(first_only=True, max_rounds=100000, time_limit=time_limit)
+    options = SearchOptions(
+        first_only=True, sigma=1.0, max_rounds=100000, max_local=4000, time_limit=time_limit
+    )
     res = minimize(problem, problem.box(spread), Stream(seed), options, hints=hints)
     best = res.solutions[0] if res.solutions else res.closest
     if best is not None:

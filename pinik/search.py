@@ -178,6 +178,10 @@ class Minimum:
 class SearchOptions:
     """Budgets and parameters of :func:`minimize`.
 
+    The defaults of the fields it shares with :class:`pinik.Settings` (``distinct``,
+    ``samples_per_round``, ``keep_fraction``, ``sigma``, ``max_rounds``,
+    ``max_local``) are defined here only; ``Settings`` reads them.
+
     Attributes:
         first_only: stop at the first successful local search.
         max_minima: stop once this many distinct successful minima are known.
@@ -198,9 +202,9 @@ class SearchOptions:
     distinct: float = 0.2
     samples_per_round: int | None = None
     keep_fraction: float = 0.1
-    sigma: float = 1.0
+    sigma: float = 0.25
     max_rounds: int = 200
-    max_local: int = 4000
+    max_local: int = 2000
     time_limit: float | None = None
     stop_value: float | None = None
     bayes: bool = True

@@ -7,7 +7,10 @@ from dataclasses import dataclass, fields, replace
 
 from .checks import check_count, check_number
 from .errors import InvalidArgumentError
+from .search import SearchOptions
 from .targets import OrientationMetric
+
+_SEARCH = SearchOptions()  # the one home of the global search's defaults
 
 
 @dataclass(frozen=True)
@@ -41,17 +44,17 @@ class Settings:
     convergence: float | None = None
     alpha: float = 0.3
     gamma: float = 1.0 / 3.0
-    distinct: float = 0.2
+    distinct: float = _SEARCH.distinct
     metric: OrientationMetric = OrientationMetric.GEODESIC
     weight: float = 1.0
     max_iterations: int = 20
     damping: float = 0.1
     stop_factor: float | None = None
-    max_rounds: int = 200
-    max_local: int = 2000
-    samples_per_round: int | None = None
-    keep_fraction: float = 0.1
-    sigma: float = 0.25
+    max_rounds: int = _SEARCH.max_rounds
+    max_local: int = _SEARCH.max_local
+    samples_per_round: int | None = _SEARCH.samples_per_round
+    keep_fraction: float = _SEARCH.keep_fraction
+    sigma: float = _SEARCH.sigma
 
     def __post_init__(self) -> None:
         positive = ("tolerance", "orientation_tolerance", "alpha", "distinct", "weight", "damping")
