@@ -261,6 +261,7 @@ class Robot:
         self._full_model = full_model
         self._urdf_model = urdf_model
         self._full_geometry = geometry
+        self._geometry: dict[str, pin.GeometryModel] = {}  # loaded on first use, by kind
         pin.framesForwardKinematics(model, self.data, pin.neutral(model))
         if base is None:
             self.base_placement = pin.SE3.Identity()
@@ -577,10 +578,9 @@ class Robot:
         """Visual or collision geometry of the reduced model (loaded on first use)."""
         if kind not in ("visual", "collision"):
             raise InvalidArgumentError("geometry kind must be 'visual' or 'collision'")
-        cache = self.__dict__.setdefault("_geometry", {})
-        if kind not in cache:
-            cache[kind] = self._load_geometry(kind)
-        return cache[kind]
+        if kind not in self._geometry:
+            self._geometry[kind] = self._load_geometry(kind)
+        return self._geometry[kind]
 
     def _load_geometry(self, kind: str) -> pin.GeometryModel:
         full = self.full_model
