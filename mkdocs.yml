@@ -84,3 +84,4 @@ nav:
       - Paths: bench_paths.md
       - Hands: bench_hands.md
       - Batches: bench_batch.md
+      - Time limits: bench_limits.md
