@@ -562,13 +562,18 @@ def _run_pool(robot, workers, todo, job, accept, retries) -> None:
     while pending:
         # Forked workers share this process's heap copy-on-write; frozen objects are
         # left alone by the workers' garbage collector, so those pages stay shared.
+        # The workers are forked while the submits run; with Ctrl-C ignored meanwhile they
+        # are born ignoring it (one that got it before its initializer ran would die and
+        # leave the pool hanging at exit). The parent's own handler is back right after.
         gc.freeze()
+        handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             pool = ProcessPoolExecutor(
                 max_workers=workers, initializer=_init_worker, initargs=(robot,)
             )
             futures = {pool.submit(_worker_job, k, *work.job()): k for k, work in pending.items()}
         finally:
+            signal.signal(signal.SIGINT, handler)
             gc.unfreeze()
         broken = False
         try:
@@ -604,13 +609,18 @@ def _run_pool(robot, workers, todo, job, accept, retries) -> None:
 
 def _stop(pool: ProcessPoolExecutor) -> None:
     """Shut an interrupted pool down now: cancel the queued chunks, end the running ones."""
-    processes = list(getattr(pool, "_processes", {}).values())  # no public handle before 3.14
+    known = dict(getattr(pool, "_processes", None) or {})  # no public handle before 3.14
     pool.shutdown(wait=False, cancel_futures=True)
-    for p in processes:
-        if p.is_alive():
+    ended = time.perf_counter() + 5.0
+    while time.perf_counter() < ended:  # a worker may still be starting: look again
+        known.update(getattr(pool, "_processes", None) or {})
+        alive = [p for p in known.values() if p.is_alive()]
+        if not alive:
+            break
+        for p in alive:
             p.terminate()
-    for p in processes:
-        p.join(timeout=1.0)
+        for p in alive:
+            p.join(timeout=0.5)
 
 
 def _run_dask(client, robot, todo, job, accept, retries) -> None:

@@ -174,7 +174,15 @@ def check_box(box, lower: np.ndarray, upper: np.ndarray, continuous: np.ndarray)
     inside the limits, or entries beyond ±1e6 on a continuous joint raise
     :class:`~pinik.InvalidArgumentError`.
     """
+    from .search import Box
+
     dof = lower.shape[0]
+    if isinstance(box, Box):  # finite, lower <= upper, of one length: checked when it was made
+        if box.dim != dof:
+            raise InvalidArgumentError(f"box has {box.dim} coordinates; the robot has {dof}")
+        arr = np.empty((dof, 4))
+        arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3] = box.lower, box.upper, box.periodic, box.center
+        return _within_limits(arr, lower, upper, continuous)
     if hasattr(box, "lower") and hasattr(box, "periodic") and hasattr(box, "center"):
         try:
             box = np.column_stack([box.lower, box.upper, box.periodic, box.center])
@@ -201,6 +209,17 @@ def check_box(box, lower: np.ndarray, upper: np.ndarray, continuous: np.ndarray)
     if np.any(arr[:, 0] > arr[:, 1]):
         rows = np.flatnonzero(arr[:, 0] > arr[:, 1]).tolist()
         raise InvalidArgumentError(f"box lower bound above the upper bound (rows {rows})")
+    return _within_limits(arr, lower, upper, continuous)
+
+
+def _within_limits(
+    arr: np.ndarray, lower: np.ndarray, upper: np.ndarray, continuous: np.ndarray
+) -> np.ndarray:
+    """The checks of :func:`check_box` against the joint limits; bounded rows cut at them."""
+    flags = arr[:, 2]
+    if not continuous.any() and not flags.any():  # the common case: is it inside already?
+        if (arr[:, 0] >= lower).all() and (arr[:, 1] <= upper).all():
+            return arr
     bounded = ~continuous
     if np.any(np.abs(arr[continuous]) > _BOX_MAGNITUDE):
         raise InvalidArgumentError(

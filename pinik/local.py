@@ -118,7 +118,13 @@ class ChainProblem:
             self.box, box_array = chain.search_box, None
         else:
             box_array = check_box(box, robot.lower, robot.upper, robot.continuous)
-            self.box = Box.from_array(box_array)
+            if isinstance(box, Box) and (
+                np.array_equal(box_array[:, 0], box.lower)
+                and np.array_equal(box_array[:, 1], box.upper)
+            ):
+                self.box = box  # already inside the joint limits: no second copy
+            else:
+                self.box = Box.from_array(box_array)
         self.kernel = kernels.kernel(chain, target.goal, kernel_options(settings), box_array)
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:

@@ -81,32 +81,39 @@ class Box:
     scale: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        parts = {}
-        for name in ("lower", "upper", "center"):
-            try:
-                parts[name] = np.asarray(getattr(self, name), dtype=float)
-            except (TypeError, ValueError):
-                raise InvalidArgumentError(f"box {name} must be numbers") from None
-        lower, upper, center = parts["lower"], parts["upper"], parts["center"]
+        try:
+            lower = np.asarray(self.lower, dtype=float)
+            upper = np.asarray(self.upper, dtype=float)
+            center = np.asarray(self.center, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError("box lower, upper and center must be numbers") from None
         periodic = np.asarray(self.periodic, dtype=bool)
-        if lower.ndim != 1 or any(a.shape != lower.shape for a in (upper, center, periodic)):
+        shape = lower.shape
+        if (
+            lower.ndim != 1
+            or upper.shape != shape
+            or center.shape != shape
+            or (periodic.shape != shape)
+        ):
             raise InvalidArgumentError(
                 "box lower, upper, periodic and center must be 1-D and of one length, got shapes "
                 f"{lower.shape}, {upper.shape}, {periodic.shape}, {center.shape}"
             )
-        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
-            raise InvalidArgumentError("box bounds contain NaN or infinite entries")
-        if not np.all(np.isfinite(center)):
-            raise InvalidArgumentError("box centre contains NaN or infinite entries")
-        if np.any(lower > upper):
+        # one pass over the common case (a NaN or inf anywhere makes the sum non-finite)
+        if not math.isfinite(float(lower.sum() + upper.sum() + center.sum())):
+            if not (np.isfinite(lower).all() and np.isfinite(upper).all()):
+                raise InvalidArgumentError("box bounds contain NaN or infinite entries")
+            if not np.isfinite(center).all():
+                raise InvalidArgumentError("box centre contains NaN or infinite entries")
+        if (lower > upper).any():
             bad = np.flatnonzero(lower > upper).tolist()
             raise InvalidArgumentError(f"box lower bound above the upper bound in rows {bad}")
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
         object.__setattr__(self, "center", center)
         object.__setattr__(self, "periodic", periodic)
-        object.__setattr__(self, "sample_low", np.where(periodic, self.center - np.pi, self.lower))
-        span = np.where(periodic, _TWO_PI, self.upper - self.lower)
+        object.__setattr__(self, "sample_low", np.where(periodic, center - np.pi, lower))
+        span = np.where(periodic, _TWO_PI, upper - lower)
         object.__setattr__(self, "sample_span", span)
         object.__setattr__(self, "scale", np.where(span > 0, span, 1.0))
 

@@ -17,7 +17,7 @@ import functools
 import math
 import time
 import warnings
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -300,8 +300,7 @@ def solve(
     if hints is not None:
         reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
         found = _nearest_turns(robot, found, reference)
-    result = assemble(robot, target, settings, found, max_solutions)
-    return replace(result, stats=found.stats(time.perf_counter() - began))
+    return assemble(robot, target, settings, found, max_solutions, began=began)
 
 
 SEARCH_SHARE = 0.85
@@ -324,9 +323,11 @@ def _nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> 
         (shifted >= robot.lower[periodic]) & (shifted <= robot.upper[periodic])
     )
     x[:, periodic] = np.where(ok, shifted, x[:, periodic])
-    moved = {id(m): replace(m, x=row) for m, row in zip(minima, x)}
+    moved = {id(m): Minimum(row, m.f, m.success, m.hits, m.info) for m, row in zip(minima, x)}
     closest = None if found.closest is None else moved[id(found.closest)]
-    return replace(found, minima=[moved[id(m)] for m in found.minima], closest=closest)
+    return SearchResult([moved[id(m)] for m in found.minima], found.rounds, found.samples,
+                        found.local_searches, found.successes, found.stop_reason,
+                        found.elapsed, closest)  # fmt: skip
 
 
 def assemble(
@@ -335,14 +336,20 @@ def assemble(
     settings: Settings,
     found: SearchResult,
     max_solutions: int | None = None,
+    *,
+    began: float | None = None,
 ) -> IKResult:
-    """Package the minima of a search as an :class:`IKResult`: reached, best first, distinct."""
+    """Package the minima of a search as an :class:`IKResult`: reached, best first, distinct.
+
+    With ``began`` (a ``time.perf_counter()`` time), the result's ``stats.elapsed``
+    is the time since then, measured as the result is made: the whole call's time.
+    """
     if len(found.minima) == 1 and found.minima[0].success and max_solutions in (None, 1):
         solution = make_solution(
             robot, target, settings, found.minima[0]
         )  # one solution: the common case
         if solution.reached:
-            return IKResult(True, solution, (solution,), target, found.stats())
+            return IKResult(True, solution, (solution,), target, _stats(found, began))
     minima = sorted((m for m in found.minima if m.success), key=lambda m: m.f)
     made = make_solutions(robot, target, settings, minima)
     hits = [i for i, s in enumerate(made) if s.reached]
@@ -362,7 +369,11 @@ def assemble(
         best = make_solution(
             robot, target, settings, Minimum(robot.theta_from_q(robot.neutral()), math.inf, False)
         )
-    return IKResult(bool(solutions), best, tuple(solutions), target, found.stats())
+    return IKResult(bool(solutions), best, tuple(solutions), target, _stats(found, began))
+
+
+def _stats(found: SearchResult, began: float | None) -> SearchStats:
+    return found.stats(None if began is None else time.perf_counter() - began)
 
 
 def assemble_batch(
