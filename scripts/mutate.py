@@ -130,8 +130,8 @@ MUTATIONS = [
     Mutation(
         "tunnel-box-not-cut-at-limits",
         "pinik/tunnel.py",
-        "    box[:, 0] = np.where(cont, lo, np.maximum(robot.lower, lo))",
-        "    box[:, 0] = lo",
+        "        np.where(cont, lo, np.maximum(robot.lower, lo)),\n",
+        "        lo,\n",
         ("tests/test_tunnel.py",),
         "Eq. 4's box reaches past the joint limits",
     ),

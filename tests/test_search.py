@@ -127,3 +127,22 @@ def test_stream_is_reproducible_and_uniform():
     assert not np.array_equal(Stream(43).uniform(low, span, 5), a[:5])
     with pytest.raises(pinik.InvalidArgumentError):
         Stream("seed")
+
+
+def test_distinct_rows_keeps_rows_at_least_distinct_apart_modulo_two_pi():
+    from pinik.search import distinct_rows
+
+    xs = np.array(
+        [
+            [0.0, 0.0],
+            [0.1, 0.0],  # 0.1 from the first: merged
+            [0.25, 0.0],  # 0.25 from the first: kept
+            [2 * np.pi - 0.05, 0.0],  # 0.05 from the first the short way round: merged
+            [0.0, 2 * np.pi - 0.05],  # the second coordinate is not periodic: kept
+            [1.0, 1.0],
+        ]
+    )
+    periodic = np.array([True, False])
+    assert distinct_rows(xs, periodic, 0.2, 10).tolist() == [0, 2, 4, 5]
+    assert distinct_rows(xs, periodic, 0.2, 2).tolist() == [0, 2]
+    assert distinct_rows(xs, np.array([False, False]), 0.2, 10).tolist() == [0, 2, 3, 4, 5]
