@@ -40,10 +40,24 @@ def kernel_options(settings: Settings) -> np.ndarray:
     ).array()
 
 
+_LAST_ARGUMENTS: dict[SearchOptions, tuple[Box, kernels.SearchArguments]] = {}
+
+
 def search_arguments(box: Box, options: SearchOptions) -> kernels.SearchArguments:
-    """:func:`pinik.search.minimize`'s first-solution options for the compiled search."""
+    """:func:`pinik.search.minimize`'s first-solution options for the compiled search.
+
+    The last arguments made for each set of options are kept with their box: a run
+    of solves on one robot's whole joint box builds them once.
+    """
+    last = _LAST_ARGUMENTS.get(options)
+    if last is not None and last[0] is box:
+        return last[1]
     n_round = options.samples_per_round or default_samples(box.dim, True)
-    return kernels.search_arguments(box, options, n_round)
+    made = kernels.search_arguments(box, options, n_round)
+    if len(_LAST_ARGUMENTS) > 64:
+        _LAST_ARGUMENTS.clear()
+    _LAST_ARGUMENTS[options] = (box, made)
+    return made
 
 
 def first_result(

@@ -307,9 +307,9 @@ def first_solution(
         tuple(k), state, tuple(search), hints, out
     )
     x = out[:d].copy() if local_count else None
-    return FirstSolution(bool(found), int(rounds), int(local_count), int(successes), x,
-                         float(out[d]), bool(out[d + 1] > 0.5), float(out[d + 2]),
-                         float(out[d + 3]))  # fmt: skip
+    f, success, position_error, orientation_error = out[d:].tolist()
+    return FirstSolution(bool(found), int(rounds), int(local_count), int(successes), x, f,
+                         success > 0.5, position_error, orientation_error)  # fmt: skip
 
 
 def first_solutions(
