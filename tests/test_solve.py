@@ -1,12 +1,7 @@
 """solve(): FK targets reached, several and all solutions, unreachable targets, determinism."""
 
-import os
-
 import numpy as np
 import pytest
-from helpers import robot
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 import pinik
 from pinik.local import ChainProblem
@@ -14,42 +9,7 @@ from pinik.search import Stream, minimize
 from pinik.settings import resolve_settings
 from pinik.solve import search_options
 
-# PINIK_EXAMPLES=400 explores more (and random) examples; CI runs a fixed set
-EXAMPLES = int(os.environ.get("PINIK_EXAMPLES", 25))
-ROBOTS = [
-    ("ur5", "tool0"),
-    ("panda", "panda_hand"),
-    ("kinova", None),
-    ("paper_arm", None),
-    ("rprr", None),
-]
-
-
-def _robot(name, tip, rprr):
-    return rprr if name == "rprr" else robot(name, tip)
-
-
-@pytest.mark.parametrize("name, tip", ROBOTS)
-@settings(
-    max_examples=EXAMPLES,
-    deadline=None,
-    derandomize=EXAMPLES <= 25,
-    suppress_health_check=[HealthCheck.function_scoped_fixture],
-)
-@given(fraction=st.lists(st.floats(0.0, 1.0), min_size=8, max_size=8), seed=st.integers(0, 2**31))
-def test_solve_reaches_fk_of_random_configurations(name, tip, rprr, fraction, seed):
-    r = _robot(name, tip, rprr)
-    theta = r.lower + np.array(fraction[: r.dof]) * (r.upper - r.lower)
-    M = r.fk(r.q_from_theta(theta))
-    # the R P R R arm has 4 joints: a full pose is over-determined, its position is not
-    target = pinik.Target.position(M.translation) if r.dof < 6 else pinik.Target.pose(M)
-    res = pinik.solve(r, target, seed=seed)
-    assert res.reached
-    perr, oerr = target.errors(r, res.best.q)
-    assert perr <= 1e-6 and oerr <= 1e-6
-    assert res.best.position_error == pytest.approx(perr, abs=1e-12)
-    assert np.all(r.theta_from_q(res.best.q) >= r.lower - 1e-12)
-    assert np.all(r.theta_from_q(res.best.q) <= r.upper + 1e-12)
+# the property test (solve(FK(q)) on random configurations) is tests/test_properties.py
 
 
 def test_upright_targets_on_the_paper_arm(paper_arm):
