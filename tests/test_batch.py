@@ -4,12 +4,10 @@ import os
 
 import numpy as np
 import pytest
-import yourdfpy
 
 import pinik
-from pinik import urdfgen
 from pinik.batch import ErrorResult, solve_many
-from pinik.reach import ReachabilityMap, reachability
+from pinik.reach import reachability
 
 
 def _targets(robot, n, seed=0):
@@ -114,59 +112,7 @@ def test_dask_local_cluster(ur5):
         _same(r, pinik.solve(ur5, t, seed=i))
 
 
-def _planar_arm(l1=0.5, l2=0.3):
-    links = [
-        yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in ("base", "l1", "l2", "tip")
-    ]
-    limit = yourdfpy.Limit(effort=1, velocity=1, lower=-np.pi, upper=np.pi)
-    joints = [
-        yourdfpy.Joint(
-            name="j1",
-            type="revolute",
-            parent="base",
-            child="l1",
-            origin=np.eye(4),
-            axis=np.array([0, 0, 1.0]),
-            limit=limit,
-        ),
-        yourdfpy.Joint(
-            name="j2",
-            type="revolute",
-            parent="l1",
-            child="l2",
-            origin=urdfgen.placement((l1, 0, 0)),
-            axis=np.array([0, 0, 1.0]),
-            limit=limit,
-        ),
-        yourdfpy.Joint(
-            name="tip_joint",
-            type="fixed",
-            parent="l2",
-            child="tip",
-            origin=urdfgen.placement((l2, 0, 0)),
-        ),
-    ]
-    return pinik.load_robot(
-        urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
-    )
-
-
-def test_reachability_of_a_planar_arm_is_its_annulus(tmp_path):
-    arm = _planar_arm(0.5, 0.3)
-    rmap = reachability(
-        arm, ([-0.9, -0.9, 0.0], [0.9, 0.9, 0.0]), (18, 18, 1), progress=False, workers=1
-    )
-    r = np.linalg.norm(rmap.centers[..., :2], axis=-1)
-    inside = (r > 0.2 + 0.03) & (r < 0.8 - 0.03)
-    outside = (r < 0.2 - 0.03) | (r > 0.8 + 0.03)
-    assert np.all(rmap.fraction[inside] == 1.0) and np.all(rmap.fraction[outside] == 0.0)
-    # inside the annulus a 2R arm reaches a point with its elbow up or down: two solutions
-    assert np.all(rmap.solutions[inside] == 2)
-    back = ReachabilityMap.load(rmap.save(tmp_path / "map.npz"))
-    assert np.array_equal(back.fraction, rmap.fraction)
-    pytest.importorskip("matplotlib")
-    png = rmap.plot_slice(tmp_path / "slice.png")
-    assert png.stat().st_size > 5000
+# reachability of a planar 2R arm (the annulus in closed form): tests/test_reach.py
 
 
 def test_reachability_with_orientations(ur5):

@@ -134,3 +134,9 @@ def test_bad_regions_are_errors():
         pinik.reachability(arm, ([-10, -10, -10], [10, 10, 10]), 1e-3, progress=False)
     with pytest.raises(pinik.PinikError, match="orientations"):
         pinik.reachability(arm, REGION, 0.5, orientations=np.eye(3), progress=False)
+
+
+def test_slice_plot_is_written(annulus_map, tmp_path):
+    pytest.importorskip("matplotlib")
+    png = annulus_map.plot_slice(tmp_path / "slice.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
