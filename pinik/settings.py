@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, fields, replace
 
 from .checks import check_count, check_number
@@ -144,13 +143,20 @@ def resolve_settings(preset: str | Settings | None = None, **overrides) -> Setti
     if not overrides:
         return base
     # the key holds each value's type: True == 1 == 1.0 must not share an entry
-    key = tuple((name, type(value), value) for name, value in sorted(overrides.items()))
+    key = (id(base), *((name, type(value), value) for name, value in sorted(overrides.items())))
     try:
-        return _with_cached(base, key)
+        kept = _MADE.get(key)
     except TypeError:  # an unhashable value: build without the cache
         return base.with_(**overrides)
+    if kept is not None and kept[0] is base:
+        return kept[1]
+    made = base.with_(**overrides)
+    if len(_MADE) > 256:
+        _MADE.clear()
+    _MADE[key] = (base, made)
+    return made
 
 
-@functools.lru_cache(maxsize=256)
-def _with_cached(base: Settings, overrides: tuple) -> Settings:
-    return base.with_(**{name: value for name, _, value in overrides})
+_MADE: dict[tuple, tuple[Settings, Settings]] = {}
+"""Settings made from a base and overrides, keyed by the base's identity (hashing a
+Settings hashes all its fields): a run of solves with the same keywords shares one."""

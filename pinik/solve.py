@@ -22,10 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .checks import check_count, check_flag, check_seed, check_time_limit
 from .errors import InvalidArgumentError
 from .kernels import FirstSolutions, SearchArguments
-from .local import ChainProblem, first_stop_reason
+from .local import ChainProblem, first_result, first_stop_reason, search_arguments
 from .robot import Robot
 from .search import (
     Box,
@@ -279,6 +280,9 @@ def solve(
         preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
+    if not several and time_limit is None and box is None and start is None:
+        # the common case, one solution: straight from the compiled search to the result
+        return first_answer(robot, target, settings, Stream(seed), began)
     if isinstance(box, (np.ndarray, list, tuple)):
         warnings.warn(
             "solve(box=) with a (dof, 4) array is deprecated; pass a pinik.search.Box "
@@ -370,6 +374,56 @@ def assemble(
             robot, target, settings, Minimum(robot.theta_from_q(robot.neutral()), math.inf, False)
         )
     return IKResult(bool(solutions), best, tuple(solutions), target, _stats(found, began))
+
+
+_FIRST_SEARCHES: dict[tuple[int, int], tuple[object, Settings, kernels.FirstSearch]] = {}
+
+
+def first_search(robot: Robot, settings: Settings) -> kernels.FirstSearch:
+    """The compiled first-solution search of ``robot``'s whole joint box under ``settings``.
+
+    The last one made for each robot and settings object is kept (settings from
+    :func:`pinik.settings.resolve_settings` are shared objects), so a run of
+    single solves builds its search once.
+    """
+    key = (id(robot.chain), id(settings))
+    kept = _FIRST_SEARCHES.get(key)
+    if kept is not None and kept[0] is robot.chain and kept[1] is settings:
+        return kept[2]
+    problem = ChainProblem(robot, Target.position(np.zeros(3)), settings)
+    options = mode_options(settings, True)
+    made = kernels.FirstSearch(problem.kernel, search_arguments(problem.box, options))
+    if len(_FIRST_SEARCHES) > 64:
+        _FIRST_SEARCHES.clear()
+    _FIRST_SEARCHES[key] = (robot.chain, settings, made)
+    return made
+
+
+def first_answer(
+    robot: Robot, target: Target, settings: Settings, stream: Stream, began: float
+) -> IKResult:
+    """:func:`solve` for one solution over the whole joint box, without a time limit.
+
+    The same answer as :func:`assemble` of :meth:`ChainProblem.first_solution`
+    (the tests hold them to each other), made without the intermediate search
+    result when the search found a solution.
+    """
+    search = first_search(robot, settings)
+    found = search(target.goal, stream.state)
+    if not (
+        found.found
+        and found.x is not None
+        and found.position_error <= settings.tolerance
+        and found.orientation_error <= settings.orientation_tolerance
+    ):
+        result = first_result(found, search.arguments, time.perf_counter() - began)
+        return assemble(robot, target, settings, result, began=began)
+    solution = Solution(robot.q_from_theta(found.x), found.position_error,
+                        found.orientation_error, found.f, True)  # fmt: skip
+    stats = SearchStats(found.rounds, found.rounds * search.arguments.samples_per_round,
+                        found.local_searches, found.successes, "first_solution",
+                        time.perf_counter() - began, 1)  # fmt: skip
+    return IKResult(True, solution, (solution,), target, stats)
 
 
 def _stats(found: SearchResult, began: float | None) -> SearchStats:

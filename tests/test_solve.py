@@ -1,6 +1,7 @@
 """solve(): FK targets reached, several and all solutions, unreachable targets, determinism."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import pinik
@@ -105,6 +106,38 @@ def test_compiled_first_solution_equals_generic_search(ur5, kinova, paper_arm):
                 len(b.minima),
             )
             assert np.array_equal(a.closest.x, b.closest.x)
+
+
+def test_single_solve_equals_the_generic_search_packaged(ur5, kinova):
+    """solve()'s direct path for one solution gives what minimize() + assemble() give."""
+    from pinik.solve import assemble
+
+    rng = np.random.default_rng(21)
+    for r in (ur5, kinova):
+        settings_ = resolve_settings(None, tolerance=1e-5, orientation_tolerance=1e-5)
+        options = search_options(settings_, first_only=True)
+        for i in range(30):
+            M = r.fk(r.random_configuration(rng))
+            far = i % 5 == 0  # out of reach: the closest end point comes back
+            away = 5.0 * M.translation / np.linalg.norm(M.translation)  # 5 m from the base
+            t = pinik.Target.position(away) if far else pinik.Target.pose(M)
+            res = pinik.solve(r, t, seed=i, tolerance=1e-5, orientation_tolerance=1e-5)
+            problem = ChainProblem(r, t, settings_)
+            ref = assemble(r, t, settings_, minimize(problem, problem.box, Stream(i), options))
+            assert res.reached == ref.reached == (not far)
+            assert np.array_equal(res.best.q, ref.best.q)
+            assert res.best.position_error == pytest.approx(ref.best.position_error, abs=1e-12)
+            assert len(res.solutions) == len(ref.solutions)
+            assert (res.stats.rounds, res.stats.samples, res.stats.local_searches) == (
+                ref.stats.rounds,
+                ref.stats.samples,
+                ref.stats.local_searches,
+            )
+            assert res.stats.stop_reason == ref.stats.stop_reason
+            # the answer is right by plain Pinocchio too
+            if res.reached:
+                err = pin.log6(r.fk(res.best.q).actInv(M)).vector
+                assert np.linalg.norm(err[:3]) <= 1e-5 and np.linalg.norm(err[3:]) <= 1e-5
 
 
 def test_paper_preset(paper_arm):

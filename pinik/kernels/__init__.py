@@ -43,6 +43,7 @@ __all__ = [
     "POSE",
     "POSITION",
     "UPRIGHT",
+    "FirstSearch",
     "FirstSolution",
     "FirstSolutions",
     "Kernel",
@@ -310,6 +311,37 @@ def first_solution(
     f, success, position_error, orientation_error = out[d:].tolist()
     return FirstSolution(bool(found), int(rounds), int(local_count), int(successes), x, f,
                          success > 0.5, position_error, orientation_error)  # fmt: skip
+
+
+class FirstSearch:
+    """:func:`first_solution` with everything but the goal made once: one search, many targets.
+
+    Built from a :class:`Kernel` (its goal is not used) and the search's
+    arguments; calling it with a goal and a stream state runs the compiled search
+    with no start points. :func:`pinik.solve` keeps one per robot and settings,
+    so a run of single solutions pays only for the search itself.
+    """
+
+    __slots__ = ("_links", "_axes", "_box", "_opts", "_search", "_hints", "arguments")
+
+    def __init__(self, k: Kernel, search: SearchArguments) -> None:
+        self._links, self._axes, self._box, _, self._opts = k
+        self._search = tuple(search)
+        self._hints = np.empty((0, k.box.shape[0]))
+        self.arguments = search
+
+    def __call__(self, goal: np.ndarray, state: np.ndarray) -> FirstSolution:
+        """The first solution of ``goal`` (the stream ``state`` advances in place)."""
+        d = self._box.shape[0]
+        out = np.empty(d + 4)
+        found, rounds, local_count, successes = _first_solution(
+            (self._links, self._axes, self._box, goal, self._opts), state, self._search,
+            self._hints, out,
+        )  # fmt: skip
+        x = out[:d] if local_count else None
+        f, success, position_error, orientation_error = out[d:].tolist()
+        return FirstSolution(bool(found), int(rounds), int(local_count), int(successes), x, f,
+                             success > 0.5, position_error, orientation_error)  # fmt: skip
 
 
 def first_solutions(
