@@ -143,3 +143,7 @@ class InvalidHandError(PinikError):
 
 class InvalidGoalError(InvalidTargetError):
     """Grasp goals that define no grasp (finger goals that coincide: no aim stick)."""
+
+
+class NoCollisionGeometryError(PinikError):
+    """Collision checking asked of a robot without collision geometry on its chain."""

@@ -160,6 +160,20 @@ class ChainProblem:
             f = self.objective(ends.x, np.empty((0, ends.x.shape[1])))
         return LocalRuns(ends.x, f, success, np.column_stack([perr, oerr]))
 
+    def measure(self, x: np.ndarray) -> LocalRuns:
+        """The target's errors at one configuration ``x`` (as if a local search ended there)."""
+        k = self.kernel
+        x = np.asarray(x, dtype=float)
+        e, J = np.empty(6), np.empty((6, x.shape[0]))
+        _, perr, oerr = kernels.residual_and_jacobian(x, k.links, k.axes, k.goal,
+                                                      self.settings.weight, e, J)  # fmt: skip
+        ok = perr <= self.settings.tolerance and oerr <= self.settings.orientation_tolerance
+        if self.kernel.geodesic:
+            f = perr + self.settings.alpha * oerr
+        else:
+            f = float(self.objective(x[None], np.empty((0, x.shape[0])))[0])
+        return LocalRuns(x[None].copy(), np.array([f]), np.array([ok]), np.array([[perr, oerr]]))
+
     def first_solution(
         self, stream: Stream, options: SearchOptions, hints: np.ndarray | None = None
     ) -> SearchResult:

@@ -22,12 +22,14 @@ import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from . import sources
 from .chain import Chain, joint_motion
+from .checks import check_number
 from .errors import (
     FrameNotFoundError,
     FrameNotOnPathError,
@@ -46,6 +48,10 @@ from .mimic import leaders as mimic_leaders
 from .resources import models_dir, shipped_names
 from .search import Box
 from .sources import URDFSource, build_geometry, read_description
+
+if TYPE_CHECKING:
+    from .clearance import Contact
+    from .world import World
 
 TWO_PI = 2.0 * np.pi
 
@@ -572,6 +578,39 @@ class Robot:
         return _rebuild_robot(model, name, self.base, self.name, self._source, self._locked,
                               self._reference, self._full_model, urdf_model,
                               self._full_geometry)  # fmt: skip
+
+    # -------------------------------------------------------------- collisions
+    def collisions(
+        self, q: np.ndarray, world: World | None = None, *, margin: float = 0.0,
+        self_collision: bool = True,
+    ) -> list[Contact]:  # fmt: skip
+        """The pairs of shapes closer than ``margin`` [m] at ``q``, closest first.
+
+        Checks the robot's collision geometry against ``world`` (obstacles in the
+        frame targets are given in) and, with ``self_collision``, against itself
+        (the pairs of :meth:`self_collision_pairs`). Meshes are measured by their
+        convex hulls (see :mod:`pinik.clearance`).
+
+        Raises:
+            NoCollisionGeometryError: the robot has no collision geometry.
+        """
+        from .clearance import collision_model
+
+        q = self.check_q(q)
+        margin = check_number(margin, "margin", minimum=0.0, strict=False)
+        return collision_model(self, world, self_collision).contacts(q, margin)
+
+    def clearance(
+        self, q: np.ndarray, world: World | None = None, *, self_collision: bool = True
+    ) -> float:
+        """Smallest signed distance [m] of the robot to ``world`` and (by default) itself at ``q``.
+
+        Negative: the deepest penetration. ``inf`` when nothing is checked.
+        """
+        from .clearance import collision_model
+
+        q = self.check_q(q)
+        return collision_model(self, world, self_collision).clearance(q)
 
     # ---------------------------------------------------------------- geometry
     def geometry(self, kind: str = "visual") -> pin.GeometryModel:

@@ -481,6 +481,7 @@ def minimize(
     hints: np.ndarray | None = None,
     on_round: Callable[[int, list[Minimum]], None] | None = None,
     deadline: float | None = None,
+    should_stop: Callable[[], str | None] | None = None,
 ) -> SearchResult:
     """Find the minima of ``problem`` in ``box`` by multi-level single linkage.
 
@@ -498,6 +499,8 @@ def minimize(
             ``options.time_limit`` (the earlier of the two counts). With either, a
             round's local searches run in slices sized to the time left, so the
             search ends within about one local search of it.
+        should_stop: called after every round; a reason it returns ends the search
+            (a problem that knows it has nothing left to find says so this way).
 
     Returns:
         A :class:`SearchResult` with the minima sorted by objective, best first.
@@ -536,6 +539,8 @@ def minimize(
         if on_round is not None:
             on_round(rounds, found.minima)
         reason = _stop_reason(found, options, seeds.size, best_new, late)
+        if reason is None and should_stop is not None:
+            reason = should_stop()
     return SearchResult(
         minima=sorted(found.minima, key=lambda m: m.f),
         rounds=rounds,

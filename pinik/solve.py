@@ -17,13 +17,14 @@ import functools
 import math
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from . import kernels
-from .checks import check_count, check_flag, check_seed, check_time_limit
+from .checks import check_count, check_flag, check_number, check_seed, check_time_limit
 from .errors import InvalidArgumentError
 from .kernels import FirstSolutions, SearchArguments
 from .local import ChainProblem, first_result, first_stop_reason, search_arguments
@@ -41,6 +42,9 @@ from .search import (
 from .settings import Settings, resolve_settings
 from .targets import Target
 
+if TYPE_CHECKING:
+    from .world import World
+
 
 @dataclass(frozen=True)
 class Solution:
@@ -52,7 +56,10 @@ class Solution:
         orientation_error: rotation angle to the target orientation, or tilt of an
             upright target [rad]; 0 for position targets.
         cost: the paper's objective O_k / O_o at ``q`` (without the repulsion).
-        reached: both errors are within the tolerances.
+        reached: both errors are within the tolerances (and, when collisions were
+            checked, no checked pair is closer than the clearance asked for).
+        clearance: with collision checking, the smallest signed distance of the
+            robot to the world and to itself [m] (negative: penetration); else None.
     """
 
     q: np.ndarray
@@ -60,16 +67,28 @@ class Solution:
     orientation_error: float
     cost: float
     reached: bool
+    clearance: float | None = None
 
     def to_dict(self) -> dict:
         """The solution as a JSON-ready dictionary."""
-        return {
+        out = {
             "q": [float(v) for v in self.q],
             "position_error": self.position_error,
             "orientation_error": self.orientation_error,
             "cost": self.cost,
             "reached": self.reached,
         }
+        if self.clearance is not None:
+            out["clearance"] = self.clearance
+        return out
+
+
+REACHED = "reached"
+"""Status of a result with a solution."""
+OUT_OF_REACH = "out_of_reach"
+"""Status of a result without one: no configuration met the tolerances."""
+ONLY_IN_COLLISION = "only_in_collision"
+"""Status of a result without one: configurations met the tolerances, all of them in collision."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +105,10 @@ class IKResult:
             successful ones, stop reason, time of the whole call); see
             :class:`pinik.search.SearchStats`. The configurations are in
             ``solutions`` and ``best``, as Pinocchio ``q``.
+        status: why: :data:`REACHED` (``"reached"``), :data:`OUT_OF_REACH`
+            (``"out_of_reach"``) or, with collision checking, :data:`ONLY_IN_COLLISION`
+            (``"only_in_collision"``: the target is reached only by configurations
+            in collision; ``best`` is then the closest free one found).
     """
 
     reached: bool
@@ -93,6 +116,11 @@ class IKResult:
     solutions: tuple[Solution, ...]
     target: Target = field(repr=False)
     stats: SearchStats = field(repr=False)
+    status: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.status:
+            object.__setattr__(self, "status", REACHED if self.reached else OUT_OF_REACH)
 
     def __len__(self) -> int:
         return len(self.solutions)
@@ -101,6 +129,7 @@ class IKResult:
         """The result as a JSON-ready dictionary."""
         return {
             "reached": self.reached,
+            "status": self.status,
             "best": self.best.to_dict(),
             "solutions": [s.to_dict() for s in self.solutions],
             "stats": {
@@ -180,6 +209,9 @@ def make_solution(robot: Robot, target: Target, settings: Settings, minimum: Min
     else:
         perr, oerr = target.placement_errors(robot.placement(q))
     reached = perr <= settings.tolerance and oerr <= settings.orientation_tolerance
+    if minimum.info is not None and len(minimum.info) > 2:  # collisions were checked
+        reached = reached and minimum.success
+        return Solution(q, perr, oerr, float(minimum.f), reached, float(minimum.info[2]))
     return Solution(q, perr, oerr, float(minimum.f), reached)
 
 
@@ -193,7 +225,7 @@ def make_solutions(
     """
     if not minima:
         return []
-    if any(m.info is None for m in minima):
+    if any(m.info is None or len(m.info) > 2 for m in minima):
         return [make_solution(robot, target, settings, m) for m in minima]
     q = robot.q_from_theta(np.array([m.x for m in minima], dtype=float))
     info = np.array([m.info[:2] for m in minima if m.info is not None], dtype=float)
@@ -241,6 +273,9 @@ def solve(
     time_limit: float | None = None,
     box: Box | np.ndarray | None = None,
     start: np.ndarray | None = None,
+    world: World | None = None,
+    self_collision: bool | None = None,
+    clearance: float = 0.0,
 ) -> IKResult:
     """Find inverse kinematics solutions of ``target`` over the robot's whole joint box.
 
@@ -263,10 +298,23 @@ def solve(
             first when one exists (useful when the robot's current configuration
             is known), and periodic joints of the answers are given the turn
             nearest the (first) start that the limits allow.
+        world: static obstacles (:class:`pinik.World`, in the frame targets are
+            given in). Every returned solution is then free of collisions with
+            them, and with the robot itself (unless ``self_collision=False``),
+            on the robot's collision geometry.
+        self_collision: check the robot against itself (default: True with a
+            world, False without).
+        clearance: with collision checking, the distance every solution keeps
+            from obstacles and between the robot's own links [m].
 
     Returns:
         An :class:`IKResult`. ``reached`` is False when no configuration meets the
-        tolerances; ``best`` is then the closest configuration found.
+        tolerances (free of collisions, when they are checked); ``best`` is then
+        the closest configuration found (a free one, if any was met), and
+        ``status`` says why.
+
+    Raises:
+        NoCollisionGeometryError: collision checking on a robot without collision geometry.
     """
     began = time.perf_counter()
     target = check_target(robot, target, time_limit)
@@ -280,6 +328,10 @@ def solve(
         preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
+    checked = check_collision_options(world, self_collision, clearance)
+    if checked:
+        return _solve_free(robot, target, settings, world, checked, clearance, several,
+                           max_solutions, seed, time_limit, box, start, began)  # fmt: skip
     if not several and time_limit is None and box is None and start is None:
         # the common case, one solution: straight from the compiled search to the result
         return first_answer(robot, target, settings, Stream(seed), began)
@@ -305,6 +357,65 @@ def solve(
         reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
         found = _nearest_turns(robot, found, reference)
     return assemble(robot, target, settings, found, max_solutions, began=began)
+
+
+def check_collision_options(world, self_collision, clearance) -> tuple[bool, bool] | None:
+    """What a solve checks: None (no collisions) or (against the world, against itself).
+
+    Raises:
+        InvalidArgumentError: ``world`` is no :class:`pinik.World`, ``self_collision``
+            no bool, or ``clearance`` no finite number.
+    """
+    from .world import World
+
+    if world is not None and not isinstance(world, World):
+        raise InvalidArgumentError(f"world must be a pinik.World, got {type(world).__name__}")
+    if self_collision is not None:
+        self_collision = check_flag(self_collision, "self_collision")
+    clearance = check_number(clearance, "clearance", minimum=0.0, strict=False)
+    with_self = world is not None if self_collision is None else self_collision
+    if world is None and not with_self:
+        if clearance:
+            raise InvalidArgumentError("clearance= needs world= or self_collision=True")
+        return None
+    return world is not None, with_self
+
+
+def _solve_free(
+    robot: Robot,
+    target: Target,
+    settings: Settings,
+    world: World | None,
+    checked: tuple[bool, bool],
+    clearance: float,
+    several: bool,
+    max_solutions: int | None,
+    seed,
+    time_limit: float | None,
+    box,
+    start,
+    began: float,
+) -> IKResult:
+    """:func:`solve` with collision checking: the global search over a :class:`CollisionProblem`."""
+    from .clearance import CollisionProblem, collision_model
+
+    collisions = collision_model(robot, world if checked[0] else None, checked[1])
+    deadline = None if time_limit is None else began + SEARCH_SHARE * time_limit
+    problem = CollisionProblem(robot, target, settings, collisions, clearance, box, deadline)
+    hints = None if start is None else _start_points(robot, problem, start)
+    options = mode_options(settings, not several, max_solutions if several else None, time_limit)
+    found = minimize(problem, problem.box, Stream(seed), options, hints=hints, deadline=deadline,
+                     should_stop=problem.exhausted)  # fmt: skip
+    if hints is not None:
+        reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
+        found = _nearest_turns(robot, found, reference)
+    result = assemble(robot, target, settings, found, max_solutions, began=began)
+    if result.best.clearance is None or math.isnan(result.best.clearance):
+        best = replace(result.best, clearance=collisions.clearance(result.best.q))
+        object.__setattr__(result, "best", best)
+    if not result.reached and problem.collided:
+        object.__setattr__(result, "status", ONLY_IN_COLLISION)
+    return result
 
 
 SEARCH_SHARE = 0.85

@@ -35,18 +35,26 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from .checks import check_count, check_number, check_seed, check_time_limit
+from .clearance import collision_model
 from .errors import InvalidArgumentError
 from .local import ChainProblem, nearest_solution
 from .robot import Robot
 from .search import Box, Stream
 from .settings import Settings, resolve_settings
-from .solve import IKResult, Solution, solve
+from .solve import IKResult, Solution, check_collision_options, solve
 from .targets import Target
+
+if TYPE_CHECKING:
+    from .world import World
+
+MOTION_IN_COLLISION = "motion_in_collision"
+"""Status of a step whose configuration is free but whose motion from the previous one is not."""
 
 
 @dataclass(frozen=True)
@@ -217,6 +225,44 @@ def _diverse(thetas: list[np.ndarray], robot: Robot, k: int) -> list[int]:
 
 
 @dataclass(frozen=True)
+class PathCollisions:
+    """What a tracked path keeps clear of: the world, the robot itself, and the motion between.
+
+    Attributes:
+        world: static obstacles (None: only the robot itself).
+        self_collision: check the robot against itself.
+        clearance: distance every configuration keeps [m].
+        motion_step: configurations between consecutive path points are checked at
+            most this joint step apart [rad or m].
+    """
+
+    world: World | None
+    self_collision: bool
+    clearance: float
+    motion_step: float
+
+    def solve_options(self) -> dict:
+        """The keywords of :func:`pinik.solve` that search free configurations."""
+        return {"world": self.world, "self_collision": self.self_collision,
+                "clearance": self.clearance}  # fmt: skip
+
+    def free(self, robot: Robot, q: np.ndarray) -> bool:
+        """``q`` keeps the clearance."""
+        return collision_model(robot, self.world, self.self_collision).free(q, self.clearance)
+
+    def motion_free(self, robot: Robot, q0: np.ndarray, q1: np.ndarray) -> bool:
+        """The straight joint motion from ``q0`` to ``q1`` collides nowhere.
+
+        Checked at configurations at most :attr:`motion_step` apart (both ends excluded:
+        they are checked as path points).
+        """
+        model = collision_model(robot, self.world, self.self_collision)
+        largest = float(np.abs(pin.difference(robot.model, q0, q1)).max())
+        n = int(math.ceil(largest / self.motion_step))
+        return all(model.free(pin.interpolate(robot.model, q0, q1, k / n)) for k in range(1, n))
+
+
+@dataclass(frozen=True)
 class _Start:
     """Where one tunnel starts: a joint vector, the first target's result if it was solved."""
 
@@ -285,10 +331,13 @@ class _Tracker:
         stream: Stream,
         deadline: float | None,
         slide: bool = True,
+        collisions: PathCollisions | None = None,
     ) -> None:
         self.robot, self.targets, self.settings = robot, targets, settings
         self.params, self.stream, self.deadline = params, stream, deadline
         self.slide = slide
+        self.collisions = collisions
+        self.solve_options = {} if collisions is None else collisions.solve_options()
         self.box_settings = settings.with_(max_rounds=min(params.box_rounds, settings.max_rounds))
 
     def time_left(self) -> float | None:
@@ -319,10 +368,14 @@ class _Tracker:
                 start=q_prev,
                 seed=self.stream.next_seed(),
                 time_limit=self.time_left(),
+                **self.solve_options,
             )
+            if res.reached and self.slide:
+                res = self.nearest(res, target, preset, box, theta_prev)
+            if res.reached and self.collisions is not None:
+                if not self.collisions.motion_free(robot, q_prev, res.best.q):
+                    res = replace(res, reached=False, solutions=(), status=MOTION_IN_COLLISION)
             if res.reached:
-                if self.slide:
-                    res = self.nearest(res, target, preset, box, theta_prev)
                 return res, half, attempts
             if whole or self.expired():
                 return res, half, attempts
@@ -346,8 +399,14 @@ class _Tracker:
         if moved is theta or np.array_equal(moved, theta):
             return res
         q = robot.q_from_theta(moved)
+        gap = None
+        if self.collisions is not None:
+            if not self.collisions.free(robot, q):
+                return res  # the nearer configuration collides: keep the free one
+            gap = robot.clearance(q, self.collisions.world,
+                                  self_collision=self.collisions.self_collision)  # fmt: skip
         perr, oerr = target.errors(robot, q)
-        best = Solution(q, perr, oerr, perr + preset.alpha * oerr, True)
+        best = Solution(q, perr, oerr, perr + preset.alpha * oerr, True, gap)
         return replace(res, best=best, solutions=(best,))
 
     def run(
@@ -445,6 +504,7 @@ def _starts(
     params: TunnelParameters,
     stream: Stream,
     time_limit: float | None,
+    collisions: PathCollisions | None = None,
 ) -> list[_Start]:
     """Where the tunnels start: the given configurations, or k diverse first-target solutions."""
     if start is not None:
@@ -459,6 +519,7 @@ def _starts(
         preset=settings,
         seed=stream.next_seed(),
         time_limit=None if time_limit is None else max(time_limit / 4, 1e-3),
+        **({} if collisions is None else collisions.solve_options()),
     )
     pool = first.solutions if first.reached else (first.best,)
     thetas = [robot.theta_from_q(s.q) for s in pool]
@@ -474,6 +535,7 @@ def _best_run(
     params: TunnelParameters,
     stream: Stream,
     deadline: float | None,
+    collisions: PathCollisions | None = None,
 ) -> tuple[PathCandidate, tuple[tuple[int, float], ...]]:
     """Tunnel from every start, with and without sliding; the best run and all runs' summaries."""
     best: PathCandidate | None = None
@@ -481,7 +543,8 @@ def _best_run(
     runs = [(i, begin, slide) for i, begin in enumerate(starts) for slide in (True, False)]
     for index, begin, slide in runs:
         seed = stream.next_seed()
-        tracker = _Tracker(robot, targets, settings, params, Stream(seed), deadline, slide)
+        tracker = _Tracker(robot, targets, settings, params, Stream(seed), deadline, slide,
+                           collisions)  # fmt: skip
         bound = None if best is None else (best.misses, best.max_step)
         run = tracker.run(index, begin, bound)
         if run is None:  # pruned: already worse than the best path
@@ -511,6 +574,10 @@ def track(
     orientation_tolerance: float | None = None,
     l_c: float | None = None,
     m: float | None = None,
+    world: World | None = None,
+    self_collision: bool | None = None,
+    clearance: float = 0.0,
+    motion_step: float = 0.05,
 ) -> PathResult:
     """Track a path of targets with smooth joint motion (adaptive tunneling).
 
@@ -532,10 +599,18 @@ def track(
         orientation_tolerance: override the preset's orientation tolerance [rad].
         l_c: override the initial box half-width [rad or m].
         m: override the box's growth per metre of residual [rad/m].
+        world: static obstacles (:class:`pinik.World`); every configuration of the
+            path is then free of collisions (see :func:`pinik.solve`), and so is the
+            joint motion between consecutive ones.
+        self_collision: check the robot against itself (default: True with a world).
+        clearance: distance every configuration keeps from obstacles and itself [m].
+        motion_step: with collision checking, the motion between path points is
+            checked at configurations at most this far apart [rad or m].
 
     Returns:
         A :class:`PathResult`. A target that cannot be reached even in the whole
-        joint space is marked unreached and the path goes on from the closest
+        joint space (free of collisions, and by a free motion, when they are
+        checked) is marked unreached and the path goes on from the closest
         configuration.
     """
     began = time.perf_counter()
@@ -549,10 +624,19 @@ def track(
         preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
     params = _tunnel_parameters(preset, tunnel, l_c, m)
+    checked = check_collision_options(world, self_collision, clearance)
+    collisions = None
+    if checked is not None:
+        motion_step = check_number(motion_step, "motion_step")
+        collisions = PathCollisions(world if checked[0] else None, checked[1],
+                                    float(clearance), motion_step)  # fmt: skip
+        collision_model(robot, collisions.world, collisions.self_collision)  # geometry present?
     deadline = None if time_limit is None else began + time_limit
     stream = Stream(seed)
-    starts = _starts(robot, targets[0], start, int(k_best), settings, params, stream, time_limit)
-    best, summaries = _best_run(robot, targets, starts, settings, params, stream, deadline)
+    starts = _starts(robot, targets[0], start, int(k_best), settings, params, stream, time_limit,
+                     collisions)  # fmt: skip
+    best, summaries = _best_run(robot, targets, starts, settings, params, stream, deadline,
+                                collisions)  # fmt: skip
     return PathResult(
         q=best.q,
         reached=best.reached,

@@ -1,0 +1,237 @@
+"""Collision-free IK: signed distances and their gradients, solve(world=), robot.collisions.
+
+Every collision verdict on an answer is re-checked here with plain Pinocchio and
+coal on the robot's own collision meshes (not the convex hulls pinik measures),
+with the SRDF's pairs removed by ``pinocchio.removeCollisionPairs`` and the
+obstacles built as coal shapes from their sizes.
+"""
+
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pinik
+from pinik.clearance import CollisionModel, collision_model
+
+
+def _srdf(robot) -> Path:
+    urdf = Path(robot._source.path)
+    return urdf.parent.parent / "srdf" / "panda.srdf"
+
+
+class IndependentCheck:
+    """Plain Pinocchio + coal: the robot's meshes, the SRDF's pairs, boxes and spheres."""
+
+    def __init__(self, robot, boxes=(), spheres=(), self_collision=True):
+        self.model = robot.model
+        self.data = robot.model.createData()
+        geom = pin.GeometryModel(robot.geometry("collision"))
+        n_robot = geom.ngeoms
+        if self_collision:
+            geom.addAllCollisionPairs()
+            pin.removeCollisionPairs(self.model, geom, str(_srdf(robot)))
+            # shapes on the same joint, and shapes both fixed to the world, never move apart
+            for p in list(geom.collisionPairs):
+                a, b = geom.geometryObjects[p.first], geom.geometryObjects[p.second]
+                if a.parentJoint == b.parentJoint:
+                    geom.removeCollisionPair(p)
+        placement = robot.base_placement
+        obstacles = []
+        for size, position in boxes:
+            obstacles.append((coal.Box(*size), position))
+        for radius, position in spheres:
+            obstacles.append((coal.Sphere(radius), position))
+        for k, (shape, position) in enumerate(obstacles):
+            M = placement * pin.SE3(np.eye(3), np.asarray(position, float))
+            oid = geom.addGeometryObject(pin.GeometryObject(f"obstacle{k}", 0, 0, M, shape))
+            for g in range(n_robot):
+                if geom.geometryObjects[g].parentJoint != 0:
+                    geom.addCollisionPair(pin.CollisionPair(g, oid))
+        self.geom = geom
+        self.gdata = geom.createData()
+
+    def free(self, q) -> bool:
+        return not pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, False)
+
+
+def _reaches(robot, q, M, tol=1e-5) -> bool:
+    err = pin.log6(robot.fk(q).actInv(M)).vector
+    return bool(np.linalg.norm(err[:3]) <= tol and np.linalg.norm(err[3:]) <= tol)
+
+
+BOXES = [((2.0, 2.0, 0.1), (0.0, 0.0, -0.05)), ((0.3, 0.6, 0.3), (0.55, 0.0, 0.15))]
+SPHERES = [(0.08, (0.3, 0.35, 0.45))]
+
+
+def _world() -> pinik.World:
+    world = pinik.World()
+    for k, (size, position) in enumerate(BOXES):
+        world.add_box(f"box{k}", size, position)
+    for k, (radius, position) in enumerate(SPHERES):
+        world.add_sphere(f"ball{k}", radius, position)
+    return world
+
+
+def _free_targets(robot, check, n, seed):
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        q = robot.random_configuration(rng)
+        if check.free(q):
+            out.append((q, robot.fk(q)))
+    return out
+
+
+def test_distance_gradient_matches_finite_differences(panda):
+    world = pinik.World()
+    world.add_sphere("ball", 0.05, (0.45, 0.1, 0.5))
+    model = CollisionModel(panda, world, self_collision=False)
+    rng = np.random.default_rng(3)
+    checked = 0
+    while checked < 5:
+        q = panda.random_configuration(rng)
+        close = [p for p in model.near(q, 0.15) if model.second[p.pair] >= model.robot_shapes]
+        if not close:
+            continue
+        p = close[0]
+        pin.computeJointJacobians(model.model, model.data, q)
+        grad = model.gradient(p)
+        h = 1e-6
+        fd = np.zeros(panda.model.nv)
+        for i in range(panda.model.nv):
+            dq = np.zeros(panda.model.nv)
+            dq[i] = h
+            d = []
+            for sign in (1, -1):
+                qi = pin.integrate(panda.model, q, sign * dq)
+                model.update(qi)
+                d.append(pin.computeDistance(model.geometry, model.geometry_data, p.pair).min_distance)
+            fd[i] = (d[0] - d[1]) / (2 * h)
+        assert np.allclose(grad, fd, atol=2e-4 * max(1.0, np.abs(fd).max())), (grad, fd)
+        checked += 1
+
+
+def test_clearance_and_contacts_against_coal(panda):
+    world = pinik.World()
+    world.add_sphere("ball", 0.05, (0.4, 0.0, 0.4))
+    model = collision_model(panda, world, self_collision=False)
+    rng = np.random.default_rng(5)
+    ball = coal.Sphere(0.05)
+    ball_at = coal.Transform3s(np.eye(3), np.array([0.4, 0.0, 0.4]))
+    data = panda.model.createData()
+    for _ in range(10):
+        q = panda.random_configuration(rng)
+        pin.framesForwardKinematics(panda.model, data, q)
+        # coal directly: each moving shape's convex hull against the ball
+        direct = []
+        for g in model.geometry.geometryObjects[: model.robot_shapes]:
+            if g.parentJoint == 0:
+                continue
+            M = data.oMi[g.parentJoint] * g.placement
+            request, result = coal.DistanceRequest(), coal.DistanceResult()
+            request.enable_signed_distance = True
+            coal.distance(g.geometry, coal.Transform3s(M.rotation, M.translation), ball, ball_at,
+                          request, result)  # fmt: skip
+            direct.append(result.min_distance)
+        assert panda.clearance(q, world, self_collision=False) == pytest.approx(min(direct),
+                                                                                abs=1e-6)  # fmt: skip
+        contacts = panda.collisions(q, world, margin=0.05, self_collision=False)
+        assert sorted(c.distance for c in contacts) == pytest.approx(
+            sorted(d for d in direct if d < 0.05), abs=1e-6
+        )
+
+
+def test_solve_with_a_world_gives_free_answers(panda):
+    world = _world()
+    check = IndependentCheck(panda, BOXES, SPHERES)
+    unconstrained_hits = 0
+    for i, (q, M) in enumerate(_free_targets(panda, check, 25, seed=11)):
+        target = pinik.Target.pose(M)
+        res = pinik.solve(panda, target, world=world, seed=i, tolerance=1e-5,
+                          orientation_tolerance=1e-5)  # fmt: skip
+        assert res.reached and res.status == "reached", i
+        assert _reaches(panda, res.best.q, M)
+        assert check.free(res.best.q), i
+        assert res.best.clearance is not None and res.best.clearance >= 0.0
+        plain = pinik.solve(panda, target, seed=i, tolerance=1e-5, orientation_tolerance=1e-5)
+        unconstrained_hits += not check.free(plain.best.q)
+    # the scene is cluttered enough that answers without the world do collide
+    assert unconstrained_hits >= 1
+
+
+def test_clearance_is_kept(panda):
+    world = _world()
+    check = IndependentCheck(panda, BOXES, SPHERES)
+    reached = 0
+    for i, (q, M) in enumerate(_free_targets(panda, check, 8, seed=4)):
+        res = pinik.solve(panda, pinik.Target.position(M.translation), world=world,
+                          clearance=0.01, seed=i)  # fmt: skip
+        if not res.reached:
+            continue
+        reached += 1
+        assert res.best.clearance >= 0.01 - 1e-9
+        assert panda.clearance(res.best.q, world) >= 0.01 - 1e-9
+        assert check.free(res.best.q)
+    assert reached >= 6  # position targets from free configurations: nearly all keep 1 cm
+
+
+def test_all_solutions_are_free(panda):
+    world = _world()
+    check = IndependentCheck(panda, BOXES, SPHERES)
+    (q, M), = _free_targets(panda, check, 1, seed=21)
+    target = pinik.Target.pose(M)
+    res = pinik.solve(panda, target, world=world, all_solutions=True, seed=0, time_limit=2.0)
+    assert res.reached and len(res.solutions) >= 1
+    for s in res.solutions:
+        assert check.free(s.q) and _reaches(panda, s.q, M, 1e-6)
+
+
+def test_a_target_reachable_only_in_collision(panda):
+    """The hand's pose lies inside an obstacle: no free configuration reaches it."""
+    rng = np.random.default_rng(7)
+    q = panda.random_configuration(rng)
+    M = panda.fk(q)
+    world = pinik.World()
+    world.add_sphere("block", 0.03, M.translation)  # around the hand's origin
+    check = IndependentCheck(panda, (), [(0.03, M.translation)], self_collision=True)
+    assert not check.free(q)
+    res = pinik.solve(panda, pinik.Target.pose(M), world=world, seed=1, time_limit=5.0)
+    assert not res.reached
+    assert res.status == "only_in_collision"
+    assert res.solutions == ()
+    # the closest configuration offered is free
+    assert check.free(res.best.q)
+    assert res.best.clearance >= 0.0
+
+
+def test_self_collision_only(panda):
+    check = IndependentCheck(panda)
+    for i, (q, M) in enumerate(_free_targets(panda, check, 15, seed=31)):
+        res = pinik.solve(panda, pinik.Target.pose(M), self_collision=True, seed=i,
+                          tolerance=1e-5, orientation_tolerance=1e-5)  # fmt: skip
+        assert res.reached and check.free(res.best.q) and _reaches(panda, res.best.q, M)
+
+
+def test_bad_collision_arguments(panda):
+    M = panda.fk(panda.neutral())
+    t = pinik.Target.pose(M)
+    with pytest.raises(pinik.InvalidArgumentError):
+        pinik.solve(panda, t, world="table.json")
+    with pytest.raises(pinik.InvalidArgumentError):
+        pinik.solve(panda, t, world=pinik.World(), clearance=-0.01)
+    with pytest.raises(pinik.InvalidArgumentError):
+        pinik.solve(panda, t, world=pinik.World(), clearance=float("nan"))
+    with pytest.raises(pinik.InvalidArgumentError):
+        pinik.solve(panda, t, self_collision="yes")
+    with pytest.raises(pinik.InvalidArgumentError):
+        pinik.solve(panda, t, clearance=0.01)  # nothing to keep a clearance from
+    with pytest.raises(pinik.InvalidArgumentError):
+        panda.collisions(np.zeros(3), pinik.World())
+
+
+def test_a_robot_without_collision_geometry_says_so(rprr):
+    with pytest.raises(pinik.NoCollisionGeometryError, match="no collision geometry"):
+        pinik.solve(rprr, pinik.Target.position([0.3, 0.2, 0.3]), world=pinik.World())
