@@ -13,6 +13,7 @@ from .errors import (
     InvalidHandError,
     InvalidTargetError,
     InvalidURDFError,
+    InvalidWorldError,
     JointLimitError,
     MissingDependencyError,
     NoMovableJointError,
@@ -32,6 +33,7 @@ from .settings import PRESETS, Settings
 from .solve import IKResult, Solution, solve
 from .targets import OrientationMetric, Target, TargetKind
 from .tunnel import PathResult, track
+from .world import Obstacle, World
 
 __all__ = [
     "__version__",
@@ -67,6 +69,7 @@ __all__ = [
     "InvalidHandError",
     "InvalidTargetError",
     "InvalidURDFError",
+    "InvalidWorldError",
     "PinikError",
     "JointLimitError",
     "NoMovableJointError",
@@ -79,4 +82,6 @@ __all__ = [
     "UnknownRobotError",
     "UnsupportedJointError",
     "load_robot",
+    "Obstacle",
+    "World",
 ]

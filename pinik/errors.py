@@ -143,3 +143,7 @@ class InvalidHandError(PinikError):
 
 class InvalidGoalError(InvalidTargetError):
     """Grasp goals that define no grasp (finger goals that coincide: no aim stick)."""
+
+
+class InvalidWorldError(PinikError):
+    """An obstacle or world file that cannot be used: a negative or NaN size, a missing mesh, a duplicate or unknown name."""  # noqa: E501
