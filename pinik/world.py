@@ -476,8 +476,11 @@ class World:
         """One Pinocchio geometry object per obstacle, fixed to the universe.
 
         Args:
-            placement: the world's frame in the frame of the model the objects join
-                (e.g. a robot's base placement); any placement argument, default identity.
+            placement: the pose of the world's frame in the frame of the model the
+                objects join (its universe): world coordinates ``p`` become
+                ``placement.act(p)``. A robot passes its ``base_placement`` (targets
+                and obstacles are both given in its base frame). Any placement
+                argument; default the identity.
 
         Returns:
             Objects named ``"world/<name>"`` with parent joint and frame 0, placement
