@@ -70,6 +70,7 @@ nav:
       - Transport: guide/transport.md
       - Batches and Dask: guide/batch.md
       - Reachability maps: guide/reachability.md
+      - Worlds and obstacles: guide/world.md
       - The command line: guide/cli.md
       - The demo and scenes: guide/demo.md
       - How it works: guide/method.md
@@ -78,6 +79,7 @@ nav:
       - pinik.transport: reference/transport.md
       - pinik.viz: reference/viz.md
       - pinik.search: reference/search.md
+      - pinik.world: reference/world.md
   # the reports are written by scripts/bench_*.py; they are included unchanged
   - Benchmarks:
       - Single targets: bench_ik.md

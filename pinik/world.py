@@ -219,8 +219,10 @@ class Obstacle:
             )
 
     def _checked_mesh(self, label: str) -> str:
-        if self.path is None or not str(self.path).strip():
-            raise InvalidWorldError(f"{label}: a mesh needs the path of its file (STL, OBJ, DAE)")
+        if not isinstance(self.path, (str, os.PathLike)) or not str(self.path).strip():
+            raise InvalidWorldError(
+                f"{label}: a mesh needs the path of its file (STL, OBJ, DAE), got {self.path!r}"
+            )
         path = os.path.abspath(os.fspath(self.path))
         if not os.path.isfile(path):
             raise InvalidWorldError(f"{label}: mesh file {path} does not exist: fix the path")
