@@ -147,3 +147,7 @@ class InvalidGoalError(InvalidTargetError):
 
 class NoCollisionGeometryError(PinikError):
     """Collision checking asked of a robot without collision geometry on its chain."""
+
+
+class InvalidWorldError(PinikError):
+    """An obstacle or world file that cannot be used: a negative or NaN size, a missing mesh, a duplicate or unknown name."""  # noqa: E501
