@@ -143,3 +143,20 @@ class InvalidHandError(PinikError):
 
 class InvalidGoalError(InvalidTargetError):
     """Grasp goals that define no grasp (finger goals that coincide: no aim stick)."""
+
+
+class InvalidSRDFError(PinikError):
+    """An SRDF file (the collision pairs to skip) that is missing or cannot be read."""
+
+    def __init__(self, source: str, reason: str) -> None:
+        self.source = source
+        self.reason = reason
+        super().__init__(f"cannot use SRDF {source}: {reason}")
+
+
+class NoCollisionGeometryError(PinikError):
+    """A collision check asked of a robot whose chain has no collision geometry.
+
+    Its URDF has no ``<collision>`` elements on the links that move: give them
+    collision geometry, or ask for an approximation of the links.
+    """

@@ -45,6 +45,7 @@ from .mimic import couple as couple_mimic
 from .mimic import leaders as mimic_leaders
 from .resources import models_dir, shipped_names
 from .search import Box
+from .selfpairs import computed_pairs, read_srdf, srdf_beside, srdf_pairs
 from .sources import URDFSource, build_geometry, read_description
 
 TWO_PI = 2.0 * np.pi
@@ -248,6 +249,7 @@ class Robot:
         full_model: pin.Model | None = None,
         urdf_model: pin.Model | None = None,
         geometry: dict[str, pin.GeometryModel] | None = None,
+        srdf: Path | None = None,
     ) -> None:
         self.name = name
         self.model = model
@@ -262,6 +264,8 @@ class Robot:
         self._urdf_model = urdf_model
         self._full_geometry = geometry
         self._geometry: dict[str, pin.GeometryModel] = {}  # loaded on first use, by kind
+        self._srdf = srdf
+        self._self_pairs: list[tuple[int, int]] | None = None  # computed on first use
         pin.framesForwardKinematics(model, self.data, pin.neutral(model))
         if base is None:
             self.base_placement = pin.SE3.Identity()
@@ -444,6 +448,7 @@ class Robot:
                 self._full_model,
                 self._urdf_model,
                 self._full_geometry,
+                self._srdf,
             ),
         )
 
@@ -571,7 +576,7 @@ class Robot:
             urdf_model.addFrame(frame)
         return _rebuild_robot(model, name, self.base, self.name, self._source, self._locked,
                               self._reference, self._full_model, urdf_model,
-                              self._full_geometry)  # fmt: skip
+                              self._full_geometry, self._srdf)  # fmt: skip
 
     # ---------------------------------------------------------------- geometry
     def geometry(self, kind: str = "visual") -> pin.GeometryModel:
@@ -593,9 +598,47 @@ class Robot:
             _, geom = pin.buildReducedModel(full, geom, list(self._locked), self._reference)
         return geom
 
+    # ---------------------------------------------------------- self-collision
+    @property
+    def srdf(self) -> Path | None:
+        """The SRDF whose ``<disable_collisions>`` apply: the one given, or the one beside the URDF.
+
+        ``None`` when none was given and none ships with the model (see
+        :func:`pinik.selfpairs.srdf_beside`); the pairs are then computed.
+        """
+        return self._srdf
+
+    @property
+    def has_collision_geometry(self) -> bool:
+        """True when a link that moves (on a joint of the chain) has collision geometry."""
+        return any(o.parentJoint > 0 for o in self.geometry("collision").geometryObjects)
+
+    def self_collision_pairs(self) -> list[tuple[int, int]]:
+        """The pairs of collision geometries a self-collision check looks at.
+
+        With an SRDF (:attr:`srdf`), all pairs minus its ``<disable_collisions>``
+        (:func:`pinik.selfpairs.srdf_pairs`); without one, the pairs computed as
+        MoveIt's setup assistant does (:func:`pinik.selfpairs.computed_pairs`,
+        cached on disk). Pairs on the same joint are never checked. Computed on
+        the first call and kept.
+
+        Returns:
+            ``(first, second)`` indices into ``geometry("collision")``, ``first < second``.
+
+        Raises:
+            InvalidSRDFError: the SRDF cannot be read or is for another robot.
+        """
+        if self._self_pairs is None:
+            geometry = self.geometry("collision")
+            if self._srdf is not None:
+                self._self_pairs = srdf_pairs(self.model, geometry, self._srdf)
+            else:
+                self._self_pairs = computed_pairs(self.model, geometry)
+        return list(self._self_pairs)
+
 
 def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model,
-                   urdf_model=None, geometry=None) -> Robot:  # fmt: skip
+                   urdf_model=None, geometry=None, srdf=None) -> Robot:  # fmt: skip
     if isinstance(model, CoupledModel):
         model = model.build()
     return Robot(
@@ -609,6 +652,7 @@ def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model
         full_model=full_model,
         urdf_model=urdf_model,
         geometry=geometry,
+        srdf=srdf,
     )
 
 
@@ -706,6 +750,7 @@ def load_robot(
     *,
     visual_model: pin.GeometryModel | None = None,
     collision_model: pin.GeometryModel | None = None,
+    srdf: str | os.PathLike[str] | None = None,
 ) -> Robot:
     """Load a robot as one serial chain.
 
@@ -721,6 +766,10 @@ def load_robot(
             Joints upstream of it are locked. Default: the model's world frame.
         visual_model: visual geometry of a ``pinocchio.Model`` source.
         collision_model: collision geometry of a ``pinocchio.Model`` source.
+        srdf: an SRDF file whose ``<disable_collisions>`` say which pairs of links
+            are not checked for self-collision. Default: the SRDF shipped beside
+            the URDF (example-robot-data has them for panda, ur5, ...), if any;
+            without one, the pairs are computed (see :meth:`Robot.self_collision_pairs`).
 
     Returns:
         A :class:`Robot` whose model keeps only the joints from ``base`` to ``tip``;
@@ -736,11 +785,13 @@ def load_robot(
         NoMovableJointError: no joint moves between ``base`` and ``tip``.
         JointLimitError: a joint on the chain has no usable limits.
         MissingDependencyError: a ``.xacro`` file without the ``xacro`` package.
+        InvalidSRDFError: ``srdf`` is missing, unreadable or not an SRDF.
 
     Warns:
         PinikWarning: a URDF fault that does not touch the chain was repaired.
     """
     full = _full_model(source, visual_model, collision_model)
+    srdf_path = _srdf_of(full, srdf)
     tip, keep = _chain_joints(full, tip, base)
     _check_unlimited(full, keep)
     model, reduced, locked, reference = _reduce(full, keep)
@@ -755,7 +806,20 @@ def load_robot(
         full_model=full.model,
         urdf_model=reduced if model is not reduced else None,
         geometry=full.geometry,
+        srdf=srdf_path,
     )
+
+
+def _srdf_of(full: _Full, srdf: str | os.PathLike[str] | None) -> Path | None:
+    """The SRDF given (checked to be readable), else the one beside the URDF file, if any."""
+    if srdf is not None:
+        if not isinstance(srdf, (str, os.PathLike)):
+            raise InvalidArgumentError(f"srdf must be a path to an .srdf file, not {srdf!r:.80}")
+        read_srdf(srdf)
+        return Path(os.fspath(srdf)).expanduser().resolve()
+    if full.source is not None and full.source.path is not None:
+        return srdf_beside(full.source.path)
+    return None
 
 
 def _check_unlimited(full: _Full, keep: set[int]) -> None:
