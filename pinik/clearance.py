@@ -55,6 +55,13 @@ PENETRATION = 1.0
 COLLIDED = 1.0
 """Objective added to a local end point that is in collision, so free ones always rank first."""
 
+ESCAPE_POSE = 0.05
+"""Weight of the target's rows when a repair that failed pushes out of collision."""
+
+MAX_REPAIRS = 12
+"""Repairs per search: past them, end points in collision are only counted (an unreachable
+target's search then costs little more than without collisions)."""
+
 
 @dataclass(frozen=True)
 class Proximity:
@@ -255,8 +262,10 @@ class CollisionModel:
 class _Repair:
     """A target's residual plus the missing clearance of pairs too close (see :func:`repair`)."""
 
-    def __init__(self, problem: ChainProblem, collisions: CollisionModel, clearance: float):
-        self.problem, self.collisions = problem, collisions
+    def __init__(
+        self, problem: ChainProblem, collisions: CollisionModel, clearance: float, pose: float
+    ) -> None:
+        self.problem, self.collisions, self.pose = problem, collisions, pose
         self.want = clearance + BUFFER
         k = problem.kernel
         self.links, self.axes, self.goal = k.links, k.axes, k.goal
@@ -270,11 +279,12 @@ class _Repair:
                                                 self.weight, self.e, self.J)  # fmt: skip
         q = self.problem.robot.q_from_theta(theta)
         rows = [p for p in self.collisions.near(q, self.want) if p.distance < self.want]
-        r = np.concatenate([self.e[:m], [PENETRATION * (self.want - p.distance) for p in rows]])
+        missing = [PENETRATION * (self.want - p.distance) for p in rows]
+        r = np.concatenate([self.pose * self.e[:m], missing])
         if not jacobian:
             return r, None
         J = np.empty((m + len(rows), theta.shape[0]))
-        J[:m] = self.J[:m]
+        J[:m] = self.pose * self.J[:m]
         if rows:
             pin.computeJointJacobians(self.collisions.model, self.collisions.data, q)
             for i, p in enumerate(rows):
@@ -289,6 +299,7 @@ def repair(
     clearance: float = 0.0,
     iterations: int = 30,
     deadline: float | None = None,
+    pose: float = 1.0,
 ) -> np.ndarray:
     """Slide ``theta`` to a configuration that reaches the target and keeps ``clearance``.
 
@@ -296,8 +307,10 @@ def repair(
     than ``clearance`` plus a small buffer, the missing distance (its gradient
     from the witness points); joints stay in the problem's box. Returns the end
     point; whether it reaches the target and is free is for the caller to check.
+    ``pose`` weighs the target's rows: a small weight pushes a configuration out
+    of collision while it stays as near the target as it can.
     """
-    fit = _Repair(problem, collisions, clearance)
+    fit = _Repair(problem, collisions, clearance, pose)
     box = problem.box
     x = np.array(theta, dtype=float)
     r, J = fit.residual(x, True)
@@ -417,25 +430,39 @@ class CollisionProblem(ChainProblem):
         known = self._colliding.shape[0] and (
             self.box.distance(self._colliding, x).min() < self.settings.distinct
         )
-        if ok and not known:  # a new configuration in collision: slide it to a free one
+        closest = None
+        if ok and not known and self.repairs < MAX_REPAIRS:
+            # a new configuration in collision: slide it to a free one
             self.repairs += 1
             y = repair(self, self.collisions, x, self.clearance, deadline=self.deadline)
             for finish in (False, True):  # the repaired point, or LM on the target from it
                 if finish:
                     y = super().local(y[None], True).x[0]
                 runs = self.measure(y)
+                assert runs.info is not None
                 qy = self.robot.q_from_theta(y)
-                if runs.success[0] and self.collisions.free(qy, self.clearance):
+                if not self.collisions.free(qy, self.clearance):
+                    continue
+                if runs.success[0]:
                     self.successes += 1
-                    return (
-                        y,
-                        float(runs.f[0]),
-                        True,
-                        np.array([*runs.info[0][:2], self.collisions.clearance(qy)]),  # type: ignore[index]
-                    )
-            self._colliding = np.concatenate([self._colliding, x[None]])
+                    gap = self.collisions.clearance(qy)
+                    return y, float(runs.f[0]), True, np.array([*runs.info[0][:2], gap])
+                if closest is None:  # free, near the target: what an unreachable one gets
+                    closest = (y, float(runs.f[0]), False, np.array([*runs.info[0][:2], math.nan]))
+            if closest is None:  # out of collision first, as near the target as it goes
+                y = repair(self, self.collisions, y, self.clearance, deadline=self.deadline,
+                           pose=ESCAPE_POSE)  # fmt: skip
+                if self.collisions.free(self.robot.q_from_theta(y), self.clearance):
+                    runs = self.measure(y)
+                    assert runs.info is not None
+                    closest = (y, float(runs.f[0]), False, np.array([*runs.info[0][:2], math.nan]))
         if ok:
+            self._colliding = (
+                np.concatenate([self._colliding, x[None]]) if not known else (self._colliding)
+            )
             self.collided += 1
+        if closest is not None:
+            return closest
         return x, f + COLLIDED, False, np.array([info[0], info[1], math.nan])
 
 

@@ -62,8 +62,14 @@ def _reaches(robot, q, M, tol=1e-5) -> bool:
     return bool(np.linalg.norm(err[:3]) <= tol and np.linalg.norm(err[3:]) <= tol)
 
 
-BOXES = [((2.0, 2.0, 0.1), (0.0, 0.0, -0.05)), ((0.3, 0.6, 0.3), (0.55, 0.0, 0.15))]
-SPHERES = [(0.08, (0.3, 0.35, 0.45))]
+# a table, a block on it, a board above it, a wall behind the robot, two balls
+BOXES = [
+    ((2.0, 2.0, 0.1), (0.0, 0.0, -0.05)),
+    ((0.3, 0.6, 0.3), (0.55, 0.0, 0.15)),
+    ((0.5, 1.0, 0.04), (0.5, 0.0, 0.55)),
+    ((0.04, 1.0, 0.6), (-0.35, 0.0, 0.3)),
+]
+SPHERES = [(0.08, (0.3, 0.35, 0.45)), (0.1, (0.2, -0.4, 0.6))]
 
 
 def _world() -> pinik.World:
@@ -159,7 +165,7 @@ def test_solve_with_a_world_gives_free_answers(panda):
         plain = pinik.solve(panda, target, seed=i, tolerance=1e-5, orientation_tolerance=1e-5)
         unconstrained_hits += not check.free(plain.best.q)
     # the scene is cluttered enough that answers without the world do collide
-    assert unconstrained_hits >= 1
+    assert unconstrained_hits >= 2
 
 
 def test_clearance_is_kept(panda):
