@@ -170,6 +170,19 @@ class CollisionModel:
         self._centres = np.array(centres).reshape(-1, 3)
         self._radii = np.array(radii)
         self._margin: float | None = None
+        self._world_centres = np.array(
+            [o.placement.act(c) for o, c in zip(geometry.geometryObjects, self._centres)]
+        ).reshape(-1, 3)
+        # obstacle boxes: the distance of a shape's bounding sphere to the box bounds its
+        # distance far better than the box's own sphere (a table's is a metre wide)
+        self._boxes = []
+        for b in range(self.robot_shapes, geometry.ngeoms):
+            shape = geometry.geometryObjects[b].geometry
+            if isinstance(shape, coal.Box):
+                M = geometry.geometryObjects[b].placement
+                ks = np.flatnonzero(self.second == b)
+                self._boxes.append((ks, self.first[ks], M.rotation.copy(), M.translation.copy(),
+                                    np.array(shape.halfSide)))  # fmt: skip
 
     @property
     def pairs(self) -> int:
@@ -194,12 +207,8 @@ class CollisionModel:
                                          self.geometry_data, q, True)  # fmt: skip
 
     def _candidates(self, margin: float) -> np.ndarray:
-        """Pairs whose bounding spheres are closer than ``margin`` (placements up to date)."""
-        oMg = self.geometry_data.oMg
-        world = np.array([oMg[i].act(c) for i, c in enumerate(self._centres)])
-        gap = np.linalg.norm(world[self.first] - world[self.second], axis=1)
-        gap -= self._radii[self.first] + self._radii[self.second]
-        return np.flatnonzero(gap < margin)
+        """Pairs whose distance bound is below ``margin`` (placements up to date)."""
+        return np.flatnonzero(self._lower_bounds() < margin)
 
     def near(self, q: np.ndarray, margin: float) -> list[Proximity]:
         """Pairs closer than ``margin`` [m] at ``q``, with their witness points."""
@@ -216,13 +225,36 @@ class CollisionModel:
                                      np.array(result.normal)))  # fmt: skip
         return out
 
+    def _lower_bounds(self) -> np.ndarray:
+        """A lower bound of each pair's distance, from bounding spheres (placements up to date)."""
+        oMg = self.geometry_data.oMg
+        world = self._world_centres.copy()  # obstacles stay where they are
+        for i in range(self.robot_shapes):
+            world[i] = oMg[i].act(self._centres[i])
+        gap = np.linalg.norm(world[self.first] - world[self.second], axis=1)
+        gap -= self._radii[self.first] + self._radii[self.second]
+        for ks, shapes, R, t, half in self._boxes:
+            local = (world[shapes] - t) @ R
+            outside = np.linalg.norm(np.maximum(np.abs(local) - half, 0.0), axis=1)
+            gap[ks] = np.maximum(gap[ks], outside - self._radii[shapes])
+        return gap
+
     def clearance(self, q: np.ndarray) -> float:
-        """Smallest signed distance over the checked pairs at ``q`` [m] (inf without pairs)."""
+        """Smallest signed distance over the checked pairs at ``q`` [m] (inf without pairs).
+
+        Pairs are measured in the order of a lower bound of their distance (from
+        bounding spheres) until the bound passes the smallest distance so far.
+        """
         if not self.first.size:
             return math.inf
-        pin.computeDistances(self.model, self.data, self.geometry, self.geometry_data,
-                             np.asarray(q, dtype=float))  # fmt: skip
-        return float(min(r.min_distance for r in self.geometry_data.distanceResults))
+        self.update(q)
+        bound = self._lower_bounds()
+        best = math.inf
+        for k in np.argsort(bound).tolist():
+            if bound[k] >= best:
+                break
+            best = min(best, pin.computeDistance(self.geometry, self.geometry_data, k).min_distance)
+        return float(best)
 
     def contacts(self, q: np.ndarray, margin: float = 0.0) -> list[Contact]:
         """The pairs closer than ``margin`` [m] at ``q``, closest first."""

@@ -400,11 +400,23 @@ def _solve_free(
     from .clearance import CollisionProblem, collision_model
 
     collisions = collision_model(robot, world if checked[0] else None, checked[1])
+    stream = Stream(seed)
+    if not several and time_limit is None and box is None and start is None:
+        # most targets have free solutions among the first ones the compiled search finds
+        for _ in range(FAST_TRIES):
+            result = first_answer(robot, target, settings, stream, began)
+            if not result.reached:
+                break
+            gap = collisions.clearance(result.best.q)  # the free check and the value at once
+            if gap >= clearance:
+                best = replace(result.best, clearance=gap)
+                stats = result.stats._replace(elapsed=time.perf_counter() - began)
+                return IKResult(True, best, (best,), target, stats)
     deadline = None if time_limit is None else began + SEARCH_SHARE * time_limit
     problem = CollisionProblem(robot, target, settings, collisions, clearance, box, deadline)
     hints = None if start is None else _start_points(robot, problem, start)
     options = mode_options(settings, not several, max_solutions if several else None, time_limit)
-    found = minimize(problem, problem.box, Stream(seed), options, hints=hints, deadline=deadline,
+    found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline,
                      should_stop=problem.exhausted)  # fmt: skip
     if hints is not None:
         reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
@@ -417,6 +429,10 @@ def _solve_free(
         object.__setattr__(result, "status", ONLY_IN_COLLISION)
     return result
 
+
+FAST_TRIES = 3
+"""Single solves with collision checking first try this many answers of the compiled search
+(each continuing the random stream), before the search that checks and repairs every end point."""
 
 SEARCH_SHARE = 0.85
 """Share of a ``time_limit`` given to the search; the rest is kept for packaging its answer."""
