@@ -114,7 +114,8 @@ def test_distance_gradient_matches_finite_differences(panda):
             for sign in (1, -1):
                 qi = pin.integrate(panda.model, q, sign * dq)
                 model.update(qi)
-                d.append(pin.computeDistance(model.geometry, model.geometry_data, p.pair).min_distance)
+                result = pin.computeDistance(model.geometry, model.geometry_data, p.pair)
+                d.append(result.min_distance)
             fd[i] = (d[0] - d[1]) / (2 * h)
         assert np.allclose(grad, fd, atol=2e-4 * max(1.0, np.abs(fd).max())), (grad, fd)
         checked += 1
@@ -142,8 +143,8 @@ def test_clearance_and_contacts_against_coal(panda):
             coal.distance(g.geometry, coal.Transform3s(M.rotation, M.translation), ball, ball_at,
                           request, result)  # fmt: skip
             direct.append(result.min_distance)
-        assert panda.clearance(q, world, self_collision=False) == pytest.approx(min(direct),
-                                                                                abs=1e-6)  # fmt: skip
+        measured = panda.clearance(q, world, self_collision=False)
+        assert measured == pytest.approx(min(direct), abs=1e-6)
         contacts = panda.collisions(q, world, margin=0.05, self_collision=False)
         assert sorted(c.distance for c in contacts) == pytest.approx(
             sorted(d for d in direct if d < 0.05), abs=1e-6
@@ -154,7 +155,7 @@ def test_solve_with_a_world_gives_free_answers(panda):
     world = _world()
     check = IndependentCheck(panda, BOXES, SPHERES)
     unconstrained_hits = 0
-    for i, (q, M) in enumerate(_free_targets(panda, check, 25, seed=11)):
+    for i, (_q, M) in enumerate(_free_targets(panda, check, 25, seed=11)):
         target = pinik.Target.pose(M)
         res = pinik.solve(panda, target, world=world, seed=i, tolerance=1e-5,
                           orientation_tolerance=1e-5)  # fmt: skip
@@ -172,7 +173,7 @@ def test_clearance_is_kept(panda):
     world = _world()
     check = IndependentCheck(panda, BOXES, SPHERES)
     reached = 0
-    for i, (q, M) in enumerate(_free_targets(panda, check, 8, seed=4)):
+    for i, (_q, M) in enumerate(_free_targets(panda, check, 8, seed=4)):
         res = pinik.solve(panda, pinik.Target.position(M.translation), world=world,
                           clearance=0.01, seed=i)  # fmt: skip
         if not res.reached:
@@ -187,7 +188,7 @@ def test_clearance_is_kept(panda):
 def test_all_solutions_are_free(panda):
     world = _world()
     check = IndependentCheck(panda, BOXES, SPHERES)
-    (q, M), = _free_targets(panda, check, 1, seed=21)
+    ((q, M),) = _free_targets(panda, check, 1, seed=21)
     target = pinik.Target.pose(M)
     res = pinik.solve(panda, target, world=world, all_solutions=True, seed=0, time_limit=2.0)
     assert res.reached and len(res.solutions) >= 1
@@ -215,7 +216,7 @@ def test_a_target_reachable_only_in_collision(panda):
 
 def test_self_collision_only(panda):
     check = IndependentCheck(panda)
-    for i, (q, M) in enumerate(_free_targets(panda, check, 15, seed=31)):
+    for i, (_q, M) in enumerate(_free_targets(panda, check, 15, seed=31)):
         res = pinik.solve(panda, pinik.Target.pose(M), self_collision=True, seed=i,
                           tolerance=1e-5, orientation_tolerance=1e-5)  # fmt: skip
         assert res.reached and check.free(res.best.q) and _reaches(panda, res.best.q, M)
