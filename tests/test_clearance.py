@@ -6,55 +6,14 @@ with the SRDF's pairs removed by ``pinocchio.removeCollisionPairs`` and the
 obstacles built as coal shapes from their sizes.
 """
 
-from pathlib import Path
-
 import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from collision_check import IndependentCheck
 
 import pinik
 from pinik.clearance import CollisionModel, collision_model
-
-
-def _srdf(robot) -> Path:
-    urdf = Path(robot._source.path)
-    return urdf.parent.parent / "srdf" / "panda.srdf"
-
-
-class IndependentCheck:
-    """Plain Pinocchio + coal: the robot's meshes, the SRDF's pairs, boxes and spheres."""
-
-    def __init__(self, robot, boxes=(), spheres=(), self_collision=True):
-        self.model = robot.model
-        self.data = robot.model.createData()
-        geom = pin.GeometryModel(robot.geometry("collision"))
-        n_robot = geom.ngeoms
-        if self_collision:
-            geom.addAllCollisionPairs()
-            pin.removeCollisionPairs(self.model, geom, str(_srdf(robot)))
-            # shapes on the same joint, and shapes both fixed to the world, never move apart
-            for p in list(geom.collisionPairs):
-                a, b = geom.geometryObjects[p.first], geom.geometryObjects[p.second]
-                if a.parentJoint == b.parentJoint:
-                    geom.removeCollisionPair(p)
-        placement = robot.base_placement
-        obstacles = []
-        for size, position in boxes:
-            obstacles.append((coal.Box(*size), position))
-        for radius, position in spheres:
-            obstacles.append((coal.Sphere(radius), position))
-        for k, (shape, position) in enumerate(obstacles):
-            M = placement * pin.SE3(np.eye(3), np.asarray(position, float))
-            oid = geom.addGeometryObject(pin.GeometryObject(f"obstacle{k}", 0, 0, M, shape))
-            for g in range(n_robot):
-                if geom.geometryObjects[g].parentJoint != 0:
-                    geom.addCollisionPair(pin.CollisionPair(g, oid))
-        self.geom = geom
-        self.gdata = geom.createData()
-
-    def free(self, q) -> bool:
-        return not pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, False)
 
 
 def _reaches(robot, q, M, tol=1e-5) -> bool:
