@@ -7,6 +7,11 @@ of the robot base. The originals are not public: the shipped ``models/scenes/I.j
 and ``II.json`` are deterministic stand-ins written by ``scripts/make_datasets.py``.
 Coordinates are in the world frame (z up), in metres; places and points are object
 centres. ``load_dataset("II").trajectory("shelf_to_stove").points`` is a (20, 3) array.
+
+:func:`world_of` gives a data set's obstacles as a :class:`pinik.World`: the table
+(the drawn top, :data:`TABLE_MARGIN` wider than the working area on every side,
+as a solid block down to the floor) and, where the robot base stands on one, the
+floor, so that the arm, the hand and the carried object can be checked against them.
 """
 
 from __future__ import annotations
@@ -23,11 +28,24 @@ import pinocchio as pin
 
 from .errors import InvalidArgumentError, InvalidDatasetError, UnknownDatasetError
 from .resources import scenes_dir
+from .world import World
 
 DATASET_NAMES = ("I", "II")
 """Names of the shipped data sets."""
 
 KINDS = ("lift", "push")
+
+TABLE_MARGIN = 0.1
+"""How far the table top reaches past the working area on every side [m] (as drawn)."""
+
+TABLE_THICKNESS = 0.05
+"""Thickness of the table block [m] when no floor is given (with one, it reaches the floor)."""
+
+FLOOR_SIZE = 4.0
+"""Side of the square floor slab, centred under the robot base [m]."""
+
+FLOOR_THICKNESS = 0.05
+"""Thickness of the floor slab [m]; its top is the floor."""
 _ALIASES = {"i": "I", "1": "I", "ii": "II", "2": "II"}
 
 
@@ -281,3 +299,52 @@ def _parse(doc: Any, source: str) -> Dataset:
         height,
         source,
     )
+
+
+def world_of(dataset: Dataset, *, floor: float | None = None, base_frame: bool = False) -> World:
+    """The obstacles of a data set: its table and, with ``floor``, the floor the base stands on.
+
+    The table is a box whose top is the table top at ``table.height``,
+    :data:`TABLE_MARGIN` wider than the working area on every side (the top the
+    demo draws), reaching down to the floor (or :data:`TABLE_THICKNESS` thick
+    without one). The floor is a :data:`FLOOR_SIZE` square slab under the robot
+    base whose top is at height ``floor``.
+
+    Args:
+        dataset: the data set.
+        floor: z of the floor in the world frame [m] (e.g. the bottom of the robot's
+            base, see :func:`pinik.transport.base_bottom`); None: no floor.
+        base_frame: express the obstacles in the robot base frame (the frame
+            :meth:`Dataset.in_base_frame` gives points in, which targets use)
+            instead of the world frame.
+
+    Returns:
+        A :class:`pinik.World` with the obstacles ``"table"`` and (with a floor) ``"floor"``.
+
+    Raises:
+        InvalidArgumentError: ``floor`` is not finite or not below the table top.
+    """
+    if not isinstance(dataset, Dataset):
+        raise InvalidArgumentError("dataset must be a pinik.datasets.Dataset (load_dataset)")
+    table = dataset.table
+    top = float(table.height)
+    thickness = TABLE_THICKNESS
+    if floor is not None:
+        floor = float(floor)
+        if not np.isfinite(floor) or floor >= top:
+            raise InvalidArgumentError(
+                f"floor must be a finite height below the table top ({top} m), got {floor!r}"
+            )
+        thickness = top - floor
+    into = dataset.base.inverse() if base_frame else pin.SE3.Identity()
+    world = World()
+    size = [*(np.asarray(table.size) + 2 * TABLE_MARGIN), thickness]
+    centre = np.array([table.center[0], table.center[1], top - thickness / 2])
+    world.add_box("table", size, into * pin.SE3(np.eye(3), centre))
+    if floor is not None:
+        under = dataset.base.translation
+        centre = np.array([under[0], under[1], floor - FLOOR_THICKNESS / 2])
+        world.add_box(
+            "floor", [FLOOR_SIZE, FLOOR_SIZE, FLOOR_THICKNESS], into * pin.SE3(np.eye(3), centre)
+        )
+    return world

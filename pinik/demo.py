@@ -3,7 +3,11 @@
 For every trajectory of the data set, an object is grasped at the trajectory's
 start with the virtual shut grasp, the arm is solved globally for the grasp's
 wrist placement (all solutions), and the object is carried along the trajectory,
-upright, by adaptive tunneling. A summary table closes the run; the scene (table,
+upright, by adaptive tunneling. The data set's table (and the floor the arm's base
+stands on) is the world: the arm, the hand and the held object are kept free of
+it and of each other, and every carry is walked again by
+:func:`pinik.transport.collision_report`. A task that cannot be done without
+collision says so, with the stage and the pair. A summary table closes the run; the scene (table,
 places, trajectories, the arm solutions of the first task in colours, the tunnel,
 and an animation of every transport) is written as one offline HTML page.
 """
@@ -36,8 +40,11 @@ class TaskSummary:
         max_joint_step: largest joint step along the carry [rad] (None without a path).
         fingertip_error: largest fingertip error of the grasp [m] (None without a grasp).
         collision_free: the grasp is free of collisions.
-        failed: why the task failed, or None.
+        failed: the stage that failed (``"grasp"``, ``"arm"``, ``"path"``), or None.
         time: wall-clock time of the task [s].
+        reason: why the stage failed, in one sentence (the pair that collides), or None.
+        configurations: configurations walked by the collision report (0 without one).
+        worst_overlap: deepest overlap of any pair in the walk [m] (None without one).
     """
 
     task: str
@@ -49,6 +56,9 @@ class TaskSummary:
     collision_free: bool
     failed: str | None
     time: float
+    reason: str | None = None
+    configurations: int = 0
+    worst_overlap: float | None = None
 
     def row(self) -> list[str]:
         """The task as a row of the demo's table."""
@@ -60,6 +70,8 @@ class TaskSummary:
             "-" if self.max_joint_step is None else f"{self.max_joint_step:.3f}",
             "-" if self.fingertip_error is None else f"{self.fingertip_error * 1e3:.4f}",
             "yes" if self.collision_free else "NO",
+            "-" if self.worst_overlap is None else f"{self.worst_overlap * 1e3:.2f}",
+            "done" if self.failed is None else f"NO ({self.failed})",
             f"{self.time:.2f}",
         ]
 
@@ -71,7 +83,9 @@ _HEADERS = [
     "path reached",
     "max joint step [rad]",
     "fingertip error [mm]",
-    "collision-free",
+    "grasp collision-free",
+    "worst overlap [mm]",
+    "result",
     "time [s]",
 ]
 
@@ -93,17 +107,20 @@ def run_demo(
     """
     if export is not None:
         export = writable_path(export, "page")
-    from .datasets import load_dataset
+    from .datasets import load_dataset, world_of
     from .hand import load_hand
     from .objects import Cylinder
     from .robot import load_robot
-    from .transport import attach_hand
+    from .transport import attach_hand, base_bottom
 
     began = time.perf_counter()
     data = load_dataset(dataset)
     rig = attach_hand(load_robot(arm_name), load_hand(hand_name))
-    obj = Cylinder(radius=0.03, length=0.12)
-    results = _run_tasks(data, rig, obj, list(data.trajectories)[: tasks or None], seed, as_json)
+    obj = Cylinder(radius=0.03, length=data.object_height)
+    floor = data.base.translation[2] + base_bottom(rig.arm)
+    world = world_of(data, floor=floor if floor < data.table.height else None, base_frame=True)
+    chosen = list(data.trajectories)[: tasks or None]
+    results = _run_tasks(data, rig, obj, world, chosen, seed, as_json)
     page = None
     if export is not None or open_viewer:
         page = _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name)
@@ -117,7 +134,7 @@ def run_demo(
     return 0 if ok else 1
 
 
-def _run_tasks(data, rig, obj, trajectories, seed: int, quiet: bool) -> list:
+def _run_tasks(data, rig, obj, world, trajectories, seed: int, quiet: bool) -> list:
     """Grasp and carry ``obj`` along each trajectory: (trajectory, TransportResult, time)."""
     from .progress import Progress
     from .transport import transport
@@ -127,7 +144,8 @@ def _run_tasks(data, rig, obj, trajectories, seed: int, quiet: bool) -> list:
     for i, trajectory in enumerate(trajectories):
         bar.update(i, trajectory.name)
         started = time.perf_counter()
-        res = transport(rig, obj, data.in_base_frame(trajectory.points), seed=seed + i)
+        points = data.in_base_frame(trajectory.points)
+        res = transport(rig, obj, points, world=world, seed=seed + i)
         results.append((trajectory, res, time.perf_counter() - started))
     bar.update(len(trajectories), "done")
     return results
@@ -144,6 +162,9 @@ def _summarise(trajectory, res, elapsed: float) -> TaskSummary:
         collision_free=bool(res.grasp is not None and res.grasp.collision_free),
         failed=res.failed,
         time=elapsed,
+        reason=res.reason,
+        configurations=0 if res.report is None else res.report.configurations,
+        worst_overlap=None if res.report is None else res.report.worst_overlap,
     )
 
 
@@ -168,10 +189,12 @@ def _print_report(dataset, arm_name, hand_name, summary, total, page) -> None:
     )
     print(format_table(_HEADERS, [s.row() for s in summary]))
     failed = [s for s in summary if s.failed]
-    line = f"{len(summary) - len(failed)}/{len(summary)} tasks done in {total:.1f} s"
-    if failed:
-        line += "; failed: " + ", ".join(f"{s.task} ({s.failed})" for s in failed)
-    print(line)
+    print(
+        f"{len(summary) - len(failed)}/{len(summary)} tasks done, {len(failed)} impossible "
+        f"without collision or large joint steps, in {total:.1f} s"
+    )
+    for s in failed:
+        print(f"  {s.task}: {s.failed} stage: {s.reason}")
     if page is not None:
         print(f"scene written to {page} (open it in a browser; it works offline)")
 
@@ -182,7 +205,7 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
     scene = Scene(f"pinik demo: data set {data.name}", live=open_viewer)
     scene.add_dataset(data)
     base = data.base
-    done = [(t, r) for t, r, _ in results if r.path is not None and r.grasp is not None]
+    done = [(t, r) for t, r, _ in results if r.ok]  # a failed carry is not shown as done
     tracks, placements = [], []
     for _, res in done:
         tracks.append(res.configurations(rig))
@@ -209,8 +232,11 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
     scene.set_camera(centre + np.array([0.25, -0.75, 0.5]), centre + np.array([-0.15, 0.0, 0.1]))
     lines = [
         f"pinik: {arm_name} with {hand_name}, data set {data.name} — "
-        f"{len(done)} transport tasks (animation loops)."
+        f"{len(done)} of {len(results)} transport tasks done (animation loops)."
     ]
+    for t, r, _ in results:
+        if not r.ok:
+            lines.append(f"{t.name}: not done ({r.failed} stage): {r.reason}")
     if done:
         ghosts = min(3, len(done[0][1].arm.solutions) - 1)
         lines.append(
