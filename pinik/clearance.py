@@ -173,6 +173,13 @@ class CollisionModel:
         self._world_centres = np.array(
             [o.placement.act(c) for o, c in zip(geometry.geometryObjects, self._centres)]
         ).reshape(-1, 3)
+        # bounding-sphere centres of the robot's shapes in their joint's frame, by joint
+        self._by_joint = []
+        for joint in sorted(set(self.joints[: self.robot_shapes].tolist()) - {0}):
+            shapes = np.flatnonzero(self.joints[: self.robot_shapes] == joint)
+            local = np.array([geometry.geometryObjects[int(k)].placement.act(self._centres[k])
+                              for k in shapes])  # fmt: skip
+            self._by_joint.append((int(joint), shapes, local))
         # obstacle boxes: the distance of a shape's bounding sphere to the box bounds its
         # distance far better than the box's own sphere (a table's is a metre wide)
         self._boxes = []
@@ -227,10 +234,11 @@ class CollisionModel:
 
     def _lower_bounds(self) -> np.ndarray:
         """A lower bound of each pair's distance, from bounding spheres (placements up to date)."""
-        oMg = self.geometry_data.oMg
+        oMi = self.data.oMi
         world = self._world_centres.copy()  # obstacles stay where they are
-        for i in range(self.robot_shapes):
-            world[i] = oMg[i].act(self._centres[i])
+        for joint, shapes, local in self._by_joint:  # shapes ride on their joints
+            M = oMi[joint]
+            world[shapes] = local @ M.rotation.T + M.translation
         gap = np.linalg.norm(world[self.first] - world[self.second], axis=1)
         gap -= self._radii[self.first] + self._radii[self.second]
         for ks, shapes, R, t, half in self._boxes:
