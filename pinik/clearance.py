@@ -39,6 +39,7 @@ from . import kernels
 from .errors import InvalidArgumentError, NoCollisionGeometryError
 from .local import ChainProblem
 from .search import LocalRuns, bayes_estimate
+from .targets import TargetKind
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -57,6 +58,9 @@ COLLIDED = 1.0
 
 ESCAPE_POSE = 0.05
 """Weight of the target's rows when a repair that failed pushes out of collision."""
+
+CONSTRAINTS = {TargetKind.POSITION: 3, TargetKind.UPRIGHT: 5, TargetKind.POSE: 6}
+"""How many of a chain's degrees of freedom each kind of target takes."""
 
 MAX_REPAIRS = 12
 """Repairs per search: past them, end points in collision are only counted (an unreachable
@@ -152,12 +156,16 @@ class CollisionModel:
             geometry.addCollisionPair(pin.CollisionPair(a, b))
         self.geometry = geometry
         self.geometry_data = geometry.createData()
+        # no warm start from the previous query: a stale guess has let GJK call a
+        # penetrating pair free, and the same configuration must give the same answer
         with warnings.catch_warnings():  # coal marks the switch deprecated, yet still reads it
             warnings.simplefilter("ignore", DeprecationWarning)
-            for request in self.geometry_data.distanceRequests:
-                request.enable_signed_distance = True
+            data = self.geometry_data
+            for request in [*data.distanceRequests, *data.collisionRequests]:
                 request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
                 request.enable_cached_gjk_guess = False
+            for request in data.distanceRequests:
+                request.enable_signed_distance = True
         self.first = np.array([p.first for p in geometry.collisionPairs], dtype=int)
         self.second = np.array([p.second for p in geometry.collisionPairs], dtype=int)
         self.joints = np.array([o.parentJoint for o in geometry.geometryObjects], dtype=int)
@@ -396,9 +404,9 @@ class CollisionProblem(ChainProblem):
     The objective the global search samples is the target's (collisions are
     checked where they matter, at the end of local searches): every end point
     of the compiled Levenberg-Marquardt that reaches the target is checked
-    against ``collisions``; one in collision is repaired (:func:`repair`) and
-    counts as a solution only if the repaired point still reaches the target
-    and keeps ``clearance``. An end point in collision ranks behind every free
+    against ``collisions``; on a chain with joints to spare for the target, one
+    in collision is repaired (:func:`repair`) and counts as a solution only if
+    the repaired point still reaches the target and keeps ``clearance``. An end point in collision ranks behind every free
     one (its objective is raised by :data:`COLLIDED`), so the closest
     configuration of an unreachable target is a free one when any was met.
 
@@ -426,6 +434,9 @@ class CollisionProblem(ChainProblem):
         self.collided = 0
         self.repairs = 0
         self.successes = 0
+        # a repair slides along the target's solution set: with no more joints than the
+        # target constrains, solutions are isolated and there is nowhere to slide
+        self.redundant = robot.dof > CONSTRAINTS[target.kind]
         self._colliding = np.empty((0, self.box.dim))  # distinct end points left in collision
 
     def exhausted(self) -> str | None:
@@ -471,7 +482,7 @@ class CollisionProblem(ChainProblem):
             self.box.distance(self._colliding, x).min() < self.settings.distinct
         )
         closest = None
-        if ok and not known and self.repairs < MAX_REPAIRS:
+        if ok and not known and self.repairs < MAX_REPAIRS and self.redundant:
             # a new configuration in collision: slide it to a free one
             self.repairs += 1
             y = repair(self, self.collisions, x, self.clearance, deadline=self.deadline)
