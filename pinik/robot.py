@@ -45,7 +45,7 @@ from .mimic import couple as couple_mimic
 from .mimic import leaders as mimic_leaders
 from .resources import models_dir, shipped_names
 from .search import Box
-from .selfpairs import computed_pairs, read_srdf, srdf_beside, srdf_pairs
+from .selfpairs import read_srdf, self_pairs, srdf_beside
 from .sources import URDFSource, build_geometry, read_description
 
 TWO_PI = 2.0 * np.pi
@@ -617,23 +617,24 @@ class Robot:
         """The pairs of collision geometries a self-collision check looks at.
 
         With an SRDF (:attr:`srdf`), all pairs minus its ``<disable_collisions>``
-        (:func:`pinik.selfpairs.srdf_pairs`); without one, the pairs computed as
-        MoveIt's setup assistant does (:func:`pinik.selfpairs.computed_pairs`,
-        cached on disk). Pairs on the same joint are never checked. Computed on
-        the first call and kept.
+        (:func:`pinik.selfpairs.srdf_pairs`) and minus pairs in collision in
+        nearly every configuration (with a warning); without one, or with one
+        that disables no pair, the pairs computed as MoveIt's setup assistant
+        does (:func:`pinik.selfpairs.computed_pairs`). See
+        :func:`pinik.selfpairs.self_pairs`; the answer is cached on disk. Pairs
+        on the same joint are never checked. Computed on the first call and kept.
 
         Returns:
             ``(first, second)`` indices into ``geometry("collision")``, ``first < second``.
 
         Raises:
             InvalidSRDFError: the SRDF cannot be read or is for another robot.
+
+        Warns:
+            PinikWarning: the SRDF leaves pairs that are always in collision.
         """
         if self._self_pairs is None:
-            geometry = self.geometry("collision")
-            if self._srdf is not None:
-                self._self_pairs = srdf_pairs(self.model, geometry, self._srdf)
-            else:
-                self._self_pairs = computed_pairs(self.model, geometry)
+            self._self_pairs = self_pairs(self.model, self.geometry("collision"), self._srdf)
         return list(self._self_pairs)
 
 

@@ -7,8 +7,11 @@ those the robot's makers found always or never in contact (:func:`srdf_pairs`,
 through :func:`pinocchio.removeCollisionPairs`). Without an SRDF, the pairs are
 computed as MoveIt's setup assistant does (:func:`computed_pairs`): pairs on
 adjacent links, pairs in collision at the neutral configuration and pairs in
-collision in nearly all random configurations are dropped. The result is cached
-on disk under a hash of the model and its geometry.
+collision in nearly all random configurations are dropped. :func:`self_pairs`
+chooses between the two for a robot (an SRDF that disables no pair counts as
+none, and SRDF pairs in collision in nearly every configuration are dropped
+with a warning). Answers are cached on disk under a hash of the model and its
+geometry.
 
 Pairs are ``(first, second)`` geometry indices into the geometry model, with
 ``first < second``, sorted.
@@ -24,7 +27,7 @@ import os
 import tempfile
 import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -369,28 +372,107 @@ def computed_pairs(
         InvalidArgumentError: ``samples`` below 1, ``always`` outside (0, 1], or a
             joint that cannot be sampled (not revolute, continuous or prismatic).
     """
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
-        raise InvalidArgumentError(f"samples must be a positive integer, not {samples!r}")
-    if not (isinstance(always, (int, float)) and 0.0 < always <= 1.0):
-        raise InvalidArgumentError(f"always must be a share in (0, 1], not {always!r}")
+    _check_sampling(samples, always)
+    candidates = moving_pairs(model, geometry)
+    if not candidates:
+        return []
     names = [o.name for o in geometry.geometryObjects]
     path = cache_path(model, geometry, samples=samples, seed=seed, always=always)
     if cache:
         cached = _read_cache(path, names)
         if cached is not None:
-            return cached
-    pairs = _compute(model, geometry, int(samples), int(seed), float(always))
+            return cached[0]
+    pairs = _compute(model, geometry, candidates, int(samples), int(seed), float(always))
     if cache:
         _write_cache(path, names, pairs)
     return pairs
 
 
-def _compute(
-    model: pin.Model, geometry: pin.GeometryModel, samples: int, seed: int, always: float
+def _check_sampling(samples: int, always: float) -> None:
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise InvalidArgumentError(f"samples must be a positive integer, not {samples!r}")
+    if not (isinstance(always, (int, float)) and 0.0 < always <= 1.0):
+        raise InvalidArgumentError(f"always must be a share in (0, 1], not {always!r}")
+
+
+def self_pairs(
+    model: pin.Model,
+    geometry: pin.GeometryModel,
+    srdf: str | os.PathLike[str] | None = None,
+    *,
+    samples: int = 2000,
+    seed: int = 0,
+    always: float = 0.95,
+    cache: bool = True,
 ) -> list[Pair]:
-    candidates = moving_pairs(model, geometry)
-    if not candidates:
-        return []
+    """The pairs a robot's self-collision check looks at: from its SRDF, or computed.
+
+    With an SRDF that has ``<disable_collisions>``, the :func:`srdf_pairs`
+    minus any pair in collision in at least ``always`` of ``samples`` random
+    configurations: such a pair (two adjacent links the SRDF forgot, say) can
+    never be avoided, and checking it would leave no configuration free; a
+    :class:`~pinik.errors.PinikWarning` names them. Without an SRDF, or with one
+    that disables no pair (it says nothing about collisions), the
+    :func:`computed_pairs`. Both answers are cached on disk (see :func:`computed_pairs`).
+
+    Args:
+        model: the (reduced) Pinocchio model.
+        geometry: its collision geometry.
+        srdf: path to the SRDF file, or None.
+        samples: how many random configurations.
+        seed: seed of the random configurations.
+        always: share of the samples from which a pair counts as always in collision.
+        cache: read and write the disk cache.
+
+    Returns:
+        ``(first, second)`` geometry indices, ``first < second``, sorted.
+
+    Raises:
+        InvalidSRDFError: the SRDF is missing or unreadable, or names none of
+            the model's links.
+        InvalidArgumentError: see :func:`computed_pairs`.
+
+    Warns:
+        PinikWarning: the SRDF leaves pairs that are always in collision, or names
+            links the model does not have.
+    """
+    _check_sampling(samples, always)
+    if srdf is None:
+        return computed_pairs(model, geometry, samples=samples, seed=seed, always=always,
+                              cache=cache)  # fmt: skip
+    text = read_srdf(srdf)
+    if not _disabled_links(text):
+        return computed_pairs(model, geometry, samples=samples, seed=seed, always=always,
+                              cache=cache)  # fmt: skip
+    pairs = srdf_pairs(model, geometry, srdf)
+    names = [o.name for o in geometry.geometryObjects]
+    path = cache_path(model, geometry, samples=samples, seed=seed, always=always, srdf_text=text)
+    cached = _read_cache(path, names) if cache else None
+    if cached is None:
+        configurations = sample_configurations(model, int(samples), int(seed))
+        stuck = _always_colliding(model, geometry, pairs, configurations, float(always))
+        cached = [p for p in pairs if p not in stuck], sorted(stuck)
+        if cache:
+            _write_cache(path, names, *cached)
+    kept, stuck_pairs = cached
+    if stuck_pairs:
+        shown = ", ".join(f"{names[a]}–{names[b]}" for a, b in stuck_pairs[:6])
+        more = ", ..." if len(stuck_pairs) > 6 else ""
+        warnings.warn(
+            f"SRDF {os.fspath(srdf)} leaves {len(stuck_pairs)} pairs in collision in at "
+            f"least {always:.0%} of random configurations ({shown}{more}); they cannot be "
+            "avoided and are not checked (add <disable_collisions> for them to the SRDF)",
+            PinikWarning,
+            stacklevel=3,
+        )
+    return kept
+
+
+def _compute(
+    model: pin.Model, geometry: pin.GeometryModel, candidates: list[Pair],
+    samples: int, seed: int, always: float,
+) -> list[Pair]:  # fmt: skip
+    """The candidates free at the neutral configuration and not nearly always in collision."""
     checker = _PairChecker(model, geometry, candidates)
     at_neutral = checker.colliding(neutral_configuration(model), range(len(candidates)))
     candidates = [p for p, hit in zip(candidates, at_neutral, strict=True) if not hit]
@@ -422,10 +504,14 @@ def _shape(shape) -> dict[str, object]:
         value = getattr(shape, name, None)
         if value is not None and not callable(value):
             out[name] = _array(value)
-    if hasattr(shape, "num_vertices") and hasattr(shape, "vertices"):
-        vertices = np.ascontiguousarray(np.asarray(shape.vertices(), dtype=float))
-        out["vertices"] = hashlib.sha256(vertices.tobytes()).hexdigest()
-        out["triangles"] = int(getattr(shape, "num_tris", 0))
+    for name in ("vertices", "points"):  # a mesh (BVH model) or a convex hull
+        read = getattr(shape, name, None)
+        if callable(read):
+            points = np.ascontiguousarray(np.asarray(read(), dtype=float))
+            out[name] = hashlib.sha256(points.tobytes()).hexdigest()
+    for name in ("num_tris", "num_polygons"):
+        if hasattr(shape, name):
+            out[name] = int(getattr(shape, name))
     if hasattr(shape, "getSweptSphereRadius"):
         out["swept"] = float(shape.getSweptSphereRadius())
     return out
@@ -479,36 +565,45 @@ def cache_path(
     samples: int = 2000,
     seed: int = 0,
     always: float = 0.95,
+    srdf_text: str | None = None,
 ) -> Path:
-    """The cache file :func:`computed_pairs` reads and writes for these arguments."""
+    """The cache file :func:`computed_pairs` (or, with ``srdf_text``, :func:`self_pairs`) uses."""
     key = {
         "version": _CACHE_VERSION,
         "model": _fingerprint(model, geometry),
         "samples": int(samples),
         "seed": int(seed),
         "always": float(always),
+        "srdf": None if srdf_text is None else hashlib.sha256(srdf_text.encode()).hexdigest(),
     }
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
     return cache_dir() / f"{digest}.json"
 
 
-def _read_cache(path: Path, names: list[str]) -> list[Pair] | None:
-    """The pairs of a cache file, or None when it is missing, unreadable or for other geometry."""
+def _read_cache(path: Path, names: list[str]) -> tuple[list[Pair], list[Pair]] | None:
+    """Kept and dropped pairs of a cache file (None: missing, unreadable, other geometry)."""
     try:
         content = json.loads(path.read_text())
         if content.get("version") != _CACHE_VERSION or content.get("geometry") != names:
             return None
-        pairs = [(int(a), int(b)) for a, b in content["pairs"]]
+        lists = [[(int(a), int(b)) for a, b in content[key]] for key in ("pairs", "unavoidable")]
     except (OSError, ValueError, TypeError, KeyError, AttributeError):
         return None
-    if any(not 0 <= a < b < len(names) for a, b in pairs):
+    if any(not 0 <= a < b < len(names) for pairs in lists for a, b in pairs):
         return None
-    return sorted(set(pairs))
+    return sorted(set(lists[0])), sorted(set(lists[1]))
 
 
-def _write_cache(path: Path, names: list[str], pairs: list[Pair]) -> None:
+def _write_cache(
+    path: Path, names: list[str], pairs: list[Pair], unavoidable: Sequence[Pair] = ()
+) -> None:
     """Write the cache file atomically; a cache folder that cannot be written is skipped."""
-    content = {"version": _CACHE_VERSION, "geometry": names, "pairs": [list(p) for p in pairs]}
+    content = {
+        "version": _CACHE_VERSION,
+        "geometry": names,
+        "pairs": [list(p) for p in pairs],
+        "unavoidable": [list(p) for p in unavoidable],
+    }
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile("w", dir=path.parent, suffix=".tmp", delete=False) as tmp:

@@ -46,7 +46,9 @@ def _link(name, collision=None):
 
 
 def _arm_urdf(
-    slide_at: float = 1.031, slide: tuple[float, float] = (-0.01, 0.8), moving_geometry=True
+    slide_at: float = 1.031,
+    slide: tuple[float, float] = (-0.01, 0.8),
+    shaped: tuple[str, ...] = ("l1", "l2", "l3"),
 ) -> str:
     """A planar arm: a wide base, a long link l1, a small slider l2, a ball l3 on it.
 
@@ -54,7 +56,7 @@ def _arm_urdf(
     ``slide_at`` above j1 and moves l2 and the ball (radius 0.03) down along l1:
     with the defaults the ball is 1 mm above l1 at q = 0 and inside it for any
     slide above 1 mm. The ball and l2 reach the base only when j1 tips l1 below
-    the horizontal. Without ``moving_geometry`` only the base has collision geometry.
+    the horizontal. Only the base and the links in ``shaped`` have collision geometry.
     """
     shapes = {
         "l1": urdfgen.box_at(urdfgen.placement((0, 0, 0.49)), (0.06, 0.06, 1.02)),
@@ -62,7 +64,7 @@ def _arm_urdf(
         "l3": urdfgen.sphere_at((0, 0, 0), 0.03),
     }
     links = [_link("base", urdfgen.box_at(urdfgen.placement((0, 0, -0.05)), (2.0, 0.4, 0.1)))]
-    links += [_link(name, shapes[name] if moving_geometry else None) for name in shapes]
+    links += [_link(name, shapes[name] if name in shaped else None) for name in shapes]
     links.append(_link("tool"))
 
     def joint(name, kind, parent, child, xyz, axis, lower, upper):
@@ -86,6 +88,10 @@ def _arm_urdf(
     return urdfgen.to_xml(yourdfpy.Robot(name="slider_arm", links=links, joints=joints))
 
 
+def _refuse(*args, **kwargs):
+    raise AssertionError("sampled although the answer is cached")
+
+
 def _ids(geometry) -> dict[str, int]:
     return {o.name.rsplit("_", 1)[0]: i for i, o in enumerate(geometry.geometryObjects)}
 
@@ -99,7 +105,7 @@ def cache(tmp_path, monkeypatch):
 
 # --------------------------------------------------------------------- SRDF
 @pytest.mark.parametrize("robot", ["ur5", "panda"])
-def test_srdf_pairs_match_pinocchio(robot, request):
+def test_srdf_pairs_match_pinocchio(robot, request, cache):
     robot = request.getfixturevalue(robot)
     geometry = robot.geometry("collision")
     assert robot.srdf is not None and robot.srdf.suffix == ".srdf"
@@ -116,7 +122,7 @@ def test_srdf_pairs_match_pinocchio(robot, request):
     assert not any(_colliding(robot.model, geometry, pairs, robot.neutral()))
 
 
-def test_panda_srdf_drops_adjacent_and_hand_pairs(panda):
+def test_panda_srdf_drops_adjacent_and_hand_pairs(panda, cache):
     geometry = panda.geometry("collision")
     names = [o.name.rsplit("_", 1)[0] for o in geometry.geometryObjects]
     joint = [o.parentJoint for o in geometry.geometryObjects]
@@ -183,19 +189,57 @@ def test_bad_srdf(tmp_path, panda):
     assert (ids["panda_link0"], ids["panda_link6"]) in pairs
 
 
-def test_explicit_srdf_is_kept_through_pickle_and_tool(tmp_path):
-    srdf = tmp_path / "few.srdf"
-    srdf.write_text('<robot><disable_collisions link1="panda_link0" link2="panda_link5"/></robot>')
+def test_explicit_srdf_is_kept_through_pickle_and_tool(tmp_path, panda, cache):
+    srdf = tmp_path / "mine.srdf"
+    srdf.write_text(panda.srdf.read_text())
     robot = pinik.load_robot("panda", tip="panda_hand", srdf=srdf)
-    assert robot.srdf == srdf.resolve()
+    assert robot.srdf == srdf.resolve() != panda.srdf
     copy = pickle.loads(pickle.dumps(robot))
     assert copy.srdf == robot.srdf
     assert copy.self_collision_pairs() == robot.self_collision_pairs()
     assert robot.with_tool(pin.SE3.Identity()).srdf == robot.srdf
-    ids = _ids(robot.geometry("collision"))
-    assert (ids["panda_link0"], ids["panda_link5"]) not in robot.self_collision_pairs()
-    # only the given pair is removed; adjacent pairs stay (they are the SRDF's to remove)
-    assert (ids["panda_link0"], ids["panda_link1"]) in robot.self_collision_pairs()
+    geometry = robot.geometry("collision")
+    assert robot.self_collision_pairs() == _pinocchio_srdf_pairs(robot.model, geometry, srdf)
+
+
+def test_srdf_pairs_always_in_collision_are_dropped(tmp_path, cache, monkeypatch):
+    # an SRDF that disables only base-l1 leaves the adjacent l1-l2 and l2-l3 (always
+    # touching) and l1-l3 (touching whenever the slider is out)
+    robot = pinik.load_robot(_arm_urdf(), tip="tool")
+    model, geometry = robot.model, robot.geometry("collision")
+    ids = _ids(geometry)
+    base, l1, l2, l3 = (ids[n] for n in ("base", "l1", "l2", "l3"))
+    srdf = tmp_path / "arm.srdf"
+    srdf.write_text('<robot><disable_collisions link1="base" link2="l1"/></robot>')
+    left = selfpairs.srdf_pairs(model, geometry, srdf)
+    assert left == _pinocchio_srdf_pairs(model, geometry, srdf)
+    assert left == sorted([(base, l2), (base, l3), (l1, l2), (l1, l3), (l2, l3)])
+    with pytest.warns(pinik.PinikWarning, match="3 pairs in collision"):
+        pairs = selfpairs.self_pairs(model, geometry, srdf, samples=SAMPLES)
+    assert pairs == sorted([(base, l2), (base, l3)])
+    qs = selfpairs.sample_configurations(model, SAMPLES, 0)
+    hits = np.array([_colliding(model, geometry, left, q) for q in qs]).mean(axis=0)
+    assert [p for p, h in zip(left, hits, strict=True) if h < 0.95] == pairs
+    # the answer is cached, and the warning comes with it
+    with monkeypatch.context() as patch:
+        patch.setattr(selfpairs, "sample_configurations", _refuse)
+        with pytest.warns(pinik.PinikWarning, match="l1_0–l2_0"):
+            assert selfpairs.self_pairs(model, geometry, srdf, samples=SAMPLES) == pairs
+    # through load_robot
+    with pytest.warns(pinik.PinikWarning):
+        assert pinik.load_robot(_arm_urdf(), tip="tool", srdf=srdf).self_collision_pairs() == [
+            (base, l2),
+            (base, l3),
+        ]
+
+
+def test_srdf_without_disabled_pairs_means_computed(kinova, cache):
+    # example-robot-data's kinova.srdf has groups and states but no <disable_collisions>
+    assert kinova.srdf is not None and "disable_collisions" not in kinova.srdf.read_text()
+    geometry = kinova.geometry("collision")
+    computed = selfpairs.computed_pairs(kinova.model, geometry)
+    assert kinova.self_collision_pairs() == computed
+    assert len(computed) < len(selfpairs.srdf_pairs(kinova.model, geometry, kinova.srdf))
 
 
 def test_pickle_keeps_found_srdf(panda):
@@ -208,7 +252,7 @@ def test_has_collision_geometry(panda):
     assert not pinik.load_robot(prismatic_urdf()).has_collision_geometry
     assert pinik.load_robot(prismatic_urdf()).srdf is None
     # geometry only on the fixed base does not count
-    base_only = pinik.load_robot(_arm_urdf(moving_geometry=False), tip="tool")
+    base_only = pinik.load_robot(_arm_urdf(shaped=()), tip="tool")
     assert base_only.geometry("collision").ngeoms == 1
     assert not base_only.has_collision_geometry
 
@@ -222,6 +266,11 @@ def test_moving_pairs_drop_same_joint_and_adjacent():
     assert selfpairs.moving_pairs(robot.model, geometry) == sorted(
         [(base, l2), (base, l3), (l1, l3)]
     )
+    # a link without geometry is skipped: l1 and l3 are adjacent across the bare l2
+    robot = pinik.load_robot(_arm_urdf(shaped=("l1", "l3")), tip="tool")
+    geometry = robot.geometry("collision")
+    ids = _ids(geometry)
+    assert selfpairs.moving_pairs(robot.model, geometry) == [(ids["base"], ids["l3"])]
 
 
 def test_computed_pairs_rules(cache):
@@ -265,20 +314,17 @@ def test_computed_pairs_cache(cache, monkeypatch):
     assert len(files) == 1
     assert files[0] == selfpairs.cache_path(model, geometry, samples=SAMPLES)
     assert json.loads(files[0].read_text())["pairs"] == [list(p) for p in first]
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("sampled although the answer is cached")
-
     with monkeypatch.context() as patch:
-        patch.setattr(selfpairs, "sample_configurations", refuse)
+        patch.setattr(selfpairs, "sample_configurations", _refuse)
         assert selfpairs.computed_pairs(model, geometry, samples=SAMPLES) == first
         with pytest.raises(AssertionError):  # other arguments, another cache file
             selfpairs.computed_pairs(model, geometry, samples=SAMPLES, seed=1)
         with pytest.raises(AssertionError):
             selfpairs.computed_pairs(model, geometry, samples=SAMPLES, cache=False)
-    for broken in ("not json", '{"version": 1, "geometry": ["x"], "pairs": []}', "[]",
-                   json.dumps({"version": 1, "geometry": [o.name for o in
-                               geometry.geometryObjects], "pairs": [[3, 1]]})):  # fmt: skip
+    names = [o.name for o in geometry.geometryObjects]
+    wrong_order = {"version": 1, "geometry": names, "pairs": [[3, 1]], "unavoidable": []}
+    other_names = {"version": 1, "geometry": ["x"], "pairs": [], "unavoidable": []}
+    for broken in ("not json", "[]", json.dumps(other_names), json.dumps(wrong_order)):
         files[0].write_text(broken)
         assert selfpairs.computed_pairs(model, geometry, samples=SAMPLES) == first
         assert json.loads(files[0].read_text())["pairs"] == [list(p) for p in first]
