@@ -437,13 +437,11 @@ def self_pairs(
             links the model does not have.
     """
     _check_sampling(samples, always)
-    if srdf is None:
-        return computed_pairs(model, geometry, samples=samples, seed=seed, always=always,
-                              cache=cache)  # fmt: skip
-    text = read_srdf(srdf)
-    if not _disabled_links(text):
-        return computed_pairs(model, geometry, samples=samples, seed=seed, always=always,
-                              cache=cache)  # fmt: skip
+    text = None if srdf is None else read_srdf(srdf)
+    if srdf is None or text is None or not _disabled_links(text):
+        return computed_pairs(
+            model, geometry, samples=samples, seed=seed, always=always, cache=cache
+        )
     pairs = srdf_pairs(model, geometry, srdf)
     names = [o.name for o in geometry.geometryObjects]
     path = cache_path(model, geometry, samples=samples, seed=seed, always=always, srdf_text=text)
