@@ -37,7 +37,7 @@ from .errors import InvalidArgumentError, InvalidSRDFError, PinikWarning
 
 Pair = tuple[int, int]
 
-_CACHE_VERSION = 1
+_CACHE_VERSION = 2
 """Bumped whenever the rules of :func:`computed_pairs` change (old cache files are ignored)."""
 
 _SHAPE_SIZES = ("halfSide", "radius", "halfLength", "halfLengths", "radii", "n", "d")

@@ -322,8 +322,8 @@ def test_computed_pairs_cache(cache, monkeypatch):
         with pytest.raises(AssertionError):
             selfpairs.computed_pairs(model, geometry, samples=SAMPLES, cache=False)
     names = [o.name for o in geometry.geometryObjects]
-    wrong_order = {"version": 1, "geometry": names, "pairs": [[3, 1]], "unavoidable": []}
-    other_names = {"version": 1, "geometry": ["x"], "pairs": [], "unavoidable": []}
+    wrong_order = {"version": 2, "geometry": names, "pairs": [[3, 1]], "unavoidable": []}
+    other_names = {"version": 2, "geometry": ["x"], "pairs": [], "unavoidable": []}
     for broken in ("not json", "[]", json.dumps(other_names), json.dumps(wrong_order)):
         files[0].write_text(broken)
         assert selfpairs.computed_pairs(model, geometry, samples=SAMPLES) == first
