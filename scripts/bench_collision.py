@@ -243,7 +243,8 @@ def run_pinik(robot: pinik.Robot, poses: list[pin.SE3], checker: Checker, **kw) 
         res = pinik.solve(robot, _target(M), tolerance=TOL, orientation_tolerance=TOL, seed=i, **kw)
         times.append(time.perf_counter() - start)
         ok.append(bool(res.reached) and checker.accepts(res.best.q, M))
-        status = str(getattr(res, "status", "?"))
+        status = getattr(res, "status", "?")
+        status = str(getattr(status, "value", status))
         statuses[status] = statuses.get(status, 0) + 1
         clearance = getattr(res.best, "clearance", None)
         if res.reached and clearance is not None:
@@ -260,10 +261,10 @@ def run_rejection(robot: pinik.Robot, poses: list[pin.SE3], checker: Checker) ->
     times, ok, tries = [], [], []
     for i, M in enumerate(poses):
         start = time.perf_counter()
-        passed = False
+        target, passed = _target(M), False
         for k in range(MAX_TRIES):
             res = pinik.solve(
-                robot, _target(M), tolerance=TOL, orientation_tolerance=TOL, seed=i + 1000 * k
+                robot, target, tolerance=TOL, orientation_tolerance=TOL, seed=i + 1000 * k
             )
             if res.reached and checker.free(checker.full_q(res.best.q)):
                 passed = True
