@@ -219,13 +219,14 @@ def _target(M: pin.SE3) -> pinik.Target:
 
 
 def stats(times: list[float], ok: list[bool]) -> dict:
-    """Success rate and median / mean time per target [ms]."""
+    """Success rate and median / mean / max time per target [ms]."""
     t = np.array(times) * 1e3
     return {
         "n": len(ok),
         "success": float(np.mean(ok)) if ok else float("nan"),
         "median_ms": float(np.median(t)) if len(t) else float("nan"),
         "mean_ms": float(np.mean(t)) if len(t) else float("nan"),
+        "max_ms": float(np.max(t)) if len(t) else float("nan"),
     }
 
 
@@ -477,7 +478,7 @@ def _method_line(method: str, s: dict, pinik_median: float | None, extra: str) -
     )
     return (
         f"| {LABELS[method]} | {s['success']:.1%} (n={s['n']}) |{extra} "
-        f"{s['median_ms']:.3f} / {s['mean_ms']:.3f} | {ratio} |"
+        f"{s['median_ms']:.3f} / {s['mean_ms']:.3f} / {s['max_ms']:.1f} | {ratio} |"
     )
 
 
@@ -503,7 +504,7 @@ def md_clutter(c: dict) -> str:
         f"### Panda in clutter ({c['targets']} targets, {c['in_shelf']} with the hand "
         f"inside the shelf; {c['obstacles']} obstacles)",
         "",
-        "| method | success | in shelf / elsewhere | median / mean [ms] | "
+        "| method | success | in shelf / elsewhere | median / mean / max [ms] | "
         "pinik median / this median |",
         "|---|---|---|---|---|",
     ]
@@ -553,7 +554,7 @@ def md_self(rows: list[dict]) -> str:
     lines = [
         "### Self-collision only",
         "",
-        "| robot | method | success | median / mean [ms] | pinik median / this median |",
+        "| robot | method | success | median / mean / max [ms] | pinik median / this median |",
         "|---|---|---|---|---|",
     ]
     for r in rows:
@@ -622,8 +623,8 @@ def main(argv: list[str] | None = None) -> int:
     peer_text = f", pyroboplan {peer['version']} (Pinocchio {peer['pinocchio']})" if peer else ""
     text = (
         f"Command: `{command.strip()}` ({platform.machine()}, Python {platform.python_version()}, "
-        f"Pinocchio {pin.__version__}{peer_text}; {time.perf_counter() - started:.0f} s).\n\n"
-        + "\n\n".join(sections)
+        f"Pinocchio {pin.__version__}, pinik {pinik.__version__}{peer_text}; "
+        f"{time.perf_counter() - started:.0f} s).\n\n" + "\n\n".join(sections)
     )
     print(text)
     args.md.parent.mkdir(parents=True, exist_ok=True)
