@@ -1,8 +1,10 @@
 """The ``pinik`` command.
 
 Subcommands import what they need when they run, so ``pinik --help`` is fast.
-Errors a user can fix (unknown robot, frame, bad numbers) print one line on
-stderr and exit with status 2; ``--json`` prints machine-readable results.
+Errors a user can fix (unknown robot, frame, bad numbers, a world file that
+cannot be read) print one line on stderr and exit with status 2; ``--json``
+prints machine-readable results. ``pinik check`` exits with status 1 when the
+configuration is in collision.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from ._version import __version__
 from .tables import format_table
 
 EXIT_USAGE = 2
+EXIT_COLLISION = 1
 
 
 class _Parser(argparse.ArgumentParser):
@@ -42,6 +45,13 @@ def _positive_float(text: str) -> float:
     value = _finite_float(text)
     if value <= 0:
         raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    return value
+
+
+def _nonnegative_float(text: str) -> float:
+    value = _finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0: {text!r}")
     return value
 
 
@@ -84,6 +94,38 @@ def _add_solver_arguments(p: argparse.ArgumentParser) -> None:
     _add_json_argument(p, "print JSON instead of a table")
 
 
+def _add_world_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--world",
+        metavar="SCENE.json",
+        help="obstacles to keep clear of: a JSON world file (see pinik.World.from_file), "
+        "in the frame targets are given in",
+    )
+
+
+def _add_self_collision_argument(p: argparse.ArgumentParser, default: bool | None) -> None:
+    when = "on with --world, else off" if default is None else ("on" if default else "off")
+    p.add_argument(
+        "--self-collision",
+        action=argparse.BooleanOptionalAction,
+        default=default,
+        help=f"check the robot against itself (default: {when})",
+    )
+
+
+def _add_collision_arguments(p: argparse.ArgumentParser) -> None:
+    """--world, --self-collision/--no-self-collision and --clearance (solve, track)."""
+    _add_world_argument(p)
+    _add_self_collision_argument(p, None)
+    p.add_argument(
+        "--clearance",
+        type=_nonnegative_float,
+        default=0.0,
+        metavar="M",
+        help="distance every configuration keeps from obstacles and itself [m] (default 0)",
+    )
+
+
 def _add_xyz(p, flag: str, help: str, *, default=None, required=False, names=("X", "Y", "Z")):
     """An option of three finite numbers (a point, a direction or roll-pitch-yaw)."""
     return p.add_argument(
@@ -124,6 +166,7 @@ def _add_solve_parser(sub) -> None:
     p.add_argument(
         "--distinct", type=_positive_float, help="minimal joint distance between solutions [rad]"
     )
+    _add_collision_arguments(p)
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_solve)
 
@@ -154,6 +197,7 @@ def _add_track_parser(sub) -> None:
     p.add_argument(
         "--k-best", type=_count(1), default=8, help="solutions of the first point to start from"
     )
+    _add_collision_arguments(p)
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_track)
 
@@ -216,6 +260,32 @@ def _add_reach_parser(sub) -> None:
     p.set_defaults(func=cmd_reach)
 
 
+def _add_check_parser(sub) -> None:
+    p = sub.add_parser(
+        "check", help="list the shapes of a configuration in contact (or closer than a margin)"
+    )
+    _add_robot_arguments(p)
+    p.add_argument(
+        "--q",
+        nargs="+",
+        type=_finite_float,
+        required=True,
+        metavar="Q",
+        help="the configuration: the robot's nq numbers (pinik info shows them) [rad or m]",
+    )
+    _add_world_argument(p)
+    _add_self_collision_argument(p, True)
+    p.add_argument(
+        "--margin",
+        type=_nonnegative_float,
+        default=0.0,
+        metavar="M",
+        help="also list pairs closer than this [m] (default 0: only pairs in contact)",
+    )
+    _add_json_argument(p)
+    p.set_defaults(func=cmd_check)
+
+
 def _add_bench_parser(sub) -> None:
     p = sub.add_parser("bench", help="run a benchmark script (ik, paths, hands, batch)")
     p.add_argument("which", choices=("ik", "paths", "hands", "batch"), help="which benchmark")
@@ -253,6 +323,7 @@ _SUBCOMMANDS = (
     _add_track_parser,
     _add_grasp_parser,
     _add_reach_parser,
+    _add_check_parser,
     _add_bench_parser,
     _add_info_parser,
     _add_demo_parser,
@@ -274,37 +345,55 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ----------------------------------------------------------------- output
-def _result_table(robot, result, elapsed: float) -> str:
-    from .robot import Robot  # noqa: F401  (type only)
+def _millimetres(distance: float | None) -> str:
+    """A distance [m] as millimetres for a table ("-" when none, "inf" when nothing is near)."""
+    if distance is None:
+        return "-"
+    return "inf" if math.isinf(distance) else f"{distance * 1e3:.3f}"
 
+
+def _json_distance(distance: float | None) -> float | None:
+    """A distance for JSON (which has no infinity): None when unknown or nothing is checked."""
+    return None if distance is None or math.isinf(distance) else float(distance)
+
+
+def _result_table(robot, result, elapsed: float, collisions: bool = False) -> str:
     joints = list(robot.joint_names)
     lines = [
         f"robot {robot.name}: tip {robot.tip!r}, {robot.dof} joints "
         f"({', '.join(f'q{i}={n}' for i, n in enumerate(joints))})",
     ]
+    free = "collision-free " if collisions else ""
     if result.reached:
         lines.append(
-            f"reached: {len(result.solutions)} distinct solution(s) in {elapsed * 1e3:.1f} ms"
+            f"reached: {len(result.solutions)} distinct {free}solution(s) in {elapsed * 1e3:.1f} ms"
         )
         shown = result.solutions
     else:
+        why = (
+            "the target is reached only in collision; the best configuration kept is"
+            if result.status == "only_in_collision"
+            else f"no {free}configuration within tolerance; closest is"
+        )
         lines.append(
-            f"NOT reached: no configuration within tolerance; closest is "
-            f"{result.best.position_error * 1e3:.3f} mm / {result.best.orientation_error:.4f} rad "
-            f"away ({elapsed * 1e3:.1f} ms)"
+            f"NOT reached: {why} {result.best.position_error * 1e3:.3f} mm / "
+            f"{result.best.orientation_error:.4f} rad away ({elapsed * 1e3:.1f} ms)"
         )
         shown = (result.best,)
+    if collisions:
+        lines.append(f"status: {result.status}")
     theta = [robot.theta_from_q(s.q) for s in shown]
     headers = ["#"] + [
         f"q{i} [rad]" if not robot.chain.prismatic[i] else f"q{i} [m]" for i in range(robot.dof)
     ]
-    headers += ["pos err [mm]", "rot err [rad]"]
+    headers += ["pos err [mm]", "rot err [rad]"] + (["clearance [mm]"] if collisions else [])
     rows = []
     for k, (s, th) in enumerate(zip(shown, theta), start=1):
         rows.append(
             [str(k)]
             + [f"{v:+.4f}" for v in th]
             + [f"{s.position_error * 1e3:.2e}", f"{s.orientation_error:.2e}"]
+            + ([_millimetres(s.clearance)] if collisions else [])
         )
     lines.append(format_table(headers, rows))
     return "\n".join(lines)
@@ -316,6 +405,24 @@ def _print_json(payload) -> None:
 
 
 # --------------------------------------------------------------- commands
+def _world(args: argparse.Namespace):
+    """The world of ``--world``, or None."""
+    if args.world is None:
+        return None
+    from .world import World
+
+    return World.from_file(args.world)
+
+
+def _collision_options(args: argparse.Namespace) -> dict[str, object]:
+    """The keywords of ``solve``/``track`` that --world, --self-collision and --clearance give."""
+    return {
+        "world": _world(args),
+        "self_collision": args.self_collision,
+        "clearance": args.clearance,
+    }
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     """``pinik solve``: one target, one/several/all solutions."""
     import numpy as np
@@ -324,6 +431,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from . import Target, load_robot, solve
 
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
+    collisions = _collision_options(args)
     if args.rpy is not None:
         target = Target.pose(args.position, pin.rpy.rpyToMatrix(np.array(args.rpy)))
     elif args.upright:
@@ -342,19 +450,23 @@ def cmd_solve(args: argparse.Namespace) -> int:
         preset=args.preset,
         seed=args.seed,
         time_limit=args.time_limit,
+        **collisions,
     )
     elapsed = time.perf_counter() - start
+    checked = result.best.clearance is not None
     if args.json:
         payload: dict[str, object] = {
             "robot": robot.name,
             "tip": robot.tip,
             "joints": list(robot.joint_names),
         }
+        if args.world is not None:
+            payload["world"] = args.world
         payload.update(result.to_dict())
         payload["time"] = elapsed
         _print_json(payload)
     else:
-        print(_result_table(robot, result, elapsed))
+        print(_result_table(robot, result, elapsed, collisions=checked))
     return 0
 
 
@@ -392,6 +504,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     targets = as_targets(points)  # checks the shape
     if args.target == "upright":
         targets = [Target.upright(t.position_goal, axis=args.axis) for t in targets]
+    collisions = _collision_options(args)
     path = track(
         robot,
         targets,
@@ -401,7 +514,10 @@ def cmd_track(args: argparse.Namespace) -> int:
         preset=args.preset,
         tolerance=args.tolerance,
         orientation_tolerance=args.orientation_tolerance,
+        **collisions,
     )
+    clearances = _path_clearances(robot, path, collisions)
+    status = "reached" if path.all_reached else "not_reached"
     if args.json:
         payload = {
             "robot": robot.name,
@@ -409,7 +525,12 @@ def cmd_track(args: argparse.Namespace) -> int:
             "joints": list(robot.joint_names),
             "path": label,
         }
+        if args.world is not None:
+            payload["world"] = args.world
         payload.update(path.to_dict())
+        if clearances is not None:
+            payload["status"] = status
+            payload["clearances"] = [_json_distance(c) for c in clearances]
         _print_json(payload)
         return 0
     print(
@@ -417,6 +538,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         f"{int(path.reached.sum())} reached, max joint step {path.max_joint_step:.4f}, "
         f"mean {path.mean_joint_step:.4f}, {path.elapsed:.3f} s"
     )
+    headers = ["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]", "boxes"]
     steps = [0.0] + list(path.step_sizes)
     rows = [
         [str(i), "yes" if r else "NO", f"{pe * 1e3:.2e}", f"{oe:.2e}", f"{st:.4f}", str(a)]
@@ -424,10 +546,28 @@ def cmd_track(args: argparse.Namespace) -> int:
             zip(path.reached, path.position_errors, path.orientation_errors, steps, path.attempts)
         )
     ]
-    print(
-        format_table(["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]", "boxes"], rows)
-    )
+    if clearances is not None:
+        unreached = len(targets) - int(path.reached.sum())
+        print(
+            "status: reached (every target, collision-free, by free motions)"
+            if path.all_reached
+            else f"status: not_reached ({unreached} of {len(targets)} targets)"
+        )
+        headers.append("clearance [mm]")
+        rows = [row + [_millimetres(c)] for row, c in zip(rows, clearances)]
+    print(format_table(headers, rows))
     return 0
+
+
+def _path_clearances(robot, path, collisions: dict[str, object]) -> list[float] | None:
+    """Each configuration's clearance [m] when the track checked collisions, else None."""
+    from .solve import check_collision_options
+
+    checked = check_collision_options(**collisions)
+    if checked is None:
+        return None
+    world = collisions["world"] if checked[0] else None
+    return [robot.clearance(q, world, self_collision=checked[1]) for q in path.q]
 
 
 def cmd_grasp(args: argparse.Namespace) -> int:
@@ -520,6 +660,74 @@ def cmd_reach(args: argparse.Namespace) -> int:
             f"{robot.name}: {summary['reachable_cells']} of {summary['cells']} cells reachable "
             f"(mean fraction {summary['mean_fraction']:.3f}); wrote {', '.join(written.values())}"
         )
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    """``pinik check``: the pairs of shapes in contact (or closer than ``--margin``) at a ``q``.
+
+    Returns:
+        0 when the configuration is free (pairs closer than the margin may still be
+        listed), 1 when some pair is in contact.
+    """
+    import numpy as np
+
+    from . import load_robot
+    from .errors import InvalidArgumentError
+
+    robot = load_robot(args.robot, tip=args.tip, base=args.base)
+    if len(args.q) != robot.nq:
+        raise InvalidArgumentError(
+            f"--q needs {robot.nq} values for {robot.name} (its configuration q; "
+            f"see pinik info {args.robot}), got {len(args.q)}"
+        )
+    world = _world(args)
+    if world is None and not args.self_collision:
+        raise InvalidArgumentError("nothing to check: give --world or leave --self-collision on")
+    q = np.array(args.q, dtype=float)
+    contacts = robot.collisions(q, world, margin=args.margin, self_collision=args.self_collision)
+    clearance = robot.clearance(q, world, self_collision=args.self_collision)
+    colliding = [c for c in contacts if c.distance < 0.0]
+    if args.json:
+        _print_json(
+            {
+                "robot": robot.name,
+                "q": q.tolist(),
+                "world": args.world,
+                "self_collision": args.self_collision,
+                "margin": args.margin,
+                "free": not colliding,
+                "clearance": _json_distance(clearance),
+                "contacts": [
+                    {
+                        "first": c.first,
+                        "second": c.second,
+                        "distance": c.distance,
+                        "point1": c.point1.tolist(),
+                        "point2": c.point2.tolist(),
+                        "normal": c.normal.tolist(),
+                    }
+                    for c in contacts
+                ],
+            }
+        )
+        return EXIT_COLLISION if colliding else 0
+    if not contacts:
+        print(f"no contacts; clearance {_millimetres(clearance)} mm")
+        return 0
+    rows = [
+        [c.first, c.second, _millimetres(c.distance), "contact" if c.distance < 0 else "near"]
+        for c in contacts
+    ]
+    print(format_table(["first", "second", "distance [mm]", "state"], rows))
+    if colliding:
+        print(
+            f"in collision: {len(colliding)} pair(s) in contact, deepest "
+            f"{-colliding[0].distance * 1e3:.3f} mm"
+        )
+        return EXIT_COLLISION
+    print(f"free: clearance {_millimetres(clearance)} mm; {len(contacts)} pair(s) closer than "
+          f"{args.margin * 1e3:g} mm")  # fmt: skip
     return 0
 
 

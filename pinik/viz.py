@@ -4,7 +4,11 @@ A :class:`Scene` draws into meshcat. By default it records offline
 (:class:`pinik.recorder.RecordingWindow`) and :meth:`Scene.export_html` writes one
 self-contained page that works without network or server; ``Scene(live=True)``
 starts meshcat's server for a live viewer at a desk (:meth:`Scene.open`).
-Robot geometry is drawn by Pinocchio's own ``MeshcatVisualizer``. Visualisation
+Robot geometry is drawn by Pinocchio's own ``MeshcatVisualizer``; a
+:class:`pinik.World`'s obstacles by :meth:`Scene.add_world` (nodes
+``world/<name>``). With ``show_collisions=True`` the links of a robot whose
+collision shapes are in contact (:meth:`pinik.Robot.collisions`, margin 0) are
+drawn red, and get their own colour back once they are free. Visualisation
 only reads results; nothing here changes them.
 """
 
@@ -14,6 +18,7 @@ import contextlib
 import html
 import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import meshcat
 import meshcat.animation
@@ -22,9 +27,14 @@ import meshcat.transformations as tf
 import numpy as np
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
+from pinocchio.visualize.meshcat_visualizer import createCapsule, loadMesh
 
 from .errors import InvalidArgumentError
 from .recorder import RecordingWindow
+from .world import OBSTACLE_COLOR, Obstacle, World, as_placement
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 ORANGE = (0.95, 0.45, 0.1, 1.0)
 PALETTE = [
@@ -39,6 +49,14 @@ LIFT_COLOR = 0xD62728  # lifted objects' trajectories (red, as in the paper's Fi
 PUSH_COLOR = 0x2CA02C  # pushed objects' trajectories (green)
 PLACE_COLOR = 0x1F77B4
 TABLE_COLOR = 0xC8B49A
+CONTACT_COLOR = (0.9, 0.05, 0.05, 1.0)
+"""RGBA of a link whose collision shapes are in contact (``show_collisions=True``)."""
+
+_MESH_LOADERS = {
+    ".stl": g.StlMeshGeometry.from_file,
+    ".obj": g.ObjMeshGeometry.from_file,
+    ".dae": g.DaeMeshGeometry.from_file,
+}
 
 
 def _hex(rgba) -> int:
@@ -47,7 +65,7 @@ def _hex(rgba) -> int:
 
 
 def _material(color, opacity: float = 1.0):
-    color = _hex(color) if isinstance(color, tuple) else int(color)
+    color = _hex(color) if isinstance(color, (tuple, list, np.ndarray)) else int(color)
     return g.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1.0)
 
 
@@ -59,8 +77,43 @@ def _matrix(placement) -> np.ndarray:
     return M
 
 
+_Y_TO_Z = tf.rotation_matrix(np.pi / 2, [1, 0, 0])
+"""meshcat's cylinders run along y; this turns their axis onto z."""
+
+
+def _obstacle_geometry(obstacle: Obstacle) -> tuple[g.Geometry, np.ndarray]:
+    """The meshcat geometry of an obstacle and the transform from the obstacle's frame to it."""
+    kind, size = obstacle.kind, obstacle.size
+    if kind == "box":
+        return g.Box(list(size)), np.eye(4)
+    if kind == "sphere":
+        return g.Sphere(size[0]), np.eye(4)
+    if kind == "cylinder":
+        return g.Cylinder(size[1], size[0]), _Y_TO_Z
+    if kind == "capsule":  # Pinocchio's capsule mesh, along z like coal's
+        return createCapsule(size[1], size[0]), np.eye(4)
+    loader = _MESH_LOADERS.get(Path(str(obstacle.path)).suffix.lower())
+    if loader is None:  # a format meshcat cannot read: the triangles coal loaded
+        return loadMesh(obstacle.shape()), np.eye(4)
+    return loader(str(obstacle.path)), np.diag([*obstacle.mesh_scale, 1.0])
+
+
 class RobotView:
-    """A Pinocchio model drawn in a scene (Pinocchio's MeshcatVisualizer under one node)."""
+    """A Pinocchio model drawn in a scene (Pinocchio's MeshcatVisualizer under one node).
+
+    Args:
+        scene: the scene drawn into.
+        name: the view's node.
+        model: the model drawn.
+        visual_model: its visual geometry.
+        base: placement of the model's universe in the scene (default identity).
+        color: RGBA for every visual (default: the geometry's own colours).
+        robot: the pinik robot ``model`` belongs to (its model or a model with
+            the same frames); needed to show collisions.
+        world: obstacles the collisions are checked against (the robot's base
+            frame, as for :meth:`pinik.Robot.collisions`).
+        show_collisions: the default of :meth:`show` and :meth:`record`.
+    """
 
     def __init__(
         self,
@@ -70,25 +123,117 @@ class RobotView:
         visual_model: pin.GeometryModel,
         base: pin.SE3 | None = None,
         color=None,
+        *,
+        robot: Robot | None = None,
+        world: World | None = None,
+        show_collisions: bool = False,
     ) -> None:
         self.scene = scene
         self.name = name
+        self.robot = robot
+        self.world = world
+        self.show_collisions = bool(show_collisions)
+        self.color = None if color is None else list(color)
         self.viz = MeshcatVisualizer(model, None, visual_model)
         with contextlib.redirect_stdout(io.StringIO()):
             self.viz.initViewer(viewer=scene.vis)
-            self.viz.loadViewerModel(rootNodeName=name, visual_color=list(color) if color else None)
+            self.viz.loadViewerModel(rootNodeName=name, visual_color=self.color)
         scene.vis[name].set_transform(_matrix(base if base is not None else pin.SE3.Identity()))
+        self._links: dict[str, str] | None = None  # collision shape -> link frame
+        self.red: frozenset[str] = frozenset()
+        """Visual geometry names drawn red now (their links are in contact)."""
+        self._check(show_collisions)
 
-    def show(self, q: np.ndarray) -> None:
-        """Draw the model at configuration ``q``."""
-        self.viz.display(np.asarray(q, dtype=float))
+    def _check(self, show_collisions: bool) -> None:
+        if show_collisions and self.robot is None:
+            raise InvalidArgumentError(
+                "show_collisions needs robot= (the pinik.Robot whose collision geometry is "
+                "checked) when the robot is added to the scene"
+            )
 
-    def record(self, frame, q: np.ndarray) -> None:
-        """Draw ``q`` into an animation frame."""
+    def _visuals(self) -> list[pin.GeometryObject]:
+        return list(self.viz.visual_model.geometryObjects)
+
+    def _node(self, obj: pin.GeometryObject) -> str:
+        return self.viz.getViewerNodeName(obj, pin.GeometryType.VISUAL)
+
+    def links_in_contact(self, q: np.ndarray) -> set[str]:
+        """Names of the links (frames) whose collision shapes are in contact at ``q``.
+
+        Contacts are those of :meth:`pinik.Robot.collisions` with margin 0, against
+        the view's world and the robot itself.
+        """
+        if self.robot is None:
+            raise InvalidArgumentError("links_in_contact needs the view's robot= (a pinik.Robot)")
+        robot = self.robot
+        if self._links is None:
+            frames = robot.model.frames
+            self._links = {
+                o.name: frames[o.parentFrame].name
+                for o in robot.geometry("collision").geometryObjects
+            }
+        links = set()
+        for contact in robot.collisions(q, self.world):
+            for shape in (contact.first, contact.second):
+                if shape in self._links:
+                    links.add(self._links[shape])
+        return links
+
+    def _red_visuals(self, q: np.ndarray) -> frozenset[str]:
+        links = self.links_in_contact(q)
+        frames = self.viz.model.frames
+        return frozenset(o.name for o in self._visuals() if frames[o.parentFrame].name in links)
+
+    def _own_color(self, obj: pin.GeometryObject) -> list[float]:
+        return list(self.color) if self.color is not None else [float(c) for c in obj.meshColor]
+
+    def _recolor(self, red: frozenset[str]) -> None:
+        """Draw the visuals in ``red`` red and give the others that were red their own look."""
+        for obj in self._visuals():
+            if obj.name in red and obj.name not in self.red:
+                self.viz.viewer[self._node(obj)].set_property("color", list(CONTACT_COLOR))
+            elif obj.name in self.red and obj.name not in red:  # loaded again: its own material
+                self.viz.loadViewerGeometryObject(obj, pin.GeometryType.VISUAL, self.color)
+        self.red = red
+
+    def show(self, q: np.ndarray, show_collisions: bool | None = None) -> None:
+        """Draw the model at configuration ``q``.
+
+        Args:
+            q: the configuration.
+            show_collisions: draw the links in contact red (default: the view's
+                setting); links drawn red before and free now get their colour back.
+
+        Raises:
+            InvalidArgumentError: ``show_collisions`` without the view's ``robot``.
+        """
+        q = np.asarray(q, dtype=float)
+        show = self.show_collisions if show_collisions is None else bool(show_collisions)
+        self._check(show)
+        self._recolor(self._red_visuals(q) if show else frozenset())
+        self.viz.display(q)
+
+    def record(self, frame, q: np.ndarray, show_collisions: bool | None = None) -> None:
+        """Draw ``q`` into an animation frame.
+
+        With ``show_collisions`` (default: the view's setting), every visual gets a
+        colour key in the frame: red for the links in contact, else its own colour
+        (meshes with their own materials, such as textured DAE files, keep them
+        in animations and are not drawn red).
+        """
+        q = np.asarray(q, dtype=float)
+        show = self.show_collisions if show_collisions is None else bool(show_collisions)
+        self._check(show)
         viewer = self.viz.viewer
         self.viz.viewer = frame
         try:
-            self.viz.display(np.asarray(q, dtype=float))
+            self.viz.display(q)
+            if show:
+                red = self._red_visuals(q)
+                for obj in self._visuals():
+                    rgba = CONTACT_COLOR if obj.name in red else self._own_color(obj)
+                    node = frame[self._node(obj)]
+                    node.set_property("material.color", "color", [float(c) for c in rgba[:3]])
         finally:
             self.viz.viewer = viewer
 
@@ -124,12 +269,72 @@ class Scene:
         q: np.ndarray | None = None,
         base: pin.SE3 | None = None,
         color=None,
+        *,
+        robot: Robot | None = None,
+        world: World | None = None,
+        show_collisions: bool = False,
     ) -> RobotView:
-        """Draw a model (arm, hand, arm with hand) at configuration ``q``."""
-        view = RobotView(self, name, model, visual_model, base, color)
+        """Draw a model (arm, hand, arm with hand) at configuration ``q``.
+
+        Args:
+            name: the robot's node.
+            model: the Pinocchio model drawn.
+            visual_model: its visual geometry.
+            q: the configuration (default neutral).
+            base: placement of the model's universe in the scene (default identity).
+            color: RGBA for every visual (default: the geometry's own colours).
+            robot: the pinik robot of ``model``, whose collision geometry
+                ``show_collisions`` checks.
+            world: obstacles checked with ``show_collisions`` (in the robot's base
+                frame; draw them with :meth:`add_world`).
+            show_collisions: draw the links in contact red, here and in later
+                :meth:`RobotView.show` and :meth:`animate` calls.
+
+        Raises:
+            InvalidArgumentError: ``show_collisions`` without ``robot``.
+        """
+        view = RobotView(self, name, model, visual_model, base, color, robot=robot, world=world,
+                         show_collisions=show_collisions)  # fmt: skip
         view.show(pin.neutral(model) if q is None else q)
         self.robots[name] = view
         return view
+
+    def add_world(
+        self,
+        world: World,
+        placement=None,
+        color=OBSTACLE_COLOR,
+        opacity: float = 1.0,
+    ) -> list[str]:
+        """Draw every obstacle of a world, at ``placement * obstacle.placement``.
+
+        Boxes, spheres, cylinders and capsules are drawn as meshcat geometry;
+        meshes by meshcat's STL, OBJ and DAE loaders (other formats from the
+        triangles coal loaded), scaled as the obstacle is.
+
+        Args:
+            world: the obstacles.
+            placement: the world's frame in the scene (any placement argument of
+                :class:`pinik.World`; default identity). For a robot with a base
+                frame, pass the scene placement of the robot's universe times
+                ``robot.base_placement``: obstacles are given in the base frame.
+            color: RGBA tuple or 0xRRGGBB (default grey).
+            opacity: 0 (invisible) to 1 (opaque).
+
+        Returns:
+            The obstacles' node names, ``"world/<name>"``.
+        """
+        if not isinstance(world, World):
+            raise InvalidArgumentError(f"add_world needs a pinik.World, got {type(world).__name__}")
+        base = as_placement(placement, "world placement").homogeneous
+        names = []
+        for obstacle in world:
+            node = f"world/{obstacle.name}"
+            geometry, local = _obstacle_geometry(obstacle)
+            self.vis[node].set_object(geometry, _material(color, float(opacity)))
+            self.vis[node].set_transform(base @ obstacle.placement.homogeneous @ local)
+            names.append(node)
+        return names
 
     def add_box(
         self, name: str, size, placement=None, color=TABLE_COLOR, opacity: float = 1.0
@@ -238,7 +443,14 @@ class Scene:
         )
 
     # ------------------------------------------------------------ animation
-    def animate(self, tracks, objects=(), frames_per_step: int = 8, fps: int = 30) -> None:
+    def animate(
+        self,
+        tracks,
+        objects=(),
+        frames_per_step: int = 8,
+        fps: int = 30,
+        show_collisions: bool | None = None,
+    ) -> None:
         """Record an animation.
 
         Args:
@@ -247,6 +459,8 @@ class Scene:
             frames_per_step: animation frames between consecutive configurations
                 (meshcat interpolates between the key frames).
             fps: frames per second of playback.
+            show_collisions: colour links in contact red in every frame (default:
+                each robot's setting from :meth:`add_robot`).
         """
         anim = meshcat.animation.Animation(default_framerate=fps)
         lengths = {len(qs) for _, qs in tracks} | {len(p) for _, p in objects}
@@ -257,7 +471,7 @@ class Scene:
         for k in range(lengths.pop()):
             with anim.at_frame(self.vis, k * frames_per_step) as frame:
                 for name, qs in tracks:
-                    self.robots[name].record(frame, qs[k])
+                    self.robots[name].record(frame, qs[k], show_collisions)
                 for node, placements in objects:
                     frame[node].set_transform(_matrix(placements[k]))
         self._animation = anim
