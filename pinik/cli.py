@@ -16,6 +16,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
 from ._version import __version__
 from .tables import format_table
@@ -414,7 +415,7 @@ def _world(args: argparse.Namespace):
     return World.from_file(args.world)
 
 
-def _collision_options(args: argparse.Namespace) -> dict[str, object]:
+def _collision_options(args: argparse.Namespace) -> dict[str, Any]:
     """The keywords of ``solve``/``track`` that --world, --self-collision and --clearance give."""
     return {
         "world": _world(args),
@@ -559,7 +560,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     return 0
 
 
-def _path_clearances(robot, path, collisions: dict[str, object]) -> list[float] | None:
+def _path_clearances(robot, path, collisions: dict[str, Any]) -> list[float] | None:
     """Each configuration's clearance [m] when the track checked collisions, else None."""
     from .solve import check_collision_options
 

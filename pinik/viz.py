@@ -27,7 +27,11 @@ import meshcat.transformations as tf
 import numpy as np
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
-from pinocchio.visualize.meshcat_visualizer import createCapsule, loadMesh
+from pinocchio.visualize.meshcat_visualizer import (
+    applyScalingOnHomegeneousTransform,
+    createCapsule,
+    loadMesh,
+)
 
 from .errors import InvalidArgumentError
 from .recorder import RecordingWindow
@@ -140,6 +144,7 @@ class RobotView:
             self.viz.loadViewerModel(rootNodeName=name, visual_color=self.color)
         scene.vis[name].set_transform(_matrix(base if base is not None else pin.SE3.Identity()))
         self._links: dict[str, str] | None = None  # collision shape -> link frame
+        self._twins: str | None = None  # node of the red copies animations show
         self.red: frozenset[str] = frozenset()
         """Visual geometry names drawn red now (their links are in contact)."""
         self._check(show_collisions)
@@ -184,9 +189,6 @@ class RobotView:
         frames = self.viz.model.frames
         return frozenset(o.name for o in self._visuals() if frames[o.parentFrame].name in links)
 
-    def _own_color(self, obj: pin.GeometryObject) -> list[float]:
-        return list(self.color) if self.color is not None else [float(c) for c in obj.meshColor]
-
     def _recolor(self, red: frozenset[str]) -> None:
         """Draw the visuals in ``red`` red and give the others that were red their own look."""
         for obj in self._visuals():
@@ -195,6 +197,30 @@ class RobotView:
             elif obj.name in self.red and obj.name not in red:  # loaded again: its own material
                 self.viz.loadViewerGeometryObject(obj, pin.GeometryType.VISUAL, self.color)
         self.red = red
+
+    def _red_copies(self) -> str:
+        """Node of a red copy of every visual (drawn once, on first use).
+
+        The copies are left visible: three.js saves a node's state when an
+        animation binds to it (in an exported page, before the nodes are drawn)
+        and writes only values that differ from it, so a node hidden after that
+        would stay hidden. The animation's visibility keys show each copy only
+        while its link is in contact.
+        """
+        if self._twins is None:
+            own, group = self.viz.viewerVisualGroupName, f"{self.name}/contact_visuals"
+            self.viz.viewerVisualGroupName = group
+            try:
+                for obj in self._visuals():
+                    red = pin.GeometryObject(obj)
+                    red.overrideMaterial = True  # DAE files too take the colour
+                    self.viz.loadViewerGeometryObject(
+                        red, pin.GeometryType.VISUAL, list(CONTACT_COLOR)
+                    )
+            finally:
+                self.viz.viewerVisualGroupName = own
+            self._twins = group
+        return self._twins
 
     def show(self, q: np.ndarray, show_collisions: bool | None = None) -> None:
         """Draw the model at configuration ``q``.
@@ -216,10 +242,10 @@ class RobotView:
     def record(self, frame, q: np.ndarray, show_collisions: bool | None = None) -> None:
         """Draw ``q`` into an animation frame.
 
-        With ``show_collisions`` (default: the view's setting), every visual gets a
-        colour key in the frame: red for the links in contact, else its own colour
-        (meshes with their own materials, such as textured DAE files, keep them
-        in animations and are not drawn red).
+        With ``show_collisions`` (default: the view's setting), a link in contact
+        is shown by a red copy of its visuals in that frame, the link itself being
+        hidden (an animation can show and hide nodes, not recolour the meshes
+        meshcat loads); the copies are drawn once, under ``<name>/contact_visuals``.
         """
         q = np.asarray(q, dtype=float)
         show = self.show_collisions if show_collisions is None else bool(show_collisions)
@@ -228,14 +254,21 @@ class RobotView:
         self.viz.viewer = frame
         try:
             self.viz.display(q)
-            if show:
-                red = self._red_visuals(q)
-                for obj in self._visuals():
-                    rgba = CONTACT_COLOR if obj.name in red else self._own_color(obj)
-                    node = frame[self._node(obj)]
-                    node.set_property("material.color", "color", [float(c) for c in rgba[:3]])
         finally:
             self.viz.viewer = viewer
+        if not show:
+            return
+        copies = self._red_copies()
+        red = self._red_visuals(q)
+        placements = self.viz.visual_data.oMg
+        for k, obj in enumerate(self._visuals()):
+            hit = obj.name in red
+            frame[self._node(obj)].set_property("visible", "boolean", not hit)
+            copy = frame[f"{copies}/{obj.name}"]
+            copy.set_property("visible", "boolean", hit)
+            copy.set_transform(
+                applyScalingOnHomegeneousTransform(placements[k].homogeneous, obj.meshScale)
+            )
 
 
 class Scene:

@@ -318,3 +318,146 @@ def test_bench_outside_a_checkout_says_what_to_run(capsys, tmp_path, monkeypatch
     code, _, err = run(capsys, "bench", "paths", "--seeds", "1")
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "python scripts/bench_paths.py --seeds 1" in err
+
+
+# ------------------------------------------------------------- collisions
+PANDA_NEUTRAL = ["0", "0", "0", "-0.0698", "0", "0", "0", "0"]  # hand at (0.103, 0, 0.867)
+PANDA_FREE = ["1.5", "-0.5", "0", "-1.5", "0", "1.5", "0", "0"]
+
+
+def _world_file(tmp_path, obstacles, name="scene.json"):
+    path = tmp_path / name
+    path.write_text(json.dumps({"obstacles": obstacles}))
+    return str(path)
+
+
+@pytest.fixture
+def block_world(tmp_path):
+    block = {"name": "block", "type": "box", "size": [0.1, 0.1, 0.1], "position": [0.103, 0, 0.867]}
+    return _world_file(tmp_path, [block])
+
+
+def _table_rows(out):
+    """The rows of the first table printed: the lines between the rule and the summary."""
+    lines = out.splitlines()
+    start = next(i for i, line in enumerate(lines) if set(line.replace(" ", "")) == {"-"}) + 1
+    return [line.split() for line in lines[start:] if not line.startswith(("in collision", "free"))]
+
+
+def test_check_prints_the_pairs_robot_collisions_finds(capsys, block_world):
+    robot, world = pinik.load_robot("panda"), pinik.World.from_file(block_world)
+    code, out, err = run(capsys, "check", "panda", "--q", *PANDA_NEUTRAL, "--world", block_world)
+    assert code == 1, err
+    expected = robot.collisions(np.array(PANDA_NEUTRAL, dtype=float), world)
+    rows = _table_rows(out)
+    assert [(r[0], r[1]) for r in rows] == [(c.first, c.second) for c in expected]
+    assert [float(r[2]) for r in rows] == pytest.approx(
+        [c.distance * 1e3 for c in expected], abs=1e-3
+    )
+    assert all(r[3] == "contact" for r in rows) and "world/block" in {r[1] for r in rows}
+    assert f"in collision: {len(expected)} pair(s) in contact" in out
+    # free: no pairs, the clearance as robot.clearance measures it
+    code, out, _ = run(capsys, "check", "panda", "--q", *PANDA_FREE, "--world", block_world)
+    q_free = np.array(PANDA_FREE, dtype=float)
+    assert code == 0 and robot.collisions(q_free, world) == []
+    assert out.startswith("no contacts; clearance ")
+    assert float(out.split()[3]) == pytest.approx(robot.clearance(q_free, world) * 1e3, abs=1e-3)
+
+
+def test_check_margin_and_json(capsys, block_world):
+    robot, world = pinik.load_robot("panda"), pinik.World.from_file(block_world)
+    q = np.array(PANDA_FREE, dtype=float)
+    code, out, _ = run(capsys, "check", "panda", "--q", *PANDA_FREE, "--world", block_world,
+                       "--margin", "0.05", "--json")  # fmt: skip
+    data = json.loads(out)
+    expected = robot.collisions(q, world, margin=0.05)
+    assert code == 0 and data["free"] is True and expected
+    assert [(c["first"], c["second"]) for c in data["contacts"]] == [
+        (c.first, c.second) for c in expected
+    ]
+    assert [c["distance"] for c in data["contacts"]] == pytest.approx(
+        [c.distance for c in expected]
+    )
+    assert data["clearance"] == pytest.approx(robot.clearance(q, world))
+    assert all(0 <= c["distance"] < 0.05 for c in data["contacts"])
+    # self-collision only, against the robot's own pairs
+    code, out, _ = run(capsys, "check", "panda", "--q", *PANDA_NEUTRAL, "--json")
+    assert code == 0 and json.loads(out)["world"] is None
+    assert json.loads(out)["clearance"] == pytest.approx(robot.clearance(robot.neutral()))
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["check", "panda", "--q", "0", "0", "0"], "--q needs 8 values for panda"),
+        (
+            ["check", "panda", "--q", *PANDA_NEUTRAL, "--world", "/no/scene.json"],
+            "cannot read world",
+        ),
+        (["check", "panda", "--q", *PANDA_NEUTRAL, "--no-self-collision"], "nothing to check"),
+        (["check", "panda", "--q", *PANDA_NEUTRAL, "--margin", "-1"], "must be at least 0"),
+        (
+            ["solve", "panda", "--position", "0.4", "0", "0.4", "--world", "/no/s.json"],
+            "world file",
+        ),
+        (["solve", "panda", "--position", "0.4", "0", "0.4", "--clearance", "0.01"], "clearance="),
+        (["track", "ur5", "--dataset", "I", "--world", "/no/s.json"], "cannot read world file"),
+    ],
+)
+def test_collision_options_errors_are_one_line(capsys, argv, message):
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and message in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_a_bad_world_file_is_one_line(capsys, tmp_path):
+    wrong = _world_file(tmp_path, [{"name": "t", "type": "box", "size": [1, 1]}], "wrong.json")
+    broken = tmp_path / "broken.json"
+    broken.write_text("{not json")
+    for path, message in ((wrong, "obstacle 0 ('t')"), (str(broken), "is not JSON")):
+        code, _, err = run(capsys, "check", "panda", "--q", *PANDA_NEUTRAL, "--world", path)
+        assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.fixture
+def shelf_world(tmp_path):
+    return _world_file(tmp_path, [
+        {"name": "table", "type": "box", "size": [0.6, 1.0, 0.04], "position": [0.6, 0, 0.2]},
+        {"name": "block", "type": "box", "size": [0.1, 0.1, 0.3], "position": [0.45, 0, 0.4]},
+    ])  # fmt: skip
+
+
+def test_solve_with_a_world_prints_status_and_a_free_clearance(capsys, shelf_world):
+    robot = pinik.load_robot("panda", tip="panda_hand")
+    world = pinik.World.from_file(shelf_world)
+    argv = ["solve", "panda", "--tip", "panda_hand", "--position", "0.45", "0.2", "0.45",
+            "--rpy", "3.14159", "0", "0", "--world", shelf_world]  # fmt: skip
+    code, out, err = run(capsys, *argv, "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["status"] == "reached" and data["world"] == shelf_world
+    q = np.array(data["best"]["q"])
+    assert robot.clearance(q, world) >= 0 and robot.collisions(q, world) == []
+    assert data["best"]["clearance"] == pytest.approx(robot.clearance(q, world))
+    code, out, _ = run(capsys, *argv)
+    assert code == 0 and "status: reached" in out and "clearance [mm]" in out
+    row = _table_rows(out)[0]
+    theta = robot.theta_from_q(q)
+    assert [float(v) for v in row[1:8]] == pytest.approx(theta, abs=1e-4)  # same seed, same q
+    assert float(row[-1]) == pytest.approx(robot.clearance(q, world) * 1e3, abs=1e-3)
+
+
+def test_track_with_a_world_prints_each_clearance(capsys, shelf_world, tmp_path):
+    robot = pinik.load_robot("panda", tip="panda_hand")
+    world = pinik.World.from_file(shelf_world)
+    points = tmp_path / "points.csv"
+    np.savetxt(points, [[0.45, 0.25, 0.45], [0.45, 0.2, 0.45]], delimiter=",")
+    code, out, err = run(capsys, "track", "panda", "--tip", "panda_hand", "--points", str(points),
+                         "--target", "position", "--world", shelf_world, "--k-best", "2",
+                         "--json")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["status"] == ("reached" if all(data["reached"]) else "not_reached")
+    clearances = [robot.clearance(np.array(q), world) for q in data["q"]]
+    assert data["clearances"] == pytest.approx(clearances)
+    assert all(c >= 0 for c, r in zip(clearances, data["reached"]) if r)

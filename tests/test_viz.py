@@ -64,3 +64,174 @@ def test_transform_of_a_placed_robot(tmp_path):
 def test_live_only_calls_say_so():
     with pytest.raises(pinik.PinikError, match="live"):
         Scene().open()
+
+
+# ----------------------------------------------------------------- worlds
+def _objects(cmds, prefix):
+    return {
+        c["path"]: c for c in cmds if c["type"] == "set_object" and c["path"].startswith(prefix)
+    }
+
+
+def _transforms(cmds, prefix):
+    return {
+        c["path"]: np.array(c["matrix"]).reshape(4, 4).T
+        for c in cmds
+        if c["type"] == "set_transform" and c["path"].startswith(prefix)
+    }
+
+
+def _tetrahedron(path):
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    return path
+
+
+def test_every_obstacle_is_in_the_exported_page_where_the_world_puts_it(tmp_path):
+    world = pinik.World()
+    world.add_box("table", (1.0, 0.6, 0.04), (0.5, 0.0, 0.38))
+    world.add_sphere("ball", 0.05, (0.4, 0.2, 0.45))
+    world.add_cylinder("post", 0.02, 0.3, ((0.2, -0.2, 0.55), (0.4, 0.0, 0.0)))
+    world.add_capsule("rail", 0.01, 0.4, ((0.0, 0.3, 0.5), (0.0, 0.3, 0.2)))
+    world.add_mesh("bin", _tetrahedron(tmp_path / "bin.obj"), (0.1, 0.1, 0.1), scale=0.2)
+    base = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.5), np.array([0.3, -0.1, 0.7]))
+    scene = Scene("world")
+    assert scene.add_world(world, base, opacity=0.5) == [f"world/{n}" for n in world.names]
+    cmds = _commands(scene.export_html(tmp_path / "world.html").read_text())
+    objects, placed = _objects(cmds, "/meshcat/world/"), _transforms(cmds, "/meshcat/world/")
+    assert set(objects) == set(placed) == {f"/meshcat/world/{n}" for n in world.names}
+    kinds = {p: o["object"]["geometries"][0] for p, o in objects.items()}
+    assert kinds["/meshcat/world/table"]["type"] == "BoxGeometry"
+    assert [
+        kinds["/meshcat/world/table"][k] for k in ("width", "height", "depth")
+    ] == pytest.approx([1.0, 0.6, 0.04])
+    assert kinds["/meshcat/world/ball"]["type"] == "SphereGeometry"
+    assert kinds["/meshcat/world/ball"]["radius"] == pytest.approx(0.05)
+    assert kinds["/meshcat/world/post"]["type"] == "CylinderGeometry"
+    assert kinds["/meshcat/world/bin"]["format"] == "obj"
+    material = objects["/meshcat/world/table"]["object"]["materials"][0]
+    assert material["opacity"] == pytest.approx(0.5) and material["transparent"]
+    for obstacle in world:
+        expected = (base * obstacle.placement).homogeneous
+        M = placed[f"/meshcat/world/{obstacle.name}"]
+        assert np.allclose(M[:3, 3], expected[:3, 3])
+        if obstacle.kind == "cylinder":  # meshcat's cylinder axis (y) lies on the obstacle's z
+            assert np.allclose(M[:3, 1], expected[:3, 2])
+        elif obstacle.kind == "mesh":
+            assert np.allclose(M[:3, :3], expected[:3, :3] * 0.2)
+        else:
+            assert np.allclose(M[:3, :3], expected[:3, :3])
+    # the capsule mesh: half-spheres of the radius at both ends of the length, along z
+    data = kinds["/meshcat/world/rail"]["data"]["attributes"]["position"]
+    vertices = np.frombuffer(data["array"].data, dtype=np.float32).reshape(-1, 3)
+    assert np.ptp(vertices[:, 2]) == pytest.approx(0.4 + 2 * 0.01, abs=1e-6)
+    assert np.linalg.norm(vertices[:, :2], axis=1).max() == pytest.approx(0.01, abs=1e-6)
+
+
+def test_add_world_needs_a_world():
+    with pytest.raises(pinik.PinikError, match="pinik.World"):
+        Scene().add_world([("table", (1, 1, 1))])
+
+
+# ------------------------------------------------------------- collisions
+@pytest.fixture(scope="module")
+def panda_in_a_box():
+    robot = pinik.load_robot("panda")
+    q_hit = robot.neutral()
+    world = pinik.World()
+    world.add_box("block", (0.1, 0.1, 0.1), robot.fk(q_hit).translation)
+    q_free = np.array([1.5, -0.5, 0.0, -1.5, 0.0, 1.5, 0.0, 0.0])
+    assert robot.collisions(q_hit, world) and not robot.collisions(q_free, world)
+    return robot, world, q_hit, q_free
+
+
+def _links_hit(robot, world, q):
+    """Visual nodes of the links whose collision shapes robot.collisions reports."""
+    frames = robot.model.frames
+    shapes = {
+        o.name: frames[o.parentFrame].name for o in robot.geometry("collision").geometryObjects
+    }
+    links = {
+        shapes[n] for c in robot.collisions(q, world) for n in (c.first, c.second) if n in shapes
+    }
+    return {
+        f"/meshcat/robot/visuals/{o.name}"
+        for o in robot.geometry("visual").geometryObjects
+        if frames[o.parentFrame].name in links
+    }
+
+
+def _without_uuids(value):
+    if isinstance(value, dict):
+        return {k: _without_uuids(v) for k, v in value.items() if k != "uuid"}
+    if isinstance(value, list):
+        return [_without_uuids(v) for v in value]
+    return value
+
+
+def _colors(cmds):
+    """The last colour property of every node."""
+    out = {}
+    for c in cmds:
+        if c["type"] == "set_property" and c["property"] == "color":
+            out[c["path"]] = c["value"]
+    return out
+
+
+def test_links_in_contact_turn_red_and_back(panda_in_a_box):
+    robot, world, q_hit, q_free = panda_in_a_box
+    scene = Scene()
+    view = scene.add_robot("robot", robot.model, robot.geometry("visual"), q_hit, robot=robot,
+                           world=world, show_collisions=True)  # fmt: skip
+    before = _objects(_commands(scene.html()), "/meshcat/robot/visuals/")
+    colors = _colors(_commands(scene.html()))
+    red = _links_hit(robot, world, q_hit)
+    assert red and {"/meshcat/robot/visuals/panda_hand_0"} <= red
+    assert set(colors) == red
+    assert all(v == pytest.approx(list(pinik.viz.CONTACT_COLOR)) for v in colors.values())
+    view.show(q_free)
+    cmds = _commands(scene.html())
+    assert _colors(cmds) == {} and view.red == frozenset()
+    after = _objects(cmds, "/meshcat/robot/visuals/")
+    for path in red:  # drawn again as it was, with its own material
+        assert _without_uuids(after[path]) == _without_uuids(before[path])
+    view.show(q_hit, show_collisions=False)
+    assert _colors(_commands(scene.html())) == {}
+
+
+def test_animation_colours_every_frame():
+    arm = pinik.load_robot("paper_arm")
+    q_hit, q_free = arm.neutral(), arm.neutral()
+    q_free[1] += 0.8
+    world = pinik.World()
+    world.add_sphere("ball", 0.05, arm.fk(q_hit).translation)
+    assert arm.collisions(q_hit, world) and not arm.collisions(q_free, world)
+    scene = Scene()
+    scene.add_robot("robot", arm.model, arm.geometry("visual"), robot=arm, world=world)
+    scene.animate([("robot", [q_hit, q_free, q_hit])], frames_per_step=4, show_collisions=True)
+    cmds = _commands(scene.html())
+    anim = next(c for c in cmds if c["type"] == "set_animation")
+    tracks = {
+        e["path"]: {t["name"]: [k["value"] for k in t["keys"]] for t in e["clip"]["tracks"]}
+        for e in anim["animations"]
+    }
+    red = _links_hit(arm, world, q_hit)
+    visuals = [o.name for o in arm.geometry("visual").geometryObjects]
+    assert red and red < {f"/meshcat/robot/visuals/{n}" for n in visuals}
+    copies = _objects(cmds, "/meshcat/robot/contact_visuals/")
+    r, g, b = (int(c * 255) for c in pinik.viz.CONTACT_COLOR[:3])  # as Pinocchio writes it
+    red_hex = (r << 16) | (g << 8) | b
+    for name in visuals:
+        own, copy = f"/meshcat/robot/visuals/{name}", f"/meshcat/robot/contact_visuals/{name}"
+        hit = own in red
+        assert tracks[own][".visible"] == [not hit, True, not hit]
+        assert tracks[copy][".visible"] == [hit, False, hit]
+        # the copy follows the link
+        for key in (".position", ".quaternion"):
+            assert np.allclose(tracks[copy][key], tracks[own][key])
+        assert copies[copy]["object"]["materials"][0]["color"] == red_hex
+
+
+def test_show_collisions_needs_the_robot():
+    arm = pinik.load_robot("paper_arm")
+    with pytest.raises(pinik.PinikError, match="robot="):
+        Scene().add_robot("robot", arm.model, arm.geometry("visual"), show_collisions=True)
