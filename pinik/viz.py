@@ -102,6 +102,11 @@ def _obstacle_geometry(obstacle: Obstacle) -> tuple[g.Geometry, np.ndarray]:
     return loader(str(obstacle.path)), np.diag([*obstacle.mesh_scale, 1.0])
 
 
+def _is_dae(obj: pin.GeometryObject) -> bool:
+    """A visual loaded from a DAE file (a group of meshes with their own materials)."""
+    return Path(obj.meshPath).suffix.lower() == ".dae"
+
+
 class RobotView:
     """A Pinocchio model drawn in a scene (Pinocchio's MeshcatVisualizer under one node).
 
@@ -190,22 +195,39 @@ class RobotView:
         return frozenset(o.name for o in self._visuals() if frames[o.parentFrame].name in links)
 
     def _recolor(self, red: frozenset[str]) -> None:
-        """Draw the visuals in ``red`` red and give the others that were red their own look."""
-        for obj in self._visuals():
-            if obj.name in red and obj.name not in self.red:
-                self.viz.viewer[self._node(obj)].set_property("color", list(CONTACT_COLOR))
-            elif obj.name in self.red and obj.name not in red:  # loaded again: its own material
+        """Draw the visuals in ``red`` red and give the others that were red their own look.
+
+        Needs the placements of the last display. A DAE visual (whose materials
+        meshcat loads after any colour sent) is swapped for its red copy instead.
+        """
+        vis = self.scene.vis
+        for k, obj in enumerate(self._visuals()):
+            node, now, before = self._node(obj), obj.name in red, obj.name in self.red
+            if _is_dae(obj) and now != before:
+                if self._twins is None:  # drawn now: hidden until shown
+                    for other in self._visuals():
+                        vis[f"{self._red_copies()}/{other.name}"].set_property("visible", False)
+                copy = vis[f"{self._red_copies()}/{obj.name}"]
+                if now:
+                    M = self.viz.visual_data.oMg[k].homogeneous
+                    copy.set_transform(M)
+                copy.set_property("visible", now)
+                vis[node].set_property("visible", not now)
+            elif now and not before:
+                vis[node].set_property("color", list(CONTACT_COLOR))
+            elif before and not now:  # loaded again: its own material
                 self.viz.loadViewerGeometryObject(obj, pin.GeometryType.VISUAL, self.color)
         self.red = red
 
     def _red_copies(self) -> str:
         """Node of a red copy of every visual (drawn once, on first use).
 
-        The copies are left visible: three.js saves a node's state when an
+        Animations leave the copies visible: three.js saves a node's state when an
         animation binds to it (in an exported page, before the nodes are drawn)
         and writes only values that differ from it, so a node hidden after that
         would stay hidden. The animation's visibility keys show each copy only
-        while its link is in contact.
+        while its link is in contact. (:meth:`show` hides the copies it draws
+        for DAE visuals; an animation recorded after that cannot show them.)
         """
         if self._twins is None:
             own, group = self.viz.viewerVisualGroupName, f"{self.name}/contact_visuals"
@@ -213,7 +235,8 @@ class RobotView:
             try:
                 for obj in self._visuals():
                     red = pin.GeometryObject(obj)
-                    red.overrideMaterial = True  # DAE files too take the colour
+                    if _is_dae(obj):  # the triangles coal loaded: a DAE file keeps its materials
+                        red.meshPath = ""
                     self.viz.loadViewerGeometryObject(
                         red, pin.GeometryType.VISUAL, list(CONTACT_COLOR)
                     )
@@ -236,8 +259,8 @@ class RobotView:
         q = np.asarray(q, dtype=float)
         show = self.show_collisions if show_collisions is None else bool(show_collisions)
         self._check(show)
-        self._recolor(self._red_visuals(q) if show else frozenset())
         self.viz.display(q)
+        self._recolor(self._red_visuals(q) if show else frozenset())
 
     def record(self, frame, q: np.ndarray, show_collisions: bool | None = None) -> None:
         """Draw ``q`` into an animation frame.
@@ -266,9 +289,8 @@ class RobotView:
             frame[self._node(obj)].set_property("visible", "boolean", not hit)
             copy = frame[f"{copies}/{obj.name}"]
             copy.set_property("visible", "boolean", hit)
-            copy.set_transform(
-                applyScalingOnHomegeneousTransform(placements[k].homogeneous, obj.meshScale)
-            )
+            scale = np.ones(3) if _is_dae(obj) else obj.meshScale  # coal's triangles are scaled
+            copy.set_transform(applyScalingOnHomegeneousTransform(placements[k].homogeneous, scale))
 
 
 class Scene:

@@ -162,7 +162,11 @@ def _links_hit(robot, world, q):
 
 def _without_uuids(value):
     if isinstance(value, dict):
-        return {k: _without_uuids(v) for k, v in value.items() if k != "uuid"}
+        return {  # uuids, and the references to them
+            k: _without_uuids(v)
+            for k, v in value.items()
+            if k != "uuid" and not (k in ("geometry", "material") and isinstance(v, str))
+        }
     if isinstance(value, list):
         return [_without_uuids(v) for v in value]
     return value
@@ -177,25 +181,62 @@ def _colors(cmds):
     return out
 
 
-def test_links_in_contact_turn_red_and_back(panda_in_a_box):
-    robot, world, q_hit, q_free = panda_in_a_box
+def _visible(cmds):
+    """The last visibility property of every node."""
+    out = {}
+    for c in cmds:
+        if c["type"] == "set_property" and c["property"] == "visible":
+            out[c["path"]] = c["value"]
+    return out
+
+
+def test_links_in_contact_turn_red_and_back():
+    arm = pinik.load_robot("paper_arm")
+    q_hit, q_free = arm.neutral(), arm.neutral()
+    q_free[1] += 0.8
+    world = pinik.World()
+    world.add_sphere("ball", 0.05, arm.fk(q_hit).translation)
     scene = Scene()
-    view = scene.add_robot("robot", robot.model, robot.geometry("visual"), q_hit, robot=robot,
+    view = scene.add_robot("robot", arm.model, arm.geometry("visual"), q_hit, robot=arm,
                            world=world, show_collisions=True)  # fmt: skip
     before = _objects(_commands(scene.html()), "/meshcat/robot/visuals/")
     colors = _colors(_commands(scene.html()))
-    red = _links_hit(robot, world, q_hit)
-    assert red and {"/meshcat/robot/visuals/panda_hand_0"} <= red
-    assert set(colors) == red
+    red = _links_hit(arm, world, q_hit)
+    assert red and set(colors) == red
     assert all(v == pytest.approx(list(pinik.viz.CONTACT_COLOR)) for v in colors.values())
     view.show(q_free)
     cmds = _commands(scene.html())
-    assert _colors(cmds) == {} and view.red == frozenset()
+    assert _colors(cmds) == {} and view.red == frozenset() and not arm.collisions(q_free, world)
     after = _objects(cmds, "/meshcat/robot/visuals/")
     for path in red:  # drawn again as it was, with its own material
         assert _without_uuids(after[path]) == _without_uuids(before[path])
     view.show(q_hit, show_collisions=False)
     assert _colors(_commands(scene.html())) == {}
+
+
+def test_dae_links_in_contact_are_swapped_for_red_copies(panda_in_a_box):
+    robot, world, q_hit, q_free = panda_in_a_box
+    scene = Scene()
+    view = scene.add_robot("robot", robot.model, robot.geometry("visual"), q_hit, robot=robot,
+                           world=world, show_collisions=True)  # fmt: skip
+    cmds = _commands(scene.html())
+    red = _links_hit(robot, world, q_hit)
+    assert {"/meshcat/robot/visuals/panda_hand_0"} <= red
+    visible, placed = _visible(cmds), _transforms(cmds, "/meshcat/robot/")
+    copies = _objects(cmds, "/meshcat/robot/contact_visuals/")
+    for obj in robot.geometry("visual").geometryObjects:
+        own = f"/meshcat/robot/visuals/{obj.name}"
+        copy = f"/meshcat/robot/contact_visuals/{obj.name}"
+        assert visible.get(own, True) is (own not in red)
+        assert visible[copy] is (own in red)
+        if own in red:  # the copy is drawn where the link is, from coal's triangles, in red
+            assert np.allclose(placed[copy], placed[own])
+            assert copies[copy]["object"]["geometries"][0]["type"] == "BufferGeometry"
+    view.show(q_free)
+    visible = _visible(_commands(scene.html()))
+    assert view.red == frozenset()
+    assert not any(v for p, v in visible.items() if "/contact_visuals/" in p)
+    assert all(v for p, v in visible.items() if "/robot/visuals/" in p)
 
 
 def test_animation_colours_every_frame():
