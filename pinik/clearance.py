@@ -406,9 +406,10 @@ class CollisionProblem(ChainProblem):
     of the compiled Levenberg-Marquardt that reaches the target is checked
     against ``collisions``; on a chain with joints to spare for the target, one
     in collision is repaired (:func:`repair`) and counts as a solution only if
-    the repaired point still reaches the target and keeps ``clearance``. An end point in collision ranks behind every free
-    one (its objective is raised by :data:`COLLIDED`), so the closest
-    configuration of an unreachable target is a free one when any was met.
+    the repaired point still reaches the target and keeps ``clearance``. An end
+    point in collision ranks behind every free one (its objective is raised by
+    :data:`COLLIDED`), so the closest configuration of an unreachable target is
+    a free one when any was met.
 
     Attributes:
         collided: end points that reached the target but stayed in collision.

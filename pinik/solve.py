@@ -425,9 +425,46 @@ def _solve_free(
     if result.best.clearance is None or math.isnan(result.best.clearance):
         best = replace(result.best, clearance=collisions.clearance(result.best.q))
         object.__setattr__(result, "best", best)
+    gap = result.best.clearance
+    if not result.reached and gap is not None and gap < clearance:
+        # no free end point was met: the closest of a few free configurations instead
+        free = _free_fallback(robot, target, settings, collisions, clearance, stream, deadline)
+        if free is not None:
+            object.__setattr__(result, "best", free)
     if not result.reached and problem.collided:
         object.__setattr__(result, "status", ONLY_IN_COLLISION)
     return result
+
+
+def _free_fallback(
+    robot: Robot,
+    target: Target,
+    settings: Settings,
+    collisions,
+    clearance: float,
+    stream: Stream,
+    deadline: float | None,
+    samples: int = 256,
+) -> Solution | None:
+    """The configuration nearest ``target`` among the neutral one and random ones that are free.
+
+    For a search whose every end point collided: its ``best`` must still be a
+    configuration the robot can take. None if none of them keeps ``clearance``.
+    """
+    box = robot.box
+    thetas = np.vstack([robot.theta_from_q(robot.neutral()), box.sample(stream, samples)])
+    best = None
+    for theta in thetas:
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        q = robot.q_from_theta(theta)
+        if not collisions.free(q, clearance):
+            continue
+        perr, oerr = target.placement_errors(robot.placement(q))
+        cost = perr + settings.alpha * oerr
+        if best is None or cost < best.cost:
+            best = Solution(q, perr, oerr, cost, False, collisions.clearance(q))
+    return best
 
 
 FAST_TRIES = 3
