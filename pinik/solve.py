@@ -425,8 +425,8 @@ def _solve_free(
     if result.best.clearance is None or math.isnan(result.best.clearance):
         best = replace(result.best, clearance=collisions.clearance(result.best.q))
         object.__setattr__(result, "best", best)
-    gap = result.best.clearance
-    if not result.reached and gap is not None and gap < clearance:
+    best_gap = result.best.clearance
+    if not result.reached and best_gap is not None and best_gap < clearance:
         # no free end point was met: the closest of a few free configurations instead
         free = _free_fallback(robot, target, settings, collisions, clearance, stream, deadline)
         if free is not None:
