@@ -116,6 +116,38 @@ def convex_shape(shape: coal.CollisionGeometry) -> coal.CollisionGeometry:
     return copy.convex
 
 
+def link_capsules(robot: Robot, radius: float) -> pin.GeometryModel:
+    """Capsules along a chain's links: collision geometry for a robot whose URDF has none.
+
+    Each joint of the chain gets a capsule of ``radius`` [m] from its origin to the
+    next joint's origin (the last one to the tip frame), and the base one from the
+    model's origin to the first joint; segments shorter than 1 mm are left out.
+    """
+    model = robot.model
+    radius = float(radius)
+    if not (math.isfinite(radius) and radius > 0):
+        raise InvalidArgumentError(f"capsule radius must be a positive length [m], got {radius!r}")
+    children: dict[int, list[np.ndarray]] = {}
+    for j in range(1, model.njoints):
+        children.setdefault(int(model.parents[j]), []).append(model.jointPlacements[j].translation)
+    tip = model.frames[robot.tip_id]
+    children.setdefault(int(tip.parentJoint), []).append(tip.placement.translation)
+    geometry = pin.GeometryModel()
+    z = np.array([0.0, 0.0, 1.0])
+    for joint, ends in sorted(children.items()):
+        for k, end in enumerate(ends):
+            length = float(np.linalg.norm(end))
+            if length < 1e-3:
+                continue
+            rotation = pin.Quaternion.FromTwoVectors(z, end / length).matrix()
+            placement = pin.SE3(rotation, 0.5 * np.asarray(end))
+            name = f"{model.names[joint]}_capsule_{k}"
+            geometry.addGeometryObject(
+                pin.GeometryObject(name, joint, placement, coal.Capsule(radius, length))
+            )
+    return geometry
+
+
 class CollisionModel:
     """A robot's collision geometry and a world's obstacles, with the pairs to check.
 
@@ -133,7 +165,8 @@ class CollisionModel:
         if not any(o.parentJoint != 0 for o in source.geometryObjects):
             raise NoCollisionGeometryError(
                 f"{robot.name} has no collision geometry on its chain (no <collision> in its "
-                "URDF): collision-free IK needs it"
+                "URDF): give its links collision geometry, or approximate them with "
+                "robot.with_capsules(radius)"
             )
         self.robot = robot
         self.model = robot.model

@@ -17,6 +17,7 @@ Pinocchio configuration ``q``. :meth:`Robot.q_from_theta` and
 
 from __future__ import annotations
 
+import copy
 import functools
 import os
 import warnings
@@ -651,6 +652,23 @@ class Robot:
     def has_collision_geometry(self) -> bool:
         """True when a link that moves (on a joint of the chain) has collision geometry."""
         return any(o.parentJoint > 0 for o in self.geometry("collision").geometryObjects)
+
+    def with_capsules(self, radius: float = 0.04) -> Robot:
+        """This robot with capsules of ``radius`` [m] along its links as collision geometry.
+
+        For robots whose URDF has no collision geometry (see
+        :func:`pinik.clearance.link_capsules`); its self-collision pairs are then
+        computed (no SRDF applies to capsules). The capsules stay with this
+        object: a copy sent to another process has the URDF's geometry again.
+        """
+        from .clearance import link_capsules
+
+        robot = copy.copy(self)
+        robot.data = self.model.createData()
+        robot._geometry = {**self._geometry, "collision": link_capsules(self, radius)}
+        robot._srdf = None
+        robot._self_pairs = None
+        return robot
 
     def self_collision_pairs(self) -> list[tuple[int, int]]:
         """The pairs of collision geometries a self-collision check looks at.

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
+
 import pytest
 from helpers import prismatic_urdf, robot
 
 import pinik
+
+# computed self-collision pairs are cached on disk: the tests keep theirs out of the user's cache
+os.environ.setdefault("PINIK_CACHE_DIR", tempfile.mkdtemp(prefix="pinik-tests-"))
 
 
 @pytest.fixture(scope="session")

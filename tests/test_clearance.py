@@ -230,3 +230,44 @@ def test_without_any_free_end_point_the_best_is_still_free(panda, monkeypatch):
     assert len(fallbacks) == 1 and fallbacks[0] is res.best
     assert check.free(res.best.q) and res.best.clearance >= 0.0
     assert not res.best.reached
+
+
+def test_capsules_stand_in_for_missing_collision_geometry(rprr):
+    assert not rprr.has_collision_geometry
+    capsules = rprr.with_capsules(0.03)
+    assert capsules.has_collision_geometry and not rprr.has_collision_geometry
+    geometry = capsules.geometry("collision")
+    data = rprr.model.createData()
+    rng = np.random.default_rng(4)
+    for _ in range(5):  # each capsule joins its joint's origin to where the next one sits
+        q = rprr.random_configuration(rng)
+        pin.framesForwardKinematics(rprr.model, data, q)
+        for g in geometry.geometryObjects:
+            M = data.oMi[g.parentJoint] * g.placement
+            half = 0.5 * g.geometry.halfLength * 2 * M.rotation[:, 2]
+            ends = [M.translation - half, M.translation + half]
+            assert np.allclose(ends[0], data.oMi[g.parentJoint].translation, atol=1e-9)
+            model = rprr.model  # where each joint sits on its parent (before its own motion)
+            origins = [(data.oMi[model.parents[j]] * model.jointPlacements[j]).translation
+                       for j in range(1, model.njoints)]  # fmt: skip
+            origins.append(data.oMf[rprr.tip_id].translation)
+            assert min(np.linalg.norm(ends[1] - o) for o in origins) < 1e-9
+    world = pinik.World()
+    world.add_box("wall", (0.05, 2.0, 2.0), (0.35, 0.0, 0.0))
+    target = pinik.Target.position([0.0, 0.3, 0.35])
+    res = pinik.solve(capsules, target, world=world, seed=0)
+    assert res.reached and res.best.clearance >= 0.0
+    # the same answer measured directly with coal: every capsule against the wall
+    pin.framesForwardKinematics(rprr.model, data, res.best.q)
+    wall = coal.Box(0.05, 2.0, 2.0)
+    wall_at = coal.Transform3s(np.eye(3), np.array([0.35, 0.0, 0.0]))
+    for g in geometry.geometryObjects:
+        if g.parentJoint == 0:
+            continue
+        M = data.oMi[g.parentJoint] * g.placement
+        request, result = coal.DistanceRequest(), coal.DistanceResult()
+        coal.distance(g.geometry, coal.Transform3s(M.rotation, M.translation), wall, wall_at,
+                      request, result)  # fmt: skip
+        assert result.min_distance >= 0.0
+    with pytest.raises(pinik.InvalidArgumentError):
+        rprr.with_capsules(-0.01)
