@@ -71,6 +71,7 @@ nav:
       - Batches and Dask: guide/batch.md
       - Reachability maps: guide/reachability.md
       - Worlds and obstacles: guide/world.md
+      - Collision-free IK: guide/collisions.md
       - The command line: guide/cli.md
       - The demo and scenes: guide/demo.md
       - How it works: guide/method.md
