@@ -81,6 +81,8 @@ nav:
       - pinik.viz: reference/viz.md
       - pinik.search: reference/search.md
       - pinik.world: reference/world.md
+      - pinik.clearance: reference/clearance.md
+      - pinik.selfpairs: reference/selfpairs.md
   # the reports are written by scripts/bench_*.py; they are included unchanged
   - Benchmarks:
       - Single targets: bench_ik.md
