@@ -328,7 +328,9 @@ def solve(
         preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
-    checked = check_collision_options(world, self_collision, clearance)
+    checked = None
+    if world is not None or self_collision is not None or clearance != 0.0:
+        checked = check_collision_options(world, self_collision, clearance)
     if checked:
         return _solve_free(robot, target, settings, world, checked, clearance, several,
                            max_solutions, seed, time_limit, box, start, began)  # fmt: skip
