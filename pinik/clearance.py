@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -36,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import kernels
+from .collision import bounding_spheres, cold_start
 from .errors import InvalidArgumentError, NoCollisionGeometryError
 from .local import ChainProblem
 from .search import LocalRuns, bayes_estimate
@@ -189,27 +189,14 @@ class CollisionModel:
             geometry.addCollisionPair(pin.CollisionPair(a, b))
         self.geometry = geometry
         self.geometry_data = geometry.createData()
-        # no warm start from the previous query: a stale guess has let GJK call a
-        # penetrating pair free, and the same configuration must give the same answer
-        with warnings.catch_warnings():  # coal marks the switch deprecated, yet still reads it
-            warnings.simplefilter("ignore", DeprecationWarning)
-            data = self.geometry_data
-            for request in [*data.distanceRequests, *data.collisionRequests]:
-                request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
-                request.enable_cached_gjk_guess = False
-            for request in data.distanceRequests:
-                request.enable_signed_distance = True
+        cold_start(self.geometry_data)
+        for request in self.geometry_data.distanceRequests:
+            request.enable_signed_distance = True
         self.first = np.array([p.first for p in geometry.collisionPairs], dtype=int)
         self.second = np.array([p.second for p in geometry.collisionPairs], dtype=int)
         self.joints = np.array([o.parentJoint for o in geometry.geometryObjects], dtype=int)
         self.names = [o.name for o in geometry.geometryObjects]
-        centres, radii = [], []
-        for obj in geometry.geometryObjects:
-            obj.geometry.computeLocalAABB()
-            centres.append(np.array(obj.geometry.aabb_center))
-            radii.append(float(obj.geometry.aabb_radius))
-        self._centres = np.array(centres).reshape(-1, 3)
-        self._radii = np.array(radii)
+        self._centres, self._radii = bounding_spheres(geometry)
         self._margin: float | None = None
         self._world_centres = np.array(
             [o.placement.act(c) for o, c in zip(geometry.geometryObjects, self._centres)]

@@ -96,6 +96,33 @@ def self_collision_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list[
     return pairs
 
 
+def cold_start(data: pin.GeometryData) -> None:
+    """Make every query of ``data`` start GJK from coal's default guess.
+
+    Without a warm start from the previous query, the same configuration always
+    gives the same answer (searches that use distances are reproducible), and a
+    stale guess cannot let a penetrating pair pass as free.
+    """
+    with warnings.catch_warnings():  # coal marks the switch deprecated, yet still reads it
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for request in [*data.distanceRequests, *data.collisionRequests]:
+            request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+            request.enable_cached_gjk_guess = False
+
+
+def bounding_spheres(geometry: pin.GeometryModel) -> tuple[np.ndarray, np.ndarray]:
+    """Centre (in the shape's own frame) and radius of each shape's bounding sphere.
+
+    The sphere is coal's AABB radius around the AABB centre.
+    """
+    centres, radii = [], []
+    for obj in geometry.geometryObjects:
+        obj.geometry.computeLocalAABB()
+        centres.append(np.array(obj.geometry.aabb_center))
+        radii.append(float(obj.geometry.aabb_radius))
+    return np.array(centres).reshape(-1, 3), np.array(radii)
+
+
 class _Scene:
     """A geometry model with its pairs and data, and the margin its requests are set to.
 
@@ -108,20 +135,8 @@ class _Scene:
         self.geometry = geometry
         self.data = geometry.createData()
         self.margin: float | None = None
-        # no warm start from the previous query: the same configuration always
-        # gives the same distances, so searches that use them are reproducible
-        with warnings.catch_warnings():  # coal marks the switch deprecated, yet still reads it
-            warnings.simplefilter("ignore", DeprecationWarning)
-            for request in [*self.data.distanceRequests, *self.data.collisionRequests]:
-                request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
-                request.enable_cached_gjk_guess = False
-        centres, radii = [], []
-        for obj in geometry.geometryObjects:
-            obj.geometry.computeLocalAABB()
-            centres.append(np.array(obj.geometry.aabb_center))
-            radii.append(float(obj.geometry.aabb_radius))
-        self.centres = np.array(centres).reshape(-1, 3)
-        self.radii = np.array(radii)
+        cold_start(self.data)
+        self.centres, self.radii = bounding_spheres(geometry)
         pairs = geometry.collisionPairs
         self.first = np.array([p.first for p in pairs], dtype=int)
         self.second = np.array([p.second for p in pairs], dtype=int)
