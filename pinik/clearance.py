@@ -67,6 +67,10 @@ MAX_REPAIRS = 12
 target's search then costs little more than without collisions)."""
 
 
+class OutOfTime(Exception):
+    """A distance query's deadline passed (caught inside pinik; never raised to users)."""
+
+
 @dataclass(frozen=True)
 class Proximity:
     """A checked pair closer than a margin (index into the model's pairs), with its witnesses.
@@ -245,13 +249,19 @@ class CollisionModel:
         """Pairs whose distance bound is below ``margin`` (placements up to date)."""
         return np.flatnonzero(self._lower_bounds() < margin)
 
-    def near(self, q: np.ndarray, margin: float) -> list[Proximity]:
-        """Pairs closer than ``margin`` [m] at ``q``, with their witness points."""
+    def near(self, q: np.ndarray, margin: float, deadline: float | None = None) -> list[Proximity]:
+        """Pairs closer than ``margin`` [m] at ``q``, with their witness points.
+
+        Raises:
+            OutOfTime: ``deadline`` (a ``time.perf_counter()`` time) passed during the query.
+        """
         if not self.first.size:
             return []
         self.update(q)
         out = []
         for k in self._candidates(margin).tolist():
+            if deadline is not None and time.perf_counter() > deadline:
+                raise OutOfTime
             result = pin.computeDistance(self.geometry, self.geometry_data, k)
             if result.min_distance < margin:
                 out.append(Proximity(k, float(result.min_distance),
@@ -331,9 +341,16 @@ class _Repair:
     """A target's residual plus the missing clearance of pairs too close (see :func:`repair`)."""
 
     def __init__(
-        self, problem: ChainProblem, collisions: CollisionModel, clearance: float, pose: float
+        self,
+        problem: ChainProblem,
+        collisions: CollisionModel,
+        clearance: float,
+        pose: float,
+        deadline: float | None,
     ) -> None:
         self.problem, self.collisions, self.pose = problem, collisions, pose
+        self.deadline = deadline
+        self.best: np.ndarray | None = None  # the last point a step was accepted at
         self.want = clearance + BUFFER
         k = problem.kernel
         self.links, self.axes, self.goal = k.links, k.axes, k.goal
@@ -346,7 +363,8 @@ class _Repair:
         m, _, _ = kernels.residual_and_jacobian(theta, self.links, self.axes, self.goal,
                                                 self.weight, self.e, self.J)  # fmt: skip
         q = self.problem.robot.q_from_theta(theta)
-        rows = [p for p in self.collisions.near(q, self.want) if p.distance < self.want]
+        close = self.collisions.near(q, self.want, self.deadline)
+        rows = [p for p in close if p.distance < self.want]
         missing = [PENETRATION * (self.want - p.distance) for p in rows]
         r = np.concatenate([self.pose * self.e[:m], missing])
         if not jacobian:
@@ -378,9 +396,21 @@ def repair(
     ``pose`` weighs the target's rows: a small weight pushes a configuration out
     of collision while it stays as near the target as it can.
     """
-    fit = _Repair(problem, collisions, clearance, pose)
-    box = problem.box
     x = np.array(theta, dtype=float)
+    if deadline is not None and time.perf_counter() > deadline:
+        return x
+    fit = _Repair(problem, collisions, clearance, pose, deadline)
+    try:
+        return _repair_steps(fit, problem.box, x, iterations, deadline)
+    except OutOfTime:  # the best point so far is where the caller's time ended
+        return fit.best if fit.best is not None else x
+
+
+def _repair_steps(
+    fit: _Repair, box, x: np.ndarray, iterations: int, deadline: float | None
+) -> np.ndarray:
+    """The iterations of :func:`repair` (``fit.best`` follows the accepted points)."""
+    fit.best = x
     r, J = fit.residual(x, True)
     cost = float(r @ r)
     lam = 1e-3
@@ -402,9 +432,10 @@ def repair(
             if cost_new < cost:
                 break
             lam *= 10.0
-            if lam > 1e6:
+            if lam > 1e6 or (deadline is not None and time.perf_counter() > deadline):
                 return x
         x, cost = x_new, cost_new
+        fit.best = x
         lam = max(lam * 0.3, 1e-9)
         r, J = fit.residual(x, True)
         if r.shape[0] <= 6 and cost < 1e-24:
@@ -503,7 +534,8 @@ class CollisionProblem(ChainProblem):
             self.box.distance(self._colliding, x).min() < self.settings.distinct
         )
         closest = None
-        if ok and not known and self.repairs < MAX_REPAIRS and self.redundant:
+        late = self.deadline is not None and time.perf_counter() > self.deadline
+        if ok and not known and self.repairs < MAX_REPAIRS and self.redundant and not late:
             # a new configuration in collision: slide it to a free one
             self.repairs += 1
             y = repair(self, self.collisions, x, self.clearance, deadline=self.deadline)

@@ -4,6 +4,9 @@ Cases (public API only, so the script runs on any version of pinik):
 
 * ``solve(all_solutions=True)`` on a Panda *position* target (hundreds of minima to
   merge), on UR5 6D targets, and on a 60-joint serial chain (6D targets);
+* ``solve(world=...)`` on Panda targets reachable only in collision (a block around
+  the hand's goal: the search with collision checks and repairs runs to the limit),
+  for one and for all solutions;
 * ``grasp`` on the human hand with goals out of reach (the search runs to the limit);
 * ``track`` on the UR5 along a data-set I trajectory.
 
@@ -98,6 +101,28 @@ def solve_cases(repeats: int):
             yield name, limit, call
 
 
+def world_cases(repeats: int):
+    """solve(world=) on Panda targets reachable only in collision (a block around the hand)."""
+    panda = pinik.load_robot("panda", tip="panda_hand")
+
+    def blocked(seed):
+        M = panda.fk(panda.random_configuration(seed))
+        world = pinik.World()
+        world.add_box("block", (0.5, 0.5, 0.5), M.translation)
+        return pinik.Target.pose(M), world
+
+    for all_solutions in (False, True):
+        name = "solve world=, only in collision" + (", all" if all_solutions else "")
+        for limit in (0.01, 0.05, 0.2):
+
+            def call(seed, limit=limit, all_solutions=all_solutions):
+                target, world = blocked(2000 + seed)
+                return lambda: pinik.solve(panda, target, world=world, time_limit=limit,
+                                           all_solutions=all_solutions, seed=seed)  # fmt: skip
+
+            yield name, limit, call
+
+
 def grasp_cases(repeats: int):
     hand = pinik.load_hand("human_hand")
 
@@ -132,7 +157,7 @@ def track_cases(repeats: int):
 
 def run(repeats: int) -> list[dict]:
     rows = []
-    for cases in (solve_cases, grasp_cases, track_cases):
+    for cases in (solve_cases, world_cases, grasp_cases, track_cases):
         for name, limit, call in cases(repeats):
             call(repeats + 7)()  # warm-up: compile and cache
             ratios, gaps = [], []
