@@ -183,6 +183,56 @@ MUTATIONS = [
         ("tests/test_reach.py",),
         "reachability maps count one solution per reached sample",
     ),
+    # ------------------------------------------------------------------- collision-free IK
+    Mutation(
+        "collision-end-point-not-checked",
+        "pinik/clearance.py",
+        "        if self.collisions.free(q, self.clearance):\n"
+        "            self.successes += int(ok)",
+        "        if True:\n            self.successes += int(ok)",
+        ("tests/test_clearance.py", "tests/test_track_collisions.py"),
+        "the collision-aware search takes every end point that reaches the target as free",
+    ),
+    Mutation(
+        "collision-gradient-sign",
+        "pinik/clearance.py",
+        "            (self.joints[self.first[k]], near.point1, -1.0),",
+        "            (self.joints[self.first[k]], near.point1, 1.0),",
+        ("tests/test_clearance.py",),
+        "the signed distance's gradient adds the first shape's motion instead of subtracting it",
+    ),
+    Mutation(
+        "collision-warm-start",
+        "pinik/collision.py",
+        "            request.enable_cached_gjk_guess = False",
+        "            request.enable_cached_gjk_guess = True",
+        ("tests/test_clearance.py", "tests/test_grasp.py"),
+        "GJK starts from the previous query's guess (a stale one lets a penetrating pair pass)",
+    ),
+    Mutation(
+        "collision-world-pairs-dropped",
+        "pinik/clearance.py",
+        "                pairs += [(m, k) for m in moving]",
+        "                pairs += [(m, k) for m in moving[:1]]",
+        ("tests/test_clearance.py", "tests/test_track_collisions.py"),
+        "only one robot shape is checked against each obstacle",
+    ),
+    Mutation(
+        "motion-not-checked",
+        "pinik/tunnel.py",
+        "            model.free(pin.interpolate(robot.model, q0, q1, k / n)) for k in range(1, n)",
+        "            model.free(pin.interpolate(robot.model, q0, q1, k / n)) for k in range(1, 1)",
+        ("tests/test_track_collisions.py",),
+        "track checks the path's configurations but not the motion between them",
+    ),
+    Mutation(
+        "srdf-pairs-not-removed",
+        "pinik/selfpairs.py",
+        "        pin.removeCollisionPairsFromXML(model, geom, text, False)",
+        "        pass",
+        ("tests/test_selfpairs.py",),
+        "the SRDF's disabled pairs stay checked",
+    ),
 ]
 
 

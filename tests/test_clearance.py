@@ -14,6 +14,7 @@ from collision_check import IndependentCheck
 
 import pinik
 from pinik.clearance import CollisionModel, collision_model
+from pinik.resources import scenes_dir
 
 
 def _reaches(robot, q, M, tol=1e-5) -> bool:
@@ -271,3 +272,28 @@ def test_capsules_stand_in_for_missing_collision_geometry(rprr):
         assert result.min_distance >= 0.0
     with pytest.raises(pinik.InvalidArgumentError):
         rprr.with_capsules(-0.01)
+
+
+def test_queries_do_not_depend_on_the_queries_before(panda):
+    """The same configuration gives the same distances and verdicts whatever was asked
+    before it (GJK starts cold: a warm start from a stale guess once let a penetrating
+    pair pass as free), so searches that use them are reproducible."""
+    world = pinik.World.from_file(scenes_dir() / "panda_clutter.json")
+    model = CollisionModel(panda, world, self_collision=True)
+    rng = np.random.default_rng(0)
+    qs = [panda.random_configuration(rng) for _ in range(40)]
+
+    def answers(order):
+        out = {}
+        for k in order:
+            pin.computeDistances(model.model, model.data, model.geometry, model.geometry_data,
+                                 qs[k])  # fmt: skip
+            distances = [r.min_distance for r in model.geometry_data.distanceResults]
+            out[k] = (distances, model.free(qs[k]))
+        return out
+
+    first = answers(range(len(qs)))
+    again = answers(rng.permutation(len(qs)))
+    for k in range(len(qs)):
+        assert first[k][0] == again[k][0] and first[k][1] == again[k][1]
+        assert first[k][1] == (min(first[k][0]) > 0)
