@@ -288,8 +288,10 @@ def _add_check_parser(sub) -> None:
 
 
 def _add_bench_parser(sub) -> None:
-    p = sub.add_parser("bench", help="run a benchmark script (ik, paths, hands, batch)")
-    p.add_argument("which", choices=("ik", "paths", "hands", "batch"), help="which benchmark")
+    p = sub.add_parser("bench", help="run a benchmark script (ik, paths, hands, batch, collision)")
+    p.add_argument(
+        "which", choices=("ik", "paths", "hands", "batch", "collision"), help="which benchmark"
+    )
     p.add_argument(
         "args", nargs=argparse.REMAINDER, help="arguments passed to the script (see its --help)"
     )

@@ -1,21 +1,38 @@
 """Benchmark pinik's collision-free inverse kinematics against its baselines, side by side.
 
-Two parts, each printed as a Markdown table (and saved to out/bench_collision.json):
+Four parts (``--parts``), each printed as Markdown tables (the report goes to
+docs/bench_collision.md, the figures to out/bench_collision.json):
 
-1. Panda in clutter: the Panda (``panda_hand``) on a table with a shelf in front
-   of it and a few things on the table (models/scenes/panda_clutter.json).
-   Targets are FK poses of random configurations within the limits that the
-   independent check below finds collision-free; half of them put the hand
-   inside a shelf compartment.
-2. Self-collision only: UR5 (``tool0``) and Panda, targets from random
+1. ``clutter``, Panda in clutter: the Panda (``panda_hand``) on a table with a
+   shelf in front of it and a few things on the table
+   (models/scenes/panda_clutter.json). Targets are FK poses of random
+   configurations within the limits that the independent check below finds
+   collision-free; half of them put the hand inside a shelf compartment.
+2. ``self``, self-collision only: UR5 (``tool0``) and Panda, targets from random
    configurations free of self-collision.
+3. ``paths``, paths past obstacles: the Panda's hand, pointing down, along a
+   square, a circle and a figure eight in a vertical and in a horizontal plane
+   (200, 201 and 300 points), past a cube centred on the elbow of the
+   unconstrained tunnel's path (``pinik.track`` without a world collides with
+   it). ``pinik.track(world=)`` at tolerance 1e-5 against the plain tunnel,
+   pyroboplan's ``CartesianPlanner`` and its ``DifferentialIk`` warm-started
+   from the previous answer (scripts/peers/pyroboplan_cartesian.py). Every path
+   is checked here: each point within 0.1 mm / 0.1° by FK, collisions at every
+   configuration and at configurations ≤ 0.01 rad apart between them, the
+   largest joint step.
+4. ``transport``: every task of data sets I and II as ``pinik demo`` runs it
+   (paper arm + human hand, the data set's table and floor as the world):
+   done or impossible with the reason, the configurations walked and the worst
+   overlap per pair kind from ``pinik.transport.collision_report``, checked again
+   by an independent walk written here (Pinocchio + coal, the table and floor
+   built from the data set's numbers), the largest joint step, the time.
 
-Success: 6D pose within 1e-5 (m and rad) by Pinocchio's FK, inside the joint
-limits, and collision-free by an independent check written here with plain
-Pinocchio and coal: the FULL example-robot-data model (fingers held where pinik
-holds them) with its collision meshes, all pairs minus the robot's SRDF, plus
-every obstacle on the world joint paired with every robot geometry not fixed
-to the world.
+Success in parts 1 and 2: 6D pose within 1e-5 (m and rad) by Pinocchio's FK,
+inside the joint limits, and collision-free by an independent check written
+here with plain Pinocchio and coal: the FULL example-robot-data model (fingers
+held where pinik holds them) with its collision meshes, all pairs minus the
+robot's SRDF, plus every obstacle on the world joint paired with every robot
+geometry not fixed to the world (part 3 uses the same check).
 
 Methods on the same targets:
 
@@ -32,9 +49,13 @@ Part 1 also counts all distinct collision-free solutions per target
 (``all_solutions=True, world=world``) against the unconstrained count.
 
 Usage:
-    python scripts/bench_collision.py                 # the full benchmark
-    python scripts/bench_collision.py --quick         # a smoke run (a minute or so)
+    python scripts/bench_collision.py                  # the full benchmark (a few minutes)
+    python scripts/bench_collision.py --quick          # a smoke run of every part
+    python scripts/bench_collision.py --parts paths,transport
     python scripts/bench_collision.py --targets 200 --clutter-targets 50 --all-targets 5
+
+With ``--parts``, the report and the JSON file hold those parts only (give
+``--md``/``--out`` to keep the full report).
 """
 
 from __future__ import annotations
@@ -46,6 +67,7 @@ import platform
 import subprocess
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -276,12 +298,8 @@ def run_rejection(robot: pinik.Robot, poses: list[pin.SE3], checker: Checker) ->
     return stats(times, ok) | {"ok": ok, "mean_tries": float(np.mean(tries))}
 
 
-def run_pyroboplan(python: Path, checker: Checker, poses: list[pin.SE3], seed: int) -> dict | str:
-    """pyroboplan's DifferentialIk through the peer runner; a one-line note if it cannot run."""
-    if not poses:
-        return "pyroboplan: not run (--pyroboplan-targets 0)"
-    if not Path(python).exists():
-        return f"pyroboplan: not installed ({python} does not exist)"
+def _peer_job(checker: Checker) -> dict:
+    """The model part of a pyroboplan peer job: URDF, SRDF, tip, locked joints, obstacles."""
     robot = checker.robot
     src = robot._source
     full = robot.full_model
@@ -291,7 +309,7 @@ def run_pyroboplan(python: Path, checker: Checker, poses: list[pin.SE3], seed: i
         ]
         for j in robot._locked
     }
-    job = {
+    return {
         "robot": checker.name,
         "urdf": src.path,
         "package_dirs": list(src.package_dirs),
@@ -299,12 +317,16 @@ def run_pyroboplan(python: Path, checker: Checker, poses: list[pin.SE3], seed: i
         "tip": robot.tip,
         "locked": locked,
         "obstacles": checker.obstacles,
-        "targets": [M.homogeneous.tolist() for M in poses],
-        "options": PYROBOPLAN_OPTIONS | {"seed": seed},
     }
+
+
+def run_peer(python: Path, script: Path, job: dict, robot: pinik.Robot) -> dict | str:
+    """Run a peer runner on ``job`` in pyroboplan's environment: its JSON, or why not."""
+    if not Path(python).exists():
+        return f"pyroboplan: not installed ({python} does not exist)"
     try:  # its progress lines go to our stderr
         proc = subprocess.run(
-            [str(python), str(PEER)], input=json.dumps(job), stdout=subprocess.PIPE, text=True
+            [str(python), str(script)], input=json.dumps(job), stdout=subprocess.PIPE, text=True
         )
     except OSError as exc:
         return f"pyroboplan: cannot start {python} ({exc})"
@@ -317,6 +339,20 @@ def run_pyroboplan(python: Path, checker: Checker, poses: list[pin.SE3], seed: i
     names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
     if result["joints"] != names:
         return f"pyroboplan: its model's joints {result['joints']} are not the chain {names}"
+    return result
+
+
+def run_pyroboplan(python: Path, checker: Checker, poses: list[pin.SE3], seed: int) -> dict | str:
+    """pyroboplan's DifferentialIk through the peer runner; a one-line note if it cannot run."""
+    if not poses:
+        return "pyroboplan: not run (--pyroboplan-targets 0)"
+    job = _peer_job(checker) | {
+        "targets": [M.homogeneous.tolist() for M in poses],
+        "options": PYROBOPLAN_OPTIONS | {"seed": seed},
+    }
+    result = run_peer(python, PEER, job, checker.robot)
+    if isinstance(result, str):
+        return result
     ok = [
         q is not None and checker.accepts(np.array(q), M)
         for q, M in zip(result["q"], poses, strict=True)
@@ -461,6 +497,386 @@ def part_self(args: argparse.Namespace) -> list[dict]:
     return rows
 
 
+# --------------------------------------------------------------- paths past obstacles
+PATH_TOL, PATH_TOL_DEG = 1e-4, 0.1  # [m], [deg]: every point of a path
+PATH_STEP = 0.12  # [rad] goal for the largest joint step of a path
+MOTION_CHECK = 0.01  # [rad] largest joint step between the configurations checked in a motion
+PATH_POINTS = {"square": 201, "circle": 200, "eight": 300}
+DOWN = pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0)  # the hand pointing down
+BLOCK = 0.12  # [m] edge of the cube put where the unconstrained tunnel's elbow passes
+BLOCK_AT = 0.5  # ... at this fraction of the path
+ELBOW = "panda_joint4"  # its origin is the Panda's elbow
+PEER_CARTESIAN = ROOT / "scripts" / "peers" / "pyroboplan_cartesian.py"
+PEER_PLANNER = "pyroboplan CartesianPlanner"
+PEER_WARM = "pyroboplan DifferentialIk warm-started"
+
+
+def _curve(kind: str, n: int) -> np.ndarray:
+    """``n`` points (n × 2) [m] equally spaced by arc length along a closed plane curve."""
+    s = np.linspace(0.0, 1.0, 20001)
+    a = 2 * np.pi * s
+    if kind == "circle":  # radius 0.15 m
+        uv = 0.15 * np.c_[np.cos(a), np.sin(a)]
+    elif kind == "eight":  # 0.4 m × 0.2 m (a lemniscate of Gerono)
+        uv = np.c_[0.2 * np.sin(a), 0.1 * np.sin(2 * a)]
+    elif kind == "square":  # 0.3 m sides, from a corner
+        corners = 0.15 * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1], [1, 1]], dtype=float)
+        t = 4 * s
+        k = np.minimum(t.astype(int), 3)
+        f = (t - k)[:, None]
+        uv = corners[k] * (1 - f) + corners[k + 1] * f
+    else:
+        raise ValueError(kind)
+    length = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(uv, axis=0), axis=1))]
+    at = np.linspace(0.0, length[-1], n)
+    return np.c_[np.interp(at, length, uv[:, 0]), np.interp(at, length, uv[:, 1])]
+
+
+def path_points(kind: str, plane: str, n: int) -> np.ndarray:
+    """Hand positions (n × 3) [m]: a vertical plane x = 0.5 m around (0.5, 0, 0.45) or a
+    horizontal plane z = 0.3 m around (0.45, 0, 0.3)."""
+    uv = _curve(kind, n)
+    if plane == "vertical":
+        return np.c_[np.full(n, 0.5), uv[:, 0], 0.45 + uv[:, 1]]
+    return np.c_[0.45 + uv[:, 1], uv[:, 0], np.full(n, 0.3)]
+
+
+def _box_distance(p: np.ndarray, centre: np.ndarray, half: float) -> float:
+    """Distance of the point ``p`` to an axis-aligned cube [m]."""
+    return float(np.linalg.norm(np.maximum(np.abs(p - centre) - half, 0.0)))
+
+
+def check_path(checker: Checker, q: np.ndarray, poses: list[pin.SE3]) -> dict:
+    """Pose errors, collisions at and between configurations, and joint steps of a path."""
+    model = checker.robot.model
+    pos, rot, hits, inside = [], [], 0, True
+    for qi, M in zip(q, poses, strict=True):
+        q_full = checker.full_q(qi)
+        chain = q_full[checker.full_idx]
+        inside &= bool(
+            np.all(chain >= checker.lower - 1e-9) and np.all(chain <= checker.upper + 1e-9)
+        )
+        pin.framesForwardKinematics(checker.model, checker.data, q_full)
+        F = checker.data.oMf[checker.tip]
+        pos.append(np.linalg.norm(F.translation - M.translation))
+        rot.append(np.linalg.norm(pin.log3(F.rotation.T @ M.rotation)))
+        hits += not checker.free(q_full)
+    motions, steps, checked = 0, [], 0
+    for a, b in zip(q[:-1], q[1:]):
+        delta = pin.difference(model, a, b)
+        steps.append(float(np.abs(delta).max()))
+        n = max(1, int(np.ceil(steps[-1] / MOTION_CHECK)))
+        along = [pin.interpolate(model, a, b, k / n) for k in range(n + 1)]
+        checked += n - 1
+        motions += any(not checker.free(checker.full_q(x)) for x in along)
+    pos_mm, rot_deg = float(np.max(pos) * 1e3), float(np.degrees(np.max(rot)))
+    return {
+        "points": len(q),
+        "within": bool(pos_mm <= PATH_TOL * 1e3 and rot_deg <= PATH_TOL_DEG and inside),
+        "max_position_mm": pos_mm,
+        "max_orientation_deg": rot_deg,
+        "inside_limits": inside,
+        "colliding_configurations": int(hits),
+        "colliding_motions": int(motions),
+        "motion_checks": checked,
+        "max_step": float(max(steps, default=0.0)),
+    }
+
+
+def _tracked(robot, targets, poses, checker, **kw) -> tuple[dict, np.ndarray]:
+    start = time.perf_counter()
+    res = pinik.track(robot, targets, seed=0, **kw)
+    elapsed = time.perf_counter() - start
+    row = check_path(checker, np.asarray(res.q), poses)
+    return row | {"reached": bool(res.all_reached), "time_s": elapsed}, np.asarray(res.q)
+
+
+def part_paths(args: argparse.Namespace) -> dict:
+    """Paths past obstacles: the Panda's hand along 6D paths, a cube where the plain
+    tunnel's elbow passes; pinik with and without the world, pyroboplan's Cartesian planner."""
+    robot = pinik.load_robot("panda", tip="panda_hand")
+    elbow = robot.model.getJointId(ELBOW)
+    data = robot.model.createData()
+    rows, jobs, notes = [], [], []
+    warm = [pinik.Target.pose(p, DOWN) for p in path_points("circle", "vertical", 20)]
+    pinik.track(robot, warm, seed=0)  # load the compiled kernels before timing
+    for kind, n in PATH_POINTS.items():
+        n = args.path_points or n
+        for plane in ("vertical", "horizontal"):
+            name = f"{kind} {plane}"
+            print(f"  {name} ({n} points) ...", file=sys.stderr)
+            points = path_points(kind, plane, n)
+            targets = [pinik.Target.pose(p, DOWN) for p in points]
+            poses = [pin.SE3(DOWN, p) for p in points]
+            free_checker = Checker(robot, "panda")
+            start = time.perf_counter()
+            plain = pinik.track(robot, targets, seed=0)
+            plain_time = time.perf_counter() - start
+            pin.forwardKinematics(robot.model, data, plain.q[int(BLOCK_AT * (n - 1))])
+            centre = data.oMi[elbow].translation.copy()
+            block = {
+                "name": "block",
+                "type": "box",
+                "size": [BLOCK] * 3,
+                "position": [float(x) for x in centre],
+                "rpy": [0.0, 0.0, 0.0],
+            }
+            world = pinik.World()
+            world.add_box("block", [BLOCK] * 3, (centre, [0.0, 0.0, 0.0]))
+            checker = Checker(robot, "panda", [block])
+            row: dict = {
+                "path": name,
+                "points": n,
+                "block_centre": block["position"],
+                "block_to_hand_path_mm": 1e3
+                * min(_box_distance(p, centre, BLOCK / 2) for p in points),
+                "methods": {},
+            }
+            plain_row = check_path(checker, np.asarray(plain.q), poses)
+            row["plain_free_without_block"] = (
+                check_path(free_checker, np.asarray(plain.q), poses)["colliding_configurations"]
+                == 0
+            )
+            row["methods"]["pinik track, no world"] = plain_row | {
+                "reached": bool(plain.all_reached),
+                "time_s": plain_time,
+            }
+            with_world, q = _tracked(
+                robot,
+                targets,
+                poses,
+                checker,
+                world=world,
+                tolerance=TOL,
+                orientation_tolerance=TOL,
+            )
+            row["methods"]["pinik track world="] = with_world
+            for method, m in row["methods"].items():
+                print(
+                    f"    {method}: within {m['within']}, {m['colliding_configurations']} / "
+                    f"{m['colliding_motions']} collisions, step {m['max_step']:.3f}, "
+                    f"{m['time_s']:.2f} s",
+                    file=sys.stderr,
+                )
+            rows.append(row)
+            jobs.append(
+                {
+                    "name": name,
+                    "poses": [M.homogeneous.tolist() for M in poses],
+                    "start": [float(x) for x in q[0]],
+                    "q": q,
+                    "obstacles": [block],
+                    "checker": checker,
+                }
+            )
+    if args.pyroboplan_paths:
+        print("  pyroboplan CartesianPlanner ...", file=sys.stderr)
+        notes += run_pyroboplan_paths(args, robot, rows, jobs)
+    else:
+        notes.append("pyroboplan: not run (--no-pyroboplan-paths)")
+    return {"paths": rows, "notes": notes}
+
+
+def _peer_path(checker: Checker, p: dict, poses: list[pin.SE3], points: int) -> dict:
+    """A peer's (possibly partial) path, checked like pinik's."""
+    nq = checker.robot.model.nq
+    q = np.array(p["q"], dtype=float).reshape(-1, nq)
+    m = check_path(checker, q, poses[: len(q)]) if len(q) else {"points": 0, "within": False}
+    return m | {
+        "reached": bool(p["success"]) and len(q) == points,
+        "time_s": float(p["time"]),
+        "error": p["error"],
+        "of": points,
+    }
+
+
+def run_pyroboplan_paths(args, robot: pinik.Robot, rows: list[dict], jobs: list[dict]) -> list[str]:
+    """pyroboplan's CartesianPlanner, and its DifferentialIk warm-started from the previous
+    answer, on every path (one peer run per path: each path has its own cube)."""
+    for row, job in zip(rows, jobs, strict=True):
+        checker = job["checker"]
+        peer = _peer_job(checker) | {
+            "paths": [{k: job[k] for k in ("name", "poses", "start")}],
+            "options": PYROBOPLAN_OPTIONS | {"seed": args.seed},
+        }
+        result = run_peer(args.pyroboplan_python, PEER_CARTESIAN, peer, robot)
+        if isinstance(result, str):
+            return [result]
+        p = result["paths"][0]
+        poses = [pin.SE3(np.asarray(H, dtype=float)) for H in job["poses"]]
+        generated = [pin.SE3(np.asarray(H, dtype=float)) for H in p["poses"]]
+        m = _peer_path(checker, p, generated, len(poses))
+        m["samples_off_the_points_mm"] = 1e3 * max(
+            (np.linalg.norm(a.translation - b.translation) for a, b in zip(generated, poses)),
+            default=0.0,
+        )
+        row["methods"][PEER_PLANNER] = m
+        row["methods"][PEER_WARM] = _peer_path(checker, p["warm"], poses, len(poses))
+        for method in (PEER_PLANNER, PEER_WARM):
+            k = row["methods"][method]["points"]
+            if k < len(poses):  # where it stopped: how close pinik's path is to a limit there
+                margin = np.minimum(job["q"][k] - robot.lower, robot.upper - job["q"][k])
+                row["methods"][method]["pinik_limit_margin_at_stop"] = float(margin.min())
+        row["pyroboplan"] = result["pyroboplan"]
+        for method in (PEER_PLANNER, PEER_WARM):
+            m = row["methods"][method]
+            print(
+                f"    {method}: {row['path']}: {m['points']} of {m['of']} points, within "
+                f"{m['within']}, {m.get('colliding_configurations')} / "
+                f"{m.get('colliding_motions')} collisions, "
+                f"step {m.get('max_step', float('nan')):.3f}, "
+                f"{m['time_s']:.2f} s",
+                file=sys.stderr,
+            )
+    return []
+
+
+# --------------------------------------------------------------- transport
+OVERLAP_GOAL = 1e-3  # [m] largest overlap of any pair of a transport
+TRANSPORT_STEP = 0.25  # [rad] goal for the largest joint step of a carry
+WALK = 0.05  # [rad] largest joint step between the configurations the independent walk checks
+
+
+class TransportChecker:
+    """Independent walk of a transport: the arm's and the hand's collision geometry placed
+    by Pinocchio, the held object as a coal cylinder at its grasp on the arm's tip frame,
+    and the table and floor as coal boxes built here from the data set's numbers.
+
+    Pair kinds: arm (moving links) / hand / object against table and floor, the object
+    against the arm's links, the hand against the arm's links that move against it.
+    """
+
+    KINDS = ("arm-world", "hand-world", "object-world", "object-arm", "hand-arm")
+
+    def __init__(self, rig, data, floor: float | None) -> None:
+        self.rig, self.model = rig, rig.model
+        self.n_arm = rig.arm.geometry("collision").ngeoms
+        self.tip = self.model.getFrameId(rig.arm.tip)
+        self.boxes = self._obstacles(data, floor)
+
+    @staticmethod
+    def _obstacles(data, floor: float | None) -> list[tuple[str, coal.Box, pin.SE3]]:
+        """Table (0.1 m wider than the area on each side, from its top down to the floor, or
+        0.05 m thick) and floor (4 m square, 0.05 m thick), in the arm's base frame."""
+        t = data.table
+        top = float(t.height)
+        thickness = top - floor if floor is not None else 0.05
+        into = data.base.inverse()
+        out = [
+            (
+                "table",
+                coal.Box(t.size[0] + 0.2, t.size[1] + 0.2, thickness),
+                into * pin.SE3(np.eye(3), np.array([*t.center, top - thickness / 2])),
+            )
+        ]
+        if floor is not None:
+            under = data.base.translation
+            out.append(
+                (
+                    "floor",
+                    coal.Box(4.0, 4.0, 0.05),
+                    into * pin.SE3(np.eye(3), np.array([under[0], under[1], floor - 0.025])),
+                )
+            )
+        return out
+
+    def walk(self, res) -> dict:
+        """Worst overlap [m] per pair kind over the grasp, every carried point and the
+        configurations between them (≤ 0.05 rad apart), and the largest joint step [rad]."""
+        rig, model = self.rig, self.model
+        geom = pin.GeometryModel()
+        for o in rig.collision_model.geometryObjects:
+            geom.addGeometryObject(pin.GeometryObject(o))
+        frame = model.frames[self.tip]
+        cylinder = coal.Cylinder(float(res.obj.radius), float(res.obj.length))
+        held = geom.addGeometryObject(
+            pin.GeometryObject(
+                "held", frame.parentJoint, frame.placement * res.carry_tool, cylinder
+            )
+        )
+        world = [
+            geom.addGeometryObject(pin.GeometryObject(f"world/{n}", 0, M, shape))
+            for n, shape, M in self.boxes
+        ]
+        joints = [int(o.parentJoint) for o in geom.geometryObjects]
+        arm, hand = range(self.n_arm), range(self.n_arm, held)
+        pairs = [("arm-world", a, w) for a in arm if joints[a] != 0 for w in world]
+        pairs += [("hand-world", h, w) for h in hand for w in world]
+        pairs += [("object-world", held, w) for w in world]
+        pairs += [("object-arm", a, held) for a in arm]
+        pairs += [("hand-arm", a, h) for h in hand for a in arm if joints[a] != frame.parentJoint]
+        for _, a, b in pairs:
+            geom.addCollisionPair(pin.CollisionPair(a, b))
+        mdata, gdata = model.createData(), geom.createData()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            for request in gdata.distanceRequests:
+                request.enable_signed_distance = True
+        arm_model = rig.arm.model
+        q = np.asarray(res.path.q)
+        walked = [q[0]]
+        for a, b in zip(q[:-1], q[1:]):
+            n = max(1, int(np.ceil(np.abs(pin.difference(arm_model, a, b)).max() / WALK)))
+            walked += [pin.interpolate(arm_model, a, b, k / n) for k in range(1, n + 1)]
+        worst = dict.fromkeys(self.KINDS, 0.0)
+        for qa in walked:
+            pin.computeDistances(model, mdata, geom, gdata, np.concatenate([qa, res.grasp.q]))
+            for (kind, _, _), r in zip(pairs, gdata.distanceResults, strict=True):
+                worst[kind] = max(worst[kind], -r.min_distance)
+        steps = [np.abs(pin.difference(arm_model, a, b)).max() for a, b in zip(q[:-1], q[1:])]
+        return {
+            "overlaps_mm": {k: v * 1e3 for k, v in worst.items()},
+            "configurations": len(walked),
+            "max_step": float(max(steps, default=0.0)),
+        }
+
+
+def part_transport(args: argparse.Namespace) -> list[dict]:
+    """Transport: every task of data sets I and II as ``pinik demo`` runs it, walked twice."""
+    from pinik.datasets import load_dataset, world_of
+    from pinik.transport import attach_hand, base_bottom, collision_report, transport
+
+    rig = attach_hand(pinik.load_robot("paper_arm"), pinik.load_hand("human_hand"))
+    rows = []
+    for name in ("I", "II"):
+        data = load_dataset(name)
+        obj = pinik.Cylinder(radius=0.03, length=data.object_height)
+        floor = data.base.translation[2] + base_bottom(rig.arm)
+        floor = floor if floor < data.table.height else None
+        world = world_of(data, floor=floor, base_frame=True)
+        checker = TransportChecker(rig, data, floor)
+        for i, trajectory in enumerate(list(data.trajectories)[: args.transport_tasks]):
+            points = data.in_base_frame(trajectory.points)
+            start = time.perf_counter()
+            res = transport(rig, obj, points, world=world, seed=args.seed + i)
+            elapsed = time.perf_counter() - start
+            report = res.report if res.report is not None else collision_report(rig, res)
+            row: dict = {
+                "dataset": name,
+                "task": trajectory.name,
+                "kind": trajectory.kind,
+                "points": len(points),
+                "done": res.ok,
+                "failed": res.failed,
+                "reason": res.reason,
+                "time_s": elapsed,
+                "configurations": report.configurations,
+                "overlaps_mm": {k: v * 1e3 for k, v in report.overlaps.items()},
+                "max_step": None if res.path is None else float(res.path.max_joint_step),
+            }
+            if res.path is not None and res.carry_tool is not None and res.grasp is not None:
+                row["independent"] = checker.walk(res)
+            rows.append(row)
+            worst = max(row["overlaps_mm"].values(), default=0.0)
+            print(
+                f"  {name} {trajectory.name}: {'done' if res.ok else res.failed}, "
+                f"{row['configurations']} configurations, worst {worst:.2f} mm, "
+                f"{elapsed:.1f} s",
+                file=sys.stderr,
+            )
+    return rows
+
+
 # --------------------------------------------------------------- report
 LABELS = {
     PINIK_WORLD: "pinik `world=`",
@@ -573,6 +989,239 @@ def md_self(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+PATH_LABELS = {
+    "pinik track world=": "pinik `track(world=)`",
+    "pinik track, no world": "pinik `track`, no world",
+    PEER_PLANNER: "pyroboplan `CartesianPlanner`",
+    PEER_WARM: "pyroboplan `DifferentialIk` from the previous answer",
+}
+
+
+def meets_path_goals(m: dict) -> bool:
+    """Every point reached within 0.1 mm / 0.1°, no collision, joint steps ≤ 0.12 rad."""
+    return bool(
+        m.get("points")
+        and m["points"] == m.get("of", m["points"])
+        and m["within"]
+        and not m["colliding_configurations"]
+        and not m["colliding_motions"]
+        and m["max_step"] <= PATH_STEP
+    )
+
+
+def path_summary(p: dict) -> list[dict]:
+    """Per method over every path: paths meeting the goals, collisions, steps, times."""
+    out = []
+    for method in PATH_LABELS:
+        ms = [r["methods"][method] for r in p["paths"] if method in r["methods"]]
+        if not ms:
+            continue
+        done = [m for m in ms if m.get("points")]
+        out.append({
+            "method": method,
+            "paths": len(ms),
+            "meet_goals": sum(meets_path_goals(m) for m in ms),
+            "points": sum(m.get("points", 0) for m in ms),
+            "of": sum(m.get("of", m.get("points", 0)) for m in ms),
+            "within": sum(bool(m.get("within")) for m in ms),
+            "colliding_configurations": sum(m["colliding_configurations"] for m in done),
+            "colliding_motions": sum(m["colliding_motions"] for m in done),
+            "max_step": max((m["max_step"] for m in done), default=float("nan")),
+            "max_position_mm": max((m["max_position_mm"] for m in done), default=float("nan")),
+            "max_orientation_deg": max(
+                (m["max_orientation_deg"] for m in done), default=float("nan")
+            ),
+            "median_time_s": float(np.median([m["time_s"] for m in ms])),
+        })  # fmt: skip
+    return out
+
+
+def md_path_summary(p: dict) -> list[str]:
+    """The per-method summary table of the paths (also the README's)."""
+    rows = path_summary(p)
+    base = next((r["median_time_s"] for r in rows if r["method"] == "pinik track world="), None)
+    lines = [
+        "| method | paths meeting every goal | points solved | max error [mm] / [°] | "
+        "colliding configurations / motions | largest joint step [rad] | median time per "
+        "path [s] | its time / pinik `world=` |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ratio = "–" if base is None or r["method"] == "pinik track world=" else (
+            f"{r['median_time_s'] / base:.2f}"
+        )  # fmt: skip
+        lines.append(
+            f"| {PATH_LABELS[r['method']]} | {r['meet_goals']} / {r['paths']} | "
+            f"{r['points']} / {r['of']} | {r['max_position_mm']:.4f} / "
+            f"{r['max_orientation_deg']:.4f} | {r['colliding_configurations']} / "
+            f"{r['colliding_motions']} | {r['max_step']:.3f} | {r['median_time_s']:.2f} | {ratio} |"
+        )
+    return lines
+
+
+def md_paths(p: dict) -> str:
+    """The paths-past-obstacles section."""
+    lines = [
+        "### Paths past obstacles (Panda `panda_hand` pointing down, a 0.12 m cube where the "
+        "unconstrained tunnel's elbow passes)",
+        "",
+        *md_path_summary(p),
+        "",
+        "| path | method | points | every point within 0.1 mm / 0.1° (max [mm] / [°]) | "
+        "colliding configurations / motions | largest joint step [rad] | time [s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in p["paths"]:
+        for method, m in r["methods"].items():
+            points = f"{m['points']}" + (
+                f" of {m['of']}" if m.get("of", m["points"]) != m["points"] else ""
+            )
+            if not m.get("points"):
+                lines.append(
+                    f"| {r['path']} | {PATH_LABELS[method]} | {points} | – | – | – | "
+                    f"{m['time_s']:.2f} |"
+                )
+                continue
+            within = "yes" if m["within"] else "**no**"
+            bad = m["colliding_configurations"] or m["colliding_motions"]
+            hits = f"{m['colliding_configurations']} / {m['colliding_motions']}"
+            step = f"{m['max_step']:.3f}"
+            lines.append(
+                f"| {r['path']} | {PATH_LABELS[method]} | {points} | {within} "
+                f"({m['max_position_mm']:.4f} / {m['max_orientation_deg']:.4f}) | "
+                f"{f'**{hits}**' if bad else hits} | "
+                f"{step if m['max_step'] <= PATH_STEP else f'**{step}**'} | {m['time_s']:.2f} |"
+            )
+    near = [r["block_to_hand_path_mm"] for r in p["paths"]]
+    lines += [
+        "",
+        "- Paths: a square (0.3 m sides), a circle (r = 0.15 m) and a figure eight "
+        "(0.4 m × 0.2 m), points equally spaced along them, in the vertical plane x = 0.5 m "
+        "around (0.5, 0, 0.45) and the horizontal plane z = 0.3 m around (0.45, 0, 0.3); the "
+        "hand's orientation rpy (π, 0, 0) throughout.",
+        "- The cube: centred on the elbow (`panda_joint4`'s origin) of the unconstrained "
+        f"path at its middle point, {min(near):.0f}–{max(near):.0f} mm from the hand's path. "
+        "Without the cube the unconstrained paths are free of collisions: "
+        f"{'yes' if all(r['plain_free_without_block'] for r in p['paths']) else 'no'}.",
+    ]
+    peer = [r["methods"].get(PEER_PLANNER) for r in p["paths"]]
+    if any(peer):
+        off = max(m.get("samples_off_the_points_mm", 0.0) for m in peer if m)
+        margins = [
+            m["pinik_limit_margin_at_stop"]
+            for r in p["paths"]
+            for k, m in r["methods"].items()
+            if "pinik_limit_margin_at_stop" in m
+        ]
+        stops = (
+            f" Where it stops, pinik's collision-free path has a joint within {max(margins):.3f} "
+            "rad of its limit (`DifferentialIk` checks the limits only once it has converged)."
+            if margins
+            else ""
+        )
+        lines.append(
+            f"- pyroboplan {p['paths'][0].get('pyroboplan', '')}: `CartesianPlanner` with "
+            "`DifferentialIk` on the same collision model (SRDF pairs, the cube; the IK "
+            "options of the clutter part). Its segments are timed 1 s each and sampled once a "
+            f"second, so its samples are the path's points (within {off:.1e} mm). It starts "
+            "from the path's first configuration in pinik's collision-free path, each sample's "
+            "IK from the last iterate of the previous sample's first try (`DifferentialIk` "
+            "updates its start in place), rejects answers in collision (random restarts) and "
+            "checks nothing between answers. The second pyroboplan row runs the same "
+            "`DifferentialIk` from the previous answer. A path stops at the first point it "
+            "cannot solve." + stops
+        )
+    lines += _notes(p["notes"])
+    lines += [
+        "",
+        "Checked here on the full URDF model with plain Pinocchio + coal: each configuration's "
+        "hand pose by FK; collisions (full collision meshes, SRDF pairs removed, the cube against "
+        "every moving link) at every configuration and at configurations interpolated between "
+        f"consecutive ones at most {MOTION_CHECK} rad apart (a colliding motion: one with any "
+        "configuration along it, its ends included, in collision). pinik `track(world=)` "
+        "runs with `tolerance=1e-5, orientation_tolerance=1e-5`, the plain tunnel with its "
+        "defaults; `seed=0`. Goals: "
+        f"every point within 0.1 mm / 0.1°, no collision, largest joint step ≤ {PATH_STEP} rad; "
+        "the unconstrained tunnel is expected to collide.",
+    ]
+    return "\n".join(lines)
+
+
+KIND_ORDER = ("arm-world", "hand-world", "object-world", "object-arm", "hand-arm", "arm-arm")
+
+
+def md_transport(rows: list[dict]) -> str:
+    """The transport section."""
+    lines = [
+        "### Transport (data sets I and II, paper arm + human hand, `pinik demo`'s tasks)",
+        "",
+        "| data set | task | kind | result | configurations walked | worst overlap [mm] "
+        "arm-world / hand-world / object-world / object-arm / hand-arm / arm-arm | "
+        "independent walk [mm] (same kinds, no arm-arm) | largest joint step [rad] | time [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        o = r["overlaps_mm"]
+        pinik_kinds = " / ".join(f"{o[k]:.2f}" if k in o else "–" for k in KIND_ORDER)
+        ind = r.get("independent")
+        ind_text = (
+            "–"
+            if ind is None
+            else " / ".join(f"{ind['overlaps_mm'][k]:.2f}" for k in TransportChecker.KINDS)
+        )
+        result = "done" if r["done"] else f"impossible ({r['failed']})"
+        step = "–" if r["max_step"] is None else f"{r['max_step']:.3f}"
+        lines.append(
+            f"| {r['dataset']} | {r['task']} | {r['kind']} | {result} | {r['configurations']} | "
+            f"{pinik_kinds} | {ind_text} | {step} | {r['time_s']:.1f} |"
+        )
+    done = [r for r in rows if r["done"]]
+    worst = max((max(r["overlaps_mm"].values(), default=0.0) for r in done), default=0.0)
+    ind_worst = max(
+        (max(r["independent"]["overlaps_mm"].values()) for r in done if "independent" in r),
+        default=0.0,
+    )
+    agree = max(
+        (
+            abs(r["independent"]["overlaps_mm"][k] - r["overlaps_mm"].get(k, 0.0))
+            for r in rows
+            if "independent" in r
+            for k in TransportChecker.KINDS
+        ),
+        default=0.0,
+    )
+    same_count = all(
+        r["independent"]["configurations"] == r["configurations"]
+        for r in rows
+        if "independent" in r
+    )
+    lines += [
+        "",
+        f"- {len(done)} of {len(rows)} tasks done, {len(rows) - len(done)} reported impossible; "
+        f"over the done tasks: worst overlap {worst:.2f} mm (independent walk {ind_worst:.2f} mm), "
+        f"largest joint step {max((r['max_step'] for r in done), default=0.0):.3f} rad, "
+        f"{sum(r['configurations'] for r in done)} configurations walked; "
+        f"{sum(r['time_s'] for r in rows):.0f} s in all.",
+        f"- The two walks agree within {agree:.3f} mm on every pair kind of every walked task"
+        f"{'' if same_count else ' (their configuration counts differ)'}.",
+    ]
+    for r in rows:
+        if not r["done"]:
+            lines.append(f"- {r['dataset']} {r['task']}: {r['failed']} stage: {r['reason']}")
+    lines += [
+        "",
+        "Worst overlap: from `pinik.transport.collision_report` (the grasp, every carried point "
+        "and configurations between them at most 0.05 rad apart; 0: the shapes never overlap). "
+        "The independent walk, written here with plain Pinocchio + coal, checks the same "
+        "configurations: the arm's and the hand's URDF collision geometry placed by Pinocchio, "
+        "the object as a coal cylinder at its grasp on the arm's tip frame, the table and the "
+        "floor as coal boxes built from the data set's numbers. Goals: every done task "
+        f"≤ {OVERLAP_GOAL * 1e3:.0f} mm of overlap, largest joint step ≤ {TRANSPORT_STEP} rad; "
+        "every other task reported impossible with its reason.",
+    ]
+    return "\n".join(lines)
+
+
 def _strip(obj):
     """The results without per-target lists (for the JSON file's summary)."""
     if isinstance(obj, dict):
@@ -582,8 +1231,27 @@ def _strip(obj):
     return obj
 
 
+PARTS = ("clutter", "self", "paths", "transport")
+
+
+def _parts(text: str) -> list[str]:
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    unknown = [p for p in parts if p not in PARTS]
+    if unknown or not parts:
+        raise argparse.ArgumentTypeError(
+            f"parts are a comma-separated subset of {','.join(PARTS)}, got {text!r}"
+        )
+    return [p for p in PARTS if p in parts]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--parts",
+        type=_parts,
+        default=list(PARTS),
+        help=f"which parts to run, comma-separated (default {','.join(PARTS)})",
+    )
     parser.add_argument(
         "--targets", type=int, default=1000, help="self-collision targets per robot"
     )
@@ -597,34 +1265,68 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="of the targets, how many pyroboplan gets (default all; 0: skip it)",
     )
-    parser.add_argument("--pyroboplan-python", type=Path, default=PYROBOPLAN_PYTHON,
-                        help="python of the environment with pyroboplan installed")  # fmt: skip
+    parser.add_argument(
+        "--path-points",
+        type=int,
+        default=None,
+        help="points of every path (default: square 201, circle 200, eight 300)",
+    )
+    parser.add_argument(
+        "--no-pyroboplan-paths",
+        dest="pyroboplan_paths",
+        action="store_false",
+        help="do not run pyroboplan's Cartesian planner on the paths",
+    )
+    parser.add_argument(
+        "--transport-tasks",
+        type=int,
+        default=None,
+        help="tasks of each data set to run (default all)",
+    )
+    parser.add_argument(
+        "--pyroboplan-python",
+        type=Path,
+        default=PYROBOPLAN_PYTHON,
+        help="python of the environment with pyroboplan installed",
+    )
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--quick", action="store_true", help="a smoke run with a few targets")
+    parser.add_argument("--quick", action="store_true", help="a smoke run of every part")
     parser.add_argument("--out", type=Path, default=Path("out/bench_collision.json"))
     parser.add_argument("--md", type=Path, default=Path("docs/bench_collision.md"))
     args = parser.parse_args(argv)
     if args.quick:
         args.targets, args.clutter_targets, args.all_targets = 10, 10, 2
+        args.path_points, args.transport_tasks = 100, 2
+    if args.path_points is not None and not 2 <= args.path_points:
+        parser.error("--path-points must be at least 2")
     started = time.perf_counter()
     results: dict = {}
     sections: list[str] = []
-    print("Panda in clutter ...", file=sys.stderr)
-    results["clutter"] = part_clutter(args)
-    sections.append(md_clutter(results["clutter"]))
-    print("self-collision only ...", file=sys.stderr)
-    results["self"] = part_self(args)
-    sections.append(md_self(results["self"]))
+    seconds: dict[str, float] = {}
+    runs = {
+        "clutter": ("Panda in clutter", part_clutter, md_clutter),
+        "self": ("self-collision only", part_self, md_self),
+        "paths": ("paths past obstacles", part_paths, md_paths),
+        "transport": ("transport", part_transport, md_transport),
+    }
+    for part in args.parts:
+        title, run, md = runs[part]
+        print(f"{title} ...", file=sys.stderr)
+        began = time.perf_counter()
+        results[part] = run(args)
+        seconds[part] = time.perf_counter() - began
+        sections.append(md(results[part]))
     command = "python scripts/bench_collision.py " + " ".join(
         argv if argv is not None else sys.argv[1:]
     )
-    peer = next((m for r in [results["clutter"], *results["self"]]
-                 for k, m in r["methods"].items() if k == "pyroboplan"), None)  # fmt: skip
+    rows = [results.get("clutter"), *results.get("self", [])]
+    peer = next((m for r in rows if r for k, m in r["methods"].items() if k == "pyroboplan"), None)
     peer_text = f", pyroboplan {peer['version']} (Pinocchio {peer['pinocchio']})" if peer else ""
+    took = ", ".join(f"{p} {t:.0f} s" for p, t in seconds.items())
     text = (
         f"Command: `{command.strip()}` ({platform.machine()}, Python {platform.python_version()}, "
         f"Pinocchio {pin.__version__}, pinik {pinik.__version__}{peer_text}; "
-        f"{time.perf_counter() - started:.0f} s).\n\n" + "\n\n".join(sections)
+        f"{time.perf_counter() - started:.0f} s: {took}).\n\n" + "\n\n".join(sections)
     )
     print(text)
     args.md.parent.mkdir(parents=True, exist_ok=True)
@@ -635,6 +1337,8 @@ def main(argv: list[str] | None = None) -> int:
         "machine": platform.machine(),
         "pinocchio": pin.__version__,
         "command": command.strip(),
+        "parts": args.parts,
+        "seconds": seconds,
         "pyroboplan_options": PYROBOPLAN_OPTIONS,
     }
     with contextlib.suppress(Exception):
