@@ -87,3 +87,4 @@ nav:
       - Hands: bench_hands.md
       - Batches: bench_batch.md
       - Time limits: bench_limits.md
+      - Collision-free IK: bench_collision.md
