@@ -44,11 +44,13 @@ def _world() -> pinik.World:
 def _free_targets(robot, check, n, seed):
     rng = np.random.default_rng(seed)
     out = []
-    while len(out) < n:
+    for _ in range(200 * n):  # a third of the configurations are free in these scenes
         q = robot.random_configuration(rng)
         if check.free(q):
             out.append((q, robot.fk(q)))
-    return out
+            if len(out) == n:
+                return out
+    raise AssertionError(f"only {len(out)} of {n} free configurations found")
 
 
 def test_distance_gradient_matches_finite_differences(panda):
@@ -57,7 +59,9 @@ def test_distance_gradient_matches_finite_differences(panda):
     model = CollisionModel(panda, world, self_collision=False)
     rng = np.random.default_rng(3)
     checked = 0
-    while checked < 5:
+    for _ in range(2000):  # random configurations until 5 have a pair near the ball
+        if checked == 5:
+            break
         q = panda.random_configuration(rng)
         close = [p for p in model.near(q, 0.15) if model.second[p.pair] >= model.robot_shapes]
         if not close:
@@ -79,6 +83,7 @@ def test_distance_gradient_matches_finite_differences(panda):
             fd[i] = (d[0] - d[1]) / (2 * h)
         assert np.allclose(grad, fd, atol=2e-4 * max(1.0, np.abs(fd).max())), (grad, fd)
         checked += 1
+    assert checked == 5
 
 
 def test_clearance_and_contacts_against_coal(panda):
