@@ -44,7 +44,7 @@ _LAST_ARGUMENTS: dict[SearchOptions, tuple[Box, kernels.SearchArguments]] = {}
 
 
 def search_arguments(box: Box, options: SearchOptions) -> kernels.SearchArguments:
-    """:func:`pinik.search.minimize`'s first-solution options for the compiled search.
+    """:func:`pinik.search.minimize`'s options for the compiled searches.
 
     The last arguments made for each set of options are kept with their box: a run
     of solves on one robot's whole joint box builds them once.
@@ -52,7 +52,7 @@ def search_arguments(box: Box, options: SearchOptions) -> kernels.SearchArgument
     last = _LAST_ARGUMENTS.get(options)
     if last is not None and last[0] is box:
         return last[1]
-    n_round = options.samples_per_round or default_samples(box.dim, True)
+    n_round = options.samples_per_round or default_samples(box.dim, options.first_only)
     made = kernels.search_arguments(box, options, n_round)
     if len(_LAST_ARGUMENTS) > 64:
         _LAST_ARGUMENTS.clear()
@@ -77,6 +77,31 @@ def first_result(
         stop_reason=first_stop_reason(found.found, found.local_searches, search.max_local),
         elapsed=elapsed,
         closest=best,
+    )
+
+
+def all_result(
+    found: kernels.AllSolutions, search: kernels.SearchArguments, elapsed: float
+) -> SearchResult:
+    """The :class:`SearchResult` of a compiled several-solutions search."""
+    info = np.column_stack([found.position_error, found.orientation_error])
+    minima = [
+        Minimum(x, f, True, hits, row)
+        for x, f, hits, row in zip(found.x, found.f.tolist(), found.hits.tolist(), info)
+    ]
+    closest = None
+    if found.closest is not None:
+        errors = np.array([found.closest_position_error, found.closest_orientation_error])
+        closest = Minimum(found.closest, found.closest_f, found.closest_success, info=errors)
+    return SearchResult(
+        minima=minima,
+        rounds=found.rounds,
+        samples=found.rounds * search.samples_per_round,
+        local_searches=found.local_searches,
+        successes=found.successes,
+        stop_reason=found.stop_reason,
+        elapsed=elapsed,
+        closest=closest,
     )
 
 
@@ -189,6 +214,29 @@ class ChainProblem:
             self.kernel, search, stream.state, _hints(hints, self.box.dim)
         )
         return first_result(found, search, time.perf_counter() - start)
+
+    def all_solutions(
+        self, stream: Stream, options: SearchOptions, hints: np.ndarray | None = None
+    ) -> SearchResult:
+        """The several-solutions search of :func:`pinik.search.minimize` in one compiled call.
+
+        Gives the same result as ``minimize(self, self.box, stream, options,
+        hints=hints)`` (the same rounds, samples, local searches, stop reason and
+        minima, in the same order; the tests hold the two to each other). With
+        ``options.first_only`` it is :meth:`first_solution`. It cannot watch a
+        time limit (``options.time_limit`` is not read), so callers with one use
+        :func:`~pinik.search.minimize`.
+        """
+        if options.first_only:
+            return self.first_solution(stream, options, hints)
+        start = time.perf_counter()
+        search = search_arguments(self.box, options)
+        found = kernels.all_solutions(
+            self.kernel, search, stream.state, _hints(hints, self.box.dim),
+            max_minima=options.max_minima, distinct=options.distinct, bayes=options.bayes,
+            stop_value=options.stop_value, gamma=self.settings.gamma, u=self.settings.distinct,
+        )  # fmt: skip
+        return all_result(found, search, time.perf_counter() - start)
 
 
 def nearest_solution(

@@ -8,13 +8,14 @@ hold the compiled code:
   the paper's objective of a chain read off its Pinocchio model,
 * :mod:`~pinik.kernels.descent`: Levenberg-Marquardt inside a joint box,
 * :mod:`~pinik.kernels.mlsl`: the compiled parts of the global search and the
-  fused first-solution search.
+  fused first-solution and several-solutions searches.
 
 This module is their front. Callers build a :class:`Kernel` (chain, box,
 goal, options) with :func:`kernel` and :class:`SearchArguments` with
 :func:`search_arguments`, call :func:`objective`, :func:`local_searches`,
-:func:`first_solution` or :func:`first_solutions`, and get named results
-back (:class:`LocalEnds`, :class:`FirstSolution`, :class:`FirstSolutions`).
+:func:`first_solution`, :func:`first_solutions` or :func:`all_solutions`, and
+get named results back (:class:`LocalEnds`, :class:`FirstSolution`,
+:class:`FirstSolutions`, :class:`AllSolutions`).
 Nothing outside this package indexes into the kernels' arrays.
 """
 
@@ -29,8 +30,17 @@ from . import layout
 from .descent import lm_batch
 from .kinematics import fk_batch, objective_batch, residual_and_jacobian, tip_jacobian
 from .layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
+from .mlsl import (
+    STOP_BAYES,
+    STOP_MAX_LOCAL,
+    STOP_MAX_MINIMA,
+    STOP_MAX_ROUNDS,
+    STOP_VALUE,
+    _Minima,
+    first_solution_batch,
+)
+from .mlsl import all_solutions as _all_solutions
 from .mlsl import first_solution as _first_solution
-from .mlsl import first_solution_batch
 
 if TYPE_CHECKING:
     from ..chain import Chain
@@ -43,6 +53,7 @@ __all__ = [
     "POSE",
     "POSITION",
     "UPRIGHT",
+    "AllSolutions",
     "FirstSearch",
     "FirstSolution",
     "FirstSolutions",
@@ -50,6 +61,7 @@ __all__ = [
     "LocalEnds",
     "Options",
     "SearchArguments",
+    "all_solutions",
     "box_array",
     "encode_goal",
     "first_solution",
@@ -356,3 +368,101 @@ def first_solutions(
                          meta)  # fmt: skip
     return FirstSolutions(meta[:, 0] == 1, meta[:, 1], meta[:, 2], meta[:, 3], out[:, :d],
                           out[:, d], out[:, d + 1] > 0.5, out[:, d + 2], out[:, d + 3])  # fmt: skip
+
+
+class AllSolutions(NamedTuple):
+    """What a compiled several-solutions search found.
+
+    Attributes:
+        rounds: rounds run.
+        local_searches: local searches run.
+        successes: local searches that met the tolerances.
+        stop_reason: why the search stopped, as :class:`pinik.search.SearchResult` says it.
+        x: the distinct successful minima, best first (k, d).
+        f: the objective at each (k,).
+        hits: successful local searches merged into each (k,).
+        position_error: at each [m] (k,).
+        orientation_error: at each [rad] (k,).
+        closest: the end point with the lowest objective; None if no local search ran.
+        closest_f: the objective there.
+        closest_success: ``closest`` meets the tolerances.
+        closest_position_error: at ``closest`` [m].
+        closest_orientation_error: at ``closest`` [rad].
+    """
+
+    rounds: int
+    local_searches: int
+    successes: int
+    stop_reason: str
+    x: np.ndarray
+    f: np.ndarray
+    hits: np.ndarray
+    position_error: np.ndarray
+    orientation_error: np.ndarray
+    closest: np.ndarray | None
+    closest_f: float
+    closest_success: bool
+    closest_position_error: float
+    closest_orientation_error: float
+
+
+_STOP_REASONS = {
+    STOP_MAX_ROUNDS: "max_rounds",
+    STOP_MAX_LOCAL: "max_local",
+    STOP_MAX_MINIMA: "max_minima",
+    STOP_BAYES: "bayes",
+    STOP_VALUE: "stop_value",
+}
+
+
+def all_solutions(
+    k: Kernel,
+    search: SearchArguments,
+    state: np.ndarray,
+    hints: np.ndarray,
+    *,
+    max_minima: int | None,
+    distinct: float,
+    bayes: bool,
+    stop_value: float | None,
+    gamma: float,
+    u: float,
+) -> AllSolutions:
+    """The compiled several-solutions search (the stream ``state`` advances in place).
+
+    Args:
+        k: the problem.
+        search: the global search's arguments (:func:`search_arguments`).
+        state: the random stream's state (one uint64).
+        hints: start points (h, d) of local searches run before the first round.
+        max_minima: stop once this many distinct minima are known (None: no limit).
+        distinct: two minima closer than this are the same [box units, e.g. rad].
+        bayes: use the Bayesian stopping rule.
+        stop_value: stop after a round whose new minima all lie above this (None: never).
+        gamma: γ of the repulsion from the minima found so far.
+        u: its radius u [box units].
+    """
+    d = k.box.shape[0]
+    cap = int(search.max_local) + hints.shape[0] + 1
+    minima = _Minima(np.empty((cap, d)), np.empty(cap), np.empty(cap, dtype=np.int64),
+                     np.empty((cap, 2)))  # fmt: skip
+    closest = np.empty(d + 4)
+    meta = np.zeros(6, dtype=np.int64)
+    several = (
+        -1 if max_minima is None else int(max_minima),
+        float(distinct),
+        bool(bayes),
+        np.inf if stop_value is None else float(stop_value),
+        float(gamma),
+        float(u),
+    )
+    _all_solutions(tuple(k), state, tuple(search), several, hints, minima, closest, meta)
+    rounds, local_count, successes, count, reason, ran = meta.tolist()
+    order = np.argsort(minima.f[:count], kind="stable")
+    info = minima.info[order]
+    f, success, position_error, orientation_error = closest[d:].tolist()
+    return AllSolutions(
+        int(rounds), int(local_count), int(successes), _STOP_REASONS[reason],
+        minima.x[order], minima.f[order], minima.hits[order], info[:, 0], info[:, 1],
+        closest[:d].copy() if ran else None, f, success > 0.5, position_error, orientation_error,
+    )  # fmt: skip

@@ -311,3 +311,239 @@ def first_solution_batch(problem, seeds, search, hints, out, meta):
         meta[i, 1] = rounds
         meta[i, 2] = local_count
         meta[i, 3] = successes
+
+
+# why a several-solutions search stopped (AllSolutions' stop codes)
+STOP_MAX_ROUNDS, STOP_MAX_LOCAL, STOP_MAX_MINIMA, STOP_BAYES, STOP_VALUE = 0, 1, 2, 3, 4
+
+
+class _Minima(NamedTuple):
+    """The distinct successful minima of :func:`all_solutions`, in the order they were found."""
+
+    x: np.ndarray  # (cap, d)
+    f: np.ndarray  # (cap,)
+    hits: np.ndarray  # successful local searches merged into each (cap,)
+    info: np.ndarray  # position and orientation error (cap, 2)
+
+
+@njit(cache=True)
+def _end_point(start, problem, scratch):
+    """One local search from ``start``, its end point left in ``scratch.trial``.
+
+    Returns (success, objective without repulsion, position error, orientation
+    error), as :meth:`pinik.local.ChainProblem.local` measures them.
+    """
+    opts = problem[4]
+    trial = scratch.trial
+    d = trial.shape[0]
+    for j in range(d):
+        trial[j] = start[j]
+    st, pe, oe, _ = lm(trial, problem, scratch.work)
+    if int(opts[METRIC]) == GEODESIC:
+        f = pe + opts[ALPHA] * oe
+    else:
+        for j in range(d):
+            scratch.one[0, j] = trial[j]
+        objective_batch(problem, scratch.one, scratch.no_minima, 0, 0.0, 1.0, scratch.one_f)
+        f = scratch.one_f[0]
+    ok = st == 1 and pe <= opts[REACH_POSITION] and oe <= opts[REACH_ORIENTATION]
+    return ok, f, pe, oe
+
+
+@njit(cache=True)
+def _pairwise_sum(v, n):
+    """Sum of ``v[:n]`` in numpy's pairwise order (``np.add.reduce``; n ≤ 128), bit for bit."""
+    if n < 8:
+        s = 0.0
+        for i in range(n):
+            s += v[i]
+        return s
+    r0, r1, r2, r3, r4, r5, r6, r7 = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]
+    i = 8
+    while i + 8 <= n:
+        r0 += v[i]
+        r1 += v[i + 1]
+        r2 += v[i + 2]
+        r3 += v[i + 3]
+        r4 += v[i + 4]
+        r5 += v[i + 5]
+        r6 += v[i + 6]
+        r7 += v[i + 7]
+        i += 8
+    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        s += v[i]
+        i += 1
+    return s
+
+
+@njit(cache=True)
+def _distance(x, m, periodic, squares):
+    """``Box.distance(m, x)``: periodic coordinates the short way round, summed as numpy does."""
+    d = x.shape[0]
+    for c in range(d):
+        t = x[c] - m[c]
+        if periodic[c]:
+            t = (t + np.pi) % (2.0 * np.pi) - np.pi
+        squares[c] = t * t
+    return math.sqrt(_pairwise_sum(squares, d))
+
+
+@njit(cache=True)
+def _absorb(x, f, pe, oe, minima, count, distinct, periodic, squares):
+    """Merge a successful end point into the minima (``_Found.absorb`` of pinik.search).
+
+    The nearest known minimum closer than ``distinct`` takes a hit, and the end
+    point's place if it is better; otherwise the end point is a new minimum.
+    Returns the number of minima.
+    """
+    if count:
+        best = np.inf
+        j = 0
+        for k in range(count):
+            s = _distance(x, minima.x[k], periodic, squares)
+            if s < best:
+                best = s
+                j = k
+        if best < distinct:
+            minima.hits[j] += 1
+            if f < minima.f[j]:
+                minima.x[j, :] = x
+                minima.f[j] = f
+                minima.info[j, 0] = pe
+                minima.info[j, 1] = oe
+            return count
+    minima.x[count, :] = x
+    minima.f[count] = f
+    minima.hits[count] = 1
+    minima.info[count, 0] = pe
+    minima.info[count, 1] = oe
+    return count + 1
+
+
+@njit(cache=True)
+def _done(solutions, successes, max_minima, bayes):
+    """The stop code after a batch of local searches (enough minima, Bayes), or -1."""
+    if max_minima >= 0 and solutions >= max_minima:
+        return STOP_MAX_MINIMA
+    if bayes and solutions and successes > solutions + 2:
+        estimate = solutions * (successes - 1) / (successes - solutions - 2)
+        if estimate < solutions + 0.5:
+            return STOP_BAYES
+    return -1
+
+
+@njit(cache=True)
+def all_solutions(problem, state, search, several, hints, minima, closest, meta):
+    """:func:`pinik.search.minimize` looking for several minima, fused with the chain kernels.
+
+    The same rounds, in the same order, with the same random stream: sample N
+    points and evaluate the objective repelled from the minima found so far,
+    keep the best fraction of all points so far, seed local searches from reduced
+    points with no better point and no minimum within the critical distance,
+    merge successful end points closer than ``distinct`` to a minimum into it,
+    and stop on the Bayesian rule, enough minima, a round whose new minima are all
+    above ``stop_value``, or a budget. ``problem`` and ``search`` are a
+    :class:`pinik.kernels.Kernel` and :class:`pinik.kernels.SearchArguments` as
+    plain tuples; ``several`` is (max_minima (−1: no limit), distinct, bayes,
+    stop_value (∞: none), γ, u); ``hints`` (k, d) are tried first. ``minima``
+    (a :class:`_Minima` of at least ``max_local + k`` rows) receives the
+    minima in the order they were found, ``closest`` (d + 4) the x, f, success
+    and errors of the end point with the lowest objective, and ``meta`` (6) the
+    rounds, local searches, successes, minima, stop code and whether any local
+    search ran.
+    """
+    low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search
+    max_minima, distinct, bayes, stop_value, gamma, u = several
+    d = low.shape[0]
+    no_minima = np.empty((0, d))
+    scratch = _Scratch(
+        make_work(d, problem[1].shape[0]), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
+    )
+    squares = np.empty(d)
+    count_min = 0
+    local_count = 0
+    successes = 0
+    closest_f = np.inf
+    any_run = False
+    reason = -1
+    rounds = 0
+    trial = scratch.trial
+
+    for k in range(hints.shape[0]):
+        local_count += 1
+        ok, f, pe, oe = _end_point(hints[k], problem, scratch)
+        if not any_run or f < closest_f:
+            closest_f = f
+            closest[:d] = trial
+            closest[d] = f
+            closest[d + 1] = 1.0 if ok else 0.0
+            closest[d + 2] = pe
+            closest[d + 3] = oe
+        any_run = True
+        if ok:
+            successes += 1
+            count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
+    if hints.shape[0]:
+        reason = _done(count_min, successes, max_minima, bayes)
+
+    cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
+    sample = _Reduced(
+        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
+        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
+    )  # fmt: skip
+    new_x = np.empty((n_round, d))
+    new_f = np.empty(n_round)
+    seeds = np.empty(cap, dtype=np.int64)
+    count = 0
+    while reason < 0 and rounds < max_rounds:
+        rounds += 1
+        room = max_local - local_count
+        if room <= 0:
+            reason = STOP_MAX_LOCAL
+            break
+        fill_uniform(state, low, span, new_x)
+        objective_batch(problem, new_x, minima.x, count_min, gamma, u, new_f)
+        total = rounds * n_round
+        count = _reduce(sample, count, new_x, new_f, keep_fraction, total)
+        radius = critical_distance(total, d, sigma)
+        used = sample.used[:count]
+        nseeds = select_seeds(sample.xs[:count], used, sample.block[:count], radius, scale,
+                              periodic, minima.x, count_min, min(room, count), seeds)  # fmt: skip
+        if nseeds == 0 and count_min == 0:
+            # no seed yet: start from the best unused point so the search makes progress
+            for i in range(count):
+                if not used[i]:
+                    seeds[0] = i
+                    nseeds = 1
+                    break
+        for k in range(nseeds):
+            used[seeds[k]] = True
+        best_new = np.inf
+        for k in range(nseeds):
+            local_count += 1
+            ok, f, pe, oe = _end_point(sample.xs[seeds[k]], problem, scratch)
+            if not any_run or f < closest_f:
+                closest_f = f
+                closest[:d] = trial
+                closest[d] = f
+                closest[d + 1] = 1.0 if ok else 0.0
+                closest[d + 2] = pe
+                closest[d + 3] = oe
+            any_run = True
+            if not ok:
+                continue
+            successes += 1
+            before = count_min
+            count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
+            if count_min > before and f < best_new:
+                best_new = f
+        reason = _done(count_min, successes, max_minima, bayes)
+        if reason < 0 and nseeds and count_min and best_new > stop_value:
+            reason = STOP_VALUE
+    meta[0] = rounds
+    meta[1] = local_count
+    meta[2] = successes
+    meta[3] = count_min
+    meta[4] = STOP_MAX_ROUNDS if reason < 0 else reason
+    meta[5] = 1 if any_run else 0
