@@ -350,6 +350,9 @@ def solve(
     stream = Stream(seed)
     if options.first_only and time_limit is None:
         found = problem.first_solution(stream, options, hints)
+    elif time_limit is None and hints is None:
+        # several solutions: the same search in one compiled call
+        found = problem.all_solutions(stream, options)
     else:
         # a time limit covers the whole call: the search stops early enough to leave
         # time for packaging the answer (merging the minima, measuring them)

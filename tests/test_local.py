@@ -73,3 +73,18 @@ def test_unreachable_best_is_the_closest_of_every_local_end_point(ur5):
     res = pinik.solve(ur5, target, seed=11, preset=settings)
     assert not res.reached and res.best.cost == pytest.approx(f_ends.min(), abs=1e-12)
     assert res.best.cost <= f_ends.min() + 1e-12
+
+
+def test_compiled_wrap_is_pythons_float_modulo_bit_for_bit():
+    """The periodic difference of the compiled merge and repulsion is (t + π) % 2π − π exactly."""
+    from pinik.kernels.mlsl import wrap
+
+    rng = np.random.default_rng(0)
+    edges = [0.0, -0.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi, 3 * np.pi, 1e300, -1e300]
+    edges += [np.nextafter(v, w) for v in (np.pi, -np.pi) for w in (0.0, 10.0, -10.0)]
+    values = np.concatenate([edges, rng.uniform(-12, 12, 2000), rng.uniform(-3.2, 3.2, 2000)])
+    for t in values.tolist():
+        expected = (t + np.pi) % (2 * np.pi) - np.pi
+        got = wrap(t)
+        assert got == expected and np.signbit(got) == np.signbit(expected), t
+    assert np.isnan(wrap(np.nan)) and np.isnan(wrap(np.inf))

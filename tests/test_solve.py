@@ -1,5 +1,7 @@
 """solve(): FK targets reached, several and all solutions, unreachable targets, determinism."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -205,3 +207,138 @@ def test_start_gives_the_turn_nearest_the_start(ur5):
     target = pinik.Target.pose(ur5.fk(q))
     res = pinik.solve(ur5, target, start=q + 0.02, seed=0)
     assert np.allclose(res.best.q, q, atol=1e-5)
+
+
+def _same_search(a, b) -> None:
+    """Two SearchResults are the same search: counts, stop reason, minima and closest point."""
+    assert (a.rounds, a.samples, a.local_searches, a.successes, a.stop_reason) == (
+        b.rounds,
+        b.samples,
+        b.local_searches,
+        b.successes,
+        b.stop_reason,
+    )
+    assert len(a.minima) == len(b.minima)
+    for m, n in zip(a.minima, b.minima):
+        assert (
+            np.array_equal(m.x, n.x) and m.f == n.f and (m.hits, m.success) == (n.hits, n.success)
+        )
+        assert np.array_equal(m.info, n.info)
+    assert (a.closest is None) == (b.closest is None)
+    if a.closest is not None:
+        assert np.array_equal(a.closest.x, b.closest.x) and a.closest.f == b.closest.f
+        assert a.closest.success == b.closest.success
+        assert np.array_equal(a.closest.info, b.closest.info)
+
+
+def test_compiled_all_solutions_equals_generic_search(ur5, kinova, paper_arm):
+    """The fused several-solutions kernel is the generic MLSL, step for step.
+
+    Pose, position and upright targets (the last two have a continuum of solutions:
+    hundreds of minima, the repulsion and the merge at work), with and without a
+    limit on the minima, the precise preset (Bayes) and the paper's (stop_value),
+    start points, periodic joints (UR5, Kinova) and bounded ones (paper arm).
+    """
+    rng = np.random.default_rng(31)
+    case = 0
+    for r in (ur5, kinova, paper_arm):
+        for preset in ("precise", "paper"):
+            settings_ = resolve_settings(preset)
+            for max_minima in (None, 3):
+                for kind in ("pose", "position", "upright"):
+                    case += 1
+                    M = r.fk(r.random_configuration(rng))
+                    if kind == "pose":
+                        t = pinik.Target.pose(M)
+                    elif kind == "position":
+                        t = pinik.Target.position(M.translation)
+                    else:
+                        t = pinik.Target.upright(M.translation)
+                    options = search_options(settings_, first_only=False, max_minima=max_minima)
+                    if kind != "pose":
+                        # a continuum of solutions may run to max_rounds: keep the generic one short
+                        rounds = 8 + case % 5 if preset == "precise" else 30
+                        options = dataclasses.replace(options, max_rounds=rounds)
+                    problem = ChainProblem(r, t, settings_)
+                    hints = None if case % 3 else rng.uniform(r.lower, r.upper, size=(2, r.dof))
+                    a = problem.all_solutions(Stream(case), options, hints)
+                    b = minimize(problem, problem.box, Stream(case), options, hints=hints)
+                    _same_search(a, b)
+    # an unreachable target: no minima, the closest end point comes back the same
+    problem = ChainProblem(ur5, pinik.Target.position([3.0, 0.0, 0.5]), resolve_settings(None))
+    options = dataclasses.replace(search_options(problem.settings, first_only=False), max_rounds=6)
+    a = problem.all_solutions(Stream(5), options)
+    b = minimize(problem, problem.box, Stream(5), options)
+    _same_search(a, b)
+    assert a.minima == [] and a.stop_reason == "max_rounds"
+    # a local search budget
+    options = dataclasses.replace(search_options(problem.settings, first_only=False), max_local=7)
+    problem = ChainProblem(kinova, pinik.Target.position(kinova.fk(kinova.neutral()).translation),
+                           problem.settings)  # fmt: skip
+    a = problem.all_solutions(Stream(6), options)
+    _same_search(a, minimize(problem, problem.box, Stream(6), options))
+    assert a.stop_reason == "max_local"
+
+
+def test_compiled_all_solutions_minima_are_solutions_apart(ur5):
+    """Each minimum meets the tolerances on Pinocchio's FK and lies ``distinct`` from the others."""
+    settings_ = resolve_settings(None)
+    options = search_options(settings_, first_only=False)
+    M = ur5.fk(ur5.random_configuration(np.random.default_rng(2)))
+    found = ChainProblem(ur5, pinik.Target.pose(M), settings_).all_solutions(Stream(1), options)
+    assert found.minima and all(m.success for m in found.minima)
+    assert sum(m.hits for m in found.minima) == found.successes
+    for k, m in enumerate(found.minima):
+        q = ur5.q_from_theta(m.x)
+        err = pin.log6(M.actInv(ur5.fk(q))).vector
+        assert np.linalg.norm(err) <= 1e-5
+        assert m.info[0] == pytest.approx(np.linalg.norm(ur5.fk(q).translation - M.translation),
+                                          abs=1e-9)  # fmt: skip
+        for n in found.minima[:k]:
+            assert ur5.distance(m.x, n.x) >= settings_.distinct
+    assert [m.f for m in found.minima] == sorted(m.f for m in found.minima)
+
+
+def test_solve_all_solutions_equals_the_generic_search_packaged(ur5, kinova, paper_arm):
+    """solve(all_solutions=True) gives what minimize() + assemble() give: the same q, exactly."""
+    from pinik.solve import assemble
+
+    rng = np.random.default_rng(17)
+    cases = [(ur5, "precise", None), (kinova, "precise", None), (ur5, "precise", 3),
+             (paper_arm, "paper", None), (paper_arm, "precise", 12)]  # fmt: skip
+    for i, (r, preset, max_solutions) in enumerate(cases * 2):
+        settings_ = resolve_settings(preset)
+        M = r.fk(r.random_configuration(rng))
+        t = pinik.Target.upright(M.translation) if r is paper_arm else pinik.Target.pose(M)
+        kwargs = (
+            {"all_solutions": True} if max_solutions is None else {"max_solutions": max_solutions}
+        )
+        res = pinik.solve(r, t, preset=preset, seed=i, **kwargs)
+        options = search_options(settings_, first_only=False, max_minima=max_solutions)
+        problem = ChainProblem(r, t, settings_)
+        found = minimize(problem, problem.box, Stream(i), options)
+        ref = assemble(r, t, settings_, found, max_solutions)
+        assert res.reached == ref.reached
+        assert len(res.solutions) == len(ref.solutions) > 0
+        for s, e in zip(res.solutions, ref.solutions):
+            assert np.array_equal(s.q, e.q)
+            assert (s.position_error, s.orientation_error, s.cost) == (
+                e.position_error,
+                e.orientation_error,
+                e.cost,
+            )
+        assert res.stats[:5] == ref.stats[:5]
+
+
+def test_all_solutions_with_a_time_limit_use_the_clock_watching_search(ur5, monkeypatch):
+    """A time limit needs the search that watches the clock: the compiled one is not used."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the compiled several-solutions search cannot watch a time limit")
+
+    monkeypatch.setattr(ChainProblem, "all_solutions", refuse)
+    M = ur5.fk(ur5.random_configuration(np.random.default_rng(3)))
+    res = pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, time_limit=5.0, seed=0)
+    assert res.reached
+    with pytest.raises(AssertionError, match="time limit"):
+        pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, seed=0)

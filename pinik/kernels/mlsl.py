@@ -14,7 +14,7 @@ from numba import njit
 
 from .descent import Work, lm, make_work
 from .kinematics import objective_batch
-from .layout import ALPHA, GEODESIC, METRIC, REACH_ORIENTATION, REACH_POSITION
+from .layout import ALPHA, BOX_PERIODIC, GEODESIC, METRIC, REACH_ORIENTATION, REACH_POSITION
 
 
 @njit(cache=True)
@@ -26,6 +26,22 @@ def critical_distance(k_samples: int, dim: int, sigma: float) -> float:
     return value ** (1.0 / dim) / math.sqrt(math.pi)
 
 
+_PI = np.pi
+_TWO_PI = 2.0 * np.pi
+
+
+@njit(cache=True)
+def wrap(t):
+    """``(t + π) % 2π − π`` with Python's float modulo, bit for bit.
+
+    The division is skipped when t + π already lies in [0, 2π) (then the modulo is t + π).
+    """
+    a = t + _PI
+    if 0.0 <= a < _TWO_PI:
+        return a - _PI
+    return a % _TWO_PI - _PI
+
+
 @njit(cache=True)
 def _sq_distance(a, b, scale, periodic, limit):
     """Squared scaled distance of a and b, or a value above ``limit`` once it exceeds it."""
@@ -33,7 +49,7 @@ def _sq_distance(a, b, scale, periodic, limit):
     for c in range(a.shape[0]):
         t = a[c] - b[c]
         if periodic[c]:
-            t = (t + np.pi) % (2.0 * np.pi) - np.pi
+            t = wrap(t)
         t /= scale[c]
         s += t * t
         if s > limit:
@@ -100,7 +116,7 @@ def distinct_rows(xs, periodic, distinct, limit):
             for c in range(d):
                 t = xs[i, c] - xs[j, c]
                 if periodic[c]:
-                    t = (t + np.pi) % (2.0 * np.pi) - np.pi
+                    t = wrap(t)
                 s += t * t
                 if s >= r2:
                     break
@@ -384,7 +400,7 @@ def _distance(x, m, periodic, squares):
     for c in range(d):
         t = x[c] - m[c]
         if periodic[c]:
-            t = (t + np.pi) % (2.0 * np.pi) - np.pi
+            t = wrap(t)
         squares[c] = t * t
     return math.sqrt(_pairwise_sum(squares, d))
 
@@ -419,6 +435,45 @@ def _absorb(x, f, pe, oe, minima, count, distinct, periodic, squares):
     minima.info[count, 0] = pe
     minima.info[count, 1] = oe
     return count + 1
+
+
+@njit(cache=True)
+def _repel(thetas, known, nknown, box, gamma, u, out):
+    """Add the paper's repulsion r (Eq. 2) from ``known[:nknown]`` to ``out``, row by row.
+
+    The same value as :func:`pinik.kernels.kinematics.repulsion`, bit for bit
+    (``objective_batch`` with and without known minima differ by exactly this
+    sum); a known minimum is dropped as soon as the partial squared distance
+    reaches u², which the full sum then does too.
+    """
+    d = thetas.shape[1]
+    per_joint = u / d
+    u2 = u * u
+    for s in range(thetas.shape[0]):
+        theta = thetas[s]
+        r = 0.0
+        for k in range(nknown):
+            d2 = 0.0
+            near = True
+            for j in range(d):
+                t = theta[j] - known[k, j]
+                if box[j, BOX_PERIODIC] > 0.5:
+                    t = wrap(t)
+                d2 += t * t
+                if d2 >= u2:
+                    near = False
+                    break
+            if not near:
+                continue
+            for j in range(d):
+                t = theta[j] - known[k, j]
+                if box[j, BOX_PERIODIC] > 0.5:
+                    t = wrap(t)
+                t = abs(t)
+                if t < per_joint:
+                    r += gamma * (per_joint - t)
+        if nknown > 0:
+            out[s] += r
 
 
 @njit(cache=True)
@@ -503,7 +558,8 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
             reason = STOP_MAX_LOCAL
             break
         fill_uniform(state, low, span, new_x)
-        objective_batch(problem, new_x, minima.x, count_min, gamma, u, new_f)
+        objective_batch(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
+        _repel(new_x, minima.x, count_min, problem[2], gamma, u, new_f)
         total = rounds * n_round
         count = _reduce(sample, count, new_x, new_f, keep_fraction, total)
         radius = critical_distance(total, d, sigma)
