@@ -1,9 +1,12 @@
-"""Compiled parts of the global search, and the whole first-solution search fused with the chain.
+"""Compiled parts of the global search, and whole searches fused with the chain.
 
 :func:`pinik.search.minimize` calls the first functions (critical distance,
 seed selection, merging, the random stream); :func:`first_solution` is the same
 search in first-solution mode in one compiled call, for :func:`pinik.solve`
-without a time limit and for :func:`pinik.batch.solve_many`.
+without a time limit and for :func:`pinik.batch.solve_many`, and
+:func:`all_solutions` the same search looking for several or all minima (the
+repulsion from the minima found so far, their merging, the Bayesian and
+``stop_value`` rules), for :func:`pinik.solve` without a time limit or start.
 """
 
 import math
