@@ -449,18 +449,24 @@ def _repel(thetas, known, nknown, box, gamma, u, out):
     sum); a known minimum is dropped as soon as the partial squared distance
     reaches u², which the full sum then does too.
     """
+    if nknown == 0:
+        return
     d = thetas.shape[1]
     per_joint = u / d
     u2 = u * u
+    periodic = np.empty(d, dtype=np.bool_)
+    for j in range(d):
+        periodic[j] = box[j, BOX_PERIODIC] > 0.5
     for s in range(thetas.shape[0]):
         theta = thetas[s]
         r = 0.0
         for k in range(nknown):
+            row = known[k]
             d2 = 0.0
             near = True
             for j in range(d):
-                t = theta[j] - known[k, j]
-                if box[j, BOX_PERIODIC] > 0.5:
+                t = theta[j] - row[j]
+                if periodic[j]:
                     t = wrap(t)
                 d2 += t * t
                 if d2 >= u2:
@@ -469,14 +475,13 @@ def _repel(thetas, known, nknown, box, gamma, u, out):
             if not near:
                 continue
             for j in range(d):
-                t = theta[j] - known[k, j]
-                if box[j, BOX_PERIODIC] > 0.5:
+                t = theta[j] - row[j]
+                if periodic[j]:
                     t = wrap(t)
                 t = abs(t)
                 if t < per_joint:
                     r += gamma * (per_joint - t)
-        if nknown > 0:
-            out[s] += r
+        out[s] += r
 
 
 @njit(cache=True)
