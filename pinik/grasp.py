@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -69,6 +70,8 @@ class GraspStats:
         polishes: joint-space polishes run (the whole-hand searches' included).
         cut_backs: polishes that collided and were cut back to the collision-free
             part of their step.
+        rejected: wrist placements (virtual-chain candidates and restarts) the
+            caller's ``wrist_ok`` turned down before the fingers were solved there.
     """
 
     candidates: int = 0
@@ -76,6 +79,7 @@ class GraspStats:
     fallback_searches: int = 0
     polishes: int = 0
     cut_backs: int = 0
+    rejected: int = 0
 
 
 @dataclass(frozen=True)
@@ -94,6 +98,9 @@ class GraspResult:
         virtual: the solved virtual shut chain.
         elapsed: wall-clock time [s].
         stats: what the stages did (candidates tried, restarts, polishes, cut-backs).
+        wrists_rejected: ``wrist_ok`` turned down every wrist placement of the
+            virtual shut chain: the fingers were not solved (``q`` and ``wrist``
+            are the first candidate's, ``reached`` is False).
     """
 
     q: np.ndarray
@@ -107,6 +114,7 @@ class GraspResult:
     virtual: VirtualGrasp | None = field(default=None, repr=False)
     elapsed: float = 0.0
     stats: GraspStats = field(default_factory=GraspStats)
+    wrists_rejected: bool = False
 
     @property
     def max_error(self) -> float:
@@ -126,6 +134,7 @@ class GraspResult:
             "collision_free": self.collision_free,
             "collisions": [list(c) for c in self.collisions],
             "elapsed": self.elapsed,
+            "wrists_rejected": self.wrists_rejected,
         }
 
 
@@ -655,38 +664,94 @@ def _solve_chain(
     return vres
 
 
+def virtual_wrists(
+    hand: Hand, thumb_goal, finger_goals, *, seed: int | None = None, candidates: int = 12
+) -> list[pin.SE3]:
+    """The wrist placements :func:`grasp` starts its fingers from, best first (stage 1 only).
+
+    The virtual shut chain is solved as :func:`grasp` solves it with the same
+    ``seed`` and ``candidates``, so the first placement is where that grasp puts
+    the fingers first. Cheap (one small global search): a caller can judge a
+    grasp's likely wrist (e.g. whether an arm reaches it) before paying for the
+    fingers. The fingers and the polish then move the wrist, by some
+    centimetres where the mean finger is a rough model of the real ones.
+
+    Args:
+        hand: from :func:`pinik.load_hand`.
+        thumb_goal: goal of the thumb tip [m], world frame.
+        finger_goals: goals of the fingertips in the order of ``hand.fingers`` [m].
+        seed: seed of the search (as for :func:`grasp`).
+        candidates: solutions of the virtual shut chain (as for :func:`grasp`).
+
+    Returns:
+        Placements of the hand's root in the world, one per chain solution.
+    """
+    if not isinstance(hand, Hand):
+        raise InvalidArgumentError(
+            f"hand must be a pinik.Hand (from pinik.load_hand), got {type(hand).__name__}"
+        )
+    thumb_goal = _goal_array(thumb_goal, "thumb_goal")
+    finger_goals = _goal_array(finger_goals, "finger_goals", len(hand.fingers))
+    candidates = check_count(candidates, "candidates")
+    chain = virtual_chain(hand)
+    target, _ = _chain_target(chain, thumb_goal, finger_goals)
+    vres = _solve_chain(chain, target, candidates, Stream(check_seed(seed)), None)
+    options = list(vres.solutions) or [vres.best]
+    return [chain.wrist(chain.robot.theta_from_q(s.q), thumb_goal) for s in options]
+
+
+WristCheck = Callable[[pin.SE3], bool]
+"""A caller's test of a wrist placement (the hand root in the world): True to use it."""
+
+
 def _candidates_stage(
-    grasper: Grasper, chain: VirtualChain, vres: IKResult, thumb_goal: np.ndarray
-) -> tuple[_Posture, np.ndarray, int]:
+    grasper: Grasper,
+    chain: VirtualChain,
+    vres: IKResult,
+    thumb_goal: np.ndarray,
+    wrist_ok: WristCheck | None = None,
+) -> tuple[_Posture | None, np.ndarray, int, int]:
     """Stage 2: the fingers and the polish from each chain solution, until one grasp succeeds.
 
-    Returns the best posture, the chain solution it came from and the candidates tried.
+    Candidates whose wrist placement ``wrist_ok`` rejects are skipped before
+    their fingers are solved. Returns the best posture (None when every
+    candidate was rejected), the chain solution it came from, the candidates
+    tried and the candidates rejected.
     """
     options = list(vres.solutions) or [vres.best]
     best: _Posture | None = None
     best_theta = chain.robot.theta_from_q(options[0].q)
-    tried = 0
+    tried = rejected = 0
     for sol in options:
         theta = chain.robot.theta_from_q(sol.q)
+        wrist = chain.wrist(theta, thumb_goal)
+        if wrist_ok is not None and not wrist_ok(wrist):
+            rejected += 1
+            continue
         q = chain.hand_configuration(grasper.hand, theta)
-        found = grasper.attempt(q, chain.wrist(theta, thumb_goal))
+        found = grasper.attempt(q, wrist)
         tried += 1
         if best is None or found.key < best.key:
             best, best_theta = found, theta
         if found.done or grasper.out_of_time():
             break
-    if best is None:  # not reached: there is always at least one option
+    if best is None and wrist_ok is None:  # there is always at least one option
         raise PinikError("the virtual shut chain gave no posture to start from")
-    return best, best_theta, tried
+    return best, best_theta, tried, rejected
 
 
 def _restart_stage(
-    grasper: Grasper, chain: VirtualChain, best: _Posture, restarts: int
-) -> tuple[_Posture, int]:
+    grasper: Grasper,
+    chain: VirtualChain,
+    best: _Posture,
+    restarts: int,
+    wrist_ok: WristCheck | None = None,
+) -> tuple[_Posture, int, int]:
     """Stage 3: where the mean finger is a poor model of the goals, restart from nearby wrists.
 
     Every other restart also moves the thumb and palm joints, which the fingers'
-    stage keeps from the virtual chain. Returns the best posture and the restarts run.
+    stage keeps from the virtual chain. A restart whose wrist ``wrist_ok``
+    rejects is skipped. Returns the best posture, the restarts run and those rejected.
     """
     hand = grasper.hand
     rng = np.random.default_rng(grasper.stream.next_seed())
@@ -694,7 +759,7 @@ def _restart_stage(
     own = np.array(
         [hand.model.joints[j].idx_q for j in (*chain.hand_thumb, *chain.hand_palm)], dtype=int
     )
-    run = 0
+    run = rejected = 0
     for k in range(restarts):
         if best.done or grasper.out_of_time():
             break
@@ -703,11 +768,15 @@ def _restart_stage(
         if k % 2 and own.size:
             moved = q0[own] + rng.normal(scale=0.25, size=own.size) * span[own]
             q0[own] = np.clip(moved, hand.lower[own], hand.upper[own])
-        found = grasper.attempt(q0, pin.exp6(nudge) * best.wrist, rounds=2)
+        wrist = pin.exp6(nudge) * best.wrist
+        if wrist_ok is not None and not wrist_ok(wrist):
+            rejected += 1
+            continue
+        found = grasper.attempt(q0, wrist, rounds=2)
         run += 1
         if found.key < best.key:
             best = found
-    return best, run
+    return best, run, rejected
 
 
 def _fallback_stage(grasper: Grasper, best: _Posture, fallback_time: float) -> tuple[_Posture, int]:
@@ -753,6 +822,7 @@ def grasp(
     candidates: int = 12,
     restarts: int = 12,
     fallback_time: float = 1.0,
+    wrist_ok: WristCheck | None = None,
 ) -> GraspResult:
     """Solve a grasp: thumb and finger tips on their goals, a wrist placement, no self-collision.
 
@@ -769,6 +839,13 @@ def grasp(
             the fingers and the polish from a wrist placement near the best one.
         fallback_time: if that fails too, budget [s] of a global search over all
             joints and the wrist at once (:func:`search_whole_hand`).
+        wrist_ok: a test of a wrist placement (the hand root in the world, a
+            ``pin.SE3``), e.g. "an arm reaches it free of the table": the fingers
+            are solved only from virtual-chain candidates and restarts whose
+            wrist passes it (the fingers' polish and the fallback then move the
+            wrist a little, so the caller checks the final ``wrist`` again).
+            When it rejects every candidate, the grasp returns at once with
+            ``wrists_rejected=True`` and ``reached=False``. Default: every wrist.
 
     Returns:
         A :class:`GraspResult`; ``reached`` is False (with the closest posture)
@@ -786,6 +863,10 @@ def grasp(
     candidates = check_count(candidates, "candidates")
     restarts = check_count(restarts, "restarts", minimum=0)
     fallback_time = check_number(fallback_time, "fallback_time", strict=False)
+    if wrist_ok is not None and not callable(wrist_ok):
+        raise InvalidArgumentError(
+            f"wrist_ok must be a function of a pin.SE3 returning a bool, got {wrist_ok!r}"
+        )
     stream = Stream(check_seed(seed))
     if obj is not None and not isinstance(obj, Shape):
         raise InvalidArgumentError("obj must be a pinik Box, Cylinder or Sphere")
@@ -796,8 +877,26 @@ def grasp(
     target, aim = _chain_target(chain, thumb_goal, finger_goals)
     vres = _solve_chain(chain, target, candidates, stream, deadline)
     grasper = Grasper(hand, goals, obj, tolerance, stream, deadline)
-    best, theta, tried = _candidates_stage(grasper, chain, vres, thumb_goal)
-    best, restarted = _restart_stage(grasper, chain, best, restarts)
+    best, theta, tried, rejected = _candidates_stage(grasper, chain, vres, thumb_goal, wrist_ok)
+    virtual = VirtualGrasp(chain, theta, target, vres, thumb_goal, aim)
+    if best is None:  # every candidate's wrist was rejected: the fingers were not solved
+        q = chain.hand_configuration(hand, theta)
+        posture = grasper.posture(q, chain.wrist(theta, thumb_goal))
+        return GraspResult(
+            q=posture.q,
+            wrist=posture.wrist,
+            fingertip_errors=posture.errors,
+            reached=False,
+            collision_free=posture.report.free,
+            collisions=posture.report.collisions,
+            goals=goals,
+            tips=hand.tips,
+            virtual=virtual,
+            elapsed=time.perf_counter() - began,
+            stats=GraspStats(rejected=rejected),
+            wrists_rejected=True,
+        )
+    best, restarted, turned_down = _restart_stage(grasper, chain, best, restarts, wrist_ok)
     best, searches = _fallback_stage(grasper, best, fallback_time)
     return GraspResult(
         q=best.q,
@@ -808,7 +907,10 @@ def grasp(
         collisions=best.report.collisions,
         goals=goals,
         tips=hand.tips,
-        virtual=VirtualGrasp(chain, theta, target, vres, thumb_goal, aim),
+        virtual=virtual,
         elapsed=time.perf_counter() - began,
-        stats=GraspStats(tried, restarted, searches, grasper.polishes, grasper.cut_backs),
+        stats=GraspStats(
+            tried, restarted, searches, grasper.polishes, grasper.cut_backs, rejected + turned_down
+        ),
     )
+

@@ -45,7 +45,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidArgumentError
-from .grasp import GraspResult, grasp
+from .grasp import GraspResult, grasp, virtual_wrists
 from .hand import Hand
 from .objects import Shape, grasp_goals
 from .robot import Robot
@@ -466,11 +466,13 @@ def transport(
         )
     start = pin.SE3(obj.placement.rotation, points[0])
     held = replace(obj, placement=start)
-    times: dict[str, float] = {"grasp": 0.0, "arm": 0.0, "path": 0.0}
+    times: dict[str, float] = {"order": 0.0, "grasp": 0.0, "arm": 0.0, "path": 0.0}
     best: TransportResult | None = None
     last: TransportResult | None = None  # the furthest a failed side got
-    for side in sides or _sides(points):
-        side = np.asarray(side, dtype=float)
+    order = [np.asarray(s, dtype=float) for s in (sides or _sides(points))]
+    if world is not None:
+        order = _timed(times, "order", _likely_first, rig, held, order, world, seed)
+    for side in order:
         g = _grasp_stage(rig, held, side, seed, times)
         base = TransportResult(g, None, None, start, points, "grasp", side, {}, obj=held,
                                world=world)  # fmt: skip
@@ -575,6 +577,49 @@ def _timed(times: dict[str, float], stage: str, fn, *args, **kwargs):
         return fn(*args, **kwargs)
     finally:
         times[stage] += time.perf_counter() - began
+
+
+def bare_carrier(rig: ArmHand) -> Robot:
+    """The arm with the part of the hand that no hand joint moves (the carpus), as one chain.
+
+    Its collision geometry is the arm's and the hand's root body's: a part of
+    what :func:`held_robot` carries whatever the fingers do. Its tip is the arm's.
+    """
+    held = held_robot(rig, rig.hand.neutral())
+    fixed = {o.name for o in rig.hand.collision_model.geometryObjects if o.parentJoint == 0}
+    n_arm = rig.arm.geometry("collision").ngeoms
+    collision = pin.GeometryModel()
+    for k, o in enumerate(held.geometry("collision").geometryObjects):
+        if k < n_arm or o.name in fixed:
+            collision.addGeometryObject(pin.GeometryObject(o))
+    return Robot(held.model, rig.arm.tip, base=rig.arm.base, name=f"{rig.arm.name}+carpus",
+                 geometry={"collision": collision, "visual": held.geometry("visual")})  # fmt: skip
+
+
+def _likely_first(rig: ArmHand, held: Shape, sides: list[np.ndarray], world: World,
+                  seed: int | None) -> list[np.ndarray]:  # fmt: skip
+    """``sides`` reordered: first those where the arm likely reaches the grasp free of the world.
+
+    For each side, the wrist placement the grasp starts its fingers from
+    (:func:`pinik.grasp.virtual_wrists`, the first) is solved for with the arm
+    and the carpus (:func:`bare_carrier`) against the world, first solution
+    only. Sides where that succeeds come first, in their order; the others follow.
+    No side is dropped: the fingers and the polish move the wrist, so this only
+    guesses which grasps the arm will reach.
+    """
+    robot = bare_carrier(rig)
+    likely: list[np.ndarray] = []
+    unlikely: list[np.ndarray] = []
+    for side in sides:
+        try:
+            thumb, fingers = grasp_goals(held, rig.hand, side=held.placement.rotation.T @ side)
+        except InvalidArgumentError:
+            unlikely.append(side)
+            continue
+        wrist = virtual_wrists(rig.hand, thumb, fingers, seed=seed)[0]
+        res = solve(robot, Target.pose(wrist * rig.mount.inverse()), world=world, seed=seed)
+        (likely if res.reached else unlikely).append(side)
+    return likely + unlikely
 
 
 def _grasp_stage(
