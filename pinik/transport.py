@@ -68,6 +68,10 @@ MAX_STEP = 0.25
 SIDES = 12
 """Directions around the object the thumb is put on, tried in turn until a carry succeeds."""
 
+CARRY_BUDGET = 1.0
+"""Time a carry gets [s] while other sides are still untried; a carry cut short by it is
+tried again without the limit once every side has had its turn."""
+
 WALK_STEP = 0.05
 """Largest joint step between the configurations :func:`collision_report` walks [rad]."""
 
@@ -472,8 +476,16 @@ def transport(
     order = [np.asarray(s, dtype=float) for s in (sides or _sides(points))]
     if world is not None:
         order = _timed(times, "order", _likely_first, rig, held, order, world, seed)
-    for side in order:
-        g = _grasp_stage(rig, held, side, seed, times)
+    # cheap first, thorough later, nothing dropped: quick grasps (no restarts, no
+    # whole-hand fallback) and carries within CARRY_BUDGET first; the full grasp search
+    # and the unbounded carry afterwards, only for the sides that ran short of them
+    queue = [_Try(side) for side in order]
+    for item in _growing(queue):
+        side, g = item.side, item.grasp
+        if g is None:
+            g = _grasp_stage(rig, held, side, seed, times, quick=item.quick)
+            if item.quick and g is not None and not g.reached:
+                queue.append(_Try(side, quick=False))
         base = TransportResult(g, None, None, start, points, "grasp", side, {}, obj=held,
                                world=world)  # fmt: skip
         if g is None:
@@ -486,15 +498,22 @@ def transport(
         carry_tool = tip_goal.inverse() * start  # the object in the arm's tip frame
         carrier = rig.arm if world is None else held_robot(rig, g.q, held, carry_tool)
         target = Target.pose(tip_goal)
-        arm = _timed(times, "arm", solve, carrier, target, all_solutions=True, seed=seed,
-                     world=world)  # fmt: skip
+        arm = item.arm
+        if arm is None:
+            arm = _timed(times, "arm", solve, carrier, target, all_solutions=True, seed=seed,
+                         world=world)  # fmt: skip
         if not arm.reached:
             if last is None or last.failed == "grasp":
                 reason = _unreached_reason(carrier, target, arm, world, "the grasp")
                 last = replace(base, arm=arm, failed="arm", reason=reason, times=dict(times))
             continue
-        path = _carry_stage(carrier, carry_tool, arm, points, k_best, seed, time_limit, world,
+        budget = time_limit
+        if item.bounded and (time_limit is None or time_limit > CARRY_BUDGET):
+            budget = CARRY_BUDGET
+        path = _carry_stage(carrier, carry_tool, arm, points, k_best, seed, budget, world,
                             times)  # fmt: skip
+        if budget != time_limit and path.stop_reason == "time_limit":
+            queue.append(_Try(side, grasp=g, arm=arm, bounded=False))
         result = replace(base, arm=arm, path=path, failed=None, carry_tool=carry_tool)
         result = _verdict(rig, carrier, carry_tool, result, smooth)
         if best is None or _rank(result) < _rank(best):
@@ -622,16 +641,47 @@ def _likely_first(rig: ArmHand, held: Shape, sides: list[np.ndarray], world: Wor
     return likely + unlikely
 
 
+@dataclass(frozen=True)
+class _Try:
+    """One try of a side: a quick or a full grasp search (or a grasp and arm already found)."""
+
+    side: np.ndarray
+    quick: bool = True
+    grasp: GraspResult | None = None
+    arm: IKResult | None = None
+    bounded: bool = True
+
+
+def _growing(items: list):
+    """The items of a list that may grow while it is walked."""
+    k = 0
+    while k < len(items):
+        yield items[k]
+        k += 1
+
+
 def _grasp_stage(
-    rig: ArmHand, held: Shape, side: np.ndarray, seed: int | None, times: dict[str, float]
+    rig: ArmHand,
+    held: Shape,
+    side: np.ndarray,
+    seed: int | None,
+    times: dict[str, float],
+    quick: bool = False,
 ) -> GraspResult | None:
-    """Grasp the object with the thumb on ``side`` (None: the fingers do not fit on it)."""
+    """Grasp the object with the thumb on ``side`` (None: the fingers do not fit on it).
+
+    ``quick``: from the virtual shut chain's candidates only, without the
+    restarts and the whole-hand fallback of :func:`pinik.grasp.grasp`.
+    """
     began = time.perf_counter()
     try:
         thumb, fingers = grasp_goals(held, rig.hand, side=held.placement.rotation.T @ side)
     except InvalidArgumentError:
         return None
-    g = grasp(rig.hand, thumb, fingers, obj=held, seed=seed)
+    if quick:
+        g = grasp(rig.hand, thumb, fingers, obj=held, seed=seed, restarts=0, fallback_time=0.0)
+    else:
+        g = grasp(rig.hand, thumb, fingers, obj=held, seed=seed)
     times["grasp"] += time.perf_counter() - began
     return g
 
