@@ -913,4 +913,3 @@ def grasp(
             tried, restarted, searches, grasper.polishes, grasper.cut_backs, rejected + turned_down
         ),
     )
-
