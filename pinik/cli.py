@@ -314,6 +314,12 @@ def _add_demo_parser(sub) -> None:
     p.add_argument("--no-export", action="store_true", help="do not write the page")
     p.add_argument("--open", action="store_true", help="also show a live meshcat viewer")
     p.add_argument("--tasks", type=_count(1), help="only the first N tasks")
+    p.add_argument(
+        "--world",
+        metavar="SCENE.json",
+        help="extra obstacles besides the table and the floor: a JSON world file "
+        "(see pinik.World.from_file), in the data set's world frame, like the table",
+    )
     _add_seed_argument(p)
     _add_json_argument(p)
     p.set_defaults(func=cmd_demo)
@@ -817,6 +823,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         seed=args.seed,
         as_json=args.json,
         tasks=args.tasks,
+        world=args.world,
     )
 
 

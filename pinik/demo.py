@@ -8,8 +8,10 @@ stands on) is the world: the arm, the hand and the held object are kept free of
 it and of each other, and every carry is walked again by
 :func:`pinik.transport.collision_report`. A task that cannot be done without
 collision says so, with the stage and the pair. A summary table closes the run; the scene (table,
-places, trajectories, the arm solutions of the first task in colours, the tunnel,
-and an animation of every transport) is written as one offline HTML page.
+places, trajectories, extra obstacles, the arm solutions of the done task with the
+most of them in colours, its tunnel, and an animation of every transport) is
+written as one offline HTML page. ``--world scene.json`` adds obstacles (in the
+data set's world frame, like the table) to the table and the floor.
 """
 
 from __future__ import annotations
@@ -19,11 +21,16 @@ import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .errors import InvalidWorldError
 from .output import writable_path
 from .tables import format_table
+
+if TYPE_CHECKING:
+    from .world import World
 
 DEFAULT_EXPORT = Path("out/demo.html")
 
@@ -99,14 +106,32 @@ def run_demo(
     seed: int = 0,
     as_json: bool = False,
     tasks: int | None = None,
+    world: World | str | Path | None = None,
 ) -> int:
     """Run the grasp-and-transport demo; returns the exit status (0: every task done).
 
+    Args:
+        dataset: data set ``"I"`` or ``"II"``.
+        arm_name: the arm (a name or URDF for :func:`pinik.load_robot`).
+        hand_name: the hand (for :func:`pinik.load_hand`).
+        export: the HTML page to write (None: none).
+        open_viewer: also show a live meshcat viewer.
+        seed: seed of the first task's searches (task ``i`` uses ``seed + i``).
+        as_json: print JSON instead of the table.
+        tasks: only the first ``tasks`` tasks (None: all).
+        world: extra obstacles, a :class:`pinik.World` or its JSON file, in the
+            data set's world frame (the frame of its table and places). They are
+            added to the table and the floor; the arm, the hand and the held
+            object are kept free of them too, and they are drawn in the page.
+
     Raises:
         OutputPathError: ``export`` cannot be written (checked before any work).
+        InvalidWorldError: ``world`` cannot be read, or an obstacle's name is
+            taken by the data set's own (``"table"``, ``"floor"``).
     """
     if export is not None:
         export = writable_path(export, "page")
+    extra = _extra_world(world)
     from .datasets import load_dataset, world_of
     from .hand import load_hand
     from .objects import Cylinder
@@ -119,19 +144,53 @@ def run_demo(
     obj = Cylinder(radius=0.03, length=data.object_height)
     floor = data.base.translation[2] + base_bottom(rig.arm)
     world = world_of(data, floor=floor if floor < data.table.height else None, base_frame=True)
+    if extra is not None:
+        world = _joined(world, extra, data.base.inverse())
     chosen = list(data.trajectories)[: tasks or None]
     results = _run_tasks(data, rig, obj, world, chosen, seed, as_json)
     page = None
     if export is not None or open_viewer:
-        page = _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name)
+        page = _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name, extra)
     summary = [_summarise(trajectory, res, elapsed) for trajectory, res, elapsed in results]
     total = time.perf_counter() - began
     ok = all(s.failed is None for s in summary)
     if as_json:
-        _print_json(data.name, arm_name, hand_name, summary, ok, total, page)
+        _print_json(data.name, arm_name, hand_name, summary, ok, total, page, world.names)
     else:
-        _print_report(data.name, arm_name, hand_name, summary, total, page)
+        _print_report(data.name, arm_name, hand_name, summary, total, page, world.names)
     return 0 if ok else 1
+
+
+def _extra_world(world) -> World | None:
+    """The extra obstacles of ``run_demo(world=)``: a World, or read from its JSON file."""
+    from .world import World
+
+    if world is None or isinstance(world, World):
+        return world
+    if isinstance(world, (str, Path)):
+        return World.from_file(world)
+    raise InvalidWorldError(
+        f"world must be a pinik.World or the path of its JSON file, got {type(world).__name__}"
+    )
+
+
+def _joined(world: World, extra: World, into) -> World:
+    """``world`` with the obstacles of ``extra`` (world frame) moved by ``into`` (to base frame).
+
+    Raises:
+        InvalidWorldError: an obstacle of ``extra`` has the name of one of ``world``.
+    """
+    from .world import Obstacle
+
+    joined = world.copy()
+    for o in extra:
+        if o.name in joined:
+            raise InvalidWorldError(
+                f"obstacle name {o.name!r} is the data set's own ({', '.join(world.names)}): "
+                "rename it in the world file"
+            )
+        joined.add(Obstacle(o.name, o.kind, o.size, into * o.placement, o.path))
+    return joined
 
 
 def _run_tasks(data, rig, obj, world, trajectories, seed: int, quiet: bool) -> list:
@@ -168,11 +227,12 @@ def _summarise(trajectory, res, elapsed: float) -> TaskSummary:
     )
 
 
-def _print_json(dataset, arm_name, hand_name, summary, ok, total, page) -> None:
+def _print_json(dataset, arm_name, hand_name, summary, ok, total, page, obstacles) -> None:
     payload = {
         "dataset": dataset,
         "arm": arm_name,
         "hand": hand_name,
+        "obstacles": list(obstacles),
         "tasks": [asdict(s) for s in summary],
         "all_reached": ok,
         "time": total,
@@ -182,10 +242,10 @@ def _print_json(dataset, arm_name, hand_name, summary, ok, total, page) -> None:
     sys.stdout.write("\n")
 
 
-def _print_report(dataset, arm_name, hand_name, summary, total, page) -> None:
+def _print_report(dataset, arm_name, hand_name, summary, total, page, obstacles) -> None:
     print(
         f"pinik demo: data set {dataset}, {arm_name} with {hand_name}, "
-        f"{len(summary)} transport tasks"
+        f"{len(summary)} transport tasks, obstacles: {', '.join(obstacles)}"
     )
     print(format_table(_HEADERS, [s.row() for s in summary]))
     failed = [s for s in summary if s.failed]
@@ -199,11 +259,13 @@ def _print_report(dataset, arm_name, hand_name, summary, total, page) -> None:
         print(f"scene written to {page} (open it in a browser; it works offline)")
 
 
-def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
+def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name, extra=None):
     from .viz import PALETTE, Scene
 
     scene = Scene(f"pinik demo: data set {data.name}", live=open_viewer)
     scene.add_dataset(data)
+    if extra is not None:
+        scene.add_world(extra)
     base = data.base
     done = [(t, r) for t, r, _ in results if r.ok]  # a failed carry is not shown as done
     tracks, placements = [], []
@@ -212,8 +274,8 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
         placements.extend(base * M for M in res.object_placements(rig))
     first_q = tracks[0][0] if tracks else rig.configuration(rig.arm.neutral(), rig.hand.neutral())
     scene.add_robot("robot", rig.model, rig.visual_model, first_q, base=base)
-    if done:
-        trajectory, res = done[0]
+    if done:  # ghosts and tunnel of the done task with the most arm solutions (the first on ties)
+        trajectory, res = max(done, key=lambda d: len(d[1].arm.solutions))
         for k, sol in enumerate(res.arm.solutions[1:4]):
             scene.add_robot(
                 f"solutions/{k}",
@@ -238,11 +300,11 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name):
         if not r.ok:
             lines.append(f"{t.name}: not done ({r.failed} stage): {r.reason}")
     if done:
-        ghosts = min(3, len(done[0][1].arm.solutions) - 1)
+        ghosts = min(3, len(res.arm.solutions) - 1)
         lines.append(
-            f"Ghost{'s' if ghosts != 1 else ''} in colour: {ghosts} other arm "
-            f"solution{'s' if ghosts != 1 else ''} for the first grasp; purple: the tunnel of the "
-            "first path; red: lifted, green: pushed trajectories."
+            f"Ghost{'s' if ghosts != 1 else ''} in colour: {ghosts} other collision-free arm "
+            f"solution{'s' if ghosts != 1 else ''} for the grasp of {trajectory.name}; purple: "
+            "its tunnel; red: lifted, green: pushed trajectories."
         )
     scene.caption = "\n".join(lines)
     page = scene.export_html(export) if export is not None else None

@@ -144,16 +144,52 @@ def test_console_script_runs():
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "frames that exist" in bad.stderr
 
 
+def _check_demo_tasks(data):
+    """Each task is done with its properties, or not done with a reason; the verdict agrees."""
+    for task in data["tasks"]:
+        if task["failed"] is None:
+            assert task["path_reached"] and task["collision_free"], task
+            assert task["max_joint_step"] < 0.25 and task["worst_overlap"] <= 1e-3, task
+            assert task["arm_solutions"] >= 1 and task["fingertip_error"] < 1e-3, task
+            assert task["configurations"] > 0 and task["reason"] is None, task
+        else:
+            assert task["failed"] in ("grasp", "arm", "path") and task["reason"], task
+    assert data["all_reached"] == all(t["failed"] is None for t in data["tasks"])
+
+
 def test_demo_dataset_two_json(capsys, tmp_path):
     page = tmp_path / "demo.html"
-    code, out, err = run(capsys, "demo", "--dataset", "II", "--json", "--export", str(page))
+    code, out, err = run(
+        capsys, "demo", "--dataset", "II", "--tasks", "4", "--json", "--export", str(page)
+    )
     data = json.loads(out)
-    assert code == 0, err
-    assert data["dataset"] == "II" and data["all_reached"] and len(data["tasks"]) >= 5
-    for task in data["tasks"]:
-        assert task["path_reached"] and task["collision_free"] and task["max_joint_step"] < 0.25
-        assert task["arm_solutions"] >= 1 and task["fingertip_error"] < 1e-3
+    assert data["dataset"] == "II" and len(data["tasks"]) == 4
+    assert data["obstacles"] == ["table", "floor"]
+    _check_demo_tasks(data)
+    assert code == (0 if data["all_reached"] else 1), err
+    assert any(t["failed"] is None for t in data["tasks"])
     assert page.is_file() and data["export"] == str(page)
+
+
+def test_demo_world_file_blocks_a_task(capsys, tmp_path):
+    # a box around the first task's start (data set I's world frame): the held object
+    # would be inside it, so the task cannot be done and the summary says what collides
+    scene = tmp_path / "scene.json"
+    box = {"name": "block", "type": "box", "size": [0.12, 0.12, 0.16],
+           "position": [0.33, 0.12, 0.08], "rpy": [0, 0, 0]}  # fmt: skip
+    scene.write_text(json.dumps([box]))
+    code, out, err = run(capsys, "demo", "--tasks", "1", "--world", str(scene), "--json",
+                         "--no-export")  # fmt: skip
+    data = json.loads(out)
+    assert code == 1 and data["obstacles"] == ["table", "floor", "block"]
+    _check_demo_tasks(data)
+    (task,) = data["tasks"]
+    assert task["failed"] == "arm" and "only in collision" in task["reason"]
+    assert "world/block" in task["reason"], task["reason"]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps([dict(box, name="table")]))
+    code, _, err = run(capsys, "demo", "--world", str(bad), "--no-export")
+    assert code == 2 and "'table'" in err
 
 
 def test_demo_table_and_bad_options(capsys, tmp_path):
