@@ -32,6 +32,16 @@ configuration and the motion between them are then walked independently by
 :func:`collision_report`, which measures every pair kind on the true shapes; a
 carry that overlaps anything by more than :data:`OVERLAP` fails with the pair
 named.
+
+**Which side first.** With a world, most sides' grasps are reachable only in
+collision, and a grasp (its fingers and their collision-aware polish) costs far
+more than the arm's check of it. The sides are therefore tried cheapest-first,
+none dropped: those where the arm and the carpus (:func:`bare_carrier`) reach
+the grasp's starting wrist (:func:`pinik.grasp.virtual_wrists`) free of the
+world first; each side first with a quick grasp (no restarts, no whole-hand
+fallback) and a carry within :data:`CARRY_BUDGET`, the full grasp search and the
+unbounded carry afterwards for the sides that ran short of them. Only the order
+of the tries changes: every answer passes the same full checks.
 """
 
 from __future__ import annotations

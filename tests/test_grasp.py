@@ -8,7 +8,7 @@ import pytest
 from grasp_check import assert_valid_grasp, hand, independent, reachable_goals
 
 import pinik
-from pinik.grasp import Grasper, grasp
+from pinik.grasp import Grasper, grasp, virtual_wrists
 from pinik.objects import Box, Cylinder, Sphere, grasp_goals
 from pinik.search import Stream
 
@@ -136,3 +136,46 @@ def test_grasp_argument_errors():
         grasp("human_hand", [0, 0, 0], np.zeros((4, 3)))
     with pytest.raises(pinik.InvalidArgumentError, match="Box, Cylinder or Sphere"):
         grasp(h, [0, 0, 0], np.zeros((4, 3)), obj="cylinder")
+
+
+def test_virtual_wrists_are_where_the_grasp_starts():
+    h = hand("human_hand")
+    tips = reachable_goals(h, 2)
+    wrists = virtual_wrists(h, tips[0], tips[1:], seed=5)
+    g = grasp(h, tips[0], tips[1:], seed=5)
+    # the grasp's chain solution is one of the listed wrists (the first, if it was the first tried)
+    start = g.virtual.chain.wrist(g.virtual.theta, tips[0])
+    gaps = [np.linalg.norm(pin.log6(W.inverse() * start).vector) for W in wrists]
+    assert min(gaps) < 1e-9
+    if g.stats.candidates == 1:
+        assert gaps[0] < 1e-9
+    # and the wrist is where the thumb tip's chain puts it: the hand root of that posture
+    q0 = g.virtual.chain.hand_configuration(h, g.virtual.theta)
+    assert np.linalg.norm(h.fingertips(q0, start)[0] - tips[0]) < 1e-3
+
+
+def test_wrist_ok_skips_the_wrists_it_rejects():
+    h = hand("human_hand")
+    tips = reachable_goals(h, 1)
+    wrists = virtual_wrists(h, tips[0], tips[1:], seed=0)
+    seen = []
+
+    def not_the_first(W):
+        seen.append(W)
+        return len(seen) > 1
+
+    g = grasp(h, tips[0], tips[1:], seed=0, wrist_ok=not_the_first)
+    # the first candidate was asked about first, turned down, and its fingers never solved
+    assert np.allclose(seen[0].homogeneous, wrists[0].homogeneous)
+    assert g.stats.rejected >= 1 and not g.wrists_rejected
+    start = g.virtual.chain.wrist(g.virtual.theta, tips[0])
+    assert np.linalg.norm(pin.log6(wrists[0].inverse() * start).vector) > 1e-6
+    if g.reached:
+        assert_valid_grasp(h, g)
+    # nothing accepted: no fingers are solved, and the answer says so
+    none = grasp(h, tips[0], tips[1:], seed=0, wrist_ok=lambda W: False)
+    assert none.wrists_rejected and not none.reached
+    assert none.stats.rejected == len(wrists) and none.stats.polishes == 0
+    assert none.to_dict()["wrists_rejected"] is True
+    with pytest.raises(pinik.PinikError, match="wrist_ok"):
+        grasp(h, tips[0], tips[1:], wrist_ok="yes")

@@ -18,7 +18,15 @@ import pytest
 
 import pinik
 from pinik.datasets import load_dataset, world_of
-from pinik.transport import attach_hand, base_bottom, collision_report, transport
+from pinik.transport import (
+    _likely_first,
+    _sides,
+    attach_hand,
+    bare_carrier,
+    base_bottom,
+    collision_report,
+    transport,
+)
 
 OVERLAP = 1e-3
 MAX_STEP = 0.25
@@ -162,3 +170,35 @@ def test_a_grasp_reachable_only_in_collision_is_reported():
     res = transport(rig(), obj, points, world=world, seed=0, sides=[(0.0, 1.0, 0.0)])
     assert not res.ok and res.failed in ("arm", "path")
     assert "collision" in res.reason or "collides" in res.reason
+
+
+def test_bare_carrier_is_the_arm_and_the_carpus():
+    r = rig()
+    bare = bare_carrier(r)
+    carpus = [o.name for o in r.hand.collision_model.geometryObjects if o.parentJoint == 0]
+    arm = [o.name for o in r.arm.geometry("collision").geometryObjects]
+    assert [o.name for o in bare.geometry("collision").geometryObjects] == arm + carpus
+    # at any arm configuration its shapes are where the joined arm+hand model puts them
+    q_arm = r.arm.random_configuration(np.random.default_rng(3))
+    q = r.configuration(q_arm, r.hand.neutral())
+    mdata, gdata = r.model.createData(), r.collision_model.createData()
+    pin.updateGeometryPlacements(r.model, mdata, r.collision_model, gdata, q)
+    geom = bare.geometry("collision")
+    bdata, bgeom = bare.model.createData(), geom.createData()
+    pin.updateGeometryPlacements(bare.model, bdata, geom, bgeom, q_arm)
+    for k, o in enumerate(geom.geometryObjects):
+        j = r.collision_model.getGeometryId(o.name)
+        assert np.allclose(bgeom.oMg[k].homogeneous, gdata.oMg[j].homogeneous, atol=1e-12)
+    assert bare.tip == r.arm.tip
+
+
+def test_sides_are_reordered_never_dropped():
+    data = load_dataset("I")
+    floor = data.base.translation[2] + base_bottom(rig().arm)
+    world = world_of(data, floor=floor, base_frame=True)
+    points = data.in_base_frame(data.trajectory(0).points)
+    held = pinik.Cylinder(pin.SE3(np.eye(3), points[0]), 0.03, data.object_height)
+    sides = _sides(points)
+    order = _likely_first(rig(), held, sides, world, 0)
+    assert len(order) == len(sides)
+    assert sorted(map(tuple, order)) == sorted(map(tuple, sides))
