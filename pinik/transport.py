@@ -32,6 +32,16 @@ configuration and the motion between them are then walked independently by
 :func:`collision_report`, which measures every pair kind on the true shapes; a
 carry that overlaps anything by more than :data:`OVERLAP` fails with the pair
 named.
+
+**Which side first.** With a world, most sides' grasps are reachable only in
+collision, and a grasp (its fingers and their collision-aware polish) costs far
+more than the arm's check of it. The sides are therefore tried cheapest-first,
+none dropped: those where the arm and the carpus (:func:`bare_carrier`) reach
+the grasp's starting wrist (:func:`pinik.grasp.virtual_wrists`) free of the
+world first; each side first with a quick grasp (no restarts, no whole-hand
+fallback) and a carry within :data:`CARRY_BUDGET`, the full grasp search and the
+unbounded carry afterwards for the sides that ran short of them. Only the order
+of the tries changes: every answer passes the same full checks.
 """
 
 from __future__ import annotations
@@ -45,7 +55,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidArgumentError
-from .grasp import GraspResult, grasp
+from .grasp import GraspResult, grasp, virtual_wrists
 from .hand import Hand
 from .objects import Shape, grasp_goals
 from .robot import Robot
@@ -67,6 +77,10 @@ MAX_STEP = 0.25
 
 SIDES = 12
 """Directions around the object the thumb is put on, tried in turn until a carry succeeds."""
+
+CARRY_BUDGET = 1.0
+"""Time a carry gets [s] while other sides are still untried; a carry cut short by it is
+tried again without the limit once every side has had its turn."""
 
 WALK_STEP = 0.05
 """Largest joint step between the configurations :func:`collision_report` walks [rad]."""
@@ -466,12 +480,22 @@ def transport(
         )
     start = pin.SE3(obj.placement.rotation, points[0])
     held = replace(obj, placement=start)
-    times: dict[str, float] = {"grasp": 0.0, "arm": 0.0, "path": 0.0}
+    times: dict[str, float] = {"order": 0.0, "grasp": 0.0, "arm": 0.0, "path": 0.0}
     best: TransportResult | None = None
     last: TransportResult | None = None  # the furthest a failed side got
-    for side in sides or _sides(points):
-        side = np.asarray(side, dtype=float)
-        g = _grasp_stage(rig, held, side, seed, times)
+    order = [np.asarray(s, dtype=float) for s in (sides or _sides(points))]
+    if world is not None:
+        order = _timed(times, "order", _likely_first, rig, held, order, world, seed)
+    # cheap first, thorough later, nothing dropped: quick grasps (no restarts, no
+    # whole-hand fallback) and carries within CARRY_BUDGET first; the full grasp search
+    # and the unbounded carry afterwards, only for the sides that ran short of them
+    queue = [_Try(side) for side in order]
+    for item in _growing(queue):
+        side, g = item.side, item.grasp
+        if g is None:
+            g = _grasp_stage(rig, held, side, seed, times, quick=item.quick)
+            if item.quick and g is not None and not g.reached:
+                queue.append(_Try(side, quick=False))
         base = TransportResult(g, None, None, start, points, "grasp", side, {}, obj=held,
                                world=world)  # fmt: skip
         if g is None:
@@ -484,15 +508,22 @@ def transport(
         carry_tool = tip_goal.inverse() * start  # the object in the arm's tip frame
         carrier = rig.arm if world is None else held_robot(rig, g.q, held, carry_tool)
         target = Target.pose(tip_goal)
-        arm = _timed(times, "arm", solve, carrier, target, all_solutions=True, seed=seed,
-                     world=world)  # fmt: skip
+        arm = item.arm
+        if arm is None:
+            arm = _timed(times, "arm", solve, carrier, target, all_solutions=True, seed=seed,
+                         world=world)  # fmt: skip
         if not arm.reached:
             if last is None or last.failed == "grasp":
                 reason = _unreached_reason(carrier, target, arm, world, "the grasp")
                 last = replace(base, arm=arm, failed="arm", reason=reason, times=dict(times))
             continue
-        path = _carry_stage(carrier, carry_tool, arm, points, k_best, seed, time_limit, world,
+        budget = time_limit
+        if item.bounded and (time_limit is None or time_limit > CARRY_BUDGET):
+            budget = CARRY_BUDGET
+        path = _carry_stage(carrier, carry_tool, arm, points, k_best, seed, budget, world,
                             times)  # fmt: skip
+        if budget != time_limit and path.stop_reason == "time_limit":
+            queue.append(_Try(side, grasp=g, arm=arm, bounded=False))
         result = replace(base, arm=arm, path=path, failed=None, carry_tool=carry_tool)
         result = _verdict(rig, carrier, carry_tool, result, smooth)
         if best is None or _rank(result) < _rank(best):
@@ -577,16 +608,90 @@ def _timed(times: dict[str, float], stage: str, fn, *args, **kwargs):
         times[stage] += time.perf_counter() - began
 
 
+def bare_carrier(rig: ArmHand) -> Robot:
+    """The arm with the part of the hand that no hand joint moves (the carpus), as one chain.
+
+    Its collision geometry is the arm's and the hand's root body's: a part of
+    what :func:`held_robot` carries whatever the fingers do. Its tip is the arm's.
+    """
+    held = held_robot(rig, rig.hand.neutral())
+    fixed = {o.name for o in rig.hand.collision_model.geometryObjects if o.parentJoint == 0}
+    n_arm = rig.arm.geometry("collision").ngeoms
+    collision = pin.GeometryModel()
+    for k, o in enumerate(held.geometry("collision").geometryObjects):
+        if k < n_arm or o.name in fixed:
+            collision.addGeometryObject(pin.GeometryObject(o))
+    return Robot(held.model, rig.arm.tip, base=rig.arm.base, name=f"{rig.arm.name}+carpus",
+                 geometry={"collision": collision, "visual": held.geometry("visual")})  # fmt: skip
+
+
+def _likely_first(rig: ArmHand, held: Shape, sides: list[np.ndarray], world: World,
+                  seed: int | None) -> list[np.ndarray]:  # fmt: skip
+    """``sides`` reordered: first those where the arm likely reaches the grasp free of the world.
+
+    For each side, the wrist placement the grasp starts its fingers from
+    (:func:`pinik.grasp.virtual_wrists`, the first) is solved for with the arm
+    and the carpus (:func:`bare_carrier`) against the world, first solution
+    only. Sides where that succeeds come first, in their order; the others follow.
+    No side is dropped: the fingers and the polish move the wrist, so this only
+    guesses which grasps the arm will reach.
+    """
+    robot = bare_carrier(rig)
+    likely: list[np.ndarray] = []
+    unlikely: list[np.ndarray] = []
+    for side in sides:
+        try:
+            thumb, fingers = grasp_goals(held, rig.hand, side=held.placement.rotation.T @ side)
+        except InvalidArgumentError:
+            unlikely.append(side)
+            continue
+        wrist = virtual_wrists(rig.hand, thumb, fingers, seed=seed)[0]
+        res = solve(robot, Target.pose(wrist * rig.mount.inverse()), world=world, seed=seed)
+        (likely if res.reached else unlikely).append(side)
+    return likely + unlikely
+
+
+@dataclass(frozen=True)
+class _Try:
+    """One try of a side: a quick or a full grasp search (or a grasp and arm already found)."""
+
+    side: np.ndarray
+    quick: bool = True
+    grasp: GraspResult | None = None
+    arm: IKResult | None = None
+    bounded: bool = True
+
+
+def _growing(items: list):
+    """The items of a list that may grow while it is walked."""
+    k = 0
+    while k < len(items):
+        yield items[k]
+        k += 1
+
+
 def _grasp_stage(
-    rig: ArmHand, held: Shape, side: np.ndarray, seed: int | None, times: dict[str, float]
+    rig: ArmHand,
+    held: Shape,
+    side: np.ndarray,
+    seed: int | None,
+    times: dict[str, float],
+    quick: bool = False,
 ) -> GraspResult | None:
-    """Grasp the object with the thumb on ``side`` (None: the fingers do not fit on it)."""
+    """Grasp the object with the thumb on ``side`` (None: the fingers do not fit on it).
+
+    ``quick``: from the virtual shut chain's candidates only, without the
+    restarts and the whole-hand fallback of :func:`pinik.grasp.grasp`.
+    """
     began = time.perf_counter()
     try:
         thumb, fingers = grasp_goals(held, rig.hand, side=held.placement.rotation.T @ side)
     except InvalidArgumentError:
         return None
-    g = grasp(rig.hand, thumb, fingers, obj=held, seed=seed)
+    if quick:
+        g = grasp(rig.hand, thumb, fingers, obj=held, seed=seed, restarts=0, fallback_time=0.0)
+    else:
+        g = grasp(rig.hand, thumb, fingers, obj=held, seed=seed)
     times["grasp"] += time.perf_counter() - began
     return g
 
