@@ -220,8 +220,10 @@ MUTATIONS = [
     Mutation(
         "motion-not-checked",
         "pinik/tunnel.py",
-        "        return all(model.free(pin.interpolate(robot.model, q0, q1, k / n)) for k in range(1, n))",
-        "        return all(model.free(pin.interpolate(robot.model, q0, q1, k / n)) for k in range(1))",
+        "        return all(model.free(pin.interpolate(robot.model, q0, q1, k / n))"
+        " for k in range(1, n))",
+        "        return all(model.free(pin.interpolate(robot.model, q0, q1, k / n))"
+        " for k in range(1))",
         ("tests/test_track_collisions.py",),
         "track checks the path's configurations but not the motion between them",
     ),
