@@ -120,6 +120,24 @@ def convex_shape(shape: coal.CollisionGeometry) -> coal.CollisionGeometry:
     return copy.convex
 
 
+def convex_shapes(geometry: pin.GeometryModel) -> list[coal.CollisionGeometry]:
+    """:func:`convex_shape` of every shape of ``geometry``, made once per geometry model.
+
+    The models of one robot with many worlds share its hulls.
+    """
+    kept = _HULLS.get(id(geometry))
+    if kept is not None and kept[0] is geometry:
+        return kept[1]
+    made = [convex_shape(o.geometry) for o in geometry.geometryObjects]
+    if len(_HULLS) > 64:
+        _HULLS.clear()
+    _HULLS[id(geometry)] = (geometry, made)
+    return made
+
+
+_HULLS: dict[int, tuple[pin.GeometryModel, list[coal.CollisionGeometry]]] = {}
+
+
 def link_capsules(robot: Robot, radius: float) -> pin.GeometryModel:
     """Capsules along a chain's links: collision geometry for a robot whose URDF has none.
 
@@ -176,9 +194,9 @@ class CollisionModel:
         self.model = robot.model
         self.data = robot.model.createData()
         geometry = pin.GeometryModel()
-        for obj in source.geometryObjects:
+        for obj, hull in zip(source.geometryObjects, convex_shapes(source)):
             copy = pin.GeometryObject(obj)
-            copy.geometry = convex_shape(obj.geometry)
+            copy.geometry = hull
             geometry.addGeometryObject(copy)
         self.robot_shapes = geometry.ngeoms
         moving = [k for k, o in enumerate(geometry.geometryObjects) if o.parentJoint != 0]
