@@ -591,7 +591,10 @@ def _run_pool(robot, workers, todo, job, accept, retries) -> None:
         except KeyboardInterrupt:
             _stop(pool)
             raise
-        pool.shutdown(wait=not broken, cancel_futures=True)
+        # every answer is in: end the workers rather than wait for them to read their
+        # stop signal (a worker killed while it held the pool's queue would leave the
+        # others waiting for that signal forever)
+        _stop(pool)
         if not broken:
             break
         for k in list(pending):  # a worker died: its chunk (and those queued with it) run again
@@ -608,7 +611,7 @@ def _run_pool(robot, workers, todo, job, accept, retries) -> None:
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
-    """Shut an interrupted pool down now: cancel the queued chunks, end the running ones."""
+    """Shut a pool down now: cancel the queued chunks, end its processes (within ~5 s)."""
     known = dict(getattr(pool, "_processes", None) or {})  # no public handle before 3.14
     pool.shutdown(wait=False, cancel_futures=True)
     ended = time.perf_counter() + 5.0

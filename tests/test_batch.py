@@ -122,3 +122,46 @@ def test_reachability_with_orientations(ur5):
     assert rmap.fraction.shape == (2, 2, 1) and rmap.orientations.shape == (4, 3, 3)
     assert np.all((rmap.fraction >= 0) & (rmap.fraction <= 1)) and rmap.fraction.max() > 0
     # the page's point cloud is decoded and checked in test_pages.py
+
+
+KILL_NEAR_THE_END = """
+import multiprocessing, os, signal, threading, time
+import numpy as np, pinik
+robot = pinik.load_robot("ur5", tip="tool0")
+rng = np.random.default_rng(0)
+targets = [pinik.Target.pose(robot.fk(robot.random_configuration(rng))) for _ in range(40)]
+took = time.perf_counter()
+pinik.solve_many(robot, targets, all_solutions=True, workers=2, chunk_size=4, progress=False)
+took = time.perf_counter() - took
+for k in range(30):  # kill a worker at moments spread over the end of the batch
+    def kill_one(delay=took * (0.5 + 0.02 * k)):
+        end = time.time() + 5
+        while time.time() < end:
+            children = multiprocessing.active_children()
+            if children:
+                time.sleep(delay)
+                try:
+                    os.kill(children[0].pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                return
+            time.sleep(0.001)
+    thread = threading.Thread(target=kill_one)
+    thread.start()
+    out = pinik.solve_many(robot, targets, all_solutions=True, workers=2, chunk_size=4,
+                           progress=False)
+    thread.join()
+    assert all(isinstance(r, pinik.IKResult) for r in out)
+print("done")
+"""
+
+
+def test_a_worker_killed_as_the_batch_ends_does_not_hang_it():
+    """A worker killed while the others wait for their stop signal (it may hold the pool's
+    queue): the batch still returns, with every answer."""
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", KILL_NEAR_THE_END], capture_output=True,
+                         text=True, timeout=240)  # fmt: skip
+    assert run.returncode == 0 and "done" in run.stdout, run.stderr[-2000:]
