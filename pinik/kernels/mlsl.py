@@ -185,20 +185,9 @@ def _descend(start, problem, scratch, out, best_f):
 
     Returns (success, the best objective so far).
     """
-    opts = problem[4]
+    ok, f, pe, oe = _end_point(start, problem, scratch)
     trial = scratch.trial
     d = trial.shape[0]
-    for j in range(d):
-        trial[j] = start[j]
-    st, pe, oe, _ = lm(trial, problem, scratch.work)
-    if int(opts[METRIC]) == GEODESIC:
-        f = pe + opts[ALPHA] * oe
-    else:
-        for j in range(d):
-            scratch.one[0, j] = trial[j]
-        objective_batch(problem, scratch.one, scratch.no_minima, 0, 0.0, 1.0, scratch.one_f)
-        f = scratch.one_f[0]
-    ok = st == 1 and pe <= opts[REACH_POSITION] and oe <= opts[REACH_ORIENTATION]
     if ok or f < best_f:
         best_f = f
         for j in range(d):
