@@ -759,8 +759,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
             f"the benchmark scripts are not installed with the package; in a pinik source "
             f"checkout run: python scripts/{name} {' '.join(args.args)}".rstrip()
         )
-    namespace = runpy.run_path(str(script), run_name="pinik_bench")
-    return int(namespace["main"](list(args.args)) or 0)
+    # as `python scripts/bench_x.py` would: the script's folder first on the path, so
+    # the script imports its neighbours (scripts/peers/)
+    sys.path.insert(0, str(script.parent))
+    try:
+        namespace = runpy.run_path(str(script), run_name="pinik_bench")
+        return int(namespace["main"](list(args.args)) or 0)
+    finally:
+        sys.path.remove(str(script.parent))
 
 
 def cmd_info(args: argparse.Namespace) -> int:

@@ -74,6 +74,7 @@ from pathlib import Path
 import coal
 import numpy as np
 import pinocchio as pin
+from peers import obstacles  # scripts/peers/obstacles.py, shared with the pyroboplan runners
 
 import pinik
 
@@ -103,30 +104,6 @@ PYROBOPLAN_OPTIONS = {
 
 
 # --------------------------------------------------------------- independent check
-def _placement(spec: dict) -> pin.SE3:
-    """Obstacle centre from ``position`` and ``rpy`` (or ``quaternion`` [x, y, z, w])."""
-    position = np.asarray(spec.get("position", [0.0, 0.0, 0.0]), dtype=float)
-    if "quaternion" in spec:
-        x, y, z, w = spec["quaternion"]
-        rotation = pin.Quaternion(w, x, y, z).normalized().matrix()
-    else:
-        rotation = pin.rpy.rpyToMatrix(*np.asarray(spec.get("rpy", [0.0, 0.0, 0.0]), float))
-    return pin.SE3(rotation, position)
-
-
-def _shape(spec: dict) -> coal.CollisionGeometry:
-    kind = spec["type"]
-    if kind == "box":
-        return coal.Box(*[float(s) for s in spec["size"]])
-    if kind == "sphere":
-        return coal.Sphere(float(spec["radius"]))
-    if kind == "cylinder":
-        return coal.Cylinder(float(spec["radius"]), float(spec["length"]))
-    if kind == "capsule":
-        return coal.Capsule(float(spec["radius"]), float(spec["length"]))
-    raise ValueError(f"obstacle type {kind!r} is not supported by the benchmark's check")
-
-
 def srdf_path(robot: pinik.Robot, name: str) -> Path:
     """The SRDF example-robot-data ships next to the robot's URDF (``../srdf/``)."""
     return Path(robot._source.path).resolve().parent.parent / "srdf" / SRDF[name]
@@ -159,7 +136,7 @@ class Checker:
         self.self_pairs = len(geom.collisionPairs)
         movable = [k for k, g in enumerate(geom.geometryObjects) if g.parentJoint != 0]
         for spec in self.obstacles:
-            obj = pin.GeometryObject(spec["name"], 0, 0, _placement(spec), _shape(spec))
+            obj = obstacles.geometry_object(spec)
             oid = geom.addGeometryObject(obj)
             for k in movable:
                 geom.addCollisionPair(pin.CollisionPair(k, oid))

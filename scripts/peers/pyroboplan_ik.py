@@ -46,35 +46,11 @@ import sys
 import time
 from importlib.metadata import version
 
-import coal
 import numpy as np
+import obstacles  # scripts/peers/obstacles.py, shared with scripts/bench_collision.py
 import pinocchio as pin
 from pyroboplan.ik.differential_ik import DifferentialIk, DifferentialIkOptions
 from pyroboplan.models.panda import add_self_collisions
-
-
-def _placement(spec: dict) -> pin.SE3:
-    """Obstacle centre placement from position and rpy or quaternion [x, y, z, w]."""
-    position = np.asarray(spec.get("position", [0.0, 0.0, 0.0]), dtype=float)
-    if "quaternion" in spec:
-        x, y, z, w = spec["quaternion"]
-        rotation = pin.Quaternion(w, x, y, z).normalized().matrix()
-    else:
-        rotation = pin.rpy.rpyToMatrix(*np.asarray(spec.get("rpy", [0.0, 0.0, 0.0]), float))
-    return pin.SE3(rotation, position)
-
-
-def _shape(spec: dict) -> coal.CollisionGeometry:
-    kind = spec["type"]
-    if kind == "box":
-        return coal.Box(*[float(s) for s in spec["size"]])
-    if kind == "sphere":
-        return coal.Sphere(float(spec["radius"]))
-    if kind == "cylinder":
-        return coal.Cylinder(float(spec["radius"]), float(spec["length"]))
-    if kind == "capsule":
-        return coal.Capsule(float(spec["radius"]), float(spec["length"]))
-    raise ValueError(f"obstacle type {kind!r} is not supported by this runner")
 
 
 def build(job: dict) -> tuple[pin.Model, pin.GeometryModel]:
@@ -93,7 +69,7 @@ def build(job: dict) -> tuple[pin.Model, pin.GeometryModel]:
     add_self_collisions(model, collision, job["srdf"])
     robot_geoms = [k for k, g in enumerate(collision.geometryObjects) if g.parentJoint != 0]
     for spec in job.get("obstacles", []):
-        obj = pin.GeometryObject(spec["name"], 0, 0, _placement(spec), _shape(spec))
+        obj = obstacles.geometry_object(spec)
         oid = collision.addGeometryObject(obj)
         for k in robot_geoms:
             collision.addCollisionPair(pin.CollisionPair(k, oid))
