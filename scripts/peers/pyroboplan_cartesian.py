@@ -41,9 +41,8 @@ from importlib.metadata import version
 
 import numpy as np
 import pinocchio as pin
-from pyroboplan.ik.differential_ik import DifferentialIk, DifferentialIkOptions
 from pyroboplan.planning.cartesian_planner import CartesianPlanner, CartesianPlannerOptions
-from pyroboplan_ik import build
+from pyroboplan_ik import build, differential_ik
 
 
 def cartesian(model, ik, tip: str, poses: list[pin.SE3], start_q: np.ndarray) -> dict:
@@ -94,18 +93,7 @@ def warm_started(ik, tip: str, poses: list[pin.SE3], start_q: np.ndarray) -> dic
 def run(job: dict) -> dict:
     """Plan every path of the job; answers are joint vectors of the reduced model."""
     model, collision = build(job)
-    opts = job.get("options", {})
-    options = DifferentialIkOptions(
-        max_iters=int(opts.get("max_iters", 200)),
-        max_retries=int(opts.get("max_retries", 50)),
-        max_translation_error=float(opts.get("tolerance", 1e-5)),
-        max_rotation_error=float(opts.get("orientation_tolerance", 1e-5)),
-        damping=float(opts.get("damping", 1e-3)),
-        min_step_size=float(opts.get("min_step_size", 0.1)),
-        max_step_size=float(opts.get("max_step_size", 0.5)),
-    )
-    options.rng_seed = int(opts.get("seed", 0))
-    ik = DifferentialIk(model, collision_model=collision, options=options)
+    ik, _ = differential_ik(model, collision, job.get("options", {}))
     out = []
     for path in job["paths"]:
         poses = [pin.SE3(np.asarray(H, dtype=float)) for H in path["poses"]]

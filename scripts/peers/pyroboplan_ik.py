@@ -76,11 +76,8 @@ def build(job: dict) -> tuple[pin.Model, pin.GeometryModel]:
     return model, collision
 
 
-def run(job: dict) -> dict:
-    """Solve every target of the job; answers are joint vectors of the reduced model."""
-    model, collision = build(job)
-    opts = job.get("options", {})
-    seed = int(opts.get("seed", 0))
+def differential_ik(model, collision, opts: dict) -> tuple[DifferentialIk, DifferentialIkOptions]:
+    """pyroboplan's ``DifferentialIk`` on the model with collision checking, and its options."""
     options = DifferentialIkOptions(
         max_iters=int(opts.get("max_iters", 200)),
         max_retries=int(opts.get("max_retries", 50)),
@@ -90,7 +87,16 @@ def run(job: dict) -> dict:
         min_step_size=float(opts.get("min_step_size", 0.1)),
         max_step_size=float(opts.get("max_step_size", 0.5)),
     )
-    ik = DifferentialIk(model, collision_model=collision, options=options)
+    options.rng_seed = int(opts.get("seed", 0))
+    return DifferentialIk(model, collision_model=collision, options=options), options
+
+
+def run(job: dict) -> dict:
+    """Solve every target of the job; answers are joint vectors of the reduced model."""
+    model, collision = build(job)
+    opts = job.get("options", {})
+    seed = int(opts.get("seed", 0))
+    ik, options = differential_ik(model, collision, opts)
     answers, times, failures = [], [], 0
     for i, H in enumerate(job["targets"]):
         target = pin.SE3(np.asarray(H, dtype=float))
