@@ -664,6 +664,21 @@ def _solve_chain(
     return vres
 
 
+def _checked_goals(hand: Hand, thumb_goal, finger_goals) -> tuple[np.ndarray, np.ndarray]:
+    """The thumb's goal (3,) and the fingers' (f, 3) as arrays, for a pinik Hand.
+
+    Raises:
+        InvalidArgumentError: ``hand`` is no :class:`~pinik.Hand`.
+        InvalidTargetError: a goal of the wrong shape or with NaN entries.
+    """
+    if not isinstance(hand, Hand):
+        raise InvalidArgumentError(
+            f"hand must be a pinik.Hand (from pinik.load_hand), got {type(hand).__name__}"
+        )
+    thumb = _goal_array(thumb_goal, "thumb_goal")
+    return thumb, _goal_array(finger_goals, "finger_goals", len(hand.fingers))
+
+
 def virtual_wrists(
     hand: Hand, thumb_goal, finger_goals, *, seed: int | None = None, candidates: int = 12
 ) -> list[pin.SE3]:
@@ -686,12 +701,7 @@ def virtual_wrists(
     Returns:
         Placements of the hand's root in the world, one per chain solution.
     """
-    if not isinstance(hand, Hand):
-        raise InvalidArgumentError(
-            f"hand must be a pinik.Hand (from pinik.load_hand), got {type(hand).__name__}"
-        )
-    thumb_goal = _goal_array(thumb_goal, "thumb_goal")
-    finger_goals = _goal_array(finger_goals, "finger_goals", len(hand.fingers))
+    thumb_goal, finger_goals = _checked_goals(hand, thumb_goal, finger_goals)
     candidates = check_count(candidates, "candidates")
     chain = virtual_chain(hand)
     target, _ = _chain_target(chain, thumb_goal, finger_goals)
@@ -852,12 +862,7 @@ def grasp(
         when the goals cannot all be reached.
     """
     began = time.perf_counter()
-    if not isinstance(hand, Hand):
-        raise InvalidArgumentError(
-            f"hand must be a pinik.Hand (from pinik.load_hand), got {type(hand).__name__}"
-        )
-    thumb_goal = _goal_array(thumb_goal, "thumb_goal")
-    finger_goals = _goal_array(finger_goals, "finger_goals", len(hand.fingers))
+    thumb_goal, finger_goals = _checked_goals(hand, thumb_goal, finger_goals)
     tolerance = check_number(tolerance, "tolerance")
     time_limit = check_time_limit(time_limit)
     candidates = check_count(candidates, "candidates")
