@@ -427,18 +427,15 @@ def _solve_free(
         reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
         found = _nearest_turns(robot, found, reference)
     result = assemble(robot, target, settings, found, max_solutions, began=began)
-    if result.best.clearance is None or math.isnan(result.best.clearance):
-        best = replace(result.best, clearance=collisions.clearance(result.best.q))
-        object.__setattr__(result, "best", best)
-    best_gap = result.best.clearance
-    if not result.reached and best_gap is not None and best_gap < clearance:
+    best = result.best
+    if best.clearance is None or math.isnan(best.clearance):
+        best = replace(best, clearance=collisions.clearance(best.q))
+    if not result.reached and best.clearance is not None and best.clearance < clearance:
         # no free end point was met: the closest of a few free configurations instead
         free = _free_fallback(robot, target, settings, collisions, clearance, stream, deadline)
-        if free is not None:
-            object.__setattr__(result, "best", free)
-    if not result.reached and problem.collided:
-        object.__setattr__(result, "status", ONLY_IN_COLLISION)
-    return result
+        best = best if free is None else free
+    status = ONLY_IN_COLLISION if not result.reached and problem.collided else result.status
+    return replace(result, best=best, status=status)
 
 
 def _free_fallback(
