@@ -55,7 +55,9 @@ def test_killed_worker_chunk_is_retried(ur5):
     import threading
     import time
 
-    targets = _targets(ur5, 120, seed=3)
+    # a batch of about a second (the compiled all-solutions search takes a few ms a
+    # target), and the kill early in it: the worker dies with chunks still to come
+    targets = _targets(ur5, 400, seed=3)
     killed = []
 
     def kill_one():
@@ -63,7 +65,7 @@ def test_killed_worker_chunk_is_retried(ur5):
         while time.time() < deadline and not killed:
             children = multiprocessing.active_children()
             if children:
-                time.sleep(0.3)
+                time.sleep(0.05)
                 os.kill(children[0].pid, signal.SIGKILL)
                 killed.append(children[0].pid)
                 return
@@ -75,7 +77,7 @@ def test_killed_worker_chunk_is_retried(ur5):
     thread.join()
     assert killed, "no worker was killed"
     assert all(isinstance(r, pinik.IKResult) and r.reached for r in batch)
-    for i in (0, 57, 119):
+    for i in (0, 57, 119, 399):
         _same(batch[i], pinik.solve(ur5, targets[i], all_solutions=True, seed=i))
 
 
