@@ -1,7 +1,7 @@
 """pinik: global inverse kinematics for any serial chain, built on Pinocchio."""
 
 from ._version import __version__
-from .batch import ErrorResult, solve_many
+from .batch import BatchResult, ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
 from .errors import (
     CheckpointMismatchError,
@@ -28,18 +28,25 @@ from .errors import (
 )
 from .grasp import GraspResult, grasp
 from .hand import Hand, load_hand
+from .many import grasp_many, track_many
 from .objects import Box, Cylinder, Sphere, grasp_goals
+from .pool import Pool
 from .reach import ReachabilityMap, reachability
 from .robot import Robot, load_robot
 from .settings import PRESETS, Settings
 from .solve import IKResult, Solution, solve
-from .targets import OrientationMetric, Target, TargetKind
+from .targets import OrientationMetric, Target, TargetKind, Targets
 from .tunnel import PathResult, track
 from .world import Obstacle, World
 
 __all__ = [
     "__version__",
+    "BatchResult",
     "ErrorResult",
+    "Pool",
+    "grasp_many",
+    "track_many",
+    "Targets",
     "ReachabilityMap",
     "reachability",
     "solve_many",

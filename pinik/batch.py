@@ -1,36 +1,41 @@
-"""Many targets at once: ``solve_many`` on every core here, or on a Dask cluster.
+"""Many targets at once: ``solve_many`` in this process, on every core, in a Pool, or on Dask.
 
 Results come back in target order and are exactly ``solve(robot, targets[i],
 seed=seed + i)``. Targets are cut into chunks; single-solution chunks run the
-compiled search for all their targets in one call (no per-target Python
-overhead), and chunks are spread over processes
-(:class:`concurrent.futures.ProcessPoolExecutor`) or, with a
-``dask.distributed.Client``, submitted as Dask tasks.
+compiled search for all their targets in one call, and a chunk's answers are
+packed into arrays where they are solved (no Python object per target on
+either side of a process boundary). The answer is a :class:`BatchResult`: a
+sequence whose ``result[i]`` is the :class:`~pinik.IKResult` of target i, backed
+by arrays (``reached``, ``q``, the errors, the solution counts).
+
+Where the chunks run: on a :class:`pinik.Pool` passed as ``pool=`` (its
+processes stay up between batches), on a ``dask.distributed.Client``, in new
+processes (``workers=k``), in this process (``workers=1``), or, by default,
+where it is fastest: the first chunk is solved here and processes are started
+only if they finish the rest sooner, their start-up included
+(:func:`pinik.pool.use_processes`).
 
 Faults: a target that raises gives an :class:`ErrorResult` in its place; a
-worker process that dies loses nothing, its chunks are run again in a new pool
-(Dask reschedules them itself); Ctrl-C returns what is done (``None`` for the
-rest); the worker processes ignore Ctrl-C themselves, so an interrupted batch
-prints no tracebacks. With ``checkpoint=folder`` every finished chunk is written
-there as an ``.npz`` file and a later call with the same arguments resumes from
-them. The folder is keyed by a digest of everything that determines the answers
-(the model's chain, tip and base, the targets, the settings, the seed and the
-solve options); a folder made for other work is refused with
+worker process that dies loses nothing, its chunks run again; Ctrl-C returns
+what is done (``None`` for the rest) and the workers print no tracebacks. With
+``checkpoint=folder`` every finished chunk is written there as an ``.npz`` file
+as it arrives, and a later call with the same arguments resumes from them. The
+folder is keyed by a digest of everything that determines the answers (the
+model's chain, tip and base, the targets, the settings, the seed and the solve
+options); a folder made for other work is refused with
 :class:`~pinik.CheckpointMismatchError` instead of handing back its answers.
 """
 
 from __future__ import annotations
 
-import gc
 import hashlib
 import json
 import os
-import signal
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, replace
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -38,13 +43,14 @@ import pinocchio as pin
 from . import kernels
 from .checks import check_count, check_flag, check_seed
 from .errors import CheckpointMismatchError, InvalidArgumentError, PinikError
-from .local import kernel_options, no_hints, search_arguments
+from .local import first_stop_reason, kernel_options, no_hints, search_arguments
+from .pool import Pool, use_processes
 from .progress import Progress
 from .robot import Robot
 from .search import SearchStats
 from .settings import Settings, resolve_settings
-from .solve import IKResult, Solution, assemble_batch, check_target, mode_options, solve
-from .targets import Target
+from .solve import IKResult, Solution, check_target, mode_options, solve
+from .targets import Target, Targets
 
 
 @dataclass(frozen=True)
@@ -62,101 +68,87 @@ class ErrorResult:
         return {"index": self.index, "error": self.message, "reached": False}
 
 
-def _validate(robot: Robot, targets: list, first_index: int) -> tuple[list, dict]:
-    """Checked targets (None where invalid) and the error results of the invalid ones."""
-    checked: list[Target | None] = []
-    errors: dict[int, ErrorResult] = {}
-    for k, target in enumerate(targets):
-        try:
-            checked.append(check_target(robot, target))
-        except PinikError as exc:
-            checked.append(None)
-            errors[k] = ErrorResult(first_index + k, str(exc))
-    return checked, errors
+# ------------------------------------------------------------ packed answers
+# A chunk's answers travel (and are checkpointed) as a dict of arrays, rows in
+# target order: "reached" (c,), "counts" (c,) solutions per target (the best
+# alone when not reached; 0 for an error), "q" (m, nq) and "numbers" (m, 4:
+# position error, orientation error, cost, reached) of the solutions, best
+# first, "stats" (c, 6: rounds, samples, local searches, successes, elapsed,
+# distinct solutions), "stop" (c,) codes into "stop_names", and, when targets
+# raised, "error_rows" and "error_messages".
+STATS_COLUMNS = ("rounds", "samples", "local_searches", "successes", "elapsed", "solutions")
 
 
-def kernel_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings):
-    """Compiled single-solution searches for the ``goals`` rows (runs in any process).
+def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings) -> dict:
+    """Compiled single-solution searches for the ``goals`` rows, packed (runs in any process).
 
-    Returns the :class:`pinik.kernels.FirstSolutions` and the time they took [s].
+    Row i is ``solve(robot, target_i, seed=seeds[i])`` with ``settings``.
     """
     chain = robot.chain
     search = search_arguments(chain.search_box, mode_options(settings, True))
     k = kernels.kernel(chain, goals, kernel_options(settings))
     began = time.perf_counter()
     found = kernels.first_solutions(k, search, seeds, no_hints(robot.dof))
-    return found, time.perf_counter() - began
+    elapsed = time.perf_counter() - began
+    n = len(goals)
+    perr, oerr = found.position_error.copy(), found.orientation_error.copy()
+    within = (perr <= settings.tolerance) & (oerr <= settings.orientation_tolerance)
+    x, f = found.x, found.f.copy()
+    q = robot.q_from_theta(x)
+    names = ["first_solution", "max_local", "max_rounds"]
+    stop = np.where(found.found, 0, np.where(found.local_searches >= search.max_local, 1, 2))
+    for i in np.flatnonzero(found.local_searches == 0):  # no local search ran: the neutral pose
+        target = Targets(goals[i : i + 1])[0]
+        q[i] = robot.neutral()
+        perr[i], oerr[i] = target.placement_errors(robot.placement(q[i]))
+        f[i] = np.inf
+        within[i] = perr[i] <= settings.tolerance and oerr[i] <= settings.orientation_tolerance
+        stop[i] = names.index(first_stop_reason(bool(found.found[i]), 0, search.max_local))
+    reached = found.found & within & (found.local_searches > 0)
+    stats = np.column_stack([
+        found.rounds, found.rounds * search.samples_per_round, found.local_searches,
+        found.successes, np.full(n, elapsed / max(n, 1)), found.found,
+    ]).astype(float)  # fmt: skip
+    return {
+        "reached": reached,
+        "counts": np.ones(n, dtype=np.int64),
+        "q": q,
+        "numbers": np.column_stack([perr, oerr, f, within]),
+        "stats": stats,
+        "stop": stop.astype(np.int16),
+        "stop_names": np.array(names),
+    }
 
 
-def full_chunk(
-    robot: Robot, targets: list, seeds: list[int], settings: Settings, max_solutions: int | None
+def several_chunk(
+    robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings, max_solutions
 ) -> dict:
-    """Several-solution searches, one :func:`pinik.solve` per target, packed as arrays."""
-    out: list[IKResult | ErrorResult] = []
-    for k, target in enumerate(targets):
+    """Several-solution searches, one :func:`pinik.solve` per ``goals`` row, packed."""
+    targets = Targets(goals)
+    out: list[IKResult | str] = []
+    for i in range(len(targets)):
         try:
             out.append(
                 solve(
                     robot,
-                    target,
+                    targets[i],
                     all_solutions=max_solutions is None,
                     max_solutions=max_solutions,
                     preset=settings,
-                    seed=seeds[k],
+                    seed=int(seeds[i]),
                 )
             )
         except Exception as exc:  # keep the batch going; the answer says what happened
-            out.append(ErrorResult(k, f"{type(exc).__name__}: {exc}"))
-    return _pack(out)
+            out.append(f"{type(exc).__name__}: {exc}")
+    return pack(out, robot.nq)
 
 
-class _Chunk:
-    """One chunk's work: what to send to a worker and how to turn its answer into results."""
-
-    def __init__(self, robot, targets, first, seed, settings, several, max_solutions) -> None:
-        self.robot, self.first, self.settings = robot, first, settings
-        self.several, self.max_solutions = several, max_solutions
-        self.checked, self.errors = _validate(robot, targets, first)
-        self.valid = [k for k, t in enumerate(self.checked) if t is not None]
-        self.seeds = [seed + first + k for k in self.valid]
-
-    def job(self):
-        if self.several:
-            return full_chunk, (
-                [self.checked[k] for k in self.valid],
-                self.seeds,
-                self.settings,
-                self.max_solutions,
-            )
-        goals = kernels.stack_goals([self.checked[k].goal for k in self.valid])
-        seeds = np.array(self.seeds, dtype=np.uint64)  # the states Stream(seed) starts from
-        return kernel_chunk, (goals, seeds, self.settings)
-
-    def results(self, answer) -> list:
-        out = [self.errors.get(k) for k in range(len(self.checked))]
-        if not self.valid:
-            return out
-        if self.several:
-            for k, r in zip(self.valid, _unpack(answer, [self.checked[k] for k in self.valid], 0)):
-                out[k] = replace(r, index=self.first + k) if isinstance(r, ErrorResult) else r
-            return out
-        found, elapsed = answer
-        search = search_arguments(self.robot.chain.search_box, mode_options(self.settings, True))
-        targets = [self.checked[k] for k in self.valid]
-        done = assemble_batch(self.robot, targets, self.settings, found, search, elapsed)
-        for k, result in zip(self.valid, done):
-            out[k] = result
-        return out
-
-
-# ------------------------------------------------------------ checkpoints
-def _pack(results: list) -> dict:
-    """Results as flat arrays (for .npz checkpoints)."""
+def pack(results: list, nq: int) -> dict:
+    """Results (an :class:`IKResult`, or an error message) as the packed arrays."""
     n = len(results)
     reached = np.zeros(n, dtype=bool)
-    error = np.array([r.message if isinstance(r, ErrorResult) else "" for r in results], dtype=str)
     counts = np.zeros(n, dtype=np.int64)
-    qs, numbers, stats, stops = [], [], np.zeros((n, 5)), []
+    qs, numbers, stats, stops = [], [], np.zeros((n, len(STATS_COLUMNS))), []
     for i, r in enumerate(results):
         stops.append(r.stats.stop_reason if isinstance(r, IKResult) else "")
         if not isinstance(r, IKResult):
@@ -168,46 +160,220 @@ def _pack(results: list) -> dict:
             qs.append(s.q)
             numbers.append([s.position_error, s.orientation_error, s.cost, float(s.reached)])
         st = r.stats
-        stats[i] = [st.rounds, st.samples, st.local_searches, st.successes, st.elapsed]
-    nq = len(qs[0]) if qs else 0
-    return {
+        stats[i] = [st.rounds, st.samples, st.local_searches, st.successes, st.elapsed,
+                    st.solutions]  # fmt: skip
+    names, codes = np.unique(np.array(stops, dtype=str), return_inverse=True)
+    out = {
         "reached": reached,
-        "error": error,
         "counts": counts,
-        "q": np.array(qs).reshape(-1, nq),
-        "numbers": np.array(numbers).reshape(-1, 4),
+        "q": np.array(qs, dtype=float).reshape(-1, nq),
+        "numbers": np.array(numbers, dtype=float).reshape(-1, 4),
         "stats": stats,
-        "stop": np.array(stops, dtype=str),
+        "stop": codes.astype(np.int16),
+        "stop_names": names,
     }
-
-
-def _unpack(arrays, targets: list, first_index: int) -> list:
-    out: list[IKResult | ErrorResult] = []
-    offset = 0
-    for i, target in enumerate(targets):
-        if arrays["error"][i]:
-            out.append(ErrorResult(first_index + i, str(arrays["error"][i])))
-            continue
-        n = int(arrays["counts"][i])
-        sols = tuple(
-            Solution(arrays["q"][offset + j].copy(), *_numbers(arrays["numbers"][offset + j]))
-            for j in range(n)
-        )
-        offset += n
-        st = arrays["stats"][i]
-        stats = SearchStats(
-            int(st[0]), int(st[1]), int(st[2]), int(st[3]), str(arrays["stop"][i]), float(st[4])
-        )
-        reached = bool(arrays["reached"][i])
-        out.append(IKResult(reached, sols[0], sols if reached else (), target, stats))
+    failed = [i for i, r in enumerate(results) if isinstance(r, str)]
+    if failed:
+        out["error_rows"] = np.array(failed, dtype=np.int64)
+        out["error_messages"] = np.array([results[i] for i in failed], dtype=str)
     return out
+
+
+# -------------------------------------------------------------- the result
+class BatchResult(Sequence):
+    """The answers of :func:`solve_many`: a sequence of results backed by arrays.
+
+    ``result[i]`` is the :class:`~pinik.IKResult` of target i (made when asked
+    for), an :class:`ErrorResult` if it could not be solved, or ``None`` if the
+    batch was interrupted before it. The arrays hold every target at once
+    (rows of targets not done or in error are ``False`` / NaN).
+
+    Attributes:
+        targets: the targets, as given (a :class:`~pinik.Targets` or a list).
+        reached: (n,) a solution meets the tolerances.
+        done: (n,) the target was solved (False only after an interruption).
+        q: (n, nq) the best configuration (the closest one when not reached).
+        position_error: (n,) of the best configuration [m].
+        orientation_error: (n,) of the best configuration [rad].
+        cost: (n,) the objective at the best configuration.
+        solution_counts: (n,) distinct solutions found (0 when not reached).
+        errors: {index: message} of the targets that raised.
+        interrupted: the batch was stopped (Ctrl-C) before every target was done.
+    """
+
+    def __init__(self, robot: Robot, targets, several: bool) -> None:
+        n = len(targets)
+        self.robot = robot
+        self.targets = targets
+        self.several = several
+        self.reached = np.zeros(n, dtype=bool)
+        self.done = np.zeros(n, dtype=bool)
+        self.q = np.full((n, robot.nq), np.nan)
+        self.position_error = np.full(n, np.nan)
+        self.orientation_error = np.full(n, np.nan)
+        self.cost = np.full(n, np.nan)
+        self.solution_counts = np.zeros(n, dtype=np.int64)
+        self.errors: dict[int, str] = {}
+        self.interrupted = False
+        self._best_ok = np.zeros(n, dtype=bool)
+        self._stats = np.zeros((n, len(STATS_COLUMNS)))
+        self._stop = np.zeros(n, dtype=np.int16)
+        self._stop_names: list[str] = [""]
+        self._blocks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    # ------------------------------------------------------------ filling
+    def fill(self, rows: np.ndarray, packed: dict) -> None:
+        """Store packed answers for the target indices ``rows`` (in that order)."""
+        counts = np.asarray(packed["counts"])
+        rows = np.asarray(rows, dtype=np.int64)
+        if len(rows) and rows[-1] - rows[0] == len(rows) - 1:
+            at: slice | np.ndarray = slice(int(rows[0]), int(rows[-1]) + 1)  # a run: no gathers
+        else:
+            at = rows
+        q, numbers = np.asarray(packed["q"]), np.asarray(packed["numbers"])
+        self.done[at] = True
+        self.reached[at] = packed["reached"]
+        self.solution_counts[at] = np.where(packed["reached"], counts, 0)
+        self._stats[at] = packed["stats"]
+        names = np.asarray(packed["stop_names"], dtype=str).tolist()
+        for name in names:
+            if name not in self._stop_names:
+                self._stop_names.append(name)
+        codes = np.array([self._stop_names.index(name) for name in names], dtype=np.int16)
+        self._stop[at] = codes[np.asarray(packed["stop"], dtype=np.int64)]
+        if len(q) == len(rows):  # one row each: the best
+            best, first = at, slice(None)
+        else:
+            starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+            best, first = rows[counts > 0], starts[counts > 0]
+            for k in np.flatnonzero(counts > 1) if self.several else ():
+                block = slice(starts[k], starts[k] + counts[k])
+                self._blocks[int(rows[k])] = (q[block].copy(), numbers[block].copy())
+        self.q[best] = q[first]
+        self.position_error[best] = numbers[first, 0]
+        self.orientation_error[best] = numbers[first, 1]
+        self.cost[best] = numbers[first, 2]
+        self._best_ok[best] = numbers[first, 3] > 0.5
+        for k, message in zip(packed.get("error_rows", ()), packed.get("error_messages", ())):
+            self.errors[int(rows[k])] = str(message)
+
+    def error(self, i: int, message: str) -> None:
+        """Mark target i as failed with ``message``."""
+        self.done[i] = True
+        self.errors[int(i)] = message
+
+    def packed(self, i: int, j: int) -> dict:
+        """Targets i..j-1 as packed arrays (what a checkpoint holds)."""
+        rows = range(i, j)
+        counts, qs, numbers = [], [], []
+        for r in rows:
+            if r in self.errors:
+                counts.append(0)
+                continue
+            block = self._blocks.get(r)
+            if block is not None:
+                qs.append(block[0])
+                numbers.append(block[1])
+                counts.append(len(block[0]))
+            else:
+                qs.append(self.q[r : r + 1])
+                numbers.append(np.array([[self.position_error[r], self.orientation_error[r],
+                                          self.cost[r], float(self._best_ok[r])]]))  # fmt: skip
+                counts.append(1)
+        nq = self.robot.nq
+        failed = [r - i for r in rows if r in self.errors]
+        out = {
+            "reached": self.reached[i:j].copy(),
+            "counts": np.array(counts, dtype=np.int64),
+            "q": np.concatenate(qs).reshape(-1, nq) if qs else np.zeros((0, nq)),
+            "numbers": np.concatenate(numbers).reshape(-1, 4) if numbers else np.zeros((0, 4)),
+            "stats": self._stats[i:j].copy(),
+            "stop": self._stop[i:j].copy(),
+            "stop_names": np.array(self._stop_names, dtype=str),
+        }
+        if failed:
+            out["error_rows"] = np.array(failed, dtype=np.int64)
+            out["error_messages"] = np.array([self.errors[i + k] for k in failed], dtype=str)
+        return out
+
+    # ------------------------------------------------------------- reading
+    def __len__(self) -> int:
+        return len(self.reached)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        n = len(self)
+        i = int(i)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError(f"target index {i} out of range for {n} targets")
+        if not self.done[i]:
+            return None
+        message = self.errors.get(i)
+        if message is not None:
+            return ErrorResult(i, message)
+        block = self._blocks.get(i)
+        if block is not None:
+            qs, numbers = block
+            sols = tuple(Solution(qs[k].copy(), *_numbers(numbers[k])) for k in range(len(qs)))
+            best = sols[0]
+        else:
+            best = Solution(self.q[i].copy(), float(self.position_error[i]),
+                            float(self.orientation_error[i]), float(self.cost[i]),
+                            bool(self._best_ok[i]))  # fmt: skip
+            sols = (best,)
+        reached = bool(self.reached[i])
+        st = self._stats[i]
+        stats = SearchStats(int(st[0]), int(st[1]), int(st[2]), int(st[3]),
+                            self._stop_names[self._stop[i]], float(st[4]), int(st[5]))  # fmt: skip
+        return IKResult(reached, best, sols if reached else (), self._target(i), stats)
+
+    def _target(self, i: int) -> Target:
+        t = self.targets[i]
+        return Target.pose(t) if isinstance(t, pin.SE3) else t
+
+    def solutions(self, i: int) -> np.ndarray:
+        """The distinct solutions of target i as configurations (k, nq), best first."""
+        block = self._blocks.get(int(i))
+        if block is not None:
+            return block[0].copy()
+        return self.q[i : i + 1].copy() if self.reached[i] else np.zeros((0, self.robot.nq))
+
+    @property
+    def stats(self) -> dict[str, np.ndarray]:
+        """Search statistics per target: rounds, samples, local searches, successes, elapsed [s]."""
+        return {name: self._stats[:, k].copy() for k, name in enumerate(STATS_COLUMNS)}
+
+    @property
+    def stop_reasons(self) -> np.ndarray:
+        """Why each target's search stopped, (n,) strings ("" where not done or in error)."""
+        return np.array(self._stop_names, dtype=str)[self._stop]
+
+    def summary(self) -> str:
+        """One line: how many targets were reached, not reached, in error and not done."""
+        n = len(self)
+        errors = len(self.errors)
+        reached = int(self.reached.sum())
+        missing = n - int(self.done.sum())
+        parts = [f"{reached} reached", f"{int(self.done.sum()) - reached - errors} not reached"]
+        if errors:
+            parts.append(f"{errors} errors")
+        if missing:
+            parts.append(f"{missing} not done")
+        return f"{n} targets: " + ", ".join(parts)
+
+    def __repr__(self) -> str:
+        return f"BatchResult({self.summary()})"
 
 
 def _numbers(row: np.ndarray) -> tuple[float, float, float, bool]:
     """A packed solution's (position error, orientation error, cost, reached)."""
-    return float(row[0]), float(row[1]), float(row[2]), bool(row[3])
+    return float(row[0]), float(row[1]), float(row[2]), bool(row[3] > 0.5)
 
 
+# ------------------------------------------------------------ checkpoints
 def _hash(*chunks) -> str:
     h = hashlib.sha256()
     for c in chunks:
@@ -250,32 +416,24 @@ def model_digest(robot: Robot) -> str:
     return _hash(*parts)
 
 
-def targets_digest(targets: list) -> str:
-    """A digest of a batch's targets (their kernel goals; anything else by type and text)."""
-    h = hashlib.sha256()
-    for t in targets:
-        if isinstance(t, Target):
-            h.update(b"T")
-            h.update(t.goal.tobytes())
-        elif isinstance(t, pin.SE3):
-            h.update(b"S")
-            h.update(t.homogeneous.tobytes())
-        else:
-            h.update(f"?{type(t).__qualname__}:{t!r}"[:200].encode())
-        h.update(b"\x00")
+def targets_digest(goals: np.ndarray, errors: dict[int, str]) -> str:
+    """A digest of a batch's targets: their kernel goals, and which entries were no target."""
+    h = hashlib.sha256(np.ascontiguousarray(goals).tobytes())
+    for i, message in sorted(errors.items()):
+        h.update(f"\x00{i}:{message}".encode())
     return h.hexdigest()
 
 
-def batch_key(robot: Robot, targets: list, settings: Settings, **options) -> dict:
+def batch_key(robot: Robot, goals: np.ndarray, errors: dict, settings: Settings, **options) -> dict:
     """What a checkpoint folder is for: a digest per part, and one over all of them."""
     parts = {
         "model": model_digest(robot),
-        "targets": targets_digest(targets),
+        "targets": targets_digest(goals, errors),
         "settings": _hash(repr(settings)),
         **{name: repr(value) for name, value in sorted(options.items())},
     }
     return {
-        "format": 2,
+        "format": 3,
         "key": _hash(*(f"{k}={v}" for k, v in sorted(parts.items()))),
         "parts": parts,
     }
@@ -307,53 +465,38 @@ class _Checkpoint:
     def path(self, k: int) -> Path:
         return self.folder / f"chunk_{k:06d}.npz"
 
-    def load(self, k: int, targets: list, first_index: int) -> list | None:
+    def load(self, k: int, size: int) -> dict | None:
+        """Chunk k's packed answers, or None if it is not there (or torn: it runs again)."""
         p = self.path(k)
         if not p.is_file():
             return None
         try:
             with np.load(p) as arrays:
-                if len(arrays["reached"]) != len(targets):
-                    return None  # not this chunk's (a torn write): solve it again
-                return _unpack(arrays, targets, first_index)
-        except (OSError, ValueError, KeyError):
+                packed = {name: arrays[name] for name in arrays.files}
+        except (OSError, ValueError, KeyError, EOFError):
             return None
+        if len(packed.get("reached", ())) != size or int(np.sum(packed["counts"])) != len(
+            packed.get("q", ())
+        ):
+            return None
+        return packed
 
-    def save(self, k: int, results: list) -> None:
+    def save(self, k: int, packed: dict) -> None:
         tmp = self.path(k).with_suffix(".tmp.npz")
-        np.savez(tmp, **_pack(results))
+        np.savez(tmp, **packed)
         tmp.replace(self.path(k))
 
 
 def _differences(saved, key: dict) -> list[str]:
     """Names of the parts of ``key`` that ``saved`` (a folder's batch.json) has otherwise."""
     parts = saved.get("parts") if isinstance(saved, dict) else None
-    if not isinstance(parts, dict):
+    if not isinstance(parts, dict) or saved.get("format") != key["format"]:
         return ["it was written by another pinik version"]
     names = sorted(set(parts) | set(key["parts"]))
     return [n for n in names if parts.get(n) != key["parts"].get(n)] or ["key"]
 
 
-# ----------------------------------------------------------------- runners
-_WORKER_ROBOT: Robot | None = None
-
-
-def _init_worker(robot: Robot) -> None:
-    # Ctrl-C reaches every process of the terminal's group: the parent handles it
-    # (it stops the pool and returns what is done), the workers must not print tracebacks
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    global _WORKER_ROBOT
-    _WORKER_ROBOT = robot
-
-
-def _worker_job(k: int, fn, fn_args):
-    return k, fn(_WORKER_ROBOT, *fn_args)
-
-
-def _dask_job(robot, k: int, fn, fn_args):
-    return k, fn(robot, *fn_args)
-
-
+# --------------------------------------------------------------- the call
 def solve_many(
     robot: Robot,
     targets,
@@ -365,34 +508,46 @@ def solve_many(
     orientation_tolerance: float | None = None,
     preset: str | Settings | None = None,
     workers: int | None = None,
+    pool: Pool | None = None,
     client=None,
     chunk_size: int | None = None,
     progress: bool = True,
     checkpoint: str | os.PathLike | None = None,
     retries: int = 2,
-) -> list:
+) -> BatchResult:
     """Solve many targets; ``results[i] == solve(robot, targets[i], seed=seed + i, ...)``.
 
     Args:
         robot: the chain.
-        targets: a sequence of Targets (or SE3 poses).
+        targets: a :class:`~pinik.Targets` (arrays: ``Targets.poses(T)``,
+            ``Targets.positions(P)``, ...) or a sequence of Targets (or SE3 poses).
         seed: seed of the first target; target i uses ``seed + i``.
         all_solutions: look for every distinct solution (as in :func:`pinik.solve`).
         max_solutions: stop after this many distinct solutions.
         tolerance: position tolerance [m].
         orientation_tolerance: orientation tolerance [rad].
         preset: settings preset or Settings (as in :func:`pinik.solve`).
-        workers: processes on this machine (default: every core; 1: this process only).
+        workers: processes on this machine. ``None`` (the default): this process,
+            or every core when that finishes sooner (decided from the first
+            chunk's measured cost); ``1``: this process only; ``k``: k processes.
+        pool: a started or new :class:`pinik.Pool` to run on (its processes stay
+            up for the next batch); replaces ``workers``.
         client: a ``dask.distributed.Client``; chunks then run as Dask tasks.
-        chunk_size: targets per chunk (default: about eight chunks per worker).
+        chunk_size: targets per chunk (default: about eight chunks per worker,
+            at most 2000).
         progress: show a progress bar on standard error.
-        checkpoint: folder to write finished chunks to and resume from.
+        checkpoint: folder to write finished chunks to (as they finish) and resume from.
         retries: how often a chunk whose worker died is run again.
 
     Returns:
-        One entry per target, in order: an :class:`~pinik.IKResult`, an
+        A :class:`BatchResult`: entry i is an :class:`~pinik.IKResult`, an
         :class:`ErrorResult` for a target that could not be solved, or ``None``
         for targets not done when the batch was interrupted (Ctrl-C).
+
+    Raises:
+        InvalidArgumentError: bad arguments (before any search).
+        InvalidTargetError: array targets with a bad row.
+        CheckpointMismatchError: ``checkpoint`` holds the chunks of other work.
     """
     batch = _check_batch(
         robot,
@@ -404,24 +559,19 @@ def solve_many(
         tolerance=tolerance,
         orientation_tolerance=orientation_tolerance,
         workers=workers,
+        pool=pool,
         client=client,
         chunk_size=chunk_size,
         progress=progress,
         retries=retries,
     )
-    if not batch.targets:
-        return []
     run = _Run(batch, checkpoint)
     try:
-        if client is not None:
-            _run_dask(client, robot, run.todo, run.job, run.accept, batch.retries)
-        elif batch.workers == 1 or len(run.todo) <= 1:
-            _run_here(robot, run.todo, run.job, run.accept)
-        else:
-            _run_pool(robot, batch.workers, run.todo, run.job, run.accept, batch.retries)
+        if run.todo:
+            _execute(batch, run)
     except KeyboardInterrupt:
         run.interrupted()
-    return run.results
+    return run.result
 
 
 @dataclass(frozen=True)
@@ -429,34 +579,57 @@ class _Batch:
     """The checked arguments of one :func:`solve_many` call."""
 
     robot: Robot
-    targets: list
+    targets: object  # as given: Targets or a list
+    goals: np.ndarray  # (n, GOAL_SIZE); rows of invalid entries are zeros
+    invalid: dict[int, str]  # entries that are no target, and why
     seed: int
     settings: Settings
     several: bool
     max_solutions: int | None
-    workers: int  # processes here (1 with a Dask client)
-    client: object
+    workers: int | None  # None: decide
+    pool: Pool | None
+    client: Any  # a dask.distributed.Client
     chunk_size: int | None
     progress: bool
     retries: int
 
 
-def _check_batch(
-    robot, targets, *, seed, all_solutions, max_solutions, workers, client, **rest
-) -> _Batch:
-    """Stage 1: the arguments of :func:`solve_many`, checked (or an error saying what to fix)."""
-    if not isinstance(robot, Robot):
-        raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
+def _goals(robot: Robot, targets) -> tuple[object, np.ndarray, dict[int, str]]:
+    """The targets as given, their goals, and the entries that are no valid target."""
+    if isinstance(targets, Targets):
+        return targets, targets.goals, {}
     if isinstance(targets, (Target, pin.SE3, str, bytes)):
         raise InvalidArgumentError("targets must be a sequence of Targets (or SE3 poses), not one")
+    if isinstance(targets, np.ndarray):
+        raise InvalidArgumentError(
+            "targets as an array: wrap them, e.g. Targets.poses(T) for (n, 4, 4) poses or "
+            "Targets.positions(P) for (n, 3) positions"
+        )
     try:
         targets = list(targets)
     except TypeError:
         raise InvalidArgumentError(
             f"targets must be a sequence of Targets (or SE3 poses), got {type(targets).__name__}"
         ) from None
+    goals = np.zeros((len(targets), kernels.GOAL_SIZE))
+    invalid: dict[int, str] = {}
+    for k, target in enumerate(targets):
+        try:
+            goals[k] = check_target(robot, target).goal
+        except PinikError as exc:
+            invalid[k] = str(exc)
+    return targets, goals, invalid
+
+
+def _check_batch(
+    robot, targets, *, seed, all_solutions, max_solutions, workers, pool, client, **rest
+) -> _Batch:
+    """Stage 1: the arguments of :func:`solve_many`, checked (or an error saying what to fix)."""
+    if not isinstance(robot, Robot):
+        raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
+    given, goals, invalid = _goals(robot, targets)
     seed = check_seed(seed, generator=False, none=False)
-    if seed + len(targets) > 2**64:
+    if seed + len(goals) > 2**64:
         raise InvalidArgumentError(f"seed + number of targets must stay below 2**64, got {seed}")
     all_solutions = check_flag(all_solutions, "all_solutions")
     max_solutions = check_count(max_solutions, "max_solutions", none=True)
@@ -469,165 +642,147 @@ def _check_batch(
         orientation_tolerance=rest["orientation_tolerance"],
     )
     several = all_solutions or (max_solutions is not None and max_solutions > 1)
-    if client is None:
-        count = check_count(workers, "workers", none=True)
-        workers = (os.cpu_count() or 1) if count is None else count
-    elif workers is not None:
+    given_ways = [name for name, v in (("workers", workers), ("pool", pool), ("client", client))
+                  if v is not None]  # fmt: skip
+    if len(given_ways) > 1:
         raise InvalidArgumentError(
-            "pass either workers (processes here) or client (Dask), not both"
+            f"pass one of workers (processes here), pool (a pinik.Pool) or client (Dask), "
+            f"not {' and '.join(given_ways)}"
         )
-    else:
-        workers = 1
+    if pool is not None and not isinstance(pool, Pool):
+        raise InvalidArgumentError(f"pool must be a pinik.Pool, got {type(pool).__name__}")
+    if workers is not None:
+        workers = check_count(workers, "workers")
     return _Batch(
-        robot, targets, int(seed), settings, bool(several), max_solutions,
-        workers, client, chunk_size, progress, retries,
+        robot, given, goals, invalid, int(seed), settings, bool(several), max_solutions,
+        workers, pool, client, chunk_size, progress, retries,
     )  # fmt: skip
+
+
+def _slots(batch: _Batch) -> int:
+    """Processes the batch may use (for the default chunk size)."""
+    if batch.pool is not None:
+        return batch.pool.workers
+    if batch.client is not None:
+        return len(batch.client.scheduler_info()["workers"])
+    return batch.workers or os.cpu_count() or 1
 
 
 class _Run:
     """Stage 2: a batch cut into chunks, the chunks a checkpoint already holds, and progress.
 
-    ``todo`` lists the chunks ``(k, first, end)`` still to solve; ``job(k)`` gives a
-    chunk's work, ``accept(k, results)`` stores its answers (and checkpoints them).
+    ``todo`` lists the chunks still to solve; ``job(k)`` gives chunk k's
+    ``(k, fn, args)``, ``accept(k, packed)`` stores its answers (and checkpoints them).
     """
 
     def __init__(self, batch: _Batch, checkpoint: str | os.PathLike | None) -> None:
         self.batch = batch
-        targets, n = batch.targets, len(batch.targets)
-        slots = batch.workers if batch.client is None else _dask_slots(batch.client)
-        size = batch.chunk_size or max(16, min(2000, -(-n // (8 * max(slots, 1)))))
-        self.chunks = [(k, i, min(i + size, n)) for k, i in enumerate(range(0, n, size))]
-        self.results: list = [None] * n
+        n = len(batch.goals)
+        size = batch.chunk_size or max(16, min(2000, -(-n // (8 * max(_slots(batch), 1)))))
+        self.chunks = [(i, min(i + size, n)) for i in range(0, n, size)]
+        self.result = BatchResult(batch.robot, batch.targets, batch.several)
         self.store = None
         if checkpoint is not None:
-            key = batch_key(
-                batch.robot,
-                targets,
-                batch.settings,
-                seed=batch.seed,
-                chunk_size=size,
-                several=batch.several,
-                max_solutions=batch.max_solutions,
-            )
+            key = batch_key(batch.robot, batch.goals, batch.invalid, batch.settings,
+                            seed=batch.seed, chunk_size=size, several=batch.several,
+                            max_solutions=batch.max_solutions)  # fmt: skip
             self.store = _Checkpoint(checkpoint, key)
-        self.todo = []
-        for k, i, j in self.chunks:
-            done = self.store.load(k, targets[i:j], i) if self.store is not None else None
+        self.todo: list[int] = []
+        for k, (i, j) in enumerate(self.chunks):
+            done = self.store.load(k, j - i) if self.store is not None else None
             if done is not None:
-                self.results[i:j] = done
+                self.result.fill(np.arange(i, j), done)
             else:
-                self.todo.append((k, i, j))
+                self.todo.append(k)
         self.bar = Progress(n, enabled=batch.progress)
-        self.finished = n - sum(j - i for _, i, j in self.todo)
+        self.finished = n - sum(self.chunks[k][1] - self.chunks[k][0] for k in self.todo)
         self.bar.update(self.finished, "resumed" if self.finished else "")
 
-    def job(self, k: int):
-        """Chunk k's work and the (function, arguments) a worker runs for it."""
-        b = self.batch
-        _, i, j = self.chunks[k]
-        work = _Chunk(b.robot, b.targets[i:j], i, b.seed, b.settings, b.several, b.max_solutions)
-        return work, work.job()
+    def rows(self, k: int) -> np.ndarray:
+        """The valid targets of chunk k (the others have an error already)."""
+        i, j = self.chunks[k]
+        rows = np.arange(i, j)
+        if self.batch.invalid:
+            rows = rows[[r not in self.batch.invalid for r in range(i, j)]]
+        return rows
 
-    def accept(self, k: int, chunk_results: list) -> None:
+    def job(self, k: int):
+        """Chunk k's ``(k, fn, args)``: what a process runs for it, with the robot as subject."""
+        b = self.batch
+        rows = self.rows(k)
+        seeds = (np.uint64(b.seed) + rows.astype(np.uint64)).astype(np.uint64)
+        if b.several:
+            return k, several_chunk, (b.goals[rows], seeds, b.settings, b.max_solutions)
+        return k, first_chunk, (b.goals[rows], seeds, b.settings)
+
+    def accept(self, k: int, packed: dict) -> None:
         """Chunk k's answers, in place, checkpointed, counted on the progress bar."""
-        _, i, j = self.chunks[k]
-        self.results[i:j] = chunk_results
-        if self.store is not None:
-            self.store.save(k, chunk_results)
+        i, j = self.chunks[k]
+        for r in range(i, j):
+            if r in self.batch.invalid:
+                self.result.error(r, self.batch.invalid[r])
+        rows = self.rows(k)
+        self.result.fill(rows, packed)
+        if self.store is not None:  # the chunk as it came, unless entries of it were no target
+            self.store.save(k, packed if len(rows) == j - i else self.result.packed(i, j))
+        self.finished += j - i
+        self.bar.update(self.finished)
+
+    def lost(self, k: int) -> None:
+        """Chunk k's worker died on it more often than ``retries``: an error for each target."""
+        i, j = self.chunks[k]
+        for r in range(i, j):
+            self.result.error(r, self.batch.invalid.get(r, "the worker process died on this chunk"))
         self.finished += j - i
         self.bar.update(self.finished)
 
     def interrupted(self) -> None:
         """Say how far an interrupted batch got (its results hold ``None`` for the rest)."""
+        self.result.interrupted = True
         if self.bar.enabled:
-            n = len(self.results)
+            n = len(self.result)
             print(f"\ninterrupted: {self.finished} of {n} targets done", flush=True)
 
 
-def _dask_slots(client) -> int:
-    return len(client.scheduler_info()["workers"])
+def _execute(batch: _Batch, run: _Run) -> None:
+    """Stage 3: the chunks here, on a pool, on new processes or on Dask."""
+    robot, todo = batch.robot, list(run.todo)
+    if batch.client is not None:
+        _run_dask(batch.client, robot, [run.job(k) for k in todo], run.accept, batch.retries)
+        return
+    if batch.pool is not None:
+        batch.pool.run(robot, (run.job(k) for k in todo), run.accept, run.lost, batch.retries)
+        return
+    workers = batch.workers
+    if workers is None:  # decide: the first chunk here, the rest wherever it is done sooner
+        began = time.perf_counter()
+        k = todo.pop(0)
+        _run_here(robot, [run.job(k)], run.accept)
+        done = run.chunks[k][1] - run.chunks[k][0]
+        per_target = (time.perf_counter() - began) / max(done, 1)
+        remaining = sum(run.chunks[k][1] - run.chunks[k][0] for k in todo)
+        workers = os.cpu_count() or 1
+        if not use_processes(remaining, per_target, workers):
+            workers = 1
+    if workers == 1 or len(todo) <= 1:
+        _run_here(robot, (run.job(k) for k in todo), run.accept)
+        return
+    with Pool(min(workers, len(todo))) as pool:
+        pool.run(robot, (run.job(k) for k in todo), run.accept, run.lost, batch.retries)
 
 
-def _run_here(robot, todo, job, accept) -> None:
-    """Stage 3: every chunk in this process (single-solution chunks in one compiled call)."""
-    for k, _, _ in todo:
-        work, (fn, fn_args) = job(k)
-        accept(k, work.results(fn(robot, *fn_args)))
+def _run_here(robot: Robot, jobs, accept) -> None:
+    """Every chunk in this process (single-solution chunks in one compiled call each)."""
+    for k, fn, args in jobs:
+        accept(k, fn(robot, *args))
 
 
-def _run_pool(robot, workers, todo, job, accept, retries) -> None:
-    """Stage 3: the chunks on a process pool; chunks of a worker that died run again."""
-    pending = {k: job(k)[0] for k, _, _ in todo}
-    attempts = dict.fromkeys(pending, 0)
-    while pending:
-        # Forked workers share this process's heap copy-on-write; frozen objects are
-        # left alone by the workers' garbage collector, so those pages stay shared.
-        # The workers are forked while the submits run; with Ctrl-C ignored meanwhile they
-        # are born ignoring it (one that got it before its initializer ran would die and
-        # leave the pool hanging at exit). The parent's own handler is back right after.
-        gc.freeze()
-        handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
-        try:
-            pool = ProcessPoolExecutor(
-                max_workers=workers, initializer=_init_worker, initargs=(robot,)
-            )
-            futures = {pool.submit(_worker_job, k, *work.job()): k for k, work in pending.items()}
-        finally:
-            signal.signal(signal.SIGINT, handler)
-            gc.unfreeze()
-        broken = False
-        try:
-            waiting = set(futures)
-            while waiting:
-                done, waiting = wait(waiting, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    k = futures[fut]
-                    try:
-                        _, answer = fut.result()
-                    except BrokenProcessPool:
-                        broken = True
-                        continue
-                    accept(k, pending.pop(k).results(answer))
-        except KeyboardInterrupt:
-            _stop(pool)
-            raise
-        # every answer is in: end the workers rather than wait for them to read their
-        # stop signal (a worker killed while it held the pool's queue would leave the
-        # others waiting for that signal forever)
-        _stop(pool)
-        if not broken:
-            break
-        for k in list(pending):  # a worker died: its chunk (and those queued with it) run again
-            attempts[k] += 1
-            if attempts[k] > retries:
-                work = pending.pop(k)
-                accept(
-                    k,
-                    [
-                        ErrorResult(work.first + m, "the worker process died on this chunk")
-                        for m in range(len(work.checked))
-                    ],
-                )
+def _dask_job(robot, k: int, fn, fn_args):
+    return k, fn(robot, *fn_args)
 
 
-def _stop(pool: ProcessPoolExecutor) -> None:
-    """Shut a pool down now: cancel the queued chunks, end its processes (within ~5 s)."""
-    known = dict(getattr(pool, "_processes", None) or {})  # no public handle before 3.14
-    pool.shutdown(wait=False, cancel_futures=True)
-    ended = time.perf_counter() + 5.0
-    while time.perf_counter() < ended:  # a worker may still be starting: look again
-        known.update(getattr(pool, "_processes", None) or {})
-        alive = [p for p in known.values() if p.is_alive()]
-        if not alive:
-            break
-        for p in alive:
-            p.terminate()
-        for p in alive:
-            p.join(timeout=0.5)
-
-
-def _run_dask(client, robot, todo, job, accept, retries) -> None:
-    """Stage 3: the chunks as Dask tasks (Dask reschedules those of a lost worker)."""
+def _run_dask(client, robot, jobs, accept, retries) -> None:
+    """The chunks as Dask tasks (Dask reschedules those of a lost worker)."""
     try:
         from dask.distributed import as_completed
     except ImportError:  # pragma: no cover - the client itself needs it
@@ -635,15 +790,12 @@ def _run_dask(client, robot, todo, job, accept, retries) -> None:
             "client= needs dask.distributed: pip install 'pinik[dask]'"
         ) from None
     shared = client.scatter(robot, broadcast=True)
-    works, futures = {}, {}
-    for k, _, _ in todo:
-        work, (fn, fn_args) = job(k)
-        works[k] = work
-        futures[client.submit(_dask_job, shared, k, fn, fn_args, retries=retries, pure=False)] = k
+    futures = [client.submit(_dask_job, shared, k, fn, args, retries=retries, pure=False)
+               for k, fn, args in jobs]  # fmt: skip
     try:
         for fut in as_completed(futures):
             k, answer = fut.result()
-            accept(k, works[k].results(answer))
+            accept(k, answer)
     except KeyboardInterrupt:
-        client.cancel(list(futures))
+        client.cancel(futures)
         raise

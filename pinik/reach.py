@@ -19,7 +19,7 @@ from .batch import solve_many
 from .checks import check_count, check_seed
 from .errors import InvalidArgumentError
 from .robot import Robot
-from .targets import Target
+from .targets import Targets
 
 
 def sample_rotations(count: int, seed: int = 0) -> np.ndarray:
@@ -248,31 +248,32 @@ def reachability(
     within = np.linalg.norm(points - robot.chain.links[0, 9:], axis=1) <= robot.reach + 1e-9
     cells = np.flatnonzero(within)
     if rotations is None:
-        targets = [Target.position(points[c]) for c in cells]
+        targets = Targets.positions(points[cells])
     else:
-        targets = [Target.pose(points[c], R) for c in cells for R in rotations]
+        where = np.repeat(points[cells], k, axis=0)
+        T = np.tile(np.eye(4), (len(where), 1, 1))
+        T[:, :3, :3] = np.tile(rotations, (len(cells), 1, 1))
+        T[:, :3, 3] = where
+        targets = Targets.poses(T)
     # one fast single-solution pass says what is reachable; solutions are counted only there
     first = solve_many(robot, targets, seed=seed, workers=workers, client=client, progress=progress)
-    hit = [i for i, r in enumerate(first) if r is not None and r.reached]
-    counted = (
-        solve_many(
+    hit = np.flatnonzero(first.reached)
+    reached = np.zeros((len(points), k), dtype=bool)
+    counts = np.zeros((len(points), k))
+    cell, o = cells[hit // k], hit % k
+    reached[cell, o] = True
+    counts[cell, o] = 1
+    if len(hit):
+        counted = solve_many(
             robot,
-            [targets[i] for i in hit],
+            Targets(targets.goals[hit]),
             seed=seed,
             max_solutions=max_solutions,
             workers=workers,
             client=client,
             progress=progress,
         )
-        if hit
-        else []
-    )
-    reached = np.zeros((len(points), k), dtype=bool)
-    counts = np.zeros((len(points), k))
-    for i, r in zip(hit, counted):
-        cell, o = cells[i // k], i % k
-        reached[cell, o] = True
-        counts[cell, o] = max(1, len(r.solutions)) if r is not None and r.reached else 1
+        counts[cell, o] = np.maximum(1, counted.solution_counts)
     fraction = reached.mean(axis=1)
     mean_solutions = np.where(
         reached.any(axis=1), counts.sum(axis=1) / np.maximum(reached.sum(axis=1), 1), 0.0

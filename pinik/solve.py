@@ -26,8 +26,7 @@ import pinocchio as pin
 from . import kernels
 from .checks import check_count, check_flag, check_number, check_seed, check_time_limit
 from .errors import InvalidArgumentError
-from .kernels import FirstSolutions, SearchArguments
-from .local import ChainProblem, first_result, first_stop_reason, search_arguments
+from .local import ChainProblem, first_result, search_arguments
 from .robot import Robot
 from .search import (
     Box,
@@ -594,44 +593,3 @@ def first_answer(
 
 def _stats(found: SearchResult, began: float | None) -> SearchStats:
     return found.stats(None if began is None else time.perf_counter() - began)
-
-
-def assemble_batch(
-    robot: Robot,
-    targets: list[Target],
-    settings: Settings,
-    found: FirstSolutions,
-    search: SearchArguments,
-    elapsed: float,
-) -> list[IKResult]:
-    """:func:`assemble` of many compiled first-solution searches at once.
-
-    ``found`` is what :func:`pinik.kernels.first_solutions` returned for
-    ``targets`` with the arguments ``search``; the result is the same as
-    packaging each search with :func:`pinik.local.first_result` and
-    :func:`assemble` (the tests check ``solve_many`` against ``solve``), with
-    the per-target work vectorised.
-    """
-    q_all = robot.q_from_theta(found.x)
-    f = found.f.tolist()
-    perr, oerr = found.position_error, found.orientation_error
-    reached = ((perr <= settings.tolerance) & (oerr <= settings.orientation_tolerance)).tolist()
-    perr, oerr = perr.tolist(), oerr.tolist()
-    share = elapsed / max(len(targets), 1)
-    n_round, max_local = search.samples_per_round, search.max_local
-    out = []
-    counts = zip(found.found.tolist(), found.rounds.tolist(), found.local_searches.tolist(),
-                 found.successes.tolist())  # fmt: skip
-    for k, (hit, rounds, local_count, successes) in enumerate(counts):
-        if not local_count:
-            search_result = SearchResult([], rounds, rounds * n_round, local_count, successes,
-                                 first_stop_reason(hit, local_count, max_local), share)  # fmt: skip
-            out.append(assemble(robot, targets[k], settings, search_result))
-            continue
-        stats = SearchStats(rounds, rounds * n_round, local_count, successes,
-                            first_stop_reason(hit, local_count, max_local), share,
-                            int(hit))  # fmt: skip
-        solution = Solution(q_all[k], perr[k], oerr[k], f[k], reached[k])
-        hit = hit and reached[k]
-        out.append(IKResult(hit, solution, (solution,) if hit else (), targets[k], stats))
-    return out

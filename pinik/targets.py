@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import overload
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +31,7 @@ from numba import njit
 
 from . import kernels
 from .errors import InvalidTargetError
+from .kernels import layout
 from .robot import Robot
 
 
@@ -105,6 +108,17 @@ def _orthonormality(R):
         + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0])
     )
     return worst, det
+
+
+@njit(cache=True)
+def _orthonormality_rows(R):
+    """:func:`_orthonormality` of each matrix of R (n, 3, 3): the same test, row by row."""
+    n = R.shape[0]
+    ortho = np.empty(n)
+    det = np.empty(n)
+    for i in range(n):
+        ortho[i], det[i] = _orthonormality(R[i])
+    return ortho, det
 
 
 _UP = (0.0, 0.0, 1.0)
@@ -284,6 +298,200 @@ class Target:
         zyx_d = pin.rpy.matrixToRpy(self.rotation_goal)[::-1]
         d = np.mod(zyx - zyx_d + np.pi, 2 * np.pi) - np.pi
         return float(np.linalg.norm(d))
+
+
+def _rows(value, name: str, width: int) -> np.ndarray:
+    """An (n, width) float array of finite numbers, or an error naming the first bad row."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidTargetError(f"{name} must be an array of shape (n, {width})") from None
+    if arr.ndim == 1 and arr.shape[0] == width:
+        arr = arr[None]
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise InvalidTargetError(f"{name} must have shape (n, {width}), got {arr.shape}")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        raise InvalidTargetError(f"{name}[{int(np.argmax(bad))}] contains NaN or infinite entries")
+    return arr
+
+
+def _units(value, name: str, n: int) -> np.ndarray:
+    """Unit directions (n, 3) from one direction (3,) or one per target (n, 3)."""
+    arr = _rows(value, name, 3)
+    if arr.shape[0] == 1:
+        arr = np.repeat(arr, n, axis=0)
+    elif arr.shape[0] != n:
+        raise InvalidTargetError(f"{name} must have shape (3,) or ({n}, 3), got {arr.shape}")
+    largest = np.abs(arr).max(axis=1)
+    if (largest == 0.0).any():
+        raise InvalidTargetError(f"{name}[{int(np.argmax(largest == 0.0))}] is a zero direction")
+    arr = arr / largest[:, None]  # as _unit: the largest entry ±1, then unit length
+    return arr / np.sqrt(np.einsum("ij,ij->i", arr, arr))[:, None]
+
+
+def _rotations(value, n: int) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) checked and re-orthonormalised as :func:`_rotation` does."""
+    R = np.ascontiguousarray(value, dtype=float)
+    ortho, det = _orthonormality_rows(R)
+    bad = ~(ortho <= 1e-6)
+    if bad.any():
+        i = int(np.argmax(bad))
+        if not np.all(np.isfinite(R[i])):
+            raise InvalidTargetError(f"rotation {i} contains NaN or infinite entries")
+        raise InvalidTargetError(
+            f"rotation {i} is not a rotation matrix (|RᵀR − I| = {ortho[i]:.2g})"
+        )
+    if (det < 0).any():
+        i = int(np.argmax(det < 0))
+        raise InvalidTargetError(f"rotation {i} is not a rotation matrix (det = -1: a reflection)")
+    noisy = np.flatnonzero(ortho > 1e-12)
+    if noisy.size:
+        R = R.copy()
+        for k in noisy.tolist():
+            u, _, vt = np.linalg.svd(R[k])
+            R[k] = u @ vt
+    return R
+
+
+def _goal_rows(kind: int, positions: np.ndarray, rotations=None, axes=None, body_axes=None):
+    """Kernel goals (n, GOAL_SIZE), row i equal to :func:`pinik.kernels.encode_goal` of target i."""
+    n = positions.shape[0]
+    goals = np.zeros((n, layout.GOAL_SIZE))
+    goals[:, layout.GOAL_KIND] = kind
+    goals[:, layout.GOAL_POSITION : layout.GOAL_ROTATION] = positions
+    rot = np.broadcast_to(np.eye(3), (n, 3, 3)) if rotations is None else rotations
+    goals[:, layout.GOAL_ROTATION : layout.GOAL_AXIS] = rot.reshape(n, 9)
+    goals[:, layout.GOAL_AXIS : layout.GOAL_BODY_AXIS] = _UP if axes is None else axes
+    goals[:, layout.GOAL_BODY_AXIS :] = _UP if body_axes is None else body_axes
+    return goals
+
+
+class Targets(Sequence):
+    """Many targets as one array: what :func:`pinik.solve_many` takes without a Python object each.
+
+    Build them with :meth:`poses`, :meth:`positions`, :meth:`upright` or
+    :meth:`of` (a list of :class:`Target`). ``targets[i]`` is the :class:`Target`
+    of row i (the same target :meth:`Target.pose` and friends would build, so
+    ``solve(robot, targets[i])`` gives the batch's answer for it); a slice is a
+    ``Targets`` again. Every constructor checks all rows at once and raises
+    :class:`~pinik.InvalidTargetError` naming the first bad one.
+
+    Attributes:
+        goals: the targets packed for the compiled kernels, (n, GOAL_SIZE), read-only.
+    """
+
+    __slots__ = ("goals",)
+
+    def __init__(self, goals: np.ndarray) -> None:
+        goals = np.ascontiguousarray(goals, dtype=float)
+        if goals.ndim != 2 or goals.shape[1] != layout.GOAL_SIZE:
+            raise InvalidTargetError(
+                f"goals must have shape (n, {layout.GOAL_SIZE}), got {goals.shape}; "
+                "build targets with Targets.poses, Targets.positions or Targets.upright"
+            )
+        kinds = goals[:, layout.GOAL_KIND]
+        if not np.isin(kinds, (layout.POSITION, layout.POSE, layout.UPRIGHT)).all():
+            raise InvalidTargetError("goals hold an unknown target kind")
+        goals.setflags(write=False)
+        self.goals = goals
+
+    @classmethod
+    def poses(cls, T) -> Targets:
+        """Pose targets from homogeneous matrices.
+
+        Args:
+            T: tip poses in the base frame, shape (n, 4, 4) (or (n, 3, 4)) [m].
+        """
+        try:
+            arr = np.array(T, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidTargetError("T must be an array of shape (n, 4, 4)") from None
+        if arr.ndim != 3 or arr.shape[1:] not in ((4, 4), (3, 4)):
+            raise InvalidTargetError(f"T must have shape (n, 4, 4), got {arr.shape}")
+        positions = _rows(arr[:, :3, 3], "T[:, :3, 3]", 3)
+        return cls(_goal_rows(layout.POSE, positions, _rotations(arr[:, :3, :3], len(arr))))
+
+    @classmethod
+    def positions(cls, P) -> Targets:
+        """Position targets.
+
+        Args:
+            P: tip positions in the base frame, shape (n, 3) [m].
+        """
+        return cls(_goal_rows(layout.POSITION, _rows(P, "P", 3)))
+
+    @classmethod
+    def upright(cls, P, axis=_UP, body_axis=_UP) -> Targets:
+        """Upright targets (see :meth:`Target.upright`).
+
+        Args:
+            P: tip positions in the base frame, shape (n, 3) [m].
+            axis: world direction the body axis points along, (3,) or one per target (n, 3).
+            body_axis: the tip frame's axis that stays upright, (3,) or (n, 3).
+        """
+        positions = _rows(P, "P", 3)
+        n = len(positions)
+        return cls(
+            _goal_rows(
+                layout.UPRIGHT,
+                positions,
+                axes=_units(axis, "axis", n),
+                body_axes=_units(body_axis, "body_axis", n),
+            )  # fmt: skip
+        )
+
+    @classmethod
+    def of(cls, targets) -> Targets:
+        """Targets from a sequence of :class:`Target` (or ``pinocchio.SE3`` poses)."""
+        if isinstance(targets, Targets):
+            return targets
+        goals = []
+        for i, t in enumerate(targets):
+            if isinstance(t, pin.SE3):
+                t = Target.pose(t)
+            if not isinstance(t, Target):
+                raise InvalidTargetError(
+                    f"targets[{i}] must be a pinik.Target or a pinocchio.SE3, "
+                    f"got {type(t).__name__}"
+                )
+            goals.append(t.goal)
+        return cls(np.array(goals, dtype=float).reshape(-1, layout.GOAL_SIZE))
+
+    def __len__(self) -> int:
+        return int(self.goals.shape[0])
+
+    @overload
+    def __getitem__(self, i: int) -> Target: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> Targets: ...
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return Targets(self.goals[i])
+        g = self.goals[i]  # IndexError past the end, as a list
+        kind = TargetKind(int(g[layout.GOAL_KIND]))
+        position = g[layout.GOAL_POSITION : layout.GOAL_ROTATION].copy()
+        if kind is TargetKind.POSITION:
+            return Target._checked(kind, position)
+        if kind is TargetKind.POSE:
+            rotation = g[layout.GOAL_ROTATION : layout.GOAL_AXIS].reshape(3, 3).copy()
+            return Target._checked(kind, position, rotation)
+        axis = g[layout.GOAL_AXIS : layout.GOAL_BODY_AXIS].copy()
+        body_axis = g[layout.GOAL_BODY_AXIS :].copy()
+        return Target._checked(kind, position, axis=axis, body_axis=body_axis)
+
+    @property
+    def kinds(self) -> np.ndarray:
+        """Each target's kind as its :class:`TargetKind` value (n,)."""
+        return self.goals[:, layout.GOAL_KIND].astype(np.int64)
+
+    def __repr__(self) -> str:
+        names = {k.value: k.name.lower() for k in TargetKind}
+        counts = np.bincount(self.kinds, minlength=3)
+        parts = [f"{c} {names[k]}" for k, c in enumerate(counts.tolist()) if c]
+        return f"Targets({len(self)}: {', '.join(parts) or 'empty'})"
 
 
 def repulsion(robot: Robot, theta: np.ndarray, known: np.ndarray, gamma: float, u: float) -> float:

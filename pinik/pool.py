@@ -1,0 +1,311 @@
+"""Worker processes that stay up between batches: :class:`Pool`, and how batches use processes.
+
+A batch (:func:`pinik.solve_many`, :func:`pinik.track_many`, :func:`pinik.grasp_many`)
+is cut into chunks; each chunk is a job ``fn(subject, *args)`` whose subject is
+the robot or hand. :meth:`Pool.run` spreads the jobs over the pool's processes
+and hands each answer back as it arrives. Robots and hands are written once per
+pool to its folder and loaded once per worker (not sent with every job), the
+compiled kernels stay loaded in the workers, and at most a few jobs per worker
+are in flight, so a million targets do not mean a million queued objects.
+
+Faults: a worker that dies (killed, out of memory) takes nothing with it: the
+pool is started again and the chunks that were in flight run again, up to
+``retries`` times each. Ctrl-C reaches the whole process group; the workers
+ignore it (no tracebacks from them), the parent stops the workers and raises
+:class:`KeyboardInterrupt` to the batch, which returns what is done. A pool
+whose workers were stopped starts new ones on its next batch.
+
+Without a pool, a batch decides by itself (:func:`use_processes`): it solves its
+first chunk here, measures the cost per target, and starts processes only if
+they finish the rest sooner than this process would, start-up included.
+"""
+
+from __future__ import annotations
+
+import gc
+import multiprocessing
+import os
+import pickle
+import shutil
+import signal
+import tempfile
+import time
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import Any
+
+from .checks import check_count
+from .errors import InvalidArgumentError
+
+IN_FLIGHT = 2
+"""Jobs queued per worker at a time (one running, one ready to start)."""
+
+_START_ESTIMATE = 0.05
+"""Assumed start-up time of a pool [s] until one has been measured in this process."""
+_measured_start: list[float] = []
+
+
+def start_time() -> float:
+    """What starting a pool of workers costs here [s]: the last measured, or an estimate."""
+    return _measured_start[-1] if _measured_start else _START_ESTIMATE
+
+
+def use_processes(remaining: int, per_target: float, workers: int) -> bool:
+    """Whether ``workers`` new processes finish ``remaining`` targets sooner than this one.
+
+    Args:
+        remaining: targets still to solve.
+        per_target: measured time per target in this process [s].
+        workers: processes a pool would start.
+    """
+    if workers < 2 or remaining <= 0:
+        return False
+    here = remaining * per_target
+    # the processes split the work, plus their start and a margin for the hand-over
+    there = start_time() + 1.15 * here / workers
+    return there < here
+
+
+# ------------------------------------------------------------- worker side
+_SUBJECTS: dict[str, object] = {}
+
+
+def _init_worker() -> None:
+    # Ctrl-C reaches every process of the terminal's group: the parent handles it
+    # (it stops the pool and returns what is done), the workers must not print tracebacks
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _subject(path: str):
+    """The robot or hand written to ``path``, loaded once per worker."""
+    subject = _SUBJECTS.get(path)
+    if subject is None:
+        with open(path, "rb") as f:
+            subject = pickle.load(f)
+        _SUBJECTS[path] = subject
+    return subject
+
+
+def _job(k: int, fn: Callable, path: str, args: tuple):
+    return k, fn(_subject(path), *args)
+
+
+def _ready() -> int:
+    return os.getpid()
+
+
+# -------------------------------------------------------------- the pool
+class Pool:
+    """Worker processes kept between batches, with robots and compiled kernels loaded.
+
+    Use it as a context manager and pass it to the batch calls::
+
+        with pinik.Pool() as pool:
+            first = pinik.solve_many(robot, targets, pool=pool)
+            paths = pinik.track_many(robot, many_paths, pool=pool)
+
+    Results are the same as without a pool (and as the one-by-one calls); a
+    pool only saves starting processes on every call. The processes start with
+    the first batch (or :meth:`start`) and end with :meth:`close` or the
+    ``with`` block.
+
+    Args:
+        workers: number of processes (default: one per core).
+    """
+
+    def __init__(self, workers: int | None = None) -> None:
+        count = check_count(workers, "workers", none=True)
+        self.workers: int = (os.cpu_count() or 1) if count is None else count
+        self._executor: ProcessPoolExecutor | None = None
+        self._folder: Path | None = None
+        self._subjects: dict[int, tuple[object, str]] = {}
+        self._closed = False
+
+    # ---------------------------------------------------------- lifetime
+    def __enter__(self) -> Pool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:  # a pool left open ends with its owner
+        try:
+            self.close()
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else "running" if self._executor else "not started"
+        return f"Pool(workers={self.workers}, {state})"
+
+    def start(self) -> Pool:
+        """Start the worker processes now (a batch starts them otherwise) and wait until they run.
+
+        Raises:
+            InvalidArgumentError: the pool was closed.
+        """
+        self._live()
+        return self
+
+    def close(self) -> None:
+        """End the worker processes and remove the pool's folder; the pool cannot run again."""
+        self._stop()
+        self._closed = True
+        if self._folder is not None:
+            shutil.rmtree(self._folder, ignore_errors=True)
+            self._folder = None
+        self._subjects.clear()
+
+    def _live(self) -> ProcessPoolExecutor:
+        if self._closed:
+            raise InvalidArgumentError("this Pool was closed; make a new pinik.Pool()")
+        if self._executor is None:
+            began = time.perf_counter()
+            # Forked workers share this process's heap copy-on-write; frozen objects are
+            # left alone by the workers' garbage collector, so those pages stay shared.
+            # With Ctrl-C ignored while they are forked the workers are born ignoring it
+            # (one that got it before its initializer ran would die and leave the pool
+            # hanging); the parent's own handler is back right after.
+            gc.freeze()
+            handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                executor = ProcessPoolExecutor(
+                    max_workers=self.workers, mp_context=_context(), initializer=_init_worker
+                )
+                ready = [executor.submit(_ready) for _ in range(self.workers)]
+            finally:
+                signal.signal(signal.SIGINT, handler)
+                gc.unfreeze()
+            self._executor = executor
+            try:
+                for fut in ready:
+                    fut.result()
+            except BaseException:
+                self._stop()
+                raise
+            _measured_start.append(time.perf_counter() - began)
+            del _measured_start[:-1]
+        return self._executor
+
+    def _stop(self) -> None:
+        """End the processes now (queued jobs are dropped); the next batch starts new ones."""
+        executor, self._executor = self._executor, None
+        if executor is not None:
+            stop_executor(executor)
+
+    def _path(self, subject) -> str:
+        """The file the workers load ``subject`` from (written on its first use in this pool)."""
+        kept = self._subjects.get(id(subject))
+        if kept is not None and kept[0] is subject:
+            return kept[1]
+        if self._folder is None:
+            self._folder = Path(tempfile.mkdtemp(prefix="pinik-pool-"))
+        path = self._folder / f"subject_{len(self._subjects):04d}.pkl"
+        with open(path, "wb") as f:
+            pickle.dump(subject, f, protocol=pickle.HIGHEST_PROTOCOL)
+        self._subjects[id(subject)] = (subject, str(path))  # kept alive: the id stays its own
+        return str(path)
+
+    # ------------------------------------------------------------ batches
+    def solve_many(self, robot, targets, **options):
+        """:func:`pinik.solve_many` on this pool."""
+        from .batch import solve_many
+
+        return solve_many(robot, targets, pool=self, **options)
+
+    def track_many(self, robot, paths, **options):
+        """:func:`pinik.track_many` on this pool."""
+        from .many import track_many
+
+        return track_many(robot, paths, pool=self, **options)
+
+    def grasp_many(self, hand, goals, **options):
+        """:func:`pinik.grasp_many` on this pool."""
+        from .many import grasp_many
+
+        return grasp_many(hand, goals, pool=self, **options)
+
+    # --------------------------------------------------------------- work
+    def run(
+        self,
+        subject,
+        jobs: Iterable[tuple[int, Callable, tuple]],
+        accept: Callable[[int, Any], None],
+        lost: Callable[[int], None],
+        retries: int = 2,
+    ) -> None:
+        """Run ``fn(subject, *args)`` for every job ``(k, fn, args)`` and ``accept(k, answer)``.
+
+        Answers arrive in the order they finish. A job whose worker died runs
+        again (in a new pool) up to ``retries`` times; after that ``lost(k)`` is
+        called. Ctrl-C stops the workers and raises :class:`KeyboardInterrupt`.
+        """
+        path = self._path(subject)
+        todo = list(jobs)
+        todo.reverse()  # popped from the end: in order
+        attempts: dict[int, int] = {}
+        while todo:
+            executor = self._live()
+            running: dict[Future, tuple[int, Callable, tuple]] = {}
+            broken = False
+            try:
+                while todo or running:
+                    while todo and len(running) < IN_FLIGHT * self.workers and not broken:
+                        k, fn, args = job = todo.pop()
+                        try:
+                            running[executor.submit(_job, k, fn, path, args)] = job
+                        except BrokenProcessPool:
+                            todo.append(job)
+                            broken = True
+                    if not running:
+                        break
+                    done, _ = wait(running, return_when=FIRST_COMPLETED)
+                    for fut in done:
+                        job = running.pop(fut)
+                        try:
+                            k, answer = fut.result()
+                        except BrokenProcessPool:
+                            broken = True
+                            attempts[job[0]] = attempts.get(job[0], 0) + 1
+                            if attempts[job[0]] > retries:
+                                lost(job[0])
+                            else:
+                                todo.append(job)
+                            continue
+                        accept(k, answer)
+            except KeyboardInterrupt:
+                self._stop()
+                raise
+            if broken:
+                self._stop()  # a worker died: the next round starts a new pool
+
+
+def _context():
+    """Fork where it is safe and fast (Linux); the platform's default elsewhere."""
+    methods = multiprocessing.get_all_start_methods()
+    if os.name == "posix" and "fork" in methods and os.uname().sysname == "Linux":
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context()
+
+
+def stop_executor(executor: ProcessPoolExecutor) -> None:
+    """Shut an executor down now: cancel queued jobs, end its processes (within ~5 s).
+
+    Every answer that matters is in by then; ending the processes rather than
+    waiting for them to read their stop signal also ends a pool one of whose
+    workers died while it held the pool's queue (the others would wait forever).
+    """
+    known = dict(getattr(executor, "_processes", None) or {})  # no public handle before 3.14
+    executor.shutdown(wait=False, cancel_futures=True)
+    ended = time.perf_counter() + 5.0
+    while time.perf_counter() < ended:  # a worker may still be starting: look again
+        known.update(getattr(executor, "_processes", None) or {})
+        alive = [p for p in known.values() if p.is_alive()]
+        if not alive:
+            break
+        for p in alive:
+            p.terminate()
+        for p in alive:
+            p.join(timeout=0.5)
