@@ -317,17 +317,15 @@ def _rows(value, name: str, width: int) -> np.ndarray:
 
 
 def _units(value, name: str, n: int) -> np.ndarray:
-    """Unit directions (n, 3) from one direction (3,) or one per target (n, 3)."""
+    """Unit directions (n, 3) from one direction (3,) or one per target (n, 3), as :func:`_unit`."""
     arr = _rows(value, name, 3)
-    if arr.shape[0] == 1:
-        arr = np.repeat(arr, n, axis=0)
-    elif arr.shape[0] != n:
+    if arr.shape[0] not in (1, n):
         raise InvalidTargetError(f"{name} must have shape (3,) or ({n}, 3), got {arr.shape}")
     largest = np.abs(arr).max(axis=1)
     if (largest == 0.0).any():
         raise InvalidTargetError(f"{name}[{int(np.argmax(largest == 0.0))}] is a zero direction")
-    arr = arr / largest[:, None]  # as _unit: the largest entry ±1, then unit length
-    return arr / np.sqrt(np.einsum("ij,ij->i", arr, arr))[:, None]
+    units = np.array([_unit(row, name) for row in arr])  # the same arithmetic as one target's
+    return np.repeat(units, n, axis=0) if len(units) == 1 else units
 
 
 def _rotations(value, n: int) -> np.ndarray:
