@@ -44,7 +44,7 @@ from . import kernels
 from .checks import check_count, check_flag, check_seed
 from .errors import CheckpointMismatchError, InvalidArgumentError, PinikError
 from .local import first_stop_reason, kernel_options, no_hints, search_arguments
-from .pool import Pool, use_processes
+from .pool import IN_FLIGHT, Pool, Slots, slot_arrays, use_processes
 from .progress import Progress
 from .robot import Robot
 from .search import SearchStats
@@ -77,6 +77,8 @@ class ErrorResult:
 # distinct solutions), "stop" (c,) codes into "stop_names", and, when targets
 # raised, "error_rows" and "error_messages".
 STATS_COLUMNS = ("rounds", "samples", "local_searches", "successes", "elapsed", "solutions")
+FIRST_STOPS = ("first_solution", "max_local", "max_rounds")
+"""The stop reasons of a first-solution search, in the order of their codes."""
 
 
 def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings) -> dict:
@@ -95,7 +97,7 @@ def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
     within = (perr <= settings.tolerance) & (oerr <= settings.orientation_tolerance)
     x, f = found.x, found.f.copy()
     q = robot.q_from_theta(x)
-    names = ["first_solution", "max_local", "max_rounds"]
+    names = list(FIRST_STOPS)
     stop = np.where(found.found, 0, np.where(found.local_searches >= search.max_local, 1, 2))
     for i in np.flatnonzero(found.local_searches == 0):  # no local search ran: the neutral pose
         target = Targets(goals[i : i + 1])[0]
@@ -141,6 +143,43 @@ def several_chunk(
         except Exception as exc:  # keep the batch going; the answer says what happened
             out.append(f"{type(exc).__name__}: {exc}")
     return pack(out, robot.nq)
+
+
+def first_chunk_in_slot(
+    robot: Robot, spec: tuple, slot: int, m: int, seeds, settings: Settings
+) -> int:
+    """:func:`first_chunk` of the ``m`` goals in a shared slot, its answers written back there.
+
+    ``seeds`` is the first seed of consecutive targets, or one seed per goal.
+    """
+    goals, out = slot_arrays(spec, slot)
+    if isinstance(seeds, int):
+        seeds = np.uint64(seeds) + np.arange(m, dtype=np.uint64)
+    packed = first_chunk(robot, goals[:m], seeds, settings)
+    nq = robot.nq
+    out[:m, :nq] = packed["q"]
+    out[:m, nq : nq + 4] = packed["numbers"]
+    out[:m, nq + 4 : nq + 10] = packed["stats"]
+    out[:m, nq + 10] = packed["reached"]
+    out[:m, nq + 11] = packed["stop"]
+    return m
+
+
+def read_slot(out: np.ndarray, nq: int) -> dict:
+    """The packed answers :func:`first_chunk_in_slot` wrote to ``out`` (its m rows)."""
+    return {
+        "reached": out[:, nq + 10] > 0.5,
+        "counts": np.ones(len(out), dtype=np.int64),
+        "q": out[:, :nq],
+        "numbers": out[:, nq : nq + 4],
+        "stats": out[:, nq + 4 : nq + 10],
+        "stop": out[:, nq + 11].astype(np.int16),
+        "stop_names": np.array(FIRST_STOPS),
+    }
+
+
+SLOT_WIDTH = 12
+"""Numbers of a slot's answer row besides q: errors and cost (4), stats (6), reached, stop."""
 
 
 def pack(results: list, nq: int) -> dict:
@@ -241,9 +280,9 @@ class BatchResult(Sequence):
                 self._stop_names.append(name)
         codes = np.array([self._stop_names.index(name) for name in names], dtype=np.int16)
         self._stop[at] = codes[np.asarray(packed["stop"], dtype=np.int64)]
-        if len(q) == len(rows):  # one row each: the best
-            best, first = at, slice(None)
-        else:
+        best: slice | np.ndarray = at
+        first: slice | np.ndarray = slice(None)
+        if len(q) != len(rows):  # several rows for some targets: the best is each one's first
             starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
             best, first = rows[counts > 0], starts[counts > 0]
             for k in np.flatnonzero(counts > 1) if self.several else ():
@@ -687,6 +726,9 @@ class _Run:
                             seed=batch.seed, chunk_size=size, several=batch.several,
                             max_solutions=batch.max_solutions)  # fmt: skip
             self.store = _Checkpoint(checkpoint, key)
+        self.slots: Slots | None = None
+        self.slot_of: dict[int, int] = {}
+        self.size = size
         self.todo: list[int] = []
         for k, (i, j) in enumerate(self.chunks):
             done = self.store.load(k, j - i) if self.store is not None else None
@@ -714,6 +756,32 @@ class _Run:
         if b.several:
             return k, several_chunk, (b.goals[rows], seeds, b.settings, b.max_solutions)
         return k, first_chunk, (b.goals[rows], seeds, b.settings)
+
+    def slot_job(self, k: int):
+        """Chunk k's job with its goals in a shared slot (single solutions on a pool)."""
+        assert self.slots is not None
+        b = self.batch
+        rows = self.rows(k)
+        slot, goals, _ = self.slots.take()
+        self.slot_of[k] = slot
+        m = len(rows)
+        i, j = self.chunks[k]
+        contiguous = m == j - i
+        goals[:m] = b.goals[i:j] if contiguous else b.goals[rows]
+        seeds = b.seed + i if contiguous else (np.uint64(b.seed) + rows.astype(np.uint64))
+        return k, first_chunk_in_slot, (self.slots.spec, slot, m, seeds, b.settings)
+
+    def accept_slot(self, k: int, m: int) -> None:
+        """Chunk k's answers from its slot (then the slot is free)."""
+        assert self.slots is not None
+        slot = self.slot_of.pop(k)
+        self.accept(k, read_slot(self.slots.arrays(slot)[1][:m], self.batch.robot.nq))
+        self.slots.give(slot)
+
+    def lost_slot(self, k: int) -> None:
+        assert self.slots is not None
+        self.slots.give(self.slot_of.pop(k))
+        self.lost(k)
 
     def accept(self, k: int, packed: dict) -> None:
         """Chunk k's answers, in place, checkpointed, counted on the progress bar."""
@@ -751,7 +819,7 @@ def _execute(batch: _Batch, run: _Run) -> None:
         _run_dask(batch.client, robot, [run.job(k) for k in todo], run.accept, batch.retries)
         return
     if batch.pool is not None:
-        batch.pool.run(robot, (run.job(k) for k in todo), run.accept, run.lost, batch.retries)
+        _run_pool(batch.pool, run, todo)
         return
     workers = batch.workers
     if workers is None:  # decide: the first chunk here, the rest wherever it is done sooner
@@ -768,7 +836,23 @@ def _execute(batch: _Batch, run: _Run) -> None:
         _run_here(robot, (run.job(k) for k in todo), run.accept)
         return
     with Pool(min(workers, len(todo))) as pool:
-        pool.run(robot, (run.job(k) for k in todo), run.accept, run.lost, batch.retries)
+        _run_pool(pool, run, todo)
+
+
+def _run_pool(pool: Pool, run: _Run, todo: list[int]) -> None:
+    """The chunks on a pool; single-solution chunks pass their rows through shared slots."""
+    b = run.batch
+    if b.several:
+        pool.run(b.robot, (run.job(k) for k in todo), run.accept, run.lost, b.retries)
+        return
+    run.slots = pool.slots(IN_FLIGHT * pool.workers + 1, run.size, kernels.GOAL_SIZE,
+                           b.robot.nq + SLOT_WIDTH)  # fmt: skip
+    try:
+        pool.run(b.robot, (run.slot_job(k) for k in todo), run.accept_slot, run.lost_slot,
+                 b.retries)  # fmt: skip
+    finally:
+        run.slots.close()
+        run.slots = None
 
 
 def _run_here(robot: Robot, jobs, accept) -> None:

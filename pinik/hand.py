@@ -125,6 +125,14 @@ class Hand:
                     best = f.name
         return best if best is not None else self.wrist
 
+    def __getstate__(self) -> dict:
+        # pickled without its geometry and collision checker (Pinocchio's GeometryData does
+        # not pickle): a copy in another process builds them again when it needs them
+        state = dict(self.__dict__)
+        for name in ("collision_model", "visual_model", "collisions"):
+            state.pop(name, None)
+        return state
+
     def __repr__(self) -> str:
         return (
             f"Hand({self.name!r}, thumb={self.thumb!r}, fingers={list(self.fingers)}, nq={self.nq})"

@@ -36,6 +36,8 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .checks import check_count
 from .errors import InvalidArgumentError
 
@@ -201,7 +203,7 @@ class Pool:
         if kept is not None and kept[0] is subject:
             return kept[1]
         if self._folder is None:
-            self._folder = Path(tempfile.mkdtemp(prefix="pinik-pool-"))
+            self._folder = Path(tempfile.mkdtemp(prefix="pinik-pool-", dir=_shared_folder()))
         path = self._folder / f"subject_{len(self._subjects):04d}.pkl"
         with open(path, "wb") as f:
             pickle.dump(subject, f, protocol=pickle.HIGHEST_PROTOCOL)
@@ -243,21 +245,23 @@ class Pool:
         called. Ctrl-C stops the workers and raises :class:`KeyboardInterrupt`.
         """
         path = self._path(subject)
-        todo = list(jobs)
-        todo.reverse()  # popped from the end: in order
+        pending = iter(jobs)  # made as they are submitted: a job may take a slot
+        again: list[tuple[int, Callable, tuple]] = []  # jobs of a worker that died
         attempts: dict[int, int] = {}
-        while todo:
+        while True:
             executor = self._live()
             running: dict[Future, tuple[int, Callable, tuple]] = {}
             broken = False
             try:
-                while todo or running:
-                    while todo and len(running) < IN_FLIGHT * self.workers and not broken:
-                        k, fn, args = job = todo.pop()
+                while True:
+                    while len(running) < IN_FLIGHT * self.workers and not broken:
+                        job = again.pop() if again else next(pending, None)
+                        if job is None:
+                            break
                         try:
-                            running[executor.submit(_job, k, fn, path, args)] = job
+                            running[executor.submit(_job, job[0], job[1], path, job[2])] = job
                         except BrokenProcessPool:
-                            todo.append(job)
+                            again.append(job)
                             broken = True
                     if not running:
                         break
@@ -272,14 +276,90 @@ class Pool:
                             if attempts[job[0]] > retries:
                                 lost(job[0])
                             else:
-                                todo.append(job)
+                                again.append(job)
                             continue
                         accept(k, answer)
             except KeyboardInterrupt:
                 self._stop()
                 raise
-            if broken:
-                self._stop()  # a worker died: the next round starts a new pool
+            if not broken:
+                return
+            self._stop()  # a worker died: the next round starts a new pool
+
+    def slots(self, count: int, rows: int, width_in: int, width_out: int) -> Slots:
+        """Buffers shared with this pool's workers for ``count`` chunks in flight.
+
+        Each slot holds up to ``rows`` rows of ``width_in`` numbers for a worker to
+        read and ``width_out`` numbers for it to write back (float64), so a
+        chunk's targets and answers cross no pipe. Close them when the batch is done.
+        """
+        if self._folder is None:
+            self._folder = Path(tempfile.mkdtemp(prefix="pinik-pool-", dir=_shared_folder()))
+        return Slots(self._folder, count, rows, width_in, width_out)
+
+
+class Slots:
+    """Chunk buffers in a file every process maps (RAM-backed where /dev/shm exists).
+
+    ``take()`` gives a free slot and its (input, output) arrays, ``give(slot)``
+    returns it; a worker opens the same arrays with :func:`slot_arrays` from
+    :attr:`spec`, which is what a job sends instead of the rows themselves.
+    """
+
+    _count = 0
+
+    def __init__(self, folder: Path, count: int, rows: int, width_in: int, width_out: int):
+        Slots._count += 1
+        self.path = folder / f"slots_{os.getpid()}_{Slots._count:06d}.f64"
+        self.spec = (str(self.path), count, rows, width_in, width_out)
+        self._buffer = np.lib.format.open_memmap(
+            self.path, mode="w+", dtype=np.float64, shape=(count, rows, width_in + width_out)
+        )
+        self._free = list(range(count - 1, -1, -1))
+        self.width_in = width_in
+
+    def take(self) -> tuple[int, np.ndarray, np.ndarray]:
+        """A free slot, its input rows (to fill) and its output rows (the worker's answers)."""
+        slot = self._free.pop()
+        return (slot, *self.arrays(slot))
+
+    def arrays(self, slot: int) -> tuple[np.ndarray, np.ndarray]:
+        """The input and output rows of ``slot``."""
+        block = self._buffer[slot]
+        return block[:, : self.width_in], block[:, self.width_in :]
+
+    def give(self, slot: int) -> None:
+        """Slot ``slot`` is free again."""
+        self._free.append(slot)
+
+    def close(self) -> None:
+        """Unmap and remove the buffer file."""
+        mm = getattr(self._buffer, "_mmap", None)
+        del self._buffer
+        if mm is not None:
+            mm.close()
+        self.path.unlink(missing_ok=True)
+
+
+_OPEN_SLOTS: dict[str, np.ndarray] = {}
+
+
+def slot_arrays(spec: tuple, slot: int) -> tuple[np.ndarray, np.ndarray]:
+    """In a worker: the (input, output) arrays of ``slot`` of the buffers ``spec`` names."""
+    path, count, rows, width_in, width_out = spec
+    buffer = _OPEN_SLOTS.get(path)
+    if buffer is None:
+        if len(_OPEN_SLOTS) > 4:  # buffers of earlier batches: their files are gone
+            _OPEN_SLOTS.clear()
+        buffer = np.load(path, mmap_mode="r+")
+        _OPEN_SLOTS[path] = buffer
+    block = buffer[slot]
+    return block[:, :width_in], block[:, width_in:]
+
+
+def _shared_folder() -> str | None:
+    """Where buffers shared between processes go: RAM (/dev/shm) on Linux, else the temp folder."""
+    return "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else None
 
 
 def _context():

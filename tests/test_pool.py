@@ -231,9 +231,11 @@ def test_track_many_equals_track_one_by_one(ur5):
 def test_grasp_many_equals_grasp_one_by_one():
     h = hand("allegro")
     goals = [(tips[0], tips[1:]) for tips in (reachable_goals(h, s) for s in range(3))]
-    many = pinik.grasp_many(h, goals, seed=2, workers=2, restarts=2, progress=False)
+    # (with the default restarts no grasp falls back to the time-budgeted whole-hand search)
+    many = pinik.grasp_many(h, goals, seed=2, workers=2, progress=False)
     for i, (thumb, fingers) in enumerate(goals):
-        one = pinik.grasp(h, thumb, fingers, seed=2 + i, restarts=2)
+        one = pinik.grasp(h, thumb, fingers, seed=2 + i)
+        assert one.stats.fallback_searches == 0
         assert np.array_equal(many[i].q, one.q) and many[i].reached == one.reached
         assert np.allclose(many[i].wrist.homogeneous, one.wrist.homogeneous, atol=0, rtol=0)
     with pytest.raises(pinik.InvalidArgumentError, match=r"goals\[0\]"):
@@ -302,3 +304,14 @@ def test_ctrl_c_on_a_pool_returns_what_is_done_and_a_valid_checkpoint(tmp_path, 
         q0 = arrays["q"][0]
     one = pinik.solve(ur5, pinik.Targets.poses(T)[4 * k], all_solutions=True, seed=4 * k)
     assert np.array_equal(q0, one.best.q)
+
+
+def test_a_hand_that_has_checked_collisions_still_goes_to_workers():
+    import pickle
+
+    h = hand("allegro")
+    h.collisions  # noqa: B018 - built (its GeometryData does not pickle)
+    again = pickle.loads(pickle.dumps(h))
+    for _ in range(5):
+        q = pin.randomConfiguration(h.model)
+        assert again.collisions.check(q) == h.collisions.check(q)
