@@ -310,11 +310,11 @@ class Slots:
 
     def __init__(self, folder: Path, count: int, rows: int, width_in: int, width_out: int):
         Slots._count += 1
-        self.path = folder / f"slots_{os.getpid()}_{Slots._count:06d}.f64"
-        self.spec = (str(self.path), count, rows, width_in, width_out)
-        self._buffer = np.lib.format.open_memmap(
-            self.path, mode="w+", dtype=np.float64, shape=(count, rows, width_in + width_out)
-        )
+        shape = (count, rows, width_in + width_out)
+        name = f"slots_{os.getpid()}_{Slots._count:06d}.f64"
+        self.path = _allocated(folder / name, 8 * count * rows * (width_in + width_out))
+        self.spec = (str(self.path), shape, width_in)
+        self._buffer = np.memmap(self.path, dtype=np.float64, mode="r+", shape=shape)
         self._free = list(range(count - 1, -1, -1))
         self.width_in = width_in
 
@@ -346,15 +346,34 @@ _OPEN_SLOTS: dict[str, np.ndarray] = {}
 
 def slot_arrays(spec: tuple, slot: int) -> tuple[np.ndarray, np.ndarray]:
     """In a worker: the (input, output) arrays of ``slot`` of the buffers ``spec`` names."""
-    path, count, rows, width_in, width_out = spec
+    path, shape, width_in = spec
     buffer = _OPEN_SLOTS.get(path)
     if buffer is None:
         if len(_OPEN_SLOTS) > 4:  # buffers of earlier batches: their files are gone
             _OPEN_SLOTS.clear()
-        buffer = np.load(path, mmap_mode="r+")
+        buffer = np.memmap(path, dtype=np.float64, mode="r+", shape=shape)
         _OPEN_SLOTS[path] = buffer
     block = buffer[slot]
     return block[:, :width_in], block[:, width_in:]
+
+
+def _allocated(path: Path, size: int) -> Path:
+    """A file of ``size`` bytes, its space reserved now (in the temp folder if that is full).
+
+    Reserving the space up front makes a full RAM disk fail here, with an
+    error, rather than later with a crash when the mapping is written.
+    """
+    for where in (path, Path(tempfile.gettempdir()) / path.name):
+        try:
+            with open(where, "wb") as f:
+                if hasattr(os, "posix_fallocate"):
+                    os.posix_fallocate(f.fileno(), 0, size)
+                else:  # pragma: no cover - macOS, Windows
+                    f.truncate(size)
+            return where
+        except OSError:
+            where.unlink(missing_ok=True)
+    raise OSError(f"no room for {size} bytes of batch buffers in {path.parent} or the temp folder")
 
 
 def _shared_folder() -> str | None:
