@@ -851,8 +851,7 @@ def _run_pool(pool: Pool, run: _Run, todo: list[int]) -> None:
         pool.run(b.robot, (run.slot_job(k) for k in todo), run.accept_slot, run.lost_slot,
                  b.retries)  # fmt: skip
     finally:
-        run.slots.close()
-        run.slots = None
+        run.slots = None  # the pool keeps them for its next batch
 
 
 def _run_here(robot: Robot, jobs, accept) -> None:

@@ -123,6 +123,7 @@ class Pool:
         self._executor: ProcessPoolExecutor | None = None
         self._folder: Path | None = None
         self._subjects: dict[int, tuple[object, str]] = {}
+        self._slots: Slots | None = None
         self._closed = False
 
     # ---------------------------------------------------------- lifetime
@@ -155,6 +156,9 @@ class Pool:
         """End the worker processes and remove the pool's folder; the pool cannot run again."""
         self._stop()
         self._closed = True
+        if self._slots is not None:
+            self._slots.close()
+            self._slots = None
         if self._folder is not None:
             shutil.rmtree(self._folder, ignore_errors=True)
             self._folder = None
@@ -291,11 +295,19 @@ class Pool:
 
         Each slot holds up to ``rows`` rows of ``width_in`` numbers for a worker to
         read and ``width_out`` numbers for it to write back (float64), so a
-        chunk's targets and answers cross no pipe. Close them when the batch is done.
+        chunk's targets and answers cross no pipe. The pool keeps them for its
+        next batch (one batch at a time runs on a pool) and removes them when it closes.
         """
+        kept = self._slots
+        if kept is not None and kept.fits(count, rows, width_in, width_out):
+            kept.reset()  # every slot free (an interrupted batch may have left some taken)
+            return kept
+        if kept is not None:
+            kept.close()
         if self._folder is None:
             self._folder = Path(tempfile.mkdtemp(prefix="pinik-pool-", dir=_shared_folder()))
-        return Slots(self._folder, count, rows, width_in, width_out)
+        self._slots = Slots(self._folder, count, rows, width_in, width_out)
+        return self._slots
 
 
 class Slots:
@@ -315,13 +327,23 @@ class Slots:
         self.path = _allocated(folder / name, 8 * count * rows * (width_in + width_out))
         self.spec = (str(self.path), shape, width_in)
         self._buffer = np.memmap(self.path, dtype=np.float64, mode="r+", shape=shape)
-        self._free = list(range(count - 1, -1, -1))
         self.width_in = width_in
+        self.reset()
+
+    def reset(self) -> None:
+        """Every slot free."""
+        self._free = list(range(self._buffer.shape[0] - 1, -1, -1))
 
     def take(self) -> tuple[int, np.ndarray, np.ndarray]:
         """A free slot, its input rows (to fill) and its output rows (the worker's answers)."""
         slot = self._free.pop()
         return (slot, *self.arrays(slot))
+
+    def fits(self, count: int, rows: int, width_in: int, width_out: int) -> bool:
+        """Whether these buffers serve ``count`` slots of that many rows and widths."""
+        have = self._buffer.shape
+        return (have[0] >= count and have[1] >= rows and self.width_in == width_in
+                and have[2] == width_in + width_out)  # fmt: skip
 
     def arrays(self, slot: int) -> tuple[np.ndarray, np.ndarray]:
         """The input and output rows of ``slot``."""
