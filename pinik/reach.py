@@ -18,6 +18,7 @@ import pinocchio as pin
 from .batch import solve_many
 from .checks import check_count, check_seed
 from .errors import InvalidArgumentError
+from .pool import Pool
 from .robot import Robot
 from .targets import Targets
 
@@ -200,6 +201,7 @@ def reachability(
     max_solutions: int = 16,
     seed: int = 0,
     workers: int | None = None,
+    pool: Pool | None = None,
     client=None,
     progress: bool = True,
 ) -> ReachabilityMap:
@@ -215,6 +217,7 @@ def reachability(
             targets have infinitely many).
         seed: seed of the first target (as in :func:`pinik.solve_many`).
         workers: processes on this machine.
+        pool: a :class:`pinik.Pool` to run on instead.
         client: a ``dask.distributed.Client`` to run on instead.
         progress: show progress bars.
     """
@@ -250,13 +253,13 @@ def reachability(
     if rotations is None:
         targets = Targets.positions(points[cells])
     else:
-        where = np.repeat(points[cells], k, axis=0)
-        T = np.tile(np.eye(4), (len(where), 1, 1))
+        T = np.tile(np.eye(4), (len(cells) * k, 1, 1))
         T[:, :3, :3] = np.tile(rotations, (len(cells), 1, 1))
-        T[:, :3, 3] = where
+        T[:, :3, 3] = np.repeat(points[cells], k, axis=0)
         targets = Targets.poses(T)
     # one fast single-solution pass says what is reachable; solutions are counted only there
-    first = solve_many(robot, targets, seed=seed, workers=workers, client=client, progress=progress)
+    where: dict = dict(workers=workers, pool=pool, client=client, progress=progress)
+    first = solve_many(robot, targets, seed=seed, **where)
     hit = np.flatnonzero(first.reached)
     reached = np.zeros((len(points), k), dtype=bool)
     counts = np.zeros((len(points), k))
@@ -269,9 +272,7 @@ def reachability(
             Targets(targets.goals[hit]),
             seed=seed,
             max_solutions=max_solutions,
-            workers=workers,
-            client=client,
-            progress=progress,
+            **where,
         )
         counts[cell, o] = np.maximum(1, counted.solution_counts)
     fraction = reached.mean(axis=1)
