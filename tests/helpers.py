@@ -67,3 +67,40 @@ def prismatic_urdf() -> str:
         ),
     ]
     return urdfgen.to_xml(yourdfpy.Robot(name="rprr", links=links, joints=joints))
+
+
+def interrupted_run(code: str, folder, chunks: int = 1, timeout: float = 30.0):
+    """Run ``code`` (given ``folder`` as argv[1]) in its own process group, press Ctrl-C on it.
+
+    The script prints "ready" before its batch; the whole group gets SIGINT, as
+    from a terminal, once ``chunks`` checkpoint files are in ``folder`` (workers
+    start slowly on a busy machine). Returns the return code, stdout and stderr.
+    """
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
+    folder = Path(folder)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, str(folder)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        start_new_session=True,  # its own process group, as a terminal gives a command
+    )
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
+        waited = time.perf_counter()
+        while len(list(folder.glob("chunk_*.npz"))) < chunks and time.perf_counter() - waited < 120:
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole group gets it
+        out, err = proc.communicate(timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    return proc.returncode, out, err

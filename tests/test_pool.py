@@ -2,16 +2,13 @@
 
 import os
 import signal
-import subprocess
-import sys
 import textwrap
-import time
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 from grasp_check import hand, reachable_goals
+from helpers import interrupted_run
 
 import pinik
 from pinik.pool import use_processes
@@ -267,27 +264,9 @@ _INTERRUPTED_POOL = textwrap.dedent(
 
 @pytest.mark.skipif(os.name != "posix", reason="process groups and SIGINT")
 def test_ctrl_c_on_a_pool_returns_what_is_done_and_a_valid_checkpoint(tmp_path, ur5):
-    env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
     folder = tmp_path / "chunks"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", _INTERRUPTED_POOL, str(folder)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        start_new_session=True,  # its own process group, as a terminal gives a command
-    )
-    try:
-        assert proc.stdout.readline().strip() == "ready"
-        waited = time.perf_counter()
-        while len(list(folder.glob("chunk_*.npz"))) < 3 and time.perf_counter() - waited < 120:
-            time.sleep(0.05)
-        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole group gets it
-        out, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 0, err
+    code, out, err = interrupted_run(_INTERRUPTED_POOL, folder, chunks=3)
+    assert code == 0, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     lines = dict(line.split(" ", 1) for line in out.strip().splitlines())
     done, total, interrupted = lines["done"].split()

@@ -4,18 +4,15 @@ Answers are checked with Pinocchio's own forward kinematics, not with pinik's fl
 """
 
 import os
-import signal
-import subprocess
-import sys
 import textwrap
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy
+from helpers import interrupted_run
 
 import pinik
 from pinik import urdfgen
@@ -460,29 +457,8 @@ _INTERRUPTED = textwrap.dedent(
 
 @pytest.mark.skipif(os.name != "posix", reason="process groups and SIGINT")
 def test_ctrl_c_stops_the_batch_quietly_and_returns_what_is_done(tmp_path):
-    env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
-    folder = tmp_path / "chunks"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", _INTERRUPTED, str(folder)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        start_new_session=True,  # its own process group, as a terminal gives a command
-    )
-    try:
-        assert proc.stdout.readline().strip() == "ready"
-        # interrupt once the workers have finished some chunks (they start slowly on a busy
-        # machine, or when they load the compiled kernels for the first time)
-        waited = time.perf_counter()
-        while not any(folder.glob("chunk_*.npz")) and time.perf_counter() - waited < 120:
-            time.sleep(0.05)
-        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole group gets it
-        out, err = proc.communicate(timeout=20)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 0, err
+    code, out, err = interrupted_run(_INTERRUPTED, tmp_path / "chunks", timeout=20)
+    assert code == 0, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     _, done, total = out.split()
     assert 0 < int(done) < int(total) == 4000
