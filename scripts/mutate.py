@@ -235,6 +235,30 @@ MUTATIONS = [
         ("tests/test_selfpairs.py",),
         "the SRDF's disabled pairs stay checked",
     ),
+    Mutation(
+        "slot-seeds-shifted",
+        "pinik/batch.py",
+        "        seeds = b.seed + i if contiguous else",
+        "        seeds = b.seed + i + 1 if contiguous else",
+        ("tests/test_pool.py",),
+        "chunks on a pool search target i with the seed of target i + 1",
+    ),
+    Mutation(
+        "batch-best-not-first",
+        "pinik/batch.py",
+        "            best, first = rows[counts > 0], starts[counts > 0]",
+        "            best, first = rows[counts > 0], starts[counts > 0] + (counts[counts > 0] > 1)",
+        ("tests/test_pool.py",),
+        "a BatchResult's best configuration is a target's second solution, not its best",
+    ),
+    Mutation(
+        "array-rotations-not-orthonormalised",
+        "pinik/targets.py",
+        "    noisy = np.flatnonzero(ortho > 1e-12)",
+        "    noisy = np.flatnonzero(ortho > 1e-6)",
+        ("tests/test_pool.py",),
+        "Targets.poses keeps a slightly-off rotation that Target.pose would re-orthonormalise",
+    ),
 ]
 
 

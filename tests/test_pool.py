@@ -126,6 +126,8 @@ def test_several_solutions_in_arrays(ur5):
         one = pinik.solve(ur5, targets[i], all_solutions=True, seed=i)
         _same(batch[i], one)
         assert batch.solution_counts[i] == len(one.solutions) > 1
+        assert np.array_equal(batch.q[i], one.best.q)  # the arrays hold the best solution
+        assert batch.position_error[i] == one.best.position_error
         assert np.array_equal(batch.solutions(i), np.array([s.q for s in one.solutions]))
 
 
