@@ -84,15 +84,21 @@ def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--base", help="frame the target is expressed in (default: world)")
 
 
-def _add_solver_arguments(p: argparse.ArgumentParser) -> None:
+def _add_solver_arguments(
+    p: argparse.ArgumentParser,
+    time_limit: bool = True,
+    json_help: str = "print JSON instead of a table",
+) -> None:
+    """--preset, --tolerance, --orientation-tolerance, --seed, --time-limit and --json."""
     p.add_argument("--preset", default=None, help="settings preset: precise (default) or paper")
     p.add_argument("--tolerance", type=_positive_float, help="position tolerance [m]")
     p.add_argument(
         "--orientation-tolerance", type=_positive_float, help="orientation tolerance [rad]"
     )
     _add_seed_argument(p)
-    p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
-    _add_json_argument(p, "print JSON instead of a table")
+    if time_limit:
+        p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
+    _add_json_argument(p, json_help)
 
 
 def _add_world_argument(p: argparse.ArgumentParser) -> None:
@@ -227,6 +233,52 @@ def _add_grasp_parser(sub) -> None:
     p.set_defaults(func=cmd_grasp)
 
 
+def _add_solution_count_arguments(p: argparse.ArgumentParser) -> None:
+    """--all or --max-solutions K (one of them)."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--all", action="store_true", help="find all distinct solutions")
+    group.add_argument(
+        "--max-solutions", type=_count(1), help="stop after this many distinct solutions"
+    )
+
+
+def _add_batch_parser(sub) -> None:
+    p = sub.add_parser(
+        "batch", help="solve a file of targets (every core, resumable) and write arrays"
+    )
+    _add_robot_arguments(p)
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument(
+        "--poses",
+        metavar="FILE",
+        help="tip poses [m]: (n, 4, 4) in a .npy file, or rows of 16 numbers in a .csv",
+    )
+    src.add_argument("--positions", metavar="FILE", help="tip positions [m]: (n, 3), .npy or .csv")
+    src.add_argument(
+        "--upright",
+        metavar="FILE",
+        help="upright targets: (n, 3) positions [m] where the tip's z axis points along --axis",
+    )
+    _add_xyz(p, "--axis", "world direction of the tip's z axis for --upright (default 0 0 1)")
+    p.add_argument(
+        "--out",
+        default="out/batch.npz",
+        metavar="FILE.npz",
+        help="answers to write as arrays (default out/batch.npz)",
+    )
+    p.add_argument(
+        "--checkpoint",
+        metavar="FOLDER",
+        help="write finished chunks here as they finish; a second run resumes from them",
+    )
+    p.add_argument("--workers", type=_count(1), help="processes (default: decided from the batch)")
+    p.add_argument("--chunk-size", type=_count(1), help="targets per chunk (default: automatic)")
+    _add_solution_count_arguments(p)
+    _add_solver_arguments(p, time_limit=False, json_help="print a JSON summary")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on standard error")
+    p.set_defaults(func=cmd_batch)
+
+
 def _add_reach_parser(sub) -> None:
     p = sub.add_parser(
         "reach", help="map where a robot reaches (fraction of orientations, solutions)"
@@ -330,6 +382,7 @@ def _add_demo_parser(sub) -> None:
 _SUBCOMMANDS = (
     _add_solve_parser,
     _add_track_parser,
+    _add_batch_parser,
     _add_grasp_parser,
     _add_reach_parser,
     _add_check_parser,
@@ -480,10 +533,6 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _path_points(args: argparse.Namespace, robot):
-    import numpy as np
-
-    from .errors import InvalidArgumentError
-
     if args.dataset is not None:
         from .datasets import load_dataset
 
@@ -493,14 +542,25 @@ def _path_points(args: argparse.Namespace, robot):
         return data.in_base_frame(
             trajectory.points
         ), f"data set {data.name}, {trajectory.name} ({trajectory.kind})"
+    return _load_array(args.points, "points"), args.points
+
+
+def _load_array(path: str, what: str):
+    """The numbers of a ``.npy`` file, or of a comma-separated text file (rows of numbers).
+
+    Raises:
+        InvalidArgumentError: the file is missing or does not hold numbers.
+    """
+    import numpy as np
+
+    from .errors import InvalidArgumentError
+
     try:
-        if args.points.endswith(".npy"):
-            points = np.load(args.points)
-        else:
-            points = np.loadtxt(args.points, delimiter=",", ndmin=2)
-    except (OSError, ValueError) as exc:
-        raise InvalidArgumentError(f"cannot read points from {args.points}: {exc}") from None
-    return points, args.points
+        if path.endswith(".npy"):
+            return np.asarray(np.load(path), dtype=float)
+        return np.loadtxt(path, delimiter=",", ndmin=2)
+    except (OSError, ValueError, TypeError) as exc:
+        raise InvalidArgumentError(f"cannot read {what} from {path}: {exc}") from None
 
 
 def cmd_track(args: argparse.Namespace) -> int:
@@ -566,6 +626,188 @@ def cmd_track(args: argparse.Namespace) -> int:
         rows = [row + [_millimetres(c)] for row, c in zip(rows, clearances)]
     print(format_table(headers, rows))
     return 0
+
+
+_BATCH_SOURCES = ("poses", "positions", "upright")
+
+
+def _batch_targets(args: argparse.Namespace):
+    """The targets of ``--poses``, ``--positions`` or ``--upright`` as a :class:`~pinik.Targets`.
+
+    Returns:
+        The targets, the kind (the option's name) and the file.
+
+    Raises:
+        InvalidArgumentError: the file cannot be read or has the wrong shape.
+        InvalidTargetError: a row is no target (NaN, not a rotation, a zero axis).
+    """
+    import numpy as np
+
+    from .errors import InvalidArgumentError, InvalidTargetError
+    from .targets import Targets
+
+    kind = next(k for k in _BATCH_SOURCES if getattr(args, k) is not None)
+    path = getattr(args, kind)
+    flag = f"--{kind} {path}"
+    if args.axis is not None and kind != "upright":
+        raise InvalidArgumentError("--axis is for --upright targets only")
+    data = _load_array(path, "targets")
+    if kind == "poses":
+        if data.ndim == 2 and data.shape[1] == 16:
+            data = data.reshape(-1, 4, 4)  # a csv row is a 4x4 matrix, row by row
+        if data.ndim != 3 or data.shape[1:] != (4, 4):
+            raise InvalidArgumentError(
+                f"{flag} must hold (n, 4, 4) poses (.npy) or rows of 16 numbers, "
+                f"each a 4x4 matrix row by row (.csv); got shape {data.shape}"
+            )
+        bottom = ~np.all(data[:, 3] == (0.0, 0.0, 0.0, 1.0), axis=1)
+        if bottom.any():
+            raise InvalidArgumentError(
+                f"{flag}: pose {int(np.argmax(bottom))} is not a homogeneous transform "
+                "(its last row must be 0 0 0 1; was it written column by column?)"
+            )
+    elif data.ndim != 2 or data.shape[1] != 3:
+        raise InvalidArgumentError(f"{flag} must hold (n, 3) positions [m]; got shape {data.shape}")
+    if len(data) == 0:
+        raise InvalidArgumentError(f"{flag} holds no targets")
+    try:
+        if kind == "poses":
+            targets = Targets.poses(data)
+        elif kind == "positions":
+            targets = Targets.positions(data)
+        else:
+            axis = (0.0, 0.0, 1.0) if args.axis is None else args.axis
+            targets = Targets.upright(data, axis=axis)
+    except InvalidTargetError as exc:
+        raise InvalidTargetError(f"{flag}: {exc}") from None
+    return targets, kind, path
+
+
+def _batch_arrays(result, robot, several: bool) -> dict[str, Any]:
+    """A :class:`~pinik.BatchResult` as the arrays ``pinik batch`` writes.
+
+    With ``several``, target i's distinct solutions are the rows
+    ``solutions[solution_offsets[i]:solution_offsets[i + 1]]``, best first.
+    """
+    import numpy as np
+
+    failed = sorted(result.errors)
+    arrays: dict[str, Any] = {
+        "reached": result.reached,
+        "done": result.done,
+        "q": result.q,
+        "position_error": result.position_error,
+        "orientation_error": result.orientation_error,
+        "cost": result.cost,
+        "solution_counts": result.solution_counts,
+        "stop_reasons": result.stop_reasons,
+        "error_indices": np.array(failed, dtype=np.int64),
+        "error_messages": np.array([result.errors[i] for i in failed], dtype=str),
+        "joints": np.array(list(robot.joint_names), dtype=str),
+    }
+    if several:
+        blocks = [result.solutions(i) for i in range(len(result))]
+        counts = np.array([len(b) for b in blocks], dtype=np.int64)
+        arrays["solutions"] = np.concatenate(blocks).reshape(-1, robot.nq)
+        arrays["solution_offsets"] = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return arrays
+
+
+def _write_npz(path, arrays: dict[str, Any]) -> None:
+    """``arrays`` as an .npz file at exactly ``path``, replaced in one step (never half written)."""
+    import numpy as np
+
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        np.savez(f, **arrays)
+    os.replace(tmp, path)
+
+
+def _chunk_files(folder: str | None) -> int:
+    """Chunk files a checkpoint folder holds already (what a run resumes from)."""
+    from pathlib import Path
+
+    if folder is None or not Path(folder).is_dir():
+        return 0
+    return sum(1 for _ in Path(folder).glob("chunk_*.npz"))
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    """``pinik batch``: a file of targets solved by :func:`pinik.solve_many`, written as arrays.
+
+    Returns:
+        0 when every target was solved (reached or not), 130 when Ctrl-C stopped
+        the batch (the targets done so far are written, marked in ``done``).
+    """
+    import contextlib
+
+    from . import load_robot, solve_many
+    from .output import writable_path
+
+    out = writable_path(args.out, "batch file")
+    robot = load_robot(args.robot, tip=args.tip, base=args.base)
+    targets, kind, source = _batch_targets(args)
+    resumed = _chunk_files(args.checkpoint)
+    several = args.all or args.max_solutions is not None
+    began = time.perf_counter()
+    with contextlib.redirect_stdout(sys.stderr):  # what the batch says goes with its progress bar
+        result = solve_many(
+            robot,
+            targets,
+            seed=args.seed,
+            all_solutions=args.all,
+            max_solutions=args.max_solutions,
+            tolerance=args.tolerance,
+            orientation_tolerance=args.orientation_tolerance,
+            preset=args.preset,
+            workers=args.workers,
+            chunk_size=args.chunk_size,
+            progress=not args.quiet,
+            checkpoint=args.checkpoint,
+        )
+    elapsed = time.perf_counter() - began
+    _write_npz(out, _batch_arrays(result, robot, several))
+    done = int(result.done.sum())
+    rate = done / elapsed if elapsed > 0 and not resumed else None
+    if args.json:
+        payload: dict[str, object] = {
+            "robot": robot.name,
+            "tip": robot.tip,
+            "kind": kind,
+            "file": source,
+            "targets": len(result),
+            "reached": int(result.reached.sum()),
+            "not_reached": done - int(result.reached.sum()) - len(result.errors),
+            "errors": len(result.errors),
+            "not_done": len(result) - done,
+            "interrupted": result.interrupted,
+            "checkpoint": args.checkpoint,
+            "resumed_chunks": resumed,
+            "time": elapsed,
+            "targets_per_second": rate,
+            "out": str(out),
+            "summary": result.summary(),
+        }
+        if several:
+            payload["solutions"] = int(result.solution_counts.sum())
+        _print_json(payload)
+    else:
+        print(_batch_line(result, elapsed, rate, resumed, args.checkpoint, out))
+    return 130 if result.interrupted else 0
+
+
+def _batch_line(result, elapsed: float, rate, resumed: int, checkpoint, out) -> str:
+    """The one-line summary of ``pinik batch``."""
+    line = f"{result.summary()} in {elapsed:.2f} s"
+    if rate is not None:
+        line += f" ({rate:,.0f} targets/s)"
+    if resumed:
+        line += f", resumed {resumed} chunk(s) from {checkpoint}"
+    line += f"; wrote {out}"
+    if result.interrupted:
+        again = " (run it again with the same --checkpoint to resume)" if checkpoint else ""
+        line = f"interrupted: {line}{again}"
+    return line
 
 
 def _path_clearances(robot, path, collisions: dict[str, Any]) -> list[float] | None:

@@ -497,3 +497,210 @@ def test_track_with_a_world_prints_each_clearance(capsys, shelf_world, tmp_path)
     clearances = [robot.clearance(np.array(q), world) for q in data["q"]]
     assert data["clearances"] == pytest.approx(clearances)
     assert all(c >= 0 for c, r in zip(clearances, data["reached"]) if r)
+
+
+# ------------------------------------------------------------------ pinik batch
+@pytest.fixture(scope="module")
+def ur5_poses():
+    """UR5 tip poses from forward kinematics of random configurations, (12, 4, 4)."""
+    import pinocchio as pin
+
+    robot = pinik.load_robot("ur5", tip="tool0")
+    rng = np.random.default_rng(7)
+    data = robot.model.createData()
+    frame = robot.model.getFrameId("tool0")
+    poses = []
+    for _ in range(12):
+        q = robot.random_configuration(rng)
+        pin.framesForwardKinematics(robot.model, data, q)
+        poses.append(data.oMf[frame].homogeneous.copy())
+    return robot, np.array(poses)
+
+
+def fk_errors(robot, q, T):
+    """Position [m] and rotation [rad] distance of tool0 at ``q`` from ``T``, by Pinocchio."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    M = data.oMf[robot.model.getFrameId("tool0")]
+    goal = pin.SE3(T[:3, :3], T[:3, 3])
+    return (
+        float(np.linalg.norm(M.translation - goal.translation)),
+        float(np.linalg.norm(pin.log3(goal.rotation.T @ M.rotation))),
+    )
+
+
+def test_batch_poses_npy_equal_solve_and_reach_the_poses(capsys, tmp_path, ur5_poses):
+    robot, T = ur5_poses
+    np.save(tmp_path / "T.npy", T)
+    out = tmp_path / "res" / "b.npz"
+    code, text, err = run(capsys, "batch", "ur5", "--tip", "tool0", "--poses",
+                          str(tmp_path / "T.npy"), "--out", str(out), "--quiet")  # fmt: skip
+    assert code == 0, err
+    assert text.startswith("12 targets: 12 reached, 0 not reached in ") and str(out) in text
+    assert err == ""  # --quiet: no progress bar
+    with np.load(out) as f:
+        a = {k: f[k] for k in f.files}
+    assert {"reached", "done", "q", "position_error", "orientation_error", "cost",
+            "solution_counts", "stop_reasons"} <= set(a)  # fmt: skip
+    assert "solutions" not in a and a["q"].shape == (12, robot.nq)
+    assert a["done"].all() and a["reached"].all() and (a["solution_counts"] == 1).all()
+    targets = pinik.Targets.poses(T)
+    for i in range(len(T)):
+        one = pinik.solve(robot, targets[i], seed=i)
+        assert np.array_equal(a["q"][i], one.best.q)
+        assert a["stop_reasons"][i] == one.stats.stop_reason
+        perr, oerr = fk_errors(robot, a["q"][i], T[i])
+        assert perr <= 1e-6 and oerr <= 1e-6  # the precise preset's tolerances
+        assert a["position_error"][i] == pytest.approx(perr, abs=1e-9)
+        assert a["orientation_error"][i] == pytest.approx(oerr, abs=1e-7)
+
+
+def test_batch_positions_csv_with_several_solutions(capsys, tmp_path, ur5_poses):
+    robot, T = ur5_poses
+    P = T[:6, :3, 3]
+    np.savetxt(tmp_path / "P.csv", P, delimiter=",")
+    out = tmp_path / "p.npz"
+    code, text, err = run(capsys, "batch", "ur5", "--tip", "tool0", "--positions",
+                          str(tmp_path / "P.csv"), "--out", str(out), "--max-solutions", "3",
+                          "--seed", "5", "--json")  # fmt: skip
+    assert code == 0, err
+    summary = json.loads(text)  # the progress bar went to stderr
+    assert "6/6" in err
+    assert summary["kind"] == "positions" and summary["targets"] == 6
+    assert summary["reached"] == 6 and summary["solutions"] == 18
+    assert summary["interrupted"] is False and summary["out"] == str(out)
+    with np.load(out) as f:
+        sols, offsets, counts = f["solutions"], f["solution_offsets"], f["solution_counts"]
+        best = f["q"]
+    assert np.array_equal(np.diff(offsets), counts) and offsets[-1] == len(sols)
+    targets = pinik.Targets.positions(P)
+    for i in range(len(P)):
+        mine = sols[offsets[i] : offsets[i + 1]]
+        one = pinik.solve(robot, targets[i], max_solutions=3, seed=5 + i)
+        assert np.array_equal(mine, np.array([s.q for s in one.solutions]))
+        assert np.array_equal(best[i], mine[0])
+        for q in mine:  # each reaches the position (independently, with Pinocchio)
+            T_goal = np.eye(4)
+            T_goal[:3, 3] = P[i]
+            assert fk_errors(robot, q, T_goal)[0] <= 1e-6
+
+
+def test_batch_poses_csv_rows_and_upright(capsys, tmp_path, ur5_poses):
+    robot, T = ur5_poses
+    np.savetxt(tmp_path / "T.csv", T[:4].reshape(4, 16), delimiter=",")
+    code, _, err = run(capsys, "batch", "ur5", "--tip", "tool0", "--poses", str(tmp_path / "T.csv"),
+                       "--out", str(tmp_path / "t.npz"), "--quiet")  # fmt: skip
+    assert code == 0, err
+    with np.load(tmp_path / "t.npz") as f:
+        q = f["q"]
+    assert all(max(fk_errors(robot, q[i], T[i])) <= 1e-6 for i in range(4))
+    np.save(tmp_path / "U.npy", T[:4, :3, 3])
+    code, text, err = run(capsys, "batch", "ur5", "--tip", "tool0", "--upright",
+                          str(tmp_path / "U.npy"), "--axis", "0", "0", "-1",
+                          "--out", str(tmp_path / "u.npz"), "--json", "--quiet")  # fmt: skip
+    assert code == 0, err
+    assert json.loads(text)["kind"] == "upright"
+    with np.load(tmp_path / "u.npz") as f:
+        q, reached = f["q"], f["reached"]
+    targets = pinik.Targets.upright(T[:4, :3, 3], axis=(0, 0, -1))
+    for i in range(4):
+        assert np.array_equal(q[i], pinik.solve(robot, targets[i], seed=i).best.q)
+        if reached[i]:  # the tip's z axis points down
+            z = robot.fk(q[i]).rotation[:, 2]
+            assert np.degrees(np.arccos(np.clip(-z[2], -1, 1))) < 1e-3
+
+
+@pytest.mark.parametrize(
+    "content, flag, message",
+    [
+        (np.zeros((5, 2)), "--positions", "must hold (n, 3) positions"),
+        (np.zeros((5, 3, 3)), "--poses", "must hold (n, 4, 4) poses"),
+        (np.zeros((0, 3)), "--positions", "holds no targets"),
+        (np.tile(np.eye(4), (2, 1, 1)), "--upright", "(n, 3)"),
+        (np.array([np.eye(4) + np.diag([0, 0, 0, 1.0])]), "--poses", "last row must be 0 0 0 1"),
+        (np.array([np.diag([1.0, 1, -1, 1])]), "--poses", "not a rotation matrix"),
+        (np.array([[0.3, 0.1, np.nan]]), "--positions", "NaN"),
+    ],
+)
+def test_batch_bad_files_are_one_line_with_exit_2(capsys, tmp_path, content, flag, message):
+    path = tmp_path / "bad.npy"
+    np.save(path, content)
+    code, out, err = run(capsys, "batch", "ur5", flag, str(path), "--out", str(tmp_path / "o.npz"))
+    assert code == 2 and message in err and str(path) in err, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err and out == ""
+    assert not (tmp_path / "o.npz").exists()
+
+
+def test_batch_unreadable_files_and_bad_options(capsys, tmp_path):
+    (tmp_path / "words.csv").write_text("a,b,c\n")
+    for argv, message in [
+        (["--positions", str(tmp_path / "missing.npy")], "cannot read targets from"),
+        (["--positions", str(tmp_path / "words.csv")], "cannot read targets from"),
+        (["--positions", str(tmp_path / "words.csv"), "--axis", "0", "0", "1"], "--axis"),
+        (["--positions", "p.csv", "--poses", "t.npy"], "not allowed with"),
+        (["--positions", "p.csv", "--all", "--max-solutions", "2"], "not allowed with"),
+        (["--positions", "p.csv", "--workers", "0"], "--workers"),
+        ([], "one of the arguments --poses --positions --upright is required"),
+        (["--positions", "p.csv", "--out", "/proc/x.npz"], "cannot write batch file"),
+    ]:
+        code, _, err = run(capsys, "batch", "ur5", *argv)
+        assert code == 2 and message in err and len(err.strip().splitlines()) == 1, (argv, err)
+
+
+def test_batch_checkpoint_resumes_without_solving_again(capsys, tmp_path, ur5_poses):
+    robot, T = ur5_poses
+    np.save(tmp_path / "P.npy", T[:, :3, 3])
+    folder = tmp_path / "ck"
+    argv = ["batch", "ur5", "--tip", "tool0", "--positions", str(tmp_path / "P.npy"),
+            "--checkpoint", str(folder), "--chunk-size", "5", "--workers", "1",
+            "--quiet"]  # fmt: skip
+    code, first, err = run(capsys, *argv, "--out", str(tmp_path / "a.npz"))
+    assert code == 0 and "resumed" not in first, err
+    chunks = sorted(folder.glob("chunk_*.npz"))
+    assert len(chunks) == 3  # 12 targets in chunks of 5
+    written = {p.name: p.stat().st_mtime_ns for p in chunks}
+    code, again, err = run(capsys, *argv, "--out", str(tmp_path / "b.npz"), "--json")
+    assert code == 0, err
+    summary = json.loads(again)
+    assert summary["resumed_chunks"] == 3 and summary["reached"] == 12
+    assert {p.name: p.stat().st_mtime_ns for p in folder.glob("chunk_*.npz")} == written
+    with np.load(tmp_path / "a.npz") as a, np.load(tmp_path / "b.npz") as b:
+        assert np.array_equal(a["q"], b["q"]) and np.array_equal(a["reached"], b["reached"])
+
+
+def test_batch_interrupted_writes_what_is_done_and_exits_130(capsys, tmp_path, ur5_poses,
+                                                             monkeypatch):  # fmt: skip
+    import pinik.batch
+
+    robot, T = ur5_poses
+    np.save(tmp_path / "T.npy", T)
+    solved = pinik.batch.first_chunk
+    calls = []
+
+    def ctrl_c_on_the_second_chunk(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return solved(*args, **kwargs)
+
+    monkeypatch.setattr(pinik.batch, "first_chunk", ctrl_c_on_the_second_chunk)
+    out = tmp_path / "o.npz"
+    argv = ["batch", "ur5", "--tip", "tool0", "--poses", str(tmp_path / "T.npy"), "--out",
+            str(out), "--checkpoint", str(tmp_path / "ck"), "--chunk-size", "4",
+            "--workers", "1"]  # fmt: skip
+    code, text, err = run(capsys, *argv)
+    assert code == 130
+    assert text.startswith("interrupted: 12 targets: 4 reached, 0 not reached, 8 not done")
+    assert "interrupted: 4 of 12 targets done" in err and "Traceback" not in err
+    with np.load(out) as f:
+        done, q = f["done"], f["q"]
+    assert done.tolist() == [True] * 4 + [False] * 8 and np.isnan(q[4:]).all()
+    targets = pinik.Targets.poses(T)
+    assert all(
+        np.array_equal(q[i], pinik.solve(robot, targets[i], seed=i).best.q) for i in range(4)
+    )
+    monkeypatch.setattr(pinik.batch, "first_chunk", solved)
+    code, text, _ = run(capsys, *argv, "--quiet")  # the same call resumes and finishes
+    assert code == 0 and "resumed 1 chunk(s)" in text and "12 reached" in text
