@@ -4,7 +4,8 @@ Subcommands import what they need when they run, so ``pinik --help`` is fast.
 Errors a user can fix (unknown robot, frame, bad numbers, a world file that
 cannot be read) print one line on stderr and exit with status 2; ``--json``
 prints machine-readable results. ``pinik check`` exits with status 1 when the
-configuration is in collision.
+configuration is in collision. Ctrl-C exits with status 130; ``pinik batch``
+first writes the targets it has done.
 """
 
 from __future__ import annotations

@@ -704,3 +704,47 @@ def test_batch_interrupted_writes_what_is_done_and_exits_130(capsys, tmp_path, u
     monkeypatch.setattr(pinik.batch, "first_chunk", solved)
     code, text, _ = run(capsys, *argv, "--quiet")  # the same call resumes and finishes
     assert code == 0 and "resumed 1 chunk(s)" in text and "12 reached" in text
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT")
+def test_batch_ctrl_c_on_workers_exits_130_with_the_done_targets(tmp_path, ur5_poses):
+    import os
+    import signal
+    import time
+
+    robot, _ = ur5_poses
+    rng = np.random.default_rng(1)
+    T = np.array([robot.fk(robot.random_configuration(rng)).homogeneous for _ in range(2000)])
+    np.save(tmp_path / "T.npy", T)
+    env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pinik.cli", "batch", "ur5", "--tip", "tool0", "--poses",
+         str(tmp_path / "T.npy"), "--all", "--workers", "2", "--chunk-size", "4",
+         "--out", str(tmp_path / "o.npz"), "--checkpoint", str(tmp_path / "ck")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        start_new_session=True,  # its own process group, as a terminal gives a command
+    )  # fmt: skip
+    try:
+        waited = time.perf_counter()
+        while (
+            not list((tmp_path / "ck").glob("chunk_*.npz")) and time.perf_counter() - waited < 120
+        ):
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole group gets it
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert out.startswith("interrupted: 2000 targets: ") and "not done" in out
+    with np.load(tmp_path / "o.npz") as f:
+        done, q, offsets = f["done"], f["q"], f["solution_offsets"]
+        solutions = f["solutions"]
+    assert 0 < done.sum() < 2000 and np.isnan(q[~done]).all()
+    i = int(np.argmax(done))
+    one = pinik.solve(robot, pinik.Targets.poses(T)[i], all_solutions=True, seed=i)
+    assert np.array_equal(solutions[offsets[i] : offsets[i + 1]], [s.q for s in one.solutions])
