@@ -31,6 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -238,6 +239,7 @@ class BatchResult(Sequence):
         solution_counts: (n,) distinct solutions found (0 when not reached).
         errors: {index: message} of the targets that raised.
         interrupted: the batch was stopped (Ctrl-C) before every target was done.
+        resumed: targets whose answers were read from the checkpoint folder.
     """
 
     def __init__(self, robot: Robot, targets, several: bool) -> None:
@@ -254,6 +256,7 @@ class BatchResult(Sequence):
         self.solution_counts = np.zeros(n, dtype=np.int64)
         self.errors: dict[int, str] = {}
         self.interrupted = False
+        self.resumed = 0
         self._best_ok = np.zeros(n, dtype=bool)
         self._stats = np.zeros((n, len(STATS_COLUMNS)))
         self._stop = np.zeros(n, dtype=np.int16)
@@ -379,6 +382,22 @@ class BatchResult(Sequence):
         if block is not None:
             return block[0].copy()
         return self.q[i : i + 1].copy() if self.reached[i] else np.zeros((0, self.robot.nq))
+
+    def all_solutions(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every target's distinct solutions at once: ``(q, offsets)``.
+
+        Target i's solutions are ``q[offsets[i]:offsets[i + 1]]`` (best first),
+        ``q`` of shape (m, nq) and ``offsets`` of shape (n + 1,).
+        """
+        counts = self.solution_counts
+        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        q = np.empty((int(offsets[-1]), self.robot.nq))
+        single = (counts == 1) & self.reached
+        q[offsets[:-1][single]] = self.q[single]
+        for i, (block, _) in self._blocks.items():
+            if self.reached[i]:
+                q[offsets[i] : offsets[i + 1]] = block
+        return q, offsets
 
     @property
     def stats(self) -> dict[str, np.ndarray]:
@@ -524,6 +543,16 @@ class _Checkpoint:
         tmp = self.path(k).with_suffix(".tmp.npz")
         np.savez(tmp, **packed)
         tmp.replace(self.path(k))
+
+
+def _saved_chunk_size(folder: str | os.PathLike) -> int | None:
+    """The chunk size a checkpoint folder was made with, if it has one."""
+    try:
+        saved = json.loads((Path(folder) / "batch.json").read_text())
+        size = int(saved["parts"]["chunk_size"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return size if size > 0 else None
 
 
 def _differences(saved, key: dict) -> list[str]:
@@ -717,7 +746,9 @@ class _Run:
     def __init__(self, batch: _Batch, checkpoint: str | os.PathLike | None) -> None:
         self.batch = batch
         n = len(batch.goals)
-        size = batch.chunk_size or max(16, min(2000, -(-n // (8 * max(_slots(batch), 1)))))
+        # a folder being resumed keeps its own chunks (made with other workers, say)
+        saved = _saved_chunk_size(checkpoint) if checkpoint is not None else None
+        size = batch.chunk_size or saved or max(16, min(2000, -(-n // (8 * max(_slots(batch), 1)))))
         self.chunks = [(i, min(i + size, n)) for i in range(0, n, size)]
         self.result = BatchResult(batch.robot, batch.targets, batch.several)
         self.store = None
@@ -738,6 +769,7 @@ class _Run:
                 self.todo.append(k)
         self.bar = Progress(n, enabled=batch.progress)
         self.finished = n - sum(self.chunks[k][1] - self.chunks[k][0] for k in self.todo)
+        self.result.resumed = self.finished
         self.bar.update(self.finished, "resumed" if self.finished else "")
 
     def rows(self, k: int) -> np.ndarray:
@@ -809,7 +841,9 @@ class _Run:
         self.result.interrupted = True
         if self.bar.enabled:
             n = len(self.result)
-            print(f"\ninterrupted: {self.finished} of {n} targets done", flush=True)
+            print(
+                f"\ninterrupted: {self.finished} of {n} targets done", file=sys.stderr, flush=True
+            )
 
 
 def _execute(batch: _Batch, run: _Run) -> None:

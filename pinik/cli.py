@@ -707,10 +707,7 @@ def _batch_arrays(result, robot, several: bool) -> dict[str, Any]:
         "joints": np.array(list(robot.joint_names), dtype=str),
     }
     if several:
-        blocks = [result.solutions(i) for i in range(len(result))]
-        counts = np.array([len(b) for b in blocks], dtype=np.int64)
-        arrays["solutions"] = np.concatenate(blocks).reshape(-1, robot.nq)
-        arrays["solution_offsets"] = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        arrays["solutions"], arrays["solution_offsets"] = result.all_solutions()
     return arrays
 
 
@@ -724,15 +721,6 @@ def _write_npz(path, arrays: dict[str, Any]) -> None:
     os.replace(tmp, path)
 
 
-def _chunk_files(folder: str | None) -> int:
-    """Chunk files a checkpoint folder holds already (what a run resumes from)."""
-    from pathlib import Path
-
-    if folder is None or not Path(folder).is_dir():
-        return 0
-    return sum(1 for _ in Path(folder).glob("chunk_*.npz"))
-
-
 def cmd_batch(args: argparse.Namespace) -> int:
     """``pinik batch``: a file of targets solved by :func:`pinik.solve_many`, written as arrays.
 
@@ -740,36 +728,34 @@ def cmd_batch(args: argparse.Namespace) -> int:
         0 when every target was solved (reached or not), 130 when Ctrl-C stopped
         the batch (the targets done so far are written, marked in ``done``).
     """
-    import contextlib
-
     from . import load_robot, solve_many
     from .output import writable_path
 
     out = writable_path(args.out, "batch file")
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     targets, kind, source = _batch_targets(args)
-    resumed = _chunk_files(args.checkpoint)
     several = args.all or args.max_solutions is not None
     began = time.perf_counter()
-    with contextlib.redirect_stdout(sys.stderr):  # what the batch says goes with its progress bar
-        result = solve_many(
-            robot,
-            targets,
-            seed=args.seed,
-            all_solutions=args.all,
-            max_solutions=args.max_solutions,
-            tolerance=args.tolerance,
-            orientation_tolerance=args.orientation_tolerance,
-            preset=args.preset,
-            workers=args.workers,
-            chunk_size=args.chunk_size,
-            progress=not args.quiet,
-            checkpoint=args.checkpoint,
-        )
+    result = solve_many(
+        robot,
+        targets,
+        seed=args.seed,
+        all_solutions=args.all,
+        max_solutions=args.max_solutions,
+        tolerance=args.tolerance,
+        orientation_tolerance=args.orientation_tolerance,
+        preset=args.preset,
+        workers=args.workers,
+        chunk_size=args.chunk_size,
+        progress=not args.quiet,
+        checkpoint=args.checkpoint,
+    )
     elapsed = time.perf_counter() - began
     _write_npz(out, _batch_arrays(result, robot, several))
     done = int(result.done.sum())
-    rate = done / elapsed if elapsed > 0 and not resumed else None
+    resumed = result.resumed
+    solved = done - resumed  # answers read from the folder would inflate the rate
+    rate = solved / elapsed if elapsed > 0 and solved > 0 else None
     if args.json:
         payload: dict[str, object] = {
             "robot": robot.name,
@@ -783,7 +769,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
             "not_done": len(result) - done,
             "interrupted": result.interrupted,
             "checkpoint": args.checkpoint,
-            "resumed_chunks": resumed,
+            "resumed": resumed,
             "time": elapsed,
             "targets_per_second": rate,
             "out": str(out),
@@ -803,7 +789,7 @@ def _batch_line(result, elapsed: float, rate, resumed: int, checkpoint, out) -> 
     if rate is not None:
         line += f" ({rate:,.0f} targets/s)"
     if resumed:
-        line += f", resumed {resumed} chunk(s) from {checkpoint}"
+        line += f", {resumed} of them resumed from {checkpoint}"
     line += f"; wrote {out}"
     if result.interrupted:
         again = " (run it again with the same --checkpoint to resume)" if checkpoint else ""

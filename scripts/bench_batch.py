@@ -113,19 +113,20 @@ def part_cold(robot, mats, sizes, repeats) -> tuple[list[str], dict]:
     rows = {}
     for n in sizes:
         H = mats[:n]
-        seq, t_loop = _best_of(lambda: _loop(robot, H), repeats)
+        seq, t_loop = _best_of(lambda H=H: _loop(robot, H), repeats)
         arr, t_arr = _best_of(
-            lambda: pinik.solve_many(robot, pinik.Targets.poses(H), progress=False, **KW), repeats
+            lambda H=H: pinik.solve_many(robot, pinik.Targets.poses(H), progress=False, **KW),
+            repeats,
         )
         lst, t_lst = _best_of(
-            lambda: pinik.solve_many(
+            lambda H=H: pinik.solve_many(
                 robot, [pinik.Target.pose(h[:3, 3], h[:3, :3]) for h in H], progress=False, **KW
             ),
             repeats,
         )
         t_rtb = None
         if rtb is not None:
-            _, t_rtb = _best_of(lambda: [rtb(h) for h in H], repeats)
+            _, t_rtb = _best_of(lambda H=H: [rtb(h) for h in H], repeats)
         same = _same(seq, arr) and _same(seq, lst)
         rows[n] = {"loop": t_loop, "arrays": t_arr, "list": t_lst, "rtb": t_rtb, "same": same}
         rtb_cell = f"{1e3 * t_rtb:.1f} | {t_rtb / t_arr:.2f}×" if t_rtb else "– | –"
@@ -148,7 +149,9 @@ def part_pool(robot, mats, n, workers, repeats) -> tuple[list[str], dict]:
         best = (np.inf, np.inf)
         for _ in range(repeats):
             cpu = time.process_time()
-            res, t = _timed(lambda: pinik.solve_many(robot, targets, pool=pool, progress=False, **KW))
+            res, t = _timed(
+                lambda: pinik.solve_many(robot, targets, pool=pool, progress=False, **KW)
+            )
             cpu = time.process_time() - cpu
             best = min(best, (t, cpu))
         here, t_here = _best_of(
@@ -308,7 +311,9 @@ def part_dask(robot, mats, n, workers, t_pool) -> tuple[list[str], dict]:
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
-        print("dask.distributed not installed: skipped (pip install 'pinik[dask]')", file=sys.stderr)
+        print(
+            "dask.distributed not installed: skipped (pip install 'pinik[dask]')", file=sys.stderr
+        )
         return [], {}
     targets = pinik.Targets.poses(mats[:n])
     (cluster, client), t_start = _timed(
@@ -320,7 +325,9 @@ def part_dask(robot, mats, n, workers, t_pool) -> tuple[list[str], dict]:
     )
     try:
         pinik.solve_many(robot, targets[:200], client=client, progress=False, **KW)  # warm up
-        res, t = _timed(lambda: pinik.solve_many(robot, targets, client=client, progress=False, **KW))
+        res, t = _timed(
+            lambda: pinik.solve_many(robot, targets, client=client, progress=False, **KW)
+        )
     finally:
         client.close()
         cluster.close()

@@ -664,7 +664,8 @@ def test_batch_checkpoint_resumes_without_solving_again(capsys, tmp_path, ur5_po
     code, again, err = run(capsys, *argv, "--out", str(tmp_path / "b.npz"), "--json")
     assert code == 0, err
     summary = json.loads(again)
-    assert summary["resumed_chunks"] == 3 and summary["reached"] == 12
+    assert summary["resumed"] == 12 and summary["reached"] == 12
+    assert summary["targets_per_second"] is None  # nothing was solved: no rate
     assert {p.name: p.stat().st_mtime_ns for p in folder.glob("chunk_*.npz")} == written
     with np.load(tmp_path / "a.npz") as a, np.load(tmp_path / "b.npz") as b:
         assert np.array_equal(a["q"], b["q"]) and np.array_equal(a["reached"], b["reached"])
@@ -703,7 +704,7 @@ def test_batch_interrupted_writes_what_is_done_and_exits_130(capsys, tmp_path, u
     )
     monkeypatch.setattr(pinik.batch, "first_chunk", solved)
     code, text, _ = run(capsys, *argv, "--quiet")  # the same call resumes and finishes
-    assert code == 0 and "resumed 1 chunk(s)" in text and "12 reached" in text
+    assert code == 0 and "4 of them resumed" in text and "12 reached" in text
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT")

@@ -148,6 +148,26 @@ def test_checkpoint_of_arrays_resumes_to_the_same_answers(ur5, tmp_path):
         pinik.solve_many(ur5, targets[:49], **kw)
 
 
+def test_a_checkpoint_keeps_its_chunks_when_resumed_with_other_workers(ur5, tmp_path):
+    targets = pinik.Targets.poses(_poses(ur5, 40, seed=12))
+    folder = tmp_path / "ck"
+    first = pinik.solve_many(ur5, targets, workers=1, checkpoint=folder, progress=False)
+    assert first.resumed == 0
+    # other workers would cut other chunks: the folder's own are kept, nothing is solved again
+    again = pinik.solve_many(ur5, targets, workers=3, checkpoint=folder, progress=False)
+    assert again.resumed == 40 and np.array_equal(first.q, again.q)
+
+
+def test_all_solutions_as_one_array(ur5):
+    targets = pinik.Targets.poses(_poses(ur5, 5, seed=13))
+    for several in (True, False):
+        batch = pinik.solve_many(ur5, targets, all_solutions=several, workers=1, progress=False)
+        q, offsets = batch.all_solutions()
+        assert offsets[-1] == len(q) == batch.solution_counts.sum()
+        for i in range(5):
+            assert np.array_equal(q[offsets[i] : offsets[i + 1]], batch.solutions(i))
+
+
 def test_the_decision_rule():
     assert not use_processes(100, 30e-6, 2)  # 3 ms of work: starting processes costs more
     assert use_processes(100_000, 30e-6, 2)  # 3 s: two processes win
