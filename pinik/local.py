@@ -235,6 +235,7 @@ class ChainProblem:
             self.kernel, search, stream.state, _hints(hints, self.box.dim),
             max_minima=options.max_minima, distinct=options.distinct, bayes=options.bayes,
             stop_value=options.stop_value, gamma=self.settings.gamma, u=self.settings.distinct,
+            unseen=options.unseen,
         )  # fmt: skip
         return all_result(found, search, time.perf_counter() - start)
 

@@ -15,11 +15,16 @@ One round k of the search:
    ``r_k = π^(-1/2) (Γ(1 + d/2) σ log(kN) / (kN))^(1/d)`` (single linkage in the
    box scaled to the unit cube; r_k shrinks as samples accumulate);
 4. merge the local minima that coincide (closer than ``distinct``);
-5. stop when the Bayesian estimate of the number of minima,
-   ``W = w(n − 1)/(n − w − 2)`` after n successful local searches found w
-   distinct minima, is below w + 0.5, or when a budget ends.
+5. stop when a Bayesian rule says no minimum is left: the estimate of the
+   number of minima, ``W = w(n − 1)/(n − w − 2)`` after n successful local
+   searches found w distinct minima, is below w + 0.5, or the expected relative
+   volume of the regions of attraction not yet seen, ``w(w + 1)/(n(n − 1))``, is
+   below ``unseen`` (Boender & Rinnooy Kan 1987); or when a budget ends.
 
 Periodic coordinates are compared the short way round and sampled over one turn.
+Everything that grows with the number of minima or points (the merge, the
+repulsion, the reduced sample, the seed selection) runs in compiled code, shared
+with the fused searches of :mod:`pinik.kernels.mlsl`.
 """
 
 from __future__ import annotations
@@ -34,7 +39,20 @@ import numpy as np
 
 from .checks import check_seed
 from .errors import InvalidArgumentError
-from .kernels.mlsl import critical_distance, distinct_rows, fill_uniform, next_u64, select_seeds
+from .kernels.mlsl import (
+    MERGE_MOVED,
+    MERGE_NEW,
+    critical_distance,
+    distinct_rows,
+    fill_uniform,
+    first_lowest,
+    merge_minima,
+    merged_order,
+    next_u64,
+    select_seeds,
+    stop_code,
+    unseen_volume,
+)
 
 __all__ = [
     "Box",
@@ -52,6 +70,7 @@ __all__ = [
     "fill_uniform",
     "minimize",
     "select_seeds",
+    "unseen_volume",
 ]
 
 _TWO_PI = 2.0 * np.pi
@@ -201,7 +220,14 @@ class SearchOptions:
         time_limit: wall-clock budget [s], checked between slices of local searches.
         stop_value: stop when a round finds no new minimum with an objective
             below this (the paper's 2.5·t rule); None disables it.
-        bayes: use the Bayesian stopping rule.
+        bayes: use the Bayesian stopping rules.
+        unseen: with ``bayes``, also stop once the expected relative volume of the
+            regions of attraction not yet seen (:func:`unseen_volume`) is below
+            this; None: only the estimate of the number of minima stops. The
+            default 0.01 stops a search that keeps finding the same w minima after
+            about 10·w successful local searches instead of 2·w² (on UR5 poses it
+            misses no more analytic solutions than the estimate alone: see
+            ``scripts/bench_ik.py``).
     """
 
     first_only: bool = False
@@ -215,6 +241,7 @@ class SearchOptions:
     time_limit: float | None = None
     stop_value: float | None = None
     bayes: bool = True
+    unseen: float | None = None
 
 
 class SearchStats(NamedTuple):
@@ -327,57 +354,94 @@ def default_samples(dim: int, first_only: bool) -> int:
 
 
 class _Found:
-    """The minima found so far: merging, the closest end point, the counts."""
+    """The minima found so far (arrays, merged by compiled code), the closest end point, counts."""
 
     def __init__(self, box: Box, distinct: float, known: list[Minimum] | None) -> None:
         self.box, self.distinct = box, distinct
-        self.minima: list[Minimum] = list(known or [])
-        self.x = np.array([m.x for m in self.minima]) if self.minima else np.empty((0, box.dim))
+        known = list(known or [])
+        self.count = len(known)
+        cap = max(16, 2 * self.count)
+        self._x = np.empty((cap, box.dim))
+        self._f = np.empty(cap)
+        self._hits = np.zeros(cap, dtype=np.int64)
+        self._success = np.zeros(cap, dtype=bool)
+        self._info: list[np.ndarray | None] = [m.info for m in known]
+        for i, m in enumerate(known):
+            self._x[i], self._f[i], self._hits[i], self._success[i] = m.x, m.f, m.hits, m.success
         self.closest: Minimum | None = None
         self.local_count = 0
         self.success_count = 0
-        self.solutions = sum(1 for m in self.minima if m.success)
+        self.solutions = int(self._success[: self.count].sum())
+
+    @property
+    def x(self) -> np.ndarray:
+        """The minima's points (count, d), a view."""
+        return self._x[: self.count]
+
+    @property
+    def minima(self) -> list[Minimum]:
+        """The minima in the order they were found (copies)."""
+        n = self.count
+        xs, fs = self._x[:n].copy(), self._f[:n].tolist()
+        hits, ok = self._hits[:n].tolist(), self._success[:n].tolist()
+        return [Minimum(xs[i], fs[i], ok[i], hits[i], self._info[i]) for i in range(n)]
+
+    def best_first(self) -> list[Minimum]:
+        """The minima sorted by objective, best first (a stable sort, as the compiled search)."""
+        minima = self.minima
+        return [minima[i] for i in np.argsort(self._f[: self.count], kind="stable").tolist()]
+
+    def _reserve(self, more: int) -> None:
+        need = self.count + more
+        if need <= self._x.shape[0]:
+            return
+        cap = max(need, 2 * self._x.shape[0])
+        for name in ("_x", "_f", "_hits", "_success"):
+            old = getattr(self, name)
+            grown = np.zeros((cap, *old.shape[1:]), dtype=old.dtype)
+            grown[: self.count] = old[: self.count]
+            setattr(self, name, grown)
 
     def absorb(self, runs: LocalRuns) -> float:
         """Merge a batch of local searches; returns the best objective among new minima."""
-        self.local_count += runs.x.shape[0]
-        best_new = math.inf
-        for k, (x, f, ok) in enumerate(zip(runs.x, runs.f, runs.success)):
-            info = None if runs.info is None else runs.info[k]
-            if self.closest is None or f < self.closest.f:
-                self.closest = Minimum(x.copy(), float(f), bool(ok), info=info)
-            if not ok:
-                continue
-            self.success_count += 1
-            if self.minima:
-                dist = self.box.distance(self.x, x)
-                j = int(np.argmin(dist))
-                if dist[j] < self.distinct:
-                    m = self.minima[j]
-                    m.hits += 1
-                    if f < m.f:
-                        m.x, m.f, m.info = x.copy(), float(f), info
-                        self.x[j] = x
-                    continue
-            self.minima.append(Minimum(x.copy(), float(f), True, info=info))
-            self.x = np.concatenate([self.x, x[None]])
-            self.solutions += 1
-            best_new = min(best_new, float(f))
-        return best_new
+        k = runs.x.shape[0]
+        self.local_count += k
+        if k == 0:
+            return math.inf
+        x = np.ascontiguousarray(runs.x, dtype=float)
+        f = np.ascontiguousarray(runs.f, dtype=float)
+        ok = np.ascontiguousarray(runs.success, dtype=bool)
+        have = self.closest is not None
+        j = first_lowest(f, self.closest.f if self.closest is not None else math.inf, have)
+        if j >= 0:
+            info = None if runs.info is None else runs.info[j]
+            self.closest = Minimum(x[j].copy(), float(f[j]), bool(ok[j]), info=info)
+        self._reserve(k)
+        what = np.empty(k, dtype=np.int64)
+        where = np.empty(k, dtype=np.int64)
+        before = self.count
+        self.count = merge_minima(x, f, ok, self._x, self._f, self._hits, before,
+                                  self.distinct, self.box.periodic, what, where)  # fmt: skip
+        self.success_count += int(ok.sum())
+        self.solutions += self.count - before
+        self._success[before : self.count] = True
+        self._info.extend([None] * (self.count - before))
+        for i in np.flatnonzero(what >= MERGE_MOVED).tolist():
+            self._info[where[i]] = None if runs.info is None else runs.info[i]
+        new = what == MERGE_NEW
+        return float(f[new].min()) if new.any() else math.inf
 
     def done(self, options: SearchOptions) -> str | None:
         """The reason to stop now, if any (first solution, enough minima, Bayes)."""
         if options.first_only and self.solutions:
             return "first_solution"
-        if options.max_minima is not None and self.solutions >= options.max_minima:
-            return "max_minima"
-        if (
-            options.bayes
-            and self.solutions
-            and (bayes_estimate(self.solutions, self.success_count) < self.solutions + 0.5)
-        ):
-            return "bayes"
-        return None
+        max_minima = -1 if options.max_minima is None else options.max_minima
+        unseen = 0.0 if options.unseen is None else options.unseen
+        code = stop_code(self.solutions, self.success_count, max_minima, options.bayes, unseen)
+        return None if code < 0 else _STOP_REASONS[code]
+
+
+_STOP_REASONS = {2: "max_minima", 3: "bayes"}  # the codes stop_code returns
 
 
 def _timed_local(
@@ -428,7 +492,8 @@ class _Reduced:
         used = np.concatenate([self.used, np.zeros(n_round, dtype=bool)])
         block = np.concatenate([self.block, np.full(n_round, np.inf)])
         keep = min(xs.shape[0], max(1, int(math.ceil(keep_fraction * total))))
-        order = np.argsort(fs, kind="stable")[:keep]
+        order = np.empty(keep, dtype=np.int64)
+        merged_order(self.fs, np.ascontiguousarray(new_f, dtype=float), keep, order)
         self.xs, self.fs, self.used, self.block = xs[order], fs[order], used[order], block[order]
 
     def seeds(self, radius: float, box: Box, found: _Found, room: int) -> np.ndarray:
@@ -542,7 +607,7 @@ def minimize(
         if reason is None and should_stop is not None:
             reason = should_stop()
     return SearchResult(
-        minima=sorted(found.minima, key=lambda m: m.f),
+        minima=found.best_first(),
         rounds=rounds,
         samples=rounds * n_round,
         local_searches=found.local_count,

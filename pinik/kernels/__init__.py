@@ -427,6 +427,7 @@ def all_solutions(
     stop_value: float | None,
     gamma: float,
     u: float,
+    unseen: float | None = None,
 ) -> AllSolutions:
     """The compiled several-solutions search (the stream ``state`` advances in place).
 
@@ -441,6 +442,9 @@ def all_solutions(
         stop_value: stop after a round whose new minima all lie above this (None: never).
         gamma: γ of the repulsion from the minima found so far.
         u: its radius u [box units].
+        unseen: with ``bayes``, also stop once the expected volume of the regions of
+            attraction not yet seen is below this (:func:`pinik.search.unseen_volume`;
+            None: only the estimate of the number of minima stops).
     """
     d = k.box.shape[0]
     cap = int(search.max_local) + hints.shape[0] + 1
@@ -455,6 +459,7 @@ def all_solutions(
         np.inf if stop_value is None else float(stop_value),
         float(gamma),
         float(u),
+        0.0 if unseen is None else float(unseen),
     )
     _all_solutions(tuple(k), state, tuple(search), several, hints, minima, closest, meta)
     rounds, local_count, successes, count, reason, ran = meta.tolist()

@@ -200,27 +200,59 @@ def _descend(start, problem, scratch, out, best_f):
 
 
 @njit(cache=True)
-def _reduce(sample, count, new_x, new_f, keep_fraction, total):
+def _before(a, b):
+    """``a`` sorts before ``b`` in numpy's ascending order (NaN last)."""
+    return a < b or (b != b and a == a)
+
+
+@njit(cache=True)
+def merged_order(old_f, new_f, keep, order):
+    """The first ``keep`` indices of a stable ascending sort of ``old_f ++ new_f``.
+
+    ``old_f`` is already sorted (the reduced sample, best first), so one merge of it
+    with the sorted new values gives what ``np.argsort(np.concatenate([old_f, new_f]),
+    kind="stable")[:keep]`` gives, in O(old + new log new) instead of a full sort.
+    Indices of new values are offset by ``len(old_f)``; ``order`` (at least keep)
+    receives them.
+    """
+    n_old = old_f.shape[0]
+    n_new = new_f.shape[0]
+    new_order = np.argsort(new_f, kind="mergesort")
+    i = 0
+    j = 0
+    for k in range(keep):
+        if j < n_new and (i >= n_old or _before(new_f[new_order[j]], old_f[i])):
+            order[k] = n_old + new_order[j]
+            j += 1
+        else:
+            order[k] = i
+            i += 1
+
+
+@njit(cache=True)
+def _reduce(sample, count, new_x, new_f, keep_fraction, total, order):
     """Merge a round's points into the reduced sample, keep the best fraction; returns its size."""
     n_round = new_x.shape[0]
-    for i in range(count):
-        sample.tmp_x[i] = sample.xs[i]
-        sample.tmp_f[i] = sample.fs[i]
-        sample.tmp_u[i] = sample.used[i]
-        sample.tmp_b[i] = sample.block[i]
-    for i in range(n_round):
-        sample.tmp_x[count + i] = new_x[i]
-        sample.tmp_f[count + i] = new_f[i]
-        sample.tmp_u[count + i] = False
-        sample.tmp_b[count + i] = np.inf
     merged = count + n_round
     keep = min(merged, max(1, int(math.ceil(keep_fraction * total))))
-    order = np.argsort(sample.tmp_f[:merged], kind="mergesort")[:keep]
+    merged_order(sample.fs[:count], new_f, keep, order)
     for i in range(keep):
-        sample.xs[i] = sample.tmp_x[order[i]]
-        sample.fs[i] = sample.tmp_f[order[i]]
-        sample.used[i] = sample.tmp_u[order[i]]
-        sample.block[i] = sample.tmp_b[order[i]]
+        k = order[i]
+        if k < count:
+            sample.tmp_x[i] = sample.xs[k]
+            sample.tmp_f[i] = sample.fs[k]
+            sample.tmp_u[i] = sample.used[k]
+            sample.tmp_b[i] = sample.block[k]
+        else:
+            sample.tmp_x[i] = new_x[k - count]
+            sample.tmp_f[i] = new_f[k - count]
+            sample.tmp_u[i] = False
+            sample.tmp_b[i] = np.inf
+    for i in range(keep):
+        sample.xs[i] = sample.tmp_x[i]
+        sample.fs[i] = sample.tmp_f[i]
+        sample.used[i] = sample.tmp_u[i]
+        sample.block[i] = sample.tmp_b[i]
     return keep
 
 
@@ -279,6 +311,7 @@ def first_solution(problem, state, search, hints, out):
     new_x = np.empty((n_round, d))
     new_f = np.empty(n_round)
     seeds = np.empty(cap, dtype=np.int64)
+    order = np.empty(cap, dtype=np.int64)
     count = 0
     rounds = 0
     for rounds in range(1, max_rounds + 1):
@@ -288,7 +321,7 @@ def first_solution(problem, state, search, hints, out):
         fill_uniform(state, low, span, new_x)
         objective_batch(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
         total = rounds * n_round
-        count = _reduce(sample, count, new_x, new_f, keep_fraction, total)
+        count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
         radius = critical_distance(total, d, sigma)
         nseeds = _seeds(sample, count, radius, scale, periodic, no_minima, min(room, count), seeds)
         for k in range(nseeds):
@@ -399,34 +432,17 @@ def _distance(x, m, periodic, squares):
 
 @njit(cache=True)
 def _absorb(x, f, pe, oe, minima, count, distinct, periodic, squares):
-    """Merge a successful end point into the minima (``_Found.absorb`` of pinik.search).
+    """Merge a successful end point into the minima (as :func:`merge_minima` does).
 
     The nearest known minimum closer than ``distinct`` takes a hit, and the end
-    point's place if it is better; otherwise the end point is a new minimum.
-    Returns the number of minima.
+    point's place (with its errors) if it is better; otherwise the end point is a
+    new minimum. Returns the number of minima.
     """
-    if count:
-        best = np.inf
-        j = 0
-        for k in range(count):
-            s = _distance(x, minima.x[k], periodic, squares)
-            if s < best:
-                best = s
-                j = k
-        if best < distinct:
-            minima.hits[j] += 1
-            if f < minima.f[j]:
-                minima.x[j, :] = x
-                minima.f[j] = f
-                minima.info[j, 0] = pe
-                minima.info[j, 1] = oe
-            return count
-    minima.x[count, :] = x
-    minima.f[count] = f
-    minima.hits[count] = 1
-    minima.info[count, 0] = pe
-    minima.info[count, 1] = oe
-    return count + 1
+    j, moved = _merge(x, f, minima.x, minima.f, minima.hits, count, distinct, periodic, squares)
+    if moved:
+        minima.info[j, 0] = pe
+        minima.info[j, 1] = oe
+    return count + 1 if j == count else count
 
 
 @njit(cache=True)
@@ -473,14 +489,119 @@ def _repel(thetas, known, nknown, box, gamma, u, out):
         out[s] += r
 
 
+# what merge_minima did with each end point
+MERGE_FAILED, MERGE_HIT, MERGE_MOVED, MERGE_NEW = 0, 1, 2, 3
+
+
 @njit(cache=True)
-def _done(solutions, successes, max_minima, bayes):
-    """The stop code after a batch of local searches (enough minima, Bayes), or -1."""
+def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, periodic, what, where):
+    """Merge a batch of local search end points into the minima, in order (compiled).
+
+    The merge of :func:`all_solutions` for :func:`pinik.search.minimize`: each
+    successful end point x[k] is a hit of the nearest minimum closer than
+    ``distinct`` (periodic coordinates modulo 2π), and takes its place if its
+    objective is lower; otherwise it becomes a new minimum at row ``count``.
+    The minima are the first ``count`` rows of ``minima_x`` (with room for k more),
+    ``minima_f`` and ``hits``, updated in place. ``what[k]`` receives
+    :data:`MERGE_FAILED`, :data:`MERGE_HIT`, :data:`MERGE_MOVED` or
+    :data:`MERGE_NEW`, ``where[k]`` the row of its minimum (−1 if it failed).
+
+    Returns the new number of minima.
+    """
+    squares = np.empty(x.shape[1])
+    for k in range(x.shape[0]):
+        if not success[k]:
+            what[k] = MERGE_FAILED
+            where[k] = -1
+            continue
+        j, moved = _merge(x[k], f[k], minima_x, minima_f, hits, count, distinct, periodic,
+                          squares)  # fmt: skip
+        if j == count:
+            count += 1
+            what[k] = MERGE_NEW
+        else:
+            what[k] = MERGE_MOVED if moved else MERGE_HIT
+        where[k] = j
+    return count
+
+
+@njit(cache=True)
+def first_lowest(f, current, have):
+    """The end point that becomes the closest one, scanning ``f`` in order, or −1.
+
+    An end point replaces the closest one so far (objective ``current``, if
+    ``have``) when its objective is strictly lower; the first one always does
+    when there is none yet.
+    """
+    j = -1
+    for k in range(f.shape[0]):
+        if not have or f[k] < current:
+            current = f[k]
+            have = True
+            j = k
+    return j
+
+
+@njit(cache=True)
+def _merge(x, f, minima_x, minima_f, hits, count, distinct, periodic, squares):
+    """Merge one successful end point into the first ``count`` minima (see :func:`merge_minima`).
+
+    Returns (its row, whether the end point took that row's place); the row is
+    ``count`` when it is a new minimum (the caller counts it).
+    """
+    if count:
+        best = np.inf
+        j = 0
+        for k in range(count):
+            s = _distance(x, minima_x[k], periodic, squares)
+            if s < best:
+                best = s
+                j = k
+        if best < distinct:
+            hits[j] += 1
+            if f < minima_f[j]:
+                minima_x[j, :] = x
+                minima_f[j] = f
+                return j, True
+            return j, False
+    minima_x[count, :] = x
+    minima_f[count] = f
+    hits[count] = 1
+    return count, True
+
+
+@njit(cache=True)
+def unseen_volume(w, n):
+    """Posterior expected relative volume of the regions of attraction not yet seen.
+
+    ``w(w + 1)/(n(n − 1))`` after n successful local searches found w distinct
+    minima (Boender & Rinnooy Kan 1987, with a uniform prior on the relative
+    sizes of the regions); 1 while n ≤ 1.
+    """
+    if n <= 1:
+        return 1.0
+    return w * (w + 1.0) / (n * (n - 1.0))
+
+
+@njit(cache=True)
+def stop_code(solutions, successes, max_minima, bayes, unseen):
+    """The stop code after a batch of local searches (enough minima, Bayes), or -1.
+
+    The Bayesian rules (with ``bayes``): the estimate of the number of minima
+    ``W = w(n − 1)/(n − w − 2)`` is below w + 0.5, or (with ``unseen`` > 0) the
+    expected volume of unseen regions of attraction (:func:`unseen_volume`) is
+    below ``unseen``. The second stops much sooner once many local searches keep
+    finding the same few minima (it needs about w/√unseen successes, the first
+    about 2w²).
+    """
     if max_minima >= 0 and solutions >= max_minima:
         return STOP_MAX_MINIMA
-    if bayes and solutions and successes > solutions + 2:
-        estimate = solutions * (successes - 1) / (successes - solutions - 2)
-        if estimate < solutions + 0.5:
+    if bayes and solutions:
+        if successes > solutions + 2:
+            estimate = solutions * (successes - 1) / (successes - solutions - 2)
+            if estimate < solutions + 0.5:
+                return STOP_BAYES
+        if unseen > 0.0 and unseen_volume(solutions, successes) < unseen:
             return STOP_BAYES
     return -1
 
@@ -498,7 +619,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     above ``stop_value``, or a budget. ``problem`` and ``search`` are a
     :class:`pinik.kernels.Kernel` and :class:`pinik.kernels.SearchArguments` as
     plain tuples; ``several`` is (max_minima (−1: no limit), distinct, bayes,
-    stop_value (∞: none), γ, u); ``hints`` (k, d) are tried first. ``minima``
+    stop_value (∞: none), γ, u, unseen (0: off)); ``hints`` (k, d) are tried first. ``minima``
     (a :class:`_Minima` of at least ``max_local + k`` rows) receives the
     minima in the order they were found, ``closest`` (d + 4) the x, f, success
     and errors of the end point with the lowest objective, and ``meta`` (6) the
@@ -506,7 +627,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     search ran.
     """
     low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search
-    max_minima, distinct, bayes, stop_value, gamma, u = several
+    max_minima, distinct, bayes, stop_value, gamma, u, unseen = several
     d = low.shape[0]
     no_minima = np.empty((0, d))
     scratch = _Scratch(
@@ -537,7 +658,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
             successes += 1
             count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
     if hints.shape[0]:
-        reason = _done(count_min, successes, max_minima, bayes)
+        reason = stop_code(count_min, successes, max_minima, bayes, unseen)
 
     cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
     sample = _Reduced(
@@ -547,6 +668,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     new_x = np.empty((n_round, d))
     new_f = np.empty(n_round)
     seeds = np.empty(cap, dtype=np.int64)
+    order = np.empty(cap, dtype=np.int64)
     count = 0
     while reason < 0 and rounds < max_rounds:
         rounds += 1
@@ -558,7 +680,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         objective_batch(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
         _repel(new_x, minima.x, count_min, problem[2], gamma, u, new_f)
         total = rounds * n_round
-        count = _reduce(sample, count, new_x, new_f, keep_fraction, total)
+        count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
         radius = critical_distance(total, d, sigma)
         used = sample.used[:count]
         nseeds = select_seeds(sample.xs[:count], used, sample.block[:count], radius, scale,
@@ -591,7 +713,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
             count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
             if count_min > before and f < best_new:
                 best_new = f
-        reason = _done(count_min, successes, max_minima, bayes)
+        reason = stop_code(count_min, successes, max_minima, bayes, unseen)
         if reason < 0 and nseeds and count_min and best_new > stop_value:
             reason = STOP_VALUE
     meta[0] = rounds
