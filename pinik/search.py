@@ -241,7 +241,7 @@ class SearchOptions:
     time_limit: float | None = None
     stop_value: float | None = None
     bayes: bool = True
-    unseen: float | None = None
+    unseen: float | None = 0.01
 
 
 class SearchStats(NamedTuple):
