@@ -16,10 +16,19 @@ Three parts, each printed as a Markdown table (and saved to out/bench_ik.json):
 3. The paper's arm with upright targets at 20 places in its workspace: distinct
    verified solutions (u = 0.2 rad) and time per place (the paper: 20–80
    solutions in 15–60 s).
+4. All solutions of Panda 6D and position targets (FK of random configurations)
+   against time: for each ``time_limit`` (and none), the solutions found, the
+   elapsed time of every call against its limit, and the recall of the union of
+   20 runs without a limit (other seeds): a solution of the union counts as
+   recalled when one of the run's solutions lies within ``distinct`` of it. A 6D
+   target of the 7-joint Panda has a 1-D set of solutions and a position target
+   a 4-D one: the distinct solutions are a covering of that set at spacing
+   ``distinct``, and the union of 20 runs is a denser covering than any one run.
 
 Usage:
     python scripts/bench_ik.py                      # the full benchmark (a few minutes)
     python scripts/bench_ik.py --targets 200 --ikpy-targets 50 --all-targets 50
+    python scripts/bench_ik.py --parts all panda    # only parts 2 and 4
 """
 
 from __future__ import annotations
@@ -39,6 +48,7 @@ from scipy.optimize import linear_sum_assignment
 import pinik
 
 TOL = 1e-5
+PARTS = ("single", "all", "paper", "panda")
 ROBOTS = [
     ("ur5", "tool0"),
     ("panda", "panda_hand"),
@@ -327,16 +337,119 @@ def part_paper(seed: int) -> dict:
     return out
 
 
+PANDA_LIMITS = (0.02, 0.05, 0.1, 0.2, 0.5, None)
+UNION_RUNS = 20
+
+
+def _solutions(robot: pinik.Robot, res: pinik.IKResult) -> np.ndarray:
+    thetas = [robot.theta_from_q(s.q) for s in res.solutions]
+    return np.array(thetas) if thetas else np.empty((0, robot.dof))
+
+
+def _recall(robot: pinik.Robot, union: np.ndarray, found: np.ndarray, u: float) -> float:
+    """Share of the union's solutions with one of ``found`` within u (periodic joints mod 2π)."""
+    if not len(union):
+        return float("nan")
+    if not len(found):
+        return 0.0
+    near = [np.min(robot.distance(found, x)) < u for x in union]
+    return float(np.mean(near))
+
+
+def part_panda(n_targets: int, seed: int) -> dict:
+    """Panda 6D and position targets: solutions and recall of the union of 20 runs, per limit."""
+    robot = pinik.load_robot("panda", tip="panda_hand")
+    u = pinik.PRESETS["precise"].distinct
+    rng = np.random.default_rng(seed + 4)
+    pinik.solve(robot, pinik.Target.pose(robot.fk(robot.neutral())), all_solutions=True, seed=0)
+    pinik.solve(robot, pinik.Target.pose(robot.fk(robot.neutral())), all_solutions=True,
+                time_limit=1.0, seed=0)  # fmt: skip
+    out = {}
+    for kind in ("pose", "position"):
+        rows: dict[str, dict[str, list[float]]] = {
+            str(t): {"found": [], "recall": [], "elapsed": [], "over": []} for t in PANDA_LIMITS
+        }
+        unions = []
+        for i in range(n_targets):
+            M = robot.fk(robot.random_configuration(rng))
+            target = (
+                pinik.Target.pose(M) if kind == "pose" else pinik.Target.position(M.translation)
+            )
+            runs = [
+                _solutions(robot, pinik.solve(robot, target, all_solutions=True, seed=1000 + k))
+                for k in range(UNION_RUNS)
+            ]
+            stacked = np.vstack(runs)
+            keep = pinik.search.distinct_rows(stacked, robot.periodic, u, len(stacked))
+            union = stacked[keep]
+            unions.append(len(union))
+            for limit in PANDA_LIMITS:
+                start = time.perf_counter()
+                res = pinik.solve(robot, target, all_solutions=True, time_limit=limit, seed=i)
+                elapsed = time.perf_counter() - start
+                row = rows[str(limit)]
+                row["found"].append(len(res.solutions))
+                row["recall"].append(_recall(robot, union, _solutions(robot, res), u))
+                row["elapsed"].append(elapsed)
+                row["over"].append(elapsed - limit if limit is not None else 0.0)
+        out[kind] = {
+            "targets": n_targets,
+            "union_median": float(np.median(unions)),
+            "limits": {
+                key: {
+                    "found_median": float(np.median(r["found"])),
+                    "recall_median": float(np.median(r["recall"])),
+                    "recall_min": float(np.min(r["recall"])),
+                    "elapsed_median_s": float(np.median(r["elapsed"])),
+                    "elapsed_max_s": float(np.max(r["elapsed"])),
+                    "worst_overrun_s": float(np.max(r["over"])),
+                }
+                for key, r in rows.items()
+            },
+        }
+        print(f"  panda {kind}: union {np.median(unions):.0f} solutions (median)", file=sys.stderr)
+    return out
+
+
 # --------------------------------------------------------------- report
-def markdown(single: list[dict], all_sol: dict | None, paper: dict) -> str:
+def markdown_panda(panda: dict) -> list[str]:
+    """Part 4 as Markdown."""
+    lines = [
+        "",
+        f"### Panda, all solutions against time (recall of the union of {UNION_RUNS} runs)",
+        "",
+        "| target | time_limit [s] | solutions (median) | recall median / min | "
+        "elapsed median / max [s] | worst overrun [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for kind, part in panda.items():
+        for key, r in part["limits"].items():
+            limit = "none" if key == "None" else key
+            lines.append(
+                f"| {kind} (union {part['union_median']:.0f}) | {limit} | "
+                f"{r['found_median']:.0f} | {r['recall_median']:.1%} / {r['recall_min']:.1%} | "
+                f"{r['elapsed_median_s']:.3f} / {r['elapsed_max_s']:.3f} | "
+                f"{r['worst_overrun_s']:+.4f} |"
+            )
+    lines.append("")
+    lines.append("worst overrun: the largest elapsed time minus its time_limit (negative: within).")
+    return lines
+
+
+def markdown(
+    single: list[dict], all_sol: dict | None, paper: dict | None, panda: dict | None = None
+) -> str:
     lines = ["### Single solution (6D, tolerance 1e-5, no start configuration)", ""]
+    if not single:
+        lines = []
     peers = [p for p in ("rtb ik_LM", "IKPy") if any(p in r for r in single)]
     head = "| robot | DoF | pinik success | pinik median / mean [ms] |"
     sep = "|---|---|---|---|"
     for p in peers:
         head += f" {p} success | {p} median / mean [ms] | median ratio |"
         sep += "---|---|---|"
-    lines += [head, sep]
+    if single:
+        lines += [head, sep]
     for r in single:
         pk = r["pinik"]
         line = (
@@ -353,8 +466,11 @@ def markdown(single: list[dict], all_sol: dict | None, paper: dict) -> str:
                 f" {s['median_ms'] / pk['median_ms']:.1f}× |"
             )
         lines.append(line)
-    lines.append("")
-    lines.append("median ratio: the peer's median time over pinik's (above 1: pinik is faster).")
+    if single:
+        lines.append("")
+        lines.append(
+            "median ratio: the peer's median time over pinik's (above 1: pinik is faster)."
+        )
     if all_sol:
         lines += [
             "",
@@ -367,20 +483,23 @@ def markdown(single: list[dict], all_sol: dict | None, paper: dict) -> str:
             f"{all_sol['median_ms']:.2f} / {all_sol['mean_ms']:.2f} / {all_sol['max_ms']:.1f} | "
             f"{all_sol['mean_found']:.2f} |",
         ]
-    lines += [
-        "",
-        "### Paper arm, upright targets at 20 places (distinct: u = 0.2 rad)",
-        "",
-        "| preset | solutions min / median / max | time median / max [s] |",
-        "|---|---|---|",
-    ]
-    for preset, s in paper.items():
-        lines.append(
-            f"| {preset} | {s['min_solutions']} / {s['median_solutions']:.0f} / "
-            f"{s['max_solutions']} | {s['median_s']:.3f} / {s['max_s']:.3f} |"
-        )
-    lines.append("| paper (C/C++, Core2 Duo) | 20–80 | 15–60 |")
-    return "\n".join(lines)
+    if paper:
+        lines += [
+            "",
+            "### Paper arm, upright targets at 20 places (distinct: u = 0.2 rad)",
+            "",
+            "| preset | solutions min / median / max | time median / max [s] |",
+            "|---|---|---|",
+        ]
+        for preset, s in paper.items():
+            lines.append(
+                f"| {preset} | {s['min_solutions']} / {s['median_solutions']:.0f} / "
+                f"{s['max_solutions']} | {s['median_s']:.3f} / {s['max_s']:.3f} |"
+            )
+        lines.append("| paper (C/C++, Core2 Duo) | 20–80 | 15–60 |")
+    if panda:
+        lines += markdown_panda(panda)
+    return "\n".join(lines).strip("\n")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -394,25 +513,51 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--all-targets", type=int, default=300, help="UR5 targets for all solutions"
     )
+    parser.add_argument(
+        "--panda-targets", type=int, default=5, help="Panda targets of each kind (part 4)"
+    )
+    parser.add_argument(
+        "--parts",
+        nargs="+",
+        choices=PARTS,
+        default=list(PARTS),
+        help="parts to run: single (1), all (2, UR5), paper (3), panda (4); default all four",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("out/bench_ik.json"))
-    parser.add_argument("--md", type=Path, default=Path("docs/bench_ik.md"))
+    parser.add_argument(
+        "--md",
+        type=Path,
+        default=None,
+        help="Markdown report (default: docs/bench_ik.md when all parts run, none otherwise)",
+    )
     args = parser.parse_args(argv)
-    print("single solution ...", file=sys.stderr)
-    single = part_single(args.targets, args.ikpy_targets, args.seed)
-    print("all solutions ...", file=sys.stderr)
-    all_sol = part_all(args.all_targets, args.seed)
-    print("paper arm ...", file=sys.stderr)
-    paper = part_paper(args.seed)
+    single, all_sol, paper, panda = [], None, None, None
+    if "single" in args.parts:
+        print("single solution ...", file=sys.stderr)
+        single = part_single(args.targets, args.ikpy_targets, args.seed)
+    if "all" in args.parts:
+        print("all solutions ...", file=sys.stderr)
+        all_sol = part_all(args.all_targets, args.seed)
+    if "paper" in args.parts:
+        print("paper arm ...", file=sys.stderr)
+        paper = part_paper(args.seed)
+    if "panda" in args.parts:
+        print("panda, all solutions against time ...", file=sys.stderr)
+        panda = part_panda(args.panda_targets, args.seed)
     command = "python scripts/bench_ik.py " + " ".join(argv if argv is not None else sys.argv[1:])
     text = (
         f"Command: `{command.strip()}` ({platform.machine()}, Python {platform.python_version()}, "
         f"Pinocchio {pin.__version__}; {args.targets} targets per robot, IKPy on "
-        f"{args.ikpy_targets}).\n\n" + markdown(single, all_sol, paper)
+        f"{args.ikpy_targets}).\n\n" + markdown(single, all_sol, paper, panda)
     )
     print(text)
-    args.md.parent.mkdir(parents=True, exist_ok=True)
-    args.md.write_text(text + "\n")
+    md = args.md
+    if md is None and set(args.parts) == set(PARTS):
+        md = Path("docs/bench_ik.md")
+    if md is not None:
+        md.parent.mkdir(parents=True, exist_ok=True)
+        md.write_text(text + "\n")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     meta = {
         "python": platform.python_version(),
@@ -421,7 +566,10 @@ def main(argv: list[str] | None = None) -> int:
         "command": "python scripts/bench_ik.py " + " ".join(argv or sys.argv[1:]),
     }
     args.out.write_text(
-        json.dumps({"meta": meta, "single": single, "all": all_sol, "paper": paper}, indent=2)
+        json.dumps(
+            {"meta": meta, "single": single, "all": all_sol, "paper": paper, "panda": panda},
+            indent=2,
+        )
     )
     return 0
 
