@@ -185,6 +185,14 @@ class ChainProblem:
             f = self.objective(ends.x, np.empty((0, ends.x.shape[1])))
         return LocalRuns(ends.x, f, success, np.column_stack([perr, oerr]))
 
+    def neighbours(self, x: np.ndarray, step: float, away: np.ndarray | None) -> np.ndarray:
+        """Start points a ``step`` along the curve of solutions through ``x``.
+
+        See :func:`pinik.kernels.walk`; empty unless the chain has exactly one joint
+        more than the target constrains.
+        """
+        return kernels.walk(self.kernel, x, step, away)
+
     def measure(self, x: np.ndarray) -> LocalRuns:
         """The target's errors at one configuration ``x`` (as if a local search ended there)."""
         k = self.kernel
@@ -235,7 +243,7 @@ class ChainProblem:
             self.kernel, search, stream.state, _hints(hints, self.box.dim),
             max_minima=options.max_minima, distinct=options.distinct, bayes=options.bayes,
             stop_value=options.stop_value, gamma=self.settings.gamma, u=self.settings.distinct,
-            unseen=options.unseen,
+            unseen=options.unseen, walk=options.walk,
         )  # fmt: skip
         return all_result(found, search, time.perf_counter() - start)
 

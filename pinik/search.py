@@ -14,7 +14,11 @@ One round k of the search:
    and no known minimum lies within the critical distance
    ``r_k = π^(-1/2) (Γ(1 + d/2) σ log(kN) / (kN))^(1/d)`` (single linkage in the
    box scaled to the unit cube; r_k shrinks as samples accumulate);
-4. merge the local minima that coincide (closer than ``distinct``);
+4. merge the local minima that coincide (closer than ``distinct``); where the
+   problem knows curves of solutions (``Problem.neighbours``: a chain with
+   one joint more than its target constrains), walk from each new minimum along
+   its curve in steps of ``walk·distinct`` while the steps find new minima, so
+   that the minima cover the curve;
 5. stop when a Bayesian rule says no minimum is left: the estimate of the
    number of minima, ``W = w(n − 1)/(n − w − 2)`` after n successful local
    searches found w distinct minima, is below w + 0.5, or the expected relative
@@ -178,7 +182,13 @@ class LocalRuns:
 
 
 class Problem(Protocol):
-    """What the search needs from a problem: a batched objective and batched local searches."""
+    """What the search needs from a problem: a batched objective and batched local searches.
+
+    A problem may also have ``neighbours(x, step, away) -> (k, d) array``: start
+    points for local searches a ``step`` along the set of solutions through the
+    solution ``x``, leaving out the way back towards ``away`` (None at the start
+    of a walk); :func:`minimize` then walks along it (``SearchOptions.walk``).
+    """
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
         """Objective at each row of ``x`` (n, d), repelled from the rows of ``known`` (k, d)."""
@@ -228,6 +238,11 @@ class SearchOptions:
             about 10·w successful local searches instead of 2·w² (on UR5 poses it
             misses no more analytic solutions than the estimate alone: see
             ``scripts/bench_ik.py``).
+        walk: with a problem that has ``neighbours``, walk from every new minimum
+            along its curve of solutions in steps of ``walk·distinct`` (above 1, so
+            that each step can be a new minimum); None: no walks. A random local
+            search lands at a random point of a curve, so random searches alone
+            leave gaps for long; the walks cover each curve they touch.
     """
 
     first_only: bool = False
@@ -241,7 +256,8 @@ class SearchOptions:
     time_limit: float | None = None
     stop_value: float | None = None
     bayes: bool = True
-    unseen: float | None = 0.01
+    unseen: float | None = 0.015
+    walk: float | None = 1.2
 
 
 class SearchStats(NamedTuple):
@@ -365,7 +381,11 @@ class _Found:
         self._f = np.empty(cap)
         self._hits = np.zeros(cap, dtype=np.int64)
         self._success = np.zeros(cap, dtype=bool)
+        self._parent = np.full(cap, -1, dtype=np.int64)  # the minimum a walk came from
         self._info: list[np.ndarray | None] = [m.info for m in known]
+        self.walked = self.count  # minima before this one have been walked from (or were known)
+        self.walk_minima = 0  # minima found by walks
+        self.walk_successes = 0  # successful local searches of walks
         for i, m in enumerate(known):
             self._x[i], self._f[i], self._hits[i], self._success[i] = m.x, m.f, m.hits, m.success
         self.closest: Minimum | None = None
@@ -396,14 +416,22 @@ class _Found:
         if need <= self._x.shape[0]:
             return
         cap = max(need, 2 * self._x.shape[0])
-        for name in ("_x", "_f", "_hits", "_success"):
+        for name in ("_x", "_f", "_hits", "_success", "_parent"):
             old = getattr(self, name)
-            grown = np.zeros((cap, *old.shape[1:]), dtype=old.dtype)
+            fill = -1 if name == "_parent" else 0
+            grown = np.full((cap, *old.shape[1:]), fill, dtype=old.dtype)
             grown[: self.count] = old[: self.count]
             setattr(self, name, grown)
 
-    def absorb(self, runs: LocalRuns) -> float:
-        """Merge a batch of local searches; returns the best objective among new minima."""
+    def parent(self, i: int) -> int:
+        """The minimum a walk came from to minimum i, or −1."""
+        return int(self._parent[i])
+
+    def absorb(self, runs: LocalRuns, parent: int = -1) -> float:
+        """Merge a batch of local searches; returns the best objective among new minima.
+
+        New minima remember ``parent``, the minimum a walk came from (−1: none).
+        """
         k = runs.x.shape[0]
         self.local_count += k
         if k == 0:
@@ -424,7 +452,11 @@ class _Found:
                                   self.distinct, self.box.periodic, what, where)  # fmt: skip
         self.success_count += int(ok.sum())
         self.solutions += self.count - before
+        if parent >= 0:
+            self.walk_successes += int(ok.sum())
+            self.walk_minima += self.count - before
         self._success[before : self.count] = True
+        self._parent[before : self.count] = parent
         self._info.extend([None] * (self.count - before))
         for i in np.flatnonzero(what >= MERGE_MOVED).tolist():
             self._info[where[i]] = None if runs.info is None else runs.info[i]
@@ -437,7 +469,9 @@ class _Found:
             return "first_solution"
         max_minima = -1 if options.max_minima is None else options.max_minima
         unseen = 0.0 if options.unseen is None else options.unseen
-        code = stop_code(self.solutions, self.success_count, max_minima, options.bayes, unseen)
+        code = stop_code(self.solutions, self.solutions - self.walk_minima,
+                         self.success_count - self.walk_successes, max_minima, options.bayes,
+                         unseen)  # fmt: skip
         return None if code < 0 else _STOP_REASONS[code]
 
 
@@ -508,6 +542,33 @@ class _Reduced:
         seeds = seeds[:nseeds]
         self.used[seeds] = True
         return seeds
+
+
+def _walk(problem: Problem, found: _Found, options: SearchOptions, deadline: float | None) -> None:
+    """Walk along the curves of solutions from the minima not walked from yet.
+
+    Each minimum's ``neighbours`` (away from the minimum the walk came from) are
+    local search starts; the new minima they find are walked from in turn, in the
+    order they were found, until no step finds a new minimum or a budget ends.
+    """
+    neighbours = getattr(problem, "neighbours", None)
+    if neighbours is None or not options.walk:
+        found.walked = found.count
+        return
+    step = options.walk * options.distinct
+    i = found.walked
+    while i < found.count and found.local_count < options.max_local:
+        if options.max_minima is not None and found.solutions >= options.max_minima:
+            break
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
+        p = found.parent(i)
+        starts = neighbours(found.x[i].copy(), step, None if p < 0 else found.x[p].copy())
+        starts = starts[: options.max_local - found.local_count]
+        if len(starts):
+            found.absorb(problem.local(starts, False), parent=i)
+        i += 1
+    found.walked = i
 
 
 def _deadline(start: float, options: SearchOptions, deadline: float | None) -> float | None:
@@ -600,6 +661,9 @@ def minimize(
             best_new, ran = _timed_local(problem, sample.xs[seeds], options.first_only, found,
                                          deadline)  # fmt: skip
             sample.used[seeds[ran:]] = False
+        if not options.first_only:
+            _walk(problem, found, options, deadline)
+        if deadline is not None:
             late = ran < seeds.size or time.perf_counter() >= deadline
         if on_round is not None:
             on_round(rounds, found.minima)

@@ -38,6 +38,7 @@ from .mlsl import (
     STOP_VALUE,
     _Minima,
     first_solution_batch,
+    walk_starts,
 )
 from .mlsl import all_solutions as _all_solutions
 from .mlsl import first_solution as _first_solution
@@ -74,6 +75,7 @@ __all__ = [
     "search_arguments",
     "stack_goals",
     "tip_jacobian",
+    "walk",
 ]
 
 
@@ -428,6 +430,7 @@ def all_solutions(
     gamma: float,
     u: float,
     unseen: float | None = None,
+    walk: float | None = None,
 ) -> AllSolutions:
     """The compiled several-solutions search (the stream ``state`` advances in place).
 
@@ -445,6 +448,8 @@ def all_solutions(
         unseen: with ``bayes``, also stop once the expected volume of the regions of
             attraction not yet seen is below this (:func:`pinik.search.unseen_volume`;
             None: only the estimate of the number of minima stops).
+        walk: follow curves of solutions from each new minimum in steps of
+            ``walk·distinct`` (:func:`walk`; None: no walks).
     """
     d = k.box.shape[0]
     cap = int(search.max_local) + hints.shape[0] + 1
@@ -460,6 +465,7 @@ def all_solutions(
         float(gamma),
         float(u),
         0.0 if unseen is None else float(unseen),
+        0.0 if walk is None else float(walk),
     )
     _all_solutions(tuple(k), state, tuple(search), several, hints, minima, closest, meta)
     rounds, local_count, successes, count, reason, ran = meta.tolist()
@@ -471,3 +477,27 @@ def all_solutions(
         minima.x[order], minima.f[order], minima.hits[order], info[:, 0], info[:, 1],
         closest[:d].copy() if ran else None, f, success > 0.5, position_error, orientation_error,
     )  # fmt: skip
+
+
+def walk(k: Kernel, x: np.ndarray, step: float, away: np.ndarray | None = None) -> np.ndarray:
+    """Start points one ``step`` along the curve of solutions through the solution ``x``.
+
+    Where the chain has one joint more than the target constrains, the solutions
+    near a regular solution ``x`` form a curve; the starts are ``x ± step·t`` for
+    its unit tangent t, projected into the box, leaving out the one nearer
+    ``away`` if given. Elsewhere (no curve, a singular ``x``) there are none.
+
+    Args:
+        k: the problem.
+        x: a solution (d,) [box units, e.g. rad].
+        step: the step along the curve [box units].
+        away: the point the walk came from (d,), or None.
+
+    Returns:
+        The starts (0, 1 or 2 rows, d columns).
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    out = np.empty((2, x.shape[0]))
+    there = x if away is None else np.ascontiguousarray(away, dtype=float)
+    count = walk_starts(tuple(k), x, float(step), there, away is not None, out)
+    return out[:count]

@@ -15,9 +15,20 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .descent import Work, lm, make_work
-from .kinematics import objective_batch
-from .layout import ALPHA, BOX_PERIODIC, GEODESIC, METRIC, REACH_ORIENTATION, REACH_POSITION
+from .descent import Work, lm, make_work, project
+from .kinematics import objective_batch, residual_and_jacobian
+from .layout import (
+    ALPHA,
+    BOX_PERIODIC,
+    GEODESIC,
+    GOAL_KIND,
+    METRIC,
+    POSE,
+    POSITION,
+    REACH_ORIENTATION,
+    REACH_POSITION,
+    WEIGHT,
+)
 
 
 @njit(cache=True)
@@ -435,7 +446,8 @@ def _absorb(x, f, pe, oe, minima, count, distinct, periodic, squares):
     """Merge a successful end point into the minima (as :func:`merge_minima` does).
 
     The nearest known minimum closer than ``distinct`` takes a hit, and the end
-    point's place (with its errors) if it is better; otherwise the end point is a
+    point's place (with its errors) if it is better and nearly the same point
+    (:data:`REFINE`); otherwise the end point is a
     new minimum. Returns the number of minima.
     """
     j, moved = _merge(x, f, minima.x, minima.f, minima.hits, count, distinct, periodic, squares)
@@ -489,6 +501,13 @@ def _repel(thetas, known, nknown, box, gamma, u, out):
         out[s] += r
 
 
+REFINE = 0.1
+"""A better end point takes a minimum's place only if closer than this share of ``distinct``.
+
+That is the same minimum found again, more precisely. Farther end points (on a curve of
+solutions, where every point is as good) leave the minimum where it is, so minima found
+``distinct`` apart stay so and cover the curve without gaps."""
+
 # what merge_minima did with each end point
 MERGE_FAILED, MERGE_HIT, MERGE_MOVED, MERGE_NEW = 0, 1, 2, 3
 
@@ -500,7 +519,8 @@ def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, perio
     The merge of :func:`all_solutions` for :func:`pinik.search.minimize`: each
     successful end point x[k] is a hit of the nearest minimum closer than
     ``distinct`` (periodic coordinates modulo 2π), and takes its place if its
-    objective is lower; otherwise it becomes a new minimum at row ``count``.
+    objective is lower and it is closer than ``REFINE·distinct``; otherwise it
+    becomes a new minimum at row ``count``.
     The minima are the first ``count`` rows of ``minima_x`` (with room for k more),
     ``minima_f`` and ``hits``, updated in place. ``what[k]`` receives
     :data:`MERGE_FAILED`, :data:`MERGE_HIT`, :data:`MERGE_MOVED` or
@@ -559,7 +579,7 @@ def _merge(x, f, minima_x, minima_f, hits, count, distinct, periodic, squares):
                 j = k
         if best < distinct:
             hits[j] += 1
-            if f < minima_f[j]:
+            if f < minima_f[j] and best < REFINE * distinct:
                 minima_x[j, :] = x
                 minima_f[j] = f
                 return j, True
@@ -584,26 +604,87 @@ def unseen_volume(w, n):
 
 
 @njit(cache=True)
-def stop_code(solutions, successes, max_minima, bayes, unseen):
+def stop_code(solutions, w, n, max_minima, bayes, unseen):
     """The stop code after a batch of local searches (enough minima, Bayes), or -1.
 
-    The Bayesian rules (with ``bayes``): the estimate of the number of minima
-    ``W = w(n − 1)/(n − w − 2)`` is below w + 0.5, or (with ``unseen`` > 0) the
-    expected volume of unseen regions of attraction (:func:`unseen_volume`) is
-    below ``unseen``. The second stops much sooner once many local searches keep
-    finding the same few minima (it needs about w/√unseen successes, the first
-    about 2w²).
+    ``solutions`` counts the distinct minima; ``w`` those found by the n
+    successful local searches from random starts (the rest were found by walks
+    along curves of solutions, which are not random draws: a curve counts once,
+    as the minimum its walk started from). The Bayesian rules (with ``bayes``):
+    the estimate of the number of regions ``W = w(n − 1)/(n − w − 2)`` is below
+    w + 0.5, or (with ``unseen`` > 0) the expected volume of the regions of
+    attraction not yet seen (:func:`unseen_volume`) is below ``unseen``. The
+    second stops much sooner once many local searches keep finding the same few
+    minima (it needs about w/√unseen successes, the first about 2w²).
     """
     if max_minima >= 0 and solutions >= max_minima:
         return STOP_MAX_MINIMA
-    if bayes and solutions:
-        if successes > solutions + 2:
-            estimate = solutions * (successes - 1) / (successes - solutions - 2)
-            if estimate < solutions + 0.5:
+    if bayes and w:
+        if n > w + 2:
+            estimate = w * (n - 1) / (n - w - 2)
+            if estimate < w + 0.5:
                 return STOP_BAYES
-        if unseen > 0.0 and unseen_volume(solutions, successes) < unseen:
+        if unseen > 0.0 and unseen_volume(w, n) < unseen:
             return STOP_BAYES
     return -1
+
+
+@njit(cache=True)
+def _task_rank(goal):
+    """Rows of the target's residual that constrain the tip (position 3, pose 6, upright 5)."""
+    kind = int(goal[GOAL_KIND])
+    if kind == POSITION:
+        return 3
+    if kind == POSE:
+        return 6
+    return 5
+
+
+@njit(cache=True)
+def walk_starts(problem, x, step, away, has_away, out):
+    """Start points one ``step`` along a curve of solutions through the solution ``x``.
+
+    When the chain has one joint more than the target constrains (a 7-joint arm
+    and a pose, a 6-joint arm and an upright target), the solutions through a
+    regular solution form a curve whose tangent is the null vector of the
+    residual's Jacobian. The starts are ``x ± step·t`` (projected into the box);
+    with ``has_away`` the one nearer ``away`` (the minimum the walk came from) is
+    left out. ``out`` (2, d) receives them. Returns how many (0: no curve here, or
+    a singular point, or another number of free joints).
+    """
+    links, axes, box, goal, opts = problem
+    d = x.shape[0]
+    if d - _task_rank(goal) != 1:
+        return 0
+    e = np.empty(6)
+    J = np.empty((6, d))
+    m, _, _ = residual_and_jacobian(x, links, axes, goal, opts[WEIGHT], e, J)
+    _, S, Vt = np.linalg.svd(J[:m])
+    if S[d - 2] <= 1e-9 * S[0]:
+        return 0
+    periodic = np.empty(d, dtype=np.bool_)
+    for j in range(d):
+        periodic[j] = box[j, BOX_PERIODIC] > 0.5
+    squares = np.empty(d)
+    count = 0
+    near = np.inf
+    for sign in (1.0, -1.0):
+        for j in range(d):
+            out[count, j] = x[j] + sign * step * Vt[d - 1, j]
+        project(out[count], box)
+        if not has_away:
+            count += 1
+            continue
+        dist = _distance(out[count], away, periodic, squares)
+        if count == 0:
+            near = dist
+            count = 1
+        elif dist < near:
+            return 1  # the first start leads away
+        else:
+            out[0, :] = out[1]
+            return 1
+    return count
 
 
 @njit(cache=True)
@@ -615,11 +696,14 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     keep the best fraction of all points so far, seed local searches from reduced
     points with no better point and no minimum within the critical distance,
     merge successful end points closer than ``distinct`` to a minimum into it,
-    and stop on the Bayesian rule, enough minima, a round whose new minima are all
-    above ``stop_value``, or a budget. ``problem`` and ``search`` are a
+    walk from each new minimum along its curve of solutions (:func:`walk_starts`,
+    steps of ``walk·distinct``) while the steps find new minima, and stop on the
+    Bayesian rules (:func:`stop_code`), enough minima, a round whose new minima
+    are all above ``stop_value``, or a budget. ``problem`` and ``search`` are a
     :class:`pinik.kernels.Kernel` and :class:`pinik.kernels.SearchArguments` as
     plain tuples; ``several`` is (max_minima (−1: no limit), distinct, bayes,
-    stop_value (∞: none), γ, u, unseen (0: off)); ``hints`` (k, d) are tried first. ``minima``
+    stop_value (∞: none), γ, u, unseen (0: off), walk (0: off)); ``hints`` (k, d)
+    are tried first. ``minima``
     (a :class:`_Minima` of at least ``max_local + k`` rows) receives the
     minima in the order they were found, ``closest`` (d + 4) the x, f, success
     and errors of the end point with the lowest objective, and ``meta`` (6) the
@@ -627,8 +711,13 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     search ran.
     """
     low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search
-    max_minima, distinct, bayes, stop_value, gamma, u, unseen = several
+    max_minima, distinct, bayes, stop_value, gamma, u, unseen, walk = several
     d = low.shape[0]
+    parent = np.full(minima.x.shape[0], -1, dtype=np.int64)  # the minimum a walk came from
+    starts = np.empty((2, d))
+    walked = 0  # minima before this one have been walked from
+    walk_minima = 0  # minima found by walks
+    walk_successes = 0  # successful local searches of walks
     no_minima = np.empty((0, d))
     scratch = _Scratch(
         make_work(d, problem[1].shape[0]), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
@@ -658,7 +747,8 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
             successes += 1
             count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
     if hints.shape[0]:
-        reason = stop_code(count_min, successes, max_minima, bayes, unseen)
+        reason = stop_code(count_min, count_min - walk_minima, successes - walk_successes,
+                           max_minima, bayes, unseen)  # fmt: skip
 
     cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
     sample = _Reduced(
@@ -713,7 +803,40 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
             count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
             if count_min > before and f < best_new:
                 best_new = f
-        reason = stop_code(count_min, successes, max_minima, bayes, unseen)
+        if walk > 0.0:
+            # follow the curves of solutions through the new minima, a step at a time
+            i = walked
+            while i < count_min and local_count < max_local:
+                if max_minima >= 0 and count_min >= max_minima:
+                    break
+                p = parent[i]
+                nstarts = walk_starts(problem, minima.x[i], walk * distinct,
+                                      minima.x[max(p, 0)], p >= 0, starts)  # fmt: skip
+                for k in range(min(nstarts, max_local - local_count)):
+                    local_count += 1
+                    ok, f, pe, oe = _end_point(starts[k], problem, scratch)
+                    if not any_run or f < closest_f:
+                        closest_f = f
+                        closest[:d] = trial
+                        closest[d] = f
+                        closest[d + 1] = 1.0 if ok else 0.0
+                        closest[d + 2] = pe
+                        closest[d + 3] = oe
+                    any_run = True
+                    if not ok:
+                        continue
+                    successes += 1
+                    walk_successes += 1
+                    before = count_min
+                    count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic,
+                                        squares)  # fmt: skip
+                    if count_min > before:
+                        parent[before] = i
+                        walk_minima += 1
+                i += 1
+            walked = i
+        reason = stop_code(count_min, count_min - walk_minima, successes - walk_successes,
+                           max_minima, bayes, unseen)  # fmt: skip
         if reason < 0 and nseeds and count_min and best_new > stop_value:
             reason = STOP_VALUE
     meta[0] = rounds
