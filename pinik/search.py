@@ -234,9 +234,10 @@ class SearchOptions:
         unseen: with ``bayes``, also stop once the expected relative volume of the
             regions of attraction not yet seen (:func:`unseen_volume`) is below
             this; None: only the estimate of the number of minima stops. The
-            default 0.01 stops a search that keeps finding the same w minima after
-            about 10·w successful local searches instead of 2·w² (on UR5 poses it
-            misses no more analytic solutions than the estimate alone: see
+            default 0.015 stops a search that keeps finding the same w minima
+            after about 8·w successful local searches instead of 2·w² (UR5 poses:
+            about 75 local searches instead of 155; of the analytic solutions of
+            1500 targets it missed 8 in 10 700, the estimate alone 4; see
             ``scripts/bench_ik.py``).
         walk: with a problem that has ``neighbours``, walk from every new minimum
             along its curve of solutions in steps of ``walk·distinct`` (above 1, so
