@@ -185,12 +185,14 @@ class ChainProblem:
             f = self.objective(ends.x, np.empty((0, ends.x.shape[1])))
         return LocalRuns(ends.x, f, success, np.column_stack([perr, oerr]))
 
-    def neighbours(self, x: np.ndarray, step: float, away: np.ndarray | None) -> np.ndarray:
+    def neighbours(self, x: np.ndarray, step: float, away: np.ndarray | None) -> np.ndarray | None:
         """Start points a ``step`` along the curve of solutions through ``x``.
 
-        See :func:`pinik.kernels.walk`; empty unless the chain has exactly one joint
-        more than the target constrains.
+        See :func:`pinik.kernels.walk` (empty at a singular ``x``); None when the chain
+        has not exactly one joint more than the target constrains (no curves to walk).
         """
+        if not kernels.has_curves(self.kernel):
+            return None
         return kernels.walk(self.kernel, x, step, away)
 
     def measure(self, x: np.ndarray) -> LocalRuns:

@@ -184,10 +184,11 @@ class LocalRuns:
 class Problem(Protocol):
     """What the search needs from a problem: a batched objective and batched local searches.
 
-    A problem may also have ``neighbours(x, step, away) -> (k, d) array``: start
-    points for local searches a ``step`` along the set of solutions through the
-    solution ``x``, leaving out the way back towards ``away`` (None at the start
-    of a walk); :func:`minimize` then walks along it (``SearchOptions.walk``).
+    A problem may also have ``neighbours(x, step, away) -> (k, d) array | None``:
+    start points for local searches a ``step`` along the set of solutions through
+    the solution ``x``, leaving out the way back towards ``away`` (None at the
+    start of a walk), or None if the problem has no such sets anywhere;
+    :func:`minimize` then walks along them (``SearchOptions.walk``).
     """
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
@@ -237,7 +238,7 @@ class SearchOptions:
             default 0.015 stops a search that keeps finding the same w minima
             after about 8·w successful local searches instead of 2·w² (UR5 poses:
             about 75 local searches instead of 155; of the analytic solutions of
-            1500 targets it missed 8 in 10 700, the estimate alone 4; see
+            1500 targets it missed 8 of about 10 600, the estimate alone 4; see
             ``scripts/bench_ik.py``).
         walk: with a problem that has ``neighbours``, walk from every new minimum
             along its curve of solutions in steps of ``walk·distinct`` (above 1, so
@@ -385,6 +386,7 @@ class _Found:
         self._parent = np.full(cap, -1, dtype=np.int64)  # the minimum a walk came from
         self._info: list[np.ndarray | None] = [m.info for m in known]
         self.walked = self.count  # minima before this one have been walked from (or were known)
+        self.no_curves = False  # the problem said it has no curves of solutions to walk along
         self.walk_minima = 0  # minima found by walks
         self.walk_successes = 0  # successful local searches of walks
         for i, m in enumerate(known):
@@ -553,7 +555,7 @@ def _walk(problem: Problem, found: _Found, options: SearchOptions, deadline: flo
     order they were found, until no step finds a new minimum or a budget ends.
     """
     neighbours = getattr(problem, "neighbours", None)
-    if neighbours is None or not options.walk:
+    if neighbours is None or not options.walk or found.no_curves:
         found.walked = found.count
         return
     step = options.walk * options.distinct
@@ -565,6 +567,10 @@ def _walk(problem: Problem, found: _Found, options: SearchOptions, deadline: flo
             break
         p = found.parent(i)
         starts = neighbours(found.x[i].copy(), step, None if p < 0 else found.x[p].copy())
+        if starts is None:  # the problem has no curves of solutions anywhere
+            found.no_curves = True
+            i = found.count
+            break
         starts = starts[: options.max_local - found.local_count]
         if len(starts):
             found.absorb(problem.local(starts, False), parent=i)

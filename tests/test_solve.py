@@ -157,10 +157,13 @@ def test_time_limit_is_honoured(paper_arm):
     import time
 
     t = pinik.Target.upright([0.5, -0.3, 0.2])
+    # without a limit the search takes about 10 ms (walks along the curves of solutions)
     start = time.perf_counter()
-    res = pinik.solve(paper_arm, t, all_solutions=True, time_limit=0.05, seed=0)
+    res = pinik.solve(paper_arm, t, all_solutions=True, time_limit=0.002, seed=0)
     assert time.perf_counter() - start < 1.0
     assert res.stats.stop_reason == "time_limit" and res.reached
+    whole = pinik.solve(paper_arm, t, all_solutions=True, time_limit=5.0, seed=0)
+    assert whole.stats.stop_reason == "bayes" and len(whole.solutions) > len(res.solutions)
 
 
 def test_se3_target_is_accepted(ur5):
@@ -342,3 +345,66 @@ def test_all_solutions_with_a_time_limit_use_the_clock_watching_search(ur5, monk
     assert res.reached
     with pytest.raises(AssertionError, match="time limit"):
         pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, seed=0)
+
+
+def _pose_error(robot, q, M) -> float:
+    return float(np.linalg.norm(pin.log6(M.actInv(robot.fk(q))).vector))
+
+
+def test_walk_steps_along_the_self_motion_of_a_redundant_chain(panda, ur5, paper_arm):
+    """kernels.walk's starts lie a step along the tangent of the solution curve (Pinocchio FK)."""
+    from pinik import kernels
+
+    q = np.array([0.3, -0.4, 0.2, -1.9, 0.1, 1.6, 0.5])  # away from the joint limits
+    M = panda.fk(panda.q_from_theta(q))
+    problem = ChainProblem(panda, pinik.Target.pose(M), resolve_settings(None))
+    starts = kernels.walk(problem.kernel, q, 0.24)
+    assert starts.shape == (2, 7)
+    t = (starts[0] - q) / 0.24
+    assert np.allclose(starts[1], q - 0.24 * t) and np.linalg.norm(t) == pytest.approx(1.0)
+    # along t the pose changes only to second order; along any other direction to first order
+    err = [_pose_error(panda, panda.q_from_theta(q + h * t), M) for h in (1e-3, 2e-3)]
+    assert err[0] < 1e-5 and err[1] / err[0] == pytest.approx(4.0, rel=0.05)
+    other = np.random.default_rng(0).normal(size=7)
+    other -= (other @ t) * t
+    other /= np.linalg.norm(other)
+    assert _pose_error(panda, panda.q_from_theta(q + 1e-3 * other), M) > 50 * err[0]
+    # with the point the walk came from, only the start leading away is left
+    away = kernels.walk(problem.kernel, q, 0.24, away=q - 0.1 * t)
+    assert away.shape == (1, 7) and np.allclose(away[0], starts[0])
+    # no curve: a pose of a 6-joint arm (isolated solutions); a curve: an upright target
+    qu = np.array([0.4, -1.1, 1.3, -0.9, 1.2, 0.5])
+    pose6 = ChainProblem(ur5, pinik.Target.pose(ur5.fk(qu)), resolve_settings(None))
+    assert kernels.walk(pose6.kernel, qu, 0.24).shape == (0, 6)
+    qp = np.array([1.0, 2.0, 2.5, 1.5, 2.0, 1.0])
+    up = ChainProblem(paper_arm, pinik.Target.upright(paper_arm.fk(qp).translation),
+                      resolve_settings(None))  # fmt: skip
+    assert kernels.walk(up.kernel, paper_arm.theta_from_q(paper_arm.q_from_theta(qp)),
+                        0.24).shape == (2, 6)  # fmt: skip
+
+
+def test_all_solutions_of_a_panda_pose_cover_its_self_motion(panda):
+    """The solutions of a 7-joint pose lie on its curve of solutions, distinct apart, and cover it.
+
+    q itself is a solution: some solution lies within (walk + 1)/2 · distinct of it, and the
+    compiled search is the generic one step for step (walks included).
+    """
+    q = np.array([0.3, -0.4, 0.2, -1.9, 0.1, 1.6, 0.5])
+    M = panda.fk(panda.q_from_theta(q))
+    res = pinik.solve(panda, pinik.Target.pose(M), all_solutions=True, seed=2)
+    u = resolve_settings(None).distinct
+    thetas = np.array([panda.theta_from_q(s.q) for s in res.solutions])
+    assert len(thetas) > 10
+    for i, s in enumerate(res.solutions):
+        assert _pose_error(panda, s.q, M) < 1e-5
+        assert np.all(panda.distance(thetas[:i], thetas[i]) >= u)
+    assert (
+        np.min(panda.distance(thetas, q))
+        < 0.5 * (1 + search_options(resolve_settings(None)).walk) * u
+    )
+    settings_ = resolve_settings(None)
+    options = search_options(settings_, first_only=False)
+    problem = ChainProblem(panda, pinik.Target.pose(M), settings_)
+    hints = np.array([q + 0.05])
+    _same_search(problem.all_solutions(Stream(3), options, hints),
+                 minimize(problem, problem.box, Stream(3), options, hints=hints))  # fmt: skip

@@ -37,7 +37,9 @@ from .mlsl import (
     STOP_MAX_ROUNDS,
     STOP_VALUE,
     _Minima,
+    _repel,
     first_solution_batch,
+    task_rank,
     walk_starts,
 )
 from .mlsl import all_solutions as _all_solutions
@@ -68,6 +70,7 @@ __all__ = [
     "first_solution",
     "first_solutions",
     "fk_batch",
+    "has_curves",
     "kernel",
     "local_searches",
     "objective",
@@ -293,10 +296,18 @@ def search_arguments(box: Box, options: SearchOptions, samples_per_round: int) -
 
 
 def objective(k: Kernel, x: np.ndarray, known: np.ndarray, gamma: float, u: float) -> np.ndarray:
-    """The paper's objective at each row of ``x``, repelled (γ, u; Eq. 2) from ``known``."""
+    """The paper's objective at each row of ``x``, repelled (γ, u; Eq. 2) from ``known``.
+
+    The repulsion is added by the several-solutions search's own kernel, which drops
+    a known point as soon as it is u away (the same value, bit for bit, as
+    ``objective_batch`` with ``known``; much faster with hundreds of known points).
+    """
     out = np.empty(x.shape[0])
+    x = np.ascontiguousarray(x, dtype=float)
     known = np.ascontiguousarray(known, dtype=float).reshape(-1, x.shape[1])
-    objective_batch(tuple(k), np.ascontiguousarray(x), known, known.shape[0], gamma, u, out)
+    problem = tuple(k)
+    objective_batch(problem, x, known, 0, 0.0, 1.0, out)
+    _repel(x, known, known.shape[0], k.box, gamma, u, out)
     return out
 
 
@@ -501,3 +512,8 @@ def walk(k: Kernel, x: np.ndarray, step: float, away: np.ndarray | None = None) 
     there = x if away is None else np.ascontiguousarray(away, dtype=float)
     count = walk_starts(tuple(k), x, float(step), there, away is not None, out)
     return out[:count]
+
+
+def has_curves(k: Kernel) -> bool:
+    """The solutions form curves: the chain has one joint more than the target constrains."""
+    return k.box.shape[0] - int(task_rank(k.goal)) == 1

@@ -630,7 +630,7 @@ def stop_code(solutions, w, n, max_minima, bayes, unseen):
 
 
 @njit(cache=True)
-def _task_rank(goal):
+def task_rank(goal):
     """Rows of the target's residual that constrain the tip (position 3, pose 6, upright 5)."""
     kind = int(goal[GOAL_KIND])
     if kind == POSITION:
@@ -654,7 +654,7 @@ def walk_starts(problem, x, step, away, has_away, out):
     """
     links, axes, box, goal, opts = problem
     d = x.shape[0]
-    if d - _task_rank(goal) != 1:
+    if d - task_rank(goal) != 1:
         return 0
     e = np.empty(6)
     J = np.empty((6, d))
