@@ -185,14 +185,16 @@ class ChainProblem:
             f = self.objective(ends.x, np.empty((0, ends.x.shape[1])))
         return LocalRuns(ends.x, f, success, np.column_stack([perr, oerr]))
 
-    def neighbours(self, x: np.ndarray, step: float, away: np.ndarray | None) -> np.ndarray | None:
+    @property
+    def curves(self) -> bool:
+        """The solutions form curves: the chain has one joint more than the target constrains."""
+        return kernels.has_curves(self.kernel)
+
+    def neighbours(self, x: np.ndarray, step: float, away: np.ndarray | None) -> np.ndarray:
         """Start points a ``step`` along the curve of solutions through ``x``.
 
-        See :func:`pinik.kernels.walk` (empty at a singular ``x``); None when the chain
-        has not exactly one joint more than the target constrains (no curves to walk).
+        See :func:`pinik.kernels.walk` (none at a singular ``x`` or without :attr:`curves`).
         """
-        if not kernels.has_curves(self.kernel):
-            return None
         return kernels.walk(self.kernel, x, step, away)
 
     def measure(self, x: np.ndarray) -> LocalRuns:

@@ -46,6 +46,7 @@ from .errors import InvalidArgumentError
 from .kernels.mlsl import (
     MERGE_MOVED,
     MERGE_NEW,
+    REFINE,
     critical_distance,
     distinct_rows,
     fill_uniform,
@@ -184,11 +185,11 @@ class LocalRuns:
 class Problem(Protocol):
     """What the search needs from a problem: a batched objective and batched local searches.
 
-    A problem may also have ``neighbours(x, step, away) -> (k, d) array | None``:
-    start points for local searches a ``step`` along the set of solutions through
-    the solution ``x``, leaving out the way back towards ``away`` (None at the
-    start of a walk), or None if the problem has no such sets anywhere;
-    :func:`minimize` then walks along them (``SearchOptions.walk``).
+    A problem whose solutions form curves may say so with ``curves = True`` and
+    give ``neighbours(x, step, away) -> (k, d) array``: start points for local
+    searches a ``step`` along the curve through the solution ``x``, leaving out
+    the way back towards ``away`` (None at the start of a walk); :func:`minimize`
+    then walks along them (``SearchOptions.walk``).
     """
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
@@ -240,11 +241,13 @@ class SearchOptions:
             about 75 local searches instead of 155; of the analytic solutions of
             1500 targets it missed 8 of about 10 600, the estimate alone 4; see
             ``scripts/bench_ik.py``).
-        walk: with a problem that has ``neighbours``, walk from every new minimum
-            along its curve of solutions in steps of ``walk·distinct`` (above 1, so
-            that each step can be a new minimum); None: no walks. A random local
-            search lands at a random point of a curve, so random searches alone
-            leave gaps for long; the walks cover each curve they touch.
+        walk: with a problem that has curves (see :class:`Problem`) and no ``max_minima``, walk
+            from every new minimum along its curve of solutions in steps of
+            ``walk·distinct`` (above 1, so that each step can be a new minimum);
+            None: no walks. A random local search lands at a random point of a
+            curve, so random searches alone leave gaps for long; the walks cover
+            each curve they touch. A search for a few minima does not walk: its
+            minima stay spread over the curves rather than next to each other.
     """
 
     first_only: bool = False
@@ -374,8 +377,12 @@ def default_samples(dim: int, first_only: bool) -> int:
 class _Found:
     """The minima found so far (arrays, merged by compiled code), the closest end point, counts."""
 
-    def __init__(self, box: Box, distinct: float, known: list[Minimum] | None) -> None:
+    def __init__(
+        self, box: Box, distinct: float, known: list[Minimum] | None, walking: bool = False
+    ) -> None:
         self.box, self.distinct = box, distinct
+        self.walking = walking
+        self.near = REFINE * distinct if walking else distinct  # see pinik.kernels.mlsl.REFINE
         known = list(known or [])
         self.count = len(known)
         cap = max(16, 2 * self.count)
@@ -386,7 +393,6 @@ class _Found:
         self._parent = np.full(cap, -1, dtype=np.int64)  # the minimum a walk came from
         self._info: list[np.ndarray | None] = [m.info for m in known]
         self.walked = self.count  # minima before this one have been walked from (or were known)
-        self.no_curves = False  # the problem said it has no curves of solutions to walk along
         self.walk_minima = 0  # minima found by walks
         self.walk_successes = 0  # successful local searches of walks
         for i, m in enumerate(known):
@@ -451,8 +457,8 @@ class _Found:
         what = np.empty(k, dtype=np.int64)
         where = np.empty(k, dtype=np.int64)
         before = self.count
-        self.count = merge_minima(x, f, ok, self._x, self._f, self._hits, before,
-                                  self.distinct, self.box.periodic, what, where)  # fmt: skip
+        self.count = merge_minima(x, f, ok, self._x, self._f, self._hits, before, self.distinct,
+                                  self.near, self.box.periodic, what, where)  # fmt: skip
         self.success_count += int(ok.sum())
         self.solutions += self.count - before
         if parent >= 0:
@@ -554,23 +560,17 @@ def _walk(problem: Problem, found: _Found, options: SearchOptions, deadline: flo
     local search starts; the new minima they find are walked from in turn, in the
     order they were found, until no step finds a new minimum or a budget ends.
     """
-    neighbours = getattr(problem, "neighbours", None)
-    if neighbours is None or not options.walk or found.no_curves:
+    if not found.walking:
         found.walked = found.count
         return
-    step = options.walk * options.distinct
+    neighbours = problem.neighbours  # type: ignore[attr-defined]
+    step = float(options.walk or 0.0) * options.distinct
     i = found.walked
     while i < found.count and found.local_count < options.max_local:
-        if options.max_minima is not None and found.solutions >= options.max_minima:
-            break
         if deadline is not None and time.perf_counter() >= deadline:
             break
         p = found.parent(i)
         starts = neighbours(found.x[i].copy(), step, None if p < 0 else found.x[p].copy())
-        if starts is None:  # the problem has no curves of solutions anywhere
-            found.no_curves = True
-            i = found.count
-            break
         starts = starts[: options.max_local - found.local_count]
         if len(starts):
             found.absorb(problem.local(starts, False), parent=i)
@@ -641,7 +641,8 @@ def minimize(
     start = time.perf_counter()
     deadline = _deadline(start, options, deadline)
     n_round = options.samples_per_round or default_samples(box.dim, options.first_only)
-    found = _Found(box, options.distinct, known)
+    walking = bool(options.walk) and options.max_minima is None and not options.first_only
+    found = _Found(box, options.distinct, known, walking and getattr(problem, "curves", False))
     sample = _Reduced(box.dim)
     reason = None
     rounds = 0

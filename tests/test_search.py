@@ -173,7 +173,8 @@ def test_merge_minima_is_the_plain_sequential_merge_modulo_two_pi():
     cap = 301
     mx, mf, hits = np.empty((cap, 3)), np.empty(cap), np.zeros(cap, dtype=np.int64)
     what, where = np.empty(300, dtype=np.int64), np.empty(300, dtype=np.int64)
-    count = merge_minima(x, f, ok, mx, mf, hits, 0, distinct, periodic, what, where)
+    near = REFINE * distinct  # as in a search that walks along curves
+    count = merge_minima(x, f, ok, mx, mf, hits, 0, distinct, near, periodic, what, where)
     # the reference: nearest minimum closer than distinct takes a hit (and the place if better
     # and nearly the same point), otherwise a new minimum
     ref_x, ref_f, ref_hits, ref_what, ref_where = [], [], [], [], []
@@ -187,7 +188,7 @@ def test_merge_minima_is_the_plain_sequential_merge_modulo_two_pi():
             j = int(np.argmin(dist))
             if dist[j] < distinct:
                 ref_hits[j] += 1
-                moved = f[k] < ref_f[j] and dist[j] < REFINE * distinct
+                moved = f[k] < ref_f[j] and dist[j] < near
                 if moved:
                     ref_x[j], ref_f[j] = x[k], f[k]
                 ref_what.append(MERGE_MOVED if moved else MERGE_HIT)
@@ -252,6 +253,8 @@ def test_unseen_volume_rule_stops_sooner_than_the_estimate():
 class Circle:
     """(‖x‖² − 1)²: a circle of minima of value 0; its tangent gives the walk's neighbours."""
 
+    curves = True
+
     def objective(self, x, known):
         return (np.sum(x * x, axis=1) - 1.0) ** 2
 
@@ -273,11 +276,10 @@ def test_walks_cover_a_curve_of_minima_without_gaps():
     walked = minimize(Circle(), box, Stream(4), SearchOptions(distinct=u))
     plain = minimize(Circle(), box, Stream(4), SearchOptions(distinct=u, walk=None))
     for result in (walked, plain):
-        x = np.array([m.x for m in result.solutions])
-        assert np.allclose(np.linalg.norm(x, axis=1), 1.0)
-        for i in range(len(x)):  # distinct apart
-            assert np.all(np.linalg.norm(x[:i] - x[i], axis=1) >= u)
+        assert np.allclose([np.linalg.norm(m.x) for m in result.solutions], 1.0)
     x = np.array([m.x for m in walked.solutions])
+    for i in range(len(x)):  # distinct apart: a walk's minima do not move when merged into
+        assert np.all(np.linalg.norm(x[:i] - x[i], axis=1) >= u)
     angles = np.linspace(0, 2 * np.pi, 2000, endpoint=False)
     circle = np.column_stack([np.cos(angles), np.sin(angles)])
     gaps = [np.min(np.linalg.norm(x - p, axis=1)) for p in circle]

@@ -442,15 +442,16 @@ def _distance(x, m, periodic, squares):
 
 
 @njit(cache=True)
-def _absorb(x, f, pe, oe, minima, count, distinct, periodic, squares):
+def _absorb(x, f, pe, oe, minima, count, distinct, near, periodic, squares):
     """Merge a successful end point into the minima (as :func:`merge_minima` does).
 
     The nearest known minimum closer than ``distinct`` takes a hit, and the end
-    point's place (with its errors) if it is better and nearly the same point
-    (:data:`REFINE`); otherwise the end point is a
+    point's place (with its errors) if it is better and closer than ``near``;
+    otherwise the end point is a
     new minimum. Returns the number of minima.
     """
-    j, moved = _merge(x, f, minima.x, minima.f, minima.hits, count, distinct, periodic, squares)
+    j, moved = _merge(x, f, minima.x, minima.f, minima.hits, count, distinct, near, periodic,
+                      squares)  # fmt: skip
     if moved:
         minima.info[j, 0] = pe
         minima.info[j, 1] = oe
@@ -502,24 +503,28 @@ def _repel(thetas, known, nknown, box, gamma, u, out):
 
 
 REFINE = 0.1
-"""A better end point takes a minimum's place only if closer than this share of ``distinct``.
+"""In a search that walks along curves of solutions, a better end point takes a minimum's place
+only if closer than this share of ``distinct``.
 
 That is the same minimum found again, more precisely. Farther end points (on a curve of
 solutions, where every point is as good) leave the minimum where it is, so minima found
-``distinct`` apart stay so and cover the curve without gaps."""
+``distinct`` apart stay so and cover the curve without gaps. Other searches (isolated minima)
+let any better end point merged into a minimum take its place."""
 
 # what merge_minima did with each end point
 MERGE_FAILED, MERGE_HIT, MERGE_MOVED, MERGE_NEW = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, periodic, what, where):
+def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, near, periodic, what,
+                 where):  # fmt: skip
     """Merge a batch of local search end points into the minima, in order (compiled).
 
     The merge of :func:`all_solutions` for :func:`pinik.search.minimize`: each
     successful end point x[k] is a hit of the nearest minimum closer than
     ``distinct`` (periodic coordinates modulo 2π), and takes its place if its
-    objective is lower and it is closer than ``REFINE·distinct``; otherwise it
+    objective is lower and it is closer than ``near`` (``distinct``, or
+    ``REFINE·distinct`` in a search that walks along curves); otherwise it
     becomes a new minimum at row ``count``.
     The minima are the first ``count`` rows of ``minima_x`` (with room for k more),
     ``minima_f`` and ``hits``, updated in place. ``what[k]`` receives
@@ -534,7 +539,7 @@ def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, perio
             what[k] = MERGE_FAILED
             where[k] = -1
             continue
-        j, moved = _merge(x[k], f[k], minima_x, minima_f, hits, count, distinct, periodic,
+        j, moved = _merge(x[k], f[k], minima_x, minima_f, hits, count, distinct, near, periodic,
                           squares)  # fmt: skip
         if j == count:
             count += 1
@@ -563,7 +568,7 @@ def first_lowest(f, current, have):
 
 
 @njit(cache=True)
-def _merge(x, f, minima_x, minima_f, hits, count, distinct, periodic, squares):
+def _merge(x, f, minima_x, minima_f, hits, count, distinct, near, periodic, squares):
     """Merge one successful end point into the first ``count`` minima (see :func:`merge_minima`).
 
     Returns (its row, whether the end point took that row's place); the row is
@@ -579,7 +584,7 @@ def _merge(x, f, minima_x, minima_f, hits, count, distinct, periodic, squares):
                 j = k
         if best < distinct:
             hits[j] += 1
-            if f < minima_f[j] and best < REFINE * distinct:
+            if f < minima_f[j] and best < near:
                 minima_x[j, :] = x
                 minima_f[j] = f
                 return j, True
@@ -696,8 +701,9 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     keep the best fraction of all points so far, seed local searches from reduced
     points with no better point and no minimum within the critical distance,
     merge successful end points closer than ``distinct`` to a minimum into it,
-    walk from each new minimum along its curve of solutions (:func:`walk_starts`,
-    steps of ``walk·distinct``) while the steps find new minima, and stop on the
+    walk (without a limit on the minima) from each new minimum along its curve of
+    solutions (:func:`walk_starts`, steps of ``walk·distinct``) while the steps
+    find new minima, and stop on the
     Bayesian rules (:func:`stop_code`), enough minima, a round whose new minima
     are all above ``stop_value``, or a budget. ``problem`` and ``search`` are a
     :class:`pinik.kernels.Kernel` and :class:`pinik.kernels.SearchArguments` as
@@ -716,6 +722,8 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     parent = np.full(minima.x.shape[0], -1, dtype=np.int64)  # the minimum a walk came from
     starts = np.empty((2, d))
     walked = 0  # minima before this one have been walked from
+    walking = walk > 0.0 and max_minima < 0 and d - task_rank(problem[3]) == 1
+    near = REFINE * distinct if walking else distinct  # see REFINE
     walk_minima = 0  # minima found by walks
     walk_successes = 0  # successful local searches of walks
     no_minima = np.empty((0, d))
@@ -745,7 +753,9 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         any_run = True
         if ok:
             successes += 1
-            count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
+            count_min = _absorb(
+                trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
+            )
     if hints.shape[0]:
         reason = stop_code(count_min, count_min - walk_minima, successes - walk_successes,
                            max_minima, bayes, unseen)  # fmt: skip
@@ -800,15 +810,15 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
                 continue
             successes += 1
             before = count_min
-            count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
+            count_min = _absorb(
+                trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
+            )
             if count_min > before and f < best_new:
                 best_new = f
-        if walk > 0.0:
+        if walking:
             # follow the curves of solutions through the new minima, a step at a time
             i = walked
             while i < count_min and local_count < max_local:
-                if max_minima >= 0 and count_min >= max_minima:
-                    break
                 p = parent[i]
                 nstarts = walk_starts(problem, minima.x[i], walk * distinct,
                                       minima.x[max(p, 0)], p >= 0, starts)  # fmt: skip
@@ -828,7 +838,8 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
                     successes += 1
                     walk_successes += 1
                     before = count_min
-                    count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic,
+                    count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, near,
+                                        periodic,
                                         squares)  # fmt: skip
                     if count_min > before:
                         parent[before] = i
