@@ -15,15 +15,16 @@ One round k of the search:
    ``r_k = π^(-1/2) (Γ(1 + d/2) σ log(kN) / (kN))^(1/d)`` (single linkage in the
    box scaled to the unit cube; r_k shrinks as samples accumulate);
 4. merge the local minima that coincide (closer than ``distinct``); where the
-   problem knows curves of solutions (``Problem.neighbours``: a chain with
-   one joint more than its target constrains), walk from each new minimum along
-   its curve in steps of ``walk·distinct`` while the steps find new minima, so
-   that the minima cover the curve;
+   problem's solutions form curves (``Problem.curves``: a chain with one joint
+   more than its target constrains) and all minima are wanted, walk from each
+   new minimum along its curve in steps of ``walk·distinct`` while the steps
+   find new minima, so that the minima cover the curve;
 5. stop when a Bayesian rule says no minimum is left: the estimate of the
    number of minima, ``W = w(n − 1)/(n − w − 2)`` after n successful local
-   searches found w distinct minima, is below w + 0.5, or the expected relative
-   volume of the regions of attraction not yet seen, ``w(w + 1)/(n(n − 1))``, is
-   below ``unseen`` (Boender & Rinnooy Kan 1987); or when a budget ends.
+   searches from random starts found w distinct minima (a walked curve counts
+   once), is below w + 0.5, or the expected relative volume of the regions of
+   attraction not yet seen, ``w(w + 1)/(n(n − 1))``, is below ``unseen``
+   (Boender & Rinnooy Kan 1987); or when a budget ends.
 
 Periodic coordinates are compared the short way round and sampled over one turn.
 Everything that grows with the number of minima or points (the merge, the

@@ -13,7 +13,7 @@ hold the compiled code:
 This module is their front. Callers build a :class:`Kernel` (chain, box,
 goal, options) with :func:`kernel` and :class:`SearchArguments` with
 :func:`search_arguments`, call :func:`objective`, :func:`local_searches`,
-:func:`first_solution`, :func:`first_solutions` or :func:`all_solutions`, and
+:func:`walk`, :func:`first_solution`, :func:`first_solutions` or :func:`all_solutions`, and
 get named results back (:class:`LocalEnds`, :class:`FirstSolution`,
 :class:`FirstSolutions`, :class:`AllSolutions`).
 Nothing outside this package indexes into the kernels' arrays.

@@ -1,12 +1,16 @@
 """Compiled parts of the global search, and whole searches fused with the chain.
 
 :func:`pinik.search.minimize` calls the first functions (critical distance,
-seed selection, merging, the random stream); :func:`first_solution` is the same
-search in first-solution mode in one compiled call, for :func:`pinik.solve`
-without a time limit and for :func:`pinik.batch.solve_many`, and
-:func:`all_solutions` the same search looking for several or all minima (the
-repulsion from the minima found so far, their merging, the Bayesian and
-``stop_value`` rules), for :func:`pinik.solve` without a time limit or start.
+seed selection, the merge of the reduced sample and of the minima, the
+repulsion, the stop rules, the walks along curves of solutions, the random
+stream), so that nothing on its path grows with the number of minima in Python;
+:func:`first_solution` is the same search in first-solution mode in one
+compiled call, for :func:`pinik.solve` without a time limit and for
+:func:`pinik.batch.solve_many`, and :func:`all_solutions` the same search
+looking for several or all minima (the repulsion from the minima found so far,
+their merging, the walks, the Bayesian and ``stop_value`` rules), for
+:func:`pinik.solve` without a time limit or start. Both give what
+:func:`pinik.search.minimize` gives, bit for bit (the tests hold them together).
 """
 
 import math
