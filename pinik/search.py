@@ -14,12 +14,22 @@ One round k of the search:
    and no known minimum lies within the critical distance
    ``r_k = π^(-1/2) (Γ(1 + d/2) σ log(kN) / (kN))^(1/d)`` (single linkage in the
    box scaled to the unit cube; r_k shrinks as samples accumulate);
-4. merge the local minima that coincide (closer than ``distinct``);
-5. stop when the Bayesian estimate of the number of minima,
-   ``W = w(n − 1)/(n − w − 2)`` after n successful local searches found w
-   distinct minima, is below w + 0.5, or when a budget ends.
+4. merge the local minima that coincide (closer than ``distinct``); where the
+   problem's solutions form curves (``Problem.curves``: a chain with one joint
+   more than its target constrains) and all minima are wanted, walk from each
+   new minimum along its curve in steps of ``walk·distinct`` while the steps
+   find new minima, so that the minima cover the curve;
+5. stop when a Bayesian rule says no minimum is left: the estimate of the
+   number of minima, ``W = w(n − 1)/(n − w − 2)`` after n successful local
+   searches from random starts found w distinct minima (a walked curve counts
+   once), is below w + 0.5, or the expected relative volume of the regions of
+   attraction not yet seen, ``w(w + 1)/(n(n − 1))``, is below ``unseen``
+   (Boender & Rinnooy Kan 1987); or when a budget ends.
 
 Periodic coordinates are compared the short way round and sampled over one turn.
+Everything that grows with the number of minima or points (the merge, the
+repulsion, the reduced sample, the seed selection) runs in compiled code, shared
+with the fused searches of :mod:`pinik.kernels.mlsl`.
 """
 
 from __future__ import annotations
@@ -34,7 +44,21 @@ import numpy as np
 
 from .checks import check_seed
 from .errors import InvalidArgumentError
-from .kernels.mlsl import critical_distance, distinct_rows, fill_uniform, next_u64, select_seeds
+from .kernels.mlsl import (
+    MERGE_MOVED,
+    MERGE_NEW,
+    REFINE,
+    critical_distance,
+    distinct_rows,
+    fill_uniform,
+    first_lowest,
+    merge_minima,
+    merged_order,
+    next_u64,
+    select_seeds,
+    stop_code,
+    unseen_volume,
+)
 
 __all__ = [
     "Box",
@@ -52,6 +76,7 @@ __all__ = [
     "fill_uniform",
     "minimize",
     "select_seeds",
+    "unseen_volume",
 ]
 
 _TWO_PI = 2.0 * np.pi
@@ -159,7 +184,14 @@ class LocalRuns:
 
 
 class Problem(Protocol):
-    """What the search needs from a problem: a batched objective and batched local searches."""
+    """What the search needs from a problem: a batched objective and batched local searches.
+
+    A problem whose solutions form curves may say so with ``curves = True`` and
+    give ``neighbours(x, step, away) -> (k, d) array``: start points for local
+    searches a ``step`` along the curve through the solution ``x``, leaving out
+    the way back towards ``away`` (None at the start of a walk); :func:`minimize`
+    then walks along them (``SearchOptions.walk``).
+    """
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
         """Objective at each row of ``x`` (n, d), repelled from the rows of ``known`` (k, d)."""
@@ -201,7 +233,22 @@ class SearchOptions:
         time_limit: wall-clock budget [s], checked between slices of local searches.
         stop_value: stop when a round finds no new minimum with an objective
             below this (the paper's 2.5·t rule); None disables it.
-        bayes: use the Bayesian stopping rule.
+        bayes: use the Bayesian stopping rules.
+        unseen: with ``bayes``, also stop once the expected relative volume of the
+            regions of attraction not yet seen (:func:`unseen_volume`) is below
+            this; None: only the estimate of the number of minima stops. The
+            default 0.015 stops a search that keeps finding the same w minima
+            after about 8·w successful local searches instead of 2·w² (UR5 poses:
+            about 75 local searches instead of 155; of the analytic solutions of
+            1500 targets it missed 8 of about 10 600, the estimate alone 4; see
+            ``scripts/bench_ik.py``).
+        walk: with a problem that has curves (see :class:`Problem`) and no ``max_minima``, walk
+            from every new minimum along its curve of solutions in steps of
+            ``walk·distinct`` (above 1, so that each step can be a new minimum);
+            None: no walks. A random local search lands at a random point of a
+            curve, so random searches alone leave gaps for long; the walks cover
+            each curve they touch. A search for a few minima does not walk: its
+            minima stay spread over the curves rather than next to each other.
     """
 
     first_only: bool = False
@@ -215,6 +262,8 @@ class SearchOptions:
     time_limit: float | None = None
     stop_value: float | None = None
     bayes: bool = True
+    unseen: float | None = 0.015
+    walk: float | None = 1.2
 
 
 class SearchStats(NamedTuple):
@@ -327,57 +376,116 @@ def default_samples(dim: int, first_only: bool) -> int:
 
 
 class _Found:
-    """The minima found so far: merging, the closest end point, the counts."""
+    """The minima found so far (arrays, merged by compiled code), the closest end point, counts."""
 
-    def __init__(self, box: Box, distinct: float, known: list[Minimum] | None) -> None:
+    def __init__(
+        self, box: Box, distinct: float, known: list[Minimum] | None, walking: bool = False
+    ) -> None:
         self.box, self.distinct = box, distinct
-        self.minima: list[Minimum] = list(known or [])
-        self.x = np.array([m.x for m in self.minima]) if self.minima else np.empty((0, box.dim))
+        self.walking = walking
+        self.near = REFINE * distinct if walking else distinct  # see pinik.kernels.mlsl.REFINE
+        known = list(known or [])
+        self.count = len(known)
+        cap = max(16, 2 * self.count)
+        self._x = np.empty((cap, box.dim))
+        self._f = np.empty(cap)
+        self._hits = np.zeros(cap, dtype=np.int64)
+        self._success = np.zeros(cap, dtype=bool)
+        self._parent = np.full(cap, -1, dtype=np.int64)  # the minimum a walk came from
+        self._info: list[np.ndarray | None] = [m.info for m in known]
+        self.walked = self.count  # minima before this one have been walked from (or were known)
+        self.walk_minima = 0  # minima found by walks
+        self.walk_successes = 0  # successful local searches of walks
+        for i, m in enumerate(known):
+            self._x[i], self._f[i], self._hits[i], self._success[i] = m.x, m.f, m.hits, m.success
         self.closest: Minimum | None = None
         self.local_count = 0
         self.success_count = 0
-        self.solutions = sum(1 for m in self.minima if m.success)
+        self.solutions = int(self._success[: self.count].sum())
 
-    def absorb(self, runs: LocalRuns) -> float:
-        """Merge a batch of local searches; returns the best objective among new minima."""
-        self.local_count += runs.x.shape[0]
-        best_new = math.inf
-        for k, (x, f, ok) in enumerate(zip(runs.x, runs.f, runs.success)):
-            info = None if runs.info is None else runs.info[k]
-            if self.closest is None or f < self.closest.f:
-                self.closest = Minimum(x.copy(), float(f), bool(ok), info=info)
-            if not ok:
-                continue
-            self.success_count += 1
-            if self.minima:
-                dist = self.box.distance(self.x, x)
-                j = int(np.argmin(dist))
-                if dist[j] < self.distinct:
-                    m = self.minima[j]
-                    m.hits += 1
-                    if f < m.f:
-                        m.x, m.f, m.info = x.copy(), float(f), info
-                        self.x[j] = x
-                    continue
-            self.minima.append(Minimum(x.copy(), float(f), True, info=info))
-            self.x = np.concatenate([self.x, x[None]])
-            self.solutions += 1
-            best_new = min(best_new, float(f))
-        return best_new
+    @property
+    def x(self) -> np.ndarray:
+        """The minima's points (count, d), a view."""
+        return self._x[: self.count]
+
+    @property
+    def minima(self) -> list[Minimum]:
+        """The minima in the order they were found (copies)."""
+        n = self.count
+        xs, fs = self._x[:n].copy(), self._f[:n].tolist()
+        hits, ok = self._hits[:n].tolist(), self._success[:n].tolist()
+        return [Minimum(xs[i], fs[i], ok[i], hits[i], self._info[i]) for i in range(n)]
+
+    def best_first(self) -> list[Minimum]:
+        """The minima sorted by objective, best first (a stable sort, as the compiled search)."""
+        minima = self.minima
+        return [minima[i] for i in np.argsort(self._f[: self.count], kind="stable").tolist()]
+
+    def _reserve(self, more: int) -> None:
+        need = self.count + more
+        if need <= self._x.shape[0]:
+            return
+        cap = max(need, 2 * self._x.shape[0])
+        for name in ("_x", "_f", "_hits", "_success", "_parent"):
+            old = getattr(self, name)
+            fill = -1 if name == "_parent" else 0
+            grown = np.full((cap, *old.shape[1:]), fill, dtype=old.dtype)
+            grown[: self.count] = old[: self.count]
+            setattr(self, name, grown)
+
+    def parent(self, i: int) -> int:
+        """The minimum a walk came from to minimum i, or −1."""
+        return int(self._parent[i])
+
+    def absorb(self, runs: LocalRuns, parent: int = -1) -> float:
+        """Merge a batch of local searches; returns the best objective among new minima.
+
+        New minima remember ``parent``, the minimum a walk came from (−1: none).
+        """
+        k = runs.x.shape[0]
+        self.local_count += k
+        if k == 0:
+            return math.inf
+        x = np.ascontiguousarray(runs.x, dtype=float)
+        f = np.ascontiguousarray(runs.f, dtype=float)
+        ok = np.ascontiguousarray(runs.success, dtype=bool)
+        have = self.closest is not None
+        j = first_lowest(f, self.closest.f if self.closest is not None else math.inf, have)
+        if j >= 0:
+            info = None if runs.info is None else runs.info[j]
+            self.closest = Minimum(x[j].copy(), float(f[j]), bool(ok[j]), info=info)
+        self._reserve(k)
+        what = np.empty(k, dtype=np.int64)
+        where = np.empty(k, dtype=np.int64)
+        before = self.count
+        self.count = merge_minima(x, f, ok, self._x, self._f, self._hits, before, self.distinct,
+                                  self.near, self.box.periodic, what, where)  # fmt: skip
+        self.success_count += int(ok.sum())
+        self.solutions += self.count - before
+        if parent >= 0:
+            self.walk_successes += int(ok.sum())
+            self.walk_minima += self.count - before
+        self._success[before : self.count] = True
+        self._parent[before : self.count] = parent
+        self._info.extend([None] * (self.count - before))
+        for i in np.flatnonzero(what >= MERGE_MOVED).tolist():
+            self._info[where[i]] = None if runs.info is None else runs.info[i]
+        new = what == MERGE_NEW
+        return float(f[new].min()) if new.any() else math.inf
 
     def done(self, options: SearchOptions) -> str | None:
         """The reason to stop now, if any (first solution, enough minima, Bayes)."""
         if options.first_only and self.solutions:
             return "first_solution"
-        if options.max_minima is not None and self.solutions >= options.max_minima:
-            return "max_minima"
-        if (
-            options.bayes
-            and self.solutions
-            and (bayes_estimate(self.solutions, self.success_count) < self.solutions + 0.5)
-        ):
-            return "bayes"
-        return None
+        max_minima = -1 if options.max_minima is None else options.max_minima
+        unseen = 0.0 if options.unseen is None else options.unseen
+        code = stop_code(self.solutions, self.solutions - self.walk_minima,
+                         self.success_count - self.walk_successes, max_minima, options.bayes,
+                         unseen)  # fmt: skip
+        return None if code < 0 else _STOP_REASONS[code]
+
+
+_STOP_REASONS = {2: "max_minima", 3: "bayes"}  # the codes stop_code returns
 
 
 def _timed_local(
@@ -428,7 +536,8 @@ class _Reduced:
         used = np.concatenate([self.used, np.zeros(n_round, dtype=bool)])
         block = np.concatenate([self.block, np.full(n_round, np.inf)])
         keep = min(xs.shape[0], max(1, int(math.ceil(keep_fraction * total))))
-        order = np.argsort(fs, kind="stable")[:keep]
+        order = np.empty(keep, dtype=np.int64)
+        merged_order(self.fs, np.ascontiguousarray(new_f, dtype=float), keep, order)
         self.xs, self.fs, self.used, self.block = xs[order], fs[order], used[order], block[order]
 
     def seeds(self, radius: float, box: Box, found: _Found, room: int) -> np.ndarray:
@@ -443,6 +552,31 @@ class _Reduced:
         seeds = seeds[:nseeds]
         self.used[seeds] = True
         return seeds
+
+
+def _walk(problem: Problem, found: _Found, options: SearchOptions, deadline: float | None) -> None:
+    """Walk along the curves of solutions from the minima not walked from yet.
+
+    Each minimum's ``neighbours`` (away from the minimum the walk came from) are
+    local search starts; the new minima they find are walked from in turn, in the
+    order they were found, until no step finds a new minimum or a budget ends.
+    """
+    if not found.walking:
+        found.walked = found.count
+        return
+    neighbours = problem.neighbours  # type: ignore[attr-defined]
+    step = float(options.walk or 0.0) * options.distinct
+    i = found.walked
+    while i < found.count and found.local_count < options.max_local:
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
+        p = found.parent(i)
+        starts = neighbours(found.x[i].copy(), step, None if p < 0 else found.x[p].copy())
+        starts = starts[: options.max_local - found.local_count]
+        if len(starts):
+            found.absorb(problem.local(starts, False), parent=i)
+        i += 1
+    found.walked = i
 
 
 def _deadline(start: float, options: SearchOptions, deadline: float | None) -> float | None:
@@ -508,7 +642,8 @@ def minimize(
     start = time.perf_counter()
     deadline = _deadline(start, options, deadline)
     n_round = options.samples_per_round or default_samples(box.dim, options.first_only)
-    found = _Found(box, options.distinct, known)
+    walking = bool(options.walk) and options.max_minima is None and not options.first_only
+    found = _Found(box, options.distinct, known, walking and getattr(problem, "curves", False))
     sample = _Reduced(box.dim)
     reason = None
     rounds = 0
@@ -535,6 +670,9 @@ def minimize(
             best_new, ran = _timed_local(problem, sample.xs[seeds], options.first_only, found,
                                          deadline)  # fmt: skip
             sample.used[seeds[ran:]] = False
+        if not options.first_only:
+            _walk(problem, found, options, deadline)
+        if deadline is not None:
             late = ran < seeds.size or time.perf_counter() >= deadline
         if on_round is not None:
             on_round(rounds, found.minima)
@@ -542,7 +680,7 @@ def minimize(
         if reason is None and should_stop is not None:
             reason = should_stop()
     return SearchResult(
-        minima=sorted(found.minima, key=lambda m: m.f),
+        minima=found.best_first(),
         rounds=rounds,
         samples=rounds * n_round,
         local_searches=found.local_count,

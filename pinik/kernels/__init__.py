@@ -13,7 +13,7 @@ hold the compiled code:
 This module is their front. Callers build a :class:`Kernel` (chain, box,
 goal, options) with :func:`kernel` and :class:`SearchArguments` with
 :func:`search_arguments`, call :func:`objective`, :func:`local_searches`,
-:func:`first_solution`, :func:`first_solutions` or :func:`all_solutions`, and
+:func:`walk`, :func:`first_solution`, :func:`first_solutions` or :func:`all_solutions`, and
 get named results back (:class:`LocalEnds`, :class:`FirstSolution`,
 :class:`FirstSolutions`, :class:`AllSolutions`).
 Nothing outside this package indexes into the kernels' arrays.
@@ -37,7 +37,10 @@ from .mlsl import (
     STOP_MAX_ROUNDS,
     STOP_VALUE,
     _Minima,
+    _repel,
     first_solution_batch,
+    task_rank,
+    walk_starts,
 )
 from .mlsl import all_solutions as _all_solutions
 from .mlsl import first_solution as _first_solution
@@ -67,6 +70,7 @@ __all__ = [
     "first_solution",
     "first_solutions",
     "fk_batch",
+    "has_curves",
     "kernel",
     "local_searches",
     "objective",
@@ -74,6 +78,7 @@ __all__ = [
     "search_arguments",
     "stack_goals",
     "tip_jacobian",
+    "walk",
 ]
 
 
@@ -291,10 +296,18 @@ def search_arguments(box: Box, options: SearchOptions, samples_per_round: int) -
 
 
 def objective(k: Kernel, x: np.ndarray, known: np.ndarray, gamma: float, u: float) -> np.ndarray:
-    """The paper's objective at each row of ``x``, repelled (γ, u; Eq. 2) from ``known``."""
+    """The paper's objective at each row of ``x``, repelled (γ, u; Eq. 2) from ``known``.
+
+    The repulsion is added by the several-solutions search's own kernel, which drops
+    a known point as soon as it is u away (the same value, bit for bit, as
+    ``objective_batch`` with ``known``; much faster with hundreds of known points).
+    """
     out = np.empty(x.shape[0])
+    x = np.ascontiguousarray(x, dtype=float)
     known = np.ascontiguousarray(known, dtype=float).reshape(-1, x.shape[1])
-    objective_batch(tuple(k), np.ascontiguousarray(x), known, known.shape[0], gamma, u, out)
+    problem = tuple(k)
+    objective_batch(problem, x, known, 0, 0.0, 1.0, out)
+    _repel(x, known, known.shape[0], k.box, gamma, u, out)
     return out
 
 
@@ -427,6 +440,8 @@ def all_solutions(
     stop_value: float | None,
     gamma: float,
     u: float,
+    unseen: float | None = None,
+    walk: float | None = None,
 ) -> AllSolutions:
     """The compiled several-solutions search (the stream ``state`` advances in place).
 
@@ -441,6 +456,11 @@ def all_solutions(
         stop_value: stop after a round whose new minima all lie above this (None: never).
         gamma: γ of the repulsion from the minima found so far.
         u: its radius u [box units].
+        unseen: with ``bayes``, also stop once the expected volume of the regions of
+            attraction not yet seen is below this (:func:`pinik.search.unseen_volume`;
+            None: only the estimate of the number of minima stops).
+        walk: follow curves of solutions from each new minimum in steps of
+            ``walk·distinct`` (:func:`walk`; None: no walks).
     """
     d = k.box.shape[0]
     cap = int(search.max_local) + hints.shape[0] + 1
@@ -455,6 +475,8 @@ def all_solutions(
         np.inf if stop_value is None else float(stop_value),
         float(gamma),
         float(u),
+        0.0 if unseen is None else float(unseen),
+        0.0 if walk is None else float(walk),
     )
     _all_solutions(tuple(k), state, tuple(search), several, hints, minima, closest, meta)
     rounds, local_count, successes, count, reason, ran = meta.tolist()
@@ -466,3 +488,32 @@ def all_solutions(
         minima.x[order], minima.f[order], minima.hits[order], info[:, 0], info[:, 1],
         closest[:d].copy() if ran else None, f, success > 0.5, position_error, orientation_error,
     )  # fmt: skip
+
+
+def walk(k: Kernel, x: np.ndarray, step: float, away: np.ndarray | None = None) -> np.ndarray:
+    """Start points one ``step`` along the curve of solutions through the solution ``x``.
+
+    Where the chain has one joint more than the target constrains, the solutions
+    near a regular solution ``x`` form a curve; the starts are ``x ± step·t`` for
+    its unit tangent t, projected into the box, leaving out the one nearer
+    ``away`` if given. Elsewhere (no curve, a singular ``x``) there are none.
+
+    Args:
+        k: the problem.
+        x: a solution (d,) [box units, e.g. rad].
+        step: the step along the curve [box units].
+        away: the point the walk came from (d,), or None.
+
+    Returns:
+        The starts (0, 1 or 2 rows, d columns).
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    out = np.empty((2, x.shape[0]))
+    there = x if away is None else np.ascontiguousarray(away, dtype=float)
+    count = walk_starts(tuple(k), x, float(step), there, away is not None, out)
+    return out[:count]
+
+
+def has_curves(k: Kernel) -> bool:
+    """The solutions form curves: the chain has one joint more than the target constrains."""
+    return k.box.shape[0] - int(task_rank(k.goal)) == 1

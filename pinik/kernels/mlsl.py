@@ -1,12 +1,16 @@
 """Compiled parts of the global search, and whole searches fused with the chain.
 
 :func:`pinik.search.minimize` calls the first functions (critical distance,
-seed selection, merging, the random stream); :func:`first_solution` is the same
-search in first-solution mode in one compiled call, for :func:`pinik.solve`
-without a time limit and for :func:`pinik.batch.solve_many`, and
-:func:`all_solutions` the same search looking for several or all minima (the
-repulsion from the minima found so far, their merging, the Bayesian and
-``stop_value`` rules), for :func:`pinik.solve` without a time limit or start.
+seed selection, the merge of the reduced sample and of the minima, the
+repulsion, the stop rules, the walks along curves of solutions, the random
+stream), so that nothing on its path grows with the number of minima in Python;
+:func:`first_solution` is the same search in first-solution mode in one
+compiled call, for :func:`pinik.solve` without a time limit and for
+:func:`pinik.batch.solve_many`, and :func:`all_solutions` the same search
+looking for several or all minima (the repulsion from the minima found so far,
+their merging, the walks, the Bayesian and ``stop_value`` rules), for
+:func:`pinik.solve` without a time limit or start. Both give what
+:func:`pinik.search.minimize` gives, bit for bit (the tests hold them together).
 """
 
 import math
@@ -15,9 +19,20 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .descent import Work, lm, make_work
-from .kinematics import objective_batch
-from .layout import ALPHA, BOX_PERIODIC, GEODESIC, METRIC, REACH_ORIENTATION, REACH_POSITION
+from .descent import Work, lm, make_work, project
+from .kinematics import objective_batch, residual_and_jacobian
+from .layout import (
+    ALPHA,
+    BOX_PERIODIC,
+    GEODESIC,
+    GOAL_KIND,
+    METRIC,
+    POSE,
+    POSITION,
+    REACH_ORIENTATION,
+    REACH_POSITION,
+    WEIGHT,
+)
 
 
 @njit(cache=True)
@@ -200,27 +215,59 @@ def _descend(start, problem, scratch, out, best_f):
 
 
 @njit(cache=True)
-def _reduce(sample, count, new_x, new_f, keep_fraction, total):
+def _before(a, b):
+    """``a`` sorts before ``b`` in numpy's ascending order (NaN last)."""
+    return a < b or (b != b and a == a)
+
+
+@njit(cache=True)
+def merged_order(old_f, new_f, keep, order):
+    """The first ``keep`` indices of a stable ascending sort of ``old_f ++ new_f``.
+
+    ``old_f`` is already sorted (the reduced sample, best first), so one merge of it
+    with the sorted new values gives what ``np.argsort(np.concatenate([old_f, new_f]),
+    kind="stable")[:keep]`` gives, in O(old + new log new) instead of a full sort.
+    Indices of new values are offset by ``len(old_f)``; ``order`` (at least keep)
+    receives them.
+    """
+    n_old = old_f.shape[0]
+    n_new = new_f.shape[0]
+    new_order = np.argsort(new_f, kind="mergesort")
+    i = 0
+    j = 0
+    for k in range(keep):
+        if j < n_new and (i >= n_old or _before(new_f[new_order[j]], old_f[i])):
+            order[k] = n_old + new_order[j]
+            j += 1
+        else:
+            order[k] = i
+            i += 1
+
+
+@njit(cache=True)
+def _reduce(sample, count, new_x, new_f, keep_fraction, total, order):
     """Merge a round's points into the reduced sample, keep the best fraction; returns its size."""
     n_round = new_x.shape[0]
-    for i in range(count):
-        sample.tmp_x[i] = sample.xs[i]
-        sample.tmp_f[i] = sample.fs[i]
-        sample.tmp_u[i] = sample.used[i]
-        sample.tmp_b[i] = sample.block[i]
-    for i in range(n_round):
-        sample.tmp_x[count + i] = new_x[i]
-        sample.tmp_f[count + i] = new_f[i]
-        sample.tmp_u[count + i] = False
-        sample.tmp_b[count + i] = np.inf
     merged = count + n_round
     keep = min(merged, max(1, int(math.ceil(keep_fraction * total))))
-    order = np.argsort(sample.tmp_f[:merged], kind="mergesort")[:keep]
+    merged_order(sample.fs[:count], new_f, keep, order)
     for i in range(keep):
-        sample.xs[i] = sample.tmp_x[order[i]]
-        sample.fs[i] = sample.tmp_f[order[i]]
-        sample.used[i] = sample.tmp_u[order[i]]
-        sample.block[i] = sample.tmp_b[order[i]]
+        k = order[i]
+        if k < count:
+            sample.tmp_x[i] = sample.xs[k]
+            sample.tmp_f[i] = sample.fs[k]
+            sample.tmp_u[i] = sample.used[k]
+            sample.tmp_b[i] = sample.block[k]
+        else:
+            sample.tmp_x[i] = new_x[k - count]
+            sample.tmp_f[i] = new_f[k - count]
+            sample.tmp_u[i] = False
+            sample.tmp_b[i] = np.inf
+    for i in range(keep):
+        sample.xs[i] = sample.tmp_x[i]
+        sample.fs[i] = sample.tmp_f[i]
+        sample.used[i] = sample.tmp_u[i]
+        sample.block[i] = sample.tmp_b[i]
     return keep
 
 
@@ -279,6 +326,7 @@ def first_solution(problem, state, search, hints, out):
     new_x = np.empty((n_round, d))
     new_f = np.empty(n_round)
     seeds = np.empty(cap, dtype=np.int64)
+    order = np.empty(cap, dtype=np.int64)
     count = 0
     rounds = 0
     for rounds in range(1, max_rounds + 1):
@@ -288,7 +336,7 @@ def first_solution(problem, state, search, hints, out):
         fill_uniform(state, low, span, new_x)
         objective_batch(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
         total = rounds * n_round
-        count = _reduce(sample, count, new_x, new_f, keep_fraction, total)
+        count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
         radius = critical_distance(total, d, sigma)
         nseeds = _seeds(sample, count, radius, scale, periodic, no_minima, min(room, count), seeds)
         for k in range(nseeds):
@@ -398,35 +446,20 @@ def _distance(x, m, periodic, squares):
 
 
 @njit(cache=True)
-def _absorb(x, f, pe, oe, minima, count, distinct, periodic, squares):
-    """Merge a successful end point into the minima (``_Found.absorb`` of pinik.search).
+def _absorb(x, f, pe, oe, minima, count, distinct, near, periodic, squares):
+    """Merge a successful end point into the minima (as :func:`merge_minima` does).
 
     The nearest known minimum closer than ``distinct`` takes a hit, and the end
-    point's place if it is better; otherwise the end point is a new minimum.
-    Returns the number of minima.
+    point's place (with its errors) if it is better and closer than ``near``;
+    otherwise the end point is a
+    new minimum. Returns the number of minima.
     """
-    if count:
-        best = np.inf
-        j = 0
-        for k in range(count):
-            s = _distance(x, minima.x[k], periodic, squares)
-            if s < best:
-                best = s
-                j = k
-        if best < distinct:
-            minima.hits[j] += 1
-            if f < minima.f[j]:
-                minima.x[j, :] = x
-                minima.f[j] = f
-                minima.info[j, 0] = pe
-                minima.info[j, 1] = oe
-            return count
-    minima.x[count, :] = x
-    minima.f[count] = f
-    minima.hits[count] = 1
-    minima.info[count, 0] = pe
-    minima.info[count, 1] = oe
-    return count + 1
+    j, moved = _merge(x, f, minima.x, minima.f, minima.hits, count, distinct, near, periodic,
+                      squares)  # fmt: skip
+    if moved:
+        minima.info[j, 0] = pe
+        minima.info[j, 1] = oe
+    return count + 1 if j == count else count
 
 
 @njit(cache=True)
@@ -473,16 +506,194 @@ def _repel(thetas, known, nknown, box, gamma, u, out):
         out[s] += r
 
 
+REFINE = 0.1
+"""In a search that walks along curves of solutions, a better end point takes a minimum's place
+only if closer than this share of ``distinct``.
+
+That is the same minimum found again, more precisely. Farther end points (on a curve of
+solutions, where every point is as good) leave the minimum where it is, so minima found
+``distinct`` apart stay so and cover the curve without gaps. Other searches (isolated minima)
+let any better end point merged into a minimum take its place."""
+
+# what merge_minima did with each end point
+MERGE_FAILED, MERGE_HIT, MERGE_MOVED, MERGE_NEW = 0, 1, 2, 3
+
+
 @njit(cache=True)
-def _done(solutions, successes, max_minima, bayes):
-    """The stop code after a batch of local searches (enough minima, Bayes), or -1."""
+def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, near, periodic, what,
+                 where):  # fmt: skip
+    """Merge a batch of local search end points into the minima, in order (compiled).
+
+    The merge of :func:`all_solutions` for :func:`pinik.search.minimize`: each
+    successful end point x[k] is a hit of the nearest minimum closer than
+    ``distinct`` (periodic coordinates modulo 2π), and takes its place if its
+    objective is lower and it is closer than ``near`` (``distinct``, or
+    ``REFINE·distinct`` in a search that walks along curves); otherwise it
+    becomes a new minimum at row ``count``.
+    The minima are the first ``count`` rows of ``minima_x`` (with room for k more),
+    ``minima_f`` and ``hits``, updated in place. ``what[k]`` receives
+    :data:`MERGE_FAILED`, :data:`MERGE_HIT`, :data:`MERGE_MOVED` or
+    :data:`MERGE_NEW`, ``where[k]`` the row of its minimum (−1 if it failed).
+
+    Returns the new number of minima.
+    """
+    squares = np.empty(x.shape[1])
+    for k in range(x.shape[0]):
+        if not success[k]:
+            what[k] = MERGE_FAILED
+            where[k] = -1
+            continue
+        j, moved = _merge(x[k], f[k], minima_x, minima_f, hits, count, distinct, near, periodic,
+                          squares)  # fmt: skip
+        if j == count:
+            count += 1
+            what[k] = MERGE_NEW
+        else:
+            what[k] = MERGE_MOVED if moved else MERGE_HIT
+        where[k] = j
+    return count
+
+
+@njit(cache=True)
+def first_lowest(f, current, have):
+    """The end point that becomes the closest one, scanning ``f`` in order, or −1.
+
+    An end point replaces the closest one so far (objective ``current``, if
+    ``have``) when its objective is strictly lower; the first one always does
+    when there is none yet.
+    """
+    j = -1
+    for k in range(f.shape[0]):
+        if not have or f[k] < current:
+            current = f[k]
+            have = True
+            j = k
+    return j
+
+
+@njit(cache=True)
+def _merge(x, f, minima_x, minima_f, hits, count, distinct, near, periodic, squares):
+    """Merge one successful end point into the first ``count`` minima (see :func:`merge_minima`).
+
+    Returns (its row, whether the end point took that row's place); the row is
+    ``count`` when it is a new minimum (the caller counts it).
+    """
+    if count:
+        best = np.inf
+        j = 0
+        for k in range(count):
+            s = _distance(x, minima_x[k], periodic, squares)
+            if s < best:
+                best = s
+                j = k
+        if best < distinct:
+            hits[j] += 1
+            if f < minima_f[j] and best < near:
+                minima_x[j, :] = x
+                minima_f[j] = f
+                return j, True
+            return j, False
+    minima_x[count, :] = x
+    minima_f[count] = f
+    hits[count] = 1
+    return count, True
+
+
+@njit(cache=True)
+def unseen_volume(w, n):
+    """Posterior expected relative volume of the regions of attraction not yet seen.
+
+    ``w(w + 1)/(n(n − 1))`` after n successful local searches found w distinct
+    minima (Boender & Rinnooy Kan 1987, with a uniform prior on the relative
+    sizes of the regions); 1 while n ≤ 1.
+    """
+    if n <= 1:
+        return 1.0
+    return w * (w + 1.0) / (n * (n - 1.0))
+
+
+@njit(cache=True)
+def stop_code(solutions, w, n, max_minima, bayes, unseen):
+    """The stop code after a batch of local searches (enough minima, Bayes), or -1.
+
+    ``solutions`` counts the distinct minima; ``w`` those found by the n
+    successful local searches from random starts (the rest were found by walks
+    along curves of solutions, which are not random draws: a curve counts once,
+    as the minimum its walk started from). The Bayesian rules (with ``bayes``):
+    the estimate of the number of regions ``W = w(n − 1)/(n − w − 2)`` is below
+    w + 0.5, or (with ``unseen`` > 0) the expected volume of the regions of
+    attraction not yet seen (:func:`unseen_volume`) is below ``unseen``. The
+    second stops much sooner once many local searches keep finding the same few
+    minima (it needs about w/√unseen successes, the first about 2w²).
+    """
     if max_minima >= 0 and solutions >= max_minima:
         return STOP_MAX_MINIMA
-    if bayes and solutions and successes > solutions + 2:
-        estimate = solutions * (successes - 1) / (successes - solutions - 2)
-        if estimate < solutions + 0.5:
+    if bayes and w:
+        if n > w + 2:
+            estimate = w * (n - 1) / (n - w - 2)
+            if estimate < w + 0.5:
+                return STOP_BAYES
+        if unseen > 0.0 and unseen_volume(w, n) < unseen:
             return STOP_BAYES
     return -1
+
+
+@njit(cache=True)
+def task_rank(goal):
+    """Rows of the target's residual that constrain the tip (position 3, pose 6, upright 5)."""
+    kind = int(goal[GOAL_KIND])
+    if kind == POSITION:
+        return 3
+    if kind == POSE:
+        return 6
+    return 5
+
+
+@njit(cache=True)
+def walk_starts(problem, x, step, away, has_away, out):
+    """Start points one ``step`` along a curve of solutions through the solution ``x``.
+
+    When the chain has one joint more than the target constrains (a 7-joint arm
+    and a pose, a 6-joint arm and an upright target), the solutions through a
+    regular solution form a curve whose tangent is the null vector of the
+    residual's Jacobian. The starts are ``x ± step·t`` (projected into the box);
+    with ``has_away`` the one nearer ``away`` (the minimum the walk came from) is
+    left out. ``out`` (2, d) receives them. Returns how many (0: no curve here, or
+    a singular point, or another number of free joints).
+    """
+    links, axes, box, goal, opts = problem
+    d = x.shape[0]
+    if d - task_rank(goal) != 1:
+        return 0
+    e = np.empty(6)
+    J = np.empty((6, d))
+    m, _, _ = residual_and_jacobian(x, links, axes, goal, opts[WEIGHT], e, J)
+    _, S, Vt = np.linalg.svd(J[:m])
+    if S[d - 2] <= 1e-9 * S[0]:
+        return 0
+    periodic = np.empty(d, dtype=np.bool_)
+    for j in range(d):
+        periodic[j] = box[j, BOX_PERIODIC] > 0.5
+    squares = np.empty(d)
+    count = 0
+    near = np.inf
+    for sign in (1.0, -1.0):
+        for j in range(d):
+            out[count, j] = x[j] + sign * step * Vt[d - 1, j]
+        project(out[count], box)
+        if not has_away:
+            count += 1
+            continue
+        dist = _distance(out[count], away, periodic, squares)
+        if count == 0:
+            near = dist
+            count = 1
+        elif dist < near:
+            return 1  # the first start leads away
+        else:
+            out[0, :] = out[1]
+            return 1
+    return count
 
 
 @njit(cache=True)
@@ -494,11 +705,15 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     keep the best fraction of all points so far, seed local searches from reduced
     points with no better point and no minimum within the critical distance,
     merge successful end points closer than ``distinct`` to a minimum into it,
-    and stop on the Bayesian rule, enough minima, a round whose new minima are all
-    above ``stop_value``, or a budget. ``problem`` and ``search`` are a
+    walk (without a limit on the minima) from each new minimum along its curve of
+    solutions (:func:`walk_starts`, steps of ``walk·distinct``) while the steps
+    find new minima, and stop on the
+    Bayesian rules (:func:`stop_code`), enough minima, a round whose new minima
+    are all above ``stop_value``, or a budget. ``problem`` and ``search`` are a
     :class:`pinik.kernels.Kernel` and :class:`pinik.kernels.SearchArguments` as
     plain tuples; ``several`` is (max_minima (−1: no limit), distinct, bayes,
-    stop_value (∞: none), γ, u); ``hints`` (k, d) are tried first. ``minima``
+    stop_value (∞: none), γ, u, unseen (0: off), walk (0: off)); ``hints`` (k, d)
+    are tried first. ``minima``
     (a :class:`_Minima` of at least ``max_local + k`` rows) receives the
     minima in the order they were found, ``closest`` (d + 4) the x, f, success
     and errors of the end point with the lowest objective, and ``meta`` (6) the
@@ -506,8 +721,15 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     search ran.
     """
     low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search
-    max_minima, distinct, bayes, stop_value, gamma, u = several
+    max_minima, distinct, bayes, stop_value, gamma, u, unseen, walk = several
     d = low.shape[0]
+    parent = np.full(minima.x.shape[0], -1, dtype=np.int64)  # the minimum a walk came from
+    starts = np.empty((2, d))
+    walked = 0  # minima before this one have been walked from
+    walking = walk > 0.0 and max_minima < 0 and d - task_rank(problem[3]) == 1
+    near = REFINE * distinct if walking else distinct  # see REFINE
+    walk_minima = 0  # minima found by walks
+    walk_successes = 0  # successful local searches of walks
     no_minima = np.empty((0, d))
     scratch = _Scratch(
         make_work(d, problem[1].shape[0]), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
@@ -535,9 +757,12 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         any_run = True
         if ok:
             successes += 1
-            count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
+            count_min = _absorb(
+                trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
+            )
     if hints.shape[0]:
-        reason = _done(count_min, successes, max_minima, bayes)
+        reason = stop_code(count_min, count_min - walk_minima, successes - walk_successes,
+                           max_minima, bayes, unseen)  # fmt: skip
 
     cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
     sample = _Reduced(
@@ -547,6 +772,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     new_x = np.empty((n_round, d))
     new_f = np.empty(n_round)
     seeds = np.empty(cap, dtype=np.int64)
+    order = np.empty(cap, dtype=np.int64)
     count = 0
     while reason < 0 and rounds < max_rounds:
         rounds += 1
@@ -558,7 +784,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         objective_batch(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
         _repel(new_x, minima.x, count_min, problem[2], gamma, u, new_f)
         total = rounds * n_round
-        count = _reduce(sample, count, new_x, new_f, keep_fraction, total)
+        count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
         radius = critical_distance(total, d, sigma)
         used = sample.used[:count]
         nseeds = select_seeds(sample.xs[:count], used, sample.block[:count], radius, scale,
@@ -588,10 +814,44 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
                 continue
             successes += 1
             before = count_min
-            count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, periodic, squares)
+            count_min = _absorb(
+                trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
+            )
             if count_min > before and f < best_new:
                 best_new = f
-        reason = _done(count_min, successes, max_minima, bayes)
+        if walking:
+            # follow the curves of solutions through the new minima, a step at a time
+            i = walked
+            while i < count_min and local_count < max_local:
+                p = parent[i]
+                nstarts = walk_starts(problem, minima.x[i], walk * distinct,
+                                      minima.x[max(p, 0)], p >= 0, starts)  # fmt: skip
+                for k in range(min(nstarts, max_local - local_count)):
+                    local_count += 1
+                    ok, f, pe, oe = _end_point(starts[k], problem, scratch)
+                    if not any_run or f < closest_f:
+                        closest_f = f
+                        closest[:d] = trial
+                        closest[d] = f
+                        closest[d + 1] = 1.0 if ok else 0.0
+                        closest[d + 2] = pe
+                        closest[d + 3] = oe
+                    any_run = True
+                    if not ok:
+                        continue
+                    successes += 1
+                    walk_successes += 1
+                    before = count_min
+                    count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, near,
+                                        periodic,
+                                        squares)  # fmt: skip
+                    if count_min > before:
+                        parent[before] = i
+                        walk_minima += 1
+                i += 1
+            walked = i
+        reason = stop_code(count_min, count_min - walk_minima, successes - walk_successes,
+                           max_minima, bayes, unseen)  # fmt: skip
         if reason < 0 and nseeds and count_min and best_new > stop_value:
             reason = STOP_VALUE
     meta[0] = rounds
