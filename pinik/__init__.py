@@ -3,6 +3,15 @@
 from ._version import __version__
 from .batch import BatchResult, ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
+from .design import (
+    BasePlacement,
+    BaseRegion,
+    DesignComparison,
+    DesignReport,
+    compare_designs,
+    evaluate_design,
+    place_base,
+)
 from .errors import (
     CheckpointMismatchError,
     FrameNotFoundError,
@@ -59,6 +68,13 @@ __all__ = [
     "grasp_goals",
     "load_hand",
     "Dataset",
+    "BasePlacement",
+    "BaseRegion",
+    "DesignComparison",
+    "DesignReport",
+    "compare_designs",
+    "evaluate_design",
+    "place_base",
     "PathResult",
     "load_dataset",
     "track",

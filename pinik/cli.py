@@ -314,6 +314,75 @@ def _add_reach_parser(sub) -> None:
     p.set_defaults(func=cmd_reach)
 
 
+def _add_design_sources(p: argparse.ArgumentParser) -> None:
+    """The targets of ``pinik design`` and ``pinik place``: a data set or a file of points."""
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument(
+        "--dataset", help="shipped data set (I or II): its places, trajectories and base"
+    )
+    src.add_argument("--points", help="a .npy or .csv file of (n, 3) target positions [m]")
+    p.add_argument(
+        "--target",
+        choices=("upright", "position"),
+        default="upright",
+        help="keep the tip's z axis along --axis (upright, default) or only reach positions",
+    )
+    _add_xyz(
+        p,
+        "--axis",
+        "world direction of the tip's z axis for upright targets (default 0 0 -1)",
+        default=(0.0, 0.0, -1.0),
+    )
+    p.add_argument("--no-paths", action="store_true", help="leave out the data set's trajectories")
+    _add_world_argument(p)
+    p.add_argument("--workers", type=_count(1), help="processes (default: decided per batch)")
+    p.add_argument("--html", metavar="PAGE", help="also write a self-contained page")
+    p.add_argument("--preset", default=None, help="settings preset: precise (default) or paper")
+    p.add_argument("--tolerance", type=_positive_float, help="position tolerance [m]")
+    p.add_argument(
+        "--orientation-tolerance", type=_positive_float, help="orientation tolerance [rad]"
+    )
+    _add_seed_argument(p)
+    _add_json_argument(p)
+
+
+def _add_design_parser(sub) -> None:
+    p = sub.add_parser(
+        "design", help="compare robots on a task: reach, solution counts, manipulability, margins"
+    )
+    p.add_argument(
+        "robots", nargs="+", metavar="ROBOT", help="robot names or .urdf paths, each NAME[:TIP]"
+    )
+    _add_design_sources(p)
+    p.set_defaults(func=cmd_design)
+
+
+def _add_place_parser(sub) -> None:
+    p = sub.add_parser("place", help="search where to put a robot's base for a task")
+    p.add_argument("robot", metavar="ROBOT", help="robot name or .urdf path, NAME[:TIP]")
+    _add_design_sources(p)
+    p.add_argument(
+        "--region",
+        nargs=4,
+        type=_finite_float,
+        required=True,
+        metavar=("X0", "Y0", "X1", "Y1"),
+        help="where the base may stand in the world [m]",
+    )
+    p.add_argument(
+        "--yaw",
+        nargs=2,
+        type=_finite_float,
+        metavar=("A0", "A1"),
+        help="yaw range [rad] (default: fixed at the data set base's yaw, or 0)",
+    )
+    p.add_argument("--z", type=_finite_float, help="base height [m] (default: the data set's)")
+    p.add_argument(
+        "--candidates", type=_count(1), default=3, help="placements to evaluate in full (default 3)"
+    )
+    p.set_defaults(func=cmd_place)
+
+
 def _add_check_parser(sub) -> None:
     p = sub.add_parser(
         "check", help="list the shapes of a configuration in contact (or closer than a margin)"
@@ -386,6 +455,8 @@ _SUBCOMMANDS = (
     _add_batch_parser,
     _add_grasp_parser,
     _add_reach_parser,
+    _add_design_parser,
+    _add_place_parser,
     _add_check_parser,
     _add_bench_parser,
     _add_info_parser,
@@ -1062,6 +1133,144 @@ def cmd_demo(args: argparse.Namespace) -> int:
         tasks=args.tasks,
         world=args.world,
     )
+
+
+def _design_robot(spec: str):
+    """A robot from ``NAME[:TIP]`` (a name or .urdf path, and optionally its tip frame)."""
+    from . import load_robot
+
+    name, _, tip = spec.partition(":")
+    return load_robot(name, tip=tip or None)
+
+
+def _design_task(args: argparse.Namespace):
+    """(targets, paths, base, world, label) in the world frame from --dataset or --points."""
+    import numpy as np
+
+    from . import Targets
+
+    if args.dataset is not None:
+        from .datasets import load_dataset
+
+        data = load_dataset(args.dataset)
+        points = np.array([p.position for p in data.places])
+        paths = [] if args.no_paths else [t.points for t in data.trajectories]
+        base, label = data.base, f"data set {data.name}"
+    else:
+        import pinocchio as pin
+
+        points = _load_array(args.points, "points")
+        paths, base, label = [], pin.SE3.Identity(), args.points
+
+    def targets(P):
+        if args.target == "upright":
+            return Targets.upright(P, axis=args.axis)
+        return Targets.positions(P)
+
+    from .errors import InvalidArgumentError
+
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise InvalidArgumentError(f"points must be (n, 3) positions, got shape {points.shape}")
+    return targets(points), [list(targets(P)) for P in paths], base, _world(args), label
+
+
+def _design_options(args: argparse.Namespace) -> dict[str, Any]:
+    return {
+        "seed": args.seed,
+        "workers": args.workers,
+        "progress": not args.json,
+        "preset": args.preset,
+        "tolerance": args.tolerance,
+        "orientation_tolerance": args.orientation_tolerance,
+    }
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    """``pinik design``: evaluate and rank robots on a data set's places and trajectories."""
+    from .design import compare_designs
+    from .output import writable_path
+
+    html = None if args.html is None else writable_path(args.html, "page")
+    robots = {spec: _design_robot(spec) for spec in args.robots}
+    targets, paths, base, world, label = _design_task(args)
+    began = time.perf_counter()
+    comparison = compare_designs(
+        robots, targets, paths=paths or None, bases=base, world=world, **_design_options(args)
+    )
+    elapsed = time.perf_counter() - began
+    if html is not None:
+        comparison.to_html(html)
+    if args.json:
+        payload = {"task": label, "time": elapsed, **comparison.to_dict()}
+        if html is not None:
+            payload["html"] = str(html)
+        _print_json(payload)
+        return 0
+    print(f"{label}: {len(targets)} targets, {len(paths)} paths, {elapsed:.2f} s")
+    print(comparison.to_markdown())
+    if html is not None:
+        print(f"wrote {html}")
+    return 0
+
+
+def cmd_place(args: argparse.Namespace) -> int:
+    """``pinik place``: search a region for a robot's base placement."""
+    import pinocchio as pin
+
+    from .design import BaseRegion, place_base
+    from .output import writable_path
+
+    html = None if args.html is None else writable_path(args.html, "page")
+    robot = _design_robot(args.robot)
+    targets, paths, base, world, label = _design_task(args)
+    x0, y0, x1, y1 = args.region
+    if args.yaw is None:
+        yaw = float(pin.rpy.matrixToRpy(base.rotation)[2])
+        yaws = (yaw, yaw)
+    else:
+        yaws = tuple(args.yaw)
+    z = float(base.translation[2]) if args.z is None else args.z
+    region = BaseRegion(lower=(x0, y0, yaws[0]), upper=(x1, y1, yaws[1]), z=z)
+    began = time.perf_counter()
+    found = place_base(
+        robot,
+        targets,
+        region=region,
+        paths=paths or None,
+        world=world,
+        candidates=args.candidates,
+        **_design_options(args),
+    )
+    elapsed = time.perf_counter() - began
+    if html is not None:
+        found[0].report.to_html(html, robot=robot)
+    if args.json:
+        payload = {
+            "robot": robot.name,
+            "task": label,
+            "region": {"lower": list(region.lower), "upper": list(region.upper), "z": region.z},
+            "time": elapsed,
+            "placements": [
+                {"x_y_yaw": list(c.xy_yaw), "score": c.score, "report": c.report.to_dict()}
+                for c in found
+            ],
+        }
+        if html is not None:
+            payload["html"] = str(html)
+        _print_json(payload)
+        return 0
+    print(f"{robot.name} on {label}: {len(found)} placements in {elapsed:.2f} s, best first")
+    headers = ["#", "x [m]", "y [m]", "yaw [rad]", "score [m]", "all reached", "worst solutions"]
+    rows = [
+        [str(k), *(f"{v:+.4f}" for v in c.xy_yaw), f"{c.score:.3e}",
+         "yes" if c.report.all_reached else "NO", str(c.report.worst_solutions)]
+        for k, c in enumerate(found, start=1)
+    ]  # fmt: skip
+    print(format_table(headers, rows))
+    print(found[0].report.summary())
+    if html is not None:
+        print(f"wrote {html} (the best placement)")
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
