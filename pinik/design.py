@@ -1179,7 +1179,9 @@ def _report_plots(report: DesignReport) -> list[str]:
         ax.set_title(title)
         ax.set_xlabel("target (red: not reached)")
     ax = axes[1, 1]
-    ax.hist(report.counts, bins=min(30, max(5, int(report.counts.max()) + 1)), color="tab:blue")
+    top = int(report.counts.max())
+    bins = np.arange(top + 2) - 0.5 if top <= 30 else 30
+    ax.hist(report.counts, bins=bins, color="tab:blue")
     ax.set_title("histogram of solution counts")
     ax.set_xlabel("solutions")
     ax.set_ylabel("targets")
