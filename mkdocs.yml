@@ -70,6 +70,7 @@ nav:
       - Transport: guide/transport.md
       - Batches and Dask: guide/batch.md
       - Reachability maps: guide/reachability.md
+      - Design analysis: guide/design.md
       - Worlds and obstacles: guide/world.md
       - Collision-free IK: guide/collisions.md
       - The command line: guide/cli.md
