@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .batch import ErrorResult, first_chunk, solve_many
 from .checks import check_count, check_flag, check_number, check_seed
 from .errors import InvalidArgumentError, PinikError
@@ -125,7 +126,7 @@ class _Parts:
         """Kernel goals of the targets expressed in the frame ``base`` (placed in the world)."""
         R, p = base.rotation, base.translation
         P = (self.positions - p) @ R  # Rᵀ (x − p), row by row
-        goals = np.empty((self.n, Targets.positions(P[:1]).goals.shape[1]))
+        goals = np.empty((self.n, kernels.GOAL_SIZE))
         for kind in np.unique(self.kinds).tolist():
             rows = self.kinds == kind
             if kind == TargetKind.POSITION.value:
