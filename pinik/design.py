@@ -886,7 +886,8 @@ class _PlacementProblem:
     """The base-placement search as a :class:`pinik.search.Problem` over (x, y, yaw).
 
     Local searches are bounded Nelder-Mead runs (scipy) over the coordinates
-    the region lets vary; every end point counts as a minimum.
+    the region lets vary; every end point counts as a minimum. Every placement
+    scored is kept (``seen``), so the best ones sampled compete with the minima.
     """
 
     def __init__(self, region: BaseRegion, score: _Scorer, max_evaluations: int) -> None:
@@ -895,12 +896,39 @@ class _PlacementProblem:
         self.box = box
         self.free = box.upper > box.lower
         self.step = 0.1 * np.where(box.periodic, _TWO_PI, box.upper - box.lower)
+        self.seen_x: list[np.ndarray] = []
+        self.seen_f: list[np.ndarray] = []
 
     def placements(self, x: np.ndarray) -> list[pin.SE3]:
         return [self.region.placement(*row) for row in np.atleast_2d(x)]
 
+    def scores(self, x: np.ndarray) -> np.ndarray:
+        """The score at each row of ``x`` (remembered)."""
+        x = np.atleast_2d(np.asarray(x, dtype=float)).copy()
+        f = self.score(self.placements(x))
+        self.seen_x.append(x)
+        self.seen_f.append(f)
+        return f
+
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
-        return self.score(self.placements(x))
+        return self.scores(x)
+
+    def best(self, minima: list, count: int, distinct: float) -> list[tuple[np.ndarray, float]]:
+        """The ``count`` best placements among ``minima`` and every one scored.
+
+        Two placements closer than ``distinct`` (a fraction of the region's size) are one.
+        """
+        xs = [m.x for m in minima] + [x for block in self.seen_x for x in block]
+        fs = [m.f for m in minima] + [float(f) for block in self.seen_f for f in block]
+        kept: list[tuple[np.ndarray, float]] = []
+        for k in np.argsort(np.array(fs), kind="stable").tolist():
+            x = np.asarray(xs[k])
+            if all(np.linalg.norm(self.box.delta(x, y) / self.box.scale) >= distinct
+                   for y, _ in kept):  # fmt: skip
+                kept.append((x, fs[k]))
+                if len(kept) == count:
+                    break
+        return kept
 
     def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
         from scipy.optimize import minimize as scipy_minimize
@@ -914,7 +942,7 @@ class _PlacementProblem:
 
             def f(v, full=full):
                 full[free] = v
-                return float(self.score(self.placements(full))[0])
+                return float(self.scores(full)[0])
 
             if free.any():
                 v0 = start[free]
@@ -1016,8 +1044,8 @@ def place_base(
     candidates: int = 5,
     rounds: int = 4,
     samples: int = 48,
-    local_searches: int = 8,
-    local_evaluations: int = 40,
+    local_searches: int = 12,
+    local_evaluations: int = 60,
     slack_weight: float = 1e-3,
     search_local: int = 16,
     progress: bool = False,
@@ -1077,6 +1105,7 @@ def place_base(
         max_rounds=check_count(rounds, "rounds"),
         max_local=check_count(local_searches, "local_searches"),
         distinct=0.01,
+        bayes=False,
     )
     slack = check_number(slack_weight, "slack_weight", minimum=0.0, strict=False)
     _world_in_base(world, pin.SE3.Identity())  # checks it
@@ -1090,16 +1119,13 @@ def place_base(
                     runner={"pool": pool, "workers": workers}, **settings)  # fmt: skip
     problem = _PlacementProblem(region, score, check_count(local_evaluations, "local_evaluations"))
     found = minimize(problem, region.box, Stream(seed), options)
-    minima = list(found.minima)
-    if found.closest is not None and not minima:
-        minima = [found.closest]
     out = []
-    for m in minima[:candidates]:
-        placement = region.placement(*m.x)
+    for x, f in problem.best(found.minima, candidates, 0.05):
+        placement = region.placement(*x)
         report = evaluate_design(robot, targets, paths=paths, world=world, base=placement,
                                  seed=seed, pool=pool, client=client, workers=workers,
                                  progress=progress, **settings)  # fmt: skip
-        out.append(BasePlacement(placement, float(m.f), report))
+        out.append(BasePlacement(placement, float(f), report))
     out.sort(key=lambda c: (not c.report.all_reached, c.score))
     return out
 
