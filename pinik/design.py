@@ -326,7 +326,8 @@ class DesignReport:
         positions: (n, 3) target positions in the world [m].
         reachable: (n,) the target is reached (by a collision-free solution with a world).
         solutions: (n,) distinct solutions found, all searched.
-        free_solutions: (n,) of those, collision-free ones (None without a world).
+        free_solutions: (n,) of those, collision-free ones (None without a world); 1 for a
+            target whose solutions all collide but a search with the world found a free one.
         manipulability: (n,) Yoshikawa's measure at the best solution.
         joint_margin: (n,) smallest distance of the best solution to a joint limit [rad or m].
         clearance: (n,) the best solution's distance to the world and itself [m]
