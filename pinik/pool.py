@@ -46,12 +46,16 @@ IN_FLIGHT = 2
 
 _START_ESTIMATE = 0.05
 """Assumed start-up time of a pool [s] until one has been measured in this process."""
+_FIRST_BATCH = 0.02
+"""What a new pool's one batch costs beyond its start-up [s]: loading the robot in every
+worker, the hand-over of the first and last chunks, ending the processes (measured on
+2 cores: 15–30 ms)."""
 _measured_start: list[float] = []
 
 
 def start_time() -> float:
-    """What starting a pool of workers costs here [s]: the last measured, or an estimate."""
-    return _measured_start[-1] if _measured_start else _START_ESTIMATE
+    """What a new pool costs one batch here [s]: its measured (or estimated) start-up and more."""
+    return (_measured_start[-1] if _measured_start else _START_ESTIMATE) + _FIRST_BATCH
 
 
 def use_processes(remaining: int, per_target: float, workers: int) -> bool:

@@ -277,6 +277,11 @@ def kernel(
         opts: :meth:`Options.array`.
         box: the search box in the (d, 4) layout (:func:`box_array`); default the chain's.
     """
+    # one array type for every caller: numba compiles read-only arrays (Targets' goals)
+    # and subclasses (a shared slot's memmap) apart, a fresh process would compile again
+    goal = np.ascontiguousarray(goal, dtype=float)
+    if not goal.flags.writeable:
+        goal = goal.copy()
     return Kernel(chain.links, chain.axes, chain.box if box is None else box, goal, opts)
 
 
