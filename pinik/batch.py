@@ -601,7 +601,7 @@ def solve_many(
         pool: a started or new :class:`pinik.Pool` to run on (its processes stay
             up for the next batch); replaces ``workers``.
         client: a ``dask.distributed.Client``; chunks then run as Dask tasks.
-        chunk_size: targets per chunk (default: about eight chunks per worker,
+        chunk_size: targets per chunk (default: about four chunks per worker,
             at most 2000).
         progress: show a progress bar on standard error.
         checkpoint: folder to write finished chunks to (as they finish) and resume from.
@@ -748,7 +748,8 @@ class _Run:
         n = len(batch.goals)
         # a folder being resumed keeps its own chunks (made with other workers, say)
         saved = _saved_chunk_size(checkpoint) if checkpoint is not None else None
-        size = batch.chunk_size or saved or max(16, min(2000, -(-n // (8 * max(_slots(batch), 1)))))
+        # about four chunks per worker: fewer hand-overs, and still a balanced end
+        size = batch.chunk_size or saved or max(16, min(2000, -(-n // (4 * max(_slots(batch), 1)))))
         self.chunks = [(i, min(i + size, n)) for i in range(0, n, size)]
         self.result = BatchResult(batch.robot, batch.targets, batch.several)
         self.store = None
@@ -818,9 +819,9 @@ class _Run:
     def accept(self, k: int, packed: dict) -> None:
         """Chunk k's answers, in place, checkpointed, counted on the progress bar."""
         i, j = self.chunks[k]
-        for r in range(i, j):
-            if r in self.batch.invalid:
-                self.result.error(r, self.batch.invalid[r])
+        invalid = self.batch.invalid
+        for r in [r for r in invalid if i <= r < j] if invalid else ():
+            self.result.error(r, invalid[r])
         rows = self.rows(k)
         self.result.fill(rows, packed)
         if self.store is not None:  # the chunk as it came, unless entries of it were no target

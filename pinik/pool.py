@@ -330,7 +330,8 @@ class Slots:
         name = f"slots_{os.getpid()}_{Slots._count:06d}.f64"
         self.path = _allocated(folder / name, 8 * count * rows * (width_in + width_out))
         self.spec = (str(self.path), shape, width_in)
-        self._buffer = np.memmap(self.path, dtype=np.float64, mode="r+", shape=shape)
+        self._map = np.memmap(self.path, dtype=np.float64, mode="r+", shape=shape)
+        self._buffer = np.asarray(self._map)  # a plain view: slicing a memmap costs more
         self.width_in = width_in
         self.reset()
 
@@ -360,8 +361,8 @@ class Slots:
 
     def close(self) -> None:
         """Unmap and remove the buffer file."""
-        mm = getattr(self._buffer, "_mmap", None)
-        del self._buffer
+        mm = getattr(self._map, "_mmap", None)
+        del self._buffer, self._map
         if mm is not None:
             mm.close()
         self.path.unlink(missing_ok=True)
@@ -377,7 +378,7 @@ def slot_arrays(spec: tuple, slot: int) -> tuple[np.ndarray, np.ndarray]:
     if buffer is None:
         if len(_OPEN_SLOTS) > 4:  # buffers of earlier batches: their files are gone
             _OPEN_SLOTS.clear()
-        buffer = np.memmap(path, dtype=np.float64, mode="r+", shape=shape)
+        buffer = np.asarray(np.memmap(path, dtype=np.float64, mode="r+", shape=shape))
         _OPEN_SLOTS[path] = buffer
     block = buffer[slot]
     return block[:, :width_in], block[:, width_in:]
