@@ -907,7 +907,9 @@ def _run_dask(client, robot, jobs, accept, retries) -> None:
         raise InvalidArgumentError(
             "client= needs dask.distributed: pip install 'pinik[dask]'"
         ) from None
-    shared = client.scatter(robot, broadcast=True)
+    # a key of its own (not the robot's hash): a batch right after another would otherwise
+    # reuse the key the scheduler is releasing, and its tasks would lose their robot
+    shared = client.scatter(robot, broadcast=True, hash=False)
     futures = [client.submit(_dask_job, shared, k, fn, args, retries=retries, pure=False)
                for k, fn, args in jobs]  # fmt: skip
     try:
