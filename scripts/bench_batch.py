@@ -77,9 +77,14 @@ def _loop(robot, mats):
     ]
 
 
+ARRAYS = hasattr(pinik, "Targets")
+"""Array targets, BatchResult and Pool exist (pinik after 0.2.0); the cold part's list
+column runs on earlier versions too, for before/after comparisons."""
+
+
 def _same(seq, batch) -> bool:
-    return all(np.array_equal(a.best.q, batch.q[i]) for i, a in enumerate(seq)) and all(
-        a.reached == batch.reached[i] for i, a in enumerate(seq)
+    return all(
+        a.reached == b.reached and np.array_equal(a.best.q, b.best.q) for a, b in zip(seq, batch)
     )
 
 
@@ -114,16 +119,18 @@ def part_cold(robot, mats, sizes, repeats) -> tuple[list[str], dict]:
     for n in sizes:
         H = mats[:n]
         seq, t_loop = _best_of(lambda H=H: _loop(robot, H), repeats)
-        arr, t_arr = _best_of(
-            lambda H=H: pinik.solve_many(robot, pinik.Targets.poses(H), progress=False, **KW),
-            repeats,
-        )
         lst, t_lst = _best_of(
             lambda H=H: pinik.solve_many(
                 robot, [pinik.Target.pose(h[:3, 3], h[:3, :3]) for h in H], progress=False, **KW
             ),
             repeats,
         )
+        arr, t_arr = lst, np.nan
+        if ARRAYS:
+            arr, t_arr = _best_of(
+                lambda H=H: pinik.solve_many(robot, pinik.Targets.poses(H), progress=False, **KW),
+                repeats,
+            )
         t_rtb = None
         if rtb is not None:
             _, t_rtb = _best_of(lambda H=H: [rtb(h) for h in H], repeats)
@@ -359,7 +366,16 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(args.seed)
     mats = np.array([robot.fk(robot.random_configuration(rng)).homogeneous for _ in range(n_max)])
     # the compiled kernels load once per process, before anything is timed
-    pinik.solve_many(robot, pinik.Targets.poses(mats[:2]), workers=1, progress=False, **KW)
+    first = [pinik.Target.pose(H[:3, 3], H[:3, :3]) for H in mats[:2]]
+    pinik.solve_many(robot, first, workers=1, progress=False, **KW)
+    if ARRAYS:
+        pinik.solve_many(robot, pinik.Targets.poses(mats[:2]), workers=1, progress=False, **KW)
+    else:
+        print(
+            "this pinik has no array targets: only the cold part's list column runs",
+            file=sys.stderr,
+        )
+        parts &= {"cold"}
     _loop(robot, mats[:2])
 
     report: dict = {}
