@@ -3,15 +3,7 @@
 from ._version import __version__
 from .batch import BatchResult, ErrorResult, solve_many
 from .datasets import Dataset, load_dataset
-from .design import (
-    BasePlacement,
-    BaseRegion,
-    DesignComparison,
-    DesignReport,
-    compare_designs,
-    evaluate_design,
-    place_base,
-)
+from .design import DesignComparison, DesignReport, compare_designs, evaluate_design
 from .errors import (
     CheckpointMismatchError,
     FrameNotFoundError,
@@ -39,6 +31,7 @@ from .grasp import GraspResult, grasp
 from .hand import Hand, load_hand
 from .many import grasp_many, track_many
 from .objects import Box, Cylinder, Sphere, grasp_goals
+from .placement import BasePlacement, BaseRegion, place_base
 from .pool import Pool
 from .reach import ReachabilityMap, reachability
 from .robot import Robot, load_robot

@@ -1217,7 +1217,7 @@ def cmd_place(args: argparse.Namespace) -> int:
     """``pinik place``: search a region for a robot's base placement."""
     import pinocchio as pin
 
-    from .design import BaseRegion, place_base
+    from .placement import BaseRegion, place_base
     from .output import writable_path
 
     html = None if args.html is None else writable_path(args.html, "page")

@@ -3,8 +3,9 @@
 The paper motivates a *global* IK estimate by the evaluation of manipulator
 structures: for the points of a task, does a design reach them, with how many
 distinct solutions and how much slack? This module answers that for one robot
-(:func:`evaluate_design`), for several side by side (:func:`compare_designs`)
-and for where to put a robot's base (:func:`place_base`).
+(:func:`evaluate_design`) and for several side by side (:func:`compare_designs`);
+where to put a robot's base is :mod:`pinik.placement` (:func:`pinik.place_base`),
+and the pages (Markdown, HTML with plots) are :mod:`pinik.designpage`.
 
 Targets, paths and obstacles are given in a *world* frame; ``base`` (a
 ``pin.SE3``) is the placement of the robot's base frame in it, and everything
@@ -30,9 +31,6 @@ the smallest joint margin.
 
 from __future__ import annotations
 
-import base64
-import html
-import io
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -44,39 +42,32 @@ import numpy as np
 import pinocchio as pin
 
 from . import kernels
-from .batch import ErrorResult, first_chunk, solve_many
-from .checks import check_count, check_flag, check_number, check_seed
+from .batch import ErrorResult, solve_many
+from .checks import check_flag, check_seed
 from .errors import InvalidArgumentError, PinikError
 from .many import track_many
 from .pool import Pool
 from .robot import Robot
-from .search import Box, LocalRuns, SearchOptions, Stream, minimize
-from .settings import Settings, resolve_settings
+from .settings import Settings
 from .solve import solve
 from .targets import Target, TargetKind, Targets
 from .tunnel import PathResult, as_targets
 from .world import World
 
 __all__ = [
-    "BasePlacement",
-    "BaseRegion",
     "DesignComparison",
     "DesignReport",
     "PathStats",
     "compare_designs",
     "evaluate_design",
     "in_base_frame",
-    "manipulability",
     "joint_margin",
-    "place_base",
-    "placement_scores",
+    "manipulability",
 ]
-
-_TWO_PI = 2.0 * math.pi
 
 
 # ------------------------------------------------------- frames and inputs
-def _as_targets(targets, what: str = "targets") -> Targets:
+def check_targets(targets, what: str = "targets") -> Targets:
     """Targets (arrays) from Targets, a sequence of Target/SE3, or an (n, 3) array of positions."""
     if isinstance(targets, Targets):
         out = targets
@@ -106,7 +97,7 @@ def _as_targets(targets, what: str = "targets") -> Targets:
     return out
 
 
-class _Parts:
+class TargetParts:
     """The parts of many targets as arrays, to express them in one base frame after another."""
 
     def __init__(self, targets: Targets) -> None:
@@ -158,11 +149,16 @@ def in_base_frame(targets, base: pin.SE3 | None) -> Targets:
             (or ``pin.SE3`` poses), or an (n, 3) array of positions [m].
         base: placement of the base frame in the world; None: the identity.
     """
-    parts = _Parts(_as_targets(targets))
-    return parts.in_base(_check_base(base))
+    parts = TargetParts(check_targets(targets))
+    return parts.in_base(check_base(base))
 
 
-def _check_base(base) -> pin.SE3:
+def check_base(base) -> pin.SE3:
+    """A base placement in the world: ``base`` if it is a ``pin.SE3``, the identity for None.
+
+    Raises:
+        InvalidArgumentError: ``base`` is something else.
+    """
     if base is None:
         return pin.SE3.Identity()
     if not isinstance(base, pin.SE3):
@@ -172,7 +168,12 @@ def _check_base(base) -> pin.SE3:
     return base
 
 
-def _check_robot(robot, what: str = "robot") -> Robot:
+def check_robot(robot, what: str = "robot") -> Robot:
+    """``robot`` if it is a :class:`~pinik.Robot` (``what`` names it in the error).
+
+    Raises:
+        InvalidArgumentError: it is something else.
+    """
     if not isinstance(robot, Robot):
         raise InvalidArgumentError(
             f"{what} must be a pinik.Robot (from pinik.load_robot), got {type(robot).__name__}"
@@ -180,8 +181,12 @@ def _check_robot(robot, what: str = "robot") -> Robot:
     return robot
 
 
-def _world_in_base(world: World | None, base: pin.SE3) -> World | None:
-    """The obstacles of ``world`` expressed in the base frame placed at ``base``."""
+def world_in_base(world: World | None, base: pin.SE3) -> World | None:
+    """The obstacles of ``world`` expressed in the base frame placed at ``base`` (None: none).
+
+    Raises:
+        InvalidArgumentError: ``world`` is not a :class:`~pinik.World`.
+    """
     if world is None:
         return None
     if not isinstance(world, World):
@@ -190,7 +195,12 @@ def _world_in_base(world: World | None, base: pin.SE3) -> World | None:
     return World(replace(o, placement=inverse * o.placement) for o in world.obstacles)
 
 
-def _check_paths(paths) -> list[Targets]:
+def check_paths(paths) -> list[Targets]:
+    """Paths (each what :func:`pinik.track` takes) as Targets; None is no path.
+
+    Raises:
+        InvalidArgumentError: not a list of paths, or a path with a bad target.
+    """
     if paths is None:
         return []
     if isinstance(paths, (Targets, np.ndarray, str, bytes)):
@@ -258,7 +268,7 @@ def joint_margin(robot: Robot, q: np.ndarray) -> float:
     return float(gaps.min())
 
 
-def _margin_fractions(robot: Robot, theta: np.ndarray) -> np.ndarray:
+def margin_fractions(robot: Robot, theta: np.ndarray) -> np.ndarray:
     """Per row of ``theta`` (m, dof): the smallest joint margin over half its range, in [0, 1]."""
     half = 0.5 * (robot.upper - robot.lower)
     gaps = np.minimum(theta - robot.lower, robot.upper - theta)
@@ -391,59 +401,19 @@ class DesignReport:
         )
 
     # --------------------------------------------------------------- output
+
+    # --------------------------------------------------------------- output
     def summary(self) -> str:
         """A few lines: what was reached, the solution counts, manipulability and margins."""
-        n = len(self.reachable)
-        reached = int(self.reachable.sum())
-        kind = "collision-free " if self.free_solutions is not None else ""
-        lines = [
-            f"{self.name}: {reached} of {n} targets reached "
-            f"({'all' if reached == n else f'{n - reached} not'}), in {self.elapsed:.2f} s.",
-            f"{kind}solutions per target: min {self.worst_solutions}, "
-            f"median {float(np.median(self.counts)):g}, max {int(self.counts.max())}; "
-            f"median manipulability {self.median_manipulability:.4g}; "
-            f"smallest joint margin {_fmt(self.min_joint_margin)}.",
-        ]
-        if self.clearance is not None:
-            c = self.clearance[self.reachable]
-            lines.append(f"smallest clearance {_fmt(float(c.min()) if c.size else math.nan)} m.")
-        if self.paths:
-            ok = sum(p.all_reached for p in self.paths)
-            worst = max((p.max_joint_step for p in self.paths), default=math.nan)
-            lines.append(
-                f"paths: {ok} of {len(self.paths)} tracked in full; "
-                f"largest joint step {_fmt(worst)}."
-            )
-        return "\n".join(lines)
+        from .designpage import report_summary
 
-    def _target_rows(self) -> tuple[list[str], list[list[str]]]:
-        headers = ["#", "x [m]", "y [m]", "z [m]", "reached", "solutions"]
-        if self.free_solutions is not None:
-            headers += ["free", "clearance [mm]"]
-        headers += ["manipulability", "joint margin"]
-        rows = []
-        for i, p in enumerate(self.positions):
-            row = [str(i), *(f"{v:.3f}" for v in p), "yes" if self.reachable[i] else "NO",
-                   str(int(self.solutions[i]))]  # fmt: skip
-            if self.free_solutions is not None and self.clearance is not None:
-                row += [str(int(self.free_solutions[i])), _fmt(1e3 * self.clearance[i])]
-            row += [_fmt(self.manipulability[i]), _fmt(self.joint_margin[i])]
-            rows.append(row)
-        return headers, rows
-
-    def _path_rows(self) -> tuple[list[str], list[list[str]]]:
-        headers = ["path", "points", "reached", "max step", "median step"]
-        rows = [[str(k), str(p.points), str(p.reached), _fmt(p.max_joint_step),
-                 _fmt(p.median_joint_step)] for k, p in enumerate(self.paths)]  # fmt: skip
-        return headers, rows
+        return report_summary(self)
 
     def to_markdown(self) -> str:
         """The summary, a table of the targets and one of the paths, in Markdown."""
-        out = [f"## {self.name}", "", self.summary().replace("\n", "  \n"), ""]
-        out.append(_md_table(*self._target_rows()))
-        if self.paths:
-            out += ["", _md_table(*self._path_rows())]
-        return "\n".join(out) + "\n"
+        from .designpage import report_markdown
+
+        return report_markdown(self)
 
     def to_dict(self) -> dict:
         """The report as a JSON-ready dictionary."""
@@ -482,19 +452,9 @@ class DesignReport:
             OutputPathError: ``path`` cannot be written.
             InvalidArgumentError: matplotlib is not installed.
         """
-        from .output import writable_path
+        from .designpage import report_html
 
-        out = writable_path(path, "page")
-        body = [f"<p>{html.escape(self.summary()).replace(chr(10), '<br>')}</p>"]
-        body += _report_plots(self)
-        view = _scene_html(self, robot)
-        if view:
-            body += ["<h2>Targets in 3D (colour: solution count)</h2>", view]
-        body += ["<h2>Targets</h2>", _html_table(*self._target_rows())]
-        if self.paths:
-            body += ["<h2>Paths</h2>", _html_table(*self._path_rows())]
-        out.write_text(_page(f"pinik design: {self.name}", body))
-        return out
+        return report_html(self, path, robot)
 
 
 # ------------------------------------------------------- evaluate a design
@@ -526,9 +486,15 @@ def evaluate_design(
             collisions (with the world and the robot itself).
         base: placement of the robot's base frame in the world (default identity).
         seed: seed of the searches (same seed, same report).
-        pool: a :class:`pinik.Pool` to run the searches on.
-        client: a ``dask.distributed.Client`` for the target searches.
-        workers: processes here (see :func:`pinik.solve_many`).
+        pool: a :class:`pinik.Pool` to run the target searches and paths on.
+        client: a ``dask.distributed.Client`` for the target searches (one
+            :func:`pinik.solve_many` batch). Paths are tracked with
+            :func:`pinik.track_many`, which has no Dask path: they run on
+            ``pool`` or ``workers`` here; with a world, the collision checks of
+            the solutions (and the searches again with the world) run in this
+            process too.
+        workers: processes here (see :func:`pinik.solve_many`); with a client,
+            for the paths only.
         progress: show progress bars on standard error.
         tolerance: position tolerance [m] (default: the preset's).
         orientation_tolerance: orientation tolerance [rad].
@@ -543,13 +509,13 @@ def evaluate_design(
         NoCollisionGeometryError: a world is given and the robot has no collision geometry.
     """
     began = time.perf_counter()
-    robot = _check_robot(robot)
-    world_targets = _as_targets(targets)
-    path_list = _check_paths(paths)
-    base = _check_base(base)
+    robot = check_robot(robot)
+    world_targets = check_targets(targets)
+    path_list = check_paths(paths)
+    base = check_base(base)
     seed = check_seed(seed, generator=False, none=False)
     progress = check_flag(progress, "progress")
-    local_world = _world_in_base(world, base)
+    local_world = world_in_base(world, base)
     if local_world is not None:
         from .clearance import collision_model
 
@@ -559,9 +525,12 @@ def evaluate_design(
         "orientation_tolerance": orientation_tolerance,
         "preset": preset,
     }
-    local = _Parts(world_targets).in_base(base)
-    many = solve_many(robot, local, all_solutions=True, seed=seed, pool=pool, client=client,
-                      workers=workers, progress=progress, **options)  # fmt: skip
+    local = TargetParts(world_targets).in_base(base)
+    where: dict[str, Any] = (
+        {"client": client} if client is not None else {"pool": pool, "workers": workers}
+    )
+    many = solve_many(robot, local, all_solutions=True, seed=seed, progress=progress,
+                      **where, **options)  # fmt: skip
     reachable = many.reached.copy()
     best = many.q.copy()
     free = clearance = None
@@ -577,7 +546,7 @@ def evaluate_design(
         margin[i] = joint_margin(robot, best[i])
     stats: tuple[PathStats, ...] = ()
     if path_list:
-        local_paths = [list(_Parts(p).in_base(base)) for p in path_list]
+        local_paths = [list(TargetParts(p).in_base(base)) for p in path_list]
         tracked = track_many(robot, local_paths, seed=seed, pool=pool, workers=workers,
                              progress=progress, world=local_world, **options)  # fmt: skip
         stats = tuple(PathStats.of(r, len(p)) for r, p in zip(tracked, local_paths))
@@ -644,23 +613,11 @@ class DesignComparison:
         """The report of the best design."""
         return self.reports[self.ranking[0]]
 
-    def _rows(self) -> tuple[list[str], list[list[str]]]:
-        headers = ["rank", "design", "targets reached", "paths in full", "worst solutions",
-                   "median manipulability", "min joint margin", "time [s]"]  # fmt: skip
-        rows = []
-        for k, name in enumerate(self.ranking, start=1):
-            r = self.reports[name]
-            paths = f"{sum(p.all_reached for p in r.paths)}/{len(r.paths)}" if r.paths else "-"
-            rows.append([str(k), name, f"{int(r.reachable.sum())}/{len(r.reachable)}", paths,
-                         str(r.worst_solutions), f"{r.median_manipulability:.4g}",
-                         _fmt(r.min_joint_margin), f"{r.elapsed:.2f}"])  # fmt: skip
-        return headers, rows
-
     def to_markdown(self) -> str:
         """The ranking as a Markdown table, then each design's report."""
-        out = ["# Design comparison", "", _md_table(*self._rows()), "", _SCORE_TEXT, ""]
-        out += [self.reports[name].to_markdown() for name in self.ranking]
-        return "\n".join(out)
+        from .designpage import comparison_markdown
+
+        return comparison_markdown(self)
 
     def to_dict(self) -> dict:
         """The comparison as a JSON-ready dictionary."""
@@ -676,27 +633,9 @@ class DesignComparison:
             OutputPathError: ``path`` cannot be written.
             InvalidArgumentError: matplotlib is not installed.
         """
-        from .output import writable_path
+        from .designpage import comparison_html
 
-        out = writable_path(path, "page")
-        body = [_html_table(*self._rows()), f"<p>{html.escape(_SCORE_TEXT)}</p>"]
-        body += _comparison_plots(self)
-        for name in self.ranking:
-            r = self.reports[name]
-            body += [f"<h2>{html.escape(name)}</h2>",
-                     f"<p>{html.escape(r.summary()).replace(chr(10), '<br>')}</p>",
-                     _html_table(*r._target_rows())]  # fmt: skip
-            if r.paths:
-                body.append(_html_table(*r._path_rows()))
-        out.write_text(_page("pinik design comparison", body))
-        return out
-
-
-_SCORE_TEXT = (
-    "Ranking: every target and path reached first, then more targets (and path points) "
-    "reached, then the worst target's solution count (collision-free ones with a world), "
-    "then the median manipulability, then the smallest joint margin."
-)
+        return comparison_html(self, path)
 
 
 def compare_designs(
@@ -730,7 +669,7 @@ def compare_designs(
             "robots must be a non-empty mapping of names to pinik.Robot, e.g. {'ur5': robot}"
         )
     for key, robot in robots.items():
-        _check_robot(robot, f"robots[{key!r}]")
+        check_robot(robot, f"robots[{key!r}]")
     if isinstance(bases, pin.SE3) or bases is None:
         base_of = {name: bases for name in robots}
     elif isinstance(bases, Mapping):
@@ -741,9 +680,9 @@ def compare_designs(
     else:
         raise InvalidArgumentError("bases must be a pinocchio.SE3 or a mapping of names to SE3")
     for b in base_of.values():
-        _check_base(b)
-    _as_targets(targets)
-    _check_paths(paths)
+        check_base(b)
+    check_targets(targets)
+    check_paths(paths)
     reports = {
         str(name): evaluate_design(
             robot,
@@ -761,506 +700,5 @@ def compare_designs(
     return DesignComparison(reports, ranking)
 
 
-# ------------------------------------------------------------ base placement
-def _triple(value, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(f"BaseRegion {name} must be three numbers (x, y, yaw)") from None
-    if arr.shape != (3,) or not np.isfinite(arr).all():
-        raise InvalidArgumentError(
-            f"BaseRegion {name} must be three finite numbers (x [m], y [m], yaw [rad]), "
-            f"got {value!r}"
-        )
-    return arr
-
-
-@dataclass(frozen=True)
-class BaseRegion:
-    """Where a base may stand: a box of (x, y, yaw) in the world, at height ``z``.
-
-    A yaw range of a full turn or more is searched as an angle (periodic);
-    ``lower[2] == upper[2]`` fixes the yaw, and so on for x and y.
-
-    Attributes:
-        lower: (x [m], y [m], yaw [rad]) lower corner.
-        upper: (x [m], y [m], yaw [rad]) upper corner.
-        z: height of the base frame [m].
-
-    Raises:
-        InvalidArgumentError: not three finite numbers each, or ``lower`` above ``upper``.
-    """
-
-    lower: tuple[float, float, float]
-    upper: tuple[float, float, float]
-    z: float = 0.0
-
-    def __post_init__(self) -> None:
-        lower, upper = _triple(self.lower, "lower"), _triple(self.upper, "upper")
-        bad = [n for n, lo, hi in zip(("x", "y", "yaw"), lower, upper) if lo > hi]
-        if bad:
-            raise InvalidArgumentError(
-                f"BaseRegion lower is above upper in {', '.join(bad)}: "
-                f"lower={lower.tolist()}, upper={upper.tolist()}; swap them"
-            )
-        z = check_number(self.z, "BaseRegion z", minimum=-math.inf, strict=False)
-        object.__setattr__(self, "lower", tuple(float(v) for v in lower))
-        object.__setattr__(self, "upper", tuple(float(v) for v in upper))
-        object.__setattr__(self, "z", float(z))
-
-    @property
-    def box(self) -> Box:
-        """The region as a search box over (x, y, yaw)."""
-        lower, upper = np.array(self.lower), np.array(self.upper)
-        periodic = np.array([False, False, upper[2] - lower[2] >= _TWO_PI - 1e-9])
-        return Box(lower, upper, periodic, 0.5 * (lower + upper))
-
-    def placement(self, x: float, y: float, yaw: float) -> pin.SE3:
-        """The base placement at (x [m], y [m], yaw [rad]) and the region's height."""
-        return pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, float(yaw)), np.array([x, y, self.z]))
-
-
-@dataclass(frozen=True, eq=False)
-class BasePlacement:
-    """A candidate base placement and how the robot does there.
-
-    Attributes:
-        placement: the base frame in the world.
-        score: the search's score there (:func:`placement_scores`; lower is better) [m].
-        report: the full :class:`DesignReport` at this placement.
-    """
-
-    placement: pin.SE3
-    score: float
-    report: DesignReport
-
-    @property
-    def xy_yaw(self) -> tuple[float, float, float]:
-        """(x [m], y [m], yaw [rad]) of the placement."""
-        t = self.placement.translation
-        yaw = float(pin.rpy.matrixToRpy(self.placement.rotation)[2])
-        return float(t[0]), float(t[1]), yaw
-
-
-class _Scorer:
-    """The placement score of many bases: one compiled batch of single-solution searches.
-
-    Target i is solved with seed ``seed + i`` at every base (as ``solve_many``
-    does for one base), so a base's score does not depend on the others in the batch.
-    """
-
-    def __init__(self, robot: Robot, parts: _Parts, seed: int, settings: Settings,
-                 slack: float, runner: dict) -> None:  # fmt: skip
-        self.robot, self.parts, self.seed, self.settings = robot, parts, seed, settings
-        self.slack, self.runner = slack, runner
-        self.evaluations = 0
-
-    def __call__(self, placements: Sequence[pin.SE3]) -> np.ndarray:
-        n, m = len(placements), self.parts.n
-        if n == 0:
-            return np.zeros(0)
-        self.evaluations += n
-        if not any(v is not None for v in self.runner.values()):
-            goals = np.vstack([self.parts.goals(b) for b in placements])
-            seeds = np.tile(np.uint64(self.seed) + np.arange(m, dtype=np.uint64), n)
-            packed = first_chunk(self.robot, goals, seeds, self.settings)
-            perr, oerr = packed["numbers"][:, 0], packed["numbers"][:, 1]
-            q, reached = packed["q"], packed["reached"]
-        else:
-            runs = [solve_many(self.robot, self.parts.in_base(b), seed=self.seed,
-                               preset=self.settings, progress=False, **self.runner)
-                    for b in placements]  # fmt: skip
-            perr = np.concatenate([r.position_error for r in runs])
-            oerr = np.concatenate([r.orientation_error for r in runs])
-            q = np.vstack([r.q for r in runs])
-            reached = np.concatenate([r.reached for r in runs])
-        s = self.settings
-        miss = np.maximum(perr - s.tolerance, 0.0) + s.alpha * np.maximum(
-            oerr - s.orientation_tolerance, 0.0
-        )
-        theta = np.array([self.robot.theta_from_q(row) for row in q]).reshape(len(q), -1)
-        frac = np.where(reached, _margin_fractions(self.robot, theta), 0.0)
-        return miss.reshape(n, m).sum(axis=1) + self.slack * (1.0 - frac.reshape(n, m).mean(axis=1))
-
-
-class _PlacementProblem:
-    """The base-placement search as a :class:`pinik.search.Problem` over (x, y, yaw).
-
-    Local searches are bounded Nelder-Mead runs (scipy) over the coordinates
-    the region lets vary; every end point counts as a minimum. Every placement
-    scored is kept (``seen``), so the best ones sampled compete with the minima.
-    """
-
-    def __init__(self, region: BaseRegion, score: _Scorer, max_evaluations: int) -> None:
-        self.region, self.score, self.max_evaluations = region, score, max_evaluations
-        box = region.box
-        self.box = box
-        self.free = box.upper > box.lower
-        self.step = 0.1 * np.where(box.periodic, _TWO_PI, box.upper - box.lower)
-        self.seen_x: list[np.ndarray] = []
-        self.seen_f: list[np.ndarray] = []
-
-    def placements(self, x: np.ndarray) -> list[pin.SE3]:
-        return [self.region.placement(*row) for row in np.atleast_2d(x)]
-
-    def scores(self, x: np.ndarray) -> np.ndarray:
-        """The score at each row of ``x`` (remembered)."""
-        x = np.atleast_2d(np.asarray(x, dtype=float)).copy()
-        f = self.score(self.placements(x))
-        self.seen_x.append(x)
-        self.seen_f.append(f)
-        return f
-
-    def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
-        return self.scores(x)
-
-    def best(self, minima: list, count: int, distinct: float) -> list[tuple[np.ndarray, float]]:
-        """The ``count`` best placements among ``minima`` and every one scored.
-
-        Two placements closer than ``distinct`` (a fraction of the region's size) are one.
-        """
-        xs = [m.x for m in minima] + [x for block in self.seen_x for x in block]
-        fs = [m.f for m in minima] + [float(f) for block in self.seen_f for f in block]
-        kept: list[tuple[np.ndarray, float]] = []
-        for k in np.argsort(np.array(fs), kind="stable").tolist():
-            x = np.asarray(xs[k])
-            if all(np.linalg.norm(self.box.delta(x, y) / self.box.scale) >= distinct
-                   for y, _ in kept):  # fmt: skip
-                kept.append((x, fs[k]))
-                if len(kept) == count:
-                    break
-        return kept
-
-    def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
-        from scipy.optimize import minimize as scipy_minimize
-
-        free, box = self.free, self.box
-        bounds = [(None, None) if box.periodic[k] else (box.lower[k], box.upper[k])
-                  for k in np.flatnonzero(free)]  # fmt: skip
-        xs, fs = [], []
-        for start in np.atleast_2d(x0):
-            full = start.copy()
-
-            def f(v, full=full):
-                full[free] = v
-                return float(self.scores(full)[0])
-
-            if free.any():
-                v0 = start[free]
-                simplex = np.vstack([v0] + [v0 + np.eye(len(v0))[k] * self.step[free][k]
-                                            for k in range(len(v0))])  # fmt: skip
-                for k, (lo, hi) in enumerate(bounds):
-                    if lo is not None:
-                        simplex[:, k] = np.clip(simplex[:, k], lo, hi)
-                res = scipy_minimize(f, v0, method="Nelder-Mead", bounds=bounds, options={
-                    "maxfev": self.max_evaluations, "initial_simplex": simplex,
-                    "xatol": 1e-4, "fatol": 1e-7})  # fmt: skip
-                full[free] = res.x
-                value = float(res.fun)
-            else:
-                value = f(start[free])
-            xs.append(full.copy())
-            fs.append(value)
-        x = np.array(xs).reshape(-1, box.dim)
-        return LocalRuns(x, np.array(fs), np.ones(len(xs), dtype=bool))
-
-
-def _scorer(robot, targets, paths, seed, *, preset, tolerance, orientation_tolerance,
-            slack, search_local, runner) -> _Scorer:  # fmt: skip
-    """The placement score of the targets and every path point (checked arguments)."""
-    world_targets = _as_targets(targets)
-    path_list = _check_paths(paths)
-    goals = np.vstack([world_targets.goals] + [p.goals for p in path_list])
-    settings = resolve_settings(preset, tolerance=tolerance,
-                                orientation_tolerance=orientation_tolerance)  # fmt: skip
-    cheap = replace(settings, max_local=min(settings.max_local, search_local))
-    return _Scorer(robot, _Parts(Targets(goals)), seed, cheap, slack, runner)
-
-
-def placement_scores(
-    robot: Robot,
-    targets,
-    placements: Sequence[pin.SE3],
-    *,
-    paths=None,
-    seed: int = 0,
-    slack_weight: float = 1e-3,
-    search_local: int = 16,
-    preset: str | Settings | None = None,
-    tolerance: float | None = None,
-    orientation_tolerance: float | None = None,
-    pool: Pool | None = None,
-    workers: int | None = None,
-) -> np.ndarray:
-    """The score :func:`place_base` minimises, at each of ``placements`` (lower is better) [m].
-
-    ``score = Σ_i miss_i + w · (1 − mean_i s_i)`` over the targets and every
-    path point, from one single-solution search per target (with at most
-    ``search_local`` local searches, so a target out of reach costs little):
-    ``miss_i`` is how far the closest configuration found is from being
-    reached, the position error beyond the tolerance plus α times the
-    orientation error beyond its tolerance [m]; ``s_i`` in [0, 1] is the
-    solution's smallest joint margin as a fraction of half its joint's range
-    (1 for continuous joints, 0 for a target not reached). A placement that
-    reaches everything scores at most ``w``; one that misses by more than ``w``
-    in total always scores worse.
-
-    Args:
-        robot: the chain.
-        targets: the targets in the world (as for :func:`evaluate_design`).
-        placements: base placements in the world.
-        paths: paths whose points count as targets too.
-        seed: target i is searched with seed ``seed + i`` at every placement.
-        slack_weight: w [m].
-        search_local: local searches per target and placement at most.
-        preset: settings preset or Settings.
-        tolerance: position tolerance [m].
-        orientation_tolerance: orientation tolerance [rad].
-        pool: a :class:`pinik.Pool` to run the searches on (one batch per placement).
-        workers: processes here (one batch per placement); default: one batch
-            for all placements in this process.
-    """
-    robot = _check_robot(robot)
-    seed = check_seed(seed, generator=False, none=False)
-    slack = check_number(slack_weight, "slack_weight", minimum=0.0, strict=False)
-    local = check_count(search_local, "search_local")
-    placements = [_check_base(b) for b in placements]
-    score = _scorer(robot, targets, paths, seed, preset=preset, tolerance=tolerance,
-                    orientation_tolerance=orientation_tolerance, slack=slack,
-                    search_local=local, runner={"pool": pool, "workers": workers})  # fmt: skip
-    return score(placements)
-
-
-def place_base(
-    robot: Robot,
-    targets,
-    *,
-    region: BaseRegion,
-    paths=None,
-    world: World | None = None,
-    seed: int = 0,
-    pool: Pool | None = None,
-    client=None,
-    workers: int | None = None,
-    candidates: int = 5,
-    rounds: int = 4,
-    samples: int = 48,
-    local_searches: int = 12,
-    local_evaluations: int = 60,
-    slack_weight: float = 1e-3,
-    search_local: int = 16,
-    progress: bool = False,
-    preset: str | Settings | None = None,
-    tolerance: float | None = None,
-    orientation_tolerance: float | None = None,
-) -> list[BasePlacement]:
-    """Where to put a robot's base so that it does the task best.
-
-    The region is searched with pinik's own global search
-    (:func:`pinik.search.minimize`, multi-level single linkage over (x, y,
-    yaw), Nelder-Mead local searches) on the smooth score of
-    :func:`placement_scores`; the best ``candidates`` distinct placements it
-    finds are evaluated in full with :func:`evaluate_design` (all solutions,
-    paths, the world).
-
-    Args:
-        robot: the chain.
-        targets: the targets in the world (as for :func:`evaluate_design`).
-        region: where the base may stand.
-        paths: paths to track, in the world (their points count in the score).
-        world: obstacles in the world, for the full evaluations (the score
-            itself ignores them).
-        seed: seed of the search and of the evaluations (same seed, same answer).
-        pool: a :class:`pinik.Pool` for the scoring batches and the evaluations.
-        client: a ``dask.distributed.Client`` for the evaluations' target searches.
-        workers: processes here for the scoring batches and the evaluations.
-        candidates: placements to evaluate in full and return.
-        rounds: rounds of the global search.
-        samples: placements sampled per round.
-        local_searches: Nelder-Mead runs at most.
-        local_evaluations: score evaluations per Nelder-Mead run at most.
-        slack_weight: w of the score [m].
-        search_local: local IK searches per target in the score at most.
-        progress: show progress bars of the evaluations on standard error.
-        preset: settings preset or Settings.
-        tolerance: position tolerance [m].
-        orientation_tolerance: orientation tolerance [rad].
-
-    Returns:
-        Up to ``candidates`` :class:`BasePlacement`, best first: those whose
-        report reaches every target and path first, then by score.
-
-    Raises:
-        InvalidArgumentError: bad arguments (before any search).
-    """
-    robot = _check_robot(robot)
-    if not isinstance(region, BaseRegion):
-        raise InvalidArgumentError(
-            f"region must be a pinik.BaseRegion(lower=(x, y, yaw), upper=(x, y, yaw)), "
-            f"got {type(region).__name__}"
-        )
-    seed = check_seed(seed, generator=False, none=False)
-    candidates = check_count(candidates, "candidates")
-    options = SearchOptions(
-        samples_per_round=check_count(samples, "samples"),
-        max_rounds=check_count(rounds, "rounds"),
-        max_local=check_count(local_searches, "local_searches"),
-        distinct=0.01,
-        bayes=False,
-    )
-    slack = check_number(slack_weight, "slack_weight", minimum=0.0, strict=False)
-    _world_in_base(world, pin.SE3.Identity())  # checks it
-    settings: dict[str, Any] = {
-        "preset": preset,
-        "tolerance": tolerance,
-        "orientation_tolerance": orientation_tolerance,
-    }
-    score = _scorer(robot, targets, paths, seed, slack=slack,
-                    search_local=check_count(search_local, "search_local"),
-                    runner={"pool": pool, "workers": workers}, **settings)  # fmt: skip
-    problem = _PlacementProblem(region, score, check_count(local_evaluations, "local_evaluations"))
-    found = minimize(problem, region.box, Stream(seed), options)
-    out = []
-    for x, f in problem.best(found.minima, candidates, 0.05):
-        placement = region.placement(*x)
-        report = evaluate_design(robot, targets, paths=paths, world=world, base=placement,
-                                 seed=seed, pool=pool, client=client, workers=workers,
-                                 progress=progress, **settings)  # fmt: skip
-        out.append(BasePlacement(placement, float(f), report))
-    out.sort(key=lambda c: (not c.report.all_reached, c.score))
-    return out
-
-
-# ------------------------------------------------------------------ pages
-def _fmt(value: float) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    if math.isinf(value):
-        return "inf"
-    return f"{value:.4g}"
-
-
 def _json(value: float) -> float | None:
     return None if value is None or not math.isfinite(value) else float(value)
-
-
-def _md_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
-def _html_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
-    body = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows
-    )
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
-
-
-def _page(title: str, body: Sequence[str]) -> str:
-    style = (
-        "body{font-family:sans-serif;margin:2em;max-width:1200px}"
-        "table{border-collapse:collapse;margin:1em 0}"
-        "td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}"
-        "img{max-width:100%}iframe{width:100%;height:600px;border:1px solid #ccc}"
-    )
-    t = html.escape(title)
-    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{t}</title>"
-            f"<style>{style}</style></head><body><h1>{t}</h1>\n"
-            + "\n".join(body) + "\n</body></html>\n")  # fmt: skip
-
-
-def _pyplot():
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise InvalidArgumentError(
-            "design pages need matplotlib: pip install 'pinik[plot]'"
-        ) from None
-    return plt
-
-
-def _png(fig) -> str:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=90, bbox_inches="tight")
-    _pyplot().close(fig)
-    data = base64.b64encode(buffer.getvalue()).decode("ascii")
-    return f"<img alt='plot' src='data:image/png;base64,{data}'>"
-
-
-def _report_plots(report: DesignReport) -> list[str]:
-    plt = _pyplot()
-    n = len(report.reachable)
-    index = np.arange(n)
-    colors = np.where(report.reachable, "tab:blue", "tab:red")
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5))
-    panels = [(axes[0, 0], report.counts, "solutions per target"),
-              (axes[0, 1], np.nan_to_num(report.manipulability), "manipulability"),
-              (axes[1, 0], np.nan_to_num(report.joint_margin, posinf=np.pi),
-               "joint margin [rad or m]")]  # fmt: skip
-    for ax, values, title in panels:
-        ax.bar(index, values, color=colors)
-        ax.set_title(title)
-        ax.set_xlabel("target (red: not reached)")
-    ax = axes[1, 1]
-    top = int(report.counts.max())
-    bins = np.arange(top + 2) - 0.5 if top <= 30 else 30
-    ax.hist(report.counts, bins=bins, color="tab:blue")
-    ax.set_title("histogram of solution counts")
-    ax.set_xlabel("solutions")
-    ax.set_ylabel("targets")
-    fig.tight_layout()
-    return [_png(fig)]
-
-
-def _comparison_plots(comparison: DesignComparison) -> list[str]:
-    plt = _pyplot()
-    names = list(comparison.ranking)
-    n = len(comparison.best.reachable)
-    width = 0.8 / len(names)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
-    for k, name in enumerate(names):
-        r = comparison.reports[name]
-        axes[0].bar(np.arange(n) + k * width, r.counts, width, label=name)
-    axes[0].set_title("solutions per target")
-    axes[0].set_xlabel("target")
-    axes[0].legend()
-    data = [np.nan_to_num(comparison.reports[name].manipulability) for name in names]
-    axes[1].boxplot(data)
-    axes[1].set_xticks(np.arange(1, len(names) + 1), names)
-    axes[1].set_title("manipulability at the reached targets")
-    fig.tight_layout()
-    return [_png(fig)]
-
-
-def _scene_html(report: DesignReport, robot: Robot | None) -> str:
-    """An iframe: a meshcat page of the targets coloured by solution count ('' without meshcat)."""
-    try:
-        from matplotlib import colormaps
-
-        from .viz import Scene
-    except ImportError:
-        return ""
-    scene = Scene(f"{report.name}: targets by solution count")
-    counts = report.counts.astype(float)
-    top = max(float(counts.max()), 1.0)
-    for i, (p, c) in enumerate(zip(report.positions, counts)):
-        if report.reachable[i]:
-            r, g, b, _ = colormaps["viridis"](c / top)
-            color = (int(r * 255) << 16) | (int(g * 255) << 8) | int(b * 255)
-        else:
-            color = 0xD62728
-        scene.add_sphere(f"targets/{i}", 0.012, p, color)
-    if robot is not None:
-        try:
-            root = report.base * robot.base_placement.inverse()
-            scene.add_robot("robot", robot.model, robot.geometry("visual"), robot.neutral(), root)
-        except PinikError:
-            pass
-    scene.caption = "targets: viridis by solution count (yellow: most), red: not reached"
-    page = scene.html()
-    return f'<iframe srcdoc="{html.escape(page, quote=True)}"></iframe>'

@@ -11,7 +11,7 @@ Parts:
   at its best base.
 * ``place``: :func:`pinik.place_base` for the UR5 on data set II over a region
   around the data set's base (±10 cm, ±20° by default), against a brute-force
-  grid of :func:`pinik.design.placement_scores` over the same region (5 mm and
+  grid of :func:`pinik.placement.placement_scores` over the same region (5 mm and
   2° by default: about 35 000 placements, a few minutes; ``--grid-step`` and
   ``--grid-yaw-step`` make it coarser). The search's time includes the full
   evaluation of the placement it returns; the grid's does not. Reported: the
@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 import pinik
-from pinik.design import placement_scores
+from pinik.placement import placement_scores
 
 ARMS = {
     "ur5": "tool0",

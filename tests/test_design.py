@@ -17,7 +17,8 @@ import yourdfpy
 import pinik
 from pinik import urdfgen
 from pinik.cli import main
-from pinik.design import in_base_frame, joint_margin, manipulability, placement_scores
+from pinik.design import in_base_frame, joint_margin, manipulability
+from pinik.placement import placement_scores
 
 L1, L2 = 0.5, 0.3
 CENTRE = np.array([0.3, 0.2, 0.0])
