@@ -1217,8 +1217,8 @@ def cmd_place(args: argparse.Namespace) -> int:
     """``pinik place``: search a region for a robot's base placement."""
     import pinocchio as pin
 
-    from .placement import BaseRegion, place_base
     from .output import writable_path
+    from .placement import BaseRegion, place_base
 
     html = None if args.html is None else writable_path(args.html, "page")
     robot = _design_robot(args.robot)

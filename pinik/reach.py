@@ -9,6 +9,9 @@ PNG slices (matplotlib, optional) and draw as a meshcat point cloud.
 
 from __future__ import annotations
 
+import os
+import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from .batch import solve_many
-from .checks import check_count, check_seed
+from .checks import check_count, check_flag, check_seed
 from .errors import InvalidArgumentError
 from .pool import Pool
 from .robot import Robot
@@ -192,6 +195,17 @@ def grid(lower, upper, resolution) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
 
 
+REACHED_BLOCK = 100_000
+"""Targets per :func:`pinik.solve_many` call of the first pass (is it reachable?)."""
+
+COUNTED_BLOCK = 20_000
+"""Targets per :func:`pinik.solve_many` call of the second pass (how many solutions?).
+
+A batch that looks for several solutions keeps every solution it found until
+it returns; cutting the pass into blocks of this many targets bounds that.
+"""
+
+
 def reachability(
     robot: Robot,
     region,
@@ -204,8 +218,18 @@ def reachability(
     pool: Pool | None = None,
     client=None,
     progress: bool = True,
+    checkpoint: str | os.PathLike | None = None,
 ) -> ReachabilityMap:
     """Map where ``robot`` reaches.
+
+    Two passes of :func:`pinik.solve_many`: a single-solution search of every
+    sample (cell and orientation) within the chain's reach says which are
+    reached; only those are then searched again for up to ``max_solutions``
+    distinct solutions (sample j of that pass uses seed ``seed + j``). Each
+    pass runs in blocks (:data:`REACHED_BLOCK`, :data:`COUNTED_BLOCK` targets)
+    whose targets are built from the grid when the block runs, so the memory
+    of a map is its own arrays (some tens of bytes per cell) plus one block's;
+    the blocks do not change the answers.
 
     Args:
         robot: the chain.
@@ -214,67 +238,54 @@ def reachability(
         orientations: None (position targets), a number of uniformly sampled
             orientations, or rotation matrices (k, 3, 3).
         max_solutions: distinct solutions counted at most per sample (redundant
-            targets have infinitely many).
+            targets, such as positions for a 6-joint arm, have infinitely many).
         seed: seed of the first target (as in :func:`pinik.solve_many`).
-        workers: processes on this machine.
+        workers: processes on this machine (one pool for every block).
         pool: a :class:`pinik.Pool` to run on instead.
-        client: a ``dask.distributed.Client`` to run on instead.
+        client: a ``dask.distributed.Client`` to run on instead (same map).
         progress: show progress bars.
+        checkpoint: folder to keep finished chunks in, to resume an interrupted
+            map: the first pass writes to ``reached/``, the second to
+            ``solutions/`` (one sub-folder per block); a second call with the
+            same arguments reads them back instead of searching again.
+
+    Raises:
+        InvalidArgumentError: bad arguments (before any search).
+        CheckpointMismatchError: ``checkpoint`` holds the chunks of another map.
+        KeyboardInterrupt: the map was interrupted (finished chunks stay in ``checkpoint``).
     """
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
     max_solutions = check_count(max_solutions, "max_solutions")
     seed = check_seed(seed, generator=False, none=False)
+    workers = check_count(workers, "workers", none=True)
+    progress = check_flag(progress, "progress")
     try:
         lower, upper = region
     except (TypeError, ValueError):
         raise InvalidArgumentError("region must be a pair (lower xyz, upper xyz) [m]") from None
     centers = grid(lower, upper, resolution)
-    if orientations is None:
-        rotations = None
-    elif np.ndim(orientations) == 0:
-        rotations = sample_rotations(check_count(orientations, "orientations"), seed)
-    else:
-        try:
-            rotations = np.asarray(orientations, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidArgumentError(
-                "orientations must be a count or rotations (k, 3, 3)"
-            ) from None
-        if rotations.ndim != 3 or rotations.shape[1:] != (3, 3) or len(rotations) == 0:
-            raise InvalidArgumentError(
-                f"orientations must be a count or rotations (k, 3, 3), got shape {rotations.shape}"
-            )
+    rotations = _rotations(orientations, seed)
+    folder = None if checkpoint is None else Path(checkpoint)
+    if folder is not None and folder.exists() and not folder.is_dir():
+        raise InvalidArgumentError(f"checkpoint {folder} is a file, not a folder")
     points = centers.reshape(-1, 3)
-    k = 1 if rotations is None else len(rotations)
-    # beyond the chain's reach nothing is reachable: no search there
-    within = np.linalg.norm(points - robot.chain.links[0, 9:], axis=1) <= robot.reach + 1e-9
-    cells = np.flatnonzero(within)
-    if rotations is None:
-        targets = Targets.positions(points[cells])
-    else:
-        T = np.tile(np.eye(4), (len(cells) * k, 1, 1))
-        T[:, :3, :3] = np.tile(rotations, (len(cells), 1, 1))
-        T[:, :3, 3] = np.repeat(points[cells], k, axis=0)
-        targets = Targets.poses(T)
-    # one fast single-solution pass says what is reachable; solutions are counted only there
-    where: dict = dict(workers=workers, pool=pool, client=client, progress=progress)
-    first = solve_many(robot, targets, seed=seed, **where)
-    hit = np.flatnonzero(first.reached)
+    samples = _Samples(points, robot, rotations)
+    with _runner(workers, pool, client, len(samples)) as where:
+        where["progress"] = progress
+        first = _blocks(robot, samples, np.arange(len(samples)), seed, None, where,
+                        folder and folder / "reached", REACHED_BLOCK)  # fmt: skip
+        hit = np.flatnonzero(first)
+        counted = np.ones(len(hit), dtype=np.int64)  # max_solutions=1: the first pass says it
+        if max_solutions > 1:
+            counted = _blocks(robot, samples, hit, seed, max_solutions, where,
+                              folder and folder / "solutions", COUNTED_BLOCK)  # fmt: skip
+    k = samples.k
     reached = np.zeros((len(points), k), dtype=bool)
     counts = np.zeros((len(points), k))
-    cell, o = cells[hit // k], hit % k
+    cell, o = samples.cells[hit // k], hit % k
     reached[cell, o] = True
-    counts[cell, o] = 1
-    if len(hit):
-        counted = solve_many(
-            robot,
-            Targets(targets.goals[hit]),
-            seed=seed,
-            max_solutions=max_solutions,
-            **where,
-        )
-        counts[cell, o] = np.maximum(1, counted.solution_counts)
+    counts[cell, o] = np.maximum(1, counted)  # a second search that missed still leaves one
     fraction = reached.mean(axis=1)
     mean_solutions = np.where(
         reached.any(axis=1), counts.sum(axis=1) / np.maximum(reached.sum(axis=1), 1), 0.0
@@ -287,3 +298,88 @@ def reachability(
         rotations,
         f"{robot.name} ({robot.tip})",
     )
+
+
+def _rotations(orientations, seed: int) -> np.ndarray | None:
+    """The orientations of a map: None, a count to sample, or rotation matrices (k, 3, 3)."""
+    if orientations is None:
+        return None
+    if np.ndim(orientations) == 0:
+        return sample_rotations(check_count(orientations, "orientations"), seed)
+    try:
+        rotations = np.asarray(orientations, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("orientations must be a count or rotations (k, 3, 3)") from None
+    if rotations.ndim != 3 or rotations.shape[1:] != (3, 3) or len(rotations) == 0:
+        raise InvalidArgumentError(
+            f"orientations must be a count or rotations (k, 3, 3), got shape {rotations.shape}"
+        )
+    return rotations
+
+
+class _Samples:
+    """The samples of a map, cell by orientation, built as Targets only for the rows asked for.
+
+    Sample ``t`` is cell ``cells[t // k]`` (cells beyond the chain's reach
+    are left out: nothing is reachable there) with orientation ``t % k``.
+    """
+
+    def __init__(self, points: np.ndarray, robot: Robot, rotations: np.ndarray | None) -> None:
+        self.points, self.rotations = points, rotations
+        self.k = 1 if rotations is None else len(rotations)
+        shoulder = robot.chain.links[0, 9:]
+        self.cells = np.flatnonzero(np.linalg.norm(points - shoulder, axis=1) <= robot.reach + 1e-9)
+
+    def __len__(self) -> int:
+        return len(self.cells) * self.k
+
+    def targets(self, rows: np.ndarray) -> Targets:
+        """The targets of samples ``rows``."""
+        P = self.points[self.cells[rows // self.k]]
+        if self.rotations is None:
+            return Targets.positions(P)
+        T = np.zeros((len(rows), 4, 4))
+        T[:, :3, :3] = self.rotations[rows % self.k]
+        T[:, :3, 3] = P
+        T[:, 3, 3] = 1.0
+        return Targets.poses(T)
+
+
+@contextmanager
+def _runner(workers: int | None, pool: Pool | None, client, samples: int):
+    """Where the blocks run: as given, but on one pool for all blocks instead of one each.
+
+    ``workers=k`` (k > 1) starts one pool of k processes for the whole map;
+    the default (None) starts one of every core for a map of more than one
+    block, and otherwise lets :func:`pinik.solve_many` decide.
+    """
+    if pool is None and client is None and workers != 1:
+        count = workers if workers is not None else (os.cpu_count() or 1)
+        if count > 1 and (workers is not None or samples > REACHED_BLOCK):
+            with Pool(count) as shared:
+                yield {"pool": shared}
+            return
+    yield {"workers": workers, "pool": pool, "client": client}
+
+
+def _blocks(robot: Robot, samples: _Samples, rows: np.ndarray, seed: int,
+            max_solutions: int | None, where: dict, folder: Path | None,
+            size: int) -> np.ndarray:  # fmt: skip
+    """One pass over samples ``rows`` in blocks: reached (first pass) or solution counts.
+
+    Row ``rows[j]`` is solved with seed ``seed + j``, whatever the blocks.
+    """
+    out = np.zeros(len(rows), dtype=bool if max_solutions is None else np.int64)
+    starts = range(0, len(rows), size)
+    for b, i in enumerate(starts):
+        j = min(i + size, len(rows))
+        if where["progress"] and len(starts) > 1:
+            what = "reachable" if max_solutions is None else "solutions"
+            print(f"{what}: block {b + 1} of {len(starts)}", file=sys.stderr, flush=True)
+        saved = None if folder is None else folder / f"block_{b:05d}"
+        done = solve_many(robot, samples.targets(rows[i:j]), seed=seed + i,
+                          max_solutions=max_solutions, checkpoint=saved, **where)  # fmt: skip
+        if done.interrupted:
+            raise KeyboardInterrupt
+        out[i:j] = done.reached if max_solutions is None else done.solution_counts
+    return out

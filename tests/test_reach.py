@@ -140,3 +140,99 @@ def test_slice_plot_is_written(annulus_map, tmp_path):
     pytest.importorskip("matplotlib")
     png = annulus_map.plot_slice(tmp_path / "slice.png")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+
+
+# ------------------------------------------------------------ at scale
+def _same_map(a, b):
+    assert np.array_equal(a.centers, b.centers)
+    assert np.array_equal(a.fraction, b.fraction)
+    assert np.array_equal(a.solutions, b.solutions)
+
+
+@pytest.fixture
+def small_blocks(monkeypatch):
+    """Blocks of a few samples, so that a small map runs as many solve_many calls."""
+    monkeypatch.setattr(pinik.reach, "REACHED_BLOCK", 50)
+    monkeypatch.setattr(pinik.reach, "COUNTED_BLOCK", 30)
+
+
+def test_blocks_do_not_change_the_map(annulus_map, small_blocks):
+    blocked = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1)
+    _same_map(blocked, annulus_map)
+
+
+def _chunks(folder):
+    return {p.relative_to(folder): p.stat().st_mtime_ns for p in folder.rglob("chunk_*.npz")}
+
+
+def test_a_map_resumes_from_its_checkpoint(annulus_map, small_blocks, tmp_path):
+    folder = tmp_path / "map"
+    run = dict(progress=False, workers=1, checkpoint=folder)
+    first = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), **run)
+    _same_map(first, annulus_map)
+    # one sub-folder per pass, one per block in it: 4 blocks of 50 samples, 3 of 30 reached
+    assert sorted(p.name for p in folder.iterdir()) == ["reached", "solutions"]
+    reached_blocks = sorted(p.name for p in (folder / "reached").iterdir())
+    assert reached_blocks[0] == "block_00000" and len(reached_blocks) >= 2
+    assert len(list((folder / "solutions").iterdir())) >= 2
+    saved = _chunks(folder)
+    lost = [next((folder / "reached" / "block_00001").glob("chunk_*.npz")),
+            next((folder / "solutions" / "block_00000").glob("chunk_*.npz"))]  # fmt: skip
+    for p in lost:
+        p.unlink()
+    again = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), **run)
+    _same_map(again, annulus_map)
+    now = _chunks(folder)
+    assert now.keys() == saved.keys()
+    gone = {p.relative_to(folder) for p in lost}
+    # the chunks left were read back, not solved again; the lost ones were solved again
+    assert all(now[k] == saved[k] for k in saved if k not in gone)
+    assert all(now[k] != saved[k] for k in gone)
+    with pytest.raises(pinik.CheckpointMismatchError):
+        pinik.reachability(_planar_arm(), REGION, (12, 12, 3), seed=1, **run)
+
+
+def test_an_interrupted_map_raises_and_resumes(annulus_map, small_blocks, tmp_path, monkeypatch):
+    real = pinik.reach.solve_many
+    calls = []
+
+    def interrupted_on_the_third_block(*args, **kwargs):
+        result = real(*args, **kwargs)
+        calls.append(kwargs["checkpoint"])
+        if len(calls) == 3:
+            result.interrupted = True  # what solve_many returns after Ctrl-C
+        return result
+
+    folder = tmp_path / "map"
+    monkeypatch.setattr(pinik.reach, "solve_many", interrupted_on_the_third_block)
+    with pytest.raises(KeyboardInterrupt):
+        pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1,
+                           checkpoint=folder)  # fmt: skip
+    monkeypatch.setattr(pinik.reach, "solve_many", real)
+    assert calls[:2] == [folder / "reached" / "block_00000", folder / "reached" / "block_00001"]
+    saved = _chunks(folder / "reached" / "block_00000")
+    resumed = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1,
+                                 checkpoint=folder)  # fmt: skip
+    _same_map(resumed, annulus_map)
+    assert _chunks(folder / "reached" / "block_00000") == saved
+
+
+def test_a_map_on_dask_equals_the_local_one(annulus_map, small_blocks):
+    distributed = pytest.importorskip("dask.distributed")
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        rmap = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
+                                  client=client)  # fmt: skip
+    _same_map(rmap, annulus_map)
+
+
+def test_one_solution_counted_needs_no_second_pass(annulus_map, tmp_path):
+    rmap = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), max_solutions=1,
+                              progress=False, workers=1, checkpoint=tmp_path)  # fmt: skip
+    assert np.array_equal(rmap.fraction, annulus_map.fraction)
+    assert np.array_equal(rmap.solutions, (annulus_map.fraction > 0).astype(float))
+    assert [p.name for p in tmp_path.iterdir()] == ["reached"]
