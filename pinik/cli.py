@@ -11,6 +11,7 @@ first writes the targets it has done.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -301,7 +302,12 @@ def _add_reach_parser(sub) -> None:
         default=8,
         help="orientations sampled per cell; 0 for positions only (default 8)",
     )
-    p.add_argument("--workers", type=_count(1), help="processes (default: every core)")
+    _add_where_arguments(p, "run the searches on the Dask cluster whose scheduler is at ADDRESS")
+    p.add_argument(
+        "--checkpoint",
+        metavar="FOLDER",
+        help="keep finished chunks here; a second run of the same map resumes from them",
+    )
     p.add_argument(
         "--npz", default="out/reach.npz", help="map file to write (default out/reach.npz)"
     )
@@ -312,6 +318,62 @@ def _add_reach_parser(sub) -> None:
     _add_seed_argument(p)
     _add_json_argument(p, "print a JSON summary")
     p.set_defaults(func=cmd_reach)
+
+
+def _add_where_arguments(p: argparse.ArgumentParser, scheduler_help: str) -> None:
+    """``--workers`` or ``--scheduler ADDRESS`` (one of them), and the scheduler's timeout."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers", type=_count(1), help="processes here (default: decided per batch)"
+    )
+    where.add_argument(
+        "--scheduler", metavar="ADDRESS", help=scheduler_help + ", e.g. tcp://host:8786"
+    )
+    p.add_argument(
+        "--scheduler-timeout",
+        type=_positive_float,
+        default=10.0,
+        metavar="SECONDS",
+        help="give up connecting to --scheduler after this long (default 10)",
+    )
+
+
+@contextlib.contextmanager
+def _scheduler(args: argparse.Namespace):
+    """A ``dask.distributed.Client`` of ``--scheduler`` (closed at the end), or None without one.
+
+    The address is tried first with a connection of its own, so that a wrong
+    address fails within ``--scheduler-timeout`` with one clear error.
+    """
+    if args.scheduler is None:
+        yield None
+        return
+    from .errors import InvalidArgumentError, MissingDependencyError
+
+    try:
+        import asyncio
+
+        from distributed import Client
+        from distributed.comm import connect
+    except ImportError:
+        raise MissingDependencyError(
+            "--scheduler needs dask.distributed: pip install 'pinik[dask]'"
+        ) from None
+
+    async def probe() -> None:
+        comm = await connect(args.scheduler, timeout=args.scheduler_timeout)
+        await comm.close()
+
+    try:
+        asyncio.run(probe())
+    except Exception as exc:  # refused, timed out, not an address, not a scheduler
+        raise InvalidArgumentError(
+            f"cannot connect to the Dask scheduler at {args.scheduler!r} "
+            f"({type(exc).__name__}: {exc}); check --scheduler (e.g. tcp://host:8786) "
+            "and that the scheduler runs"
+        ) from None
+    with Client(args.scheduler, timeout=args.scheduler_timeout) as client:
+        yield client
 
 
 def _add_design_sources(p: argparse.ArgumentParser) -> None:
@@ -335,7 +397,11 @@ def _add_design_sources(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--no-paths", action="store_true", help="leave out the data set's trajectories")
     _add_world_argument(p)
-    p.add_argument("--workers", type=_count(1), help="processes (default: decided per batch)")
+    _add_where_arguments(
+        p,
+        "run the target searches on the Dask cluster whose scheduler is at ADDRESS "
+        "(paths and collision checks run here)",
+    )
     p.add_argument("--html", metavar="PAGE", help="also write a self-contained page")
     p.add_argument("--preset", default=None, help="settings preset: precise (default) or paper")
     p.add_argument("--tolerance", type=_positive_float, help="position tolerance [m]")
@@ -932,15 +998,18 @@ def cmd_reach(args: argparse.Namespace) -> int:
     resolution = (
         args.resolution if args.resolution is not None else float(np.max(upper - lower)) / 12
     )
-    rmap = reachability(
-        robot,
-        (lower, upper),
-        resolution,
-        args.orientations or None,
-        seed=args.seed,
-        workers=args.workers,
-        progress=not args.json,
-    )
+    with _scheduler(args) as client:
+        rmap = reachability(
+            robot,
+            (lower, upper),
+            resolution,
+            args.orientations or None,
+            seed=args.seed,
+            workers=args.workers,
+            client=client,
+            progress=not args.json,
+            checkpoint=args.checkpoint,
+        )
     written = {"npz": str(rmap.save(npz))}
     try:
         written["png"] = str(rmap.plot_slice(png))
@@ -1194,9 +1263,11 @@ def cmd_design(args: argparse.Namespace) -> int:
     robots = {spec: _design_robot(spec) for spec in args.robots}
     targets, paths, base, world, label = _design_task(args)
     began = time.perf_counter()
-    comparison = compare_designs(
-        robots, targets, paths=paths or None, bases=base, world=world, **_design_options(args)
-    )
+    with _scheduler(args) as client:
+        comparison = compare_designs(
+            robots, targets, paths=paths or None, bases=base, world=world, client=client,
+            **_design_options(args),
+        )  # fmt: skip
     elapsed = time.perf_counter() - began
     if html is not None:
         comparison.to_html(html)
@@ -1232,15 +1303,17 @@ def cmd_place(args: argparse.Namespace) -> int:
     z = float(base.translation[2]) if args.z is None else args.z
     region = BaseRegion(lower=(x0, y0, yaws[0]), upper=(x1, y1, yaws[1]), z=z)
     began = time.perf_counter()
-    found = place_base(
-        robot,
-        targets,
-        region=region,
-        paths=paths or None,
-        world=world,
-        candidates=args.candidates,
-        **_design_options(args),
-    )
+    with _scheduler(args) as client:
+        found = place_base(
+            robot,
+            targets,
+            region=region,
+            paths=paths or None,
+            world=world,
+            candidates=args.candidates,
+            client=client,
+            **_design_options(args),
+        )
     elapsed = time.perf_counter() - began
     if html is not None:
         found[0].report.to_html(html, robot=robot)

@@ -138,6 +138,7 @@ class _Scorer:
         self.robot, self.parts, self.seed, self.settings = robot, parts, seed, settings
         self.slack, self.runner = slack, runner
         self.evaluations = 0
+        self.shared: Any = None  # the robot scattered to a Dask client
 
     def __call__(self, placements: Sequence[pin.SE3]) -> np.ndarray:
         n, m = len(placements), self.parts.n
@@ -173,7 +174,9 @@ class _Scorer:
             return first_chunk(self.robot, goals, seeds, self.settings)
         workers = max(len(client.scheduler_info()["workers"]), 1)
         cuts = np.linspace(0, n, min(n, 2 * workers) + 1).round().astype(int) * self.parts.n
-        robot = client.scatter(self.robot, broadcast=True)
+        if self.shared is None:  # one copy on the cluster for every call
+            self.shared = client.scatter(self.robot, broadcast=True)
+        robot = self.shared
         futures = [client.submit(first_chunk, robot, goals[i:j], seeds[i:j], self.settings,
                                  pure=False) for i, j in zip(cuts[:-1], cuts[1:])]  # fmt: skip
         parts = client.gather(futures)
@@ -428,6 +431,8 @@ def place_base(
     score = _scorer(robot, targets, paths, seed, slack=slack,
                     search_local=check_count(search_local, "search_local"),
                     runner=_runner(pool, client, workers), **settings)  # fmt: skip
+    if client is not None:  # on the cluster for every batch below (each scatters the same key)
+        score.shared = client.scatter(robot, broadcast=True)
     problem = _PlacementProblem(region, score, check_count(local_evaluations, "local_evaluations"))
     found = minimize(problem, region.box, Stream(seed), options)
     out = []

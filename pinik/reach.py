@@ -271,7 +271,7 @@ def reachability(
         raise InvalidArgumentError(f"checkpoint {folder} is a file, not a folder")
     points = centers.reshape(-1, 3)
     samples = _Samples(points, robot, rotations)
-    with _runner(workers, pool, client, len(samples)) as where:
+    with _runner(robot, workers, pool, client, len(samples)) as where:
         where["progress"] = progress
         first = _blocks(robot, samples, np.arange(len(samples)), seed, None, where,
                         folder and folder / "reached", REACHED_BLOCK)  # fmt: skip
@@ -346,7 +346,7 @@ class _Samples:
 
 
 @contextmanager
-def _runner(workers: int | None, pool: Pool | None, client, samples: int):
+def _runner(robot: Robot, workers: int | None, pool: Pool | None, client, samples: int):
     """Where the blocks run: as given, but on one pool for all blocks instead of one each.
 
     ``workers=k`` (k > 1) starts one pool of k processes for the whole map;
@@ -359,7 +359,13 @@ def _runner(workers: int | None, pool: Pool | None, client, samples: int):
             with Pool(count) as shared:
                 yield {"pool": shared}
             return
-    yield {"workers": workers, "pool": pool, "client": client}
+    # the robot stays on the cluster for every block (each batch scatters the same key;
+    # holding it keeps one batch's release from dropping it under the next)
+    held = None if client is None else client.scatter(robot, broadcast=True)
+    try:
+        yield {"workers": workers, "pool": pool, "client": client}
+    finally:
+        del held
 
 
 def _blocks(robot: Robot, samples: _Samples, rows: np.ndarray, seed: int,

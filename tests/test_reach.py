@@ -13,7 +13,7 @@ from pinik import urdfgen
 L1, L2 = 0.5, 0.3  # the annulus |L1 − L2| ≤ r ≤ L1 + L2
 
 
-def _planar_arm(elbow=(-np.pi, np.pi)) -> pinik.Robot:
+def _planar_urdf(elbow=(-np.pi, np.pi)) -> str:
     """Two revolute joints about z, links L1 and L2 along x; the elbow range given."""
     links = [yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in ("base", "a", "b", "tip")]
 
@@ -39,9 +39,14 @@ def _planar_arm(elbow=(-np.pi, np.pi)) -> pinik.Robot:
             origin=urdfgen.placement((L2, 0, 0)),
         ),
     ]
-    return pinik.load_robot(
-        urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
-    )
+    return urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
+
+
+def _planar_arm(elbow=(-np.pi, np.pi)) -> pinik.Robot:
+    return pinik.load_robot(_planar_urdf(elbow))
+
+
+PLANAR_URDF = _planar_urdf()
 
 
 REGION = ([-0.9, -0.9, -0.1], [0.9, 0.9, 0.1])
@@ -236,3 +241,56 @@ def test_one_solution_counted_needs_no_second_pass(annulus_map, tmp_path):
     assert np.array_equal(rmap.fraction, annulus_map.fraction)
     assert np.array_equal(rmap.solutions, (annulus_map.fraction > 0).astype(float))
     assert [p.name for p in tmp_path.iterdir()] == ["reached"]
+
+
+# ------------------------------------------------------------ the command
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_cli_reach_on_a_scheduler_equals_the_map_here(tmp_path, capsys):
+    distributed = pytest.importorskip("dask.distributed")
+    from pinik.cli import main
+
+    urdf = tmp_path / "planar.urdf"
+    urdf.write_text(PLANAR_URDF)
+    region = ["--region", *(str(v) for v in REGION[0] + REGION[1]), "--resolution", "0.15"]
+    common = ["reach", str(urdf), *region, "--orientations", "0", "--json"]
+    assert main([*common, "--workers", "1", "--npz", str(tmp_path / "here.npz")]) == 0
+    with (
+        distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                 protocol="tcp://", dashboard_address=None) as cluster,
+    ):  # fmt: skip
+        there = ["--npz", str(tmp_path / "there.npz"), "--checkpoint", str(tmp_path / "ck")]
+        code = main([*common, "--scheduler", cluster.scheduler_address, *there])
+    assert code == 0
+    capsys.readouterr()
+    here = pinik.ReachabilityMap.load(tmp_path / "here.npz")
+    there = pinik.ReachabilityMap.load(tmp_path / "there.npz")
+    _same_map(here, there)
+    assert here.fraction.max() == 1.0
+    assert (tmp_path / "ck" / "reached" / "block_00000" / "batch.json").is_file()
+
+
+def test_cli_reach_with_a_wrong_scheduler_fails_at_once(tmp_path, capsys):
+    pytest.importorskip("dask.distributed")
+    from pinik.cli import main
+
+    urdf = tmp_path / "planar.urdf"
+    urdf.write_text(PLANAR_URDF)
+    address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
+    code = main(["reach", str(urdf), "--resolution", "0.5", "--scheduler", address,
+                 "--scheduler-timeout", "0.5", "--npz", str(tmp_path / "m.npz")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot connect to the Dask scheduler" in err and address in err
+    assert "after 0.5 s" in err  # the timeout given, not a default
+    assert not (tmp_path / "m.npz").exists()
+    code = main(["reach", str(urdf), "--scheduler", "no-port-here", "--scheduler-timeout", "0.5"])
+    assert code == 2 and "--scheduler" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        main(["reach", str(urdf), "--scheduler", address, "--workers", "2"])
+    assert exit_.value.code == 2 and "not allowed with" in capsys.readouterr().err
