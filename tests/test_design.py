@@ -277,3 +277,66 @@ def test_cli_design_and_place_print_json(tmp_path, capsys):
     assert np.hypot(x, y) < 0.025 and out["placements"][0]["report"]["all_reached"]
     code = main(["place", str(urdf), "--points", str(points), "--region", "1", "0", "0", "1"])
     assert code == 2 and "swap them" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------- on Dask
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("dask.distributed")
+    with (
+        distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                 protocol="tcp://", dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):  # fmt: skip
+        yield cluster, client
+
+
+def test_a_design_on_dask_equals_the_design_here(arm, centred, cluster):
+    _, client = cluster
+    arc = CENTRE + 0.6 * np.c_[np.cos(np.linspace(0, 1, 5)), np.sin(np.linspace(0, 1, 5)),
+                               np.zeros(5)]  # fmt: skip
+    there = pinik.evaluate_design(arm, POINTS, base=_at(CENTRE), client=client, paths=[arc])
+    for name in ("reachable", "solutions", "manipulability", "joint_margin", "q"):
+        assert np.array_equal(getattr(there, name), getattr(centred, name))
+    # paths have no Dask path: they are tracked here, as without a client
+    assert there.paths == pinik.evaluate_design(arm, POINTS[:1], base=_at(CENTRE),
+                                                paths=[arc]).paths  # fmt: skip
+    comparison = pinik.compare_designs({"a": arm, "b": arm}, POINTS, bases=_at(CENTRE),
+                                       client=client)  # fmt: skip
+    assert np.array_equal(comparison.reports["b"].q, centred.q)
+
+
+def test_placement_on_dask_equals_the_placement_here(arm, cluster):
+    _, client = cluster
+    bases = [_at(CENTRE + [d, 0.01, 0.0]) for d in (0.0, 0.04, 0.08)]
+    here = placement_scores(arm, POINTS, bases)
+    assert np.array_equal(placement_scores(arm, POINTS, bases, client=client), here)
+    region = pinik.BaseRegion(lower=(0.2, 0.1, 0.0), upper=(0.4, 0.3, 0.0))
+    budget = dict(candidates=2, rounds=1, samples=8, local_searches=1, local_evaluations=12)
+    local = pinik.place_base(arm, POINTS, region=region, **budget)
+    remote = pinik.place_base(arm, POINTS, region=region, client=client, **budget)
+    assert [c.xy_yaw for c in remote] == [c.xy_yaw for c in local]
+    assert [c.score for c in remote] == [c.score for c in local]
+
+
+def test_cli_design_and_place_on_a_scheduler(tmp_path, capsys, cluster):
+    urdf = tmp_path / "planar.urdf"
+    urdf.write_text(_urdf())
+    points = tmp_path / "ring.csv"
+    np.savetxt(points, POINTS - CENTRE, delimiter=",")
+    task = [str(urdf), "--points", str(points), "--target", "position", "--json"]
+    assert main(["design", *task]) == 0
+    here = json.loads(capsys.readouterr().out)["reports"][str(urdf)]
+    assert main(["design", *task, "--scheduler", cluster[0].scheduler_address]) == 0
+    there = json.loads(capsys.readouterr().out)["reports"][str(urdf)]
+    assert there["solutions"] == here["solutions"] and there["reachable"] == here["reachable"]
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        address = f"tcp://127.0.0.1:{s.getsockname()[1]}"  # nothing listens there afterwards
+    wrong = ["--scheduler", address, "--scheduler-timeout", "0.5"]
+    for command in (["design", *task], ["place", *task, "--region", "0", "0", "0.1", "0.1"]):
+        assert main([*command, *wrong]) == 2
+        err = capsys.readouterr().err
+        assert "cannot connect to the Dask scheduler" in err and "after 0.5 s" in err
