@@ -401,8 +401,6 @@ class DesignReport:
         )
 
     # --------------------------------------------------------------- output
-
-    # --------------------------------------------------------------- output
     def summary(self) -> str:
         """A few lines: what was reached, the solution counts, manipulability and margins."""
         from .designpage import report_summary
@@ -658,8 +656,8 @@ def compare_designs(
             the identity), or one placement for all.
         world: obstacles in the world.
         seed: seed of every design's searches.
-        **options: passed to :func:`evaluate_design` (``pool``, ``workers``,
-            ``tolerance``, ``progress``, ...).
+        **options: passed to :func:`evaluate_design` (``pool``, ``client``,
+            ``workers``, ``tolerance``, ``progress``, ...).
 
     Returns:
         A :class:`DesignComparison`, ranked best first.
