@@ -166,6 +166,16 @@ def test_blocks_do_not_change_the_map(annulus_map, small_blocks):
     _same_map(blocked, annulus_map)
 
 
+def test_blocks_on_one_pool_give_the_same_map(annulus_map, small_blocks):
+    with pinik.Pool(2) as pool:
+        on_pool = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
+                                     pool=pool)  # fmt: skip
+    _same_map(on_pool, annulus_map)
+    # workers=2: one pool of two processes for every block
+    _same_map(pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
+                                 workers=2), annulus_map)  # fmt: skip
+
+
 def _chunks(folder):
     return {p.relative_to(folder): p.stat().st_mtime_ns for p in folder.rglob("chunk_*.npz")}
 
