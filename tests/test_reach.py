@@ -13,7 +13,7 @@ from pinik import urdfgen
 L1, L2 = 0.5, 0.3  # the annulus |L1 − L2| ≤ r ≤ L1 + L2
 
 
-def _planar_arm(elbow=(-np.pi, np.pi)) -> pinik.Robot:
+def _planar_urdf(elbow=(-np.pi, np.pi)) -> str:
     """Two revolute joints about z, links L1 and L2 along x; the elbow range given."""
     links = [yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in ("base", "a", "b", "tip")]
 
@@ -39,9 +39,14 @@ def _planar_arm(elbow=(-np.pi, np.pi)) -> pinik.Robot:
             origin=urdfgen.placement((L2, 0, 0)),
         ),
     ]
-    return pinik.load_robot(
-        urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
-    )
+    return urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
+
+
+def _planar_arm(elbow=(-np.pi, np.pi)) -> pinik.Robot:
+    return pinik.load_robot(_planar_urdf(elbow))
+
+
+PLANAR_URDF = _planar_urdf()
 
 
 REGION = ([-0.9, -0.9, -0.1], [0.9, 0.9, 0.1])
@@ -140,3 +145,162 @@ def test_slice_plot_is_written(annulus_map, tmp_path):
     pytest.importorskip("matplotlib")
     png = annulus_map.plot_slice(tmp_path / "slice.png")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+
+
+# ------------------------------------------------------------ at scale
+def _same_map(a, b):
+    assert np.array_equal(a.centers, b.centers)
+    assert np.array_equal(a.fraction, b.fraction)
+    assert np.array_equal(a.solutions, b.solutions)
+
+
+@pytest.fixture
+def small_blocks(monkeypatch):
+    """Blocks of a few samples, so that a small map runs as many solve_many calls."""
+    monkeypatch.setattr(pinik.reach, "REACHED_BLOCK", 50)
+    monkeypatch.setattr(pinik.reach, "COUNTED_BLOCK", 30)
+
+
+def test_blocks_do_not_change_the_map(annulus_map, small_blocks):
+    blocked = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1)
+    _same_map(blocked, annulus_map)
+
+
+def test_blocks_on_one_pool_give_the_same_map(annulus_map, small_blocks):
+    with pinik.Pool(2) as pool:
+        on_pool = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
+                                     pool=pool)  # fmt: skip
+    _same_map(on_pool, annulus_map)
+    # workers=2: one pool of two processes for every block
+    _same_map(pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
+                                 workers=2), annulus_map)  # fmt: skip
+
+
+def _chunks(folder):
+    return {p.relative_to(folder): p.stat().st_mtime_ns for p in folder.rglob("chunk_*.npz")}
+
+
+def test_a_map_resumes_from_its_checkpoint(annulus_map, small_blocks, tmp_path):
+    folder = tmp_path / "map"
+    run = dict(progress=False, workers=1, checkpoint=folder)
+    first = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), **run)
+    _same_map(first, annulus_map)
+    # one sub-folder per pass, one per block in it: 4 blocks of 50 samples, 3 of 30 reached
+    assert sorted(p.name for p in folder.iterdir()) == ["reached", "solutions"]
+    reached_blocks = sorted(p.name for p in (folder / "reached").iterdir())
+    assert reached_blocks[0] == "block_00000" and len(reached_blocks) >= 2
+    assert len(list((folder / "solutions").iterdir())) >= 2
+    saved = _chunks(folder)
+    lost = [next((folder / "reached" / "block_00001").glob("chunk_*.npz")),
+            next((folder / "solutions" / "block_00000").glob("chunk_*.npz"))]  # fmt: skip
+    for p in lost:
+        p.unlink()
+    again = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), **run)
+    _same_map(again, annulus_map)
+    now = _chunks(folder)
+    assert now.keys() == saved.keys()
+    gone = {p.relative_to(folder) for p in lost}
+    # the chunks left were read back, not solved again; the lost ones were solved again
+    assert all(now[k] == saved[k] for k in saved if k not in gone)
+    assert all(now[k] != saved[k] for k in gone)
+    with pytest.raises(pinik.CheckpointMismatchError):
+        pinik.reachability(_planar_arm(), REGION, (12, 12, 3), seed=1, **run)
+
+
+def test_an_interrupted_map_raises_and_resumes(annulus_map, small_blocks, tmp_path, monkeypatch):
+    real = pinik.reach.solve_many
+    calls = []
+
+    def interrupted_on_the_third_block(*args, **kwargs):
+        result = real(*args, **kwargs)
+        calls.append(kwargs["checkpoint"])
+        if len(calls) == 3:
+            result.interrupted = True  # what solve_many returns after Ctrl-C
+        return result
+
+    folder = tmp_path / "map"
+    monkeypatch.setattr(pinik.reach, "solve_many", interrupted_on_the_third_block)
+    with pytest.raises(KeyboardInterrupt):
+        pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1,
+                           checkpoint=folder)  # fmt: skip
+    monkeypatch.setattr(pinik.reach, "solve_many", real)
+    assert calls[:2] == [folder / "reached" / "block_00000", folder / "reached" / "block_00001"]
+    saved = _chunks(folder / "reached" / "block_00000")
+    resumed = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1,
+                                 checkpoint=folder)  # fmt: skip
+    _same_map(resumed, annulus_map)
+    assert _chunks(folder / "reached" / "block_00000") == saved
+
+
+def test_a_map_on_dask_equals_the_local_one(annulus_map, small_blocks):
+    distributed = pytest.importorskip("dask.distributed")
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        rmap = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
+                                  client=client)  # fmt: skip
+    _same_map(rmap, annulus_map)
+
+
+def test_one_solution_counted_needs_no_second_pass(annulus_map, tmp_path):
+    rmap = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), max_solutions=1,
+                              progress=False, workers=1, checkpoint=tmp_path)  # fmt: skip
+    assert np.array_equal(rmap.fraction, annulus_map.fraction)
+    assert np.array_equal(rmap.solutions, (annulus_map.fraction > 0).astype(float))
+    assert [p.name for p in tmp_path.iterdir()] == ["reached"]
+
+
+# ------------------------------------------------------------ the command
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_cli_reach_on_a_scheduler_equals_the_map_here(tmp_path, capsys):
+    distributed = pytest.importorskip("dask.distributed")
+    from pinik.cli import main
+
+    urdf = tmp_path / "planar.urdf"
+    urdf.write_text(PLANAR_URDF)
+    region = ["--region", *(str(v) for v in REGION[0] + REGION[1]), "--resolution", "0.15"]
+    common = ["reach", str(urdf), *region, "--orientations", "0", "--json"]
+    assert main([*common, "--workers", "1", "--npz", str(tmp_path / "here.npz")]) == 0
+    with (
+        distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                 protocol="tcp://", dashboard_address=None) as cluster,
+    ):  # fmt: skip
+        there = ["--npz", str(tmp_path / "there.npz"), "--checkpoint", str(tmp_path / "ck")]
+        code = main([*common, "--scheduler", cluster.scheduler_address, *there])
+    assert code == 0
+    capsys.readouterr()
+    here = pinik.ReachabilityMap.load(tmp_path / "here.npz")
+    there = pinik.ReachabilityMap.load(tmp_path / "there.npz")
+    _same_map(here, there)
+    assert here.fraction.max() == 1.0
+    assert (tmp_path / "ck" / "reached" / "block_00000" / "batch.json").is_file()
+
+
+def test_cli_reach_with_a_wrong_scheduler_fails_at_once(tmp_path, capsys):
+    pytest.importorskip("dask.distributed")
+    from pinik.cli import main
+
+    urdf = tmp_path / "planar.urdf"
+    urdf.write_text(PLANAR_URDF)
+    address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
+    code = main(["reach", str(urdf), "--resolution", "0.5", "--scheduler", address,
+                 "--scheduler-timeout", "0.5", "--npz", str(tmp_path / "m.npz")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot connect to the Dask scheduler" in err and address in err
+    assert "after 0.5 s" in err  # the timeout given, not a default
+    assert not (tmp_path / "m.npz").exists()
+    code = main(["reach", str(urdf), "--scheduler", "no-port-here", "--scheduler-timeout", "0.5"])
+    assert code == 2 and "--scheduler" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        main(["reach", str(urdf), "--scheduler", address, "--workers", "2"])
+    assert exit_.value.code == 2 and "not allowed with" in capsys.readouterr().err
