@@ -51,11 +51,12 @@ CHILD = textwrap.dedent(
     import pinik
 
     if __name__ == "__main__":
-        runner, side, workers, max_solutions, seed, out = sys.argv[1:7]
+        runner, side, workers, max_solutions, seed, out, half = sys.argv[1:8]
         side, workers, max_solutions, seed = int(side), int(workers), int(max_solutions), int(seed)
         robot = pinik.load_robot("ur5", tip="tool0")
         centre = robot.chain.links[0, 9:]
-        region = (centre - robot.reach, centre + robot.reach)
+        half = robot.reach if half == "reach" else float(half)
+        region = (centre - half, centre + half)
         if runner == "dask":
             from dask.distributed import Client, LocalCluster
 
@@ -84,12 +85,13 @@ CHILD = textwrap.dedent(
 )
 
 
-def run_child(runner: str, side: int, workers: int, max_solutions: int, seed: int, out: Path):
+def run_child(runner: str, side: int, workers: int, max_solutions: int, seed: int, out: Path,
+              half: str = "reach"):  # fmt: skip
     """One map in a child process; its time and the peak memory of its process tree."""
     env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
     proc = subprocess.Popen(
         [sys.executable, "-c", CHILD, runner, str(side), str(workers), str(max_solutions),
-         str(seed), str(out)],
+         str(seed), str(out), half],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
     )  # fmt: skip
     assert proc.stdout is not None and proc.stdin is not None
@@ -129,6 +131,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-solutions", type=int, default=16, help="solutions counted per cell")
     parser.add_argument("--runs", default="dask,pool", help="dask, pool or both")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--half",
+        default="reach",
+        help="half-width of the mapped cube around the first joint [m] (default: the reach; "
+        "a target out of reach costs the whole search budget, one in reach about 25 µs)",
+    )
     parser.add_argument("--md", type=Path, default=None, help="write the report (Markdown) here")
     parser.add_argument("--out", type=Path, default=None, help="write the numbers (JSON) here")
     args = parser.parse_args(argv)
@@ -141,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         for runner in runs:
             out = Path(tmp) / f"{runner}.npz"
             results[runner] = run_child(runner, side, args.workers, args.max_solutions,
-                                        args.seed, out)  # fmt: skip
+                                        args.seed, out, args.half)  # fmt: skip
             maps[runner] = pinik.ReachabilityMap.load(out)
     first = maps[runs[0]]
     same = all(
@@ -157,8 +165,10 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"Command: `python scripts/bench_reach.py {' '.join(argv or sys.argv[1:])}`".rstrip(),
         "",
-        f"UR5 (tool0), {side}×{side}×{side} = {cells:,} cells over its reach box "
-        f"({2 * robot.reach:.3f} m a side, around its first joint), position targets, "
+        f"UR5 (tool0), {side}×{side}×{side} = {cells:,} cells over "
+        + ("its reach box" if args.half == "reach" else "a cube")
+        + f" ({2 * (robot.reach if args.half == 'reach' else float(args.half)):.3f} m a side, "
+        "around its first joint), position targets, "
         f"max_solutions={args.max_solutions}, seed {args.seed}; {platform.machine()}, "
         f"{os.cpu_count()} cores, Python {platform.python_version()}, Pinocchio {pin.__version__}.",
         "",
