@@ -681,9 +681,6 @@ def compare_designs(
         check_base(b)
     check_targets(targets)
     check_paths(paths)
-    client = options.get("client")
-    # each robot stays on the cluster for all the batches (each scatters the same key)
-    held = [] if client is None else [client.scatter(r, broadcast=True) for r in robots.values()]
     reports = {
         str(name): evaluate_design(
             robot,
@@ -697,7 +694,6 @@ def compare_designs(
         )  # fmt: skip
         for name, robot in robots.items()
     }
-    del held
     ranking = tuple(sorted(reports, key=lambda n: reports[n].order_key()))
     return DesignComparison(reports, ranking)
 

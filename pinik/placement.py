@@ -175,7 +175,7 @@ class _Scorer:
         workers = max(len(client.scheduler_info()["workers"]), 1)
         cuts = np.linspace(0, n, min(n, 2 * workers) + 1).round().astype(int) * self.parts.n
         if self.shared is None:  # one copy on the cluster for every call
-            self.shared = client.scatter(self.robot, broadcast=True)
+            self.shared = client.scatter(self.robot, broadcast=True, hash=False)
         robot = self.shared
         futures = [client.submit(first_chunk, robot, goals[i:j], seeds[i:j], self.settings,
                                  pure=False) for i, j in zip(cuts[:-1], cuts[1:])]  # fmt: skip
@@ -431,8 +431,8 @@ def place_base(
     score = _scorer(robot, targets, paths, seed, slack=slack,
                     search_local=check_count(search_local, "search_local"),
                     runner=_runner(pool, client, workers), **settings)  # fmt: skip
-    if client is not None:  # on the cluster for every batch below (each scatters the same key)
-        score.shared = client.scatter(robot, broadcast=True)
+    if client is not None:  # the scorer's batches share one copy of the robot on the cluster
+        score.shared = client.scatter(robot, broadcast=True, hash=False)
     problem = _PlacementProblem(region, score, check_count(local_evaluations, "local_evaluations"))
     found = minimize(problem, region.box, Stream(seed), options)
     out = []

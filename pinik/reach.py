@@ -359,13 +359,7 @@ def _runner(robot: Robot, workers: int | None, pool: Pool | None, client, sample
             with Pool(count) as shared:
                 yield {"pool": shared}
             return
-    # the robot stays on the cluster for every block (each batch scatters the same key;
-    # holding it keeps one batch's release from dropping it under the next)
-    held = None if client is None else client.scatter(robot, broadcast=True)
-    try:
-        yield {"workers": workers, "pool": pool, "client": client}
-    finally:
-        del held
+    yield {"workers": workers, "pool": pool, "client": client}
 
 
 def _blocks(robot: Robot, samples: _Samples, rows: np.ndarray, seed: int,
