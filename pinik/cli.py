@@ -180,17 +180,8 @@ def _add_solve_parser(sub) -> None:
     p.set_defaults(func=cmd_solve)
 
 
-def _add_track_parser(sub) -> None:
-    p = sub.add_parser("track", help="track a path with smooth joint motion (adaptive tunneling)")
-    _add_robot_arguments(p)
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--dataset", help="shipped data set: I or II")
-    src.add_argument(
-        "--points", help="a .npy or .csv file of (n, 3) positions [m] in the base frame"
-    )
-    p.add_argument(
-        "--trajectory", default="0", help="trajectory of the data set: name or index (default 0)"
-    )
+def _add_target_kind_arguments(p: argparse.ArgumentParser) -> None:
+    """--target upright|position and --axis: what the points of a path or a task fix."""
     p.add_argument(
         "--target",
         choices=("upright", "position"),
@@ -203,6 +194,20 @@ def _add_track_parser(sub) -> None:
         "world direction of the tip's z axis for upright targets (default 0 0 -1)",
         default=(0.0, 0.0, -1.0),
     )
+
+
+def _add_track_parser(sub) -> None:
+    p = sub.add_parser("track", help="track a path with smooth joint motion (adaptive tunneling)")
+    _add_robot_arguments(p)
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--dataset", help="shipped data set: I or II")
+    src.add_argument(
+        "--points", help="a .npy or .csv file of (n, 3) positions [m] in the base frame"
+    )
+    p.add_argument(
+        "--trajectory", default="0", help="trajectory of the data set: name or index (default 0)"
+    )
+    _add_target_kind_arguments(p)
     p.add_argument(
         "--k-best", type=_count(1), default=8, help="solutions of the first point to start from"
     )
@@ -383,18 +388,7 @@ def _add_design_sources(p: argparse.ArgumentParser) -> None:
         "--dataset", help="shipped data set (I or II): its places, trajectories and base"
     )
     src.add_argument("--points", help="a .npy or .csv file of (n, 3) target positions [m]")
-    p.add_argument(
-        "--target",
-        choices=("upright", "position"),
-        default="upright",
-        help="keep the tip's z axis along --axis (upright, default) or only reach positions",
-    )
-    _add_xyz(
-        p,
-        "--axis",
-        "world direction of the tip's z axis for upright targets (default 0 0 -1)",
-        default=(0.0, 0.0, -1.0),
-    )
+    _add_target_kind_arguments(p)
     p.add_argument("--no-paths", action="store_true", help="leave out the data set's trajectories")
     _add_world_argument(p)
     _add_where_arguments(

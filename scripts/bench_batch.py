@@ -236,6 +236,28 @@ def _tree_memory(root: int) -> tuple[int, int]:
     return pss, rss
 
 
+class PeakMemory:
+    """The peak (sum of PSS, sum of RSS) [bytes] of a process tree, sampled every 50 ms."""
+
+    def __init__(self, pid: int, start: tuple[int, int] = (0, 0)) -> None:
+        self.pid, self.peak = pid, list(start)
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+        self._thread.start()
+
+    def _sample(self) -> None:
+        while not self._done.is_set():
+            pss, rss = _tree_memory(self.pid)
+            self.peak = [max(self.peak[0], pss), max(self.peak[1], rss)]
+            time.sleep(0.05)
+
+    def stop(self) -> tuple[int, int]:
+        """Stop sampling; the peak (PSS, RSS)."""
+        self._done.set()
+        self._thread.join()
+        return self.peak[0], self.peak[1]
+
+
 def _run_child(n, folder, workers, positions, interrupt_after=None) -> dict:
     """Run the million child once; SIGINT it once ``interrupt_after`` chunks are on disk."""
     env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
@@ -246,17 +268,7 @@ def _run_child(n, folder, workers, positions, interrupt_after=None) -> dict:
         env=env,
         start_new_session=True,
     )
-    peak = [0, 0]
-    stop = threading.Event()
-
-    def sample():
-        while not stop.is_set():
-            pss, rss = _tree_memory(proc.pid)
-            peak[0], peak[1] = max(peak[0], pss), max(peak[1], rss)
-            time.sleep(0.05)
-
-    sampler = threading.Thread(target=sample, daemon=True)
-    sampler.start()
+    memory = PeakMemory(proc.pid)
     assert proc.stdout is not None
     assert proc.stdout.readline().strip() == "ready"
     began = time.perf_counter()
@@ -267,10 +279,9 @@ def _run_child(n, folder, workers, positions, interrupt_after=None) -> dict:
             time.sleep(0.02)
         os.killpg(proc.pid, signal.SIGINT)
     out, _ = proc.communicate(timeout=3600)
-    stop.set()
-    sampler.join()
+    pss, rss = memory.stop()
     result = json.loads(out.strip().splitlines()[-1])
-    result.update(peak_pss=peak[0], peak_rss=peak[1], wall=time.perf_counter() - began)
+    result.update(peak_pss=pss, peak_rss=rss, wall=time.perf_counter() - began)
     return result
 
 

@@ -34,13 +34,11 @@ import subprocess
 import sys
 import tempfile
 import textwrap
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from bench_batch import _tree_memory
+from bench_batch import PeakMemory, _tree_memory
 
 import pinik
 
@@ -99,22 +97,11 @@ def run_child(runner: str, side: int, workers: int, max_solutions: int, seed: in
         proc.wait()
         raise RuntimeError(f"the {runner} child failed before the map (status {proc.returncode})")
     start = _tree_memory(proc.pid)
-    peak = list(start)
-    stop = threading.Event()
-
-    def sample() -> None:
-        while not stop.is_set():
-            pss, rss = _tree_memory(proc.pid)
-            peak[0], peak[1] = max(peak[0], pss), max(peak[1], rss)
-            time.sleep(0.05)
-
-    sampler = threading.Thread(target=sample, daemon=True)
-    sampler.start()
+    memory = PeakMemory(proc.pid, start)
     proc.stdin.write("\n")
     proc.stdin.flush()
     line = proc.stdout.readline()
-    stop.set()
-    sampler.join()
+    peak = memory.stop()
     proc.communicate(timeout=120)
     if proc.returncode != 0 or not line.strip():
         raise RuntimeError(f"the {runner} map failed (status {proc.returncode})")

@@ -572,6 +572,23 @@ def first_lowest(f, current, have):
 
 
 @njit(cache=True)
+def _keep_closest(closest, x, f, ok, pe, oe, closest_f, any_run):
+    """Make the end point x the closest one if its objective is lower (or it is the first).
+
+    ``closest`` receives (x, f, success, errors); returns the closest objective so far.
+    """
+    if any_run and not f < closest_f:
+        return closest_f
+    d = x.shape[0]
+    closest[:d] = x
+    closest[d] = f
+    closest[d + 1] = 1.0 if ok else 0.0
+    closest[d + 2] = pe
+    closest[d + 3] = oe
+    return f
+
+
+@njit(cache=True)
 def _merge(x, f, minima_x, minima_f, hits, count, distinct, near, periodic, squares):
     """Merge one successful end point into the first ``count`` minima (see :func:`merge_minima`).
 
@@ -747,13 +764,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     for k in range(hints.shape[0]):
         local_count += 1
         ok, f, pe, oe = _end_point(hints[k], problem, scratch)
-        if not any_run or f < closest_f:
-            closest_f = f
-            closest[:d] = trial
-            closest[d] = f
-            closest[d + 1] = 1.0 if ok else 0.0
-            closest[d + 2] = pe
-            closest[d + 3] = oe
+        closest_f = _keep_closest(closest, trial, f, ok, pe, oe, closest_f, any_run)
         any_run = True
         if ok:
             successes += 1
@@ -802,13 +813,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         for k in range(nseeds):
             local_count += 1
             ok, f, pe, oe = _end_point(sample.xs[seeds[k]], problem, scratch)
-            if not any_run or f < closest_f:
-                closest_f = f
-                closest[:d] = trial
-                closest[d] = f
-                closest[d + 1] = 1.0 if ok else 0.0
-                closest[d + 2] = pe
-                closest[d + 3] = oe
+            closest_f = _keep_closest(closest, trial, f, ok, pe, oe, closest_f, any_run)
             any_run = True
             if not ok:
                 continue
@@ -829,13 +834,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
                 for k in range(min(nstarts, max_local - local_count)):
                     local_count += 1
                     ok, f, pe, oe = _end_point(starts[k], problem, scratch)
-                    if not any_run or f < closest_f:
-                        closest_f = f
-                        closest[:d] = trial
-                        closest[d] = f
-                        closest[d + 1] = 1.0 if ok else 0.0
-                        closest[d + 2] = pe
-                        closest[d + 3] = oe
+                    closest_f = _keep_closest(closest, trial, f, ok, pe, oe, closest_f, any_run)
                     any_run = True
                     if not ok:
                         continue
