@@ -90,5 +90,7 @@ nav:
       - Paths: bench_paths.md
       - Hands: bench_hands.md
       - Batches: bench_batch.md
+      - Design analysis: bench_design.md
+      - Reachability maps: bench_reach.md
       - Time limits: bench_limits.md
       - Collision-free IK: bench_collision.md
