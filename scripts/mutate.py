@@ -245,7 +245,7 @@ MUTATIONS = [
     ),
     Mutation(
         "batch-best-not-first",
-        "pinik/batch.py",
+        "pinik/batchresult.py",
         "            best, first = rows[counts > 0], starts[counts > 0]",
         "            best, first = rows[counts > 0], starts[counts > 0] + (counts[counts > 0] > 1)",
         ("tests/test_pool.py",),
