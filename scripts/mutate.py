@@ -78,9 +78,9 @@ MUTATIONS = [
     ),
     Mutation(
         "distinct-merge-threshold",
-        "pinik/search.py",
-        "                if dist[j] < self.distinct:",
-        "                if dist[j] < 0.01 * self.distinct:",
+        "pinik/kernels/mlsl.py",
+        "        if best < distinct:\n            hits[j] += 1",
+        "        if best < 0.01 * distinct:\n            hits[j] += 1",
         (
             "tests/test_oracles.py",
             "tests/test_search.py",
@@ -145,11 +145,11 @@ MUTATIONS = [
     ),
     Mutation(
         "repulsion-cutoff-u-not-u2",
-        "pinik/kernels/kinematics.py",
-        "        if d2 >= u * u:",
-        "        if d2 >= u:",
-        ("tests/test_local.py", "tests/test_oracles.py", "tests/test_targets.py"),
-        "Eq. 2: the compiled repulsion compares a squared distance against u, not u²",
+        "pinik/kernels/mlsl.py",
+        "                if d2 >= u2:\n                    near = False",
+        "                if d2 >= u:\n                    near = False",
+        ("tests/test_targets.py", "tests/test_local.py", "tests/test_oracles.py"),
+        "Eq. 2: the search's repulsion compares a squared distance against u, not u²",
     ),
     Mutation(
         "orientation-error-sign",
@@ -178,8 +178,8 @@ MUTATIONS = [
     Mutation(
         "reach-counts-one-solution",
         "pinik/reach.py",
-        "max(1, len(r.solutions)) if r is not None and r.reached else 1",
-        "1",
+        "    counts[cell, o] = np.maximum(1, counted)",
+        "    counts[cell, o] = 1",
         ("tests/test_reach.py",),
         "reachability maps count one solution per reached sample",
     ),

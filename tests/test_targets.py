@@ -174,3 +174,24 @@ def test_euler_metric_is_zyx_distance(ur5):
     assert turned.orientation_term(
         ur5, ur5.neutral(), OrientationMetric.EULER_ZYX
     ) == pytest.approx(0.1)
+
+
+def test_compiled_repulsion_equals_eq2(ur5):
+    """The search's own repulsion kernel (it drops a known point once it is u away) gives
+    Eq. 2 of the reference, for known points inside, near and beyond u."""
+    from pinik import kernels
+    from pinik.local import kernel_options
+    from pinik.settings import resolve_settings
+
+    rng = np.random.default_rng(3)
+    target = pinik.Target.position([0.3, 0.2, 0.4])
+    k = kernels.kernel(ur5.chain, target.goal, kernel_options(resolve_settings(None)))
+    gamma, u = 1.0 / 3.0, 0.2
+    x = rng.uniform(ur5.lower, ur5.upper, size=(40, ur5.dof))
+    for scale in (0.02, 0.07, 0.12):  # known points about 0.05–0.3 rad away: both sides of u
+        known = x[rng.integers(0, 40, size=5)] + rng.normal(scale=scale, size=(5, ur5.dof))
+        repelled = kernels.objective(k, x, known, gamma, u)
+        plain = kernels.objective(k, x, np.empty((0, ur5.dof)), gamma, u)
+        expected = [repulsion(ur5, t, known, gamma, u) for t in x]
+        assert np.allclose(repelled - plain, expected, rtol=1e-12, atol=1e-12)
+        assert any(e > 0 for e in expected) and any(e == 0 for e in expected)
