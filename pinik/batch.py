@@ -38,12 +38,12 @@ import numpy as np
 import pinocchio as pin
 
 from . import kernels
-from .batchresult import FIRST_STOPS, BatchResult, ErrorResult, pack
+from .batchresult import FIRST_STOPS, STATS_COLUMNS, BatchResult, ErrorResult, pack
 from .checkpoint import Checkpoint, batch_key, saved_chunk_size
 from .checks import check_count, check_flag, check_seed
 from .errors import InvalidArgumentError, PinikError
-from .local import first_stop_reason, kernel_options, no_hints, search_arguments
-from .pool import IN_FLIGHT, Pool, Slots, slot_arrays, use_processes
+from .local import kernel_options, no_hints, search_arguments
+from .pool import IN_FLIGHT, Pool, Slots, run_chunks, slot_arrays
 from .progress import Progress
 from .robot import Robot
 from .settings import Settings, resolve_settings
@@ -70,7 +70,7 @@ def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
     within = (perr <= settings.tolerance) & (oerr <= settings.orientation_tolerance)
     x, f = found.x, found.f.copy()
     q = robot.q_from_theta(x)
-    names = list(FIRST_STOPS)
+    # the codes of FIRST_STOPS, as pinik.local.first_stop_reason names them
     stop = np.where(found.found, 0, np.where(found.local_searches >= search.max_local, 1, 2))
     for i in np.flatnonzero(found.local_searches == 0):  # no local search ran: the neutral pose
         target = Targets(goals[i : i + 1])[0]
@@ -78,7 +78,6 @@ def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
         perr[i], oerr[i] = target.placement_errors(robot.placement(q[i]))
         f[i] = np.inf
         within[i] = perr[i] <= settings.tolerance and oerr[i] <= settings.orientation_tolerance
-        stop[i] = names.index(first_stop_reason(bool(found.found[i]), 0, search.max_local))
     reached = found.found & within & (found.local_searches > 0)
     stats = np.column_stack([
         found.rounds, found.rounds * search.samples_per_round, found.local_searches,
@@ -91,7 +90,7 @@ def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
         "numbers": np.column_stack([perr, oerr, f, within]),
         "stats": stats,
         "stop": stop.astype(np.int16),
-        "stop_names": np.array(names),
+        "stop_names": np.array(FIRST_STOPS),
     }
 
 
@@ -129,30 +128,38 @@ def first_chunk_in_slot(
     if isinstance(seeds, int):
         seeds = np.uint64(seeds) + np.arange(m, dtype=np.uint64)
     packed = first_chunk(robot, goals[:m], seeds, settings)
-    nq = robot.nq
-    out[:m, :nq] = packed["q"]
-    out[:m, nq : nq + 4] = packed["numbers"]
-    out[:m, nq + 4 : nq + 10] = packed["stats"]
-    out[:m, nq + 10] = packed["reached"]
-    out[:m, nq + 11] = packed["stop"]
+    for name, columns in _slot_columns(robot.nq).items():
+        out[:m, columns] = packed[name].reshape(m, -1)
     return m
 
 
 def read_slot(out: np.ndarray, nq: int) -> dict:
     """The packed answers :func:`first_chunk_in_slot` wrote to ``out`` (its m rows)."""
+    columns = _slot_columns(nq)
     return {
-        "reached": out[:, nq + 10] > 0.5,
+        "reached": out[:, columns["reached"]][:, 0] > 0.5,
         "counts": np.ones(len(out), dtype=np.int64),
-        "q": out[:, :nq],
-        "numbers": out[:, nq : nq + 4],
-        "stats": out[:, nq + 4 : nq + 10],
-        "stop": out[:, nq + 11].astype(np.int16),
+        "q": out[:, columns["q"]],
+        "numbers": out[:, columns["numbers"]],
+        "stats": out[:, columns["stats"]],
+        "stop": out[:, columns["stop"]][:, 0].astype(np.int16),
         "stop_names": np.array(FIRST_STOPS),
     }
 
 
-SLOT_WIDTH = 12
-"""Numbers of a slot's answer row besides q: errors and cost (4), stats (6), reached, stop."""
+def _slot_columns(nq: int) -> dict[str, slice]:
+    """Where a slot's answer row keeps each packed array (q, errors and cost, stats, ...)."""
+    widths = {"q": nq, "numbers": 4, "stats": len(STATS_COLUMNS), "reached": 1, "stop": 1}
+    columns, start = {}, 0
+    for name, width in widths.items():
+        columns[name] = slice(start, start + width)
+        start += width
+    return columns
+
+
+def slot_width(nq: int) -> int:
+    """Numbers in a slot's answer row for a robot of ``nq`` configuration entries."""
+    return _slot_columns(nq)["stop"].stop
 
 
 # --------------------------------------------------------------- the call
@@ -364,6 +371,11 @@ class _Run:
         self.result.resumed = self.finished
         self.bar.update(self.finished, "resumed" if self.finished else "")
 
+    def size_of(self, k: int) -> int:
+        """The number of targets of chunk k."""
+        i, j = self.chunks[k]
+        return j - i
+
     def rows(self, k: int) -> np.ndarray:
         """The valid targets of chunk k (the others have an error already)."""
         i, j = self.chunks[k]
@@ -447,22 +459,8 @@ def _execute(batch: _Batch, run: _Run) -> None:
     if batch.pool is not None:
         _run_pool(batch.pool, run, todo)
         return
-    workers = batch.workers
-    if workers is None:  # decide: the first chunk here, the rest wherever it is done sooner
-        began = time.perf_counter()
-        k = todo.pop(0)
-        _run_here(robot, [run.job(k)], run.accept)
-        done = run.chunks[k][1] - run.chunks[k][0]
-        per_target = (time.perf_counter() - began) / max(done, 1)
-        remaining = sum(run.chunks[k][1] - run.chunks[k][0] for k in todo)
-        workers = os.cpu_count() or 1
-        if not use_processes(remaining, per_target, workers):
-            workers = 1
-    if workers == 1 or len(todo) <= 1:
-        _run_here(robot, (run.job(k) for k in todo), run.accept)
-        return
-    with Pool(min(workers, len(todo))) as pool:
-        _run_pool(pool, run, todo)
+    run_chunks(robot, todo, run.job, run.accept, run.size_of, batch.workers,
+               lambda pool, chunks: _run_pool(pool, run, chunks))  # fmt: skip
 
 
 def _run_pool(pool: Pool, run: _Run, todo: list[int]) -> None:
@@ -472,18 +470,12 @@ def _run_pool(pool: Pool, run: _Run, todo: list[int]) -> None:
         pool.run(b.robot, (run.job(k) for k in todo), run.accept, run.lost, b.retries)
         return
     run.slots = pool.slots(IN_FLIGHT * pool.workers + 1, run.size, kernels.GOAL_SIZE,
-                           b.robot.nq + SLOT_WIDTH)  # fmt: skip
+                           slot_width(b.robot.nq))  # fmt: skip
     try:
         pool.run(b.robot, (run.slot_job(k) for k in todo), run.accept_slot, run.lost_slot,
                  b.retries)  # fmt: skip
     finally:
         run.slots = None  # the pool keeps them for its next batch
-
-
-def _run_here(robot: Robot, jobs, accept) -> None:
-    """Every chunk in this process (single-solution chunks in one compiled call each)."""
-    for k, fn, args in jobs:
-        accept(k, fn(robot, *args))
 
 
 def _dask_job(robot, k: int, fn, fn_args):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import inspect
 import os
-import time
+import sys
 from collections.abc import Callable, Sequence
 
 from .batch import ErrorResult
@@ -22,7 +22,7 @@ from .checks import check_count, check_flag, check_seed
 from .errors import InvalidArgumentError
 from .grasp import GraspResult, grasp
 from .hand import Hand
-from .pool import Pool, use_processes
+from .pool import Pool, run_chunks
 from .progress import Progress
 from .robot import Robot
 from .tunnel import PathResult, track
@@ -179,31 +179,17 @@ def _map(subject, fn, items, seed, options, workers, pool, progress, retries) ->
         i, j = chunks[k]
         return k, call_chunk, (fn, items[i:j], [seed + r for r in range(i, j)], options)
 
-    todo = list(range(len(chunks)))
+    def on_pool(runner: Pool, todo: list[int]) -> None:
+        runner.run(subject, (job(k) for k in todo), accept, lost, retries)
+
     try:
-        if pool is None and todo:
-            if workers is None:  # the first chunk here, the rest wherever it is done sooner
-                began = time.perf_counter()
-                k = todo.pop(0)
-                _, f, args = job(k)
-                accept(k, f(subject, *args))
-                per_call = (time.perf_counter() - began) / (chunks[k][1] - chunks[k][0])
-                workers = os.cpu_count() or 1
-                if not use_processes(n - chunks[k][1], per_call, workers):
-                    workers = 1
-            if workers == 1 or len(todo) <= 1:
-                for k in todo:
-                    _, f, args = job(k)
-                    accept(k, f(subject, *args))
-                todo = []
-        if todo:
-            runner = pool if pool is not None else Pool(min(workers or 1, len(todo)))
-            try:
-                runner.run(subject, (job(k) for k in todo), accept, lost, retries)
-            finally:
-                if runner is not pool:
-                    runner.close()
+        todo = list(range(len(chunks)))
+        if pool is not None:
+            on_pool(pool, todo)
+        else:
+            run_chunks(subject, todo, job, accept, lambda k: chunks[k][1] - chunks[k][0],
+                       workers, on_pool)  # fmt: skip
     except KeyboardInterrupt:
         if bar.enabled:
-            print(f"\ninterrupted: {finished} of {n} done", flush=True)
+            print(f"\ninterrupted: {finished} of {n} done", file=sys.stderr, flush=True)
     return results

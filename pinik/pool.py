@@ -74,6 +74,37 @@ def use_processes(remaining: int, per_target: float, workers: int) -> bool:
     return there < here
 
 
+def run_chunks(subject, todo: list[int], job, accept, size, workers: int | None, on_pool) -> None:
+    """Run a batch's chunks here, or on new processes when they pay off.
+
+    Args:
+        subject: the robot or hand each job runs on.
+        todo: the chunks to run.
+        job: ``job(k)`` gives chunk k's ``(k, fn, args)``.
+        accept: ``accept(k, answer)`` takes ``fn(subject, *args)``.
+        size: ``size(k)``, the number of targets (or calls) of chunk k.
+        workers: processes; ``None``: chunk ``todo[0]`` runs here first and its
+            measured cost per target decides (:func:`use_processes`) where the rest run.
+        on_pool: ``on_pool(pool, chunks)`` runs the remaining chunks on a new pool.
+    """
+    todo = list(todo)
+    if workers is None and todo:
+        began = time.perf_counter()
+        k, fn, args = job(todo.pop(0))
+        accept(k, fn(subject, *args))
+        per_target = (time.perf_counter() - began) / max(size(k), 1)
+        workers = os.cpu_count() or 1
+        if not use_processes(sum(size(k) for k in todo), per_target, workers):
+            workers = 1
+    if workers == 1 or len(todo) <= 1:
+        for k in todo:
+            k, fn, args = job(k)
+            accept(k, fn(subject, *args))
+        return
+    with Pool(min(workers or 1, len(todo))) as pool:
+        on_pool(pool, todo)
+
+
 # ------------------------------------------------------------- worker side
 _SUBJECTS: dict[str, object] = {}
 
