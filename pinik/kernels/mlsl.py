@@ -195,6 +195,19 @@ class _Reduced(NamedTuple):
 
 
 @njit(cache=True)
+def _round_buffers(keep_fraction, n_round, max_rounds, d):
+    """The reduced sample with room for every round, a round's points, and seed scratch."""
+    cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
+    sample = _Reduced(
+        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
+        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
+    )  # fmt: skip
+    seeds = np.empty(cap, dtype=np.int64)
+    order = np.empty(cap, dtype=np.int64)
+    return sample, np.empty((n_round, d)), np.empty(n_round), seeds, order
+
+
+@njit(cache=True)
 def _descend(start, problem, scratch, out, best_f):
     """One local search of :func:`first_solution`; keeps the closest end point in ``out``.
 
@@ -318,15 +331,7 @@ def first_solution(problem, state, search, hints, out):
         ok, best_f = _descend(hints[k], problem, scratch, out, best_f)
         if ok:
             return True, 0, local_count, 1
-    cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
-    sample = _Reduced(
-        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
-        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
-    )  # fmt: skip
-    new_x = np.empty((n_round, d))
-    new_f = np.empty(n_round)
-    seeds = np.empty(cap, dtype=np.int64)
-    order = np.empty(cap, dtype=np.int64)
+    sample, new_x, new_f, seeds, order = _round_buffers(keep_fraction, n_round, max_rounds, d)
     count = 0
     rounds = 0
     for rounds in range(1, max_rounds + 1):
@@ -775,15 +780,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         reason = stop_code(count_min, count_min - walk_minima, successes - walk_successes,
                            max_minima, bayes, unseen)  # fmt: skip
 
-    cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
-    sample = _Reduced(
-        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
-        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
-    )  # fmt: skip
-    new_x = np.empty((n_round, d))
-    new_f = np.empty(n_round)
-    seeds = np.empty(cap, dtype=np.int64)
-    order = np.empty(cap, dtype=np.int64)
+    sample, new_x, new_f, seeds, order = _round_buffers(keep_fraction, n_round, max_rounds, d)
     count = 0
     while reason < 0 and rounds < max_rounds:
         rounds += 1
