@@ -104,3 +104,41 @@ def interrupted_run(code: str, folder, chunks: int = 1, timeout: float = 30.0):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     return proc.returncode, out, err
+
+
+PLANAR_L1, PLANAR_L2 = 0.5, 0.3
+"""Link lengths of :func:`planar_urdf`'s arm [m]: it reaches the annulus 0.2 m ≤ r ≤ 0.8 m."""
+
+
+def planar_urdf(kind: str = "revolute", elbow=(-np.pi, np.pi), capsules: bool = False) -> str:
+    """A planar 2R arm: joints about z, links PLANAR_L1 and PLANAR_L2 along x, a tip frame.
+
+    Args:
+        kind: "revolute" (the shoulder limited to ±π, the elbow to ``elbow``) or "continuous".
+        elbow: the elbow's range [rad].
+        capsules: give the two links capsule collision shapes (radius 2 cm).
+    """
+    l1, l2 = PLANAR_L1, PLANAR_L2
+    links = [yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in ("base", "a", "b", "tip")]
+    if capsules:
+        links[1].collisions.extend(urdfgen.capsule_between((0, 0, 0), (l1, 0, 0), 0.02)[1])
+        links[2].collisions.extend(urdfgen.capsule_between((0, 0, 0), (l2, 0, 0), 0.02)[1])
+
+    def joint(name, parent, child, x, lower, upper):
+        limit = yourdfpy.Limit(effort=1, velocity=1, lower=lower, upper=upper)
+        return yourdfpy.Joint(name=name, type=kind, parent=parent, child=child,
+                              origin=urdfgen.placement((x, 0, 0)), axis=np.array([0, 0, 1.0]),
+                              limit=limit if kind == "revolute" else None)  # fmt: skip
+
+    joints = [
+        joint("shoulder", "base", "a", 0.0, -np.pi, np.pi),
+        joint("elbow", "a", "b", l1, *elbow),
+        yourdfpy.Joint(
+            name="tip_joint",
+            type="fixed",
+            parent="b",
+            child="tip",
+            origin=urdfgen.placement((l2, 0, 0)),
+        ),  # fmt: skip
+    ]
+    return urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))

@@ -12,15 +12,14 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
-import yourdfpy
+from helpers import PLANAR_L1, PLANAR_L2, planar_urdf
 
 import pinik
-from pinik import urdfgen
 from pinik.cli import main
 from pinik.design import in_base_frame, joint_margin, manipulability
 from pinik.placement import placement_scores
 
-L1, L2 = 0.5, 0.3
+L1, L2 = PLANAR_L1, PLANAR_L2
 CENTRE = np.array([0.3, 0.2, 0.0])
 RING = 0.78
 ANGLES = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
@@ -28,31 +27,8 @@ POINTS = CENTRE + RING * np.c_[np.cos(ANGLES), np.sin(ANGLES), np.zeros(12)]
 
 
 def _urdf(kind: str = "revolute", capsules: bool = False) -> str:
-    """The 2R arm's URDF: joints about z, links along x (with capsule collision shapes)."""
-    names = ("base", "a", "b", "tip")
-    links = [yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in names]
-    if capsules:
-        links[1].collisions.extend(urdfgen.capsule_between((0, 0, 0), (L1, 0, 0), 0.02)[1])
-        links[2].collisions.extend(urdfgen.capsule_between((0, 0, 0), (L2, 0, 0), 0.02)[1])
-
-    def joint(name, parent, child, x):
-        limit = yourdfpy.Limit(effort=1, velocity=1, lower=-np.pi, upper=np.pi)
-        return yourdfpy.Joint(name=name, type=kind, parent=parent, child=child,
-                              origin=urdfgen.placement((x, 0, 0)), axis=np.array([0, 0, 1.0]),
-                              limit=limit if kind == "revolute" else None)  # fmt: skip
-
-    joints = [
-        joint("shoulder", "base", "a", 0.0),
-        joint("elbow", "a", "b", L1),
-        yourdfpy.Joint(
-            name="tip_joint",
-            type="fixed",
-            parent="b",
-            child="tip",
-            origin=urdfgen.placement((L2, 0, 0)),
-        ),  # fmt: skip
-    ]
-    return urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
+    """The 2R arm's URDF (with capsule collision shapes)."""
+    return planar_urdf(kind, capsules=capsules)
 
 
 @pytest.fixture(scope="module")

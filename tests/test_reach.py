@@ -5,41 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-import yourdfpy
+from helpers import PLANAR_L1, PLANAR_L2, planar_urdf
 
 import pinik
-from pinik import urdfgen
 
-L1, L2 = 0.5, 0.3  # the annulus |L1 − L2| ≤ r ≤ L1 + L2
+L1, L2 = PLANAR_L1, PLANAR_L2  # the annulus |L1 − L2| ≤ r ≤ L1 + L2
 
 
 def _planar_urdf(elbow=(-np.pi, np.pi)) -> str:
     """Two revolute joints about z, links L1 and L2 along x; the elbow range given."""
-    links = [yourdfpy.Link(name=n, inertial=urdfgen.inertial()) for n in ("base", "a", "b", "tip")]
-
-    def revolute(name, parent, child, x, lower, upper):
-        return yourdfpy.Joint(
-            name=name,
-            type="revolute",
-            parent=parent,
-            child=child,
-            origin=urdfgen.placement((x, 0, 0)),
-            axis=np.array([0, 0, 1.0]),
-            limit=yourdfpy.Limit(effort=1, velocity=1, lower=lower, upper=upper),
-        )
-
-    joints = [
-        revolute("shoulder", "base", "a", 0.0, -np.pi, np.pi),
-        revolute("elbow", "a", "b", L1, *elbow),
-        yourdfpy.Joint(
-            name="tip_joint",
-            type="fixed",
-            parent="b",
-            child="tip",
-            origin=urdfgen.placement((L2, 0, 0)),
-        ),
-    ]
-    return urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
+    return planar_urdf(elbow=elbow)
 
 
 def _planar_arm(elbow=(-np.pi, np.pi)) -> pinik.Robot:
