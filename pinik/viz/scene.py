@@ -33,12 +33,12 @@ from pinocchio.visualize.meshcat_visualizer import (
     loadMesh,
 )
 
-from .errors import InvalidArgumentError
-from .recorder import RecordingWindow
-from .world import OBSTACLE_COLOR, Obstacle, World, as_placement
+from ..errors import InvalidArgumentError
+from ..recorder import RecordingWindow
+from ..world import OBSTACLE_COLOR, Obstacle, World, as_placement
 
 if TYPE_CHECKING:
-    from .robot import Robot
+    from ..robot import Robot
 
 ORANGE = (0.95, 0.45, 0.1, 1.0)
 PALETTE = [
@@ -427,7 +427,7 @@ class Scene:
         self, name: str, shape, color=(0.9, 0.8, 0.2, 1.0), placement: pin.SE3 | None = None
     ) -> None:
         """Draw a pinik Box, Cylinder or Sphere (at ``placement``, default its own)."""
-        from .objects import Box, Cylinder, Sphere
+        from ..objects import Box, Cylinder, Sphere
 
         M = shape.placement if placement is None else placement
         if isinstance(shape, Cylinder):
