@@ -152,6 +152,35 @@ def _add_json_argument(p: argparse.ArgumentParser, help: str = "print JSON") -> 
     p.add_argument("--json", action="store_true", help=help)
 
 
+def _add_view_arguments(p: argparse.ArgumentParser, plots: bool = False) -> None:
+    """``--html PAGE`` and ``--open`` (and ``--plots DIR``): look at the result in meshcat."""
+    p.add_argument(
+        "--html", metavar="PAGE", help="also write the result as a self-contained meshcat page"
+    )
+    p.add_argument(
+        "--open", action="store_true", help="also show the result in a live meshcat viewer"
+    )
+    if plots:
+        p.add_argument("--plots", metavar="DIR", help="also write the result's plots as PNG files")
+
+
+def _view_page(args: argparse.Namespace):
+    """The page ``--html`` asks for, checked writable before any work (None without it)."""
+    from .output import writable_path
+
+    return None if getattr(args, "html", None) is None else writable_path(args.html, "page")
+
+
+def _show_view(args: argparse.Namespace, scene, page) -> None:
+    """Write ``scene`` to ``page`` (if any) and serve it live with ``--open``."""
+    if page is not None:
+        scene.export_html(page)
+        if not getattr(args, "json", False):
+            print(f"wrote {page}")
+    if getattr(args, "open", False):
+        scene.serve(out=sys.stderr if getattr(args, "json", False) else None)
+
+
 def _add_solve_parser(sub) -> None:
     p = sub.add_parser("solve", help="solve one target: one, several or all solutions")
     _add_robot_arguments(p)

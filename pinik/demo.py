@@ -309,10 +309,5 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name, ex
     scene.caption = "\n".join(lines)
     page = scene.export_html(export) if export is not None else None
     if open_viewer:
-        print(f"live viewer at {scene.open()} (Ctrl-C to stop)")
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            scene.close()
+        scene.serve()
     return page

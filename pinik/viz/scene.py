@@ -556,6 +556,25 @@ class Scene:
         self.vis.open()
         return self.vis.url()
 
+    def serve(self, out=None) -> None:
+        """Open the live viewer, say where it is, and keep it up until Ctrl-C (live scenes only).
+
+        Args:
+            out: stream for the address line (default standard output).
+        """
+        import sys
+        import time
+
+        url = self.open()
+        print(f"live viewer at {url} (Ctrl-C to stop)", file=out or sys.stdout, flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
+
     def close(self) -> None:
         """Stop the live server, if any."""
         proc = getattr(self.window, "server_proc", None)
