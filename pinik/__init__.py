@@ -38,6 +38,7 @@ from .robot import Robot, load_robot
 from .settings import PRESETS, Settings
 from .solve import IKResult, Solution, solve
 from .targets import OrientationMetric, Target, TargetKind, Targets
+from .targetset import TargetError, TargetSet
 from .tunnel import PathResult, track
 from .world import Obstacle, World
 
@@ -48,6 +49,8 @@ __all__ = [
     "Pool",
     "grasp_many",
     "track_many",
+    "TargetError",
+    "TargetSet",
     "Targets",
     "ReachabilityMap",
     "reachability",

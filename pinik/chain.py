@@ -90,14 +90,19 @@ class Chain:
         )
 
     @classmethod
-    def from_model(cls, model: pin.Model, tip_id: int, base_placement: pin.SE3, box: Box) -> Chain:
+    def from_model(
+        cls, model: pin.Model, tip_id: int, base_placement: pin.SE3, box: Box, whole: bool = True
+    ) -> Chain:
         """Read joint placements, axes, couplings and the tip placement off a Pinocchio model.
 
         Args:
-            model: the reduced model; every joint with a degree of freedom must move the tip.
+            model: the reduced model; every joint with a degree of freedom must move
+                the tip, unless ``whole`` is False.
             tip_id: the tip frame's index in ``model``.
             base_placement: placement of the frame targets are expressed in.
             box: the joint box, one entry per degree of freedom.
+            whole: require that every joint moves the tip. Without, the chain is
+                the path to the tip inside a tree (other joints: zero Jacobian columns).
 
         Raises:
             ValueError: the model is not one serial chain ending at the tip frame.
@@ -106,13 +111,15 @@ class Chain:
         pin.forwardKinematics(model, data, pin.neutral(model))
         tip_joint = model.frames[tip_id].parentJoint
         path = [int(j) for j in model.supports[tip_joint] if j != 0 and _moves(model.joints[j])]
-        if not path or path[-1] != tip_joint:
+        if not whole and not path:
+            raise ValueError("no joint moves this frame")
+        if whole and (not path or path[-1] != tip_joint):
             raise ValueError("the tip frame is not attached to the last joint of the chain")
         for k, j in enumerate(path):
             if model.parents[j] != (path[k - 1] if k else 0):
                 raise ValueError("the reduced model is not a serial chain")
         columns = {int(model.joints[j].idx_v) for j in path}
-        for j in range(1, model.njoints):
+        for j in range(1, model.njoints if whole else 1):
             if model.joints[j].nv and int(model.joints[j].idx_v) not in columns:
                 raise ValueError(f"joint {model.names[j]!r} does not move the tip")
         n = len(path)
@@ -124,7 +131,12 @@ class Chain:
                 placement = base_placement.inverse() * placement
             links[k] = _link_row(placement)
             axes[k] = _axis_row(model.joints[j], joint_motion(data, j))
-        links[n] = _link_row(model.frames[tip_id].placement)
+        # the tip frame in the last joint of the path (a frame on a fixed link further on
+        # is attached to that joint in the reduced model already)
+        tip = model.frames[tip_id].placement
+        if path[-1] != tip_joint:  # a frame on a joint without motion after the path
+            tip = data.oMi[path[-1]].inverse() * data.oMi[tip_joint] * tip
+        links[n] = _link_row(tip)
         return cls(np.ascontiguousarray(links), np.ascontiguousarray(axes), box_array(box), box)
 
 

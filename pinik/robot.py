@@ -21,6 +21,7 @@ import copy
 import functools
 import os
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -233,8 +234,10 @@ class Robot:
         name: where the model came from (robot name, file or ``"URDF text"``).
         model: the reduced Pinocchio model; only the chain's joints move.
         data: a Pinocchio data object for ``model``.
-        tip: name of the tip (end-effector) frame.
+        tip: name of the tip (end-effector) frame (the first of ``tips``).
         tip_id: its frame index in ``model``.
+        tips: every tip frame the model was reduced for (one name for a serial
+            chain; several for a tree, e.g. both grippers of a dual-arm robot).
         base: name of the frame targets are expressed in (``None``: the model's world).
         base_placement: placement of ``base`` in the world (identity without a base).
         lower, upper: the search box in tangent coordinates [rad or m], one entry per DoF.
@@ -257,12 +260,16 @@ class Robot:
         urdf_model: pin.Model | None = None,
         geometry: dict[str, pin.GeometryModel] | None = None,
         srdf: Path | None = None,
+        tips: tuple[str, ...] | None = None,
     ) -> None:
         self.name = name
         self.model = model
         self.data = model.createData()
         self.tip = tip
         self.tip_id = find_frame(model, tip, "tip frame")
+        self.tips: tuple[str, ...] = (tip,) if tips is None else tuple(tips)
+        for other in self.tips:
+            find_frame(model, other, "tip frame")
         self.base = base
         self._source = source
         self._locked = locked
@@ -456,6 +463,7 @@ class Robot:
                 self._urdf_model,
                 self._full_geometry,
                 self._srdf,
+                self.tips,
             ),
         )
 
@@ -553,8 +561,53 @@ class Robot:
 
     @functools.cached_property
     def chain(self) -> Chain:
-        """Compiled-kernel description of the chain (see :mod:`pinik.chain`)."""
+        """Compiled-kernel description of the chain to :attr:`tip` (see :mod:`pinik.chain`)."""
+        if self.is_tree:
+            return self.frame_chain(self.tip)
         return Chain.from_model(self.model, self.tip_id, self.base_placement, self.box)
+
+    @property
+    def is_tree(self) -> bool:
+        """The robot was loaded with several tips: some of its joints do not move :attr:`tip`."""
+        return len(self.tips) > 1
+
+    def frame_chain(self, frame: str) -> Chain:
+        """The serial chain from the base to any frame of the model, over the whole joint box.
+
+        Its ``theta`` is the robot's (every degree of freedom); joints that do not
+        move ``frame`` have zero Jacobian columns. Tree robots solve target sets
+        with one such chain per frame (:func:`pinik.solve` with a mapping).
+
+        Raises:
+            FrameNotFoundError: no frame of that name.
+        """
+        cache = self.__dict__.setdefault("_frame_chains", {})
+        if frame not in cache:
+            fid = find_frame(self.model, frame, "target frame")
+            cache[frame] = Chain.from_model(
+                self.model, fid, self.base_placement, self.box, whole=False
+            )
+        return cache[frame]
+
+    def frame_placement(self, q: np.ndarray, frame: str) -> pin.SE3:
+        """Placement of any frame of the model in the base frame at configuration ``q``."""
+        q = self.check_q(q)
+        fid = find_frame(self.model, frame, "frame")
+        pin.forwardKinematics(self.model, self.data, q)
+        placement = pin.updateFramePlacement(self.model, self.data, fid)
+        if self.base is None:
+            return placement.copy()
+        return self._base_inv * placement
+
+    def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """A frame's Jacobian (6 × nv), linear part at the frame, axes of the base frame."""
+        q = self.check_q(q)
+        fid = find_frame(self.model, frame, "frame")
+        J = pin.computeFrameJacobian(
+            self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        R = self._base_inv.rotation
+        return np.vstack([R @ J[:3], R @ J[3:]])
 
     @functools.cached_property
     def reach(self) -> float:
@@ -696,7 +749,7 @@ class Robot:
 
 
 def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model,
-                   urdf_model=None, geometry=None, srdf=None) -> Robot:  # fmt: skip
+                   urdf_model=None, geometry=None, srdf=None, tips=None) -> Robot:  # fmt: skip
     if isinstance(model, CoupledModel):
         model = model.build()
     return Robot(
@@ -711,6 +764,7 @@ def _rebuild_robot(model, tip, base, name, source, locked, reference, full_model
         urdf_model=urdf_model,
         geometry=geometry,
         srdf=srdf,
+        tips=tips,
     )
 
 
@@ -754,23 +808,30 @@ def _full_model(source, visual_model, collision_model) -> _Full:
     return _Full(desc.model, src.label, desc.source, desc.mimic, desc.unlimited)
 
 
-def _chain_joints(full: _Full, tip: str | None, base: str | None) -> tuple[str, set[int]]:
-    """The tip frame and the joints to keep: base to tip, plus the leaders of followers there."""
+def _chain_joints(
+    full: _Full, tips: Sequence[str | None], base: str | None
+) -> tuple[list[str], set[int]]:
+    """The tip frames and the joints to keep: base to every tip, plus the leaders of followers."""
     model = full.model
     if model.nv == 0:
         raise NoMovableJointError(f"{full.label} has no movable joint; nothing to solve")
     base_joint = 0
     if base is not None:
         base_joint = model.frames[find_frame(model, base, "base frame")].parentJoint
-    if tip is None:
-        tip = _default_tip(model, base_joint)
-    support = list(model.supports[model.frames[find_frame(model, tip, "tip frame")].parentJoint])
-    if base_joint not in support:
-        raise FrameNotOnPathError(
-            f"base {base!r} is not on the path from the root to tip {tip!r}; "
-            f"choose a base among the tip's ancestors"
-        )
-    keep = set(support[support.index(base_joint) + 1 :])
+    names: list[str] = []
+    keep: set[int] = set()
+    for tip in tips:
+        if tip is None:
+            tip = _default_tip(model, base_joint)
+        joint = model.frames[find_frame(model, tip, "tip frame")].parentJoint
+        support = list(model.supports[joint])
+        if base_joint not in support:
+            raise FrameNotOnPathError(
+                f"base {base!r} is not on the path from the root to tip {tip!r}; "
+                f"choose a base among the tip's ancestors"
+            )
+        keep |= set(support[support.index(base_joint) + 1 :])
+        names.append(tip)
     if base is None:  # a floating root (a RobotWrapper's free flyer) is held: the base is fixed
         keep -= {j for j in keep if model.parents[j] == 0
                  and model.joints[j].shortname() in _FLOATING_ROOTS}  # fmt: skip
@@ -778,9 +839,9 @@ def _chain_joints(full: _Full, tip: str | None, base: str | None) -> tuple[str, 
     keep |= {leaders[j][0] for j in keep if j in leaders}
     if not any(model.joints[j].nv or j in leaders for j in keep):
         raise NoMovableJointError(
-            f"no movable joint between base {base or 'world'!r} and tip {tip!r}"
+            f"no movable joint between base {base or 'world'!r} and tip {names[0]!r}"
         )
-    return tip, keep
+    return names, keep
 
 
 def _reduce(
@@ -806,6 +867,7 @@ def load_robot(
     tip: str | None = None,
     base: str | None = None,
     *,
+    tips: Sequence[str] | None = None,
     visual_model: pin.GeometryModel | None = None,
     collision_model: pin.GeometryModel | None = None,
     srdf: str | os.PathLike[str] | None = None,
@@ -822,6 +884,11 @@ def load_robot(
         tip: the end-effector frame. Default: the deepest frame of the longest chain.
         base: the frame targets are expressed in; it must lie on the path to ``tip``.
             Joints upstream of it are locked. Default: the model's world frame.
+        tips: several tip frames instead of ``tip`` (e.g. both grippers of a
+            dual-arm robot): every joint that moves any of them is kept (a tree),
+            the rest locked. Solve such a robot for a target set, a mapping
+            ``{frame: Target}`` (see :func:`pinik.solve`); the first tip is
+            :attr:`Robot.tip`.
         visual_model: visual geometry of a ``pinocchio.Model`` source.
         collision_model: collision geometry of a ``pinocchio.Model`` source.
         srdf: an SRDF file whose ``<disable_collisions>`` say which pairs of links
@@ -850,7 +917,9 @@ def load_robot(
     """
     full = _full_model(source, visual_model, collision_model)
     srdf_path = _srdf_of(full, srdf)
-    tip, keep = _chain_joints(full, tip, base)
+    names = _tip_names(tip, tips)
+    found, keep = _chain_joints(full, names, base)
+    tip = found[0]
     _check_unlimited(full, keep)
     model, reduced, locked, reference = _reduce(full, keep)
     return Robot(
@@ -865,7 +934,24 @@ def load_robot(
         urdf_model=reduced if model is not reduced else None,
         geometry=full.geometry,
         srdf=srdf_path,
+        tips=tuple(found) if tips is not None else None,
     )
+
+
+def _tip_names(tip: str | None, tips: Sequence[str] | None) -> list[str | None]:
+    """The tips asked for: ``tip`` alone, or the checked list ``tips``."""
+    if tips is None:
+        return [tip]
+    if tip is not None:
+        raise InvalidArgumentError("give tip= (one chain) or tips= (several), not both")
+    if isinstance(tips, str) or not all(isinstance(t, str) for t in tips):
+        raise InvalidArgumentError(f"tips must be a list of frame names, got {tips!r:.80}")
+    names = list(tips)
+    if not names:
+        raise InvalidArgumentError("tips is empty; name at least one tip frame")
+    if len(set(names)) != len(names):
+        raise InvalidArgumentError(f"tips names a frame twice: {names}")
+    return list(names)
 
 
 def _srdf_of(full: _Full, srdf: str | os.PathLike[str] | None) -> Path | None:

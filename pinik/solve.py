@@ -40,6 +40,7 @@ from .search import (
 )
 from .settings import Settings, resolve_settings
 from .targets import Target
+from .targetset import is_target_set, solve_set
 
 if TYPE_CHECKING:
     from .world import World
@@ -59,6 +60,9 @@ class Solution:
             checked, no checked pair is closer than the clearance asked for).
         clearance: with collision checking, the smallest signed distance of the
             robot to the world and to itself [m] (negative: penetration); else None.
+        target_errors: for a target set, every term's errors
+            (:class:`pinik.targetset.TargetError`); ``position_error`` and
+            ``orientation_error`` are then the largest over the terms. None for one target.
     """
 
     q: np.ndarray
@@ -67,6 +71,7 @@ class Solution:
     cost: float
     reached: bool
     clearance: float | None = None
+    target_errors: tuple | None = None
 
     def to_dict(self) -> dict:
         """The solution as a JSON-ready dictionary."""
@@ -79,6 +84,8 @@ class Solution:
         }
         if self.clearance is not None:
             out["clearance"] = self.clearance
+        if self.target_errors is not None:
+            out["targets"] = [e.to_dict() for e in self.target_errors]
         return out
 
 
@@ -124,6 +131,12 @@ class IKResult:
     def __len__(self) -> int:
         return len(self.solutions)
 
+    @property
+    def failed_targets(self) -> tuple[str, ...]:
+        """For a target set, the terms ``best`` misses (empty when reached, or for one target)."""
+        errors = self.best.target_errors
+        return () if errors is None else tuple(e.name for e in errors if not e.reached)
+
     def to_dict(self) -> dict:
         """The result as a JSON-ready dictionary."""
         return {
@@ -131,6 +144,7 @@ class IKResult:
             "status": self.status,
             "best": self.best.to_dict(),
             "solutions": [s.to_dict() for s in self.solutions],
+            **({"failed_targets": list(self.failed_targets)} if self.failed_targets else {}),
             "stats": {
                 "rounds": self.stats.rounds,
                 "samples": self.stats.samples,
@@ -206,7 +220,7 @@ def make_solution(robot: Robot, target: Target, settings: Settings, minimum: Min
     if minimum.info is not None:
         perr, oerr = float(minimum.info[0]), float(minimum.info[1])
     else:
-        perr, oerr = target.placement_errors(robot.placement(q))
+        perr, oerr = target.errors(robot, q)
     reached = perr <= settings.tolerance and oerr <= settings.orientation_tolerance
     if minimum.info is not None and len(minimum.info) > 2:  # collisions were checked
         reached = reached and minimum.success
@@ -279,8 +293,16 @@ def solve(
     """Find inverse kinematics solutions of ``target`` over the robot's whole joint box.
 
     Args:
-        robot: the chain, from :func:`pinik.load_robot`.
-        target: a :class:`~pinik.Target` (or a ``pinocchio.SE3`` pose).
+        robot: the chain, from :func:`pinik.load_robot` (a tree with ``tips=[...]``
+            for target sets).
+        target: a :class:`~pinik.Target` (or a ``pinocchio.SE3`` pose) for the tip;
+            or a target set: a mapping ``{frame: Target}``, a list of targets
+            made with ``frame=`` or :meth:`~pinik.Target.relative`, or a
+            :class:`pinik.targetset.TargetSet`. Every term of a set must be met;
+            each solution then carries every term's errors (``target_errors``)
+            and :attr:`IKResult.failed_targets` names the terms an unreachable
+            set misses. Sets take every option below except ``world``,
+            ``self_collision`` and ``clearance``.
         all_solutions: look for every distinct solution, not only one.
         max_solutions: stop after this many distinct solutions (implies several).
         distinct: minimal joint distance between two solutions [rad] (default 0.2).
@@ -316,6 +338,13 @@ def solve(
         NoCollisionGeometryError: collision checking on a robot without collision geometry.
     """
     began = time.perf_counter()
+    if isinstance(robot, Robot) and is_target_set(robot, target):
+        return solve_set(robot, target, all_solutions=all_solutions, max_solutions=max_solutions,
+                         distinct=distinct, tolerance=tolerance,
+                         orientation_tolerance=orientation_tolerance, preset=preset, seed=seed,
+                         time_limit=time_limit, box=box, start=start, world=world,
+                         self_collision=self_collision, clearance=clearance,
+                         began=began)  # fmt: skip
     target = check_target(robot, target, time_limit)
     if all_solutions is not False:
         all_solutions = check_flag(all_solutions, "all_solutions")

@@ -124,6 +124,23 @@ def _orthonormality_rows(R):
 _UP = (0.0, 0.0, 1.0)
 
 
+def _frame_name(value, name: str) -> str | None:
+    """A frame name (a non-empty string) or None."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value:
+        raise InvalidTargetError(f"{name} must be a frame name (a string), got {value!r:.80}")
+    return value
+
+
+def _is_numeric(value) -> bool:
+    try:
+        np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
 @dataclass(frozen=True, eq=False)
 class Target:
     """A goal for the tip frame, in the robot's base frame.
@@ -140,6 +157,9 @@ class Target:
         axis: world direction (unit) the body axis points along for an upright target.
         body_axis: the tip frame's axis (unit) that stays upright.
         goal: the target packed for the compiled kernels (derived).
+        frame: the frame the target is for, in a target set (None: the robot's tip).
+        relative_to: for a relative target (:meth:`relative`), the frame whose
+            placement ``frame`` is measured in (None: the base frame).
     """
 
     kind: TargetKind
@@ -148,6 +168,8 @@ class Target:
     axis: np.ndarray | None = None
     body_axis: np.ndarray | None = None
     goal: np.ndarray = field(init=False, repr=False)
+    frame: str | None = None
+    relative_to: str | None = None
 
     def __post_init__(self) -> None:
         # the plain constructor: check everything (the classmethods build through _checked)
@@ -181,6 +203,8 @@ class Target:
             axis = _unit(_UP if axis is None else axis, "axis")
             body_axis = _unit(_UP if body_axis is None else body_axis, "body_axis")
         self._set(kind, position, rotation, axis, body_axis)
+        object.__setattr__(self, "frame", _frame_name(self.frame, "frame"))
+        object.__setattr__(self, "relative_to", _frame_name(self.relative_to, "relative_to"))
 
     def _set(self, kind, position, rotation, axis, body_axis) -> None:
         object.__setattr__(self, "kind", kind)
@@ -192,29 +216,38 @@ class Target:
         object.__setattr__(self, "goal", goal)
 
     @classmethod
-    def _checked(cls, kind, position, rotation=None, axis=None, body_axis=None) -> Target:
+    def _checked(
+        cls, kind, position, rotation=None, axis=None, body_axis=None, frame=None, relative_to=None
+    ) -> Target:
         """A target from parts already checked by a classmethod (skips __post_init__'s checks)."""
         self = object.__new__(cls)
         self._set(kind, position, rotation, axis, body_axis)
+        if frame is not None:
+            object.__setattr__(self, "frame", _frame_name(frame, "frame"))
+        if relative_to is not None:
+            object.__setattr__(self, "relative_to", _frame_name(relative_to, "relative_to"))
         return self
 
     # ------------------------------------------------------------ constructors
     @classmethod
-    def position(cls, position) -> Target:
+    def position(cls, position, *, frame: str | None = None) -> Target:
         """Reach a point with the tip; any orientation.
 
         Args:
             position: target position [m], shape (3,).
+            frame: the frame that must reach it, in a target set (default: the tip);
+                any frame the robot's joints move, e.g. an elbow.
         """
-        return cls._checked(TargetKind.POSITION, _vector(position, "position"))
+        return cls._checked(TargetKind.POSITION, _vector(position, "position"), frame=frame)
 
     @classmethod
-    def pose(cls, position, rotation=None) -> Target:
+    def pose(cls, position, rotation=None, *, frame: str | None = None) -> Target:
         """Reach a full pose (position and orientation).
 
         Args:
             position: target position [m], shape (3,), or a ``pinocchio.SE3``.
             rotation: target orientation, a 3x3 rotation matrix (omit with an SE3).
+            frame: the frame that must reach it, in a target set (default: the tip).
         """
         if isinstance(position, pin.SE3):
             if rotation is not None:
@@ -222,23 +255,66 @@ class Target:
             position, rotation = position.translation, position.rotation
         if rotation is None:
             raise InvalidTargetError("a pose target needs a rotation (3x3) or an SE3")
-        return cls._checked(TargetKind.POSE, _vector(position, "position"), _rotation(rotation))
+        return cls._checked(TargetKind.POSE, _vector(position, "position"), _rotation(rotation),
+                            frame=frame)  # fmt: skip
 
     @classmethod
-    def upright(cls, position, axis=(0.0, 0.0, 1.0), body_axis=(0.0, 0.0, 1.0)) -> Target:
+    def upright(
+        cls, position, axis=(0.0, 0.0, 1.0), body_axis=(0.0, 0.0, 1.0), *, frame: str | None = None
+    ) -> Target:
         """Reach a point keeping a body axis of the tip parallel to a world axis.
 
         Args:
             position: target position [m], shape (3,).
             axis: world direction the body axis must point along (default: up).
             body_axis: the tip frame's axis that must stay upright (default: its z).
+            frame: the frame it is for, in a target set (default: the tip).
         """
         return cls._checked(
             TargetKind.UPRIGHT,
             _vector(position, "position"),
             axis=_unit(axis, "axis"),
             body_axis=_unit(body_axis, "body_axis"),
+            frame=frame,
         )
+
+    @classmethod
+    def relative(cls, frame_a: str, frame_b: str, pose) -> Target:
+        """Frame b's placement in frame a's: a hand-over, a tool held between two hands.
+
+        Args:
+            frame_a: the frame the goal is measured in (e.g. the left gripper).
+            frame_b: the frame that must be there (e.g. the right gripper).
+            pose: b's placement in a: a ``pinocchio.SE3`` or (4, 4) matrix (a pose
+                target), or a position (3,) [m] (orientation free).
+
+        Returns:
+            A pose or position target on ``frame_b`` with ``relative_to=frame_a``;
+            solve it in a target set (:func:`pinik.solve` with a list or mapping).
+        """
+        a, b = _frame_name(frame_a, "frame_a"), _frame_name(frame_b, "frame_b")
+        if a == b:
+            raise InvalidTargetError(f"a relative target needs two frames, got {a!r} twice")
+        if isinstance(pose, pin.SE3):
+            placement = pose
+        else:
+            arr = np.asarray(pose, dtype=float) if _is_numeric(pose) else None
+            if arr is not None and arr.shape == (3,):
+                return cls._checked(TargetKind.POSITION, _vector(arr, "pose"), frame=b,
+                                    relative_to=a)  # fmt: skip
+            if arr is None or arr.shape != (4, 4):
+                raise InvalidTargetError(
+                    "pose must be a pinocchio.SE3, a (4, 4) matrix or a position (3,), "
+                    f"got {pose!r:.80}"
+                )
+            placement = pin.SE3(_rotation(arr[:3, :3]), _vector(arr[:3, 3], "pose"))
+        return cls._checked(TargetKind.POSE, _vector(placement.translation, "pose"),
+                            _rotation(placement.rotation), frame=b, relative_to=a)  # fmt: skip
+
+    def on(self, frame: str) -> Target:
+        """The same goal for another frame (a copy; a relative target keeps its reference)."""
+        return Target._checked(self.kind, self.position_goal, self.rotation_goal, self.axis,
+                               self.body_axis, frame, self.relative_to)  # fmt: skip
 
     @property
     def rows(self) -> int:

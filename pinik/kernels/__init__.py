@@ -8,10 +8,15 @@ hold the compiled code:
   the paper's objective of a chain read off its Pinocchio model,
 * :mod:`~pinik.kernels.descent`: Levenberg-Marquardt inside a joint box,
 * :mod:`~pinik.kernels.mlsl`: the compiled parts of the global search and the
-  fused first-solution and several-solutions searches.
+  fused first-solution and several-solutions searches,
+* :mod:`~pinik.kernels.sets`: the kinematics and Levenberg-Marquardt of a target
+  set (several frames of a tree robot, relative targets),
+* :mod:`~pinik.kernels.problems`: what lets one compiled search run a chain's
+  problem or a set's.
 
 This module is their front. Callers build a :class:`Kernel` (chain, box,
-goal, options) with :func:`kernel` and :class:`SearchArguments` with
+goal, options) with :func:`kernel` (or a :class:`SetKernel` with
+:func:`set_kernel`) and :class:`SearchArguments` with
 :func:`search_arguments`, call :func:`objective`, :func:`local_searches`,
 :func:`walk`, :func:`first_solution`, :func:`first_solutions` or :func:`all_solutions`, and
 get named results back (:class:`LocalEnds`, :class:`FirstSolution`,
@@ -27,8 +32,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from . import layout
-from .descent import lm_batch
-from .kinematics import fk_batch, objective_batch, residual_and_jacobian, tip_jacobian
+from .kinematics import fk_batch, residual_and_jacobian, tip_jacobian
 from .layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
 from .mlsl import (
     STOP_BAYES,
@@ -44,6 +48,8 @@ from .mlsl import (
 )
 from .mlsl import all_solutions as _all_solutions
 from .mlsl import first_solution as _first_solution
+from .problems import lm_batch, objective_rows
+from .sets import set_residual_and_jacobian, term_rows
 
 if TYPE_CHECKING:
     from ..chain import Chain
@@ -64,6 +70,7 @@ __all__ = [
     "LocalEnds",
     "Options",
     "SearchArguments",
+    "SetKernel",
     "all_solutions",
     "box_array",
     "encode_goal",
@@ -76,6 +83,8 @@ __all__ = [
     "objective",
     "residual_and_jacobian",
     "search_arguments",
+    "set_kernel",
+    "set_residual_and_jacobian",
     "stack_goals",
     "tip_jacobian",
     "walk",
@@ -147,6 +156,78 @@ class Kernel(NamedTuple):
     def geodesic(self) -> bool:
         """The objective's orientation term is the geodesic angle (the local search's error)."""
         return bool(self.opts[layout.METRIC] == GEODESIC)
+
+
+class SetKernel(NamedTuple):
+    """A target set as the compiled searches read it (see :mod:`pinik.kernels.sets`).
+
+    Built by :func:`set_kernel`. The first five arrays mean what they mean in a
+    :class:`Kernel`, for every chain one after the other and one goal row per term.
+
+    Attributes:
+        links: every chain's joint and tip placements.
+        axes: every chain's joint axes and couplings.
+        box: search box (dof, 4).
+        goal: one goal per term (K, GOAL_SIZE).
+        opts: :meth:`Options.array`.
+        link_start: chain c's rows of ``links`` start at ``link_start[c]`` (C + 1,).
+        axis_start: and of ``axes`` at ``axis_start[c]`` (C + 1,).
+        terms: each term's chain, the chain it is measured in (-1: base), its first
+            residual row (K, 3).
+    """
+
+    links: np.ndarray
+    axes: np.ndarray
+    box: np.ndarray
+    goal: np.ndarray
+    opts: np.ndarray
+    link_start: np.ndarray
+    axis_start: np.ndarray
+    terms: np.ndarray
+
+    @property
+    def geodesic(self) -> bool:
+        """False: a set's end-point objective is not read off its errors.
+
+        A set's orientation terms are geodesic angles or tilts, but its local
+        search reports the largest error of any term; the objective is the sum
+        of the terms' and is measured again (:func:`objective`).
+        """
+        return False
+
+    @property
+    def rows(self) -> int:
+        """Rows of the stacked residual."""
+        return int(term_rows(self.goal)[1])
+
+
+def set_kernel(
+    chains: Sequence[Chain],
+    goals: Sequence[np.ndarray],
+    frames: Sequence[tuple[int, int]],
+    opts: np.ndarray,
+    box: np.ndarray | None = None,
+) -> SetKernel:
+    """The one place a :class:`SetKernel` is built.
+
+    Args:
+        chains: one chain per frame the set touches, all over the same degrees of freedom.
+        goals: each term's goal (``Target.goal``).
+        frames: each term's (chain, reference chain or -1 for the base frame).
+        opts: :meth:`Options.array`.
+        box: the search box in the (d, 4) layout; default the first chain's.
+    """
+    links = np.ascontiguousarray(np.vstack([c.links for c in chains]))
+    axes = np.ascontiguousarray(np.vstack([c.axes for c in chains]))
+    link_start = np.cumsum([0] + [c.links.shape[0] for c in chains]).astype(np.int64)
+    axis_start = np.cumsum([0] + [c.axes.shape[0] for c in chains]).astype(np.int64)
+    goal = np.ascontiguousarray(np.array(goals, dtype=float).reshape(-1, GOAL_SIZE))
+    rows, _ = term_rows(goal)
+    terms = np.empty((len(goal), 3), dtype=np.int64)
+    terms[:, :2] = np.asarray(frames, dtype=np.int64).reshape(-1, 2)
+    terms[:, 2] = np.concatenate([[0], np.cumsum(rows)[:-1]])
+    return SetKernel(links, axes, chains[0].box if box is None else box, goal, opts,
+                     link_start, axis_start, terms)  # fmt: skip
 
 
 class SearchArguments(NamedTuple):
@@ -310,8 +391,7 @@ def objective(k: Kernel, x: np.ndarray, known: np.ndarray, gamma: float, u: floa
     out = np.empty(x.shape[0])
     x = np.ascontiguousarray(x, dtype=float)
     known = np.ascontiguousarray(known, dtype=float).reshape(-1, x.shape[1])
-    problem = tuple(k)
-    objective_batch(problem, x, known, 0, 0.0, 1.0, out)
+    objective_rows(tuple(k), x, out)
     _repel(x, known, known.shape[0], k.box, gamma, u, out)
     return out
 

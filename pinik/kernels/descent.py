@@ -70,6 +70,52 @@ def solve_spd(A, b, x, n):
 
 
 @njit(cache=True)
+def damped_step(theta, box, Jr, e, m, lam, A, g, dq, A0, g0, free):
+    """The Levenberg-Marquardt step dq of residual e (m rows) with Jacobian Jr at ``theta``.
+
+    Solves ``(JᵀJ + λ(diag JᵀJ + ε)) dq = −Jᵀe``; a bounded joint resting on a
+    limit that the step pushes against is held there (``free`` 0) and the step
+    solved again for the others. Returns False when the matrix is not positive
+    definite (the caller raises the damping).
+    """
+    n = box.shape[0]
+    for a in range(n):
+        s = 0.0
+        for i in range(m):
+            s += Jr[i, a] * e[i]
+        g0[a] = -s
+        for b in range(a + 1):
+            s = 0.0
+            for i in range(m):
+                s += Jr[i, a] * Jr[i, b]
+            A0[a, b] = s
+            A0[b, a] = s
+    for a in range(n):
+        A0[a, a] += lam * (A0[a, a] + 1e-6)
+        free[a] = 1.0
+    for _ in range(3):
+        for a in range(n):
+            g[a] = g0[a] * free[a]
+            for b in range(n):
+                A[a, b] = A0[a, b] * free[a] * free[b]
+            if free[a] == 0.0:
+                A[a, a] = 1.0
+        if not solve_spd(A, g, dq, n):
+            return False
+        changed = False
+        for a in range(n):
+            if free[a] == 1.0 and box[a, BOX_PERIODIC] < 0.5:
+                if (theta[a] <= box[a, BOX_LOWER] and dq[a] < 0.0) or (
+                    theta[a] >= box[a, BOX_UPPER] and dq[a] > 0.0
+                ):
+                    free[a] = 0.0
+                    changed = True
+        if not changed:
+            break
+    return True
+
+
+@njit(cache=True)
 def lm(theta, problem, work):
     """Levenberg-Marquardt on the target residual from ``theta`` (modified in place).
 
@@ -105,45 +151,7 @@ def lm(theta, problem, work):
             residual_jacobian(R, tmp3, goal, weight, J, Jr, tmp33)
             have_jac = True
         it += 1
-        # normal equations: (Jr^T Jr + lam (diag + eps)) dq = -Jr^T e
-        for a in range(n):
-            s = 0.0
-            for i in range(m):
-                s += Jr[i, a] * e[i]
-            g0[a] = -s
-            for b in range(a + 1):
-                s = 0.0
-                for i in range(m):
-                    s += Jr[i, a] * Jr[i, b]
-                A0[a, b] = s
-                A0[b, a] = s
-        for a in range(n):
-            A0[a, a] += lam * (A0[a, a] + 1e-6)
-            free[a] = 1.0
-        # active set: a bounded joint resting on a limit that the step pushes
-        # against is held there and the step is solved again for the others
-        solved = True
-        for _ in range(3):
-            for a in range(n):
-                g[a] = g0[a] * free[a]
-                for b in range(n):
-                    A[a, b] = A0[a, b] * free[a] * free[b]
-                if free[a] == 0.0:
-                    A[a, a] = 1.0
-            if not solve_spd(A, g, dq, n):
-                solved = False
-                break
-            changed = False
-            for a in range(n):
-                if free[a] == 1.0 and box[a, BOX_PERIODIC] < 0.5:
-                    if (theta[a] <= box[a, BOX_LOWER] and dq[a] < 0.0) or (
-                        theta[a] >= box[a, BOX_UPPER] and dq[a] > 0.0
-                    ):
-                        free[a] = 0.0
-                        changed = True
-            if not changed:
-                break
-        if not solved:
+        if not damped_step(theta, box, Jr, e, m, lam, A, g, dq, A0, g0, free):
             lam *= 10.0
             continue
         for a in range(n):
@@ -204,24 +212,3 @@ def make_work(n, rows):
         np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(6), np.empty(3),
         np.empty((n, n)), np.empty(n), np.empty(n),
     )  # fmt: skip
-
-
-@njit(cache=True)
-def lm_batch(problem, thetas, first_only, status, perr, oerr, iters):
-    """Run :func:`lm` from every row of ``thetas`` (in place), in order.
-
-    With ``first_only`` the batch stops after the first converged row. Returns
-    how many rows were run.
-    """
-    work = make_work(problem[2].shape[0], problem[1].shape[0])
-    count = 0
-    for s in range(thetas.shape[0]):
-        st, pe, oe, it = lm(thetas[s], problem, work)
-        status[s] = st
-        perr[s] = pe
-        oerr[s] = oe
-        iters[s] = it
-        count += 1
-        if first_only and st == 1:
-            break
-    return count

@@ -19,8 +19,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .descent import Work, lm, make_work, project
-from .kinematics import objective_batch, residual_and_jacobian
+from .descent import Work, project
+from .kinematics import residual_and_jacobian
 from .layout import (
     ALPHA,
     BOX_PERIODIC,
@@ -32,6 +32,14 @@ from .layout import (
     REACH_ORIENTATION,
     REACH_POSITION,
     WEIGHT,
+)
+from .problems import (
+    problem_lm,
+    problem_objective,
+    problem_rank,
+    problem_sums,
+    problem_walk_starts,
+    problem_work,
 )
 
 
@@ -322,7 +330,7 @@ def first_solution(problem, state, search, hints, out):
     d = low.shape[0]
     no_minima = np.empty((0, d))
     scratch = _Scratch(
-        make_work(d, problem[1].shape[0]), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
+        problem_work(d, problem), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
     )
     local_count = 0
     best_f = np.inf
@@ -339,7 +347,7 @@ def first_solution(problem, state, search, hints, out):
         if room <= 0:
             break
         fill_uniform(state, low, span, new_x)
-        objective_batch(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
+        problem_objective(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
         total = rounds * n_round
         count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
         radius = critical_distance(total, d, sigma)
@@ -399,13 +407,13 @@ def _end_point(start, problem, scratch):
     d = trial.shape[0]
     for j in range(d):
         trial[j] = start[j]
-    st, pe, oe, _ = lm(trial, problem, scratch.work)
-    if int(opts[METRIC]) == GEODESIC:
+    st, pe, oe, _ = problem_lm(trial, problem, scratch.work)
+    if int(opts[METRIC]) == GEODESIC and not problem_sums(problem):
         f = pe + opts[ALPHA] * oe
     else:
         for j in range(d):
             scratch.one[0, j] = trial[j]
-        objective_batch(problem, scratch.one, scratch.no_minima, 0, 0.0, 1.0, scratch.one_f)
+        problem_objective(problem, scratch.one, scratch.no_minima, 0, 0.0, 1.0, scratch.one_f)
         f = scratch.one_f[0]
     ok = st == 1 and pe <= opts[REACH_POSITION] and oe <= opts[REACH_ORIENTATION]
     return ok, f, pe, oe
@@ -748,13 +756,13 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     parent = np.full(minima.x.shape[0], -1, dtype=np.int64)  # the minimum a walk came from
     starts = np.empty((2, d))
     walked = 0  # minima before this one have been walked from
-    walking = walk > 0.0 and max_minima < 0 and d - task_rank(problem[3]) == 1
+    walking = walk > 0.0 and max_minima < 0 and d - problem_rank(problem) == 1
     near = REFINE * distinct if walking else distinct  # see REFINE
     walk_minima = 0  # minima found by walks
     walk_successes = 0  # successful local searches of walks
     no_minima = np.empty((0, d))
     scratch = _Scratch(
-        make_work(d, problem[1].shape[0]), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
+        problem_work(d, problem), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
     )
     squares = np.empty(d)
     count_min = 0
@@ -789,7 +797,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
             reason = STOP_MAX_LOCAL
             break
         fill_uniform(state, low, span, new_x)
-        objective_batch(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
+        problem_objective(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
         _repel(new_x, minima.x, count_min, problem[2], gamma, u, new_f)
         total = rounds * n_round
         count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
@@ -826,7 +834,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
             i = walked
             while i < count_min and local_count < max_local:
                 p = parent[i]
-                nstarts = walk_starts(problem, minima.x[i], walk * distinct,
+                nstarts = problem_walk_starts(problem, minima.x[i], walk * distinct,
                                       minima.x[max(p, 0)], p >= 0, starts)  # fmt: skip
                 for k in range(min(nstarts, max_local - local_count)):
                     local_count += 1

@@ -1,0 +1,347 @@
+"""Target sets: several frames of one robot at once (both hands, a hand and an elbow, a hand-over).
+
+A robot loaded with several tips (``load_robot(source, tips=[...])``) is a tree:
+two arms on a torso, an arm on a mobile base. A :class:`TargetSet` gives goals
+to any of its frames at once: poses, positions or upright goals in the base
+frame (``Target.pose(..., frame="left_gripper")``), and relative goals, one
+frame's placement in another's (:meth:`pinik.Target.relative`). The set is one
+problem for the global search: one chain per frame over the robot's whole joint
+vector (:meth:`pinik.Robot.frame_chain`), the sum of the terms' objectives, and
+Levenberg-Marquardt on the stacked residual (:mod:`pinik.kernels.sets`). Every
+term must meet the tolerances; a result reports each term's errors
+(:class:`TargetError`) and, when a set is out of reach, which terms fail.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pinocchio as pin
+
+from . import kernels
+from .errors import FrameNotFoundError, InvalidArgumentError, InvalidTargetError
+from .local import ChainProblem, kernel_options
+from .robot import Robot, find_frame
+from .search import Box, LocalRuns, Stream, minimize
+from .settings import Settings
+from .targets import Target
+
+
+@dataclass(frozen=True)
+class TargetError:
+    """How far one target of a set is from being met.
+
+    Attributes:
+        name: the target's label: its frame, or ``"b in a"`` for a relative target.
+        position_error: [m].
+        orientation_error: [rad] (geodesic angle, or tilt of an upright target).
+        reached: both are within the solve's tolerances.
+    """
+
+    name: str
+    position_error: float
+    orientation_error: float
+    reached: bool
+
+    def to_dict(self) -> dict:
+        """The errors as a JSON-ready dictionary."""
+        return {
+            "target": self.name,
+            "position_error": self.position_error,
+            "orientation_error": self.orientation_error,
+            "reached": self.reached,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class TargetSet:
+    """Targets for several frames of one robot, each term with its frame.
+
+    Build one with :meth:`of` (from a mapping ``{frame: Target}`` or a list of
+    targets made with ``frame=``); :func:`pinik.solve` does it for you.
+
+    Attributes:
+        targets: the terms, each with its ``frame`` set.
+        frames: the frames the set reads, in the order of the search's chains.
+    """
+
+    targets: tuple[Target, ...]
+    frames: tuple[str, ...]
+
+    @classmethod
+    def of(cls, robot: Robot, targets) -> TargetSet:
+        """The checked set of ``targets`` for ``robot``.
+
+        Args:
+            robot: the robot (a tree from ``load_robot(..., tips=[...])``, or a chain).
+            targets: a mapping ``{frame: Target or pinocchio.SE3}``, a list of
+                targets with ``frame=`` (a target without one is for the robot's
+                tip), or a :class:`TargetSet`.
+
+        Raises:
+            InvalidTargetError: an empty set, an entry that is no target, or a
+                mapping key that contradicts its target's ``frame``.
+            FrameNotFoundError: a frame the robot's model does not have.
+            InvalidArgumentError: a frame that no joint of the robot moves.
+        """
+        if isinstance(targets, TargetSet):
+            return targets
+        if isinstance(targets, Mapping):
+            items = [_keyed(frame, t) for frame, t in targets.items()]
+        elif isinstance(targets, Sequence) and not isinstance(targets, (str, bytes)):
+            items = [_listed(t, i) for i, t in enumerate(targets)]
+        else:
+            raise InvalidTargetError(
+                "a target set is a mapping {frame: Target} or a list of Target(..., frame=...), "
+                f"got {type(targets).__name__}"
+            )
+        if not items:
+            raise InvalidTargetError("the target set is empty; give at least one target")
+        items = [t if t.frame is not None else t.on(robot.tip) for t in items]
+        frames: list[str] = []
+        for t in items:
+            for name in (t.relative_to, t.frame):
+                if name is not None and name not in frames:
+                    _check_frame(robot, name)
+                    frames.append(name)
+        return cls(tuple(items), tuple(frames))
+
+    def __len__(self) -> int:
+        return len(self.targets)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Each term's label: its frame, or ``"b in a"`` for a relative target."""
+        return tuple(_label(t) for t in self.targets)
+
+    def placements(self, robot: Robot, q: np.ndarray) -> list[pin.SE3]:
+        """Each term's frame placement at ``q``, measured as the term measures it (Pinocchio FK)."""
+        model, data = robot.model, robot.data
+        pin.forwardKinematics(model, data, robot.check_q(q))
+        inv = robot.base_placement.inverse()
+        at = {
+            f: inv * pin.updateFramePlacement(model, data, find_frame(model, f))
+            for f in self.frames
+        }
+        return [
+            at[str(t.frame)]
+            if t.relative_to is None
+            else at[t.relative_to].inverse() * at[str(t.frame)]
+            for t in self.targets
+        ]
+
+    def target_errors(
+        self, robot: Robot, q: np.ndarray, settings: Settings
+    ) -> tuple[TargetError, ...]:
+        """Every term's errors at ``q`` (Pinocchio's FK, independent of the search's kernels)."""
+        out = []
+        for t, name, M in zip(self.targets, self.names, self.placements(robot, q)):
+            pe, oe = t.placement_errors(M)
+            ok = pe <= settings.tolerance and oe <= settings.orientation_tolerance
+            out.append(TargetError(name, pe, oe, bool(ok)))
+        return tuple(out)
+
+    def errors(self, robot: Robot, q: np.ndarray) -> tuple[float, float]:
+        """The largest position [m] and orientation [rad] error over the terms at ``q``."""
+        errs = [t.placement_errors(M) for t, M in zip(self.targets, self.placements(robot, q))]
+        return max(e[0] for e in errs), max(e[1] for e in errs)
+
+    def kernel(self, robot: Robot, settings: Settings, box: np.ndarray | None = None):
+        """The set as the compiled searches read it (:class:`pinik.kernels.SetKernel`)."""
+        chains = [robot.frame_chain(f) for f in self.frames]
+        index = {f: i for i, f in enumerate(self.frames)}
+        pairs = [
+            (index[str(t.frame)], -1 if t.relative_to is None else index[t.relative_to])
+            for t in self.targets
+        ]
+        goals = [t.goal for t in self.targets]
+        return kernels.set_kernel(chains, goals, pairs, kernel_options(settings), box)
+
+    def __repr__(self) -> str:
+        return f"TargetSet({', '.join(self.names)})"
+
+
+class SetProblem(ChainProblem):
+    """A robot, a target set and settings as the global search's box and function.
+
+    The same searches as :class:`~pinik.local.ChainProblem` (the compiled
+    first-solution and several-solutions searches, or :func:`pinik.search.minimize`)
+    on the set's compiled kernels.
+    """
+
+    def __init__(
+        self, robot: Robot, targets: TargetSet, settings: Settings, box: Box | None = None
+    ) -> None:
+        super().__init__(robot, Target.position(np.zeros(3)), settings, box)
+        self.target = targets  # type: ignore[assignment]  # the set, not one target
+        box_array = None if box is None else self.kernel.box
+        self.set_kernel = targets.kernel(robot, settings, box_array)
+        self.kernel = self.set_kernel  # the searches read either kind
+
+    @property
+    def curves(self) -> bool:
+        """False: a set's searches do not walk along curves of solutions."""
+        return False
+
+    def neighbours(self, x: np.ndarray, step: float, away: np.ndarray | None) -> np.ndarray:
+        """No walks for sets (see :attr:`curves`)."""
+        return np.empty((0, x.shape[0]))
+
+    def measure(self, x: np.ndarray) -> LocalRuns:
+        """The set's largest errors at one configuration ``x`` (as a local search's end)."""
+        x = np.asarray(x, dtype=float)
+        rows = self.set_kernel.rows
+        e, J = np.empty(rows), np.empty((rows, x.shape[0]))
+        _, perr, oerr = kernels.set_residual_and_jacobian(x, tuple(self.set_kernel),
+                                                          self.settings.weight, e, J)  # fmt: skip
+        ok = perr <= self.settings.tolerance and oerr <= self.settings.orientation_tolerance
+        f = float(self.objective(x[None], np.empty((0, x.shape[0])))[0])
+        return LocalRuns(x[None].copy(), np.array([f]), np.array([ok]), np.array([[perr, oerr]]))
+
+
+def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None, distinct=None,
+              tolerance=None, orientation_tolerance=None, preset=None, seed=None,
+              time_limit=None, box=None, start=None, world=None, self_collision=None,
+              clearance=0.0, began: float | None = None):  # fmt: skip
+    """:func:`pinik.solve` for a target set (see there; it calls this)."""
+    import time
+
+    from .checks import check_count, check_flag, check_seed, check_time_limit
+    from .settings import resolve_settings
+    from .solve import _nearest_turns, _start_points, assemble, mode_options
+
+    began = time.perf_counter() if began is None else began
+    if world is not None or self_collision or clearance:
+        raise InvalidArgumentError(
+            "target sets are solved without collision checking for now; "
+            "check the answers with robot.collisions(q, world)"
+        )
+    tset = TargetSet.of(robot, targets)
+    check_time_limit(time_limit)
+    if all_solutions is not False:
+        all_solutions = check_flag(all_solutions, "all_solutions")
+    if max_solutions is not None:
+        max_solutions = check_count(max_solutions, "max_solutions")
+    if seed is not None and type(seed) is not int:
+        seed = check_seed(seed)
+    settings = resolve_settings(
+        preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+    )
+    several = all_solutions or (max_solutions is not None and max_solutions > 1)
+    if box is not None and not isinstance(box, Box):
+        raise InvalidArgumentError("box must be a pinik.search.Box")
+    problem = SetProblem(robot, tset, settings, box)
+    hints = None if start is None else _start_points(robot, problem, start)
+    options = mode_options(settings, not several, max_solutions if several else None, time_limit)
+    stream = Stream(seed)
+    if time_limit is None and options.first_only:
+        found = problem.first_solution(stream, options, hints)
+    elif time_limit is None:
+        found = problem.all_solutions(stream, options, hints)
+    else:
+        from .solve import SEARCH_SHARE
+
+        deadline = began + SEARCH_SHARE * time_limit
+        found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline)
+    if hints is not None:
+        reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
+        found = _nearest_turns(robot, found, reference)
+    if not any(m.success for m in found.minima) and found.closest is not None:
+        found = _polish_closest(robot, tset, settings, found, box)
+    result = assemble(robot, tset, settings, found, max_solutions)  # type: ignore[arg-type]
+    solutions = tuple(_with_errors(tset, robot, settings, s) for s in result.solutions)
+    best = solutions[0] if solutions else _with_errors(tset, robot, settings, result.best)
+    stats = result.stats._replace(elapsed=time.perf_counter() - began)
+    return replace(result, best=best, solutions=solutions, stats=stats)
+
+
+POLISH_ITERATIONS = 20
+"""An unreachable set's closest configuration gets this many times the local search's iterations."""
+
+
+def _polish_closest(robot: Robot, tset: TargetSet, settings: Settings, found, box):
+    """The search's result with its closest end point refined by a longer local search.
+
+    When one term is out of reach its residual dominates the stacked residual
+    and the local searches end before the other terms are met; a longer search
+    from the closest end point meets them, so that the closest configuration
+    misses only what cannot be met.
+    """
+    from .search import Minimum, SearchResult
+
+    longer = settings.with_(max_iterations=POLISH_ITERATIONS * settings.max_iterations)
+    problem = SetProblem(robot, tset, longer, box)
+    closest = found.closest
+    runs = problem.local(np.asarray(closest.x, dtype=float)[None], True)
+    if not runs.f[0] < closest.f:
+        return found
+    info = None if runs.info is None else runs.info[0]
+    better = Minimum(runs.x[0], float(runs.f[0]), bool(runs.success[0]), info=info)
+    minima = [better] if better.success else list(found.minima)
+    return SearchResult(minima, found.rounds, found.samples, found.local_searches + 1,
+                        found.successes + int(better.success), found.stop_reason,
+                        found.elapsed, better)  # fmt: skip
+
+
+def _with_errors(tset: TargetSet, robot: Robot, settings: Settings, solution):
+    errors = tset.target_errors(robot, solution.q, settings)
+    return replace(
+        solution, target_errors=errors, reached=solution.reached and all(e.reached for e in errors)
+    )
+
+
+def is_target_set(robot: Robot, target) -> bool:
+    """``target`` asks for a set: a mapping, a list, a TargetSet, or a target on another frame."""
+    if isinstance(target, (TargetSet, Mapping)):
+        return True
+    if isinstance(target, (list, tuple)):
+        return True
+    if isinstance(target, Target):
+        return target.relative_to is not None or target.frame not in (None, robot.tip)
+    return False
+
+
+def _keyed(frame, target) -> Target:
+    if not isinstance(frame, str):
+        raise InvalidTargetError(f"a target set's keys are frame names, got {frame!r:.80}")
+    if isinstance(target, pin.SE3):
+        return Target.pose(target, frame=frame)
+    if not isinstance(target, Target):
+        raise InvalidTargetError(
+            f"the target for {frame!r} must be a pinik.Target or a pinocchio.SE3, "
+            f"got {type(target).__name__}"
+        )
+    if target.frame is not None and target.frame != frame:
+        raise InvalidTargetError(
+            f"the target under key {frame!r} is for frame {target.frame!r}; use one name"
+        )
+    return target if target.frame == frame else target.on(frame)
+
+
+def _listed(target, i: int) -> Target:
+    if isinstance(target, pin.SE3):
+        return Target.pose(target)
+    if not isinstance(target, Target):
+        raise InvalidTargetError(
+            f"entry {i} of the target set must be a pinik.Target, got {type(target).__name__}"
+        )
+    return target
+
+
+def _check_frame(robot: Robot, name: str) -> None:
+    try:
+        robot.frame_chain(name)
+    except FrameNotFoundError:
+        raise
+    except ValueError:
+        raise InvalidArgumentError(
+            f"no joint of {robot.name} moves frame {name!r}; load the robot with that frame "
+            f"among its tips (tips=[...]) so its joints are kept"
+        ) from None
+
+
+def _label(t: Target) -> str:
+    assert t.frame is not None
+    return t.frame if t.relative_to is None else f"{t.frame} in {t.relative_to}"

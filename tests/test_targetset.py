@@ -1,0 +1,253 @@
+"""Tree robots and target sets: several frames at once, relative targets, elbows.
+
+Every answer is re-measured with plain Pinocchio (``pin.framesForwardKinematics``
+on the robot's model), not with the kernels that produced it.
+"""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pinik
+from pinik import kernels
+from pinik.errors import FrameNotFoundError, InvalidArgumentError, InvalidTargetError
+from pinik.settings import resolve_settings
+from pinik.targetset import TargetSet
+
+TREES = {
+    "baxter": ["left_gripper", "right_gripper"],
+    "tiago_dual": ["arm_left_tool_link", "arm_right_tool_link"],
+    "talos": ["gripper_left_base_link", "gripper_right_base_link"],
+}
+
+
+@pytest.fixture(scope="module")
+def trees():
+    return {name: pinik.load_robot(name, tips=tips) for name, tips in TREES.items()}
+
+
+@pytest.fixture(scope="module")
+def baxter(trees):
+    return trees["baxter"]
+
+
+def _placement(robot, q, frame):
+    """A frame's placement in the base frame, straight from Pinocchio."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    fid = robot.model.getFrameId(frame, pin.FrameType.BODY)
+    if fid >= len(robot.model.frames):
+        fid = robot.model.getFrameId(frame)
+    return robot.base_placement.inverse() * data.oMf[fid]
+
+
+def _errors(M, goal: pin.SE3):
+    return np.linalg.norm(M.translation - goal.translation), np.linalg.norm(
+        pin.log3(M.rotation @ goal.rotation.T)
+    )
+
+
+def test_tips_keep_every_joint_that_moves_a_tip(trees):
+    baxter, tiago, talos = trees["baxter"], trees["tiago_dual"], trees["talos"]
+    assert baxter.dof == 14 and baxter.tips == tuple(TREES["baxter"])
+    assert tiago.dof == 15 and "torso_lift_joint" in tiago.joint_names
+    assert talos.dof == 16 and {"torso_1_joint", "torso_2_joint"} <= set(talos.joint_names)
+    assert not any("leg" in n for n in talos.joint_names)  # the legs are locked
+
+
+@pytest.mark.parametrize("name", sorted(TREES))
+def test_frame_chains_agree_with_pinocchio(trees, name):
+    robot = trees[name]
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q = robot.random_configuration(rng)
+        theta = robot.theta_from_q(q)[None]
+        for frame in robot.tips:
+            chain = robot.frame_chain(frame)
+            R, p = np.empty((1, 3, 3)), np.empty((1, 3))
+            kernels.fk_batch(theta, chain.links, chain.axes, R, p)
+            M = _placement(robot, q, frame)
+            assert np.allclose(p[0], M.translation, atol=1e-12)
+            assert np.allclose(R[0], M.rotation, atol=1e-12)
+            J = np.empty((6, robot.dof))
+            kernels.tip_jacobian(theta[0], chain.links, chain.axes, J)
+            assert np.allclose(J, robot.frame_jacobian(q, frame), atol=1e-10)
+
+
+def _set_kernel(robot, targets):
+    tset = TargetSet.of(robot, targets)
+    return tset, tset.kernel(robot, resolve_settings(None))
+
+
+def test_residual_jacobians_of_every_kind_match_finite_differences(baxter):
+    q = baxter.random_configuration(3)
+    left, right = baxter.tips
+    Ml, Mr = baxter.frame_placement(q, left), baxter.frame_placement(q, right)
+    targets = [
+        pinik.Target.pose(Ml, frame=left),
+        pinik.Target.position(Mr.translation + 0.05, frame=right),
+        pinik.Target.upright(Mr.translation, axis=(0, 0.6, 0.8), frame=right),
+        pinik.Target.relative(left, right, Ml.inverse() * Mr * pin.exp6(np.full(6, 0.1))),
+        pinik.Target.relative(right, left, np.array([0.1, 0.2, 0.3])),
+        pinik.Target.position(np.zeros(3), frame="left_lower_elbow"),
+    ]
+    _, k = _set_kernel(baxter, targets)
+    theta = baxter.theta_from_q(baxter.random_configuration(4))
+    m = k.rows
+    e, J = np.empty(m), np.empty((m, baxter.dof))
+    kernels.set_residual_and_jacobian(theta, tuple(k), 0.3, e, J)
+    h = 1e-6
+    fd = np.empty_like(J)
+    for j in range(baxter.dof):
+        ep, em, scratch = np.empty(m), np.empty(m), np.empty_like(J)
+        step = np.zeros(baxter.dof)
+        step[j] = h
+        kernels.set_residual_and_jacobian(theta + step, tuple(k), 0.3, ep, scratch)
+        kernels.set_residual_and_jacobian(theta - step, tuple(k), 0.3, em, scratch)
+        fd[:, j] = (ep - em) / (2 * h)
+    assert m == 6 + 3 + 6 + 6 + 3 + 3
+    assert np.abs(fd - J).max() < 1e-6
+
+
+def test_set_residual_is_each_terms_definition(baxter):
+    """The stacked residual's rows equal each term's residual measured with Pinocchio."""
+    q = baxter.random_configuration(5)
+    left, right = baxter.tips
+    goal = pin.exp6(np.array([0.1, -0.2, 0.05, 0.3, 0.1, -0.2]))
+    targets = [
+        pinik.Target.relative(left, right, goal),
+        pinik.Target.position([0.5, 0, 0], frame=left),
+    ]
+    _, k = _set_kernel(baxter, targets)
+    e, J = np.empty(k.rows), np.empty((k.rows, baxter.dof))
+    kernels.set_residual_and_jacobian(baxter.theta_from_q(q), tuple(k), 0.3, e, J)
+    rel = _placement(baxter, q, left).inverse() * _placement(baxter, q, right)
+    assert np.allclose(e[:3], rel.translation - goal.translation, atol=1e-12)
+    assert np.allclose(e[3:6], 0.3 * pin.log3(rel.rotation @ goal.rotation.T), atol=1e-12)
+    assert np.allclose(e[6:9], _placement(baxter, q, left).translation - [0.5, 0, 0], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(TREES))
+def test_solve_fk_of_random_configurations_reaches_every_tip(trees, name):
+    robot = trees[name]
+    rng = np.random.default_rng(7)
+    for i in range(8):
+        q = robot.random_configuration(rng)
+        goals = {f: robot.frame_placement(q, f) for f in robot.tips}
+        res = pinik.solve(robot, goals, seed=i)
+        assert res.reached, (name, i, res.failed_targets)
+        assert robot.model.nq == res.best.q.shape[0]
+        for frame, goal in goals.items():
+            pe, oe = _errors(_placement(robot, res.best.q, frame), goal)
+            assert pe <= 1e-6 and oe <= 1e-6
+        assert [e.name for e in res.best.target_errors] == list(robot.tips)
+        assert np.all(res.best.q >= robot.model.lowerPositionLimit - 1e-12)
+        assert np.all(res.best.q <= robot.model.upperPositionLimit + 1e-12)
+
+
+def test_relative_target_meets_its_definition(baxter):
+    left, right = baxter.tips
+    q = baxter.random_configuration(11)
+    goal = baxter.frame_placement(q, left).inverse() * baxter.frame_placement(q, right)
+    res = pinik.solve(baxter, [pinik.Target.relative(left, right, goal)], max_solutions=4, seed=0)
+    assert res.reached and len(res.solutions) == 4
+    for s in res.solutions:
+        rel = _placement(baxter, s.q, left).inverse() * _placement(baxter, s.q, right)
+        pe, oe = _errors(rel, goal)
+        assert pe <= 1e-6 and oe <= 1e-6
+    thetas = np.array([baxter.theta_from_q(s.q) for s in res.solutions])
+    gaps = [
+        np.linalg.norm(baxter.joint_delta(a, b))
+        for i, a in enumerate(thetas)
+        for b in thetas[i + 1 :]
+    ]
+    assert min(gaps) >= 0.2 - 1e-9
+
+
+def test_elbow_and_hand_together(baxter):
+    q = baxter.random_configuration(12)
+    hand = baxter.frame_placement(q, "left_gripper").translation
+    elbow = baxter.frame_placement(q, "left_lower_elbow").translation
+    targets = [
+        pinik.Target.position(hand, frame="left_gripper"),
+        pinik.Target.position(elbow, frame="left_lower_elbow"),
+    ]
+    res = pinik.solve(baxter, targets, seed=1)
+    assert res.reached
+    assert (
+        np.linalg.norm(_placement(baxter, res.best.q, "left_lower_elbow").translation - elbow)
+        < 1e-6
+    )
+    assert np.linalg.norm(_placement(baxter, res.best.q, "left_gripper").translation - hand) < 1e-6
+
+
+def test_a_set_on_a_serial_chain_elbow_up():
+    ur5 = pinik.load_robot("ur5")
+    q = ur5.random_configuration(2)
+    tip = ur5.frame_placement(q, ur5.tip)
+    elbow = ur5.frame_placement(q, "forearm_link").translation
+    res = pinik.solve(ur5, {ur5.tip: tip, "forearm_link": pinik.Target.position(elbow)},
+                      all_solutions=True, seed=0)  # fmt: skip
+    assert res.reached and 1 <= len(res.solutions) <= 8
+    for s in res.solutions:
+        assert np.linalg.norm(_placement(ur5, s.q, "forearm_link").translation - elbow) < 1e-6
+    alone = pinik.solve(ur5, tip, all_solutions=True, seed=0)
+    assert len(alone.solutions) > len(res.solutions)  # the elbow picks among the arm's solutions
+
+
+def test_unreachable_set_names_the_failing_target(baxter):
+    left, right = baxter.tips
+    reachable = baxter.frame_placement(baxter.random_configuration(13), left).translation
+    res = pinik.solve(baxter, {left: pinik.Target.position(reachable),
+                               right: pinik.Target.position([5.0, 0.0, 0.0])}, seed=0)  # fmt: skip
+    assert not res.reached and res.status == "out_of_reach"
+    assert res.failed_targets == (right,)
+    assert np.linalg.norm(_placement(baxter, res.best.q, left).translation - reachable) < 1e-6
+    far = np.linalg.norm(_placement(baxter, res.best.q, right).translation - [5.0, 0, 0])
+    assert res.best.target_errors[1].position_error == pytest.approx(far, abs=1e-9)
+    assert res.to_dict()["failed_targets"] == [right]
+
+
+def test_same_seed_same_answer_and_start_hint(baxter):
+    q = baxter.random_configuration(14)
+    goals = {f: baxter.frame_placement(q, f) for f in baxter.tips}
+    a = pinik.solve(baxter, goals, seed=3)
+    b = pinik.solve(baxter, goals, seed=3)
+    assert np.array_equal(a.best.q, b.best.q)
+    near = pinik.solve(baxter, goals, seed=3, start=q)
+    assert near.reached
+    assert (
+        np.linalg.norm(baxter.joint_delta(baxter.theta_from_q(q), baxter.theta_from_q(near.best.q)))
+        < 0.5
+    )
+
+
+def test_time_limit_holds_for_a_set(baxter):
+    q = baxter.random_configuration(15)
+    goals = {f: baxter.frame_placement(q, f) for f in baxter.tips}
+    pinik.solve(baxter, goals, all_solutions=True, seed=0, time_limit=0.05)  # compiled once
+    res = pinik.solve(baxter, goals, all_solutions=True, seed=1, time_limit=0.2)
+    assert res.reached and res.stats.stop_reason == "time_limit"
+    assert res.stats.elapsed < 0.2 + 0.1
+
+
+def test_bad_sets_are_refused_before_any_search(baxter):
+    left = baxter.tips[0]
+    with pytest.raises(InvalidTargetError, match="empty"):
+        pinik.solve(baxter, {})
+    with pytest.raises(FrameNotFoundError):
+        pinik.solve(baxter, {"no_such_frame": pinik.Target.position([0, 0, 0])})
+    with pytest.raises(InvalidArgumentError, match="tips="):
+        pinik.solve(baxter, {"head": pinik.Target.position([0, 0, 1])})  # its joint is locked
+    with pytest.raises(InvalidTargetError, match="frame"):
+        pinik.solve(baxter, {left: pinik.Target.position([0, 0, 0], frame="right_gripper")})
+    with pytest.raises(InvalidTargetError, match="two frames"):
+        pinik.Target.relative(left, left, pin.SE3.Identity())
+    with pytest.raises(InvalidTargetError):
+        pinik.Target.relative(left, "right_gripper", np.eye(3))
+    with pytest.raises(InvalidArgumentError, match="collision"):
+        pinik.solve(baxter, {left: pinik.Target.position([0.5, 0, 0])}, world=pinik.World())
+    with pytest.raises(InvalidArgumentError, match="not both"):
+        pinik.load_robot("baxter", tip="left_gripper", tips=["right_gripper"])
+    with pytest.raises(InvalidArgumentError, match="twice"):
+        pinik.load_robot("baxter", tips=["left_gripper", "left_gripper"])
