@@ -184,7 +184,8 @@ def _show_view(args: argparse.Namespace, scene, page) -> None:
 def _add_solve_parser(sub) -> None:
     p = sub.add_parser("solve", help="solve one target: one, several or all solutions")
     _add_robot_arguments(p)
-    _add_xyz(p, "--position", "target position [m]", required=True)
+    _add_xyz(p, "--position", "target position [m] (or --targets FILE)")
+    _add_target_set_arguments(p)
     group = p.add_mutually_exclusive_group()
     _add_xyz(
         group,
@@ -207,6 +208,18 @@ def _add_solve_parser(sub) -> None:
     _add_collision_arguments(p)
     _add_solver_arguments(p)
     p.set_defaults(func=cmd_solve)
+
+
+def _add_target_set_arguments(p: argparse.ArgumentParser) -> None:
+    """--tips and --targets: several frames of a tree robot at once."""
+    p.add_argument(
+        "--tips", nargs="+", metavar="FRAME",
+        help="load the robot with several tips (a tree: both arms of a dual-arm robot)",
+    )  # fmt: skip
+    p.add_argument(
+        "--targets", metavar="FILE",
+        help="JSON file of targets for several frames (see pinik.targetset.read_target_set)",
+    )  # fmt: skip
 
 
 def _add_target_kind_arguments(p: argparse.ArgumentParser) -> None:
@@ -607,7 +620,7 @@ def _result_table(robot, result, elapsed: float, collisions: bool = False) -> st
         lines.append(f"status: {result.status}")
     theta = [robot.theta_from_q(s.q) for s in shown]
     headers = ["#"] + [
-        f"q{i} [rad]" if not robot.chain.prismatic[i] else f"q{i} [m]" for i in range(robot.dof)
+        f"q{i} [rad]" if not robot.prismatic[i] else f"q{i} [m]" for i in range(robot.dof)
     ]
     headers += ["pos err [mm]", "rot err [rad]"] + (["clearance [mm]"] if collisions else [])
     rows = []
@@ -652,7 +665,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
     import pinocchio as pin
 
     from . import Target, load_robot, solve
+    from .errors import InvalidArgumentError
 
+    if args.targets is not None or args.tips is not None:
+        return _solve_set(args)
+    if args.position is None:
+        raise InvalidArgumentError("give the target with --position X Y Z (or --targets FILE)")
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     collisions = _collision_options(args)
     if args.rpy is not None:
@@ -690,6 +708,43 @@ def cmd_solve(args: argparse.Namespace) -> int:
         _print_json(payload)
     else:
         print(_result_table(robot, result, elapsed, collisions=checked))
+    return 0
+
+
+def _solve_set(args: argparse.Namespace) -> int:
+    """``pinik solve --tips ... --targets FILE``: a target set on a tree robot."""
+    from . import load_robot, solve
+    from .errors import InvalidArgumentError
+    from .targetset import read_target_set
+
+    if args.targets is None:
+        raise InvalidArgumentError("--tips needs --targets FILE (the targets of every frame)")
+    if args.position is not None or args.rpy is not None or args.upright:
+        raise InvalidArgumentError("give --targets FILE or --position, not both")
+    if args.tip is not None and args.tips is not None:
+        raise InvalidArgumentError("give --tip (one chain) or --tips (several), not both")
+    targets = read_target_set(args.targets)
+    robot = load_robot(args.robot, tip=args.tip, base=args.base, tips=args.tips)
+    start = time.perf_counter()
+    result = solve(robot, targets, all_solutions=args.all, max_solutions=args.max_solutions,
+                   distinct=args.distinct, tolerance=args.tolerance,
+                   orientation_tolerance=args.orientation_tolerance, preset=args.preset,
+                   seed=args.seed, time_limit=args.time_limit,
+                   **_collision_options(args))  # fmt: skip
+    elapsed = time.perf_counter() - start
+    if args.json:
+        payload: dict[str, Any] = {"robot": robot.name, "tips": list(robot.tips),
+                                   "joints": list(robot.joint_names)}  # fmt: skip
+        payload.update(result.to_dict())
+        payload["time"] = elapsed
+        _print_json(payload)
+        return 0
+    print(_result_table(robot, result, elapsed))
+    rows = [[e.name, _millimetres(e.position_error), f"{math.degrees(e.orientation_error):.4f}",
+             "yes" if e.reached else "NO"] for e in result.best.target_errors or ()]  # fmt: skip
+    print(format_table(["target", "position error [mm]", "orientation error [deg]", "met"], rows))
+    if result.failed_targets:
+        print(f"not reached: {', '.join(result.failed_targets)} (closest configuration shown)")
     return 0
 
 

@@ -242,6 +242,7 @@ class Robot:
         base_placement: placement of ``base`` in the world (identity without a base).
         lower, upper: the search box in tangent coordinates [rad or m], one entry per DoF.
         periodic: True for joints whose range is a full turn or more; these are compared modulo 2π.
+        prismatic: True for joints that slide (their entries are lengths [m]), one per DoF.
         mimic: the chain's mimic joints (followers), each tied to a degree of freedom;
             they have no entry in ``q`` (see :meth:`urdf_q`).
     """
@@ -291,7 +292,7 @@ class Robot:
     # ------------------------------------------------------------------ joints
     def _setup_joints(self) -> None:
         model = self.model
-        names, lower, upper, periodic, continuous = [], [], [], [], []
+        names, lower, upper, periodic, continuous, slides = [], [], [], [], [], []
         data = model.createData()
         pin.forwardKinematics(model, data, pin.neutral(model))
         for j in range(1, model.njoints):
@@ -314,6 +315,7 @@ class Robot:
                 upper.append(np.pi)
                 periodic.append(True)
                 continuous.append(True)
+                slides.append(False)
             elif np.linalg.norm(angular) > 0.5 or np.linalg.norm(linear) > 0.5:
                 prismatic = np.linalg.norm(angular) <= 0.5
                 lo, hi = _joint_range(model.names[j], lo, hi, bool(prismatic))
@@ -321,6 +323,7 @@ class Robot:
                 upper.append(hi)
                 periodic.append(not prismatic and hi - lo >= TWO_PI - 1e-9)
                 continuous.append(False)
+                slides.append(bool(prismatic))
             else:
                 raise UnsupportedJointError(f"joint {model.names[j]!r} ({kind}) has no usable axis")
         self.joint_names: tuple[str, ...] = tuple(names)
@@ -328,6 +331,7 @@ class Robot:
         self.upper = np.array(upper, dtype=float)
         self.periodic = np.array(periodic, dtype=bool)
         self.continuous = np.array(continuous, dtype=bool)
+        self.prismatic = np.array(slides, dtype=bool)
         self.center = np.where(self.continuous, 0.0, 0.5 * (self.lower + self.upper))
         # Index maps between tangent coordinates theta and Pinocchio q.
         q_index, cos_index, sin_index, cont_v = [], [], [], []

@@ -17,6 +17,7 @@ import functools
 import math
 import time
 import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
@@ -40,7 +41,7 @@ from .search import (
 )
 from .settings import Settings, resolve_settings
 from .targets import Target
-from .targetset import is_target_set, solve_set
+from .targetset import TargetSet, is_target_set, solve_set
 
 if TYPE_CHECKING:
     from .world import World
@@ -157,7 +158,7 @@ class IKResult:
         }
 
 
-def check_target(robot: Robot, target: Target, time_limit: float | None = None) -> Target:
+def check_target(robot: Robot, target: object, time_limit: float | None = None) -> Target:
     """The checked target of a solve (a ``pinocchio.SE3`` becomes a pose target).
 
     Raises:
@@ -274,7 +275,7 @@ def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
 
 def solve(
     robot: Robot,
-    target: Target,
+    target: Target | pin.SE3 | TargetSet | Mapping[str, Target] | Sequence[Target],
     *,
     all_solutions: bool = False,
     max_solutions: int | None = None,

@@ -345,3 +345,95 @@ def _check_frame(robot: Robot, name: str) -> None:
 def _label(t: Target) -> str:
     assert t.frame is not None
     return t.frame if t.relative_to is None else f"{t.frame} in {t.relative_to}"
+
+
+def read_target_set(path) -> list[Target]:
+    """The targets of a JSON file (``pinik solve --targets FILE``).
+
+    The file holds a list of entries, ``{"targets": [...]}``, or a mapping
+    ``{frame: entry}``. An entry has ``"frame"`` (in a list), ``"position"``
+    [m], and optionally an orientation (``"rotation"`` 3x3, ``"rpy"`` [rad] or
+    ``"quaternion"`` x, y, z, w: a pose target), ``"upright": true`` or
+    ``"axis"`` (an upright target; ``"body_axis"`` default z), and
+    ``"relative_to"`` (a relative target: the placement of ``frame`` in that
+    frame's, position or pose).
+
+    Raises:
+        InvalidArgumentError: the file cannot be read or is not JSON.
+        InvalidTargetError: an entry is malformed (the message names it).
+    """
+    import json
+    from pathlib import Path
+
+    try:
+        data = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise InvalidArgumentError(f"cannot read targets file {path}: {exc.strerror}") from None
+    except ValueError as exc:
+        raise InvalidArgumentError(f"targets file {path} is not JSON: {exc}") from None
+    if isinstance(data, dict) and "targets" in data:
+        data = data["targets"]
+    if isinstance(data, dict):
+        entries = [dict(entry, frame=frame) if isinstance(entry, dict) else entry
+                   for frame, entry in data.items()]  # fmt: skip
+    elif isinstance(data, list):
+        entries = data
+    else:
+        raise InvalidTargetError(f"{path}: expected a list of targets or a mapping of frames")
+    return [_entry_target(entry, i, path) for i, entry in enumerate(entries)]
+
+
+_ENTRY_KEYS = {"frame", "relative_to", "position", "rotation", "rpy", "quaternion", "upright",
+               "axis", "body_axis"}  # fmt: skip
+
+
+def _entry_target(entry, i: int, path) -> Target:
+    where = f"{path}: target {i}"
+    if not isinstance(entry, dict):
+        raise InvalidTargetError(f"{where} must be an object with frame and position")
+    unknown = sorted(set(entry) - _ENTRY_KEYS)
+    if unknown:
+        known = sorted(_ENTRY_KEYS)
+        raise InvalidTargetError(f"{where} has unknown keys {unknown}; known: {known}")
+    frame = entry.get("frame")
+    if not isinstance(frame, str):
+        raise InvalidTargetError(f'{where} needs a "frame" (a frame name)')
+    if "position" not in entry:
+        raise InvalidTargetError(f'{where} needs a "position" [m]')
+    given = [k for k in ("rotation", "rpy", "quaternion") if k in entry]
+    if len(given) > 1:
+        raise InvalidTargetError(f"{where} gives {given}; give one orientation")
+    try:
+        rotation = None
+        if "rotation" in entry:
+            rotation = np.asarray(entry["rotation"], dtype=float)
+        elif "rpy" in entry:
+            rotation = pin.rpy.rpyToMatrix(np.asarray(entry["rpy"], dtype=float))
+        elif "quaternion" in entry:
+            x, y, z, w = (float(v) for v in entry["quaternion"])
+            quat = pin.Quaternion(w, x, y, z)
+            if quat.norm() < 1e-9:
+                raise InvalidTargetError(f"{where}: the quaternion is zero")
+            rotation = quat.normalized().matrix()
+        relative = entry.get("relative_to")
+        if relative is not None:
+            position = np.asarray(entry["position"], dtype=float)
+            pose = position if rotation is None else _pose_matrix(rotation, position)
+            return Target.relative(relative, frame, pose)
+        if rotation is not None:
+            return Target.pose(entry["position"], rotation, frame=frame)
+        if entry.get("upright") or "axis" in entry:
+            return Target.upright(entry["position"], entry.get("axis", (0.0, 0.0, 1.0)),
+                                  entry.get("body_axis", (0.0, 0.0, 1.0)), frame=frame)  # fmt: skip
+        return Target.position(entry["position"], frame=frame)
+    except InvalidTargetError as exc:
+        raise InvalidTargetError(f"{where}: {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise InvalidTargetError(f"{where}: {exc}") from None
+
+
+def _pose_matrix(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = rotation
+    T[:3, 3] = position
+    return T

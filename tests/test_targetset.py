@@ -4,6 +4,8 @@ Every answer is re-measured with plain Pinocchio (``pin.framesForwardKinematics`
 on the robot's model), not with the kernels that produced it.
 """
 
+import json
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -251,3 +253,61 @@ def test_bad_sets_are_refused_before_any_search(baxter):
         pinik.load_robot("baxter", tip="left_gripper", tips=["right_gripper"])
     with pytest.raises(InvalidArgumentError, match="twice"):
         pinik.load_robot("baxter", tips=["left_gripper", "left_gripper"])
+
+
+def test_read_target_set_kinds_and_errors(tmp_path):
+    from pinik.targetset import read_target_set
+
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps({
+        "a": {"position": [0.1, 0.2, 0.3], "quaternion": [0, 0, 0, 1]},
+        "b": {"position": [0.1, 0.2, 0.3], "upright": True},
+        "c": {"position": [0.1, 0.2, 0.3], "relative_to": "a", "rpy": [0, 0, 0.5]},
+        "d": {"position": [0.1, 0.2, 0.3]},
+    }))  # fmt: skip
+    a, b, c, d = read_target_set(path)
+    assert (a.kind.name, b.kind.name, c.kind.name, d.kind.name) == (
+        "POSE",
+        "UPRIGHT",
+        "POSE",
+        "POSITION",
+    )
+    assert c.frame == "c" and c.relative_to == "a"
+    assert np.allclose(c.rotation_goal, pin.rpy.rpyToMatrix(0, 0, 0.5))
+    path.write_text(json.dumps([{"frame": "a", "position": [0, 0], "rpy": [0, 0, 0]}]))
+    with pytest.raises(InvalidTargetError, match="target 0"):
+        read_target_set(path)
+    path.write_text(json.dumps([{"frame": "a", "position": [0, 0, 0], "colour": "red"}]))
+    with pytest.raises(InvalidTargetError, match="unknown keys"):
+        read_target_set(path)
+    path.write_text("{not json")
+    with pytest.raises(InvalidArgumentError, match="not JSON"):
+        read_target_set(path)
+
+
+def test_cli_solves_a_target_set(baxter, tmp_path, capsys):
+    from pinik.cli import main
+
+    left, right = baxter.tips
+    q = baxter.random_configuration(21)
+    Ml, Mr = baxter.frame_placement(q, left), baxter.frame_placement(q, right)
+    rel = Ml.inverse() * Mr
+    path = tmp_path / "targets.json"
+    path.write_text(json.dumps([
+        {"frame": left, "position": Ml.translation.tolist(), "rotation": Ml.rotation.tolist()},
+        {"frame": right, "relative_to": left, "position": rel.translation.tolist(),
+         "rotation": rel.rotation.tolist()},
+    ]))  # fmt: skip
+    code = main(["solve", "baxter", "--tips", left, right, "--targets", str(path), "--json"])
+    assert code == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["reached"] and payload["tips"] == [left, right]
+    q_found = np.array(payload["best"]["q"])
+    assert np.linalg.norm(_placement(baxter, q_found, left).translation - Ml.translation) < 1e-6
+    got = _placement(baxter, q_found, left).inverse() * _placement(baxter, q_found, right)
+    assert np.linalg.norm(got.translation - rel.translation) < 1e-6
+    assert [t["target"] for t in payload["best"]["targets"]] == [left, f"{right} in {left}"]
+    assert main(["solve", "baxter", "--tips", left, right, "--targets", str(path)]) == 0
+    assert "right_gripper in left_gripper" in capsys.readouterr().out
+    assert main(["solve", "baxter", "--tips", left, right]) == 2
+    assert "--targets" in capsys.readouterr().err
