@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
@@ -49,6 +49,7 @@ from .search import Box, Stream
 from .settings import Settings, resolve_settings
 from .solve import IKResult, Solution, check_collision_options, solve
 from .targets import Target
+from .targetset import TargetSet
 
 if TYPE_CHECKING:
     from .world import World
@@ -191,6 +192,19 @@ def as_targets(targets) -> list[Target]:
                 f"every target must be a pinik.Target, got {type(t).__name__}"
             )
     return targets
+
+
+def _target_sets(robot: Robot, targets) -> list | None:
+    """The path as target sets, when its points are sets (mappings, lists, TargetSets); else None."""
+    if isinstance(targets, (np.ndarray, Target)) or not isinstance(targets, Sequence):
+        return None
+    if not targets or not isinstance(targets[0], (Mapping, list, tuple, TargetSet)):
+        return None
+    if not isinstance(targets[0], (Mapping, TargetSet)) and not all(
+        isinstance(t, Target) for t in targets[0]
+    ):
+        return None  # rows of positions
+    return [TargetSet.of(robot, t) for t in targets]
 
 
 def tunnel_box(robot: Robot, theta: np.ndarray, half: np.ndarray) -> tuple[Box, bool]:
@@ -392,6 +406,8 @@ class _Tracker:
         theta_prev: np.ndarray,
     ) -> IKResult:
         """The solution nearest the previous configuration on the target's solution set."""
+        if isinstance(target, TargetSet):  # sets do not slide (see _best_run)
+            return res
         robot = self.robot
         problem = ChainProblem(robot, target, preset, box)
         theta = robot.theta_from_q(res.best.q)
@@ -540,7 +556,8 @@ def _best_run(
     """Tunnel from every start, with and without sliding; the best run and all runs' summaries."""
     best: PathCandidate | None = None
     summaries: list[tuple[int, float]] = []
-    runs = [(i, begin, slide) for i, begin in enumerate(starts) for slide in (True, False)]
+    slides = (False,) if isinstance(targets[0], TargetSet) else (True, False)
+    runs = [(i, begin, slide) for i, begin in enumerate(starts) for slide in slides]
     for index, begin, slide in runs:
         seed = stream.next_seed()
         tracker = _Tracker(robot, targets, settings, params, Stream(seed), deadline, slide,
@@ -582,9 +599,13 @@ def track(
     """Track a path of targets with smooth joint motion (adaptive tunneling).
 
     Args:
-        robot: the chain.
-        targets: a sequence of :class:`~pinik.Target` (all kinds may be mixed), or an
-            (n, 3) array of positions.
+        robot: the chain (or a tree robot, for target sets).
+        targets: a sequence of :class:`~pinik.Target` (all kinds may be mixed), an
+            (n, 3) array of positions, or a sequence of target sets (mappings
+            ``{frame: Target}``, lists of targets with ``frame=``, or
+            :class:`~pinik.TargetSet`; e.g. both hands carrying one box: the
+            two hand poses move together). A set's path is tunneled like a
+            target's, without sliding along the solution set.
         start: a configuration (nq,) to start from, or several (k, nq): the first
             target is then tunneled from each instead of being solved globally, and
             the best path is kept.
@@ -616,7 +637,7 @@ def track(
     began = time.perf_counter()
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
-    targets = as_targets(targets)
+    targets = _target_sets(robot, targets) or as_targets(targets)
     k_best = check_count(k_best, "k_best")
     time_limit = check_time_limit(time_limit)
     seed = check_seed(seed)

@@ -311,3 +311,28 @@ def test_cli_solves_a_target_set(baxter, tmp_path, capsys):
     assert "right_gripper in left_gripper" in capsys.readouterr().out
     assert main(["solve", "baxter", "--tips", left, right]) == 2
     assert "--targets" in capsys.readouterr().err
+
+
+def test_track_a_box_carried_by_both_hands(baxter):
+    left, right = baxter.tips
+    theta = np.array([0.3, -0.5, 0, 1.2, 0, 0.8, 0, -0.3, -0.5, 0, 1.2, 0, 0.8, 0])
+    q = baxter.q_from_theta(theta)
+    Ml, Mr = baxter.frame_placement(q, left), baxter.frame_placement(q, right)
+    box = pin.SE3(np.eye(3), 0.5 * (Ml.translation + Mr.translation))
+    grip_l, grip_r = box.inverse() * Ml, box.inverse() * Mr
+    path = []
+    for s in np.linspace(0, 1, 12):
+        B = pin.SE3(pin.rpy.rpyToMatrix(0, 0, 0.2 * s), box.translation + [0, 0, 0.1 * s])
+        path.append({left: B * grip_l, right: B * grip_r})
+    res = pinik.track(baxter, path, seed=0)
+    assert res.reached.all()
+    for qi, goals in zip(res.q, path):
+        for frame, goal in goals.items():
+            pe, oe = _errors(_placement(baxter, qi, frame), goal)
+            assert pe <= 1e-6 and oe <= 1e-6
+        # the two hands keep their grip on the box: their relative placement is constant
+        rel = _placement(baxter, qi, left).inverse() * _placement(baxter, qi, right)
+        assert np.allclose(rel.homogeneous, (grip_l.inverse() * grip_r).homogeneous, atol=1e-5)
+    steps = np.abs(np.diff(np.array([baxter.theta_from_q(qi) for qi in res.q]), axis=0))
+    assert steps.max() == pytest.approx(res.max_joint_step, abs=1e-9)
+    assert res.max_joint_step < 0.2  # smooth: no jump to another solution branch
