@@ -195,7 +195,7 @@ def as_targets(targets) -> list[Target]:
 
 
 def _target_sets(robot: Robot, targets) -> list | None:
-    """The path as target sets, when its points are sets (mappings, lists, TargetSets); else None."""
+    """The path as target sets when its points are sets (mappings, lists, TargetSets), else None."""
     if isinstance(targets, (np.ndarray, Target)) or not isinstance(targets, Sequence):
         return None
     if not targets or not isinstance(targets[0], (Mapping, list, tuple, TargetSet)):
