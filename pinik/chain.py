@@ -122,15 +122,30 @@ class Chain:
         for j in range(1, model.njoints if whole else 1):
             if model.joints[j].nv and int(model.joints[j].idx_v) not in columns:
                 raise ValueError(f"joint {model.names[j]!r} does not move the tip")
-        n = len(path)
-        links = np.zeros((n + 1, LINK_SIZE))
-        axes = np.zeros((n, AXIS_SIZE))
+        link_rows, axis_rows = [], []
         for k, j in enumerate(path):
             placement = model.jointPlacements[j]
             if k == 0:
                 placement = base_placement.inverse() * placement
-            links[k] = _link_row(placement)
-            axes[k] = _axis_row(model.joints[j], joint_motion(data, j))
+            joint = model.joints[j]
+            if joint.shortname() == "JointModelPlanar":
+                # x and y slide along the parent's axes, then the yaw turns about z
+                for axis in range(3):
+                    link_rows.append(_link_row(placement if axis == 0 else pin.SE3.Identity()))
+                    row = np.zeros(AXIS_SIZE)
+                    row[axis] = 1.0
+                    row[AXIS_PRISMATIC] = 1.0 if axis < 2 else 0.0
+                    row[AXIS_COLUMN] = joint.idx_v + axis
+                    row[AXIS_SCALING] = 1.0
+                    axis_rows.append(row)
+                continue
+            link_rows.append(_link_row(placement))
+            axis_rows.append(_axis_row(joint, joint_motion(data, j)))
+        n = len(axis_rows)
+        links = np.zeros((n + 1, LINK_SIZE))
+        axes = np.zeros((n, AXIS_SIZE))
+        links[:n] = link_rows
+        axes[:] = axis_rows
         # the tip frame in the last joint of the path (a frame on a fixed link further on
         # is attached to that joint in the reduced model already)
         tip = model.frames[tip_id].placement

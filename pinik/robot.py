@@ -301,10 +301,34 @@ class Robot:
                 continue
             motion = joint_motion(data, j)
             kind = jm.shortname()
+            if kind == "JointModelPlanar":
+                # a mobile base: x and y [m] in the parent's plane, then the yaw [rad]
+                q0 = jm.idx_q
+                for axis in range(2):
+                    lo = float(model.lowerPositionLimit[q0 + axis])
+                    hi = float(model.upperPositionLimit[q0 + axis])
+                    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                        raise JointLimitError(
+                            f"planar joint {model.names[j]!r} has no box for its x and y; give "
+                            "load_robot(..., base_box=((x_min, y_min), (x_max, y_max))) [m]"
+                        )
+                    names.append(f"{model.names[j]}_{'xy'[axis]}")
+                    lower.append(lo)
+                    upper.append(hi)
+                    periodic.append(False)
+                    continuous.append(False)
+                    slides.append(True)
+                names.append(f"{model.names[j]}_yaw")
+                lower.append(-np.pi)
+                upper.append(np.pi)
+                periodic.append(True)
+                continuous.append(True)
+                slides.append(False)
+                continue
             if jm.nv != 1 or motion.shape != (6, 1):
                 raise UnsupportedJointError(
                     f"joint {model.names[j]!r} is a {kind}; pinik searches revolute, "
-                    "continuous and prismatic joints only"
+                    "continuous, prismatic and planar joints only"
                 )
             linear, angular = motion[:3, 0], motion[3:, 0]
             lo = float(model.lowerPositionLimit[jm.idx_q])
@@ -339,7 +363,12 @@ class Robot:
             jm = model.joints[j]
             if jm.nv == 0:
                 continue
-            if jm.nq == 2:
+            if jm.shortname() == "JointModelPlanar":  # q = (x, y, cos, sin), theta = (x, y, yaw)
+                q_index += [(jm.idx_q, jm.idx_v), (jm.idx_q + 1, jm.idx_v + 1)]
+                cos_index.append(jm.idx_q + 2)
+                sin_index.append(jm.idx_q + 3)
+                cont_v.append(jm.idx_v + 2)
+            elif jm.nq == 2:
                 cos_index.append(jm.idx_q)
                 sin_index.append(jm.idx_q + 1)
                 cont_v.append(jm.idx_v)
@@ -813,7 +842,7 @@ def _full_model(source, visual_model, collision_model) -> _Full:
 
 
 def _chain_joints(
-    full: _Full, tips: Sequence[str | None], base: str | None
+    full: _Full, tips: Sequence[str | None], base: str | None, mobile: bool = False
 ) -> tuple[list[str], set[int]]:
     """The tip frames and the joints to keep: base to every tip, plus the leaders of followers."""
     model = full.model
@@ -837,8 +866,9 @@ def _chain_joints(
         keep |= set(support[support.index(base_joint) + 1 :])
         names.append(tip)
     if base is None:  # a floating root (a RobotWrapper's free flyer) is held: the base is fixed
+        held = _FLOATING_ROOTS if not mobile else ("JointModelFreeFlyer",)
         keep -= {j for j in keep if model.parents[j] == 0
-                 and model.joints[j].shortname() in _FLOATING_ROOTS}  # fmt: skip
+                 and model.joints[j].shortname() in held}  # fmt: skip
     leaders = full.leaders
     keep |= {leaders[j][0] for j in keep if j in leaders}
     if not any(model.joints[j].nv or j in leaders for j in keep):
@@ -872,6 +902,7 @@ def load_robot(
     base: str | None = None,
     *,
     tips: Sequence[str] | None = None,
+    base_box=None,
     visual_model: pin.GeometryModel | None = None,
     collision_model: pin.GeometryModel | None = None,
     srdf: str | os.PathLike[str] | None = None,
@@ -893,6 +924,11 @@ def load_robot(
             the rest locked. Solve such a robot for a target set, a mapping
             ``{frame: Target}`` (see :func:`pinik.solve`); the first tip is
             :attr:`Robot.tip`.
+        base_box: the box of a planar joint (a mobile base, URDF ``type="planar"``):
+            ``((x_min, y_min), (x_max, y_max))`` [m] in its parent's frame. Its
+            three degrees of freedom (x, y, yaw) are searched like the others;
+            the yaw is a full turn. A base made of prismatic x, y and a revolute
+            yaw joint needs nothing: its URDF limits are its box.
         visual_model: visual geometry of a ``pinocchio.Model`` source.
         collision_model: collision geometry of a ``pinocchio.Model`` source.
         srdf: an SRDF file whose ``<disable_collisions>`` say which pairs of links
@@ -922,10 +958,12 @@ def load_robot(
     full = _full_model(source, visual_model, collision_model)
     srdf_path = _srdf_of(full, srdf)
     names = _tip_names(tip, tips)
-    found, keep = _chain_joints(full, names, base)
+    found, keep = _chain_joints(full, names, base, mobile=base_box is not None)
     tip = found[0]
     _check_unlimited(full, keep)
     model, reduced, locked, reference = _reduce(full, keep)
+    if base_box is not None:
+        model, reduced = _with_base_box(model, reduced, base_box)
     return Robot(
         model,
         tip,
@@ -940,6 +978,31 @@ def load_robot(
         srdf=srdf_path,
         tips=tuple(found) if tips is not None else None,
     )
+
+
+def _with_base_box(model: pin.Model, reduced: pin.Model, base_box) -> tuple[pin.Model, pin.Model]:
+    """Copies of the models with the planar joint's x and y limits set to ``base_box``."""
+    try:
+        box = np.asarray(base_box, dtype=float)
+    except (TypeError, ValueError):
+        box = np.empty(0)
+    if box.shape != (2, 2) or not np.all(np.isfinite(box)) or np.any(box[0] >= box[1]):
+        raise InvalidArgumentError(
+            f"base_box must be ((x_min, y_min), (x_max, y_max)) with min < max [m], "
+            f"got {base_box!r}"
+        )
+    out = []
+    for m in (model, reduced):
+        planar = [j for j in range(1, m.njoints) if m.joints[j].shortname() == "JointModelPlanar"]
+        if not planar:
+            raise InvalidArgumentError("base_box= is for a planar joint, and the chain has none")
+        m = pin.Model(m)
+        q0 = m.joints[planar[0]].idx_q
+        lower, upper = m.lowerPositionLimit.copy(), m.upperPositionLimit.copy()
+        lower[q0 : q0 + 2], upper[q0 : q0 + 2] = box[0], box[1]
+        m.lowerPositionLimit, m.upperPositionLimit = lower, upper
+        out.append(m)
+    return (out[0], out[0]) if model is reduced else (out[0], out[1])
 
 
 def _tip_names(tip: str | None, tips: Sequence[str] | None) -> list[str | None]:

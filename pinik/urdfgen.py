@@ -139,3 +139,34 @@ def sync_generated(files: dict, check: bool) -> int:
             path.write_text(text)
             print(f"wrote {path}")
     return status
+
+
+def on_planar_base(urdf: str, height: float = 0.0, joint: str = "base_planar") -> str:
+    """The URDF text of a robot put on a mobile base: a planar joint above its root link.
+
+    The new root link ``odom`` is the floor; the planar joint moves the robot's
+    old root in x, y and yaw at ``height`` [m] above it. Load the result with
+    ``pinik.load_robot(text, base_box=((x_min, y_min), (x_max, y_max)))``.
+
+    Args:
+        urdf: the robot's URDF text (a fixed-base robot).
+        height: height of the old root above the floor [m].
+        joint: the planar joint's name.
+    """
+    root = etree.fromstring(urdf.encode())
+    children = {
+        j.find("child").get("link") for j in root.iter("joint") if j.find("child") is not None
+    }
+    links = [link.get("name") for link in root.iter("link")]
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1:
+        raise ValueError(f"the URDF must have one root link, found {roots}")
+    odom = etree.Element("link", name="odom")
+    planar = etree.Element("joint", name=joint, type="planar")
+    etree.SubElement(planar, "parent", link="odom")
+    etree.SubElement(planar, "child", link=roots[0])
+    etree.SubElement(planar, "origin", xyz=f"0 0 {float(height)}", rpy="0 0 0")
+    etree.SubElement(planar, "axis", xyz="0 0 1")
+    root.insert(0, planar)
+    root.insert(0, odom)
+    return etree.tostring(root, encoding="unicode")

@@ -5,6 +5,7 @@ on the robot's model), not with the kernels that produced it.
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -336,3 +337,75 @@ def test_track_a_box_carried_by_both_hands(baxter):
     steps = np.abs(np.diff(np.array([baxter.theta_from_q(qi) for qi in res.q]), axis=0))
     assert steps.max() == pytest.approx(res.max_joint_step, abs=1e-9)
     assert res.max_joint_step < 0.2  # smooth: no jump to another solution branch
+
+
+def _ur5_on_wheels(height=0.3):
+    from pinik.urdfgen import on_planar_base
+
+    ur5 = pinik.load_robot("ur5")
+    return on_planar_base(Path(ur5._source.path).read_text(), height=height)
+
+
+@pytest.fixture(scope="module")
+def mobile():
+    return pinik.load_robot(_ur5_on_wheels(), tip="tool0", base_box=((-1.5, -1.0), (1.5, 1.0)))
+
+
+def test_a_planar_base_is_three_searched_degrees_of_freedom(mobile):
+    assert mobile.dof == 9 and mobile.nq == 10
+    assert mobile.joint_names[:3] == ("base_planar_x", "base_planar_y", "base_planar_yaw")
+    assert np.allclose(mobile.lower[:2], [-1.5, -1.0]) and np.allclose(mobile.upper[:2], [1.5, 1.0])
+    assert mobile.periodic[2] and mobile.prismatic[:2].all()
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = mobile.random_configuration(rng)
+        theta = mobile.theta_from_q(q)
+        assert np.allclose(mobile.q_from_theta(theta), q)
+        c = mobile.chain
+        R, p = np.empty((1, 3, 3)), np.empty((1, 3))
+        kernels.fk_batch(theta[None], c.links, c.axes, R, p)
+        M = _placement(mobile, q, "tool0")
+        assert np.allclose(p[0], M.translation, atol=1e-12) and np.allclose(
+            R[0], M.rotation, atol=1e-12
+        )
+        # the base's placement is Pinocchio's planar joint: (x, y, 0) then the yaw about z
+        base = mobile.frame_placement(q, "base_link")
+        assert np.allclose(base.translation, [theta[0], theta[1], 0.3], atol=1e-12)
+        assert np.allclose(base.rotation, pin.rpy.rpyToMatrix(0, 0, theta[2]), atol=1e-12)
+        goal = pinik.Target.pose(
+            pin.SE3(pin.rpy.rpyToMatrix(0.3, 0.2, 0.1), np.array([0.5, 0.2, 0.4]))
+        )
+        e, J = np.empty(6), np.empty((6, mobile.dof))
+        kernels.residual_and_jacobian(theta, c.links, c.axes, goal.goal, 0.3, e, J)
+        fd = np.empty_like(J)
+        for j in range(mobile.dof):
+            d = np.zeros(mobile.dof)
+            d[j] = 1e-6
+            ep, em, scratch = np.empty(6), np.empty(6), np.empty_like(J)
+            kernels.residual_and_jacobian(theta + d, c.links, c.axes, goal.goal, 0.3, ep, scratch)
+            kernels.residual_and_jacobian(theta - d, c.links, c.axes, goal.goal, 0.3, em, scratch)
+            fd[:, j] = (ep - em) / 2e-6
+        assert np.abs(fd - J).max() < 1e-6
+
+
+def test_a_mobile_base_reaches_beyond_the_arm_and_stays_in_its_box(mobile):
+    arm_reach = pinik.load_robot("ur5").reach
+    for i, xy in enumerate([(1.3, 0.8), (-1.2, -0.9), (1.4, -0.7)]):
+        goal = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0, 0.5 * i), np.array([*xy, 0.4]))
+        assert np.linalg.norm(goal.translation - [0, 0, 0.3]) > arm_reach  # not from the start
+        res = pinik.solve(mobile, goal, seed=i, start=mobile.neutral())
+        assert res.reached
+        pe, oe = _errors(_placement(mobile, res.best.q, "tool0"), goal)
+        assert pe <= 1e-6 and oe <= 1e-6
+        x, y = res.best.q[:2]
+        assert -1.5 <= x <= 1.5 and -1.0 <= y <= 1.0
+
+
+def test_base_box_errors_and_a_held_planar_root():
+    text = _ur5_on_wheels()
+    held = pinik.load_robot(text, tip="tool0")  # without a box the planar root is held
+    assert held.dof == 6
+    with pytest.raises(InvalidArgumentError, match="base_box"):
+        pinik.load_robot(text, tip="tool0", base_box=((1, 0), (0, 1)))
+    with pytest.raises(InvalidArgumentError, match="planar"):
+        pinik.load_robot("ur5", base_box=((-1, -1), (1, 1)))
