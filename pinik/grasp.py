@@ -101,6 +101,10 @@ class GraspResult:
         wrists_rejected: ``wrist_ok`` turned down every wrist placement of the
             virtual shut chain: the fingers were not solved (``q`` and ``wrist``
             are the first candidate's, ``reached`` is False).
+        fingers_q: the posture of the kept answer after the real fingers were
+            solved and before the polish (in ``hand.model``; None where the answer
+            came from the whole-hand search, or the fingers were not solved).
+        fingers_wrist: the wrist placement that goes with ``fingers_q``.
     """
 
     q: np.ndarray
@@ -115,6 +119,8 @@ class GraspResult:
     elapsed: float = 0.0
     stats: GraspStats = field(default_factory=GraspStats)
     wrists_rejected: bool = False
+    fingers_q: np.ndarray | None = field(default=None, repr=False)
+    fingers_wrist: pin.SE3 | None = field(default=None, repr=False)
 
     @property
     def max_error(self) -> float:
@@ -423,16 +429,24 @@ class Grasper:
         """Fingers solved globally at this wrist, then the polish; ``rounds`` times over."""
         for _ in range(rounds):
             q = self.fingers(q, wrist)
+            fingers = (q.copy(), wrist)
             q, wrist, report = self.safe_polish(q, wrist)
-        return self.posture(q, wrist, report)
+        return self.posture(q, wrist, report, fingers)
 
     def posture(
-        self, q: np.ndarray, wrist: pin.SE3, report: CollisionReport | None = None
+        self,
+        q: np.ndarray,
+        wrist: pin.SE3,
+        report: CollisionReport | None = None,
+        fingers: tuple[np.ndarray, pin.SE3] | None = None,
     ) -> _Posture:
-        """A posture with its errors, collision report and ranking key."""
+        """A posture with its errors, collision report and ranking key.
+
+        ``fingers`` is the posture and wrist before the polish, kept for display.
+        """
         errors = self.errors(q, wrist)
         report = self.collisions(q, wrist) if report is None else report
-        return _Posture(self.key(errors, report), q, wrist, errors, report)
+        return _Posture(self.key(errors, report), q, wrist, errors, report, fingers)
 
     def safe_polish(
         self, q: np.ndarray, wrist: pin.SE3
@@ -491,6 +505,8 @@ class _Posture:
     wrist: pin.SE3
     errors: np.ndarray
     report: CollisionReport
+    fingers: tuple[np.ndarray, pin.SE3] | None = None
+    """The posture and wrist after the fingers were solved, before the polish."""
 
     @property
     def done(self) -> bool:
@@ -917,4 +933,6 @@ def grasp(
         stats=GraspStats(
             tried, restarted, searches, grasper.polishes, grasper.cut_backs, rejected + turned_down
         ),
+        fingers_q=None if best.fingers is None else best.fingers[0],
+        fingers_wrist=None if best.fingers is None else best.fingers[1],
     )
