@@ -7,6 +7,16 @@ build a whole view of one result on it. Visualisation only reads results;
 nothing here changes them.
 """
 
+from .grasps import (
+    GraspStage,
+    add_virtual_grasp,
+    chain_geometry,
+    grasp_stages,
+    show_grasp,
+    stick_ends,
+)
+from .pathplot import JointBands, PlotScene, joint_bands, path_figures, path_pngs, write_pngs
+from .paths import show_path
 from .scene import (
     CHROMIUM_FLAGS,
     CONTACT_COLOR,
@@ -31,8 +41,21 @@ __all__ = [
     "PLACE_COLOR",
     "PUSH_COLOR",
     "TABLE_COLOR",
+    "GraspStage",
+    "JointBands",
+    "PlotScene",
     "RobotView",
     "Scene",
+    "add_virtual_grasp",
+    "chain_geometry",
     "chromium",
+    "grasp_stages",
+    "joint_bands",
+    "path_figures",
+    "path_pngs",
     "render_png",
+    "show_grasp",
+    "show_path",
+    "stick_ends",
+    "write_pngs",
 ]

@@ -1,0 +1,324 @@
+"""matplotlib plots of a tracked path and a page that shows plots beside its meshcat scene.
+
+The plots of a :class:`pinik.PathResult` (paper §III-B, Fig. 2, 7 and 8):
+
+* ``tunnel``: the tunnel as joint bands. For every joint j, θ_j,i against the
+  point index i, with the box the point was searched in shaded,
+  ``[c_j,i − l_j,i, c_j,i + l_j,i]`` (Eq. 4), where ``l`` is the path's
+  ``box_sizes`` and the centre ``c`` is the previous configuration θ_i−1 (the
+  first point's own θ_0: it was solved in the whole joint box).
+* ``speeds``: joint speed, |Δθ_j| per step, for every joint (Fig. 7).
+* ``tilt`` (upright targets) or ``orientation``: the tilt of the carried axis, or
+  the orientation deviation, per point (Fig. 8).
+* ``residuals``: the tip position residual per point [mm] (Fig. 8).
+
+The chosen path is drawn solid; other paths passed as ``others`` (lighter) and
+the other starts the tunnel tried are drawn lighter: a :class:`~pinik.PathResult`
+keeps only each start's summary (misses, largest joint step), not its joint
+path, so those starts appear as their largest step in the speed plot.
+
+:class:`PlotScene` is a :class:`~pinik.viz.Scene` whose page also shows PNG
+images (:meth:`PlotScene.add_image`) in a panel at the page's left, embedded
+as base64 ``data:`` URLs, so the page stays one offline file.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..errors import InvalidArgumentError
+from .scene import Scene
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+    from ..targets import Target
+    from ..tunnel import PathResult
+
+PLOT_DPI = 80
+"""Resolution of the PNGs [dots per inch]; a 6.4 × 3.6 inch plot is 512 × 288 pixels."""
+CHOSEN_COLOR = "#1f77b4"
+OTHER_ALPHA = 0.35
+"""Opacity of the other paths' curves."""
+
+
+@dataclass(frozen=True)
+class JointBands:
+    """The data of the joint-band plot: each point's joints and the box it was searched in.
+
+    Attributes:
+        index: point index i (n,).
+        theta: joint coordinates θ (n × dof) [rad or m], continuous joints unwrapped.
+        lower: lower edge of each point's box, ``c − l`` (n × dof).
+        upper: upper edge, ``c + l`` (n × dof).
+        joint_lower: the joint box's lower limits (dof,).
+        joint_upper: its upper limits (dof,).
+        names: the joints' names.
+    """
+
+    index: np.ndarray
+    theta: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    joint_lower: np.ndarray
+    joint_upper: np.ndarray
+    names: tuple[str, ...]
+
+    @property
+    def half_widths(self) -> np.ndarray:
+        """Half-width of every band, ``(upper − lower) / 2`` (n × dof): the path's ``box_sizes``."""
+        return 0.5 * (self.upper - self.lower)
+
+
+def _unwrapped(robot: Robot, q: np.ndarray) -> np.ndarray:
+    theta = np.atleast_2d(robot.theta_from_q(np.atleast_2d(q)))
+    cont = np.asarray(robot.continuous, dtype=bool)
+    if cont.any():
+        theta[:, cont] = np.unwrap(theta[:, cont], axis=0)
+    return theta
+
+
+def joint_bands(robot: Robot, path: PathResult) -> JointBands:
+    """The joint-band data of a path (see the module's description)."""
+    theta = _unwrapped(robot, path.q)
+    centre = np.vstack([theta[:1], theta[:-1]])
+    half = np.asarray(path.box_sizes, dtype=float)
+    return JointBands(
+        index=np.arange(len(theta)),
+        theta=theta,
+        lower=centre - half,
+        upper=centre + half,
+        joint_lower=np.asarray(robot.lower, dtype=float),
+        joint_upper=np.asarray(robot.upper, dtype=float),
+        names=tuple(robot.joint_names),
+    )
+
+
+@dataclass(frozen=True)
+class PathCurves:
+    """The curves of one path in the paper's Fig. 7 and 8.
+
+    Attributes:
+        label: the path's legend entry.
+        speeds: |Δθ_j| of every step (n − 1 × dof) [rad or m per step].
+        angle: tilt or orientation deviation per point (n,) [rad].
+        residual: tip position residual per point (n,) [m].
+    """
+
+    label: str
+    speeds: np.ndarray
+    angle: np.ndarray
+    residual: np.ndarray
+
+
+def path_curves(path: PathResult, label: str = "chosen start") -> PathCurves:
+    """The Fig. 7 and 8 curves of ``path``."""
+    return PathCurves(
+        label,
+        np.abs(np.asarray(path.joint_steps, dtype=float)),
+        np.asarray(path.orientation_errors, dtype=float),
+        np.asarray(path.position_errors, dtype=float),
+    )
+
+
+def angle_plot(targets: Sequence[Target] | None) -> tuple[str, str]:
+    """Name and axis label of the angle plot: ``tilt`` for upright targets, else ``orientation``."""
+    from ..targets import TargetKind
+
+    if targets and all(t.kind is TargetKind.UPRIGHT for t in targets):
+        return "tilt", "tilt of the carried axis [rad]"
+    return "orientation", "orientation deviation [rad]"
+
+
+def _tunnel_figure(bands: JointBands) -> Figure:
+    dof = bands.theta.shape[1]
+    cols = 2 if dof > 3 else 1
+    rows = int(np.ceil(dof / cols))
+    fig = Figure(figsize=(6.4, 1.5 * rows + 0.6), dpi=PLOT_DPI, layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True).ravel()
+    for j in range(dof):
+        ax = axes[j]
+        ax.fill_between(bands.index, bands.lower[:, j], bands.upper[:, j], color=CHOSEN_COLOR,
+                        alpha=0.25, step="mid", linewidth=0)  # fmt: skip
+        ax.plot(bands.index, bands.theta[:, j], ".-", color=CHOSEN_COLOR, markersize=3)
+        lo, hi = bands.joint_lower[j], bands.joint_upper[j]
+        span = bands.theta[:, j].max() - bands.theta[:, j].min()
+        pad = max(0.5 * span, 0.05)
+        ax.set_ylim(max(lo, bands.theta[:, j].min() - pad), min(hi, bands.theta[:, j].max() + pad))
+        ax.set_ylabel(bands.names[j], fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in axes[dof:]:
+        ax.set_visible(False)
+    for ax in axes[max(dof - cols, 0) : dof]:
+        ax.set_xlabel("point", fontsize=7)
+    fig.suptitle("tunnel: θ and the box [θ − l, θ + l] each point was searched in", fontsize=9)
+    return fig
+
+
+def _speed_figure(chosen: PathCurves, others: Sequence[PathCurves], starts) -> Figure:
+    fig = Figure(figsize=(6.4, 3.0), dpi=PLOT_DPI, layout="constrained")
+    ax = fig.subplots()
+    steps = np.arange(1, len(chosen.speeds) + 1)
+    for other in others:
+        ax.plot(steps[: len(other.speeds)], other.speeds, color="grey", alpha=OTHER_ALPHA,
+                linewidth=0.8)  # fmt: skip
+    for j in range(chosen.speeds.shape[1] if chosen.speeds.ndim == 2 else 0):
+        ax.plot(steps, chosen.speeds[:, j], ".-", markersize=3, label=f"joint {j + 1}")
+    for k, (_, largest) in enumerate(starts):
+        if np.isfinite(largest):
+            ax.axhline(largest, color="grey", alpha=OTHER_ALPHA, linestyle="--", linewidth=0.8,
+                       label="largest step of the other starts" if k == 0 else None)  # fmt: skip
+    ax.set_xlabel("step", fontsize=8)
+    ax.set_ylabel("|Δθ| per step [rad]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=6, ncol=4, loc="upper right")
+    ax.set_title("joint speed (paper Fig. 7)", fontsize=9)
+    return fig
+
+
+def _per_point_figure(chosen, others, field: str, scale: float, ylabel: str, title: str) -> Figure:
+    fig = Figure(figsize=(6.4, 2.6), dpi=PLOT_DPI, layout="constrained")
+    ax = fig.subplots()
+    for k, other in enumerate(others):
+        values = getattr(other, field) * scale
+        ax.plot(np.arange(len(values)), values, color="grey", alpha=OTHER_ALPHA,
+                label=other.label if k == 0 else None)  # fmt: skip
+    values = getattr(chosen, field) * scale
+    ax.plot(np.arange(len(values)), values, ".-", color=CHOSEN_COLOR, label=chosen.label)
+    ax.set_xlabel("point", fontsize=8)
+    ax.set_ylabel(ylabel, fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=7)
+    ax.set_title(title, fontsize=9)
+    return fig
+
+
+def path_figures(
+    robot: Robot,
+    path: PathResult,
+    *,
+    targets: Sequence[Target] | None = None,
+    others: Sequence[PathResult] = (),
+) -> dict[str, Figure]:
+    """The path's plots as matplotlib figures, by name (see the module's description).
+
+    Args:
+        robot: the robot the path was tracked with.
+        path: the path.
+        targets: the path's targets (decides ``tilt`` or ``orientation``).
+        others: other paths of the same targets (e.g. from other starts), drawn lighter.
+
+    Returns:
+        ``{"tunnel": ..., "speeds": ..., "tilt" or "orientation": ..., "residuals": ...}``.
+    """
+    chosen = path_curves(path)
+    lighter = [path_curves(o, f"other path {k + 1}") for k, o in enumerate(others)]
+    kept = [c for k, c in enumerate(path.candidates) if k != _chosen_run(path)]
+    name, label = angle_plot(targets)
+    what = "tilt" if name == "tilt" else "orientation deviation"
+    return {
+        "tunnel": _tunnel_figure(joint_bands(robot, path)),
+        "speeds": _speed_figure(chosen, lighter, kept),
+        name: _per_point_figure(chosen, lighter, "angle", 1.0, label, f"{what} (paper Fig. 8)"),
+        "residuals": _per_point_figure(chosen, lighter, "residual", 1e3,
+                                       "position residual [mm]", "position residual (Fig. 8)"),
+    }  # fmt: skip
+
+
+def _chosen_run(path: PathResult) -> int:
+    """Index in ``path.candidates`` of the kept run (two runs per start: slid, then not)."""
+    return 2 * path.start_index + (0 if path.slid else 1)
+
+
+def png_bytes(fig: Figure) -> bytes:
+    """A figure as PNG bytes (at :data:`PLOT_DPI`)."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=PLOT_DPI)
+    return buffer.getvalue()
+
+
+def path_pngs(
+    robot: Robot,
+    path: PathResult,
+    *,
+    targets: Sequence[Target] | None = None,
+    others: Sequence[PathResult] = (),
+) -> dict[str, bytes]:
+    """:func:`path_figures` as PNG bytes, by name."""
+    figures = path_figures(robot, path, targets=targets, others=others)
+    return {name: png_bytes(fig) for name, fig in figures.items()}
+
+
+def write_pngs(images: Mapping[str, bytes], folder: str | Path) -> list[Path]:
+    """Write every image as ``folder/<name>.png`` (folder created); returns the files."""
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidArgumentError(f"cannot create the plots folder {folder}: {exc}") from None
+    written = []
+    for name, png in images.items():
+        out = folder / f"{name}.png"
+        out.write_bytes(png)
+        written.append(out)
+    return written
+
+
+def images_html(images: Sequence[tuple[str, bytes]]) -> str:
+    """HTML of a panel at the page's left holding PNG images, each under its title."""
+    figures = "".join(
+        f'<figure style="margin:0 0 8px 0"><figcaption style="font-size:12px">'
+        f'{html.escape(title)}</figcaption><img style="width:100%" alt="{html.escape(title)}" '
+        f'src="data:image/png;base64,{base64.b64encode(png).decode("ascii")}"></figure>'
+        for title, png in images
+    )
+    style = (
+        "position:absolute; left:8px; top:8px; width:32vw; max-height:calc(100vh - 140px); "
+        "overflow-y:auto; background:rgba(255,255,255,0.9); padding:6px; border-radius:4px"
+    )
+    return f'<div id="plots" style="{style}">{figures}</div>'
+
+
+class PlotScene(Scene):
+    """A :class:`~pinik.viz.Scene` whose page also shows PNG images in a panel at its left.
+
+    Args:
+        title: the page's title.
+        live: start meshcat's server for a live viewer (the images are in the page only).
+    """
+
+    def __init__(self, title: str = "pinik", live: bool = False) -> None:
+        super().__init__(title, live)
+        self.images: list[tuple[str, bytes]] = []
+
+    def add_image(self, png: bytes, title: str) -> None:
+        """Show a PNG image beside the scene, under ``title``."""
+        if not isinstance(png, (bytes, bytearray)) or not bytes(png).startswith(b"\x89PNG"):
+            raise InvalidArgumentError("add_image needs the bytes of a PNG image")
+        self.images.append((str(title), bytes(png)))
+
+    def html(self) -> str:
+        """The scene as one self-contained page, with the images' panel."""
+        page = super().html()
+        if not self.images:
+            return page
+        at = page.rfind("</body>")
+        return page[:at] + images_html(self.images) + "\n" + page[at:]
+
+
+PLOT_TITLES = {
+    "tunnel": "tunnel: joint bands [θ − l, θ + l]",
+    "speeds": "joint speed |Δθ| per step",
+    "tilt": "tilt of the carried axis",
+    "orientation": "orientation deviation",
+    "residuals": "position residual",
+}
+"""Titles of the path plots on the page, by name."""
