@@ -242,6 +242,7 @@ def _add_track_parser(sub) -> None:
     )
     _add_collision_arguments(p)
     _add_solver_arguments(p)
+    _add_view_arguments(p, plots=True)
     p.set_defaults(func=cmd_track)
 
 
@@ -266,6 +267,7 @@ def _add_grasp_parser(sub) -> None:
     _add_seed_argument(p)
     p.add_argument("--time-limit", type=_positive_float, help="wall-clock budget [s]")
     _add_json_argument(p)
+    _add_view_arguments(p, plots=True)
     p.set_defaults(func=cmd_grasp)
 
 
@@ -725,10 +727,20 @@ def _load_array(path: str, what: str):
 
 
 def cmd_track(args: argparse.Namespace) -> int:
-    """``pinik track``: a data-set trajectory or a file of points, by adaptive tunneling."""
+    """``pinik track``: a data-set trajectory or a file of points, by adaptive tunneling.
+
+    ``--html``/``--open`` show the path (:func:`pinik.viz.show_path`); ``--plots DIR``
+    writes ``tunnel.png``, ``speeds.png``, ``tilt.png`` (upright targets) or
+    ``orientation.png``, and ``residuals.png``.
+    """
     from . import Target, load_robot
     from .tunnel import as_targets, track
 
+    page = _view_page(args)
+    if args.plots is not None:
+        from .viz.pathplot import write_pngs
+
+        write_pngs({}, args.plots)  # the folder, made before any work
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     points, label = _path_points(args, robot)
     targets = as_targets(points)  # checks the shape
@@ -761,7 +773,10 @@ def cmd_track(args: argparse.Namespace) -> int:
         if clearances is not None:
             payload["status"] = status
             payload["clearances"] = [_json_distance(c) for c in clearances]
+        if args.plots is not None:
+            payload["plots"] = [str(f) for f in _track_plots(args, robot, path, targets)]
         _print_json(payload)
+        _track_view(args, robot, path, targets, collisions, page)
         return 0
     print(
         f"robot {robot.name} (tip {robot.tip!r}), {label}: {len(targets)} targets, "
@@ -786,7 +801,29 @@ def cmd_track(args: argparse.Namespace) -> int:
         headers.append("clearance [mm]")
         rows = [row + [_millimetres(c)] for row, c in zip(rows, clearances)]
     print(format_table(headers, rows))
+    if args.plots is not None:
+        for f in _track_plots(args, robot, path, targets):
+            print(f"wrote {f}")
+    _track_view(args, robot, path, targets, collisions, page)
     return 0
+
+
+def _track_plots(args: argparse.Namespace, robot, path, targets) -> list:
+    """Write the path's plots into ``--plots DIR``; returns the files."""
+    from .viz.pathplot import path_pngs, write_pngs
+
+    return write_pngs(path_pngs(robot, path, targets=targets), args.plots)
+
+
+def _track_view(args: argparse.Namespace, robot, path, targets, collisions, page) -> None:
+    """``--html``/``--open``: the path in meshcat."""
+    if page is None and not args.open:
+        return
+    from .viz import PlotScene, show_path
+
+    scene = PlotScene(f"pinik track: {robot.name}", live=args.open)
+    show_path(robot, path, targets=targets, world=collisions.get("world"), scene=scene)
+    _show_view(args, scene, page)
 
 
 _BATCH_SOURCES = ("poses", "positions", "upright")
@@ -977,6 +1014,11 @@ def cmd_grasp(args: argparse.Namespace) -> int:
     from .hand import load_hand
     from .objects import grasp_goals, parse_object
 
+    page = _view_page(args)
+    if args.plots is not None:
+        from .viz.pathplot import write_pngs
+
+        write_pngs({}, args.plots)  # the folder, made before any work
     hand = load_hand(args.hand, thumb=args.thumb)
     obj = parse_object(args.object, pin.SE3(np.eye(3), np.array(args.at)))
     thumb, fingers = grasp_goals(obj, hand, side=args.side)
@@ -984,7 +1026,10 @@ def cmd_grasp(args: argparse.Namespace) -> int:
     if args.json:
         payload = {"hand": hand.name, "object": args.object}
         payload.update(result.to_dict())
+        if args.plots is not None:
+            payload["plots"] = [str(f) for f in _grasp_plots(args, hand, result, obj)]
         _print_json(payload)
+        _grasp_view(args, hand, result, obj, page)
         return 0
     state = "reached" if result.reached else "NOT reached (closest posture)"
     contact = "collision-free" if result.collision_free else "COLLIDING"
@@ -997,7 +1042,30 @@ def cmd_grasp(args: argparse.Namespace) -> int:
     w = result.wrist
     rpy = np.round(pin.rpy.matrixToRpy(w.rotation), 4).tolist()
     print(f"wrist at {np.round(w.translation, 4).tolist()} m, rpy {rpy} rad")
+    if args.plots is not None:
+        for f in _grasp_plots(args, hand, result, obj):
+            print(f"wrote {f}")
+    _grasp_view(args, hand, result, obj, page)
     return 0
+
+
+def _grasp_plots(args: argparse.Namespace, hand, result, obj) -> list:
+    """Write the grasp's plot (``stages.png``) into ``--plots DIR``; returns the files."""
+    from .viz.grasps import grasp_pngs
+    from .viz.pathplot import write_pngs
+
+    return write_pngs(grasp_pngs(hand, result, obj), args.plots)
+
+
+def _grasp_view(args: argparse.Namespace, hand, result, obj, page) -> None:
+    """``--html``/``--open``: the grasp and its virtual shut chain in meshcat."""
+    if page is None and not args.open:
+        return
+    from .viz import PlotScene, show_grasp
+
+    scene = PlotScene(f"pinik grasp: {hand.name}", live=args.open)
+    show_grasp(hand, result, obj=obj, scene=scene)
+    _show_view(args, scene, page)
 
 
 def cmd_reach(args: argparse.Namespace) -> int:

@@ -49,6 +49,7 @@ __all__ = [
     "add_virtual_grasp",
     "chain_geometry",
     "chromium",
+    "grasp_pngs",
     "grasp_stages",
     "joint_bands",
     "path_figures",

@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidArgumentError
-from .pathplot import PlotScene
+from .pathplot import PlotScene, png_bytes
 from .scene import ORANGE, Scene
 
 if TYPE_CHECKING:
@@ -241,6 +241,7 @@ def show_grasp(
     live: bool = False,
     base: pin.SE3 | None = None,
     frames_per_stage: int = 30,
+    plots: bool = True,
 ) -> Scene:
     """Draw a grasp: object, goals, virtual shut chain, sticks, and the hand's stages animated.
 
@@ -255,6 +256,8 @@ def show_grasp(
         live: the new scene drives a live meshcat viewer.
         base: placement of the grasp's frame in the scene (default identity).
         frames_per_stage: animation frames between stages (and each stage is held as long).
+        plots: put the stages' plot (:func:`grasp_pngs`) beside the scene (when the
+            scene can hold images, i.e. has ``add_image``).
 
     Returns:
         The scene; :meth:`Scene.export_html` writes it as one offline page.
@@ -283,10 +286,44 @@ def show_grasp(
     held = [s for s in stages for _ in range(2)]  # each stage held, then moved to the next
     scene.animate([("hand", [s.q for s in held])], [("hand", [base * s.wrist for s in held])],
                   frames_per_step=frames_per_stage)  # fmt: skip
+    if plots and hasattr(scene, "add_image"):
+        scene.add_image(_stages_png(result.tips, stages), STAGES_TITLE)
     centre = base.act(goals.mean(axis=0))
     scene.set_camera(centre + np.array([0.12, -0.2, 0.12]), centre)
     scene.caption = _caption(hand, result, stages)
     return scene
+
+
+STAGES_TITLE = "fingertip errors and distances from the surface, per stage"
+
+
+def _stages_png(tips: tuple[str, ...], stages: list[GraspStage]) -> bytes:
+    """Bars of every tip's error (and distance from the object's surface) at every stage."""
+    from matplotlib.figure import Figure
+
+    panels = 2 if stages[0].contact.size else 1
+    fig = Figure(figsize=(6.4, 2.4 * panels), dpi=80, layout="constrained")
+    axes = np.atleast_1d(fig.subplots(panels, 1, sharex=True))
+    x = np.arange(len(tips))
+    width = 0.8 / len(stages)
+    for k, stage in enumerate(stages):
+        offset = (k - (len(stages) - 1) / 2) * width
+        axes[0].bar(x + offset, stage.errors * 1e3, width, label=stage.name)
+        if panels == 2:
+            axes[1].bar(x + offset, stage.contact * 1e3, width, label=stage.name)
+    axes[0].set_ylabel("tip error [mm]", fontsize=8)
+    axes[0].legend(fontsize=7)
+    if panels == 2:
+        axes[1].set_ylabel("to the surface [mm]", fontsize=8)
+    axes[-1].set_xticks(x, tips, fontsize=7)
+    for ax in axes:
+        ax.tick_params(labelsize=7)
+    return png_bytes(fig)
+
+
+def grasp_pngs(hand: Hand, result: GraspResult, obj: Shape | None = None) -> dict[str, bytes]:
+    """The grasp's plot as PNG bytes: ``{"stages": ...}`` (tip errors and surface distances)."""
+    return {"stages": _stages_png(result.tips, grasp_stages(hand, result, obj))}
 
 
 def _add_object(scene: Scene, obj: Shape, placement: pin.SE3) -> None:
