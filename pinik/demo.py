@@ -8,10 +8,12 @@ stands on) is the world: the arm, the hand and the held object are kept free of
 it and of each other, and every carry is walked again by
 :func:`pinik.transport.collision_report`. A task that cannot be done without
 collision says so, with the stage and the pair. A summary table closes the run; the scene (table,
-places, trajectories, extra obstacles, the arm solutions of the done task with the
-most of them in colours, its tunnel, and an animation of every transport) is
-written as one offline HTML page. ``--world scene.json`` adds obstacles (in the
-data set's world frame, like the table) to the table and the floor.
+places, trajectories, extra obstacles; for the done task with the most arm
+solutions, the first on ties: every other arm solution as a translucent ghost,
+its tunnel and its virtual shut grasp (:func:`pinik.viz.add_virtual_grasp`); and
+an animation of every transport) is written as one offline HTML page.
+``--world scene.json`` adds obstacles (in the data set's world frame, like the
+table) to the table and the floor.
 """
 
 from __future__ import annotations
@@ -260,7 +262,7 @@ def _print_report(dataset, arm_name, hand_name, summary, total, page, obstacles)
 
 
 def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name, extra=None):
-    from .viz import PALETTE, Scene
+    from .viz import PALETTE, Scene, add_virtual_grasp
 
     scene = Scene(f"pinik demo: data set {data.name}", live=open_viewer)
     scene.add_dataset(data)
@@ -274,17 +276,18 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name, ex
         placements.extend(base * M for M in res.object_placements(rig))
     first_q = tracks[0][0] if tracks else rig.configuration(rig.arm.neutral(), rig.hand.neutral())
     scene.add_robot("robot", rig.model, rig.visual_model, first_q, base=base)
-    if done:  # ghosts and tunnel of the done task with the most arm solutions (the first on ties)
+    if done:  # the layers of the done task with the most arm solutions (the first on ties)
         trajectory, res = max(done, key=lambda d: len(d[1].arm.solutions))
-        for k, sol in enumerate(res.arm.solutions[1:4]):
+        for k, sol in enumerate(res.arm.solutions[1:]):  # every other arm solution, a ghost
             scene.add_robot(
                 f"solutions/{k}",
                 rig.model,
                 rig.visual_model,
                 rig.configuration(sol.q, res.grasp.q),
                 base=base,
-                color=PALETTE[k],
+                color=PALETTE[k % len(PALETTE)],
             )
+        add_virtual_grasp(scene, rig.hand, res.grasp, base=base * rig.arm.base_placement)
         carrier = rig.arm.with_tool(res.carry_tool, name="held_object")
         scene.add_tunnel("tunnel", carrier, res.path, base)
         scene.add_shape("object", obj, placement=placements[0])
@@ -300,11 +303,12 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name, ex
         if not r.ok:
             lines.append(f"{t.name}: not done ({r.failed} stage): {r.reason}")
     if done:
-        ghosts = min(3, len(res.arm.solutions) - 1)
+        ghosts = len(res.arm.solutions) - 1
         lines.append(
             f"Ghost{'s' if ghosts != 1 else ''} in colour: {ghosts} other collision-free arm "
             f"solution{'s' if ghosts != 1 else ''} for the grasp of {trajectory.name}; purple: "
-            "its tunnel; red: lifted, green: pushed trajectories."
+            "its tunnel; violet: its virtual shut chain, with the orientation stick (green) "
+            "and the aim stick (blue); red: lifted, green: pushed trajectories."
         )
     scene.caption = "\n".join(lines)
     page = scene.export_html(export) if export is not None else None

@@ -172,10 +172,10 @@ def _speed_figure(chosen: PathCurves, others: Sequence[PathCurves], starts) -> F
                 linewidth=0.8)  # fmt: skip
     for j in range(chosen.speeds.shape[1] if chosen.speeds.ndim == 2 else 0):
         ax.plot(steps, chosen.speeds[:, j], ".-", markersize=3, label=f"joint {j + 1}")
-    for k, (_, largest) in enumerate(starts):
-        if np.isfinite(largest):
-            ax.axhline(largest, color="grey", alpha=OTHER_ALPHA, linestyle="--", linewidth=0.8,
-                       label="largest step of the other starts" if k == 0 else None)  # fmt: skip
+    finite = [largest for _, largest in starts if np.isfinite(largest)]
+    for k, largest in enumerate(finite):
+        ax.axhline(largest, color="grey", alpha=OTHER_ALPHA, linestyle="--", linewidth=0.8,
+                   label="largest step of the other starts" if k == 0 else None)  # fmt: skip
     ax.set_xlabel("step", fontsize=8)
     ax.set_ylabel("|Δθ| per step [rad]", fontsize=8)
     ax.tick_params(labelsize=7)
