@@ -1,0 +1,155 @@
+"""show_path: the animated path, its tunnel and the paper's plots, in the page and as PNG files."""
+
+from __future__ import annotations
+
+import base64
+import os
+import re
+
+import numpy as np
+import pytest
+import umsgpack
+
+import pinik
+from pinik.cli import main
+from pinik.datasets import load_dataset
+from pinik.errors import InvalidArgumentError
+from pinik.viz import Scene, chromium, joint_bands, path_figures, render_png, show_path
+from pinik.viz.paths import PAGE_LIMIT
+
+needs_browser = pytest.mark.skipif(
+    chromium() is None and not os.environ.get("PINIK_REQUIRE_BROWSER"),
+    reason="Chromium is not installed (.ci/run installs it; PINIK_REQUIRE_BROWSER=1 requires it)",
+)
+BLOB = re.compile(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"')
+
+
+def commands(page: str) -> list[dict]:
+    """The meshcat commands embedded in a page."""
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in BLOB.findall(page)]
+
+
+def offline(page: str) -> bool:
+    """No network URL is fetched or linked by the page."""
+    return not re.search(r'(src|href)\s*=\s*["\']?(https?:)?//', page) and not re.search(
+        r'fetch\(\s*["\']https?:', page
+    )
+
+
+@pytest.fixture(scope="module")
+def tracked():
+    robot = pinik.load_robot("paper_arm")
+    data = load_dataset("I")
+    points = data.in_base_frame(data.trajectory(0).points)[:7]
+    targets = [pinik.Target.upright(p, axis=(0, 0, -1)) for p in points]
+    path = pinik.track(robot, targets, seed=0, k_best=2)
+    return robot, targets, path
+
+
+@pytest.fixture(scope="module")
+def page(tracked, tmp_path_factory):
+    robot, targets, path = tracked
+    out = tmp_path_factory.mktemp("path") / "path.html"
+    show_path(robot, path, targets=targets).export_html(out)
+    return out
+
+
+def test_the_animation_has_one_key_frame_per_point(tracked, page):
+    _, _, path = tracked
+    anim = next(c for c in commands(page.read_text()) if c["type"] == "set_animation")
+    robot_tracks = [a for a in anim["animations"] if a["path"].startswith("/meshcat/robot/")]
+    assert robot_tracks
+    for a in robot_tracks:
+        for track in a["clip"]["tracks"]:
+            assert len(track["keys"]) == len(path.q)
+
+
+def test_the_joint_bands_are_the_tunnel(tracked):
+    robot, targets, path = tracked
+    bands = joint_bands(robot, path)
+    assert np.allclose(bands.half_widths, path.box_sizes)
+    theta = robot.theta_from_q(path.q)
+    assert np.allclose(bands.theta, theta)
+    # each point's band is the box around the previous configuration (Eq. 4), and holds the point
+    assert np.allclose(0.5 * (bands.lower + bands.upper)[1:], theta[:-1])
+    assert np.all((bands.lower[1:] <= theta[1:] + 1e-12) & (theta[1:] <= bands.upper[1:] + 1e-12))
+    # the plotted data: θ as the line, the band edges in the shaded polygon
+    fig = path_figures(robot, path, targets=targets)["tunnel"]
+    for j, ax in enumerate(fig.axes[: robot.dof]):
+        assert np.allclose(ax.lines[0].get_ydata(), theta[:, j])
+        ys = ax.collections[0].get_paths()[0].vertices[:, 1]
+        for edge in (*bands.lower[:, j], *bands.upper[:, j]):
+            assert np.isclose(ys, edge).any()
+
+
+def test_the_speed_tilt_and_residual_plots_hold_the_path(tracked):
+    robot, targets, path = tracked
+    figs = path_figures(robot, path, targets=targets)
+    assert set(figs) == {"tunnel", "speeds", "tilt", "residuals"}  # upright targets: the tilt
+    speeds = figs["speeds"].axes[0].lines
+    for j in range(robot.dof):
+        assert np.allclose(speeds[j].get_ydata(), np.abs(path.joint_steps[:, j]))
+    assert np.allclose(figs["tilt"].axes[0].lines[-1].get_ydata(), path.orientation_errors)
+    assert np.allclose(figs["residuals"].axes[0].lines[-1].get_ydata(), path.position_errors * 1e3)
+    # a lighter other path is drawn under the chosen one
+    figs = path_figures(robot, path, targets=targets, others=[path])
+    assert len(figs["residuals"].axes[0].lines) == 2
+    # position targets: the orientation plot instead of the tilt
+    assert "orientation" in path_figures(robot, path)
+
+
+def test_the_page_draws_the_path_and_stays_offline_and_small(tracked, page):
+    _, targets, path = tracked
+    text = page.read_text()
+    assert page.stat().st_size < PAGE_LIMIT
+    assert offline(text)
+    paths = [c["path"] for c in commands(text) if c["type"] == "set_object"]
+    n = len(path.q)
+    assert "/meshcat/trajectory" in paths
+    assert sum(p.startswith("/meshcat/trajectory_points/") for p in paths) == n
+    assert sum(p.startswith("/meshcat/targets/") for p in paths) == n
+    assert sum(p.startswith("/meshcat/tunnel/") for p in paths) == n - 1
+    plots = text[text.rindex('<div id="plots"') :]
+    assert plots.count('src="data:image/png;base64,') == 4  # the four plots beside the scene
+
+
+def test_bad_input_says_what_to_fix(tracked):
+    robot, targets, path = tracked
+    with pytest.raises(InvalidArgumentError, match="PathResult"):
+        show_path(robot, "path")
+    with pytest.raises(InvalidArgumentError, match="targets"):
+        show_path(robot, path, targets=targets[:-1])
+    with pytest.raises(InvalidArgumentError, match="tracked with"):
+        show_path(pinik.load_robot("panda"), path)
+
+
+@needs_browser
+def test_the_page_renders_more_than_an_empty_scene(page, tmp_path):
+    assert chromium() is not None, "PINIK_REQUIRE_BROWSER is set but Chromium is missing"
+    from PIL import Image
+
+    empty = Scene().export_html(tmp_path / "empty.html")
+    shots = [
+        np.asarray(
+            Image.open(render_png(p, tmp_path / f"{k}.png", size=(1000, 700))).convert("RGB")
+        )
+        for k, p in enumerate((empty, page))
+    ]
+    differ = np.abs(shots[0].astype(int) - shots[1].astype(int)).sum(axis=2) > 30
+    assert differ[:, 400:].sum() > 5000, differ[:, 400:].sum()  # the robot and its path
+    assert differ[:, :330].sum() > 20000, differ[:, :330].sum()  # the plots' panel
+
+
+def test_the_cli_writes_the_page_and_the_plots(tmp_path, capsys):
+    page, plots = tmp_path / "track.html", tmp_path / "plots"
+    code = main(["track", "paper_arm", "--dataset", "I", "--k-best", "2", "--html", str(page),
+                 "--plots", str(plots)])  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 0
+    assert page.stat().st_size < PAGE_LIMIT and offline(page.read_text())
+    names = {"tunnel.png", "speeds.png", "tilt.png", "residuals.png"}
+    assert {p.name for p in plots.iterdir()} == names
+    for name in names:
+        assert (plots / name).read_bytes().startswith(b"\x89PNG")
+        assert f"wrote {plots / name}" in out
+    assert f"wrote {page}" in out
