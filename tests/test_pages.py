@@ -69,3 +69,32 @@ def test_reachability_page_places_the_cloud_at_the_base():
     positions, _ = point_clouds(scene.html())["/meshcat/map"]
     # Rz(π/2) takes (x, y) to (−y, x), then the base is 1 m along x
     assert np.allclose(positions, [[0.9, 0.1, 0.2], [0.9, 0.3, 0.2]], atol=1e-7)
+
+
+def test_demo_page_ghosts_are_translucent_and_it_shows_the_virtual_grasp(tmp_path, capsys):
+    from pinik.demo import run_demo
+    from pinik.viz import chain_geometry
+
+    page = tmp_path / "demo.html"
+    # the first six tasks of data set I: sink_to_counter has two collision-free arm solutions
+    assert run_demo(export=page, tasks=6) == 0
+    capsys.readouterr()
+    text = page.read_text()
+    drawn = [c for c in page_commands(text) if c["type"] == "set_object"]
+    ghosts = [c for c in drawn if c["path"].startswith("/meshcat/solutions/")]
+    assert ghosts, "the demo page draws no other arm solution"
+    for c in ghosts:
+        materials = c["object"].get("materials", [])
+        assert materials, c["path"]
+        for m in materials:
+            assert m["opacity"] < 1.0 and m["transparent"], (c["path"], m)
+    # the chosen task's virtual shut chain, goals and sticks
+    chain = [c for c in drawn if c["path"].startswith("/meshcat/virtual/chain/visuals/")]
+    hand = pinik.load_hand("human_hand")
+    from pinik.virtual import virtual_chain
+
+    assert len(chain) == chain_geometry(virtual_chain(hand).robot.model).ngeoms
+    paths = {c["path"] for c in drawn}
+    assert {"/meshcat/virtual/sticks/orientation", "/meshcat/virtual/sticks/aim"} <= paths
+    assert sum(p.startswith("/meshcat/virtual/goals/") for p in paths) == len(hand.tips)
+    assert "virtual shut chain" in text
