@@ -14,7 +14,7 @@ virtual finger's goal), and the hand animated through the grasp's stages:
 3. ``polish``: the answer.
 
 The caption lists each stage's fingertip errors and the distances of the
-fingertips from the object's surface. A grasp page is about 1.5 MB
+fingertips from the object's surface. A grasp page is about 1.3 MB
 (meshcat's viewer about 0.85 MB, the human hand's meshes most of the rest);
 pages of shipped hands stay below :data:`PAGE_LIMIT`.
 """

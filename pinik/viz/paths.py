@@ -5,8 +5,8 @@ the tip's trajectory as a line through its points, the targets (grey, red where
 missed), the tunnel in task space (:meth:`Scene.add_tunnel`), the world's
 obstacles, and the plots of :mod:`pinik.viz.pathplot` (joint bands, joint
 speed, tilt or orientation deviation, position residual) in a panel beside
-the scene. A page of a 20-point path of the paper arm is about 1.3 MB
-(meshcat's viewer is about 0.85 MB of it, the four plots about 0.1 MB); pages
+the scene. A page of a 20-point path of the paper arm is about 1.2 MB
+(meshcat's viewer is about 0.85 MB of it, the four plots about 0.15 MB); pages
 of shipped robots stay below :data:`PAGE_LIMIT`.
 """
 
