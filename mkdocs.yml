@@ -65,6 +65,7 @@ nav:
       - Installation: guide/installation.md
       - Robots, targets and presets: guide/targets.md
       - Solving a target: guide/solving.md
+      - Several targets at once: guide/several-targets.md
       - Paths: guide/paths.md
       - Hands and grasps: guide/hands.md
       - Transport: guide/transport.md
@@ -75,9 +76,11 @@ nav:
       - Collision-free IK: guide/collisions.md
       - The command line: guide/cli.md
       - The demo and scenes: guide/demo.md
+      - Looking at paths and grasps: guide/viewing-paths.md
       - How it works: guide/method.md
   - API reference:
       - pinik: reference/pinik.md
+      - pinik.targetset: reference/targetset.md
       - pinik.transport: reference/transport.md
       - pinik.viz: reference/viz.md
       - pinik.search: reference/search.md

@@ -449,6 +449,13 @@ class Robot:
         return self._urdf_model
 
     @property
+    def urdf_path(self) -> Path | None:
+        """The file the robot was loaded from (URDF, MJCF or xacro); None for text or a model."""
+        if self._source is None or self._source.path is None:
+            return None
+        return Path(self._source.path)
+
+    @property
     def nq(self) -> int:
         """Size of a Pinocchio configuration ``q``."""
         return int(self.model.nq)

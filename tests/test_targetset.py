@@ -343,7 +343,7 @@ def _ur5_on_wheels(height=0.3):
     from pinik.urdfgen import on_planar_base
 
     ur5 = pinik.load_robot("ur5")
-    return on_planar_base(Path(ur5._source.path).read_text(), height=height)
+    return on_planar_base(ur5.urdf_path.read_text(), height=height)
 
 
 @pytest.fixture(scope="module")
