@@ -68,6 +68,7 @@ __all__ = [
     "SearchOptions",
     "SearchResult",
     "SearchStats",
+    "SearchTracer",
     "Stream",
     "bayes_estimate",
     "critical_distance",
@@ -199,6 +200,41 @@ class Problem(Protocol):
 
     def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
         """Local searches from each row of ``x0``; with ``first_only``, stop after one success."""
+        ...
+
+
+class SearchTracer(Protocol):
+    """What :func:`minimize` reports, round by round, to a ``trace=`` object.
+
+    The arrays passed are the search's own (views or arrays it may reuse): a
+    tracer that keeps them copies them. Round 0 is the local searches from
+    ``hints`` before the first round. A search without a tracer makes none of
+    these calls and runs exactly as with one.
+    """
+
+    def samples(self, round: int, x: np.ndarray, f: np.ndarray) -> None:
+        """The round's new points (N, d) and their objective (with the repulsion)."""
+        ...
+
+    def reduced(self, round: int, x: np.ndarray, f: np.ndarray) -> None:
+        """The reduced sample after the round's points were merged, best first."""
+        ...
+
+    def seeds(self, round: int, x: np.ndarray) -> None:
+        """The points (k, d) the round's local searches start from."""
+        ...
+
+    def local_ends(self, round: int, runs: LocalRuns, walk: bool) -> None:
+        """A batch of local searches' ends (``walk``: steps along a curve of solutions)."""
+        ...
+
+    def minima(self, round: int, x: np.ndarray, solutions: int, w: int, n: int) -> None:
+        """The distinct minima (count, d) after the round and the counts of the stopping rule.
+
+        ``solutions`` counts the distinct successful minima, ``w`` those found by
+        the ``n`` successful local searches from random starts (see
+        :func:`bayes_estimate`).
+        """
         ...
 
 
@@ -489,7 +525,13 @@ _STOP_REASONS = {2: "max_minima", 3: "bayes"}  # the codes stop_code returns
 
 
 def _timed_local(
-    problem: Problem, x0: np.ndarray, first_only: bool, found: _Found, deadline: float
+    problem: Problem,
+    x0: np.ndarray,
+    first_only: bool,
+    found: _Found,
+    deadline: float,
+    trace: SearchTracer | None = None,
+    round_: int = 0,
 ) -> tuple[float, int]:
     """Local searches from the rows of ``x0`` in slices, until done or ``deadline``.
 
@@ -508,6 +550,8 @@ def _timed_local(
         runs = problem.local(x0[ran : ran + size], first_only)
         count = runs.x.shape[0]
         best_new = min(best_new, found.absorb(runs))
+        if trace is not None:
+            trace.local_ends(round_, runs, False)
         ran += size
         per_run = max((time.perf_counter() - now) / max(count, 1), 1e-7)
         if first_only and runs.success.any():
@@ -554,7 +598,14 @@ class _Reduced:
         return seeds
 
 
-def _walk(problem: Problem, found: _Found, options: SearchOptions, deadline: float | None) -> None:
+def _walk(
+    problem: Problem,
+    found: _Found,
+    options: SearchOptions,
+    deadline: float | None,
+    trace: SearchTracer | None = None,
+    round_: int = 0,
+) -> None:
     """Walk along the curves of solutions from the minima not walked from yet.
 
     Each minimum's ``neighbours`` (away from the minimum the walk came from) are
@@ -574,9 +625,18 @@ def _walk(problem: Problem, found: _Found, options: SearchOptions, deadline: flo
         starts = neighbours(found.x[i].copy(), step, None if p < 0 else found.x[p].copy())
         starts = starts[: options.max_local - found.local_count]
         if len(starts):
-            found.absorb(problem.local(starts, False), parent=i)
+            runs = problem.local(starts, False)
+            found.absorb(runs, parent=i)
+            if trace is not None:
+                trace.local_ends(round_, runs, True)
         i += 1
     found.walked = i
+
+
+def _trace_minima(trace: SearchTracer, round_: int, found: _Found) -> None:
+    """Tell ``trace`` the minima after a round and the counts of the stopping rule."""
+    w = found.solutions - found.walk_minima
+    trace.minima(round_, found.x, found.solutions, w, found.success_count - found.walk_successes)
 
 
 def _deadline(start: float, options: SearchOptions, deadline: float | None) -> float | None:
@@ -616,6 +676,7 @@ def minimize(
     on_round: Callable[[int, list[Minimum]], None] | None = None,
     deadline: float | None = None,
     should_stop: Callable[[], str | None] | None = None,
+    trace: SearchTracer | None = None,
 ) -> SearchResult:
     """Find the minima of ``problem`` in ``box`` by multi-level single linkage.
 
@@ -635,6 +696,9 @@ def minimize(
             search ends within about one local search of it.
         should_stop: called after every round; a reason it returns ends the search
             (a problem that knows it has nothing left to find says so this way).
+        trace: a :class:`SearchTracer` told what each round did (samples, reduced
+            sample, seeds, local ends, minima); None (default) costs nothing and
+            the result is the same with or without one.
 
     Returns:
         A :class:`SearchResult` with the minima sorted by objective, best first.
@@ -649,7 +713,11 @@ def minimize(
     rounds = 0
     if hints is not None and len(hints):
         starts = np.asarray(hints, dtype=float).reshape(-1, box.dim)
-        found.absorb(problem.local(starts, options.first_only))
+        runs = problem.local(starts, options.first_only)
+        found.absorb(runs)
+        if trace is not None:
+            trace.local_ends(0, runs, False)
+            _trace_minima(trace, 0, found)
         reason = found.done(options)
     while reason is None and rounds < options.max_rounds:
         rounds += 1
@@ -659,19 +727,28 @@ def minimize(
             break
         new_x = box.sample(stream, n_round)
         total = rounds * n_round
-        sample.add(new_x, problem.objective(new_x, found.x), options.keep_fraction, total)
+        new_f = problem.objective(new_x, found.x)
+        sample.add(new_x, new_f, options.keep_fraction, total)
         radius = critical_distance(total, box.dim, options.sigma)
         seeds = sample.seeds(radius, box, found, room)
+        if trace is not None:
+            trace.samples(rounds, new_x, new_f)
+            trace.reduced(rounds, sample.xs, sample.fs)
+            trace.seeds(rounds, sample.xs[seeds])
         if deadline is None:
             runs = problem.local(sample.xs[seeds], options.first_only) if seeds.size else None
             best_new = found.absorb(runs) if runs is not None else math.inf
+            if trace is not None and runs is not None:
+                trace.local_ends(rounds, runs, False)
             late = False
         else:
             best_new, ran = _timed_local(problem, sample.xs[seeds], options.first_only, found,
-                                         deadline)  # fmt: skip
+                                         deadline, trace, rounds)  # fmt: skip
             sample.used[seeds[ran:]] = False
         if not options.first_only:
-            _walk(problem, found, options, deadline)
+            _walk(problem, found, options, deadline, trace, rounds)
+        if trace is not None:
+            _trace_minima(trace, rounds, found)
         if deadline is not None:
             late = ran < seeds.size or time.perf_counter() >= deadline
         if on_round is not None:

@@ -147,12 +147,31 @@ class RobotView:
         with contextlib.redirect_stdout(io.StringIO()):
             self.viz.initViewer(viewer=scene.vis)
             self.viz.loadViewerModel(rootNodeName=name, visual_color=self.color)
+        if self.color is not None:
+            self._color_dae_visuals()
         scene.vis[name].set_transform(_matrix(base if base is not None else pin.SE3.Identity()))
         self._links: dict[str, str] | None = None  # collision shape -> link frame
         self._twins: str | None = None  # node of the red copies animations show
         self.red: frozenset[str] = frozenset()
         """Visual geometry names drawn red now (their links are in contact)."""
         self._check(show_collisions)
+
+    def _color_dae_visuals(self) -> None:
+        """Draw the DAE visuals in the view's colour, translucent when its alpha is below 1.
+
+        meshcat draws a DAE file with the file's own materials and ignores any
+        material sent with it, so a coloured view would show DAE links opaque in
+        their own colours. Each DAE visual is drawn instead as meshcat's geometry
+        of the same file (the same triangles, placed and scaled as before) with
+        one material of the view's colour and opacity.
+        """
+        rgba = [float(c) for c in self.color or ()]
+        alpha = rgba[3] if len(rgba) > 3 else 1.0
+        material = g.MeshPhongMaterial(color=_hex(rgba), opacity=alpha, transparent=alpha < 1.0)
+        for obj in self._visuals():
+            if _is_dae(obj):
+                geometry = g.DaeMeshGeometry.from_file(obj.meshPath)
+                self.scene.vis[self._node(obj)].set_object(geometry, material)
 
     def _check(self, show_collisions: bool) -> None:
         if show_collisions and self.robot is None:
