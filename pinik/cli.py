@@ -206,6 +206,7 @@ def _add_solve_parser(sub) -> None:
     )
     _add_collision_arguments(p)
     _add_solver_arguments(p)
+    _add_view_arguments(p, plots=True)
     p.set_defaults(func=cmd_solve)
 
 
@@ -653,6 +654,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
     from . import Target, load_robot, solve
 
+    page = _view_page(args)
+    plot = None
+    if args.plots is not None:
+        from .output import writable_path
+
+        plot = writable_path(os.path.join(args.plots, "search.png"), "plot")
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     collisions = _collision_options(args)
     if args.rpy is not None:
@@ -690,7 +697,28 @@ def cmd_solve(args: argparse.Namespace) -> int:
         _print_json(payload)
     else:
         print(_result_table(robot, result, elapsed, collisions=checked))
+    if page is not None or plot is not None or args.open:
+        _solve_view(args, robot, target, result, collisions["world"], page, plot)
     return 0
+
+
+def _solve_view(args: argparse.Namespace, robot, target, result, world, page, plot) -> None:
+    """The page, the live view and the search plot of ``pinik solve``."""
+    from .viz import Scene, plot_search, search_trace, show_solutions
+
+    trace = search_trace(robot, target, seed=args.seed,
+                         all_solutions=args.all, max_solutions=args.max_solutions,
+                         preset=args.preset, distinct=args.distinct, tolerance=args.tolerance,
+                         orientation_tolerance=args.orientation_tolerance,
+                         world=world)  # fmt: skip
+    if plot is not None:
+        plot_search(trace, plot)
+        if not args.json:
+            print(f"wrote {plot}")
+    if page is not None or args.open:
+        scene = Scene(f"pinik solve: {robot.name}", live=args.open)
+        show_solutions(robot, result, world=world, scene=scene, trace=trace)
+        _show_view(args, scene, page)
 
 
 def _path_points(args: argparse.Namespace, robot):

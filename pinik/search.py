@@ -713,10 +713,10 @@ def minimize(
     rounds = 0
     if hints is not None and len(hints):
         starts = np.asarray(hints, dtype=float).reshape(-1, box.dim)
-        runs = problem.local(starts, options.first_only)
-        found.absorb(runs)
+        first = problem.local(starts, options.first_only)
+        found.absorb(first)
         if trace is not None:
-            trace.local_ends(0, runs, False)
+            trace.local_ends(0, first, False)
             _trace_minima(trace, 0, found)
         reason = found.done(options)
     while reason is None and rounds < options.max_rounds:

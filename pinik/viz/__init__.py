@@ -21,6 +21,8 @@ from .scene import (
     chromium,
     render_png,
 )
+from .searchplot import SearchTrace, plot_search, search_png, search_trace, separating_joints
+from .solutions import ghost_colors, show_solutions
 
 __all__ = [
     "CHROMIUM_FLAGS",
@@ -33,6 +35,13 @@ __all__ = [
     "TABLE_COLOR",
     "RobotView",
     "Scene",
+    "SearchTrace",
     "chromium",
+    "ghost_colors",
+    "plot_search",
     "render_png",
+    "search_png",
+    "search_trace",
+    "separating_joints",
+    "show_solutions",
 ]

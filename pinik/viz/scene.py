@@ -116,7 +116,8 @@ class RobotView:
         model: the model drawn.
         visual_model: its visual geometry.
         base: placement of the model's universe in the scene (default identity).
-        color: RGBA for every visual (default: the geometry's own colours).
+        color: RGBA for every visual (default: the geometry's own colours); an
+            alpha below 1 draws the model translucent.
         robot: the pinik robot ``model`` belongs to (its model or a model with
             the same frames); needed to show collisions.
         world: obstacles the collisions are checked against (the robot's base
@@ -333,6 +334,8 @@ class Scene:
             self.vis = meshcat.Visualizer(window=self.window)
         self.robots: dict[str, RobotView] = {}
         self._animation: meshcat.animation.Animation | None = None
+        self.images: list[tuple[str, bytes]] = []
+        """Pictures shown beside the scene in the page (:meth:`add_image`)."""
 
     # ------------------------------------------------------------- drawing
     def add_robot(
@@ -356,7 +359,8 @@ class Scene:
             visual_model: its visual geometry.
             q: the configuration (default neutral).
             base: placement of the model's universe in the scene (default identity).
-            color: RGBA for every visual (default: the geometry's own colours).
+            color: RGBA for every visual (default: the geometry's own colours); an
+                alpha below 1 draws the model translucent (ghosts).
             robot: the pinik robot of ``model``, whose collision geometry
                 ``show_collisions`` checks.
             world: obstacles checked with ``show_collisions`` (in the robot's base
@@ -516,6 +520,40 @@ class Scene:
             "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
         )
 
+    def add_image(self, png: bytes, title: str = "") -> None:
+        """Show a PNG picture (a plot) beside the scene, in a panel at the page's top left.
+
+        The picture is embedded in the exported page as a ``data:`` URI (offline;
+        the page grows by about 4/3 of the PNG's size). Each picture can be
+        folded away by its title. A live viewer does not show pictures.
+
+        Args:
+            png: the PNG file's bytes.
+            title: the picture's title.
+        """
+        data = bytes(png)
+        if not data.startswith(b"\x89PNG"):
+            raise InvalidArgumentError("add_image needs the bytes of a PNG file")
+        self.images.append((str(title), data))
+
+    def _image_panel(self) -> str:
+        """The pictures of :meth:`add_image` as the HTML of one panel (empty without any)."""
+        if not self.images:
+            return ""
+        import base64
+
+        parts = []
+        for title, data in self.images:
+            uri = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+            name = html.escape(title)
+            parts.append(f'<details open><summary>{name}</summary><img alt="{name}" src="{uri}" '
+                         'style="display:block;max-width:100%"></details>')  # fmt: skip
+        style = (
+            "position:fixed;left:12px;top:12px;max-width:34vw;max-height:75vh;overflow:auto;"
+            "padding:6px;background:rgba(255,255,255,0.9);border-radius:4px"
+        )
+        return f'<div class="pinik-images" style="{style}">{"".join(parts)}</div>'
+
     # ------------------------------------------------------------ animation
     def animate(
         self,
@@ -557,6 +595,7 @@ class Scene:
         if self.live:
             return self.vis.static_html()
         caption = "<br>".join(html.escape(line) for line in self.caption.splitlines())
+        caption += self._image_panel()
         return self.window.get_scene(title=html.escape(self.title), caption=caption)
 
     def export_html(self, path: str | Path) -> Path:

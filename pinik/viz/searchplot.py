@@ -15,7 +15,7 @@ from __future__ import annotations
 import io
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -164,6 +164,7 @@ def search_trace(
     several = bool(all_solutions) or (max_solutions is not None and max_solutions > 1)
     options = mode_options(settings, not several, max_solutions if several else None, None)
     should_stop = None
+    problem: Any
     if world is not None:
         from ..clearance import CollisionProblem, collision_model
 

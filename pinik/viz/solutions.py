@@ -1,0 +1,315 @@
+"""Every solution of one IK target in meshcat: :func:`show_solutions`.
+
+The scene holds the target (a point; for pose targets also a triad of axes, red
+x, green y, blue z; for upright targets the axis), the best solution drawn
+solid (node ``robot``), each other distinct solution ``result.solutions[k]`` as a
+translucent ghost under ``solutions/k`` coloured by its cost, and an animation
+that moves the solid robot through the solutions one by one (meshcat's
+Animations panel: drag its time slider; solution k is shown from t = k s). Each
+ghost can be hidden in meshcat's scene tree (Scene ▸ meshcat ▸ solutions ▸ k).
+An unreachable target shows the closest configuration and a line from the tip
+to the target (``miss/line``) labelled with the distance. With a world, its
+obstacles are drawn and the links in contact red.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from typing import TYPE_CHECKING
+
+import meshcat.animation
+import meshcat.geometry as g
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InvalidArgumentError
+from .scene import Scene
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+    from ..solve import IKResult
+    from ..targets import Target
+    from ..world import World
+    from .searchplot import SearchTrace
+
+__all__ = ["GHOST_ALPHA", "GHOST_CELL", "MAX_GHOSTS", "ghost_colors", "ghost_visuals",
+           "show_solutions"]  # fmt: skip
+
+MAX_GHOSTS = 24
+"""Ghosts drawn by default (a page holds each ghost's meshes once more)."""
+GHOST_ALPHA = 0.35
+"""Opacity of a ghost."""
+GHOST_CELL = 0.004
+"""Grid [m] the ghosts' meshes are thinned on (:func:`ghost_visuals`)."""
+HOLD_FRAMES = 30
+"""Animation frames each solution is held for (at 30 frames per second: 1 s)."""
+_MISS_COLOR = 0x111111
+_TARGET_COLOR = 0xE377C2
+
+
+class _Plane(g.Geometry):
+    """three.js's PlaneGeometry: a rectangle in the x-y plane, facing +z."""
+
+    def __init__(self, width: float, height: float) -> None:
+        super().__init__()
+        self.width, self.height = float(width), float(height)
+
+    def lower(self, object_data):
+        """The geometry as three.js JSON."""
+        return {"uuid": self.uuid, "type": "PlaneGeometry", "width": self.width,
+                "height": self.height, "widthSegments": 1, "heightSegments": 1}  # fmt: skip
+
+
+def ghost_colors(costs) -> list[tuple[float, float, float, float]]:
+    """RGBA (alpha :data:`GHOST_ALPHA`) of each cost on the viridis colormap, log scale.
+
+    The lowest cost is dark purple, the highest yellow; equal costs share the
+    colormap's middle.
+    """
+    from matplotlib import colormaps
+
+    c = np.log10(np.maximum(np.asarray(costs, dtype=float), 1e-16))
+    span = float(c.max() - c.min()) if c.size else 0.0
+    t = (c - c.min()) / span if span > 0 else np.full(c.shape, 0.5)
+    cmap = colormaps["viridis"]
+    rgb = [cmap(float(x)) for x in t]
+    return [(float(c[0]), float(c[1]), float(c[2]), GHOST_ALPHA) for c in rgb]
+
+
+def ghost_visuals(visual_model: pin.GeometryModel, cell: float = GHOST_CELL) -> pin.GeometryModel:
+    """A light copy of a visual model for ghosts: meshes thinned by vertex clustering.
+
+    Every mesh's vertices are snapped to a grid of ``cell`` [m] and merged, and
+    the triangles that collapse are dropped; the copy draws the mesh coal loaded
+    (already scaled) in whatever colour the view gives. A ghost of the UR5 then
+    takes about a tenth of the page its DAE files would. Primitives are kept.
+    """
+    import coal
+
+    light = pin.GeometryModel()
+    for obj in visual_model.geometryObjects:
+        copy = pin.GeometryObject(obj)
+        mesh = obj.geometry
+        if isinstance(mesh, coal.BVHModelBase) and mesh.num_tris > 0:
+            V = np.asarray(mesh.vertices(), dtype=float)
+            tris = (mesh.tri_indices(k) for k in range(mesh.num_tris))
+            F = np.array([(t[0], t[1], t[2]) for t in tris], dtype=np.int64)
+            grid, inverse = np.unique(np.round(V / cell), axis=0, return_inverse=True)
+            F = inverse.reshape(-1)[F]
+            F = F[(F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])]
+            thin = coal.BVHModelOBBRSS()
+            thin.beginModel(len(F), len(grid))
+            thin.addVertices(grid * cell)
+            thin.addTriangles(F)
+            thin.endModel()
+            copy.geometry = thin
+            copy.meshPath = ""  # drawn from the triangles, not the file
+            copy.meshScale = np.ones(3)  # coal's vertices are scaled already
+        light.addGeometryObject(copy)
+    return light
+
+
+def _turn(z, v) -> np.ndarray:
+    """A rotation taking the unit z axis onto the direction ``v``."""
+    return pin.Quaternion.FromTwoVectors(np.asarray(z, float), np.asarray(v, float)).matrix()
+
+
+def _draw_target(scene: Scene, target: Target, base: pin.SE3, size: float) -> np.ndarray:
+    """The target at ``base`` (the robot's base frame in the scene); returns its position."""
+    from ..targets import TargetKind
+
+    p = base.act(np.asarray(target.position_goal, float))
+    scene.add_sphere("target/point", 0.02 * size, p, _TARGET_COLOR)
+    length, radius = 0.15 * size, 0.006 * size
+    axes = []
+    if target.kind is TargetKind.POSE and target.rotation_goal is not None:
+        R = base.rotation @ np.asarray(target.rotation_goal, float)
+        axes = [("x", R[:, 0], 0xD62728), ("y", R[:, 1], 0x2CA02C), ("z", R[:, 2], 0x1F77B4)]
+    elif target.kind is TargetKind.UPRIGHT and target.axis is not None:
+        axes = [("axis", base.rotation @ np.asarray(target.axis, float), 0x1F77B4)]
+    for name, v, color in axes:
+        M = pin.SE3(_turn([0, 0, 1], v), p + 0.5 * length * v)
+        scene.add_cylinder(f"target/{name}", radius, length, M, color)
+    return p
+
+
+def _label(scene: Scene, node: str, text: str, position, facing, width: float) -> None:
+    """Text on a transparent square at ``position``, facing the horizontal direction ``facing``."""
+    texture = g.GenericTexture({"type": "_text", "text": text, "font_size": 48,
+                                "font_face": "sans-serif"})  # fmt: skip
+    material = g.MeshBasicMaterial(map=texture, transparent=True, opacity=1.0)
+    scene.vis[node].set_object(g.Mesh(_Plane(width, width), material))
+    n = np.array([facing[0], facing[1], 0.0])
+    n = n / np.linalg.norm(n) if np.linalg.norm(n) > 1e-9 else np.array([0.0, -1.0, 0.0])
+    up = np.array([0.0, 0.0, 1.0])
+    M = np.eye(4)
+    M[:3, :3] = np.column_stack([np.cross(up, n), up, n])
+    M[:3, 3] = position
+    scene.vis[node].set_transform(M)
+
+
+def _legend_png(costs: list[float], colors) -> bytes:
+    """A strip that maps ghost colours to solutions and costs (PNG)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.2, 1.25), dpi=90, layout="constrained")
+    ax = fig.subplots()
+    x = np.log10(np.maximum(np.asarray(costs, float), 1e-16))
+    ax.scatter(x, np.zeros_like(x), c=[c[:3] for c in colors], s=90, edgecolors="k")
+    for k, v in enumerate(x):
+        ax.annotate(str(k), (v, 0.0), xytext=(0, 7), textcoords="offset points", fontsize=7,
+                    ha="center")  # fmt: skip
+    ax.set_yticks([])
+    ax.set_ylim(-1, 1.6)
+    ax.set_xlabel("log10 cost of solution k (the paper's objective; 0: the best, solid)")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def _size(robot: Robot, q: np.ndarray, target_position: np.ndarray) -> float:
+    """A length for the scene [m]: how far the robot's joints and the target are from the origin."""
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q)
+    reach = max((float(np.linalg.norm(M.translation)) for M in data.oMi), default=0.0)
+    return max(reach, float(np.linalg.norm(target_position)), 0.3)
+
+
+def _step_through(scene: Scene, view_name: str, qs: list[np.ndarray], collisions: bool) -> None:
+    """Animation whose time k [s] shows solution k on the solid robot (paused at the start)."""
+    anim = meshcat.animation.Animation(default_framerate=30)
+    view = scene.robots[view_name]
+    for k, q in enumerate(qs):
+        for frame_no in (k * HOLD_FRAMES, (k + 1) * HOLD_FRAMES - 1):
+            with anim.at_frame(scene.vis, frame_no) as frame:
+                view.record(frame, q, collisions)
+    scene.vis.set_animation(anim, play=False, repetitions=1)
+
+
+def show_solutions(
+    robot: Robot,
+    result: IKResult,
+    *,
+    target: Target | None = None,
+    world: World | None = None,
+    scene: Scene | None = None,
+    live: bool = False,
+    max_ghosts: int = MAX_GHOSTS,
+    trace: SearchTrace | None = None,
+    title: str | None = None,
+) -> Scene:
+    """Draw a :func:`pinik.solve` result: the target, the best solution, the others as ghosts.
+
+    The exported page (:meth:`Scene.export_html`) is about 0.9 MB for the
+    paper arm with a few ghosts; a robot with DAE meshes adds its meshes once per
+    ghost (UR5: about 0.4 MB each), and an embedded search picture 0.1–0.5 MB.
+
+    Args:
+        robot: the robot solved for.
+        result: the answer of :func:`pinik.solve` for ``robot``.
+        target: the target (default ``result.target``).
+        world: the obstacles solved against (drawn, and links in contact red).
+        scene: draw into this scene (default: a new one).
+        live: make the new scene a live meshcat viewer (``Scene(live=True)``).
+        max_ghosts: ghosts drawn at most (the best ones after the best).
+        trace: a :class:`~pinik.viz.searchplot.SearchTrace` of the search
+            (:func:`~pinik.viz.searchplot.search_trace`) to show beside the scene.
+        title: the page's title.
+
+    Returns:
+        The scene (export it, or serve it when live).
+
+    Raises:
+        InvalidArgumentError: ``result`` is not an IKResult, or ``max_ghosts`` is negative.
+    """
+    from ..solve import IKResult
+
+    if not isinstance(result, IKResult):
+        raise InvalidArgumentError(
+            f"show_solutions needs the IKResult of pinik.solve, got {type(result).__name__}"
+        )
+    if isinstance(max_ghosts, bool) or not isinstance(max_ghosts, int) or max_ghosts < 0:
+        raise InvalidArgumentError(f"max_ghosts must be a whole number ≥ 0, got {max_ghosts!r}")
+    target = result.target if target is None else target
+    if scene is None:
+        scene = Scene(title or f"pinik solve: {robot.name}", live=live)
+    base = robot.base_placement
+    best = result.best
+    size = _size(robot, best.q, base.act(np.asarray(target.position_goal, float)))
+    goal = _draw_target(scene, target, base, size)
+    if world is not None:
+        scene.add_world(world, base)
+    visual = robot.geometry("visual")
+    checked = world is not None
+    scene.add_robot("robot", robot.model, visual, best.q, robot=robot if checked else None,
+                    world=world, show_collisions=checked)  # fmt: skip
+    sols = list(result.solutions) if result.reached else [best]
+    colors = ghost_colors([s.cost for s in sols])
+    shown = sols[1 : 1 + max_ghosts]
+    light = ghost_visuals(visual) if shown else visual
+    for k, sol in enumerate(shown, start=1):
+        scene.add_robot(f"solutions/{k}", robot.model, light, sol.q, color=colors[k])
+    centre = 0.5 * (goal + base.translation)
+    camera = centre + size * np.array([1.0, -1.35, 0.9])
+    scene.set_camera(camera, centre)
+    lines = [_headline(robot, target, result)]
+    if result.reached:
+        lines += _solution_lines(sols, shown, colors)
+        if shown:
+            _step_through(scene, "robot", [s.q for s in sols[: 1 + len(shown)]], checked)
+    else:
+        lines.append(_draw_miss(scene, robot, best, goal, base, camera - centre, size))
+    if world is not None:
+        lines.append(f"Obstacles in grey ({len(world)}); links in contact red.")
+    scene.caption = "\n".join(lines)
+    if len(shown):
+        scene.add_image(_legend_png([s.cost for s in sols[: 1 + len(shown)]], colors),
+                        "ghost colours: cost of each solution")  # fmt: skip
+    if trace is not None:
+        from .searchplot import search_png
+
+        scene.add_image(search_png(trace), "what the global search did")
+    return scene
+
+
+def _headline(robot: Robot, target: Target, result: IKResult) -> str:
+    p = ", ".join(f"{v:.3f}" for v in np.asarray(target.position_goal, float))
+    kind = target.kind.name.lower()
+    where = f"{kind} target at ({p}) m"
+    return f"pinik solve: {robot.name}, tip {robot.tip}: {where} — {result.status}."
+
+
+def _solution_lines(sols, shown, colors) -> list[str]:
+    best = sols[0]
+    lines = [
+        f"{len(sols)} distinct solution{'s' if len(sols) != 1 else ''}; solid: the best "
+        f"(cost {best.cost:.3g}, position error {best.position_error:.2g} m)."
+    ]
+    if shown:
+        more = "" if len(shown) == len(sols) - 1 else f" (the best {len(shown)} of {len(sols) - 1})"
+        lines.append(
+            f"Translucent ghosts: the other solutions{more}, coloured by cost on viridis "
+            "(dark purple lowest, yellow highest; legend at the top left); ghost k is "
+            "result.solutions[k], node solutions/k in the scene tree (Open Controls ▸ Scene)."
+        )
+        lines.append(
+            "Step through them: Open Controls ▸ Animations, drag the time slider: "
+            f"the solid robot shows solution k from t = k s (k = 0 … {len(shown)})."
+        )
+    return lines
+
+
+def _draw_miss(scene: Scene, robot: Robot, best, goal, base, facing, size) -> str:
+    """The line from the closest configuration's tip to the target, and its label."""
+    tip = base.act(robot.fk(best.q).translation)
+    scene.add_line("miss/line", np.array([tip, goal]), _MISS_COLOR)
+    d = float(np.linalg.norm(goal - tip))
+    text = f"{1000 * d:.1f} mm" if d < 1.0 else f"{d:.3f} m"
+    _label(scene, "miss/label", text, 0.5 * (tip + goal) + [0, 0, 0.04 * size], facing, 0.3 * size)
+    tilt = best.orientation_error
+    extra = "" if math.isclose(tilt, 0.0) else f", orientation off by {tilt:.3g} rad"
+    return (
+        f"Not reached: the closest configuration found (drawn) misses the target by "
+        f"{text}{extra}; the black line runs from its tip to the target."
+    )
