@@ -176,14 +176,19 @@ def _size(robot: Robot, q: np.ndarray, target_position: np.ndarray) -> float:
     return max(reach, float(np.linalg.norm(target_position)), 0.3)
 
 
-def _step_through(scene: Scene, view_name: str, qs: list[np.ndarray], collisions: bool) -> None:
-    """Animation whose time k [s] shows solution k on the solid robot (paused at the start)."""
+def _step_through(scene: Scene, view_name: str, qs: list[np.ndarray]) -> None:
+    """Animation whose time k [s] shows solution k on the solid robot (paused at the start).
+
+    Solutions are free of the world they were solved against, so the frames
+    colour no contacts (red copies an animation binds to would show before it
+    plays).
+    """
     anim = meshcat.animation.Animation(default_framerate=30)
     view = scene.robots[view_name]
     for k, q in enumerate(qs):
         for frame_no in (k * HOLD_FRAMES, (k + 1) * HOLD_FRAMES - 1):
             with anim.at_frame(scene.vis, frame_no) as frame:
-                view.record(frame, q, collisions)
+                view.record(frame, q, False)
     scene.vis.set_animation(anim, play=False, repetitions=1)
 
 
@@ -257,14 +262,15 @@ def show_solutions(
     if result.reached:
         lines += _solution_lines(sols, shown, colors)
         if shown:
-            _step_through(scene, "robot", [s.q for s in sols[: 1 + len(shown)]], checked)
+            _step_through(scene, "robot", [s.q for s in sols[: 1 + len(shown)]])
     else:
         lines.append(_draw_miss(scene, robot, best, goal, base, camera - centre, size))
     if world is not None:
         lines.append(f"Obstacles in grey ({len(world)}); links in contact red.")
     scene.caption = "\n".join(lines)
     if len(shown):
-        scene.add_image(_legend_png([s.cost for s in sols[: 1 + len(shown)]], colors),
+        drawn = 1 + len(shown)
+        scene.add_image(_legend_png([s.cost for s in sols[:drawn]], colors[:drawn]),
                         "ghost colours: cost of each solution")  # fmt: skip
     if trace is not None:
         from .searchplot import search_png
