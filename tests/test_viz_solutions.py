@@ -1,4 +1,4 @@
-"""Every solution of a target in meshcat (show_solutions), the search's picture, pinik solve --html."""
+"""Every solution of a target in meshcat, the picture of the search, pinik solve --html."""
 
 import base64
 import io
@@ -44,7 +44,9 @@ def _commands(html):
 
 
 def _objects(cmds, prefix):
-    return {c["path"]: c for c in cmds if c["type"] == "set_object" and c["path"].startswith(prefix)}
+    return {
+        c["path"]: c for c in cmds if c["type"] == "set_object" and c["path"].startswith(prefix)
+    }
 
 
 @pytest.fixture(scope="module")
