@@ -75,6 +75,7 @@ nav:
       - Collision-free IK: guide/collisions.md
       - The command line: guide/cli.md
       - The demo and scenes: guide/demo.md
+      - Looking at results: guide/viewing.md
       - How it works: guide/method.md
   - API reference:
       - pinik: reference/pinik.md

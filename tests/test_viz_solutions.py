@@ -294,3 +294,21 @@ def test_ghosts_let_what_is_behind_them_show_through(tmp_path):
     seen_through = np.abs(ghost - wall).sum(axis=2)[robot].mean()
     hidden = np.abs(opaque - wall).sum(axis=2)[robot].mean()
     assert seen_through < 0.8 * hidden, (seen_through, hidden)
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_single_solution_and_world_traces_are_the_searches_of_solve(arm, seed):
+    q = arm.q_from_theta(arm.lower + (0.2 + 0.15 * seed) * (arm.upper - arm.lower))
+    M = arm.fk(q)
+    target = pinik.Target.pose(M.translation, M.rotation)
+    one = pinik.solve(arm, target, seed=seed)
+    traced = search_trace(arm, target, seed=seed, all_solutions=False)
+    assert np.allclose(one.best.q, traced.result.best.q)
+    assert one.stats.local_searches == traced.search.local_searches
+    world = pinik.World()
+    world.add_box("slab", (0.3, 0.3, 0.02), M.translation + [0.0, 0.0, 0.2])
+    free = pinik.solve(arm, target, all_solutions=True, seed=seed, world=world)
+    traced = search_trace(arm, target, seed=seed, world=world)
+    assert len(free.solutions) == len(traced.result.solutions)
+    for a, b in zip(free.solutions, traced.result.solutions):
+        assert np.allclose(a.q, b.q)
