@@ -76,6 +76,7 @@ nav:
       - Collision-free IK: guide/collisions.md
       - The command line: guide/cli.md
       - The demo and scenes: guide/demo.md
+      - Looking at results: guide/viewing.md
       - Looking at paths and grasps: guide/viewing-paths.md
       - How it works: guide/method.md
   - API reference:

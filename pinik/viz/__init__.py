@@ -11,6 +11,7 @@ from .grasps import (
     GraspStage,
     add_virtual_grasp,
     chain_geometry,
+    grasp_pngs,
     grasp_stages,
     show_grasp,
     stick_ends,
@@ -31,6 +32,8 @@ from .scene import (
     chromium,
     render_png,
 )
+from .searchplot import SearchTrace, plot_search, search_png, search_trace, separating_joints
+from .solutions import ghost_colors, show_solutions
 
 __all__ = [
     "CHROMIUM_FLAGS",
@@ -46,17 +49,24 @@ __all__ = [
     "PlotScene",
     "RobotView",
     "Scene",
+    "SearchTrace",
     "add_virtual_grasp",
     "chain_geometry",
     "chromium",
+    "ghost_colors",
     "grasp_pngs",
     "grasp_stages",
     "joint_bands",
     "path_figures",
     "path_pngs",
+    "plot_search",
     "render_png",
+    "search_png",
+    "search_trace",
+    "separating_joints",
     "show_grasp",
     "show_path",
+    "show_solutions",
     "stick_ends",
     "write_pngs",
 ]
