@@ -5,7 +5,6 @@ on the robot's model), not with the kernels that produced it.
 """
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin

@@ -299,7 +299,7 @@ class PlotScene(Scene):
         super().__init__(title, live)
         self.images: list[tuple[str, bytes]] = []
 
-    def add_image(self, png: bytes, title: str) -> None:
+    def add_image(self, png: bytes, title: str = "") -> None:
         """Show a PNG image beside the scene, under ``title``."""
         if not isinstance(png, (bytes, bytearray)) or not bytes(png).startswith(b"\x89PNG"):
             raise InvalidArgumentError("add_image needs the bytes of a PNG image")
