@@ -34,12 +34,10 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from . import kernels
 from .collision import bounding_spheres, cold_start
 from .errors import InvalidArgumentError, NoCollisionGeometryError
 from .local import ChainProblem
 from .search import LocalRuns, bayes_estimate
-from .targets import TargetKind
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -59,7 +57,6 @@ COLLIDED = 1.0
 ESCAPE_POSE = 0.05
 """Weight of the target's rows when a repair that failed pushes out of collision."""
 
-CONSTRAINTS = {TargetKind.POSITION: 3, TargetKind.UPRIGHT: 5, TargetKind.POSE: 6}
 """How many of a chain's degrees of freedom each kind of target takes."""
 
 MAX_REPAIRS = 12
@@ -370,25 +367,22 @@ class _Repair:
         self.deadline = deadline
         self.best: np.ndarray | None = None  # the last point a step was accepted at
         self.want = clearance + BUFFER
-        k = problem.kernel
-        self.links, self.axes, self.goal = k.links, k.axes, k.goal
         self.weight = problem.settings.weight
-        d = problem.box.dim
-        self.e = np.empty(6)
-        self.J = np.empty((6, d))
+        self.missing = 0  # rows of pairs too close at the last residual
 
     def residual(self, theta: np.ndarray, jacobian: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        m, _, _ = kernels.residual_and_jacobian(theta, self.links, self.axes, self.goal,
-                                                self.weight, self.e, self.J)  # fmt: skip
+        e, Je = self.problem.residual_and_jacobian(theta, self.weight)
+        m = e.shape[0]
         q = self.problem.robot.q_from_theta(theta)
         close = self.collisions.near(q, self.want, self.deadline)
         rows = [p for p in close if p.distance < self.want]
         missing = [PENETRATION * (self.want - p.distance) for p in rows]
-        r = np.concatenate([self.pose * self.e[:m], missing])
+        self.missing = len(missing)
+        r = np.concatenate([self.pose * e, missing])
         if not jacobian:
             return r, None
         J = np.empty((m + len(rows), theta.shape[0]))
-        J[:m] = self.pose * self.J[:m]
+        J[:m] = self.pose * Je
         if rows:
             pin.computeJointJacobians(self.collisions.model, self.collisions.data, q)
             for i, p in enumerate(rows):
@@ -456,7 +450,7 @@ def _repair_steps(
         fit.best = x
         lam = max(lam * 0.3, 1e-9)
         r, J = fit.residual(x, True)
-        if r.shape[0] <= 6 and cost < 1e-24:
+        if not fit.missing and cost < 1e-24:
             break
     return x
 
@@ -506,7 +500,7 @@ class CollisionProblem(ChainProblem):
         self.successes = 0
         # a repair slides along the target's solution set: with no more joints than the
         # target constrains, solutions are isolated and there is nowhere to slide
-        self.redundant = robot.dof > CONSTRAINTS[target.kind]
+        self.redundant = robot.dof > self.rank
         self._colliding = np.empty((0, self.box.dim))  # distinct end points left in collision
 
     def exhausted(self) -> str | None:

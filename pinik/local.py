@@ -197,6 +197,19 @@ class ChainProblem:
         """
         return kernels.walk(self.kernel, x, step, away)
 
+    @property
+    def rank(self) -> int:
+        """Rows of the residual that constrain the robot (position 3, pose 6, upright 5)."""
+        return int(kernels.task_rank(self.kernel.goal))
+
+    def residual_and_jacobian(self, x: np.ndarray, weight: float) -> tuple[np.ndarray, np.ndarray]:
+        """The target's residual at ``x`` (orientation rows times ``weight``) and its Jacobian."""
+        k = self.kernel
+        x = np.asarray(x, dtype=float)
+        e, J = np.empty(6), np.empty((6, x.shape[0]))
+        m, _, _ = kernels.residual_and_jacobian(x, k.links, k.axes, k.goal, weight, e, J)
+        return e[:m], J[:m]
+
     def measure(self, x: np.ndarray) -> LocalRuns:
         """The target's errors at one configuration ``x`` (as if a local search ended there)."""
         k = self.kernel

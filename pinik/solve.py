@@ -39,9 +39,10 @@ from .search import (
     distinct_rows,
     minimize,
 )
+from .setsolve import solve_set
 from .settings import Settings, resolve_settings
 from .targets import Target
-from .targetset import TargetSet, is_target_set, solve_set
+from .targetset import TargetSet, is_target_set
 
 if TYPE_CHECKING:
     from .world import World
@@ -302,8 +303,8 @@ def solve(
             :class:`pinik.targetset.TargetSet`. Every term of a set must be met;
             each solution then carries every term's errors (``target_errors``)
             and :attr:`IKResult.failed_targets` names the terms an unreachable
-            set misses. Sets take every option below except ``world``,
-            ``self_collision`` and ``clearance``.
+            set misses. Sets take every option below; with a world, both arms
+            of a dual-arm robot are also checked against each other.
         all_solutions: look for every distinct solution, not only one.
         max_solutions: stop after this many distinct solutions (implies several).
         distinct: minimal joint distance between two solutions [rad] (default 0.2).
@@ -491,7 +492,7 @@ def _free_fallback(
         q = robot.q_from_theta(theta)
         if not collisions.free(q, clearance):
             continue
-        perr, oerr = target.placement_errors(robot.placement(q))
+        perr, oerr = target.errors(robot, q)
         cost = perr + settings.alpha * oerr
         if best is None or cost < best.cost:
             best = Solution(q, perr, oerr, cost, False, collisions.clearance(q))

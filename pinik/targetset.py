@@ -15,16 +15,17 @@ term must meet the tolerances; a result reports each term's errors
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from . import kernels
+from .clearance import CollisionProblem
 from .errors import FrameNotFoundError, InvalidArgumentError, InvalidTargetError
 from .local import ChainProblem, kernel_options
 from .robot import Robot, find_frame
-from .search import Box, LocalRuns, Stream, minimize
+from .search import Box, LocalRuns
 from .settings import Settings
 from .targets import Target
 
@@ -189,6 +190,19 @@ class SetProblem(ChainProblem):
         """No walks for sets (see :attr:`curves`)."""
         return np.empty((0, x.shape[0]))
 
+    @property
+    def rank(self) -> int:
+        """Residual rows that constrain the robot (position 3, pose 6, upright 5 per term)."""
+        return int(kernels.set_rank(self.set_kernel.goal))
+
+    def residual_and_jacobian(self, x: np.ndarray, weight: float) -> tuple[np.ndarray, np.ndarray]:
+        """The stacked residual at ``x`` (orientation rows times ``weight``) and its Jacobian."""
+        x = np.asarray(x, dtype=float)
+        rows = self.set_kernel.rows
+        e, J = np.empty(rows), np.empty((rows, x.shape[0]))
+        kernels.set_residual_and_jacobian(x, tuple(self.set_kernel), weight, e, J)
+        return e, J
+
     def measure(self, x: np.ndarray) -> LocalRuns:
         """The set's largest errors at one configuration ``x`` (as a local search's end)."""
         x = np.asarray(x, dtype=float)
@@ -201,95 +215,15 @@ class SetProblem(ChainProblem):
         return LocalRuns(x[None].copy(), np.array([f]), np.array([ok]), np.array([[perr, oerr]]))
 
 
-def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None, distinct=None,
-              tolerance=None, orientation_tolerance=None, preset=None, seed=None,
-              time_limit=None, box=None, start=None, world=None, self_collision=None,
-              clearance=0.0, began: float | None = None):  # fmt: skip
-    """:func:`pinik.solve` for a target set (see there; it calls this)."""
-    import time
+class SetCollisionProblem(CollisionProblem, SetProblem):
+    """A target set whose solutions must be free of collisions.
 
-    from .checks import check_count, check_flag, check_seed, check_time_limit
-    from .settings import resolve_settings
-    from .solve import _nearest_turns, _start_points, assemble, mode_options
-
-    began = time.perf_counter() if began is None else began
-    if world is not None or self_collision or clearance:
-        raise InvalidArgumentError(
-            "target sets are solved without collision checking for now; "
-            "check the answers with robot.collisions(q, world)"
-        )
-    tset = TargetSet.of(robot, targets)
-    check_time_limit(time_limit)
-    if all_solutions is not False:
-        all_solutions = check_flag(all_solutions, "all_solutions")
-    if max_solutions is not None:
-        max_solutions = check_count(max_solutions, "max_solutions")
-    if seed is not None and type(seed) is not int:
-        seed = check_seed(seed)
-    settings = resolve_settings(
-        preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
-    )
-    several = all_solutions or (max_solutions is not None and max_solutions > 1)
-    if box is not None and not isinstance(box, Box):
-        raise InvalidArgumentError("box must be a pinik.search.Box")
-    problem = SetProblem(robot, tset, settings, box)
-    hints = None if start is None else _start_points(robot, problem, start)
-    options = mode_options(settings, not several, max_solutions if several else None, time_limit)
-    stream = Stream(seed)
-    if time_limit is None and options.first_only:
-        found = problem.first_solution(stream, options, hints)
-    elif time_limit is None:
-        found = problem.all_solutions(stream, options, hints)
-    else:
-        from .solve import SEARCH_SHARE
-
-        deadline = began + SEARCH_SHARE * time_limit
-        found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline)
-    if hints is not None:
-        reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
-        found = _nearest_turns(robot, found, reference)
-    if not any(m.success for m in found.minima) and found.closest is not None:
-        found = _polish_closest(robot, tset, settings, found, box)
-    result = assemble(robot, tset, settings, found, max_solutions)  # type: ignore[arg-type]
-    solutions = tuple(_with_errors(tset, robot, settings, s) for s in result.solutions)
-    best = solutions[0] if solutions else _with_errors(tset, robot, settings, result.best)
-    stats = result.stats._replace(elapsed=time.perf_counter() - began)
-    return replace(result, best=best, solutions=solutions, stats=stats)
-
-
-POLISH_ITERATIONS = 20
-"""An unreachable set's closest configuration gets this many times the local search's iterations."""
-
-
-def _polish_closest(robot: Robot, tset: TargetSet, settings: Settings, found, box):
-    """The search's result with its closest end point refined by a longer local search.
-
-    When one term is out of reach its residual dominates the stacked residual
-    and the local searches end before the other terms are met; a longer search
-    from the closest end point meets them, so that the closest configuration
-    misses only what cannot be met.
+    :class:`~pinik.clearance.CollisionProblem`'s checks and repairs on the set's
+    problem: every end point that meets the set is checked against the world and
+    the robot itself (both arms of a dual-arm robot against each other), and one
+    in collision slides along the set's solutions to a free one when the robot
+    has joints to spare.
     """
-    from .search import Minimum, SearchResult
-
-    longer = settings.with_(max_iterations=POLISH_ITERATIONS * settings.max_iterations)
-    problem = SetProblem(robot, tset, longer, box)
-    closest = found.closest
-    runs = problem.local(np.asarray(closest.x, dtype=float)[None], True)
-    if not runs.f[0] < closest.f:
-        return found
-    info = None if runs.info is None else runs.info[0]
-    better = Minimum(runs.x[0], float(runs.f[0]), bool(runs.success[0]), info=info)
-    minima = [better] if better.success else list(found.minima)
-    return SearchResult(minima, found.rounds, found.samples, found.local_searches + 1,
-                        found.successes + int(better.success), found.stop_reason,
-                        found.elapsed, better)  # fmt: skip
-
-
-def _with_errors(tset: TargetSet, robot: Robot, settings: Settings, solution):
-    errors = tset.target_errors(robot, solution.q, settings)
-    return replace(
-        solution, target_errors=errors, reached=solution.reached and all(e.reached for e in errors)
-    )
 
 
 def is_target_set(robot: Robot, target) -> bool:

@@ -6,6 +6,7 @@ on the robot's model), not with the kernels that produced it.
 
 import json
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -247,8 +248,8 @@ def test_bad_sets_are_refused_before_any_search(baxter):
         pinik.Target.relative(left, left, pin.SE3.Identity())
     with pytest.raises(InvalidTargetError):
         pinik.Target.relative(left, "right_gripper", np.eye(3))
-    with pytest.raises(InvalidArgumentError, match="collision"):
-        pinik.solve(baxter, {left: pinik.Target.position([0.5, 0, 0])}, world=pinik.World())
+    with pytest.raises(InvalidArgumentError, match="world"):
+        pinik.solve(baxter, {left: pinik.Target.position([0.5, 0, 0])}, world="table")
     with pytest.raises(InvalidArgumentError, match="not both"):
         pinik.load_robot("baxter", tip="left_gripper", tips=["right_gripper"])
     with pytest.raises(InvalidArgumentError, match="twice"):
@@ -408,3 +409,50 @@ def test_base_box_errors_and_a_held_planar_root():
         pinik.load_robot(text, tip="tool0", base_box=((1, 0), (0, 1)))
     with pytest.raises(InvalidArgumentError, match="planar"):
         pinik.load_robot("ur5", base_box=((-1, -1), (1, 1)))
+
+
+def _independent_free(robot, q, table_size, table_placement):
+    """Plain Pinocchio + coal: the robot's collision meshes against a box, and against
+    themselves minus the SRDF's disabled pairs and shapes on one joint."""
+    geom = pin.GeometryModel(robot.geometry("collision"))
+    n = geom.ngeoms
+    geom.addAllCollisionPairs()
+    pin.removeCollisionPairs(robot.model, geom, str(robot.srdf))
+    for k in reversed(range(len(geom.collisionPairs))):
+        pair = geom.collisionPairs[k]
+        a, b = geom.geometryObjects[pair.first], geom.geometryObjects[pair.second]
+        if a.parentJoint == b.parentJoint:
+            geom.removeCollisionPair(pair)
+    table = pin.GeometryObject("table", 0, 0, pin.SE3(table_placement), coal.Box(*table_size))
+    tid = geom.addGeometryObject(table)
+    for i in range(n):
+        geom.addCollisionPair(pin.CollisionPair(i, tid))
+    data = geom.createData()
+    pin.computeCollisions(robot.model, robot.model.createData(), geom, data, q, False)
+    return not any(r.isCollision() for r in data.collisionResults)
+
+
+def test_collision_free_sets_on_a_dual_arm_robot(baxter):
+    size, placement = (1.0, 1.6, 0.05), pin.SE3(np.eye(3), np.array([0.8, 0.0, -0.2]))
+    world = pinik.World()
+    world.add_box("table", size=size, placement=placement)
+    rng = np.random.default_rng(5)
+    solved = 0
+    while solved < 3:
+        q = baxter.random_configuration(rng)
+        if not _independent_free(baxter, q, size, placement):
+            continue
+        goals = {f: baxter.frame_placement(q, f) for f in baxter.tips}
+        res = pinik.solve(baxter, goals, world=world, max_solutions=3, seed=solved)
+        assert res.reached and res.best.clearance >= 0.0
+        for s in res.solutions:
+            assert _independent_free(baxter, s.q, size, placement)
+            for frame, goal in goals.items():
+                pe, oe = _errors(_placement(baxter, s.q, frame), goal)
+                assert pe <= 1e-6 and oe <= 1e-6
+        solved += 1
+    # the table through both hands' goals: every configuration that meets them collides
+    inside = {f: pinik.Target.position([0.8, y, -0.2]) for f, y in zip(baxter.tips, (0.3, -0.3))}
+    res = pinik.solve(baxter, inside, world=world, seed=0)
+    assert not res.reached and res.status == "only_in_collision"
+    assert res.best.clearance >= 0.0 and _independent_free(baxter, res.best.q, size, placement)

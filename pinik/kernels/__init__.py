@@ -49,7 +49,7 @@ from .mlsl import (
 from .mlsl import all_solutions as _all_solutions
 from .mlsl import first_solution as _first_solution
 from .problems import lm_batch, objective_rows
-from .sets import set_residual_and_jacobian, term_rows
+from .sets import set_rank, set_residual_and_jacobian, term_rows
 
 if TYPE_CHECKING:
     from ..chain import Chain
@@ -84,8 +84,10 @@ __all__ = [
     "residual_and_jacobian",
     "search_arguments",
     "set_kernel",
+    "set_rank",
     "set_residual_and_jacobian",
     "stack_goals",
+    "task_rank",
     "tip_jacobian",
     "walk",
 ]

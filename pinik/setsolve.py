@@ -1,0 +1,169 @@
+"""Solving a target set: :func:`pinik.solve` with several frames (see :mod:`pinik.targetset`).
+
+The search is :func:`pinik.solve`'s on the set's problem
+(:class:`~pinik.targetset.SetProblem`): the compiled first-solution or
+several-solutions search, or :func:`pinik.search.minimize` with a time limit
+or start configurations; with a world, the collision-checked problem
+(:class:`~pinik.targetset.SetCollisionProblem`). Every answer is measured again
+with Pinocchio, term by term, before it is returned.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from .checks import check_count, check_flag, check_seed, check_time_limit
+from .errors import InvalidArgumentError
+from .robot import Robot
+from .search import Box, Stream, minimize
+from .settings import Settings, resolve_settings
+from .targetset import SetCollisionProblem, SetProblem, TargetSet
+
+
+def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None, distinct=None,
+              tolerance=None, orientation_tolerance=None, preset=None, seed=None,
+              time_limit=None, box=None, start=None, world=None, self_collision=None,
+              clearance=0.0, began: float | None = None):  # fmt: skip
+    """:func:`pinik.solve` for a target set (see there; it calls this)."""
+    from .solve import (
+        _nearest_turns,
+        _start_points,
+        assemble,
+        check_collision_options,
+        mode_options,
+    )
+
+    began = time.perf_counter() if began is None else began
+    checked = None
+    if world is not None or self_collision is not None or clearance != 0.0:
+        checked = check_collision_options(world, self_collision, clearance)
+    tset = TargetSet.of(robot, targets)
+    check_time_limit(time_limit)
+    if all_solutions is not False:
+        all_solutions = check_flag(all_solutions, "all_solutions")
+    if max_solutions is not None:
+        max_solutions = check_count(max_solutions, "max_solutions")
+    if seed is not None and type(seed) is not int:
+        seed = check_seed(seed)
+    settings = resolve_settings(
+        preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+    )
+    several = all_solutions or (max_solutions is not None and max_solutions > 1)
+    if box is not None and not isinstance(box, Box):
+        raise InvalidArgumentError("box must be a pinik.search.Box")
+    options = mode_options(settings, not several, max_solutions if several else None, time_limit)
+    stream = Stream(seed)
+    if checked:
+        return _solve_set_free(robot, tset, settings, options, world if checked[0] else None,
+                               checked[1], float(clearance), max_solutions, stream, time_limit,
+                               box, start, began)  # fmt: skip
+    problem = SetProblem(robot, tset, settings, box)
+    hints = None if start is None else _start_points(robot, problem, start)
+    if time_limit is None and options.first_only:
+        found = problem.first_solution(stream, options, hints)
+    elif time_limit is None:
+        found = problem.all_solutions(stream, options, hints)
+    else:
+        from .solve import SEARCH_SHARE
+
+        deadline = began + SEARCH_SHARE * time_limit
+        found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline)
+    if hints is not None:
+        reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
+        found = _nearest_turns(robot, found, reference)
+    if not any(m.success for m in found.minima) and found.closest is not None:
+        found = _polish_closest(robot, tset, settings, found, box)
+    result = assemble(robot, tset, settings, found, max_solutions)  # type: ignore[arg-type]
+    solutions = tuple(_with_errors(tset, robot, settings, s) for s in result.solutions)
+    best = solutions[0] if solutions else _with_errors(tset, robot, settings, result.best)
+    stats = result.stats._replace(elapsed=time.perf_counter() - began)
+    return replace(result, best=best, solutions=solutions, stats=stats)
+
+
+def _solve_set_free(robot, tset, settings, options, world, with_self, clearance, max_solutions,
+                    stream, time_limit, box, start, began):  # fmt: skip
+    """:func:`solve_set` with collision checking (the world, the robot against itself)."""
+    from .clearance import collision_model
+    from .solve import (
+        FAST_TRIES,
+        ONLY_IN_COLLISION,
+        SEARCH_SHARE,
+        _free_fallback,
+        _nearest_turns,
+        _start_points,
+        assemble,
+    )
+
+    collisions = collision_model(robot, world, with_self)
+    if options.first_only and time_limit is None and box is None and start is None:
+        # most sets have free solutions among the first ones the compiled search finds
+        plain = SetProblem(robot, tset, settings)
+        for _ in range(FAST_TRIES):
+            found = plain.first_solution(stream, options)
+            if not (found.minima and found.minima[0].success):
+                break
+            result = assemble(robot, tset, settings, found)
+            gap = collisions.clearance(result.best.q)
+            if result.reached and gap >= clearance:
+                best = _with_errors(tset, robot, settings, replace(result.best, clearance=gap))
+                stats = result.stats._replace(elapsed=time.perf_counter() - began)
+                return replace(result, best=best, solutions=(best,), stats=stats)
+    deadline = None if time_limit is None else began + SEARCH_SHARE * time_limit
+    problem = SetCollisionProblem(robot, tset, settings, collisions, clearance, box, deadline)
+    hints = None if start is None else _start_points(robot, problem, start)
+    found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline,
+                     should_stop=problem.exhausted)  # fmt: skip
+    if hints is not None:
+        reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
+        found = _nearest_turns(robot, found, reference)
+    result = assemble(robot, tset, settings, found, max_solutions)
+    best = result.best
+    if best.clearance is None or not np.isfinite(best.clearance):
+        best = replace(best, clearance=collisions.clearance(best.q))
+    if not result.reached and best.clearance is not None and best.clearance < clearance:
+        free = _free_fallback(robot, tset, settings, collisions, clearance, stream,
+                              deadline)  # fmt: skip
+        best = best if free is None else free
+    solutions = tuple(_with_errors(tset, robot, settings, s) for s in result.solutions)
+    best = solutions[0] if result.reached else _with_errors(tset, robot, settings, best)
+    status = ONLY_IN_COLLISION if not result.reached and problem.collided else result.status
+    stats = result.stats._replace(elapsed=time.perf_counter() - began)
+    return replace(result, best=best, solutions=solutions, status=status, stats=stats)
+
+
+POLISH_ITERATIONS = 20
+"""An unreachable set's closest configuration gets this many times the local search's iterations."""
+
+
+def _polish_closest(robot: Robot, tset: TargetSet, settings: Settings, found, box):
+    """The search's result with its closest end point refined by a longer local search.
+
+    When one term is out of reach its residual dominates the stacked residual
+    and the local searches end before the other terms are met; a longer search
+    from the closest end point meets them, so that the closest configuration
+    misses only what cannot be met.
+    """
+    from .search import Minimum, SearchResult
+
+    longer = settings.with_(max_iterations=POLISH_ITERATIONS * settings.max_iterations)
+    problem = SetProblem(robot, tset, longer, box)
+    closest = found.closest
+    runs = problem.local(np.asarray(closest.x, dtype=float)[None], True)
+    if not runs.f[0] < closest.f:
+        return found
+    info = None if runs.info is None else runs.info[0]
+    better = Minimum(runs.x[0], float(runs.f[0]), bool(runs.success[0]), info=info)
+    minima = [better] if better.success else list(found.minima)
+    return SearchResult(minima, found.rounds, found.samples, found.local_searches + 1,
+                        found.successes + int(better.success), found.stop_reason,
+                        found.elapsed, better)  # fmt: skip
+
+
+def _with_errors(tset: TargetSet, robot: Robot, settings: Settings, solution):
+    errors = tset.target_errors(robot, solution.q, settings)
+    return replace(
+        solution, target_errors=errors, reached=solution.reached and all(e.reached for e in errors)
+    )
