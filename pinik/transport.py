@@ -146,6 +146,9 @@ class TransportResult:
         obj: the object at its start placement.
         world: the obstacles the transport was checked against (arm base frame), or None.
         report: the independent walk of the carry (:func:`collision_report`), with a world.
+        with_arm: the grasp was solved with the arm, as one tree
+            (:func:`pinik.treegrasp.grasp_with_arm`): the two-stage grasp (hand
+            first, then the arm) had no arm solution on any side.
     """
 
     grasp: GraspResult | None
@@ -161,6 +164,7 @@ class TransportResult:
     obj: Shape | None = None
     world: World | None = None
     report: CollisionReport | None = None
+    with_arm: bool = False
 
     @property
     def ok(self) -> bool:
@@ -449,6 +453,7 @@ def transport(
     seed: int | None = 0,
     time_limit: float | None = None,
     smooth: float = MAX_STEP,
+    with_arm: bool = True,
 ) -> TransportResult:
     """Grasp ``obj`` at ``points[0]`` and carry it upright along ``points`` (arm base frame).
 
@@ -470,6 +475,9 @@ def transport(
         smooth: largest joint step a carry may take [rad]; a carry with a larger
             one (or, with a world, one that collides) makes the other sides be
             tried, and fails the task when no side does better.
+        with_arm: when the arm reaches no side's two-stage grasp, solve the arm
+            and the hand as one tree against the fingertip goals
+            (:func:`pinik.treegrasp.grasp_with_arm`) and carry from that.
     """
     points = _checked_points(points)
     if not isinstance(rig, ArmHand):
@@ -530,11 +538,46 @@ def transport(
             best = result
         if result.ok:
             break
+    if best is None and with_arm and last is not None and last.failed == "arm":
+        best = _tree_pass(rig, held, points, order, world, k_best, seed, time_limit, smooth,
+                          times)  # fmt: skip
     if best is not None:
         return replace(best, times=dict(times))
     if last is None:
         raise InvalidArgumentError("the object is too small for the hand's fingers on every side")
     return last
+
+
+def _tree_pass(rig: ArmHand, held: Shape, points: np.ndarray, order: list, world: World | None,
+               k_best: int, seed: int | None, time_limit: float | None, smooth: float,
+               times: dict[str, float]) -> TransportResult | None:  # fmt: skip
+    """Every side's grasp solved with the arm as one tree, and the carry from it; the best."""
+    from .treegrasp import grasp_with_arm
+
+    best = None
+    for side in order:
+        found = _timed(times, "grasp", grasp_with_arm, rig, held, side, seed=seed, world=world)
+        if found is None or not (found.grasp.reached and found.grasp.collision_free):
+            continue
+        g = found.grasp
+        tip_goal = g.wrist * rig.mount.inverse()
+        carry_tool = tip_goal.inverse() * held.placement
+        carrier = rig.arm if world is None else held_robot(rig, g.q, held, carry_tool)
+        arm = _timed(times, "arm", solve, carrier, Target.pose(tip_goal), max_solutions=k_best,
+                     seed=seed, world=world, start=found.q_arm)  # fmt: skip
+        if not arm.reached:
+            continue
+        path = _carry_stage(carrier, carry_tool, arm, points, k_best, seed, time_limit, world,
+                            times)  # fmt: skip
+        result = TransportResult(g, arm, path, held.placement, points, None, side, {},
+                                 carry_tool=carry_tool, obj=held, world=world,
+                                 with_arm=True)  # fmt: skip
+        result = _verdict(rig, carrier, carry_tool, result, smooth)
+        if best is None or _rank(result) < _rank(best):
+            best = result
+        if result.ok:
+            break
+    return best
 
 
 def _verdict(rig: ArmHand, carrier: Robot, carry_tool: pin.SE3, result: TransportResult,
