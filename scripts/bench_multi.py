@@ -429,7 +429,7 @@ def part_elbow(n_baxter: int, n_ur5: int, seed: int) -> dict:
                       pinik.Target.position(cases[0][1], frame=fore)],
                 all_solutions=True, seed=0)  # fmt: skip
     counts = {"tool": [], "both": [], "subset": [], "verified": [], "analytic": [], "survive": []}
-    counts["match"], counts["analytic_subset"] = [], []
+    counts["match"], counts["analytic_subset"], counts["subset_missing_seeds"] = [], [], []
     times = []
     for i, (M, p) in enumerate(cases):
         tool_only = pinik.solve(
@@ -450,6 +450,8 @@ def part_elbow(n_baxter: int, n_ur5: int, seed: int) -> dict:
         counts["tool"].append(len(A))
         counts["both"].append(len(B))
         counts["subset"].append(all(any(np.linalg.norm(_wrap(b - x)) < 1e-3 for x in A) for b in B))
+        if not counts["subset"][-1]:
+            counts["subset_missing_seeds"].append(seed + i)
         counts["verified"].append(
             all(
                 checker.pose_ok(s.q, {tool: M}) and checker.position_ok(s.q, {fore: p})
@@ -480,6 +482,7 @@ def part_elbow(n_baxter: int, n_ur5: int, seed: int) -> dict:
         "tool_mean": float(np.mean(counts["tool"])),
         "both_mean": float(np.mean(counts["both"])),
         "subset_share": float(np.mean(counts["subset"])),
+        "subset_missing_seeds": counts["subset_missing_seeds"],
         "verified_share": float(np.mean(counts["verified"])),
         "median_ms": float(np.median(times) * 1e3),
         "max_ms": float(np.max(times) * 1e3),
@@ -501,7 +504,10 @@ def part_elbow(n_baxter: int, n_ur5: int, seed: int) -> dict:
 
 # --------------------------------------------------------------- part 4: mobile
 def part_mobile(seed: int) -> None:
-    """NOT YET WRITTEN: an arm on a planar base, targets beyond the arm's reach."""
+    """STUB, not yet written: an arm on a planar base, targets beyond the arm's reach.
+
+    It needs planar mobile bases in ``load_robot``; until they exist it only says so.
+    """
     print("mobile: not yet", file=sys.stderr)
     return None
 
@@ -539,13 +545,13 @@ def markdown_trees(trees: dict) -> list[str]:
     lines += [
         "",
         "ratio: the method's median time over pinik's on the same run (above 1: pinik is "
-        "faster). Times cover every attempt, failures included. per-arm: each arm's chain "
-        "(`load_robot(name, tip=...)`) solved on its own, time = both solves; only where "
-        "the chains share no joint (TIAGo dual and TALOS share the torso: two per-arm "
-        "answers would each set it). pink: one `FrameTask` per tip (costs 1), "
-        f"`solve_ik(..., dt=1, solver='daqp')` + integrate from the neutral configuration, "
-        f"up to {PINK_ITERS} steps or {PINK_BUDGET} s per target, configuration limits "
-        "only (scripts/peers/pink_multi.py).",
+        "faster, below 1: the method is). Times cover every attempt, failures included. "
+        "per-arm: each arm's chain (`load_robot(name, tip=...)`) solved on its own, "
+        "time = both solves; only where the chains share no joint (TIAGo dual and "
+        "TALOS share the torso: two per-arm answers would each set it). pink: one "
+        "`FrameTask` per tip (costs 1), `solve_ik(..., dt=1, solver='daqp')` + integrate "
+        f"from the neutral configuration, up to {PINK_ITERS} steps or {PINK_BUDGET} s per "
+        "target, configuration limits only (scripts/peers/pink_multi.py).",
     ]
     pinks = {r["robot"]: r["pink"] for r in rows if r.get("pink")}
     if pinks:
@@ -695,6 +701,11 @@ def markdown_elbow(elbow: dict) -> list[str]:
         "pinik's tool-only set is a tool-only solution pinik's all-solutions search "
         "missed on that target (the tool-only recall is measured in docs/bench_ik.md).",
     ]
+    if u["subset_missing_seeds"]:
+        lines.append(
+            "UR5 targets (seeds) where pinik's tool-only set missed the tool + forearm "
+            f"solution: {u['subset_missing_seeds'][:20]}"
+        )
     if b["failed_seeds"]:
         lines.append(f"Baxter arm + elbow failing targets (seeds): {b['failed_seeds'][:20]}")
     return lines
@@ -721,7 +732,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--pybullet-targets", type=int, default=1000, help="Baxter position sets for pybullet"
     )
-    parser.add_argument("--relative-targets", type=int, default=5, help="hand-over targets")
+    parser.add_argument("--relative-targets", type=int, default=10, help="hand-over targets")
     parser.add_argument("--elbow-targets", type=int, default=300, help="Baxter arm + elbow")
     parser.add_argument("--ur5-targets", type=int, default=100, help="UR5 tool + forearm")
     parser.add_argument(
