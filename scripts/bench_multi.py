@@ -40,6 +40,7 @@ import contextlib
 import json
 import os
 import platform
+import subprocess
 import sys
 import time
 from collections.abc import Iterator
@@ -76,6 +77,22 @@ def quiet() -> Iterator[None]:
         os.dup2(saved, 1)
         os.close(null)
         os.close(saved)
+
+
+def pinik_source() -> str:
+    """Which pinik ran: its checkout and commit (with ``+changes`` if pinik/ is modified)."""
+    root = Path(pinik.__file__).resolve().parents[1]
+
+    def git(*args: str) -> str:
+        return subprocess.run(
+            ["git", "-C", str(root), *args], capture_output=True, text=True, check=False
+        ).stdout.strip()
+
+    commit = git("rev-parse", "--short", "HEAD")
+    if not commit:
+        return f"pinik from {root}"
+    dirty = "+changes" if git("status", "--porcelain", "--", "pinik") else ""
+    return f"pinik {commit}{dirty} from {root}"
 
 
 # --------------------------------------------------------------- verification
@@ -765,12 +782,16 @@ def main(argv: list[str] | None = None) -> int:
     if "mobile" in args.parts:
         part_mobile(args.seed)
     wall = time.perf_counter() - wall
-    command = "python scripts/bench_multi.py " + " ".join(
-        argv if argv is not None else sys.argv[1:]
+    env = f"PYTHONPATH={os.environ['PYTHONPATH']} " if os.environ.get("PYTHONPATH") else ""
+    command = (
+        env
+        + "python scripts/bench_multi.py "
+        + " ".join(argv if argv is not None else sys.argv[1:])
     )
     text = (
         f"Command: `{command.strip()}` ({platform.machine()}, {os.cpu_count()} cores, "
-        f"Python {platform.python_version()}, Pinocchio {pin.__version__}; {args.targets} "
+        f"Python {platform.python_version()}, Pinocchio {pin.__version__}, {pinik_source()}; "
+        f"{args.targets} "
         f"target sets per tree robot, pink on {args.pink_targets}, pybullet on "
         f"{args.pybullet_targets}; the whole run {wall:.0f} s; timings are wall-clock "
         "on a shared machine, compare the ratios).\n\n" + markdown(trees, rel, elbow)
@@ -788,6 +809,7 @@ def main(argv: list[str] | None = None) -> int:
         "machine": platform.machine(),
         "pinocchio": pin.__version__,
         "command": command.strip(),
+        "pinik": pinik_source(),
         "wall_s": wall,
     }
     args.out.write_text(
