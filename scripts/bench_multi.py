@@ -386,6 +386,12 @@ def part_relative(n_targets: int, seed: int) -> dict:
                 "verified_share": float(np.sum(r["verified"]) / max(np.sum(r["found"]), 1)),
                 "elapsed_median_s": float(np.median(r["elapsed"])),
                 "elapsed_max_s": float(np.max(r["elapsed"])),
+                "elapsed_s": [float(t) for t in r["elapsed"]],
+                "worst_overrun_s": float(
+                    np.max(np.array(r["elapsed"]) - (float(key) if key != "None" else np.inf))
+                )
+                if key != "None"
+                else None,
                 "stop_reasons": sorted(set(r["stop"])),
             }
             for key, r in rows.items()
@@ -651,15 +657,16 @@ def markdown_relative(rel: dict) -> list[str]:
         f"### Baxter hand-over, all distinct solutions against time ({rel['targets']} targets)",
         "",
         "| time_limit [s] | solutions median (min–max) | verified | "
-        "elapsed median / max [s] | stop |",
-        "|---|---|---|---|---|",
+        "elapsed median / max [s] | worst overrun [s] | stop |",
+        "|---|---|---|---|---|---|",
     ]
     for key, r in rel["limits"].items():
         lines.append(
             f"| {'none' if key == 'None' else key} | {r['found_median']:.0f} "
             f"({r['found_min']}–{r['found_max']}) | {r['verified_share']:.1%} | "
             f"{r['elapsed_median_s']:.3f} / {r['elapsed_max_s']:.3f} | "
-            f"{', '.join(r['stop_reasons'])} |"
+            + (f"{r['worst_overrun_s']:+.3f}" if r["worst_overrun_s"] is not None else "–")
+            + f" | {', '.join(r['stop_reasons'])} |"
         )
     lines += [
         "",
@@ -670,7 +677,8 @@ def markdown_relative(rel: dict) -> list[str]:
         "finite count: the number grows with the budget until the search's own budget of "
         "local searches ends it (stop `max_local`). verified: the share of returned "
         "solutions that plain Pinocchio FK puts within 1e-5 of M, inside the limits, "
-        "pairwise at least `distinct` apart.",
+        "pairwise at least `distinct` apart. worst overrun: the largest elapsed time "
+        "minus its time_limit; every call's time is in out/bench_multi.json.",
     ]
     return lines
 
