@@ -31,6 +31,9 @@ Usage:
     python scripts/bench_multi.py                     # the full benchmark (a few minutes)
     python scripts/bench_multi.py --targets 200 --pink-targets 50
     python scripts/bench_multi.py --parts relative elbow
+    PYTHONPATH=. python scripts/bench_multi.py        # this checkout's pinik, not the installed one
+
+The report's header names the pinik checkout and commit that ran.
 """
 
 from __future__ import annotations
