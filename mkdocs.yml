@@ -98,3 +98,4 @@ nav:
       - Reachability maps: bench_reach.md
       - Time limits: bench_limits.md
       - Collision-free IK: bench_collision.md
+      - Several targets at once: bench_multi.md

@@ -81,6 +81,19 @@ class Chain:
         """(n,) distance of each joint (and the tip) from the joint before it [m]."""
         return np.linalg.norm(self.links[1:, LINK_TRANSLATION:], axis=1)
 
+    def on_columns(self, columns: np.ndarray, box: Box) -> Chain:
+        """The same chain over a subset of the degrees of freedom.
+
+        Args:
+            columns: the degrees of freedom kept, ascending; they must include
+                every one this chain's joints read.
+            box: the joint box of those degrees of freedom.
+        """
+        index = {int(c): k for k, c in enumerate(columns)}
+        axes = self.axes.copy()
+        axes[:, AXIS_COLUMN] = [index[int(c)] for c in self.columns]
+        return Chain(self.links, np.ascontiguousarray(axes), box_array(box), box)
+
     def strokes(self, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
         """Largest travel of each prismatic joint on the path for the box [lower, upper] [m]."""
         slides = self.axes[:, AXIS_PRISMATIC] > 0.5

@@ -17,8 +17,10 @@ import numpy as np
 
 from .checks import check_count, check_flag, check_seed, check_time_limit
 from .errors import InvalidArgumentError
+from .kernels import Kernel, kernel
+from .local import kernel_options
 from .robot import Robot
-from .search import Box, Stream, minimize
+from .search import Box, Minimum, SearchResult, Stream, minimize
 from .settings import Settings, resolve_settings
 from .targetset import SetCollisionProblem, SetProblem, TargetSet
 
@@ -31,7 +33,6 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
     from .solve import (
         _nearest_turns,
         _start_points,
-        assemble,
         check_collision_options,
         mode_options,
     )
@@ -60,6 +61,12 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
         return _solve_set_free(robot, tset, settings, options, world if checked[0] else None,
                                checked[1], float(clearance), max_solutions, stream, time_limit,
                                box, start, began)  # fmt: skip
+    groups = tset.groups(robot) if box is None and start is None and time_limit is None else []
+    if options.first_only and len(groups) > 1:
+        found = _first_by_parts(robot, tset, settings, options, stream, groups)
+        if not any(m.success for m in found.minima) and found.closest is not None:
+            found = _polish_closest(robot, tset, settings, found, box)
+        return _packaged(robot, tset, settings, found, max_solutions, began)
     problem = SetProblem(robot, tset, settings, box)
     hints = None if start is None else _start_points(robot, problem, start)
     if time_limit is None and options.first_only:
@@ -76,11 +83,91 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
         found = _nearest_turns(robot, found, reference)
     if not any(m.success for m in found.minima) and found.closest is not None:
         found = _polish_closest(robot, tset, settings, found, box)
+    return _packaged(robot, tset, settings, found, max_solutions, began)
+
+
+def _packaged(robot: Robot, tset: TargetSet, settings: Settings, found: SearchResult,
+              max_solutions: int | None, began: float):  # fmt: skip
+    """The search's result as an IKResult whose solutions carry every term's errors."""
+    from .solve import assemble
+
     result = assemble(robot, tset, settings, found, max_solutions)  # type: ignore[arg-type]
     solutions = tuple(_with_errors(tset, robot, settings, s) for s in result.solutions)
     best = solutions[0] if solutions else _with_errors(tset, robot, settings, result.best)
     stats = result.stats._replace(elapsed=time.perf_counter() - began)
     return replace(result, best=best, solutions=solutions, stats=stats)
+
+
+def _first_by_parts(robot: Robot, tset: TargetSet, settings: Settings, options, stream: Stream,
+                    groups: list) -> SearchResult:  # fmt: skip
+    """The first solution of a set whose parts share no joint: each part on its own joints.
+
+    Two arms on a fixed torso are two searches of 7 joints rather than one of 14:
+    each part's search and local searches run over its own degrees of freedom
+    only (the same compiled search, on the part's chains). The joints no term
+    moves keep their neutral values. The answer is reached when every part is.
+    """
+    from .kernels import first_solution
+    from .local import search_arguments
+
+    x = robot.theta_from_q(robot.neutral())
+    f, ok, pe, oe = 0.0, True, 0.0, 0.0
+    rounds = samples = local = successes = 0
+    began = time.perf_counter()
+    for terms, cols in groups:
+        part = tset.part(terms)
+        box, template = _part_kernel(robot, part, cols, settings)
+        goals = [t.goal for t in part.targets]
+        single = isinstance(template, Kernel)  # one term on one frame: a chain's search
+        k = template._replace(goal=np.array(goals[0] if single else goals, dtype=float))
+        search = search_arguments(box, options)
+        got = first_solution(k, search, stream.state, np.empty((0, box.dim)))
+        rounds += got.rounds
+        samples += got.rounds * search.samples_per_round
+        local += got.local_searches
+        successes += got.successes
+        if got.x is None:  # no local search ran: this part stays where it was
+            ok = False
+            continue
+        x[cols] = got.x
+        f += got.f
+        ok = ok and got.found and got.success
+        pe, oe = max(pe, got.position_error), max(oe, got.orientation_error)
+    best = Minimum(x, f, ok, info=np.array([pe, oe]))
+    stop = "first_solution" if ok else ("max_local" if local else "max_rounds")
+    return SearchResult([best] if ok else [], rounds, samples, local, successes, stop,
+                        time.perf_counter() - began, best)  # fmt: skip
+
+
+_PARTS: dict[tuple, tuple[Robot, Box, object]] = {}
+
+
+def _part_kernel(robot: Robot, part: TargetSet, cols: np.ndarray, settings: Settings):
+    """The search box of a part's joints and its kernel (with the goals of the first call).
+
+    A part of one target on one frame gets a chain's kernel (:class:`pinik.kernels.Kernel`),
+    the same search as a single solve; a larger part, a set's.
+
+    Kept per robot, frames, joints, target kinds and settings: a run of solves of
+    the same kind of set builds its chains once; only the goals change.
+    """
+    kinds = tuple((t.kind, t.frame, t.relative_to) for t in part.targets)
+    key = (id(robot), kinds, tuple(cols.tolist()), settings)
+    kept = _PARTS.get(key)
+    if kept is not None and kept[0] is robot:
+        return kept[1], kept[2]
+    full = robot.box
+    box = Box(full.lower[cols], full.upper[cols], full.periodic[cols], full.center[cols])
+    chains = [robot.frame_chain(name).on_columns(cols, box) for name in part.frames]
+    if len(part.targets) == 1 and part.targets[0].relative_to is None:
+        # one frame, one target: the chain's own kernels, as a single solve runs them
+        template = kernel(chains[0], part.targets[0].goal, kernel_options(settings))
+    else:
+        template = part.kernel_on(robot, settings, chains, chains[0].box)
+    if len(_PARTS) > 64:
+        _PARTS.clear()
+    _PARTS[key] = (robot, box, template)
+    return box, template
 
 
 def _solve_set_free(robot, tset, settings, options, world, with_self, clearance, max_solutions,

@@ -121,11 +121,11 @@ class TargetSet:
         """Each term's frame placement at ``q``, measured as the term measures it (Pinocchio FK)."""
         model, data = robot.model, robot.data
         pin.forwardKinematics(model, data, robot.check_q(q))
-        inv = robot.base_placement.inverse()
-        at = {
-            f: inv * pin.updateFramePlacement(model, data, find_frame(model, f))
-            for f in self.frames
-        }
+        ids = _frame_ids(robot, self.frames)
+        at = {f: pin.updateFramePlacement(model, data, i) for f, i in zip(self.frames, ids)}
+        if robot.base is not None:
+            inv = robot.base_placement.inverse()
+            at = {f: inv * M for f, M in at.items()}
         return [
             at[str(t.frame)]
             if t.relative_to is None
@@ -138,10 +138,10 @@ class TargetSet:
     ) -> tuple[TargetError, ...]:
         """Every term's errors at ``q`` (Pinocchio's FK, independent of the search's kernels)."""
         out = []
+        tol_p, tol_o = settings.tolerance, settings.orientation_tolerance
         for t, name, M in zip(self.targets, self.names, self.placements(robot, q)):
             pe, oe = t.placement_errors(M)
-            ok = pe <= settings.tolerance and oe <= settings.orientation_tolerance
-            out.append(TargetError(name, pe, oe, bool(ok)))
+            out.append(TargetError(name, pe, oe, pe <= tol_p and oe <= tol_o))
         return tuple(out)
 
     def errors(self, robot: Robot, q: np.ndarray) -> tuple[float, float]:
@@ -149,9 +149,51 @@ class TargetSet:
         errs = [t.placement_errors(M) for t, M in zip(self.targets, self.placements(robot, q))]
         return max(e[0] for e in errs), max(e[1] for e in errs)
 
+    def columns(self, robot: Robot) -> list[set[int]]:
+        """The degrees of freedom each term moves (a relative term: both frames')."""
+        cols = {f: set(robot.frame_chain(f).columns.tolist()) for f in self.frames}
+        return [
+            cols[str(t.frame)] | (cols[t.relative_to] if t.relative_to is not None else set())
+            for t in self.targets
+        ]
+
+    def groups(self, robot: Robot) -> list[tuple[list[int], np.ndarray]]:
+        """The set split into parts that share no joint: (term indices, their degrees of freedom).
+
+        Two arms on a fixed torso are two parts; on a moving torso, or tied by a
+        relative target, one.
+        """
+        key = tuple((t.frame, t.relative_to) for t in self.targets)
+        kept = robot.__dict__.setdefault("_set_groups", {})
+        if key not in kept:
+            kept[key] = self._groups(robot)
+        return kept[key]
+
+    def _groups(self, robot: Robot) -> list[tuple[list[int], np.ndarray]]:
+        parts: list[tuple[list[int], set[int]]] = []
+        for i, cols in enumerate(self.columns(robot)):
+            joined = [p for p in parts if p[1] & cols]
+            terms, dofs = [i], set(cols)
+            for p in joined:
+                terms += p[0]
+                dofs |= p[1]
+                parts.remove(p)
+            parts.append((sorted(terms), dofs))
+        parts.sort(key=lambda p: p[0][0])
+        return [(terms, np.array(sorted(dofs), dtype=int)) for terms, dofs in parts]
+
+    def part(self, terms: list[int]) -> TargetSet:
+        """The set of some of the terms (their frames in this set's order)."""
+        kept = tuple(self.targets[i] for i in terms)
+        used = {name for t in kept for name in (t.frame, t.relative_to) if name is not None}
+        return TargetSet(kept, tuple(f for f in self.frames if f in used))
+
     def kernel(self, robot: Robot, settings: Settings, box: np.ndarray | None = None):
         """The set as the compiled searches read it (:class:`pinik.kernels.SetKernel`)."""
-        chains = [robot.frame_chain(f) for f in self.frames]
+        return self.kernel_on(robot, settings, [robot.frame_chain(f) for f in self.frames], box)
+
+    def kernel_on(self, robot: Robot, settings: Settings, chains: list, box: np.ndarray | None):
+        """:meth:`kernel` on given chains (one per frame, e.g. over a subset of the joints)."""
         index = {f: i for i, f in enumerate(self.frames)}
         pairs = [
             (index[str(t.frame)], -1 if t.relative_to is None else index[t.relative_to])
@@ -235,6 +277,17 @@ def is_target_set(robot: Robot, target) -> bool:
     if isinstance(target, Target):
         return target.relative_to is not None or target.frame not in (None, robot.tip)
     return False
+
+
+def _frame_ids(robot: Robot, frames: tuple[str, ...]) -> list[int]:
+    """The frames' indices in the robot's model (kept on the robot)."""
+    ids = robot.__dict__.setdefault("_frame_ids", {})
+    out = []
+    for f in frames:
+        if f not in ids:
+            ids[f] = find_frame(robot.model, f)
+        out.append(ids[f])
+    return out
 
 
 def _keyed(frame, target) -> Target:
