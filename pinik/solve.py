@@ -340,7 +340,8 @@ def solve(
         NoCollisionGeometryError: collision checking on a robot without collision geometry.
     """
     began = time.perf_counter()
-    if isinstance(robot, Robot) and is_target_set(robot, target):
+    plain = type(target) is Target and target.frame is None and target.relative_to is None
+    if not plain and isinstance(robot, Robot) and is_target_set(robot, target):
         return solve_set(robot, target, all_solutions=all_solutions, max_solutions=max_solutions,
                          distinct=distinct, tolerance=tolerance,
                          orientation_tolerance=orientation_tolerance, preset=preset, seed=seed,
