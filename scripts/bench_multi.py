@@ -20,7 +20,9 @@ Four parts, each printed as Markdown (and saved to out/bench_multi.json):
    (``left_lower_elbow``), one solution; and the UR5, tool0 pose plus
    ``forearm_link`` position, all solutions, against the tool-only solutions and
    the analytic set of ``ur-analytic-ik``.
-4. ``mobile``: an arm on a planar base (not yet written).
+4. ``mobile``: the UR5 on a planar base (``pinik.urdfgen.on_planar_base``), tool
+   poses beyond the arm's reach from the base's start: pinik from the start and
+   without one, pink from the start.
 
 Every answer counts only if plain Pinocchio (``pin.framesForwardKinematics`` on
 ``robot.model``) puts every frame within the tolerance of its target and the
@@ -529,13 +531,77 @@ def part_elbow(n_baxter: int, n_ur5: int, seed: int) -> dict:
 
 
 # --------------------------------------------------------------- part 4: mobile
-def part_mobile(seed: int) -> None:
-    """STUB, not yet written: an arm on a planar base, targets beyond the arm's reach.
+MOBILE_BOX = ((-1.5, -1.0), (1.5, 1.0))
+MOBILE_HEIGHT = 0.3
 
-    It needs planar mobile bases in ``load_robot``; until they exist it only says so.
+
+def part_mobile(n_targets: int, n_pink: int, seed: int) -> dict:
+    """The UR5 on a planar base: tool poses beyond the arm's reach from the base's start.
+
+    The robot is ``pinik.urdfgen.on_planar_base`` of example-robot-data's UR5 URDF,
+    the base 0.3 m above the floor and free in x, y (:data:`MOBILE_BOX`) and yaw.
+    Targets: tool0 poses of random configurations (the base anywhere in its box)
+    farther from the base's start than the arm alone reaches. pinik from the start
+    configuration (base at the origin) and without one; pink from the start.
     """
-    print("mobile: not yet", file=sys.stderr)
-    return None
+    from pinik.urdfgen import on_planar_base
+
+    ur5 = pinik.load_robot("ur5")
+    text = on_planar_base(ur5.urdf_path.read_text(), height=MOBILE_HEIGHT)
+    robot = pinik.load_robot(text, tip="tool0", base_box=MOBILE_BOX)
+    checker = Checker(robot.model)
+    rng = np.random.default_rng(seed)
+    sets: list[dict[str, pin.SE3]] = []
+    start_point = np.array([0.0, 0.0, MOBILE_HEIGHT])
+    while len(sets) < n_targets:
+        M = robot.fk(robot.random_configuration(rng))
+        if np.linalg.norm(M.translation - start_point) > ur5.reach:
+            sets.append({"tool0": M})
+    out: dict = {"dof": robot.dof, "arm_reach_m": ur5.reach, "box": MOBILE_BOX}
+    pinik.solve(robot, sets[0]["tool0"], seed=0)
+    for mode in ("from_start", "global"):
+        times, ok = [], []
+        for i, targets in enumerate(sets):
+            start = robot.neutral() if mode == "from_start" else None
+            began = time.perf_counter()
+            res = pinik.solve(robot, targets["tool0"], seed=seed + i, start=start,
+                              tolerance=TOL, orientation_tolerance=TOL)  # fmt: skip
+            times.append(time.perf_counter() - began)
+            ok.append(checker.pose_ok(res.best.q if res.reached else None, targets))
+        out[mode] = stats(times, ok)
+        print(f"  mobile pinik {mode}: {out[mode]}", file=sys.stderr)
+    try:
+        out["pink"] = _pink(robot, ("tool0",), sets[:n_pink])
+    except Exception as exc:  # a peer that cannot take a planar joint is reported, not fatal
+        out["pink"] = None
+        out["pink_error"] = f"{type(exc).__name__}: {exc}"[:200]
+    print(f"  mobile pink: {out.get('pink')}", file=sys.stderr)
+    return out
+
+
+def markdown_mobile(mobile: dict) -> list[str]:
+    lines = [
+        "### A mobile manipulator: the UR5 on a planar base",
+        "",
+        f"{mobile['dof']} degrees of freedom (base x, y, yaw and the arm's 6); the base box "
+        f"x, y in {mobile['box'][0]}–{mobile['box'][1]} m. Every target is farther from the "
+        f"base's start than the arm alone reaches ({mobile['arm_reach_m']:.2f} m), so the base "
+        "must move; an answer counts only inside the box and within 1e-5 of the pose.",
+        "",
+        "| method | success | median / p95 [ms] |",
+        "|---|---|---|",
+    ]
+    for key, label in (("from_start", "pinik, from the start configuration"),
+                       ("global", "pinik, no start (global)"),
+                       ("pink", "pink, from the start configuration")):  # fmt: skip
+        s = mobile.get(key)
+        if s:
+            lines.append(f"| {label} | {s['success']:.1%} (n={s['n']}) | "
+                         f"{s['median_ms']:.3f} / {s['p95_ms']:.3f} |")  # fmt: skip
+        else:
+            why = mobile.get("pink_error", "not installed") if key == "pink" else "–"
+            lines.append(f"| {label} | – ({why}) | – |")
+    return lines + [""]
 
 
 # --------------------------------------------------------------- report
@@ -739,7 +805,7 @@ def markdown_elbow(elbow: dict) -> list[str]:
     return lines
 
 
-def markdown(trees, rel, elbow) -> str:
+def markdown(trees, rel, elbow, mobile=None) -> str:
     lines: list[str] = []
     if trees:
         lines += markdown_trees(trees)
@@ -747,7 +813,8 @@ def markdown(trees, rel, elbow) -> str:
         lines += markdown_relative(rel)
     if elbow:
         lines += markdown_elbow(elbow)
-    lines += ["", "### Mobile manipulator", "", "Not yet."]
+    if mobile:
+        lines += markdown_mobile(mobile)
     return "\n".join(lines).strip("\n")
 
 
@@ -763,6 +830,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--relative-targets", type=int, default=10, help="hand-over targets")
     parser.add_argument("--elbow-targets", type=int, default=300, help="Baxter arm + elbow")
     parser.add_argument("--ur5-targets", type=int, default=100, help="UR5 tool + forearm")
+    parser.add_argument("--mobile-targets", type=int, default=300, help="mobile UR5 poses")
     parser.add_argument(
         "--parts",
         nargs="+",
@@ -790,8 +858,10 @@ def main(argv: list[str] | None = None) -> int:
     if "elbow" in args.parts:
         print("elbow targets ...", file=sys.stderr)
         elbow = part_elbow(args.elbow_targets, args.ur5_targets, args.seed)
+    mobile = None
     if "mobile" in args.parts:
-        part_mobile(args.seed)
+        print("mobile base ...", file=sys.stderr)
+        mobile = part_mobile(args.mobile_targets, args.pink_targets, args.seed)
     wall = time.perf_counter() - wall
     env = f"PYTHONPATH={os.environ['PYTHONPATH']} " if os.environ.get("PYTHONPATH") else ""
     command = (
@@ -805,7 +875,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.targets} "
         f"target sets per tree robot, pink on {args.pink_targets}, pybullet on "
         f"{args.pybullet_targets}; the whole run {wall:.0f} s; timings are wall-clock "
-        "on a shared machine, compare the ratios).\n\n" + markdown(trees, rel, elbow)
+        "on a shared machine, compare the ratios).\n\n" + markdown(trees, rel, elbow, mobile)
     )
     print(text)
     md = args.md
@@ -824,7 +894,10 @@ def main(argv: list[str] | None = None) -> int:
         "wall_s": wall,
     }
     args.out.write_text(
-        json.dumps({"meta": meta, "trees": trees, "relative": rel, "elbow": elbow}, indent=2)
+        json.dumps(
+            {"meta": meta, "trees": trees, "relative": rel, "elbow": elbow, "mobile": mobile},
+            indent=2,
+        )
     )
     return 0
 
