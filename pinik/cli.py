@@ -902,9 +902,9 @@ def _track_view(args: argparse.Namespace, robot, path, targets, collisions, page
     """``--html``/``--open``: the path in meshcat."""
     if page is None and not args.open:
         return
-    from .viz import PlotScene, show_path
+    from .viz import Scene, show_path
 
-    scene = PlotScene(f"pinik track: {robot.name}", live=args.open)
+    scene = Scene(f"pinik track: {robot.name}", live=args.open)
     show_path(robot, path, targets=targets, world=collisions.get("world"), scene=scene)
     _show_view(args, scene, page)
 
@@ -1144,9 +1144,9 @@ def _grasp_view(args: argparse.Namespace, hand, result, obj, page) -> None:
     """``--html``/``--open``: the grasp and its virtual shut chain in meshcat."""
     if page is None and not args.open:
         return
-    from .viz import PlotScene, show_grasp
+    from .viz import Scene, show_grasp
 
-    scene = PlotScene(f"pinik grasp: {hand.name}", live=args.open)
+    scene = Scene(f"pinik grasp: {hand.name}", live=args.open)
     show_grasp(hand, result, obj=obj, scene=scene)
     _show_view(args, scene, page)
 

@@ -109,7 +109,7 @@ def test_the_page_draws_the_path_and_stays_offline_and_small(tracked, page):
     assert sum(p.startswith("/meshcat/trajectory_points/") for p in paths) == n
     assert sum(p.startswith("/meshcat/targets/") for p in paths) == n
     assert sum(p.startswith("/meshcat/tunnel/") for p in paths) == n - 1
-    plots = text[text.rindex('<div id="plots"') :]
+    plots = text[text.rindex('<div class="pinik-images"') :]
     assert plots.count('src="data:image/png;base64,') == 4  # the four plots beside the scene
 
 

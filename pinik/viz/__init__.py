@@ -16,7 +16,7 @@ from .grasps import (
     show_grasp,
     stick_ends,
 )
-from .pathplot import JointBands, PlotScene, joint_bands, path_figures, path_pngs, write_pngs
+from .pathplot import JointBands, joint_bands, path_figures, path_pngs, write_pngs
 from .paths import show_path
 from .scene import (
     CHROMIUM_FLAGS,
@@ -46,7 +46,6 @@ __all__ = [
     "TABLE_COLOR",
     "GraspStage",
     "JointBands",
-    "PlotScene",
     "RobotView",
     "Scene",
     "SearchTrace",

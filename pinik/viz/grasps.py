@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidArgumentError
-from .pathplot import PlotScene, png_bytes
+from .pathplot import png_bytes
 from .scene import ORANGE, Scene
 
 if TYPE_CHECKING:
@@ -256,8 +256,7 @@ def show_grasp(
         live: the new scene drives a live meshcat viewer.
         base: placement of the grasp's frame in the scene (default identity).
         frames_per_stage: animation frames between stages (and each stage is held as long).
-        plots: put the stages' plot (:func:`grasp_pngs`) beside the scene (when the
-            scene can hold images, i.e. has ``add_image``).
+        plots: put the stages' plot (:func:`grasp_pngs`) beside the scene.
 
     Returns:
         The scene; :meth:`Scene.export_html` writes it as one offline page.
@@ -278,7 +277,7 @@ def show_grasp(
     goals = _goals(hand, result, goals)
     stages = grasp_stages(hand, result, obj, goals)
     if scene is None:
-        scene = PlotScene(f"pinik: grasp with {hand.name}", live=live)
+        scene = Scene(f"pinik: grasp with {hand.name}", live=live)
     if obj is not None:
         _add_object(scene, obj, base * obj.placement)
     add_virtual_grasp(scene, hand, result, goals=goals, base=base)
@@ -286,7 +285,7 @@ def show_grasp(
     held = [s for s in stages for _ in range(2)]  # each stage held, then moved to the next
     scene.animate([("hand", [s.q for s in held])], [("hand", [base * s.wrist for s in held])],
                   frames_per_step=frames_per_stage)  # fmt: skip
-    if plots and hasattr(scene, "add_image"):
+    if plots:
         scene.add_image(_stages_png(result.tips, stages), STAGES_TITLE)
     centre = base.act(goals.mean(axis=0))
     scene.set_camera(centre + np.array([0.12, -0.2, 0.12]), centre)

@@ -17,15 +17,12 @@ the other starts the tunnel tried are drawn lighter: a :class:`~pinik.PathResult
 keeps only each start's summary (misses, largest joint step), not its joint
 path, so those starts appear as their largest step in the speed plot.
 
-:class:`PlotScene` is a :class:`~pinik.viz.Scene` whose page also shows PNG
-images (:meth:`PlotScene.add_image`) in a panel at the page's left, embedded
+The plots go beside the scene with :meth:`pinik.viz.Scene.add_image`, embedded
 as base64 ``data:`` URLs, so the page stays one offline file.
 """
 
 from __future__ import annotations
 
-import base64
-import html
 import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -36,7 +33,6 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..errors import InvalidArgumentError
-from .scene import Scene
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -270,48 +266,6 @@ def write_pngs(images: Mapping[str, bytes], folder: str | Path) -> list[Path]:
         out.write_bytes(png)
         written.append(out)
     return written
-
-
-def images_html(images: Sequence[tuple[str, bytes]]) -> str:
-    """HTML of a panel at the page's left holding PNG images, each under its title."""
-    figures = "".join(
-        f'<figure style="margin:0 0 8px 0"><figcaption style="font-size:12px">'
-        f'{html.escape(title)}</figcaption><img style="width:100%" alt="{html.escape(title)}" '
-        f'src="data:image/png;base64,{base64.b64encode(png).decode("ascii")}"></figure>'
-        for title, png in images
-    )
-    style = (
-        "position:absolute; left:8px; top:8px; width:32vw; max-height:calc(100vh - 140px); "
-        "overflow-y:auto; background:rgba(255,255,255,0.9); padding:6px; border-radius:4px"
-    )
-    return f'<div id="plots" style="{style}">{figures}</div>'
-
-
-class PlotScene(Scene):
-    """A :class:`~pinik.viz.Scene` whose page also shows PNG images in a panel at its left.
-
-    Args:
-        title: the page's title.
-        live: start meshcat's server for a live viewer (the images are in the page only).
-    """
-
-    def __init__(self, title: str = "pinik", live: bool = False) -> None:
-        super().__init__(title, live)
-        self.images: list[tuple[str, bytes]] = []
-
-    def add_image(self, png: bytes, title: str = "") -> None:
-        """Show a PNG image beside the scene, under ``title``."""
-        if not isinstance(png, (bytes, bytearray)) or not bytes(png).startswith(b"\x89PNG"):
-            raise InvalidArgumentError("add_image needs the bytes of a PNG image")
-        self.images.append((str(title), bytes(png)))
-
-    def html(self) -> str:
-        """The scene as one self-contained page, with the images' panel."""
-        page = super().html()
-        if not self.images:
-            return page
-        at = page.rfind("</body>")
-        return page[:at] + images_html(self.images) + "\n" + page[at:]
 
 
 PLOT_TITLES = {

@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidArgumentError
-from .pathplot import PLOT_TITLES, PlotScene, path_pngs
+from .pathplot import PLOT_TITLES, path_pngs
 from .scene import LIFT_COLOR, Scene
 
 if TYPE_CHECKING:
@@ -83,12 +83,11 @@ def show_path(
             drawn as points, and they decide whether the angle plot is the tilt
             (upright targets) or the orientation deviation. Default: not drawn.
         world: obstacles to draw (in the robot's base frame, as for :func:`pinik.track`).
-        scene: draw into this scene (default: a new :class:`~pinik.viz.pathplot.PlotScene`).
+        scene: draw into this scene (default: a new :class:`~pinik.viz.Scene`).
         live: the new scene drives a live meshcat viewer.
         base: placement of the robot's universe in the scene (default identity).
         others: other paths of the same targets, drawn lighter in the plots.
-        plots: put the plots beside the scene (when the scene can hold images,
-            i.e. has ``add_image``).
+        plots: put the plots beside the scene (:meth:`~pinik.viz.Scene.add_image`).
         frames_per_step: animation frames between consecutive points.
 
     Returns:
@@ -100,7 +99,7 @@ def show_path(
     targets = _checked(robot, path, targets, others)
     base = pin.SE3.Identity() if base is None else base
     if scene is None:
-        scene = PlotScene(f"pinik: path of {robot.name}", live=live)
+        scene = Scene(f"pinik: path of {robot.name}", live=live)
     frame = base * robot.base_placement  # the robot's base frame in the scene
     if world is not None:
         scene.add_world(world, frame)
@@ -114,7 +113,7 @@ def show_path(
         scene.add_sphere(f"targets/{i}", 0.006, frame.act(t.position_goal), color, 0.6)
     scene.add_tunnel("tunnel", robot, path, frame)
     scene.animate([("robot", path.q)], frames_per_step=frames_per_step)
-    if plots and hasattr(scene, "add_image"):
+    if plots:
         for name, png in path_pngs(robot, path, targets=targets or None, others=others).items():
             scene.add_image(png, PLOT_TITLES[name])
     reach = max(float(np.linalg.norm(tips - frame.translation, axis=1).max()), 0.3)
