@@ -734,6 +734,12 @@ def _solve_set(args: argparse.Namespace) -> int:
         raise InvalidArgumentError("give --targets FILE or --position, not both")
     if args.tip is not None and args.tips is not None:
         raise InvalidArgumentError("give --tip (one chain) or --tips (several), not both")
+    page = _view_page(args)
+    plot = None
+    if args.plots is not None:
+        from .output import writable_path
+
+        plot = writable_path(os.path.join(args.plots, "search.png"), "plot")
     targets = read_target_set(args.targets)
     robot = load_robot(args.robot, tip=args.tip, base=args.base, tips=args.tips)
     start = time.perf_counter()
@@ -749,14 +755,22 @@ def _solve_set(args: argparse.Namespace) -> int:
         payload.update(result.to_dict())
         payload["time"] = elapsed
         _print_json(payload)
-        return 0
+    else:
+        _set_table(robot, result, elapsed)
+    if page is not None or plot is not None or args.open:
+        world = _collision_options(args)["world"]
+        _solve_view(args, robot, targets, result, world, page, plot)
+    return 0
+
+
+def _set_table(robot, result, elapsed: float) -> None:
+    """The tables of a target set's answer: the joints, then every term's errors."""
     print(_result_table(robot, result, elapsed))
     rows = [[e.name, _millimetres(e.position_error), f"{math.degrees(e.orientation_error):.4f}",
              "yes" if e.reached else "NO"] for e in result.best.target_errors or ()]  # fmt: skip
     print(format_table(["target", "position error [mm]", "orientation error [deg]", "met"], rows))
     if result.failed_targets:
         print(f"not reached: {', '.join(result.failed_targets)} (closest configuration shown)")
-    return 0
 
 
 def _solve_view(args: argparse.Namespace, robot, target, result, world, page, plot) -> None:

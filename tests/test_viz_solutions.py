@@ -312,3 +312,31 @@ def test_single_solution_and_world_traces_are_the_searches_of_solve(arm, seed):
     assert len(free.solutions) == len(traced.result.solutions)
     for a, b in zip(free.solutions, traced.result.solutions):
         assert np.allclose(a.q, b.q)
+
+
+def test_a_target_set_page_marks_every_term_and_each_miss(tmp_path):
+    """A set on the paper arm: a tip pose and an elbow point out of reach (so both miss:
+    on one chain, the elbow pulls the tip with it)."""
+    arm = pinik.load_robot("paper_arm")
+    elbow = "link3"
+    q = arm.q_from_theta(arm.lower + 0.3 * (arm.upper - arm.lower))
+    tip = arm.frame_placement(q, arm.tip)
+    targets = {arm.tip: tip, elbow: pinik.Target.position([5.0, 0.0, 0.0])}
+    res = pinik.solve(arm, targets, seed=0)
+    assert not res.reached and elbow in res.failed_targets
+    trace = search_trace(arm, targets, seed=0, all_solutions=False)
+    assert not trace.result.reached  # the trace searched the set too
+    page = show_solutions(arm, res, trace=trace).export_html(tmp_path / "set.html")
+    cmds = _commands(page.read_text())
+    assert set(_objects(cmds, "/meshcat/target/0/")) and set(_objects(cmds, "/meshcat/target/1/"))
+    assert len(_objects(cmds, "/meshcat/target/0/")) == 4  # a pose: its point and three axes
+    lines = _objects(cmds, "/meshcat/miss/")
+    missed = [f"/meshcat/miss/{k}/line" for k, name in enumerate(res.best.target_errors)
+              if not name.reached]  # fmt: skip
+    assert sorted(p for p in lines if p.endswith("/line")) == missed
+    (geometry,) = lines["/meshcat/miss/1/line"]["object"]["geometries"]
+    points = np.frombuffer(geometry["data"]["attributes"]["position"]["array"].data, np.float32)
+    points = points.reshape(2, 3).astype(float)
+    reached_at = arm.frame_placement(res.best.q, elbow).translation
+    assert np.allclose(points[0], reached_at, atol=1e-5) and np.allclose(points[1], [5, 0, 0])
+    assert page.stat().st_size < PAGE_LIMIT

@@ -27,7 +27,6 @@ if TYPE_CHECKING:
 
     from ..robot import Robot
     from ..solve import IKResult
-    from ..targets import Target
     from ..world import World
 
 __all__ = ["SearchTrace", "plot_search", "search_png", "search_trace", "separating_joints"]
@@ -129,7 +128,7 @@ def _stack(parts: list[np.ndarray], dim: int) -> np.ndarray:
 
 def search_trace(
     robot: Robot,
-    target: Target,
+    target: Any,
     *,
     seed: int = 0,
     all_solutions: bool = True,
@@ -141,6 +140,10 @@ def search_trace(
     world: World | None = None,
 ) -> SearchTrace:
     """Run the global search of :func:`pinik.solve` for ``target`` and record what it did.
+
+    ``target`` may be a target set (see :func:`pinik.solve`); the trace is then the
+    search over the whole set (``solve`` searches a set whose parts share no
+    joint part by part).
 
     The arguments are those of :func:`pinik.solve`. Without a world the search
     is the one ``solve`` runs (the compiled search and :func:`~pinik.search.minimize`
@@ -156,8 +159,12 @@ def search_trace(
     from ..search import Stream
     from ..settings import resolve_settings
     from ..solve import assemble, check_target, mode_options
+    from ..targetset import SetCollisionProblem, SetProblem, TargetSet, is_target_set
 
-    target = check_target(robot, target)
+    target = (
+        TargetSet.of(robot, target) if is_target_set(robot, target) else check_target(robot, target)
+    )
+    is_set = isinstance(target, TargetSet)
     settings = resolve_settings(
         preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
@@ -168,12 +175,12 @@ def search_trace(
     if world is not None:
         from ..clearance import CollisionProblem, collision_model
 
-        problem = CollisionProblem(
-            robot, target, settings, collision_model(robot, world, True), 0.0, None, None
-        )
+        kind = SetCollisionProblem if is_set else CollisionProblem
+        problem = kind(robot, target, settings, collision_model(robot, world, True), 0.0, None,
+                       None)  # fmt: skip
         should_stop = problem.exhausted
     else:
-        problem = ChainProblem(robot, target, settings)
+        problem = (SetProblem if is_set else ChainProblem)(robot, target, settings)
     box = problem.box
     rec = _Recorder(box.dim)
     found = minimize(problem, box, Stream(seed), options, should_stop=should_stop, trace=rec)

@@ -110,17 +110,34 @@ def ghost_visuals(visual_model: pin.GeometryModel, cell: float = GHOST_CELL) -> 
     return light
 
 
+SOLID_MESH_BYTES = 8_000_000
+"""Above this much mesh data [bytes] the solid robot is drawn thinned too (at :data:`SOLID_CELL`),
+so that a page of a robot with heavy meshes (Baxter's are about 40 MB) stays small."""
+SOLID_CELL = 0.002
+"""Grid of the solid robot's thinned meshes [m] (see :func:`ghost_visuals`)."""
+
+
+def _mesh_bytes(visual_model: pin.GeometryModel) -> int:
+    """Bytes of the distinct mesh files a visual model draws."""
+    import os
+
+    paths = {obj.meshPath for obj in visual_model.geometryObjects if obj.meshPath}
+    return sum(os.path.getsize(p) for p in paths if os.path.isfile(p))
+
+
 def _turn(z, v) -> np.ndarray:
     """A rotation taking the unit z axis onto the direction ``v``."""
     return pin.Quaternion.FromTwoVectors(np.asarray(z, float), np.asarray(v, float)).matrix()
 
 
-def _draw_target(scene: Scene, target: Target, base: pin.SE3, size: float) -> np.ndarray:
+def _draw_target(
+    scene: Scene, target: Target, base: pin.SE3, size: float, node: str = "target"
+) -> np.ndarray:
     """The target at ``base`` (the robot's base frame in the scene); returns its position."""
     from ..targets import TargetKind
 
     p = base.act(np.asarray(target.position_goal, float))
-    scene.add_sphere("target/point", 0.02 * size, p, _TARGET_COLOR)
+    scene.add_sphere(f"{node}/point", 0.02 * size, p, _TARGET_COLOR)
     length, radius = 0.15 * size, 0.006 * size
     axes = []
     if target.kind is TargetKind.POSE and target.rotation_goal is not None:
@@ -130,8 +147,29 @@ def _draw_target(scene: Scene, target: Target, base: pin.SE3, size: float) -> np
         axes = [("axis", base.rotation @ np.asarray(target.axis, float), 0x1F77B4)]
     for name, v, color in axes:
         M = pin.SE3(_turn([0, 0, 1], v), p + 0.5 * length * v)
-        scene.add_cylinder(f"target/{name}", radius, length, M, color)
+        scene.add_cylinder(f"{node}/{name}", radius, length, M, color)
     return p
+
+
+def _set_terms(robot: Robot, tset, q: np.ndarray) -> list[tuple[str, Target, str]]:
+    """Each term of a target set as (label, its goal in the base frame, its frame).
+
+    A relative term's goal is where its frame should be given where the other
+    frame is at ``q``.
+    """
+    from ..targets import Target as _Target
+
+    out = []
+    for t, name in zip(tset.targets, tset.names):
+        if t.relative_to is None:
+            out.append((name, t, t.frame))
+            continue
+        M = robot.frame_placement(q, t.relative_to)
+        p = M.act(np.asarray(t.position_goal, float))
+        rot = None if t.rotation_goal is None else M.rotation @ t.rotation_goal
+        goal = _Target.position(p) if rot is None else _Target.pose(p, rot)
+        out.append((name, goal, t.frame))
+    return out
 
 
 def _label(scene: Scene, node: str, text: str, position, facing, width: float) -> None:
@@ -236,18 +274,29 @@ def show_solutions(
         )
     if isinstance(max_ghosts, bool) or not isinstance(max_ghosts, int) or max_ghosts < 0:
         raise InvalidArgumentError(f"max_ghosts must be a whole number ≥ 0, got {max_ghosts!r}")
+    from ..targetset import TargetSet
+
     target = result.target if target is None else target
     if scene is None:
         scene = Scene(title or f"pinik solve: {robot.name}", live=live)
     base = robot.base_placement
     best = result.best
-    size = _size(robot, best.q, base.act(np.asarray(target.position_goal, float)))
-    goal = _draw_target(scene, target, base, size)
+    terms = _set_terms(robot, target, best.q) if isinstance(target, TargetSet) else None
+    if terms is not None:
+        points = [base.act(np.asarray(term.position_goal, float)) for _, term, _ in terms]
+        size = _size(robot, best.q, np.mean(points, axis=0))
+        for k, (_, term, _) in enumerate(terms):
+            _draw_target(scene, term, base, size, node=f"target/{k}")
+        goal = np.mean(points, axis=0)
+    else:
+        size = _size(robot, best.q, base.act(np.asarray(target.position_goal, float)))
+        goal = _draw_target(scene, target, base, size)
     if world is not None:
         scene.add_world(world, base)
     visual = robot.geometry("visual")
+    solid = visual if _mesh_bytes(visual) <= SOLID_MESH_BYTES else ghost_visuals(visual, SOLID_CELL)
     checked = world is not None
-    scene.add_robot("robot", robot.model, visual, best.q, robot=robot if checked else None,
+    scene.add_robot("robot", robot.model, solid, best.q, robot=robot if checked else None,
                     world=world, show_collisions=checked)  # fmt: skip
     sols = list(result.solutions) if result.reached else [best]
     colors = ghost_colors([s.cost for s in sols])
@@ -263,6 +312,14 @@ def show_solutions(
         lines += _solution_lines(sols, shown, colors)
         if shown:
             _step_through(scene, "robot", [s.q for s in sols[: 1 + len(shown)]])
+    elif terms is not None:
+        missed = set(result.failed_targets)
+        for k, (name, term, frame) in enumerate(terms):
+            if name in missed:
+                at = base.act(np.asarray(term.position_goal, float))
+                tip = base.act(robot.frame_placement(best.q, frame).translation)
+                lines.append(_draw_miss(scene, robot, best, at, base, camera - centre, size,
+                                        node=f"miss/{k}", tip=tip, what=name))  # fmt: skip
     else:
         lines.append(_draw_miss(scene, robot, best, goal, base, camera - centre, size))
     if world is not None:
@@ -279,7 +336,15 @@ def show_solutions(
     return scene
 
 
-def _headline(robot: Robot, target: Target, result: IKResult) -> str:
+def _headline(robot: Robot, target, result: IKResult) -> str:
+    from ..targetset import TargetSet
+
+    if isinstance(target, TargetSet):
+        names = ", ".join(target.names)
+        return (
+            f"pinik solve: {robot.name}: a set of {len(target)} targets ({names}) "
+            f"— {result.status}."
+        )
     p = ", ".join(f"{v:.3f}" for v in np.asarray(target.position_goal, float))
     kind = target.kind.name.lower()
     where = f"{kind} target at ({p}) m"
@@ -306,16 +371,23 @@ def _solution_lines(sols, shown, colors) -> list[str]:
     return lines
 
 
-def _draw_miss(scene: Scene, robot: Robot, best, goal, base, facing, size) -> str:
-    """The line from the closest configuration's tip to the target, and its label."""
-    tip = base.act(robot.fk(best.q).translation)
-    scene.add_line("miss/line", np.array([tip, goal]), _MISS_COLOR)
+def _draw_miss(scene: Scene, robot: Robot, best, goal, base, facing, size, node: str = "miss",
+               tip=None, what: str = "the target") -> str:  # fmt: skip
+    """The line from the closest configuration's tip (or ``tip``) to the target, and its label."""
+    if tip is None:
+        tip = base.act(robot.fk(best.q).translation)
+    scene.add_line(f"{node}/line", np.array([tip, goal]), _MISS_COLOR)
     d = float(np.linalg.norm(goal - tip))
     text = f"{1000 * d:.1f} mm" if d < 1.0 else f"{d:.3f} m"
-    _label(scene, "miss/label", text, 0.5 * (tip + goal) + [0, 0, 0.04 * size], facing, 0.3 * size)
+    _label(scene, f"{node}/label", text, 0.5 * (tip + goal) + [0, 0, 0.04 * size], facing,
+           0.3 * size)  # fmt: skip
     tilt = best.orientation_error
-    extra = "" if math.isclose(tilt, 0.0) else f", orientation off by {tilt:.3g} rad"
+    extra = (
+        ""
+        if math.isclose(tilt, 0.0) or what != "the target"
+        else (f", orientation off by {tilt:.3g} rad")
+    )
     return (
-        f"Not reached: the closest configuration found (drawn) misses the target by "
-        f"{text}{extra}; the black line runs from its tip to the target."
+        f"Not reached: the closest configuration found (drawn) misses {what} by "
+        f"{text}{extra}; the black line runs from its frame to the target."
     )
