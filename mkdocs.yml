@@ -83,6 +83,7 @@ nav:
       - pinik: reference/pinik.md
       - pinik.targetset: reference/targetset.md
       - pinik.transport: reference/transport.md
+      - pinik.treegrasp: reference/treegrasp.md
       - pinik.viz: reference/viz.md
       - pinik.search: reference/search.md
       - pinik.world: reference/world.md

@@ -27,7 +27,7 @@ import re
 
 import griffe
 
-MODULES = ("pinik.viz", "pinik.transport", "pinik.search")
+MODULES = ("pinik.viz", "pinik.transport", "pinik.search", "pinik.targetset", "pinik.treegrasp")
 """Modules with a reference page of their own (besides ``pinik`` itself)."""
 
 LISTED_SEPARATELY = ("solve", "grasp", "PRESETS", "__version__")
