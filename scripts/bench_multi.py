@@ -350,7 +350,8 @@ def part_relative(n_targets: int, seed: int) -> dict:
         P = checker.poses(robot.random_configuration(rng), (a, b))
         poses.append(P[a].inverse() * P[b])
     warm = [pinik.Target.relative(a, b, poses[0])]
-    pinik.solve(robot, warm, all_solutions=True, time_limit=0.05, seed=0)
+    for limit in (0.05, None):  # both searches compiled before any is timed
+        pinik.solve(robot, warm, all_solutions=True, time_limit=limit, seed=0)
     rows = {
         str(t): {"found": [], "verified": [], "elapsed": [], "stop": []} for t in RELATIVE_LIMITS
     }
