@@ -15,13 +15,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from .checks import check_count, check_flag, check_seed, check_time_limit
+from .checks import check_time_limit
 from .errors import InvalidArgumentError
 from .kernels import Kernel, kernel
 from .local import kernel_options
 from .robot import Robot
 from .search import Box, Minimum, SearchResult, Stream, minimize
-from .settings import Settings, resolve_settings
+from .settings import Settings
 from .targetset import SetCollisionProblem, SetProblem, TargetSet
 
 
@@ -35,6 +35,7 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
         _start_points,
         check_collision_options,
         mode_options,
+        solve_mode,
     )
 
     began = time.perf_counter() if began is None else began
@@ -43,16 +44,9 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
         checked = check_collision_options(world, self_collision, clearance)
     tset = TargetSet.of(robot, targets)
     check_time_limit(time_limit)
-    if all_solutions is not False:
-        all_solutions = check_flag(all_solutions, "all_solutions")
-    if max_solutions is not None:
-        max_solutions = check_count(max_solutions, "max_solutions")
-    if seed is not None and type(seed) is not int:
-        seed = check_seed(seed)
-    settings = resolve_settings(
-        preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+    max_solutions, seed, settings, several = solve_mode(
+        all_solutions, max_solutions, seed, preset, distinct, tolerance, orientation_tolerance
     )
-    several = all_solutions or (max_solutions is not None and max_solutions > 1)
     if box is not None and not isinstance(box, Box):
         raise InvalidArgumentError("box must be a pinik.search.Box")
     options = mode_options(settings, not several, max_solutions if several else None, time_limit)

@@ -19,7 +19,7 @@ import time
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -179,6 +179,26 @@ def check_target(robot: Robot, target: object, time_limit: float | None = None) 
         )
     check_time_limit(time_limit)
     return target
+
+
+def solve_mode(all_solutions, max_solutions, seed, preset, distinct, tolerance,
+               orientation_tolerance) -> tuple[int | None, Any, Settings, bool]:  # fmt: skip
+    """:func:`solve`'s checked mode: (max_solutions, seed, settings, several solutions wanted).
+
+    Raises:
+        InvalidArgumentError: a flag, count or seed of the wrong kind.
+    """
+    if all_solutions is not False:
+        all_solutions = check_flag(all_solutions, "all_solutions")
+    if max_solutions is not None:
+        max_solutions = check_count(max_solutions, "max_solutions")
+    if seed is not None and type(seed) is not int:
+        seed = check_seed(seed)
+    settings = resolve_settings(
+        preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+    )
+    several = bool(all_solutions) or (max_solutions is not None and max_solutions > 1)
+    return max_solutions, seed, settings, several
 
 
 @functools.lru_cache(maxsize=256)
@@ -349,16 +369,9 @@ def solve(
                          self_collision=self_collision, clearance=clearance,
                          began=began)  # fmt: skip
     target = check_target(robot, target, time_limit)
-    if all_solutions is not False:
-        all_solutions = check_flag(all_solutions, "all_solutions")
-    if max_solutions is not None:
-        max_solutions = check_count(max_solutions, "max_solutions")
-    if seed is not None and type(seed) is not int:
-        seed = check_seed(seed)
-    settings = resolve_settings(
-        preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+    max_solutions, seed, settings, several = solve_mode(
+        all_solutions, max_solutions, seed, preset, distinct, tolerance, orientation_tolerance
     )
-    several = all_solutions or (max_solutions is not None and max_solutions > 1)
     checked = None
     if world is not None or self_collision is not None or clearance != 0.0:
         checked = check_collision_options(world, self_collision, clearance)
