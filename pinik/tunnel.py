@@ -115,6 +115,9 @@ class PathResult:
             (-1, inf) for a start abandoned once it was worse than the best path.
         elapsed: wall-clock time [s].
         stop_reason: ``"done"``, or ``"time_limit"`` if the budget ended the path early.
+        others: the other runs that went the whole way (other starts, or the same
+            start without sliding), as paths of their own (without ``others``),
+            for comparing them with the kept one (``pinik.viz.show_path`` plots them).
     """
 
     q: np.ndarray
@@ -129,6 +132,15 @@ class PathResult:
     candidates: tuple[tuple[int, float], ...] = field(default=())
     elapsed: float = 0.0
     stop_reason: str = "done"
+    others: tuple[PathResult, ...] = field(default=(), repr=False)
+
+    @classmethod
+    def of_run(cls, run: PathCandidate, **extra) -> PathResult:
+        """The path of one tunnel run."""
+        return cls(q=run.q, reached=run.reached, position_errors=run.position_errors,
+                   orientation_errors=run.orientation_errors, joint_steps=run.joint_steps,
+                   box_sizes=run.box_sizes, attempts=run.attempts, start_index=run.index,
+                   slid=run.slid, stop_reason=run.stop_reason, **extra)  # fmt: skip
 
     @property
     def all_reached(self) -> bool:
@@ -552,10 +564,14 @@ def _best_run(
     stream: Stream,
     deadline: float | None,
     collisions: PathCollisions | None = None,
-) -> tuple[PathCandidate, tuple[tuple[int, float], ...]]:
-    """Tunnel from every start, with and without sliding; the best run and all runs' summaries."""
+) -> tuple[PathCandidate, tuple[tuple[int, float], ...], list[PathCandidate]]:
+    """Tunnel from every start, with and without sliding.
+
+    Returns the best run, every run's summary, and the runs that went the whole way.
+    """
     best: PathCandidate | None = None
     summaries: list[tuple[int, float]] = []
+    complete: list[PathCandidate] = []
     slides = (False,) if isinstance(targets[0], TargetSet) else (True, False)
     runs = [(i, begin, slide) for i, begin in enumerate(starts) for slide in slides]
     for index, begin, slide in runs:
@@ -568,13 +584,14 @@ def _best_run(
             summaries.append((-1, math.inf))
             continue
         summaries.append((run.misses, run.max_step))
+        complete.append(run)
         if best is None or run.order_key() < best.order_key():
             best = run
         if tracker.expired():
             break
     if best is None:  # the first run is never pruned
         raise RuntimeError("no tunnel was run")
-    return best, tuple(summaries)
+    return best, tuple(summaries), complete
 
 
 def track(
@@ -656,19 +673,8 @@ def track(
     stream = Stream(seed)
     starts = _starts(robot, targets[0], start, int(k_best), settings, params, stream, time_limit,
                      collisions)  # fmt: skip
-    best, summaries = _best_run(robot, targets, starts, settings, params, stream, deadline,
-                                collisions)  # fmt: skip
-    return PathResult(
-        q=best.q,
-        reached=best.reached,
-        position_errors=best.position_errors,
-        orientation_errors=best.orientation_errors,
-        joint_steps=best.joint_steps,
-        box_sizes=best.box_sizes,
-        attempts=best.attempts,
-        start_index=best.index,
-        slid=best.slid,
-        candidates=summaries,
-        elapsed=time.perf_counter() - began,
-        stop_reason=best.stop_reason,
-    )
+    best, summaries, complete = _best_run(robot, targets, starts, settings, params, stream,
+                                          deadline, collisions)  # fmt: skip
+    others = tuple(PathResult.of_run(run) for run in complete if run is not best)
+    return PathResult.of_run(best, candidates=summaries, elapsed=time.perf_counter() - began,
+                             others=others)  # fmt: skip

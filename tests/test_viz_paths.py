@@ -84,7 +84,7 @@ def test_the_joint_bands_are_the_tunnel(tracked):
 
 def test_the_speed_tilt_and_residual_plots_hold_the_path(tracked):
     robot, targets, path = tracked
-    figs = path_figures(robot, path, targets=targets)
+    figs = path_figures(robot, path, targets=targets, others=())
     assert set(figs) == {"tunnel", "speeds", "tilt", "residuals"}  # upright targets: the tilt
     speeds = figs["speeds"].axes[0].lines
     for j in range(robot.dof):
@@ -94,6 +94,13 @@ def test_the_speed_tilt_and_residual_plots_hold_the_path(tracked):
     # a lighter other path is drawn under the chosen one
     figs = path_figures(robot, path, targets=targets, others=[path])
     assert len(figs["residuals"].axes[0].lines) == 2
+    # by default, the other runs the tunnel went the whole way with (the paper's Fig. 7, 8)
+    assert path.others and all(len(o.q) == len(path.q) for o in path.others)
+    figs = path_figures(robot, path, targets=targets)
+    drawn = figs["residuals"].axes[0].lines
+    assert len(drawn) == 1 + len(path.others)
+    for line, other in zip(drawn, path.others):
+        assert np.allclose(line.get_ydata(), other.position_errors * 1e3)
     # position targets: the orientation plot instead of the tilt
     assert "orientation" in path_figures(robot, path)
 

@@ -12,10 +12,10 @@ The plots of a :class:`pinik.PathResult` (paper §III-B, Fig. 2, 7 and 8):
   the orientation deviation, per point (Fig. 8).
 * ``residuals``: the tip position residual per point [mm] (Fig. 8).
 
-The chosen path is drawn solid; other paths passed as ``others`` (lighter) and
-the other starts the tunnel tried are drawn lighter: a :class:`~pinik.PathResult`
-keeps only each start's summary (misses, largest joint step), not its joint
-path, so those starts appear as their largest step in the speed plot.
+The chosen path is drawn solid; the other runs the tunnel went the whole way
+with (other starts, with and without sliding: :attr:`pinik.PathResult.others`),
+or paths passed as ``others``, are drawn lighter. Runs cut short because they
+were already worse than the kept one are not drawn.
 
 The plots go beside the scene with :meth:`pinik.viz.Scene.add_image`, embedded
 as base64 ``data:`` URLs, so the page stays one offline file.
@@ -202,7 +202,7 @@ def path_figures(
     path: PathResult,
     *,
     targets: Sequence[Target] | None = None,
-    others: Sequence[PathResult] = (),
+    others: Sequence[PathResult] | None = None,
 ) -> dict[str, Figure]:
     """The path's plots as matplotlib figures, by name (see the module's description).
 
@@ -210,14 +210,18 @@ def path_figures(
         robot: the robot the path was tracked with.
         path: the path.
         targets: the path's targets (decides ``tilt`` or ``orientation``).
-        others: other paths of the same targets (e.g. from other starts), drawn lighter.
+        others: other paths of the same targets, drawn lighter; default (None) the
+            runs from the other starts that ``track`` tried (``path.others``); ``()``: none.
 
     Returns:
         ``{"tunnel": ..., "speeds": ..., "tilt" or "orientation": ..., "residuals": ...}``.
     """
     chosen = path_curves(path)
-    lighter = [path_curves(o, f"other path {k + 1}") for k, o in enumerate(others)]
-    kept = [c for k, c in enumerate(path.candidates) if k != _chosen_run(path)]
+    others = path.others if others is None else tuple(others)
+    lighter = [path_curves(o, f"start {o.start_index}{'' if o.slid else ', no slide'}")
+               for o in others]  # fmt: skip
+    # without the other runs themselves, their largest steps are shown as lines
+    kept = [] if lighter else [c for k, c in enumerate(path.candidates) if k != _chosen_run(path)]
     name, label = angle_plot(targets)
     what = "tilt" if name == "tilt" else "orientation deviation"
     return {
@@ -246,7 +250,7 @@ def path_pngs(
     path: PathResult,
     *,
     targets: Sequence[Target] | None = None,
-    others: Sequence[PathResult] = (),
+    others: Sequence[PathResult] | None = None,
 ) -> dict[str, bytes]:
     """:func:`path_figures` as PNG bytes, by name."""
     figures = path_figures(robot, path, targets=targets, others=others)

@@ -40,7 +40,7 @@ def _checked(robot, path, targets, others) -> list:
 
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("show_path needs a pinik.Robot (from pinik.load_robot)")
-    for p in (path, *others):
+    for p in (path, *(others or ())):
         if not isinstance(p, PathResult):
             raise InvalidArgumentError(
                 f"show_path needs pinik.PathResult paths (from pinik.track), got {type(p).__name__}"
@@ -70,7 +70,7 @@ def show_path(
     scene: Scene | None = None,
     live: bool = False,
     base: pin.SE3 | None = None,
-    others: Sequence[PathResult] = (),
+    others: Sequence[PathResult] | None = None,
     plots: bool = True,
     frames_per_step: int = 8,
 ) -> Scene:
@@ -86,7 +86,8 @@ def show_path(
         scene: draw into this scene (default: a new :class:`~pinik.viz.Scene`).
         live: the new scene drives a live meshcat viewer.
         base: placement of the robot's universe in the scene (default identity).
-        others: other paths of the same targets, drawn lighter in the plots.
+        others: other paths of the same targets, drawn lighter in the plots (default:
+            the runs from the other starts ``track`` tried, ``path.others``; ``()``: none).
         plots: put the plots beside the scene (:meth:`~pinik.viz.Scene.add_image`).
         frames_per_step: animation frames between consecutive points.
 
