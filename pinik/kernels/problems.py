@@ -6,7 +6,9 @@ walks. Each is resolved when numba compiles the search, from the problem's
 type: a chain (:class:`pinik.kernels.Kernel`, five arrays) runs the chain's
 kernels (:mod:`~pinik.kernels.kinematics`, :mod:`~pinik.kernels.descent`); a
 target set (eight arrays, :mod:`pinik.kernels.sets`) runs the set's. Nothing is
-decided at run time, so a chain's search compiles to what it was before.
+decided at run time: a chain's search runs the same functions as before, called
+through one more compiled layer (``scripts/bench_ik.py``: single solutions
+unchanged, a UR5 several-solutions search a few per cent slower).
 """
 
 import numpy as np
