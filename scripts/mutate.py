@@ -259,6 +259,38 @@ MUTATIONS = [
         ("tests/test_pool.py",),
         "Targets.poses keeps a slightly-off rotation that Target.pose would re-orthonormalise",
     ),
+    Mutation(
+        "relative-jacobian-misses-the-lever",
+        "pinik/kernels/sets.py",
+        "            vx = Jb[0, q] - Ja[0, q] + (dy * oz - dz * oy)",
+        "            vx = Jb[0, q] - Ja[0, q]",
+        ("tests/test_targetset.py",),
+        "a relative target's Jacobian forgets that frame a's turning moves b relative to it",
+    ),
+    Mutation(
+        "set-success-reads-the-last-term",
+        "pinik/kernels/sets.py",
+        "        pmax = max(pmax, pe)",
+        "        pmax = pe",
+        ("tests/test_targetset.py",),
+        "a set's local search stops once its last term is met, whatever the others",
+    ),
+    Mutation(
+        "set-parts-never-joined",
+        "pinik/targetset.py",
+        "            joined = [p for p in parts if p[1] & cols]",
+        "            joined = []",
+        ("tests/test_targetset.py",),
+        "terms that share joints (a torso) are searched as parts of their own",
+    ),
+    Mutation(
+        "planar-y-turns",
+        "pinik/chain.py",
+        "                    row[AXIS_PRISMATIC] = 1.0 if axis < 2 else 0.0",
+        "                    row[AXIS_PRISMATIC] = 1.0 if axis < 1 else 0.0",
+        ("tests/test_targetset.py",),
+        "a planar base's y is read as a turn, not a slide",
+    ),
 ]
 
 
