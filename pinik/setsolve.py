@@ -31,6 +31,7 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
               clearance=0.0, began: float | None = None):  # fmt: skip
     """:func:`pinik.solve` for a target set (see there; it calls this)."""
     from .solve import (
+        SEARCH_SHARE,
         _nearest_turns,
         _start_points,
         check_collision_options,
@@ -68,14 +69,13 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
     elif time_limit is None:
         found = problem.all_solutions(stream, options, hints)
     else:
-        from .solve import SEARCH_SHARE
-
         deadline = began + SEARCH_SHARE * time_limit
         found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline)
     if hints is not None:
         reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
         found = _nearest_turns(robot, found, reference)
-    if not any(m.success for m in found.minima) and found.closest is not None:
+    late = time_limit is not None and time.perf_counter() > began + SEARCH_SHARE * time_limit
+    if not any(m.success for m in found.minima) and found.closest is not None and not late:
         found = _polish_closest(robot, tset, settings, found, box)
     return _packaged(robot, tset, settings, found, max_solutions, began)
 

@@ -5,6 +5,7 @@ on the robot's model), not with the kernels that produced it.
 """
 
 import json
+import time
 
 import coal
 import numpy as np
@@ -232,6 +233,13 @@ def test_time_limit_holds_for_a_set(baxter):
     res = pinik.solve(baxter, goals, all_solutions=True, seed=1, time_limit=0.2)
     assert res.reached and res.stats.stop_reason == "time_limit"
     assert res.stats.elapsed < 0.2 + 0.1
+    far = {
+        baxter.tips[0]: pinik.Target.position([4.0, 0, 0]),
+        baxter.tips[1]: goals[baxter.tips[1]],
+    }
+    began = time.perf_counter()
+    res = pinik.solve(baxter, far, seed=2, time_limit=0.2)  # out of reach: the whole budget
+    assert not res.reached and time.perf_counter() - began < 0.2 + 0.1
 
 
 def test_bad_sets_are_refused_before_any_search(baxter):
