@@ -22,7 +22,7 @@ from .local import kernel_options
 from .robot import Robot
 from .search import Box, Minimum, SearchResult, Stream, minimize
 from .settings import Settings
-from .targetset import SetCollisionProblem, SetProblem, TargetSet
+from .targetset import SetCollisionProblem, SetProblem, TargetError, TargetSet
 
 
 def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None, distinct=None,
@@ -58,10 +58,10 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
                                box, start, began)  # fmt: skip
     groups = tset.groups(robot) if box is None and start is None and time_limit is None else []
     if options.first_only and len(groups) > 1:
-        found = _first_by_parts(robot, tset, settings, options, stream, groups)
+        found, measured = _first_by_parts(robot, tset, settings, options, stream, groups)
         if not any(m.success for m in found.minima) and found.closest is not None:
-            found = _polish_closest(robot, tset, settings, found, box)
-        return _packaged(robot, tset, settings, found, max_solutions, began)
+            found, measured = _polish_closest(robot, tset, settings, found, box), None
+        return _packaged(robot, tset, settings, found, max_solutions, began, measured)
     problem = SetProblem(robot, tset, settings, box)
     hints = None if start is None else _start_points(robot, problem, start)
     if time_limit is None and options.first_only:
@@ -81,11 +81,23 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
 
 
 def _packaged(robot: Robot, tset: TargetSet, settings: Settings, found: SearchResult,
-              max_solutions: int | None, began: float):  # fmt: skip
-    """The search's result as an IKResult whose solutions carry every term's errors."""
+              max_solutions: int | None, began: float, measured=None):  # fmt: skip
+    """The search's result as an IKResult whose solutions carry every term's errors.
+
+    The errors are measured with Pinocchio, or, with ``measured`` (each term's
+    errors at the one solution, as its part's compiled chain measured them at the
+    end of its local search), taken from there.
+    """
     from .solve import assemble
 
     result = assemble(robot, tset, settings, found, max_solutions)  # type: ignore[arg-type]
+    if measured is not None and len(result.solutions) == 1:
+        tol_p, tol_o = settings.tolerance, settings.orientation_tolerance
+        errors = tuple(TargetError(name, pe, oe, pe <= tol_p and oe <= tol_o)
+                       for name, (pe, oe) in zip(tset.names, measured))  # fmt: skip
+        solution = replace(result.best, target_errors=errors)
+        stats = result.stats._replace(elapsed=time.perf_counter() - began)
+        return replace(result, best=solution, solutions=(solution,), stats=stats)
     solutions = tuple(_with_errors(tset, robot, settings, s) for s in result.solutions)
     best = solutions[0] if solutions else _with_errors(tset, robot, settings, result.best)
     stats = result.stats._replace(elapsed=time.perf_counter() - began)
@@ -93,13 +105,15 @@ def _packaged(robot: Robot, tset: TargetSet, settings: Settings, found: SearchRe
 
 
 def _first_by_parts(robot: Robot, tset: TargetSet, settings: Settings, options, stream: Stream,
-                    groups: list) -> SearchResult:  # fmt: skip
+                    groups: list) -> tuple[SearchResult, list | None]:  # fmt: skip
     """The first solution of a set whose parts share no joint: each part on its own joints.
 
     Two arms on a fixed torso are two searches of 7 joints rather than one of 14:
     each part's search and local searches run over its own degrees of freedom
     only (the same compiled search, on the part's chains). The joints no term
     moves keep their neutral values. The answer is reached when every part is.
+    Also returns each term's (position, orientation) errors when every part is
+    one term (the chain's measure at the end of its local search), else None.
     """
     from .kernels import first_solution
     from .local import search_arguments
@@ -107,6 +121,7 @@ def _first_by_parts(robot: Robot, tset: TargetSet, settings: Settings, options, 
     x = robot.theta_from_q(robot.neutral())
     f, ok, pe, oe = 0.0, True, 0.0, 0.0
     rounds = samples = local = successes = 0
+    measured: list | None = [None] * len(tset.targets)
     began = time.perf_counter()
     for terms, cols in groups:
         part = tset.part(terms)
@@ -127,10 +142,15 @@ def _first_by_parts(robot: Robot, tset: TargetSet, settings: Settings, options, 
         f += got.f
         ok = ok and got.found and got.success
         pe, oe = max(pe, got.position_error), max(oe, got.orientation_error)
+        if measured is not None and len(terms) == 1:
+            measured[terms[0]] = (got.position_error, got.orientation_error)
+        else:
+            measured = None
     best = Minimum(x, f, ok, info=np.array([pe, oe]))
     stop = "first_solution" if ok else ("max_local" if local else "max_rounds")
-    return SearchResult([best] if ok else [], rounds, samples, local, successes, stop,
-                        time.perf_counter() - began, best)  # fmt: skip
+    found = SearchResult([best] if ok else [], rounds, samples, local, successes, stop,
+                         time.perf_counter() - began, best)  # fmt: skip
+    return found, (measured if ok else None)
 
 
 _PARTS: dict[tuple, tuple[Robot, Box, object]] = {}

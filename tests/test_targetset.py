@@ -141,9 +141,13 @@ def test_solve_fk_of_random_configurations_reaches_every_tip(trees, name):
         res = pinik.solve(robot, goals, seed=i)
         assert res.reached, (name, i, res.failed_targets)
         assert robot.model.nq == res.best.q.shape[0]
-        for frame, goal in goals.items():
+        for frame, goal, reported in zip(goals, goals.values(), res.best.target_errors):
             pe, oe = _errors(_placement(robot, res.best.q, frame), goal)
             assert pe <= 1e-6 and oe <= 1e-6
+            # the errors the result reports are the frame's by plain FK (an angle near 0
+            # only to 1e-7: the kernels measure it through an arccos)
+            assert reported.position_error == pytest.approx(pe, abs=1e-9)
+            assert reported.orientation_error == pytest.approx(oe, abs=1e-7)
         assert [e.name for e in res.best.target_errors] == list(robot.tips)
         assert np.all(res.best.q >= robot.model.lowerPositionLimit - 1e-12)
         assert np.all(res.best.q <= robot.model.upperPositionLimit + 1e-12)
