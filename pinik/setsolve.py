@@ -4,8 +4,9 @@ The search is :func:`pinik.solve`'s on the set's problem
 (:class:`~pinik.targetset.SetProblem`): the compiled first-solution or
 several-solutions search, or :func:`pinik.search.minimize` with a time limit
 or start configurations; with a world, the collision-checked problem
-(:class:`~pinik.targetset.SetCollisionProblem`). Every answer is measured again
-with Pinocchio, term by term, before it is returned.
+(:class:`~pinik.targetset.SetCollisionProblem`, through the same
+:func:`pinik.solve._solve_free` as a target's). Every answer's term errors are
+measured with Pinocchio, or taken from the compiled chains that met them.
 """
 
 from __future__ import annotations
@@ -53,9 +54,16 @@ def solve_set(robot: Robot, targets, *, all_solutions=False, max_solutions=None,
     options = mode_options(settings, not several, max_solutions if several else None, time_limit)
     stream = Stream(seed)
     if checked:
-        return _solve_set_free(robot, tset, settings, options, world if checked[0] else None,
-                               checked[1], float(clearance), max_solutions, stream, time_limit,
-                               box, start, began)  # fmt: skip
+        from .solve import _solve_free, assemble
+
+        def first(stream: Stream):
+            found = SetProblem(robot, tset, settings).first_solution(stream, options)
+            return assemble(robot, tset, settings, found)  # type: ignore[arg-type]
+
+        result = _solve_free(robot, tset, settings, world, checked, float(clearance),  # type: ignore[arg-type]
+                             several, max_solutions, seed, time_limit, box, start, began,
+                             first=first, problem_type=SetCollisionProblem)  # fmt: skip
+        return _measured(robot, tset, settings, result, began)
     groups = tset.groups(robot) if box is None and start is None and time_limit is None else []
     if options.first_only and len(groups) > 1:
         found, measured = _first_by_parts(robot, tset, settings, options, stream, groups)
@@ -98,8 +106,13 @@ def _packaged(robot: Robot, tset: TargetSet, settings: Settings, found: SearchRe
         solution = replace(result.best, target_errors=errors)
         stats = result.stats._replace(elapsed=time.perf_counter() - began)
         return replace(result, best=solution, solutions=(solution,), stats=stats)
+    return _measured(robot, tset, settings, result, began)
+
+
+def _measured(robot: Robot, tset: TargetSet, settings: Settings, result, began: float):
+    """``result`` with every solution's (and the best's) term errors measured with Pinocchio."""
     solutions = tuple(_with_errors(tset, robot, settings, s) for s in result.solutions)
-    best = solutions[0] if solutions else _with_errors(tset, robot, settings, result.best)
+    best = solutions[0] if result.reached else _with_errors(tset, robot, settings, result.best)
     stats = result.stats._replace(elapsed=time.perf_counter() - began)
     return replace(result, best=best, solutions=solutions, stats=stats)
 
@@ -184,57 +197,6 @@ def _part_kernel(robot: Robot, part: TargetSet, cols: np.ndarray, settings: Sett
     return box, template
 
 
-def _solve_set_free(robot, tset, settings, options, world, with_self, clearance, max_solutions,
-                    stream, time_limit, box, start, began):  # fmt: skip
-    """:func:`solve_set` with collision checking (the world, the robot against itself)."""
-    from .clearance import collision_model
-    from .solve import (
-        FAST_TRIES,
-        ONLY_IN_COLLISION,
-        SEARCH_SHARE,
-        _free_fallback,
-        _nearest_turns,
-        _start_points,
-        assemble,
-    )
-
-    collisions = collision_model(robot, world, with_self)
-    if options.first_only and time_limit is None and box is None and start is None:
-        # most sets have free solutions among the first ones the compiled search finds
-        plain = SetProblem(robot, tset, settings)
-        for _ in range(FAST_TRIES):
-            found = plain.first_solution(stream, options)
-            if not (found.minima and found.minima[0].success):
-                break
-            result = assemble(robot, tset, settings, found)
-            gap = collisions.clearance(result.best.q)
-            if result.reached and gap >= clearance:
-                best = _with_errors(tset, robot, settings, replace(result.best, clearance=gap))
-                stats = result.stats._replace(elapsed=time.perf_counter() - began)
-                return replace(result, best=best, solutions=(best,), stats=stats)
-    deadline = None if time_limit is None else began + SEARCH_SHARE * time_limit
-    problem = SetCollisionProblem(robot, tset, settings, collisions, clearance, box, deadline)
-    hints = None if start is None else _start_points(robot, problem, start)
-    found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline,
-                     should_stop=problem.exhausted)  # fmt: skip
-    if hints is not None:
-        reference = robot.theta_from_q(np.atleast_2d(np.asarray(start, float))[0])
-        found = _nearest_turns(robot, found, reference)
-    result = assemble(robot, tset, settings, found, max_solutions)
-    best = result.best
-    if best.clearance is None or not np.isfinite(best.clearance):
-        best = replace(best, clearance=collisions.clearance(best.q))
-    if not result.reached and best.clearance is not None and best.clearance < clearance:
-        free = _free_fallback(robot, tset, settings, collisions, clearance, stream,
-                              deadline)  # fmt: skip
-        best = best if free is None else free
-    solutions = tuple(_with_errors(tset, robot, settings, s) for s in result.solutions)
-    best = solutions[0] if result.reached else _with_errors(tset, robot, settings, best)
-    status = ONLY_IN_COLLISION if not result.reached and problem.collided else result.status
-    stats = result.stats._replace(elapsed=time.perf_counter() - began)
-    return replace(result, best=best, solutions=solutions, status=status, stats=stats)
-
-
 POLISH_ITERATIONS = 20
 """An unreachable set's closest configuration gets this many times the local search's iterations."""
 
@@ -247,8 +209,6 @@ def _polish_closest(robot: Robot, tset: TargetSet, settings: Settings, found, bo
     from the closest end point meets them, so that the closest configuration
     misses only what cannot be met.
     """
-    from .search import Minimum, SearchResult
-
     longer = settings.with_(max_iterations=POLISH_ITERATIONS * settings.max_iterations)
     problem = SetProblem(robot, tset, longer, box)
     closest = found.closest

@@ -444,16 +444,28 @@ def _solve_free(
     box,
     start,
     began: float,
+    first=None,
+    problem_type=None,
 ) -> IKResult:
-    """:func:`solve` with collision checking: the global search over a :class:`CollisionProblem`."""
+    """:func:`solve` with collision checking: the global search over a :class:`CollisionProblem`.
+
+    A target set passes ``first`` (a stream → the plain first-solution answer) and
+    ``problem_type`` (its collision-checked problem); a target's are
+    :func:`first_answer` and :class:`~pinik.clearance.CollisionProblem`.
+    """
     from .clearance import CollisionProblem, collision_model
 
     collisions = collision_model(robot, world if checked[0] else None, checked[1])
     stream = Stream(seed)
+    if first is None:
+
+        def first(stream: Stream) -> IKResult:
+            return first_answer(robot, target, settings, stream, began)
+
     if not several and time_limit is None and box is None and start is None:
         # most targets have free solutions among the first ones the compiled search finds
         for _ in range(FAST_TRIES):
-            result = first_answer(robot, target, settings, stream, began)
+            result = first(stream)
             if not result.reached:
                 break
             gap = collisions.clearance(result.best.q)  # the free check and the value at once
@@ -462,7 +474,8 @@ def _solve_free(
                 stats = result.stats._replace(elapsed=time.perf_counter() - began)
                 return IKResult(True, best, (best,), target, stats)
     deadline = None if time_limit is None else began + SEARCH_SHARE * time_limit
-    problem = CollisionProblem(robot, target, settings, collisions, clearance, box, deadline)
+    kind = CollisionProblem if problem_type is None else problem_type
+    problem = kind(robot, target, settings, collisions, clearance, box, deadline)
     hints = None if start is None else _start_points(robot, problem, start)
     options = mode_options(settings, not several, max_solutions if several else None, time_limit)
     found = minimize(problem, problem.box, stream, options, hints=hints, deadline=deadline,
