@@ -149,22 +149,30 @@ class ChainProblem:
         settings: Settings,
         box: Box | np.ndarray | None = None,
     ) -> None:
-        chain = robot.chain
         self.robot = robot
         self.target = target
         self.settings = settings
+        box_array = self._search_box(box)
+        self.kernel = kernels.kernel(robot.chain, target.goal, kernel_options(settings), box_array)
+
+    def _search_box(self, box: Box | np.ndarray | None) -> np.ndarray | None:
+        """Set :attr:`box` from ``box`` (checked and cut at the joint limits); its kernel array.
+
+        None (the robot's whole joint box) gives None: the kernels then read the chain's.
+        """
+        robot = self.robot
         if box is None:
-            self.box, box_array = chain.search_box, None
+            self.box = robot.box
+            return None
+        box_array = check_box(box, robot.lower, robot.upper, robot.continuous)
+        if isinstance(box, Box) and (
+            np.array_equal(box_array[:, 0], box.lower)
+            and np.array_equal(box_array[:, 1], box.upper)
+        ):
+            self.box = box  # already inside the joint limits: no second copy
         else:
-            box_array = check_box(box, robot.lower, robot.upper, robot.continuous)
-            if isinstance(box, Box) and (
-                np.array_equal(box_array[:, 0], box.lower)
-                and np.array_equal(box_array[:, 1], box.upper)
-            ):
-                self.box = box  # already inside the joint limits: no second copy
-            else:
-                self.box = Box.from_array(box_array)
-        self.kernel = kernels.kernel(chain, target.goal, kernel_options(settings), box_array)
+            self.box = Box.from_array(box_array)
+        return box_array
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
         """The paper's objective (with the repulsion r from ``known``) at each row of ``x``."""

@@ -190,7 +190,7 @@ def _part_kernel(robot: Robot, part: TargetSet, cols: np.ndarray, settings: Sett
         # one frame, one target: the chain's own kernels, as a single solve runs them
         template = kernel(chains[0], part.targets[0].goal, kernel_options(settings))
     else:
-        template = part.kernel_on(robot, settings, chains, chains[0].box)
+        template = part.kernel_on(settings, chains, chains[0].box)
     if len(_PARTS) > 64:
         _PARTS.clear()
     _PARTS[key] = (robot, box, template)

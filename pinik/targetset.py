@@ -133,20 +133,23 @@ class TargetSet:
             for t in self.targets
         ]
 
+    def term_errors(self, robot: Robot, q: np.ndarray) -> list[tuple[float, float]]:
+        """Each term's position [m] and orientation [rad] error at ``q`` (Pinocchio's FK)."""
+        return [t.placement_errors(M) for t, M in zip(self.targets, self.placements(robot, q))]
+
     def target_errors(
         self, robot: Robot, q: np.ndarray, settings: Settings
     ) -> tuple[TargetError, ...]:
         """Every term's errors at ``q`` (Pinocchio's FK, independent of the search's kernels)."""
-        out = []
         tol_p, tol_o = settings.tolerance, settings.orientation_tolerance
-        for t, name, M in zip(self.targets, self.names, self.placements(robot, q)):
-            pe, oe = t.placement_errors(M)
-            out.append(TargetError(name, pe, oe, pe <= tol_p and oe <= tol_o))
-        return tuple(out)
+        return tuple(
+            TargetError(name, pe, oe, pe <= tol_p and oe <= tol_o)
+            for name, (pe, oe) in zip(self.names, self.term_errors(robot, q))
+        )
 
     def errors(self, robot: Robot, q: np.ndarray) -> tuple[float, float]:
         """The largest position [m] and orientation [rad] error over the terms at ``q``."""
-        errs = [t.placement_errors(M) for t, M in zip(self.targets, self.placements(robot, q))]
+        errs = self.term_errors(robot, q)
         return max(e[0] for e in errs), max(e[1] for e in errs)
 
     def columns(self, robot: Robot) -> list[set[int]]:
@@ -190,9 +193,9 @@ class TargetSet:
 
     def kernel(self, robot: Robot, settings: Settings, box: np.ndarray | None = None):
         """The set as the compiled searches read it (:class:`pinik.kernels.SetKernel`)."""
-        return self.kernel_on(robot, settings, [robot.frame_chain(f) for f in self.frames], box)
+        return self.kernel_on(settings, [robot.frame_chain(f) for f in self.frames], box)
 
-    def kernel_on(self, robot: Robot, settings: Settings, chains: list, box: np.ndarray | None):
+    def kernel_on(self, settings: Settings, chains: list, box: np.ndarray | None):
         """:meth:`kernel` on given chains (one per frame, e.g. over a subset of the joints)."""
         index = {f: i for i, f in enumerate(self.frames)}
         pairs = [
@@ -217,10 +220,10 @@ class SetProblem(ChainProblem):
     def __init__(
         self, robot: Robot, targets: TargetSet, settings: Settings, box: Box | None = None
     ) -> None:
-        super().__init__(robot, Target.position(np.zeros(3)), settings, box)
+        self.robot = robot
         self.target = targets  # type: ignore[assignment]  # the set, not one target
-        box_array = None if box is None else self.kernel.box
-        self.set_kernel = targets.kernel(robot, settings, box_array)
+        self.settings = settings
+        self.set_kernel = targets.kernel(robot, settings, self._search_box(box))
         self.kernel = self.set_kernel  # the searches read either kind
 
     @property
