@@ -20,8 +20,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .errors import InvalidArgumentError
 from .grasp import GraspResult
-from .objects import Shape, grasp_goals
+from .objects import Box, Cylinder, Shape, Sphere, grasp_goals
 from .robot import Robot, load_robot
 from .solve import IKResult, solve
 from .targets import Target
@@ -112,8 +113,6 @@ def grasp_with_arm(
         ``grasp.reached`` says whether every fingertip is on its goal;
         ``grasp.collision_free`` whether the hand keeps clear of itself and the object.
     """
-    from .errors import InvalidArgumentError
-
     began = time.perf_counter()
     hand = rig.hand
     try:
@@ -163,8 +162,6 @@ def grasp_with_arm(
 
 def _add_object(world: World, obj: Shape, slack: float) -> None:
     """``obj`` as an obstacle named ``"held object"``, ``slack`` [m] inside its surface."""
-    from .objects import Box, Cylinder, Sphere
-
     name = "held object"
     if isinstance(obj, Cylinder):
         world.add_cylinder(name, obj.radius - slack, obj.length - 2 * slack, obj.placement)

@@ -24,12 +24,13 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidArgumentError
+from ..targets import Target, TargetKind
+from ..targetset import TargetSet
 from .scene import Scene
 
 if TYPE_CHECKING:
     from ..robot import Robot
     from ..solve import IKResult
-    from ..targets import Target
     from ..world import World
     from .searchplot import SearchTrace
 
@@ -134,8 +135,6 @@ def _draw_target(
     scene: Scene, target: Target, base: pin.SE3, size: float, node: str = "target"
 ) -> np.ndarray:
     """The target at ``base`` (the robot's base frame in the scene); returns its position."""
-    from ..targets import TargetKind
-
     p = base.act(np.asarray(target.position_goal, float))
     scene.add_sphere(f"{node}/point", 0.02 * size, p, _TARGET_COLOR)
     length, radius = 0.15 * size, 0.006 * size
@@ -157,8 +156,6 @@ def _set_terms(robot: Robot, tset, q: np.ndarray) -> list[tuple[str, Target, str
     A relative term's goal is where its frame should be given where the other
     frame is at ``q``.
     """
-    from ..targets import Target as _Target
-
     out = []
     for t, name in zip(tset.targets, tset.names):
         if t.relative_to is None:
@@ -167,7 +164,7 @@ def _set_terms(robot: Robot, tset, q: np.ndarray) -> list[tuple[str, Target, str
         M = robot.frame_placement(q, t.relative_to)
         p = M.act(np.asarray(t.position_goal, float))
         rot = None if t.rotation_goal is None else M.rotation @ t.rotation_goal
-        goal = _Target.position(p) if rot is None else _Target.pose(p, rot)
+        goal = Target.position(p) if rot is None else Target.pose(p, rot)
         out.append((name, goal, t.frame))
     return out
 
@@ -274,8 +271,6 @@ def show_solutions(
         )
     if isinstance(max_ghosts, bool) or not isinstance(max_ghosts, int) or max_ghosts < 0:
         raise InvalidArgumentError(f"max_ghosts must be a whole number ≥ 0, got {max_ghosts!r}")
-    from ..targetset import TargetSet
-
     target = result.target if target is None else target
     if scene is None:
         scene = Scene(title or f"pinik solve: {robot.name}", live=live)
@@ -337,8 +332,6 @@ def show_solutions(
 
 
 def _headline(robot: Robot, target, result: IKResult) -> str:
-    from ..targetset import TargetSet
-
     if isinstance(target, TargetSet):
         names = ", ".join(target.names)
         return (
