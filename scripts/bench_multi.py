@@ -41,14 +41,12 @@ The report's header names the pinik checkout and commit that ran.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import platform
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -67,21 +65,6 @@ TREES = [
 PINK_ITERS, PINK_BUDGET, PINK_DEFAULT_DT = 2000, 0.5, 0.01
 PYBULLET_CALLS, PYBULLET_BUDGET = 100, 0.5
 RELATIVE_LIMITS = (0.05, 0.2, 1.0, None)
-
-
-@contextlib.contextmanager
-def quiet() -> Iterator[None]:
-    """Send the C libraries' stdout (pybullet's banner) to /dev/null meanwhile."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(null)
-        os.close(saved)
 
 
 def pinik_source() -> str:
@@ -259,8 +242,7 @@ def _urdf(name: str) -> str | None:
 
 def _pybullet(robot, tips, sets, mode) -> dict | None:
     try:
-        with quiet():
-            from peers.pybullet_multi import PybulletMulti
+        from peers.pybullet_multi import PybulletMulti
     except ImportError:
         return None
     urdf = _urdf("baxter")

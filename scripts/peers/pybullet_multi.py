@@ -19,6 +19,7 @@ IK, the way it keeps joints inside limits).
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import sys
 import time
@@ -26,7 +27,6 @@ from collections.abc import Iterator, Mapping
 
 import numpy as np
 import pinocchio as pin
-import pybullet as pb
 
 
 @contextlib.contextmanager
@@ -39,9 +39,14 @@ def quiet() -> Iterator[None]:
         os.dup2(null, 1)
         yield
     finally:
+        ctypes.CDLL(None).fflush(None)  # what C buffered goes to /dev/null too
         os.dup2(saved, 1)
         os.close(null)
         os.close(saved)
+
+
+with quiet():  # pybullet prints its build banner on import
+    import pybullet as pb
 
 
 class PybulletMulti:
