@@ -1,18 +1,11 @@
 """The exported demo page, rendered by a real headless browser (Debian's Chromium)."""
 
-import os
-
 import numpy as np
-import pytest
+from page_check import needs_browser
 from PIL import Image
 
 from pinik.demo import run_demo
 from pinik.viz import chromium, render_png
-
-needs_browser = pytest.mark.skipif(
-    chromium() is None and not os.environ.get("PINIK_REQUIRE_BROWSER"),
-    reason="Chromium is not installed (.ci/run installs it; PINIK_REQUIRE_BROWSER=1 requires it)",
-)
 
 
 @needs_browser

@@ -2,31 +2,21 @@
 
 from __future__ import annotations
 
-import base64
-import re
-
 import numpy as np
 import pinocchio as pin
 import pytest
-import umsgpack
+from page_check import commands
 
 import pinik
 
 pytest.importorskip("meshcat")
 from pinik.viz import Scene  # noqa: E402
 
-BLOB = re.compile(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"')
-
-
-def page_commands(page: str) -> list[dict]:
-    """The meshcat commands embedded in an exported page, decoded from base64 msgpack."""
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in BLOB.findall(page)]
-
 
 def point_clouds(page: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per scene path, the (positions, colours) of every point cloud drawn on the page."""
     clouds = {}
-    for cmd in page_commands(page):
+    for cmd in commands(page):
         if cmd.get("type") != "set_object":
             continue
         for geometry in cmd["object"].get("geometries", []):
@@ -80,7 +70,7 @@ def test_demo_page_ghosts_are_translucent_and_it_shows_the_virtual_grasp(tmp_pat
     assert run_demo(export=page, tasks=6) == 0
     capsys.readouterr()
     text = page.read_text()
-    drawn = [c for c in page_commands(text) if c["type"] == "set_object"]
+    drawn = [c for c in commands(text) if c["type"] == "set_object"]
     ghosts = [c for c in drawn if c["path"].startswith("/meshcat/solutions/")]
     assert ghosts, "the demo page draws no other arm solution"
     for c in ghosts:

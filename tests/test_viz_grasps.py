@@ -5,18 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from test_viz_paths import commands, needs_browser, offline
+from page_check import changed_pixels, commands, needs_browser, offline
 
 import pinik
 from pinik.cli import main
 from pinik.errors import InvalidArgumentError
 from pinik.objects import grasp_goals, parse_object
 from pinik.viz import (
-    Scene,
     chain_geometry,
-    chromium,
     grasp_stages,
-    render_png,
     show_grasp,
     stick_ends,
 )
@@ -140,17 +137,7 @@ def test_bad_input_says_what_to_fix(grasped):
 
 @needs_browser
 def test_the_page_renders_more_than_an_empty_scene(page, tmp_path):
-    assert chromium() is not None, "PINIK_REQUIRE_BROWSER is set but Chromium is missing"
-    from PIL import Image
-
-    empty = Scene().export_html(tmp_path / "empty.html")
-    shots = [
-        np.asarray(
-            Image.open(render_png(p, tmp_path / f"{k}.png", size=(1000, 700))).convert("RGB")
-        )
-        for k, p in enumerate((empty, page))
-    ]
-    differ = np.abs(shots[0].astype(int) - shots[1].astype(int)).sum(axis=2) > 30
+    differ = changed_pixels(page, tmp_path)
     assert differ[:, 400:].sum() > 5000, differ[:, 400:].sum()  # hand, object and chain
 
 

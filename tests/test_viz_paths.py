@@ -2,38 +2,16 @@
 
 from __future__ import annotations
 
-import base64
-import os
-import re
-
 import numpy as np
 import pytest
-import umsgpack
+from page_check import changed_pixels, commands, needs_browser, offline
 
 import pinik
 from pinik.cli import main
 from pinik.datasets import load_dataset
 from pinik.errors import InvalidArgumentError
-from pinik.viz import Scene, chromium, joint_bands, path_figures, render_png, show_path
+from pinik.viz import joint_bands, path_figures, show_path
 from pinik.viz.paths import PAGE_LIMIT
-
-needs_browser = pytest.mark.skipif(
-    chromium() is None and not os.environ.get("PINIK_REQUIRE_BROWSER"),
-    reason="Chromium is not installed (.ci/run installs it; PINIK_REQUIRE_BROWSER=1 requires it)",
-)
-BLOB = re.compile(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"')
-
-
-def commands(page: str) -> list[dict]:
-    """The meshcat commands embedded in a page."""
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in BLOB.findall(page)]
-
-
-def offline(page: str) -> bool:
-    """No network URL is fetched or linked by the page."""
-    return not re.search(r'(src|href)\s*=\s*["\']?(https?:)?//', page) and not re.search(
-        r'fetch\(\s*["\']https?:', page
-    )
 
 
 @pytest.fixture(scope="module")
@@ -132,17 +110,7 @@ def test_bad_input_says_what_to_fix(tracked):
 
 @needs_browser
 def test_the_page_renders_more_than_an_empty_scene(page, tmp_path):
-    assert chromium() is not None, "PINIK_REQUIRE_BROWSER is set but Chromium is missing"
-    from PIL import Image
-
-    empty = Scene().export_html(tmp_path / "empty.html")
-    shots = [
-        np.asarray(
-            Image.open(render_png(p, tmp_path / f"{k}.png", size=(1000, 700))).convert("RGB")
-        )
-        for k, p in enumerate((empty, page))
-    ]
-    differ = np.abs(shots[0].astype(int) - shots[1].astype(int)).sum(axis=2) > 30
+    differ = changed_pixels(page, tmp_path)
     assert differ[:, 400:].sum() > 5000, differ[:, 400:].sum()  # the robot and its path
     assert differ[:, :330].sum() > 20000, differ[:, :330].sum()  # the plots' panel
 

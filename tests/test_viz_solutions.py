@@ -2,13 +2,12 @@
 
 import base64
 import io
-import os
 import re
 
 import numpy as np
 import pinocchio as pin
 import pytest
-import umsgpack
+from page_check import changed_pixels, commands, needs_browser, objects, offline
 from PIL import Image
 
 import pinik
@@ -29,24 +28,6 @@ from pinik.viz import (
 )
 
 PAGE_LIMIT = 2_000_000  # the paper arm's page with its ghosts and the search picture [bytes]
-
-needs_browser = pytest.mark.skipif(
-    chromium() is None and not os.environ.get("PINIK_REQUIRE_BROWSER"),
-    reason="Chromium is not installed (.ci/run installs it; PINIK_REQUIRE_BROWSER=1 requires it)",
-)
-
-
-def _commands(html):
-    return [
-        umsgpack.unpackb(base64.b64decode(b))
-        for b in re.findall(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)', html)
-    ]
-
-
-def _objects(cmds, prefix):
-    return {
-        c["path"]: c for c in cmds if c["type"] == "set_object" and c["path"].startswith(prefix)
-    }
 
 
 @pytest.fixture(scope="module")
@@ -79,8 +60,8 @@ def page(arm, solved, trace, tmp_path_factory):
 
 def test_one_translucent_ghost_per_other_solution(arm, solved, page):
     assert len(solved.solutions) >= 3
-    cmds = _commands(page.read_text())
-    ghosts = _objects(cmds, "/meshcat/solutions/")
+    cmds = commands(page.read_text())
+    ghosts = objects(cmds, "/meshcat/solutions/")
     names = {p.split("/")[3] for p in ghosts}
     assert names == {str(k) for k in range(1, len(solved.solutions))}
     # every visual of every ghost: a translucent material
@@ -89,16 +70,16 @@ def test_one_translucent_ghost_per_other_solution(arm, solved, page):
         for m in c["object"]["materials"]:
             assert m["transparent"] is True and m["opacity"] < 1, c["path"]
     # the best, solid
-    for c in _objects(cmds, "/meshcat/robot/visuals/").values():
+    for c in objects(cmds, "/meshcat/robot/visuals/").values():
         assert all(not m.get("transparent") for m in c["object"]["materials"]), c["path"]
     # the target's point and axes, and the animation stepping through the solutions
     assert {"/meshcat/target/point", "/meshcat/target/x", "/meshcat/target/z"} <= set(
-        _objects(cmds, "/meshcat/target/")
+        objects(cmds, "/meshcat/target/")
     )
     anim = next(c for c in cmds if c["type"] == "set_animation")
     assert anim["options"]["play"] is False
     fewer = show_solutions(arm, solved, max_ghosts=1)
-    assert {p.split("/")[3] for p in _objects(_commands(fewer.html()), "/meshcat/solutions/")} == {
+    assert {p.split("/")[3] for p in objects(commands(fewer.html()), "/meshcat/solutions/")} == {
         "1"
     }
 
@@ -108,15 +89,15 @@ def test_a_coloured_robot_with_dae_meshes_is_translucent():
     scene = Scene()
     scene.add_robot("ghost", ur5.model, ur5.geometry("visual"), color=(0.2, 0.4, 0.8, 0.4))
     scene.add_robot("own", ur5.model, ur5.geometry("visual"))
-    cmds = _commands(scene.html())
-    ghost = _objects(cmds, "/meshcat/ghost/visuals/")
+    cmds = commands(scene.html())
+    ghost = objects(cmds, "/meshcat/ghost/visuals/")
     assert len(ghost) == ur5.geometry("visual").ngeoms
     for c in ghost.values():
         (m,) = c["object"]["materials"]
         assert m["transparent"] is True and m["opacity"] == pytest.approx(0.4)
         assert m["color"] == (int(0.2 * 255) << 16) + (int(0.4 * 255) << 8) + int(0.8 * 255)
     # without a colour: the DAE files' own materials
-    for c in _objects(cmds, "/meshcat/own/visuals/").values():
+    for c in objects(cmds, "/meshcat/own/visuals/").values():
         assert c["object"]["object"]["type"] == "_meshfile_object"
 
 
@@ -125,26 +106,26 @@ def test_unreachable_target_shows_the_miss_and_its_length(arm):
     result = pinik.solve(arm, far, seed=0)
     assert not result.reached
     scene = show_solutions(arm, result)
-    cmds = _commands(scene.html())
-    line = _objects(cmds, "/meshcat/miss/line")["/meshcat/miss/line"]
+    cmds = commands(scene.html())
+    line = objects(cmds, "/meshcat/miss/line")["/meshcat/miss/line"]
     (geometry,) = line["object"]["geometries"]
     ends = np.frombuffer(geometry["data"]["attributes"]["position"]["array"].data, np.float32)
     ends = ends.reshape(2, 3).astype(float)
     assert np.linalg.norm(ends[1] - ends[0]) == pytest.approx(result.best.position_error, rel=1e-6)
     assert np.allclose(ends[1], far.position_goal, atol=1e-6)
-    label = _objects(cmds, "/meshcat/miss/label")["/meshcat/miss/label"]
+    label = objects(cmds, "/meshcat/miss/label")["/meshcat/miss/label"]
     (texture,) = label["object"]["textures"]
     text = f"{result.best.position_error:.3f} m"
     assert texture["type"] == "_text" and texture["text"] == text
-    assert text in scene.caption and not _objects(cmds, "/meshcat/solutions/")
+    assert text in scene.caption and not objects(cmds, "/meshcat/solutions/")
 
 
 def test_world_obstacles_and_links_in_contact(arm, solved):
     world = pinik.World()
     world.add_sphere("ball", 0.05, arm.fk(solved.best.q).translation)
     scene = show_solutions(arm, solved, world=world)
-    cmds = _commands(scene.html())
-    assert "/meshcat/world/ball" in _objects(cmds, "/meshcat/world/")
+    cmds = commands(scene.html())
+    assert "/meshcat/world/ball" in objects(cmds, "/meshcat/world/")
     reds = {c["path"] for c in cmds if c["type"] == "set_property" and c["property"] == "color"
             and c["value"] == list(CONTACT_COLOR)}  # fmt: skip
     links = scene.robots["robot"].links_in_contact(solved.best.q)
@@ -154,8 +135,7 @@ def test_world_obstacles_and_links_in_contact(arm, solved):
 def test_page_is_offline_small_and_carries_the_pictures(page):
     html = page.read_text()
     assert page.stat().st_size < PAGE_LIMIT
-    assert not re.search(r'(src|href)\s*=\s*["\']?(https?:)?//', html)
-    assert not re.search(r'fetch\(\s*["\']https?:', html)
+    assert offline(html)
     images = re.findall(r'src="data:image/png;base64,([^"]+)"', html)
     assert len(images) == 2  # the ghosts' legend and the search
     for data in images:
@@ -164,11 +144,7 @@ def test_page_is_offline_small_and_carries_the_pictures(page):
 
 @needs_browser
 def test_page_renders_in_chromium(page, tmp_path):
-    assert chromium() is not None, "PINIK_REQUIRE_BROWSER is set but Chromium is missing"
-    empty = Scene().export_html(tmp_path / "empty.html")
-    shots = [render_png(p, tmp_path / f"{p.stem}.png", size=(900, 600)) for p in (page, empty)]
-    a, b = (np.asarray(Image.open(s).convert("RGB")).astype(int) for s in shots)
-    changed = np.abs(a - b).sum(axis=2) > 30
+    changed = changed_pixels(page, tmp_path, size=(900, 600))
     assert changed.sum() > 20000, changed.sum()
 
 
@@ -261,14 +237,14 @@ def test_cli_writes_the_page_and_the_search_plot(capsys, tmp_path, pose_target):
     assert code == 0
     assert f"wrote {plots / 'search.png'}" in out and f"wrote {page}" in out
     assert Image.open(plots / "search.png").format == "PNG"
-    ghosts = _objects(_commands(page.read_text()), "/meshcat/solutions/")
+    ghosts = objects(commands(page.read_text()), "/meshcat/solutions/")
     assert len({p.split("/")[3] for p in ghosts}) >= 2
     # a single solution, and an unreachable target
     code, out = _run(capsys, "solve", "paper_arm", "--position", x, y, z, "--html", str(page))
     assert code == 0 and "wrote" in out and page.stat().st_size < PAGE_LIMIT
     code, out = _run(capsys, "solve", "paper_arm", "--position", "3", "0.5", "0.4", "--html",
                      str(page))  # fmt: skip
-    assert "/meshcat/miss/line" in _objects(_commands(page.read_text()), "/meshcat/miss/")
+    assert "/meshcat/miss/line" in objects(commands(page.read_text()), "/meshcat/miss/")
 
 
 @needs_browser
@@ -327,10 +303,10 @@ def test_a_target_set_page_marks_every_term_and_each_miss(tmp_path):
     trace = search_trace(arm, targets, seed=0, all_solutions=False)
     assert not trace.result.reached  # the trace searched the set too
     page = show_solutions(arm, res, trace=trace).export_html(tmp_path / "set.html")
-    cmds = _commands(page.read_text())
-    assert set(_objects(cmds, "/meshcat/target/0/")) and set(_objects(cmds, "/meshcat/target/1/"))
-    assert len(_objects(cmds, "/meshcat/target/0/")) == 4  # a pose: its point and three axes
-    lines = _objects(cmds, "/meshcat/miss/")
+    cmds = commands(page.read_text())
+    assert set(objects(cmds, "/meshcat/target/0/")) and set(objects(cmds, "/meshcat/target/1/"))
+    assert len(objects(cmds, "/meshcat/target/0/")) == 4  # a pose: its point and three axes
+    lines = objects(cmds, "/meshcat/miss/")
     missed = [f"/meshcat/miss/{k}/line" for k, name in enumerate(res.best.target_errors)
               if not name.reached]  # fmt: skip
     assert sorted(p for p in lines if p.endswith("/line")) == missed
