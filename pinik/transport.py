@@ -512,9 +512,7 @@ def transport(
             why = "the fingers miss their goals" if not g.reached else "the fingers collide"
             last = last or replace(base, reason=f"no grasp on any side ({why})", times=dict(times))
             continue
-        tip_goal = g.wrist * rig.mount.inverse()
-        carry_tool = tip_goal.inverse() * start  # the object in the arm's tip frame
-        carrier = rig.arm if world is None else held_robot(rig, g.q, held, carry_tool)
+        tip_goal, carry_tool, carrier = _holding(rig, g, held, world)
         target = Target.pose(tip_goal)
         arm = item.arm
         if arm is None:
@@ -548,6 +546,18 @@ def transport(
     return last
 
 
+def _holding(rig: ArmHand, g: GraspResult, held: Shape, world: World | None):
+    """For a grasp of ``held``: the arm tip's goal, the object in the tip frame, the carrier.
+
+    The carrier is the arm, or with a world the arm holding the hand and the object
+    (:func:`held_robot`).
+    """
+    tip_goal = g.wrist * rig.mount.inverse()
+    carry_tool = tip_goal.inverse() * held.placement  # the object in the arm's tip frame
+    carrier = rig.arm if world is None else held_robot(rig, g.q, held, carry_tool)
+    return tip_goal, carry_tool, carrier
+
+
 def _tree_pass(rig: ArmHand, held: Shape, points: np.ndarray, order: list, world: World | None,
                k_best: int, seed: int | None, time_limit: float | None, smooth: float,
                times: dict[str, float]) -> TransportResult | None:  # fmt: skip
@@ -560,9 +570,7 @@ def _tree_pass(rig: ArmHand, held: Shape, points: np.ndarray, order: list, world
         if found is None or not (found.grasp.reached and found.grasp.collision_free):
             continue
         g = found.grasp
-        tip_goal = g.wrist * rig.mount.inverse()
-        carry_tool = tip_goal.inverse() * held.placement
-        carrier = rig.arm if world is None else held_robot(rig, g.q, held, carry_tool)
+        tip_goal, carry_tool, carrier = _holding(rig, g, held, world)
         arm = _timed(times, "arm", solve, carrier, Target.pose(tip_goal), max_solutions=k_best,
                      seed=seed, world=world, start=found.q_arm)  # fmt: skip
         if not arm.reached:
