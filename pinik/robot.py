@@ -572,19 +572,27 @@ class Robot:
         """Placement of the tip frame in the base frame for configuration ``q``."""
         return self.placement(self.check_q(q))
 
-    def placement(self, q: np.ndarray) -> pin.SE3:
-        """:meth:`fk` without the input checks (``q`` must be a float array of size nq)."""
+    def placement(self, q: np.ndarray, fid: int | None = None) -> pin.SE3:
+        """:meth:`fk` without the input checks (``q`` must be a float array of size nq).
+
+        ``fid``: another frame's index (:meth:`frame_id`); default the tip.
+        """
         pin.forwardKinematics(self.model, self.data, q)
-        placement = pin.updateFramePlacement(self.model, self.data, self.tip_id)
+        fid = self.tip_id if fid is None else fid
+        placement = pin.updateFramePlacement(self.model, self.data, fid)
         if self.base is None:
             return placement.copy()
         return self._base_inv * placement
 
-    def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """Tip Jacobian (6 × dof), linear part at the tip, axes of the base frame."""
+    def jacobian(self, q: np.ndarray, fid: int | None = None) -> np.ndarray:
+        """Tip Jacobian (6 × dof), linear part at the tip, axes of the base frame.
+
+        ``fid``: another frame's index (:meth:`frame_id`); default the tip.
+        """
         q = self.check_q(q)
+        fid = self.tip_id if fid is None else fid
         J = pin.computeFrameJacobian(
-            self.model, self.data, q, self.tip_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
         R = self._base_inv.rotation
         return np.vstack([R @ J[:3], R @ J[3:]])
@@ -623,31 +631,33 @@ class Robot:
         """
         cache = self.__dict__.setdefault("_frame_chains", {})
         if frame not in cache:
-            fid = find_frame(self.model, frame, "target frame")
             cache[frame] = Chain.from_model(
-                self.model, fid, self.base_placement, self.box, whole=False
+                self.model,
+                self.frame_id(frame, "target frame"),
+                self.base_placement,
+                self.box,
+                whole=False,
             )
         return cache[frame]
 
+    def frame_id(self, frame: str, role: str = "frame") -> int:
+        """A frame's index in :attr:`model` (:func:`find_frame`, kept once looked up).
+
+        Raises:
+            FrameNotFoundError: no frame of that name (the message calls it ``role``).
+        """
+        ids = self.__dict__.setdefault("_frame_ids", {})
+        if frame not in ids:
+            ids[frame] = find_frame(self.model, frame, role)
+        return ids[frame]
+
     def frame_placement(self, q: np.ndarray, frame: str) -> pin.SE3:
         """Placement of any frame of the model in the base frame at configuration ``q``."""
-        q = self.check_q(q)
-        fid = find_frame(self.model, frame, "frame")
-        pin.forwardKinematics(self.model, self.data, q)
-        placement = pin.updateFramePlacement(self.model, self.data, fid)
-        if self.base is None:
-            return placement.copy()
-        return self._base_inv * placement
+        return self.placement(self.check_q(q), self.frame_id(frame))
 
     def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
         """A frame's Jacobian (6 × nv), linear part at the frame, axes of the base frame."""
-        q = self.check_q(q)
-        fid = find_frame(self.model, frame, "frame")
-        J = pin.computeFrameJacobian(
-            self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )
-        R = self._base_inv.rotation
-        return np.vstack([R @ J[:3], R @ J[3:]])
+        return self.jacobian(q, self.frame_id(frame))
 
     @functools.cached_property
     def reach(self) -> float:

@@ -24,7 +24,7 @@ from . import kernels
 from .clearance import CollisionProblem
 from .errors import FrameNotFoundError, InvalidArgumentError, InvalidTargetError
 from .local import ChainProblem, kernel_options
-from .robot import Robot, find_frame
+from .robot import Robot
 from .search import Box, LocalRuns
 from .settings import Settings
 from .targets import Target
@@ -121,8 +121,7 @@ class TargetSet:
         """Each term's frame placement at ``q``, measured as the term measures it (Pinocchio FK)."""
         model, data = robot.model, robot.data
         pin.forwardKinematics(model, data, robot.check_q(q))
-        ids = _frame_ids(robot, self.frames)
-        at = {f: pin.updateFramePlacement(model, data, i) for f, i in zip(self.frames, ids)}
+        at = {f: pin.updateFramePlacement(model, data, robot.frame_id(f)) for f in self.frames}
         if robot.base is not None:
             inv = robot.base_placement.inverse()
             at = {f: inv * M for f, M in at.items()}
@@ -280,17 +279,6 @@ def is_target_set(robot: Robot, target) -> bool:
     if isinstance(target, Target):
         return target.relative_to is not None or target.frame not in (None, robot.tip)
     return False
-
-
-def _frame_ids(robot: Robot, frames: tuple[str, ...]) -> list[int]:
-    """The frames' indices in the robot's model (kept on the robot)."""
-    ids = robot.__dict__.setdefault("_frame_ids", {})
-    out = []
-    for f in frames:
-        if f not in ids:
-            ids[f] = find_frame(robot.model, f)
-        out.append(ids[f])
-    return out
 
 
 def _keyed(frame, target) -> Target:
