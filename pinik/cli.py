@@ -663,16 +663,22 @@ def _collision_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    """``pinik solve``: one target, one/several/all solutions."""
+    """``pinik solve``: one target (or a target set), one/several/all solutions."""
     import numpy as np
     import pinocchio as pin
 
     from . import Target, load_robot, solve
     from .errors import InvalidArgumentError
 
-    if args.targets is not None or args.tips is not None:
-        return _solve_set(args)
-    if args.position is None:
+    several = args.targets is not None or args.tips is not None
+    if several:
+        if args.targets is None:
+            raise InvalidArgumentError("--tips needs --targets FILE (the targets of every frame)")
+        if args.position is not None or args.rpy is not None or args.upright:
+            raise InvalidArgumentError("give --targets FILE or --position, not both")
+        if args.tip is not None and args.tips is not None:
+            raise InvalidArgumentError("give --tip (one chain) or --tips (several), not both")
+    elif args.position is None:
         raise InvalidArgumentError("give the target with --position X Y Z (or --targets FILE)")
     page = _view_page(args)
     plot = None
@@ -680,14 +686,18 @@ def cmd_solve(args: argparse.Namespace) -> int:
         from .output import writable_path
 
         plot = writable_path(os.path.join(args.plots, "search.png"), "plot")
-    robot = load_robot(args.robot, tip=args.tip, base=args.base)
-    collisions = _collision_options(args)
-    if args.rpy is not None:
+    if several:
+        from .targetset import read_target_set
+
+        target: Any = read_target_set(args.targets)
+    elif args.rpy is not None:
         target = Target.pose(args.position, pin.rpy.rpyToMatrix(np.array(args.rpy)))
     elif args.upright:
         target = Target.upright(args.position)
     else:
         target = Target.position(args.position)
+    robot = load_robot(args.robot, tip=args.tip, base=args.base, tips=args.tips)
+    collisions = _collision_options(args)
     start = time.perf_counter()
     result = solve(
         robot,
@@ -703,63 +713,24 @@ def cmd_solve(args: argparse.Namespace) -> int:
         **collisions,
     )
     elapsed = time.perf_counter() - start
-    checked = result.best.clearance is not None
     if args.json:
-        payload: dict[str, object] = {
-            "robot": robot.name,
-            "tip": robot.tip,
-            "joints": list(robot.joint_names),
-        }
-        if args.world is not None:
+        payload: dict[str, object] = {"robot": robot.name}
+        if several:
+            payload["tips"] = list(robot.tips)
+        else:
+            payload["tip"] = robot.tip
+        payload["joints"] = list(robot.joint_names)
+        if args.world is not None and not several:
             payload["world"] = args.world
         payload.update(result.to_dict())
         payload["time"] = elapsed
         _print_json(payload)
+    elif several:
+        _set_table(robot, result, elapsed)
     else:
-        print(_result_table(robot, result, elapsed, collisions=checked))
+        print(_result_table(robot, result, elapsed, collisions=result.best.clearance is not None))
     if page is not None or plot is not None or args.open:
         _solve_view(args, robot, target, result, collisions["world"], page, plot)
-    return 0
-
-
-def _solve_set(args: argparse.Namespace) -> int:
-    """``pinik solve --tips ... --targets FILE``: a target set on a tree robot."""
-    from . import load_robot, solve
-    from .errors import InvalidArgumentError
-    from .targetset import read_target_set
-
-    if args.targets is None:
-        raise InvalidArgumentError("--tips needs --targets FILE (the targets of every frame)")
-    if args.position is not None or args.rpy is not None or args.upright:
-        raise InvalidArgumentError("give --targets FILE or --position, not both")
-    if args.tip is not None and args.tips is not None:
-        raise InvalidArgumentError("give --tip (one chain) or --tips (several), not both")
-    page = _view_page(args)
-    plot = None
-    if args.plots is not None:
-        from .output import writable_path
-
-        plot = writable_path(os.path.join(args.plots, "search.png"), "plot")
-    targets = read_target_set(args.targets)
-    robot = load_robot(args.robot, tip=args.tip, base=args.base, tips=args.tips)
-    start = time.perf_counter()
-    result = solve(robot, targets, all_solutions=args.all, max_solutions=args.max_solutions,
-                   distinct=args.distinct, tolerance=args.tolerance,
-                   orientation_tolerance=args.orientation_tolerance, preset=args.preset,
-                   seed=args.seed, time_limit=args.time_limit,
-                   **_collision_options(args))  # fmt: skip
-    elapsed = time.perf_counter() - start
-    if args.json:
-        payload: dict[str, Any] = {"robot": robot.name, "tips": list(robot.tips),
-                                   "joints": list(robot.joint_names)}  # fmt: skip
-        payload.update(result.to_dict())
-        payload["time"] = elapsed
-        _print_json(payload)
-    else:
-        _set_table(robot, result, elapsed)
-    if page is not None or plot is not None or args.open:
-        world = _collision_options(args)["world"]
-        _solve_view(args, robot, targets, result, world, page, plot)
     return 0
 
 
