@@ -29,8 +29,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidArgumentError
-from .pathplot import png_bytes
-from .scene import ORANGE, Scene
+from .pathplot import PLOT_DPI
+from .scene import ORANGE, Scene, png_bytes
 
 if TYPE_CHECKING:
     from ..grasp import GraspResult
@@ -317,7 +317,7 @@ def _stages_png(tips: tuple[str, ...], stages: list[GraspStage]) -> bytes:
     axes[-1].set_xticks(x, tips, fontsize=7)
     for ax in axes:
         ax.tick_params(labelsize=7)
-    return png_bytes(fig)
+    return png_bytes(fig, PLOT_DPI)
 
 
 def grasp_pngs(hand: Hand, result: GraspResult, obj: Shape | None = None) -> dict[str, bytes]:

@@ -23,7 +23,6 @@ as base64 ``data:`` URLs, so the page stays one offline file.
 
 from __future__ import annotations
 
-import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..errors import InvalidArgumentError
+from .scene import png_bytes
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -238,13 +238,6 @@ def _chosen_run(path: PathResult) -> int:
     return 2 * path.start_index + (0 if path.slid else 1)
 
 
-def png_bytes(fig: Figure) -> bytes:
-    """A figure as PNG bytes (at :data:`PLOT_DPI`)."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=PLOT_DPI)
-    return buffer.getvalue()
-
-
 def path_pngs(
     robot: Robot,
     path: PathResult,
@@ -254,7 +247,7 @@ def path_pngs(
 ) -> dict[str, bytes]:
     """:func:`path_figures` as PNG bytes, by name."""
     figures = path_figures(robot, path, targets=targets, others=others)
-    return {name: png_bytes(fig) for name, fig in figures.items()}
+    return {name: png_bytes(fig, PLOT_DPI) for name, fig in figures.items()}
 
 
 def write_pngs(images: Mapping[str, bytes], folder: str | Path) -> list[Path]:

@@ -107,6 +107,16 @@ def _is_dae(obj: pin.GeometryObject) -> bool:
     return Path(obj.meshPath).suffix.lower() == ".dae"
 
 
+def png_bytes(fig, dpi: float | None = None) -> bytes:
+    """A matplotlib figure as PNG bytes, at ``dpi`` (default: the figure's own).
+
+    What :meth:`Scene.add_image` takes, or what a ``--plots`` file holds.
+    """
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    return buffer.getvalue()
+
+
 class RobotView:
     """A Pinocchio model drawn in a scene (Pinocchio's MeshcatVisualizer under one node).
 

@@ -12,7 +12,6 @@ against rounds.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -21,6 +20,7 @@ import numpy as np
 
 from ..errors import InvalidArgumentError
 from ..search import LocalRuns, SearchResult, bayes_estimate, minimize
+from .scene import png_bytes
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -311,6 +311,4 @@ def plot_search(trace: SearchTrace, path: str | Path | None = None) -> Figure:
 
 def search_png(trace: SearchTrace) -> bytes:
     """:func:`plot_search` of ``trace`` as PNG bytes (about 40–80 kB)."""
-    buf = io.BytesIO()
-    plot_search(trace).savefig(buf, format="png")
-    return buf.getvalue()
+    return png_bytes(plot_search(trace))

@@ -14,7 +14,6 @@ obstacles are drawn and the links in contact red.
 
 from __future__ import annotations
 
-import io
 import math
 from typing import TYPE_CHECKING
 
@@ -26,7 +25,7 @@ import pinocchio as pin
 from ..errors import InvalidArgumentError
 from ..targets import Target, TargetKind
 from ..targetset import TargetSet
-from .scene import Scene
+from .scene import Scene, png_bytes
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -198,9 +197,7 @@ def _legend_png(costs: list[float], colors) -> bytes:
     ax.set_yticks([])
     ax.set_ylim(-1, 1.6)
     ax.set_xlabel("log10 cost of solution k (the paper's objective; 0: the best, solid)")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    return buf.getvalue()
+    return png_bytes(fig)
 
 
 def _size(robot: Robot, q: np.ndarray, target_position: np.ndarray) -> float:
