@@ -27,11 +27,11 @@ from typing import overload
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
 from . import kernels
 from .errors import InvalidTargetError
 from .kernels import layout
+from .kernels.jit import kernel
 from .robot import Robot
 
 
@@ -94,7 +94,7 @@ def _rotation(value) -> np.ndarray:
     return R
 
 
-@njit(cache=True)
+@kernel
 def _orthonormality(R):
     """Largest entry of |RᵀR − I| and the determinant of R."""
     worst = 0.0
@@ -110,7 +110,7 @@ def _orthonormality(R):
     return worst, det
 
 
-@njit(cache=True)
+@kernel
 def _orthonormality_rows(R):
     """:func:`_orthonormality` of each matrix of R (n, 3, 3): the same test, row by row."""
     n = R.shape[0]

@@ -8,8 +8,8 @@ when the step pushes against them) and periodic joints wrapped into one turn.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from .jit import kernel
 from .kinematics import fk, jacobian, residual, residual_jacobian
 from .layout import (
     BOX_CENTER,
@@ -27,7 +27,7 @@ _PI = np.pi
 _TWO_PI = 2.0 * np.pi
 
 
-@njit(cache=True)
+@kernel
 def project(theta, box):
     """Clamp bounded joints into the box and wrap periodic joints into their window."""
     for j in range(theta.shape[0]):
@@ -40,7 +40,7 @@ def project(theta, box):
             theta[j] = box[j, BOX_UPPER]
 
 
-@njit(cache=True)
+@kernel
 def solve_spd(A, b, x, n):
     """Solve A x = b for symmetric positive definite A (n × n) by Cholesky; A is overwritten."""
     for j in range(n):
@@ -69,7 +69,7 @@ def solve_spd(A, b, x, n):
     return True
 
 
-@njit(cache=True)
+@kernel
 def damped_step(theta, box, Jr, e, m, lam, A, g, dq, A0, g0, free):
     """The Levenberg-Marquardt step dq of residual e (m rows) with Jacobian Jr at ``theta``.
 
@@ -115,7 +115,7 @@ def damped_step(theta, box, Jr, e, m, lam, A, g, dq, A0, g0, free):
     return True
 
 
-@njit(cache=True)
+@kernel
 def lm(theta, problem, work):
     """Levenberg-Marquardt on the target residual from ``theta`` (modified in place).
 
@@ -203,7 +203,7 @@ class Work(NamedTuple):
     free: np.ndarray  # 1.0 for joints the step moves, 0.0 for joints held at a limit (dof,)
 
 
-@njit(cache=True)
+@kernel
 def make_work(n, rows):
     """Scratch arrays of one Levenberg-Marquardt search: n degrees of freedom, ``rows`` joints."""
     return Work(

@@ -7,8 +7,8 @@ Pinocchio's own values and to finite differences.
 """
 
 import numpy as np
-from numba import njit
 
+from .jit import kernel
 from .layout import (
     ALPHA,
     AXIS_COLUMN,
@@ -33,7 +33,7 @@ _TWO_PI = 2.0 * np.pi
 
 
 # --------------------------------------------------------------------- SO(3)
-@njit(cache=True)
+@kernel
 def log3(R, out):
     """Rotation vector of R (axis times angle, angle in [0, π]); robust near 0 and π."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
@@ -76,7 +76,7 @@ def log3(R, out):
     return theta
 
 
-@njit(cache=True)
+@kernel
 def jlog_left_inverse(w, out):
     """Inverse left Jacobian of SO(3) at rotation vector w: d log(exp(δ) exp(w)) / dδ."""
     t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
@@ -98,7 +98,7 @@ def jlog_left_inverse(w, out):
     out[2, 1] -= 0.5 * w[0]
 
 
-@njit(cache=True)
+@kernel
 def _euler_zyx(R, out):
     out[0] = np.arctan2(R[1, 0], R[0, 0])
     out[1] = np.arcsin(min(1.0, max(-1.0, -R[2, 0])))
@@ -106,7 +106,7 @@ def _euler_zyx(R, out):
 
 
 # ---------------------------------------------------------------- kinematics
-@njit(cache=True)
+@kernel
 def fk(theta, links, axes, R, p, origins, zaxes):
     """Tip rotation R and position p; joint origins and world axes for the Jacobian."""
     n = axes.shape[0]
@@ -173,7 +173,7 @@ def fk(theta, links, axes, R, p, origins, zaxes):
     p[0], p[1], p[2] = px, py, pz
 
 
-@njit(cache=True)
+@kernel
 def jacobian(p, origins, zaxes, axes, J):
     """World-aligned tip Jacobian (6 × dof): linear velocity at the tip, then angular.
 
@@ -204,7 +204,7 @@ def jacobian(p, origins, zaxes, axes, J):
             J[5, c] += zz
 
 
-@njit(cache=True)
+@kernel
 def residual(R, p, goal, weight, e, tmp3, tmp33):
     """Residual e of the target at tip pose (R, p): returns (rows, position, orientation error).
 
@@ -247,7 +247,7 @@ def residual(R, p, goal, weight, e, tmp3, tmp33):
     return 6, perr, tilt
 
 
-@njit(cache=True)
+@kernel
 def residual_jacobian(R, tmp3, goal, weight, J, Jr, tmp33):
     """Jacobian Jr of the residual from the tip Jacobian J (call right after :func:`residual`)."""
     n = J.shape[1]
@@ -274,7 +274,7 @@ def residual_jacobian(R, tmp3, goal, weight, J, Jr, tmp33):
         Jr[5, k] = weight * (ox * wy - oy * wx)
 
 
-@njit(cache=True)
+@kernel
 def orientation_term(R, goal, tilt_or_angle, metric, tmp3, tmp3b):
     """Orientation term of the objective: geodesic angle (default) or Z-Y-X Euler distance."""
     kind = int(goal[GOAL_KIND])
@@ -294,7 +294,7 @@ def orientation_term(R, goal, tilt_or_angle, metric, tmp3, tmp3b):
     return np.sqrt(s)
 
 
-@njit(cache=True)
+@kernel
 def repulsion(theta, known, nknown, box, gamma, u):
     """The paper's residual r (Eq. 2) pushing ``theta`` away from known solutions."""
     n = theta.shape[0]
@@ -319,7 +319,7 @@ def repulsion(theta, known, nknown, box, gamma, u):
     return r
 
 
-@njit(cache=True)
+@kernel
 def objective_batch(problem, thetas, known, nknown, gamma, u, out):
     """The paper's objective O = ‖p_r − p_d‖ + α·‖o_r − o_d‖ + r for each row of ``thetas``.
 
@@ -348,7 +348,7 @@ def objective_batch(problem, thetas, known, nknown, gamma, u, out):
         out[s] = val
 
 
-@njit(cache=True)
+@kernel
 def fk_batch(thetas, links, axes, Rs, ps):
     """Tip rotations and positions for each row of ``thetas``."""
     n = axes.shape[0]
@@ -358,7 +358,7 @@ def fk_batch(thetas, links, axes, Rs, ps):
         fk(thetas[s], links, axes, Rs[s], ps[s], origins, zaxes)
 
 
-@njit(cache=True)
+@kernel
 def residual_and_jacobian(theta, links, axes, goal, weight, e, Jr):
     """Residual and its Jacobian at one configuration (for tests and callers outside the LM)."""
     n = axes.shape[0]
@@ -376,7 +376,7 @@ def residual_and_jacobian(theta, links, axes, goal, weight, e, Jr):
     return m, perr, oerr
 
 
-@njit(cache=True)
+@kernel
 def tip_jacobian(theta, links, axes, J):
     """World-aligned tip Jacobian at one configuration."""
     n = axes.shape[0]

@@ -17,9 +17,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from .descent import Work, project
+from .jit import kernel
 from .kinematics import residual_and_jacobian
 from .layout import (
     ALPHA,
@@ -43,7 +43,7 @@ from .problems import (
 )
 
 
-@njit(cache=True)
+@kernel
 def critical_distance(k_samples: int, dim: int, sigma: float) -> float:
     """MLSL critical distance in the unit cube for kN points in d dimensions."""
     if k_samples < 2:
@@ -56,7 +56,7 @@ _PI = np.pi
 _TWO_PI = 2.0 * np.pi
 
 
-@njit(cache=True)
+@kernel
 def wrap(t):
     """``(t + π) % 2π − π`` with Python's float modulo, bit for bit.
 
@@ -68,7 +68,7 @@ def wrap(t):
     return a % _TWO_PI - _PI
 
 
-@njit(cache=True)
+@kernel
 def _sq_distance(a, b, scale, periodic, limit):
     """Squared scaled distance of a and b, or a value above ``limit`` once it exceeds it."""
     s = 0.0
@@ -83,7 +83,7 @@ def _sq_distance(a, b, scale, periodic, limit):
     return s
 
 
-@njit(cache=True)
+@kernel
 def select_seeds(xs, used, block, radius, scale, periodic, minima, nminima, max_seeds, out):
     """Seeds among the reduced points (best first): no better point, no minimum within radius.
 
@@ -120,7 +120,7 @@ def select_seeds(xs, used, block, radius, scale, periodic, minima, nminima, max_
     return count
 
 
-@njit(cache=True)
+@kernel
 def distinct_rows(xs, periodic, distinct, limit):
     """Indices of the rows of ``xs`` (sorted best first) kept by a greedy merge.
 
@@ -155,7 +155,7 @@ def distinct_rows(xs, periodic, distinct, limit):
     return kept[:count]
 
 
-@njit(cache=True)
+@kernel
 def next_u64(state):
     """Next 64-bit word of a splitmix64 stream (state: one uint64, advanced in place)."""
     z = state[0] + np.uint64(0x9E3779B97F4A7C15)
@@ -165,13 +165,13 @@ def next_u64(state):
     return z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True)
+@kernel
 def next_uniform(state):
     """Next number in [0, 1) of the stream."""
     return float(next_u64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True)
+@kernel
 def fill_uniform(state, low, span, out):
     """Fill ``out`` (n, d) with points drawn uniformly in ``low + [0, span)``."""
     for i in range(out.shape[0]):
@@ -202,7 +202,7 @@ class _Reduced(NamedTuple):
     tmp_b: np.ndarray
 
 
-@njit(cache=True)
+@kernel
 def _round_buffers(keep_fraction, n_round, max_rounds, d):
     """The reduced sample with room for every round, a round's points, and seed scratch."""
     cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
@@ -215,7 +215,7 @@ def _round_buffers(keep_fraction, n_round, max_rounds, d):
     return sample, np.empty((n_round, d)), np.empty(n_round), seeds, order
 
 
-@njit(cache=True)
+@kernel
 def _descend(start, problem, scratch, out, best_f):
     """One local search of :func:`first_solution`; keeps the closest end point in ``out``.
 
@@ -235,13 +235,13 @@ def _descend(start, problem, scratch, out, best_f):
     return ok, best_f
 
 
-@njit(cache=True)
+@kernel
 def _before(a, b):
     """``a`` sorts before ``b`` in numpy's ascending order (NaN last)."""
     return a < b or (b != b and a == a)
 
 
-@njit(cache=True)
+@kernel
 def merged_order(old_f, new_f, keep, order):
     """The first ``keep`` indices of a stable ascending sort of ``old_f ++ new_f``.
 
@@ -265,7 +265,7 @@ def merged_order(old_f, new_f, keep, order):
             i += 1
 
 
-@njit(cache=True)
+@kernel
 def _reduce(sample, count, new_x, new_f, keep_fraction, total, order):
     """Merge a round's points into the reduced sample, keep the best fraction; returns its size."""
     n_round = new_x.shape[0]
@@ -292,7 +292,7 @@ def _reduce(sample, count, new_x, new_f, keep_fraction, total, order):
     return keep
 
 
-@njit(cache=True)
+@kernel
 def _seeds(sample, count, radius, scale, periodic, no_minima, max_seeds, seeds):
     """Seeds of one round (marked used): :func:`select_seeds`, or the best unused point."""
     used = sample.used[:count]
@@ -311,7 +311,7 @@ def _seeds(sample, count, radius, scale, periodic, no_minima, max_seeds, seeds):
     return nseeds
 
 
-@njit(cache=True)
+@kernel
 def first_solution(problem, state, search, hints, out):
     """:func:`pinik.search.minimize` in first-solution mode, fused with the chain kernels.
 
@@ -360,7 +360,7 @@ def first_solution(problem, state, search, hints, out):
     return False, rounds, local_count, 0
 
 
-@njit(cache=True)
+@kernel
 def first_solution_batch(problem, seeds, search, hints, out, meta):
     """:func:`first_solution` for many targets: ``problem``'s goal holds one row per target.
 
@@ -395,7 +395,7 @@ class _Minima(NamedTuple):
     info: np.ndarray  # position and orientation error (cap, 2)
 
 
-@njit(cache=True)
+@kernel
 def _end_point(start, problem, scratch):
     """One local search from ``start``, its end point left in ``scratch.trial``.
 
@@ -419,7 +419,7 @@ def _end_point(start, problem, scratch):
     return ok, f, pe, oe
 
 
-@njit(cache=True)
+@kernel
 def _pairwise_sum(v, n):
     """Sum of ``v[:n]`` in numpy's pairwise order (``np.add.reduce``; n ≤ 128), bit for bit."""
     if n < 8:
@@ -446,7 +446,7 @@ def _pairwise_sum(v, n):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _distance(x, m, periodic, squares):
     """``Box.distance(m, x)``: periodic coordinates the short way round, summed as numpy does."""
     d = x.shape[0]
@@ -458,7 +458,7 @@ def _distance(x, m, periodic, squares):
     return math.sqrt(_pairwise_sum(squares, d))
 
 
-@njit(cache=True)
+@kernel
 def _absorb(x, f, pe, oe, minima, count, distinct, near, periodic, squares):
     """Merge a successful end point into the minima (as :func:`merge_minima` does).
 
@@ -475,7 +475,7 @@ def _absorb(x, f, pe, oe, minima, count, distinct, near, periodic, squares):
     return count + 1 if j == count else count
 
 
-@njit(cache=True)
+@kernel
 def _repel(thetas, known, nknown, box, gamma, u, out):
     """Add the paper's repulsion r (Eq. 2) from ``known[:nknown]`` to ``out``, row by row.
 
@@ -532,7 +532,7 @@ let any better end point merged into a minimum take its place."""
 MERGE_FAILED, MERGE_HIT, MERGE_MOVED, MERGE_NEW = 0, 1, 2, 3
 
 
-@njit(cache=True)
+@kernel
 def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, near, periodic, what,
                  where):  # fmt: skip
     """Merge a batch of local search end points into the minima, in order (compiled).
@@ -567,7 +567,7 @@ def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, near,
     return count
 
 
-@njit(cache=True)
+@kernel
 def first_lowest(f, current, have):
     """The end point that becomes the closest one, scanning ``f`` in order, or −1.
 
@@ -584,7 +584,7 @@ def first_lowest(f, current, have):
     return j
 
 
-@njit(cache=True)
+@kernel
 def _keep_closest(closest, x, f, ok, pe, oe, closest_f, any_run):
     """Make the end point x the closest one if its objective is lower (or it is the first).
 
@@ -601,7 +601,7 @@ def _keep_closest(closest, x, f, ok, pe, oe, closest_f, any_run):
     return f
 
 
-@njit(cache=True)
+@kernel
 def _merge(x, f, minima_x, minima_f, hits, count, distinct, near, periodic, squares):
     """Merge one successful end point into the first ``count`` minima (see :func:`merge_minima`).
 
@@ -629,7 +629,7 @@ def _merge(x, f, minima_x, minima_f, hits, count, distinct, near, periodic, squa
     return count, True
 
 
-@njit(cache=True)
+@kernel
 def unseen_volume(w, n):
     """Posterior expected relative volume of the regions of attraction not yet seen.
 
@@ -642,7 +642,7 @@ def unseen_volume(w, n):
     return w * (w + 1.0) / (n * (n - 1.0))
 
 
-@njit(cache=True)
+@kernel
 def stop_code(solutions, w, n, max_minima, bayes, unseen):
     """The stop code after a batch of local searches (enough minima, Bayes), or -1.
 
@@ -668,7 +668,7 @@ def stop_code(solutions, w, n, max_minima, bayes, unseen):
     return -1
 
 
-@njit(cache=True)
+@kernel
 def task_rank(goal):
     """Rows of the target's residual that constrain the tip (position 3, pose 6, upright 5)."""
     kind = int(goal[GOAL_KIND])
@@ -679,7 +679,7 @@ def task_rank(goal):
     return 5
 
 
-@njit(cache=True)
+@kernel
 def walk_starts(problem, x, step, away, has_away, out):
     """Start points one ``step`` along a curve of solutions through the solution ``x``.
 
@@ -726,7 +726,7 @@ def walk_starts(problem, x, step, away, has_away, out):
     return count
 
 
-@njit(cache=True)
+@kernel
 def all_solutions(problem, state, search, several, hints, minima, closest, meta):
     """:func:`pinik.search.minimize` looking for several minima, fused with the chain kernels.
 

@@ -12,10 +12,10 @@ unchanged, a UR5 several-solutions search a few per cent slower).
 """
 
 import numpy as np
-from numba import njit
 from numba.extending import overload
 
 from .descent import lm, make_work
+from .jit import kernel
 from .kinematics import objective_batch
 from .sets import make_set_work, set_lm, set_objective_batch, set_rank
 
@@ -118,7 +118,7 @@ def _walk_starts(problem, x, step, away, has_away, out):
     return lambda problem, x, step, away, has_away, out: 0
 
 
-@njit(cache=True)
+@kernel
 def lm_batch(problem, thetas, first_only, status, perr, oerr, iters):
     """Run :func:`problem_lm` from every row of ``thetas`` (in place), in order.
 
@@ -139,7 +139,7 @@ def lm_batch(problem, thetas, first_only, status, perr, oerr, iters):
     return count
 
 
-@njit(cache=True)
+@kernel
 def objective_rows(problem, thetas, out):
     """:func:`problem_objective` at each row of ``thetas``, without repulsion."""
     none = np.empty((0, thetas.shape[1]))

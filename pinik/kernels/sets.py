@@ -28,9 +28,9 @@ differences.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from .descent import damped_step, project
+from .jit import kernel
 from .kinematics import fk, jacobian, repulsion, residual, residual_jacobian
 from .layout import (
     ALPHA,
@@ -71,7 +71,7 @@ class SetWork(NamedTuple):
     free: np.ndarray  # (dof,)
 
 
-@njit(cache=True)
+@kernel
 def term_rows(goal):
     """Residual rows of each term (3 for a position, 6 otherwise) and their total."""
     k = goal.shape[0]
@@ -83,7 +83,7 @@ def term_rows(goal):
     return rows, total
 
 
-@njit(cache=True)
+@kernel
 def set_rank(goal):
     """Rows of the set's residual that constrain the tree (position 3, pose 6, upright 5 each)."""
     total = 0
@@ -93,7 +93,7 @@ def set_rank(goal):
     return total
 
 
-@njit(cache=True)
+@kernel
 def make_set_work(n, problem):
     """Scratch arrays of a set search with n degrees of freedom."""
     links, axes, box, goal, opts, link_start, axis_start, terms = problem
@@ -110,7 +110,7 @@ def make_set_work(n, problem):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@kernel
 def set_fk(theta, problem, Rs, ps, origins, zaxes):
     """Every chain's tip placement, joint origins and world axes at ``theta``."""
     links, axes, box, goal, opts, link_start, axis_start, terms = problem
@@ -120,7 +120,7 @@ def set_fk(theta, problem, Rs, ps, origins, zaxes):
            origins[a0:a1], zaxes[a0:a1])  # fmt: skip
 
 
-@njit(cache=True)
+@kernel
 def _relative(Ra, pa, Rb, pb, R, p):
     """Frame b's placement in frame a's: R = R_aᵀ R_b, p = R_aᵀ (p_b − p_a)."""
     dx, dy, dz = pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]
@@ -130,7 +130,7 @@ def _relative(Ra, pa, Rb, pb, R, p):
             R[i, j] = Ra[0, i] * Rb[0, j] + Ra[1, i] * Rb[1, j] + Ra[2, i] * Rb[2, j]
 
 
-@njit(cache=True)
+@kernel
 def set_residual(problem, work, weight, e, w):
     """The stacked residual e of every term from the chains' placements in ``work``.
 
@@ -156,7 +156,7 @@ def set_residual(problem, work, weight, e, w):
     return m, pmax, omax, psum, osum
 
 
-@njit(cache=True)
+@kernel
 def set_jacobian(problem, work, weight):
     """The stacked residual Jacobian ``work.Jr``.
 
@@ -192,7 +192,7 @@ def set_jacobian(problem, work, weight):
                           work.tmp33)  # fmt: skip
 
 
-@njit(cache=True)
+@kernel
 def set_residual_and_jacobian(theta, problem, weight, e, J):
     """Stacked residual and Jacobian at one configuration (for tests and callers outside the LM).
 
@@ -209,7 +209,7 @@ def set_residual_and_jacobian(theta, problem, weight, e, J):
     return m, pmax, omax
 
 
-@njit(cache=True)
+@kernel
 def set_objective_batch(problem, thetas, known, nknown, gamma, u, out):
     """The set's objective Σ_k (‖p_k − p_d,k‖ + α·angle_k) + r at each row of ``thetas``."""
     box, opts = problem[2], problem[4]
@@ -224,7 +224,7 @@ def set_objective_batch(problem, thetas, known, nknown, gamma, u, out):
         out[s] = val
 
 
-@njit(cache=True)
+@kernel
 def set_lm(theta, problem, work):
     """Levenberg-Marquardt on the stacked residual of every term (as :func:`~.descent.lm`).
 
