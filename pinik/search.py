@@ -313,6 +313,8 @@ class SearchStats(NamedTuple):
         stop_reason: why the search stopped.
         elapsed: wall-clock time [s].
         solutions: distinct successful minima found.
+        compile_time: the part of ``elapsed`` spent compiling kernels [s]: 0 once
+            they are compiled (see :mod:`pinik.kernels.jit`).
     """
 
     rounds: int
@@ -322,6 +324,7 @@ class SearchStats(NamedTuple):
     stop_reason: str
     elapsed: float
     solutions: int = 0
+    compile_time: float = 0.0
 
     @property
     def estimated_minima(self) -> float:

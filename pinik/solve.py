@@ -17,7 +17,7 @@ import functools
 import math
 import time
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -27,6 +27,7 @@ import pinocchio as pin
 from . import kernels
 from .checks import check_count, check_flag, check_number, check_seed, check_time_limit
 from .errors import InvalidArgumentError
+from .kernels.jit import compile_seconds
 from .local import ChainProblem, first_result, search_arguments
 from .robot import Robot
 from .search import (
@@ -155,6 +156,7 @@ class IKResult:
                 "estimated_solutions": self.stats.estimated_minima,
                 "stop_reason": self.stats.stop_reason,
                 "elapsed": self.stats.elapsed,
+                "compile_time": self.stats.compile_time,
             },
         }
 
@@ -294,6 +296,22 @@ def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
     return np.ascontiguousarray(theta)
 
 
+def counts_compile_time(solver: Callable[..., IKResult]) -> Callable[..., IKResult]:
+    """``solver``, its result's ``stats.compile_time`` the seconds it spent compiling kernels."""
+
+    @functools.wraps(solver)
+    def counted(*args, **kwargs) -> IKResult:
+        before = compile_seconds()
+        result = solver(*args, **kwargs)
+        spent = compile_seconds() - before
+        if spent > 0.0:
+            result = replace(result, stats=result.stats._replace(compile_time=spent))
+        return result
+
+    return counted
+
+
+@counts_compile_time
 def solve(
     robot: Robot,
     target: Target | pin.SE3 | TargetSet | Mapping[str, Target] | Sequence[Target],
