@@ -132,3 +132,41 @@ def test_installed_command_runs_the_demo_and_says_where_benchmarks_are(venv, tmp
     assert bench.returncode == 2
     lines = bench.stderr.strip().splitlines()
     assert len(lines) == 1 and "python scripts/bench_ik.py --targets 5" in lines[0], bench.stderr
+
+
+def test_the_wheel_ships_compiled_kernels_and_a_fresh_install_does_not_compile(
+    built, venv, tmp_path
+):
+    wheel, _ = built
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert "pinik/kernels/compiled/KEY" in names
+    assert any(n.startswith("pinik/kernels/compiled/kernels/mlsl.") for n in names)
+    shipped = zipfile.ZipFile(wheel).read("pinik/kernels/compiled/KEY").decode().strip()
+    installed_key = _run(
+        [venv / "bin" / "python", "-c", "from pinik.kernels import jit; print(jit.kernel_key())"],
+        cwd=tmp_path,
+    ).stdout.strip()
+    if shipped != installed_key:
+        pytest.skip("the wheel was built with other numba/numpy versions than this environment's")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env.pop("PINIK_KERNEL_CACHE", None)
+    for name in ("HOME", "XDG_CACHE_HOME", "NUMBA_CACHE_DIR"):
+        (tmp_path / name).mkdir()
+        env[name] = str(tmp_path / name)
+    script = textwrap.dedent(
+        """
+        import numpy as np, pinik
+        from pinik.kernels import jit
+        arm = pinik.load_robot("paper_arm")
+        pose = arm.fk(np.array([0.3, 1.2, -0.8, 0.5, 0.9, -0.4]) + 0.1)
+        one = pinik.solve(arm, pinik.Target.pose(pose.translation, pose.rotation), seed=3)
+        every = pinik.solve(arm, pinik.Target.position(pose.translation), all_solutions=True)
+        print(one.reached, every.reached, one.stats.compile_time, jit.compile_seconds())
+        """
+    )
+    command = [venv / "bin" / "python", "-c", script]
+    proc = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["True", "True", "0.0", "0.0"], proc.stdout + proc.stderr
+    assert "compiling" not in proc.stderr
+    assert (tmp_path / "NUMBA_CACHE_DIR" / "pinik" / f"kernels-{installed_key}" / "KEY").is_file()
