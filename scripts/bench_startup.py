@@ -131,7 +131,7 @@ def empty_caches(folder: Path) -> dict[str, str]:
     env.pop("PINIK_KERNEL_CACHE", None)
     for name in ("HOME", "XDG_CACHE_HOME", "NUMBA_CACHE_DIR"):
         path = folder / name.lower()
-        path.mkdir()
+        path.mkdir(parents=True)
         env[name] = str(path)
     return env
 
