@@ -174,16 +174,13 @@ def check_box(box, lower: np.ndarray, upper: np.ndarray, continuous: np.ndarray)
     inside the limits, or entries beyond ±1e6 on a continuous joint raise
     :class:`~pinik.InvalidArgumentError`.
     """
-    from .search import Box
-
     dof = lower.shape[0]
-    if isinstance(box, Box):  # finite, lower <= upper, of one length: checked when it was made
-        if box.dim != dof:
-            raise InvalidArgumentError(f"box has {box.dim} coordinates; the robot has {dof}")
-        arr = np.empty((dof, 4))
-        arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3] = box.lower, box.upper, box.periodic, box.center
-        return _within_limits(arr, lower, upper, continuous)
     if hasattr(box, "lower") and hasattr(box, "periodic") and hasattr(box, "center"):
+        # a pinik.search.Box (or anything with its parts): its rows, checked like an array's
+        if np.shape(box.lower) != (dof,):
+            raise InvalidArgumentError(
+                f"box has {np.size(box.lower)} coordinates; the robot has {dof}"
+            )
         try:
             box = np.column_stack([box.lower, box.upper, box.periodic, box.center])
         except ValueError:

@@ -27,7 +27,7 @@ Nothing outside this package indexes into the kernels' arrays.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
@@ -52,7 +52,6 @@ from .problems import lm_batch, objective_rows
 from .sets import set_rank, set_residual_and_jacobian, term_rows
 
 if TYPE_CHECKING:
-    from ..chain import Chain
     from ..search import Box, SearchOptions
 
 __all__ = [
@@ -63,6 +62,7 @@ __all__ = [
     "POSITION",
     "UPRIGHT",
     "AllSolutions",
+    "ChainArrays",
     "FirstSearch",
     "FirstSolution",
     "FirstSolutions",
@@ -91,6 +91,22 @@ __all__ = [
     "tip_jacobian",
     "walk",
 ]
+
+
+class ChainArrays(Protocol):
+    """What the kernels read of a chain (:class:`pinik.chain.Chain` has it)."""
+
+    @property
+    def links(self) -> np.ndarray:
+        """Joint and tip placements (n + 1, 12), see :mod:`~pinik.kernels.layout`."""
+
+    @property
+    def axes(self) -> np.ndarray:
+        """Joint axes and couplings (n, 7)."""
+
+    @property
+    def box(self) -> np.ndarray:
+        """The joint box (dof, 4)."""
 
 
 class Options(NamedTuple):
@@ -204,7 +220,7 @@ class SetKernel(NamedTuple):
 
 
 def set_kernel(
-    chains: Sequence[Chain],
+    chains: Sequence[ChainArrays],
     goals: Sequence[np.ndarray],
     frames: Sequence[tuple[int, int]],
     opts: np.ndarray,
@@ -350,7 +366,7 @@ def box_array(box: Box) -> np.ndarray:
 
 
 def kernel(
-    chain: Chain, goal: np.ndarray, opts: np.ndarray, box: np.ndarray | None = None
+    chain: ChainArrays, goal: np.ndarray, opts: np.ndarray, box: np.ndarray | None = None
 ) -> Kernel:
     """The one place a :class:`Kernel` is built.
 
