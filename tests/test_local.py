@@ -77,7 +77,7 @@ def test_unreachable_best_is_the_closest_of_every_local_end_point(ur5):
 
 def test_compiled_wrap_is_pythons_float_modulo_bit_for_bit():
     """The periodic difference of the compiled merge and repulsion is (t + π) % 2π − π exactly."""
-    from pinik.kernels.mlsl import wrap
+    from pinik.kernels.curves import wrap
 
     rng = np.random.default_rng(0)
     edges = [0.0, -0.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi, 3 * np.pi, 1e300, -1e300]

@@ -32,7 +32,8 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol
 import numpy as np
 
 from . import layout
-from .kinematics import fk_batch, residual_and_jacobian, tip_jacobian
+from .curves import walk_starts
+from .kinematics import fk_batch, residual_and_jacobian, task_rank, tip_jacobian
 from .layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
 from .mlsl import (
     STOP_BAYES,
@@ -43,8 +44,6 @@ from .mlsl import (
     _Minima,
     _repel,
     first_solution_batch,
-    task_rank,
-    walk_starts,
 )
 from .mlsl import all_solutions as _all_solutions
 from .mlsl import first_solution as _first_solution

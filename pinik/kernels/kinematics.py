@@ -386,3 +386,14 @@ def tip_jacobian(theta, links, axes, J):
     zaxes = np.empty((n, 3))
     fk(theta, links, axes, R, p, origins, zaxes)
     jacobian(p, origins, zaxes, axes, J)
+
+
+@kernel
+def task_rank(goal):
+    """Rows of the target's residual that constrain the tip (position 3, pose 6, upright 5)."""
+    kind = int(goal[GOAL_KIND])
+    if kind == POSITION:
+        return 3
+    if kind == POSE:
+        return 6
+    return 5

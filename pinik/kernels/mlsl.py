@@ -18,20 +18,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .descent import Work, project
+from .curves import joint_distance, wrap
+from .descent import Work
 from .jit import kernel
-from .kinematics import residual_and_jacobian
 from .layout import (
     ALPHA,
     BOX_PERIODIC,
     GEODESIC,
-    GOAL_KIND,
     METRIC,
-    POSE,
-    POSITION,
     REACH_ORIENTATION,
     REACH_POSITION,
-    WEIGHT,
 )
 from .problems import (
     problem_lm,
@@ -50,22 +46,6 @@ def critical_distance(k_samples: int, dim: int, sigma: float) -> float:
         return np.inf
     value = math.gamma(1 + dim / 2) * sigma * math.log(k_samples) / k_samples
     return value ** (1.0 / dim) / math.sqrt(math.pi)
-
-
-_PI = np.pi
-_TWO_PI = 2.0 * np.pi
-
-
-@kernel
-def wrap(t):
-    """``(t + π) % 2π − π`` with Python's float modulo, bit for bit.
-
-    The division is skipped when t + π already lies in [0, 2π) (then the modulo is t + π).
-    """
-    a = t + _PI
-    if 0.0 <= a < _TWO_PI:
-        return a - _PI
-    return a % _TWO_PI - _PI
 
 
 @kernel
@@ -420,45 +400,6 @@ def _end_point(start, problem, scratch):
 
 
 @kernel
-def _pairwise_sum(v, n):
-    """Sum of ``v[:n]`` in numpy's pairwise order (``np.add.reduce``; n ≤ 128), bit for bit."""
-    if n < 8:
-        s = 0.0
-        for i in range(n):
-            s += v[i]
-        return s
-    r0, r1, r2, r3, r4, r5, r6, r7 = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]
-    i = 8
-    while i + 8 <= n:
-        r0 += v[i]
-        r1 += v[i + 1]
-        r2 += v[i + 2]
-        r3 += v[i + 3]
-        r4 += v[i + 4]
-        r5 += v[i + 5]
-        r6 += v[i + 6]
-        r7 += v[i + 7]
-        i += 8
-    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        s += v[i]
-        i += 1
-    return s
-
-
-@kernel
-def _distance(x, m, periodic, squares):
-    """``Box.distance(m, x)``: periodic coordinates the short way round, summed as numpy does."""
-    d = x.shape[0]
-    for c in range(d):
-        t = x[c] - m[c]
-        if periodic[c]:
-            t = wrap(t)
-        squares[c] = t * t
-    return math.sqrt(_pairwise_sum(squares, d))
-
-
-@kernel
 def _absorb(x, f, pe, oe, minima, count, distinct, near, periodic, squares):
     """Merge a successful end point into the minima (as :func:`merge_minima` does).
 
@@ -612,7 +553,7 @@ def _merge(x, f, minima_x, minima_f, hits, count, distinct, near, periodic, squa
         best = np.inf
         j = 0
         for k in range(count):
-            s = _distance(x, minima_x[k], periodic, squares)
+            s = joint_distance(x, minima_x[k], periodic, squares)
             if s < best:
                 best = s
                 j = k
@@ -666,64 +607,6 @@ def stop_code(solutions, w, n, max_minima, bayes, unseen):
         if unseen > 0.0 and unseen_volume(w, n) < unseen:
             return STOP_BAYES
     return -1
-
-
-@kernel
-def task_rank(goal):
-    """Rows of the target's residual that constrain the tip (position 3, pose 6, upright 5)."""
-    kind = int(goal[GOAL_KIND])
-    if kind == POSITION:
-        return 3
-    if kind == POSE:
-        return 6
-    return 5
-
-
-@kernel
-def walk_starts(problem, x, step, away, has_away, out):
-    """Start points one ``step`` along a curve of solutions through the solution ``x``.
-
-    When the chain has one joint more than the target constrains (a 7-joint arm
-    and a pose, a 6-joint arm and an upright target), the solutions through a
-    regular solution form a curve whose tangent is the null vector of the
-    residual's Jacobian. The starts are ``x ± step·t`` (projected into the box);
-    with ``has_away`` the one nearer ``away`` (the minimum the walk came from) is
-    left out. ``out`` (2, d) receives them. Returns how many (0: no curve here, or
-    a singular point, or another number of free joints).
-    """
-    links, axes, box, goal, opts = problem
-    d = x.shape[0]
-    if d - task_rank(goal) != 1:
-        return 0
-    e = np.empty(6)
-    J = np.empty((6, d))
-    m, _, _ = residual_and_jacobian(x, links, axes, goal, opts[WEIGHT], e, J)
-    _, S, Vt = np.linalg.svd(J[:m])
-    if S[d - 2] <= 1e-9 * S[0]:
-        return 0
-    periodic = np.empty(d, dtype=np.bool_)
-    for j in range(d):
-        periodic[j] = box[j, BOX_PERIODIC] > 0.5
-    squares = np.empty(d)
-    count = 0
-    near = np.inf
-    for sign in (1.0, -1.0):
-        for j in range(d):
-            out[count, j] = x[j] + sign * step * Vt[d - 1, j]
-        project(out[count], box)
-        if not has_away:
-            count += 1
-            continue
-        dist = _distance(out[count], away, periodic, squares)
-        if count == 0:
-            near = dist
-            count = 1
-        elif dist < near:
-            return 1  # the first start leads away
-        else:
-            out[0, :] = out[1]
-            return 1
-    return count
 
 
 @kernel

@@ -14,9 +14,10 @@ unchanged, a UR5 several-solutions search a few per cent slower).
 import numpy as np
 from numba.extending import overload
 
+from .curves import walk_starts
 from .descent import lm, make_work
 from .jit import kernel
-from .kinematics import objective_batch
+from .kinematics import objective_batch, task_rank
 from .sets import make_set_work, set_lm, set_objective_batch, set_rank
 
 _CHAIN = 5
@@ -60,7 +61,7 @@ def problem_sums(problem):
 def problem_walk_starts(problem, x, step, away, has_away, out):
     """Start points along the curve of solutions through ``x`` (compiled code only).
 
-    A chain's come from :func:`pinik.kernels.mlsl.walk_starts`; a set has none
+    A chain's come from :func:`pinik.kernels.curves.walk_starts`; a set has none
     (its searches do not walk).
     """
     raise NotImplementedError
@@ -93,8 +94,6 @@ def _work(n, problem):
 
 @overload(problem_rank)
 def _rank(problem):
-    from .mlsl import task_rank
-
     if _is_chain(problem):
         return lambda problem: task_rank(problem[3])
     return lambda problem: set_rank(problem[3])
@@ -109,8 +108,6 @@ def _sums(problem):
 
 @overload(problem_walk_starts)
 def _walk_starts(problem, x, step, away, has_away, out):
-    from .mlsl import walk_starts
-
     if _is_chain(problem):
         return lambda problem, x, step, away, has_away, out: walk_starts(
             problem, x, step, away, has_away, out

@@ -1,0 +1,119 @@
+"""The curve of solutions through a redundant chain's solution, and the joint distances on it.
+
+When a chain has one joint more than its target constrains, its solutions form
+curves; the several-solutions search walks along them (:func:`walk_starts`).
+The distances it measures (:func:`joint_distance`, periodic joints the short way
+round, :func:`wrap`) are those of :meth:`pinik.search.Box.distance`, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .descent import project
+from .jit import kernel
+from .kinematics import residual_and_jacobian, task_rank
+from .layout import BOX_PERIODIC, WEIGHT
+
+_PI = np.pi
+_TWO_PI = 2.0 * np.pi
+
+
+@kernel
+def wrap(t):
+    """``(t + π) % 2π − π`` with Python's float modulo, bit for bit.
+
+    The division is skipped when t + π already lies in [0, 2π) (then the modulo is t + π).
+    """
+    a = t + _PI
+    if 0.0 <= a < _TWO_PI:
+        return a - _PI
+    return a % _TWO_PI - _PI
+
+
+@kernel
+def pairwise_sum(v, n):
+    """Sum of ``v[:n]`` in numpy's pairwise order (``np.add.reduce``; n ≤ 128), bit for bit."""
+    if n < 8:
+        s = 0.0
+        for i in range(n):
+            s += v[i]
+        return s
+    r0, r1, r2, r3, r4, r5, r6, r7 = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]
+    i = 8
+    while i + 8 <= n:
+        r0 += v[i]
+        r1 += v[i + 1]
+        r2 += v[i + 2]
+        r3 += v[i + 3]
+        r4 += v[i + 4]
+        r5 += v[i + 5]
+        r6 += v[i + 6]
+        r7 += v[i + 7]
+        i += 8
+    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        s += v[i]
+        i += 1
+    return s
+
+
+@kernel
+def joint_distance(x, m, periodic, squares):
+    """``Box.distance(m, x)``: periodic coordinates the short way round, summed as numpy does."""
+    d = x.shape[0]
+    for c in range(d):
+        t = x[c] - m[c]
+        if periodic[c]:
+            t = wrap(t)
+        squares[c] = t * t
+    return math.sqrt(pairwise_sum(squares, d))
+
+
+@kernel
+def walk_starts(problem, x, step, away, has_away, out):
+    """Start points one ``step`` along a curve of solutions through the solution ``x``.
+
+    When the chain has one joint more than the target constrains (a 7-joint arm
+    and a pose, a 6-joint arm and an upright target), the solutions through a
+    regular solution form a curve whose tangent is the null vector of the
+    residual's Jacobian. The starts are ``x ± step·t`` (projected into the box);
+    with ``has_away`` the one nearer ``away`` (the minimum the walk came from) is
+    left out. ``out`` (2, d) receives them. Returns how many (0: no curve here, or
+    a singular point, or another number of free joints).
+    """
+    links, axes, box, goal, opts = problem
+    d = x.shape[0]
+    if d - task_rank(goal) != 1:
+        return 0
+    e = np.empty(6)
+    J = np.empty((6, d))
+    m, _, _ = residual_and_jacobian(x, links, axes, goal, opts[WEIGHT], e, J)
+    _, S, Vt = np.linalg.svd(J[:m])
+    if S[d - 2] <= 1e-9 * S[0]:
+        return 0
+    periodic = np.empty(d, dtype=np.bool_)
+    for j in range(d):
+        periodic[j] = box[j, BOX_PERIODIC] > 0.5
+    squares = np.empty(d)
+    count = 0
+    near = np.inf
+    for sign in (1.0, -1.0):
+        for j in range(d):
+            out[count, j] = x[j] + sign * step * Vt[d - 1, j]
+        project(out[count], box)
+        if not has_away:
+            count += 1
+            continue
+        dist = joint_distance(out[count], away, periodic, squares)
+        if count == 0:
+            near = dist
+            count = 1
+        elif dist < near:
+            return 1  # the first start leads away
+        else:
+            out[0, :] = out[1]
+            return 1
+    return count
