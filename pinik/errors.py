@@ -68,6 +68,14 @@ class InvalidTargetError(PinikError):
     """A target with NaN or infinite entries, a wrong shape, or a matrix that is not a rotation."""
 
 
+class InvalidPoseError(InvalidTargetError):
+    """A pose in no form pinik takes, or a malformed one (a 4x4 not rigid, a zero quaternion).
+
+    A pose is a :class:`pinik.Target`, a ``pinocchio.SE3``, a 4x4 homogeneous
+    matrix, (position, quaternion x y z w) or (position, 3x3 rotation).
+    """
+
+
 class InvalidArgumentError(PinikError, ValueError):
     """An argument outside its allowed range (a negative tolerance, a wrong-sized q, ...)."""
 

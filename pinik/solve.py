@@ -41,7 +41,7 @@ from .search import (
 )
 from .setsolve import solve_set
 from .settings import Settings, resolve_settings
-from .targets import Target
+from .targets import Target, as_target
 from .targetset import TargetSet, is_target_set
 
 if TYPE_CHECKING:
@@ -160,23 +160,20 @@ class IKResult:
 
 
 def check_target(robot: Robot, target: object, time_limit: float | None = None) -> Target:
-    """The checked target of a solve (a ``pinocchio.SE3`` becomes a pose target).
+    """The checked target of a solve (a pose in any form becomes a pose target).
 
     Raises:
-        InvalidArgumentError: ``robot`` is no :class:`~pinik.Robot`, ``target`` no
-            target, or ``time_limit`` no positive number.
+        InvalidArgumentError: ``robot`` is no :class:`~pinik.Robot`, or ``time_limit``
+            no positive number.
+        InvalidPoseError: ``target`` is neither a target nor a pose
+            (:func:`pinik.targets.as_target` names the forms).
     """
     if not isinstance(robot, Robot):
         raise InvalidArgumentError(
             f"robot must be a pinik.Robot (from pinik.load_robot), got {type(robot).__name__}"
         )
-    if isinstance(target, pin.SE3):
-        target = Target.pose(target)
-    if not isinstance(target, Target):
-        raise InvalidArgumentError(
-            "target must be a pinik.Target (Target.pose, Target.position or Target.upright), "
-            f"got {type(target).__name__}"
-        )
+    if type(target) is not Target:
+        target = as_target(target)
     check_time_limit(time_limit)
     return target
 
@@ -296,7 +293,13 @@ def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
 
 def solve(
     robot: Robot,
-    target: Target | pin.SE3 | TargetSet | Mapping[str, Target] | Sequence[Target],
+    target: Target
+    | pin.SE3
+    | np.ndarray
+    | tuple
+    | TargetSet
+    | Mapping[str, Target]
+    | Sequence[Target],
     *,
     all_solutions: bool = False,
     max_solutions: int | None = None,
@@ -317,7 +320,9 @@ def solve(
     Args:
         robot: the chain, from :func:`pinik.load_robot` (a tree with ``tips=[...]``
             for target sets).
-        target: a :class:`~pinik.Target` (or a ``pinocchio.SE3`` pose) for the tip;
+        target: a :class:`~pinik.Target` for the tip, or a pose in any form
+            (a ``pinocchio.SE3``, a 4x4 homogeneous matrix, (position, quaternion
+            x y z w) or (position, 3x3 rotation); see :func:`pinik.targets.as_target`);
             or a target set: a mapping ``{frame: Target}``, a list of targets
             made with ``frame=`` or :meth:`~pinik.Target.relative`, or a
             :class:`pinik.targetset.TargetSet`. Every term of a set must be met;

@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Sequence
+import numbers
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import overload
 
@@ -30,7 +31,7 @@ import pinocchio as pin
 from numba import njit
 
 from . import kernels
-from .errors import InvalidTargetError
+from .errors import InvalidPoseError, InvalidTargetError
 from .kernels import layout
 from .robot import Robot
 
@@ -245,18 +246,22 @@ class Target:
         """Reach a full pose (position and orientation).
 
         Args:
-            position: target position [m], shape (3,), or a ``pinocchio.SE3``.
-            rotation: target orientation, a 3x3 rotation matrix (omit with an SE3).
+            position: target position [m], shape (3,); or the whole pose in any
+                form :func:`as_target` takes (a ``pinocchio.SE3``, a 4x4 homogeneous
+                matrix, (position, quaternion) or (position, rotation)).
+            rotation: target orientation, a 3x3 rotation matrix or a unit
+                quaternion (x, y, z, w) (omit it when ``position`` is a whole pose).
             frame: the frame that must reach it, in a target set (default: the tip).
+
+        Raises:
+            InvalidPoseError: a pose in no accepted form, or a malformed one.
         """
-        if isinstance(position, pin.SE3):
-            if rotation is not None:
-                raise InvalidTargetError("pass either an SE3 or a position and a rotation")
-            position, rotation = position.translation, position.rotation
-        if rotation is None:
-            raise InvalidTargetError("a pose target needs a rotation (3x3) or an SE3")
-        return cls._checked(TargetKind.POSE, _vector(position, "position"), _rotation(rotation),
-                            frame=frame)  # fmt: skip
+        if isinstance(position, Target) and rotation is None:
+            if position.kind is not TargetKind.POSE:
+                raise InvalidPoseError(
+                    f"Target.pose of a {position.kind.name.lower()} target; {POSE_FORMS}"
+                )
+        return as_target(position, rotation, frame=frame)
 
     @classmethod
     def upright(
@@ -285,8 +290,8 @@ class Target:
         Args:
             frame_a: the frame the goal is measured in (e.g. the left gripper).
             frame_b: the frame that must be there (e.g. the right gripper).
-            pose: b's placement in a: a ``pinocchio.SE3`` or (4, 4) matrix (a pose
-                target), or a position (3,) [m] (orientation free).
+            pose: b's placement in a: a pose in any form :func:`as_target` takes (a
+                pose target), or a position (3,) [m] (orientation free).
 
         Returns:
             A pose or position target on ``frame_b`` with ``relative_to=frame_a``;
@@ -295,21 +300,11 @@ class Target:
         a, b = _frame_name(frame_a, "frame_a"), _frame_name(frame_b, "frame_b")
         if a == b:
             raise InvalidTargetError(f"a relative target needs two frames, got {a!r} twice")
-        if isinstance(pose, pin.SE3):
-            placement = pose
-        else:
-            arr = np.asarray(pose, dtype=float) if _is_numeric(pose) else None
-            if arr is not None and arr.shape == (3,):
-                return cls._checked(TargetKind.POSITION, _vector(arr, "pose"), frame=b,
-                                    relative_to=a)  # fmt: skip
-            if arr is None or arr.shape != (4, 4):
-                raise InvalidTargetError(
-                    "pose must be a pinocchio.SE3, a (4, 4) matrix or a position (3,), "
-                    f"got {pose!r:.80}"
-                )
-            placement = pin.SE3(_rotation(arr[:3, :3]), _vector(arr[:3, 3], "pose"))
-        return cls._checked(TargetKind.POSE, _vector(placement.translation, "pose"),
-                            _rotation(placement.rotation), frame=b, relative_to=a)  # fmt: skip
+        arr = np.asarray(pose, dtype=float) if _is_numeric(pose) else None
+        if arr is not None and arr.shape == (3,):
+            return cls._checked(TargetKind.POSITION, _vector(arr, "pose"), frame=b,
+                                relative_to=a)  # fmt: skip
+        return pose_target(pose_goal(pose), frame=b, relative_to=a)
 
     def on(self, frame: str) -> Target:
         """The same goal for another frame (a copy; a relative target keeps its reference)."""
@@ -374,6 +369,243 @@ class Target:
         zyx_d = pin.rpy.matrixToRpy(self.rotation_goal)[::-1]
         d = np.mod(zyx - zyx_d + np.pi, 2 * np.pi) - np.pi
         return float(np.linalg.norm(d))
+
+
+# ------------------------------------------------------------------ poses
+POSE_FORMS = (
+    "a pose is a pinik.Target, a pinocchio.SE3, a 4x4 homogeneous matrix [m], "
+    "(position [m], quaternion x y z w) or (position [m], 3x3 rotation)"
+)
+"""The forms :func:`as_target` takes, as its errors name them."""
+
+_RIGID = 1e-9
+"""Largest deviation of a 4x4 matrix's last row from (0, 0, 0, 1) that is still a rigid motion."""
+
+_GOAL_SIZE, _GOAL_POSITION, _GOAL_ROTATION = (
+    layout.GOAL_SIZE,
+    layout.GOAL_POSITION,
+    layout.GOAL_ROTATION,
+)
+_GOAL_AXIS, _GOAL_BODY_AXIS, _POSE = layout.GOAL_AXIS, layout.GOAL_BODY_AXIS, layout.POSE
+_GOAL_KIND = layout.GOAL_KIND
+
+
+@njit(cache=True)
+def _pose_goal(p, R):
+    """The kernel goal of the pose (p, R), |RᵀR − I|, det R, and whether p and R are finite."""
+    worst, det = _orthonormality(R)
+    goal = np.zeros(_GOAL_SIZE)
+    goal[_GOAL_KIND] = _POSE
+    finite = True
+    for i in range(3):
+        goal[_GOAL_POSITION + i] = p[i]
+        finite = finite and math.isfinite(p[i])
+        for j in range(3):
+            goal[_GOAL_ROTATION + 3 * i + j] = R[i, j]
+            finite = finite and math.isfinite(R[i, j])
+    goal[_GOAL_AXIS + 2] = 1.0
+    goal[_GOAL_BODY_AXIS + 2] = 1.0
+    return goal, worst, det, finite
+
+
+@njit(cache=True)
+def _quaternion_rotation(quat):
+    """The rotation matrix of a quaternion (x, y, z, w) scaled to unit length, and its norm."""
+    x, y, z, w = quat[0], quat[1], quat[2], quat[3]
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    R = np.empty((3, 3))
+    if not norm > 0.0 or not math.isfinite(norm):
+        R[:] = np.nan
+        return R, norm
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+    R[1, 0], R[1, 1], R[1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+    R[2, 0], R[2, 1], R[2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    return R, norm
+
+
+def _numbers(value, what: str) -> np.ndarray:
+    """``value`` as a C-ordered float array (a copy), or the pose error naming ``what``."""
+    if isinstance(value, (str, bytes)):
+        raise InvalidPoseError(f"{what} must be numbers, got {value!r:.60}; {POSE_FORMS}")
+    try:
+        return np.array(value, dtype=float, order="C")
+    except (TypeError, ValueError):
+        raise InvalidPoseError(f"{what} must be numbers, got {value!r:.60}; {POSE_FORMS}") from None
+
+
+def _rotation_part(value) -> np.ndarray:
+    """A 3x3 rotation, or the matrix of a quaternion (x, y, z, w) (not yet checked)."""
+    arr = _numbers(value, "rotation")
+    if arr.shape == (3, 3):
+        return arr
+    if arr.shape == (4,):
+        R, norm = _quaternion_rotation(arr)
+        if not math.isfinite(norm):
+            raise InvalidPoseError(f"the quaternion contains NaN or infinite entries: {arr}")
+        if not norm > 1e-9:
+            raise InvalidPoseError(
+                f"the quaternion (x, y, z, w) = {arr} has zero norm; give a unit quaternion"
+            )
+        return R
+    raise InvalidPoseError(
+        f"rotation must be a 3x3 matrix or a quaternion (x, y, z, w), got shape {arr.shape}; "
+        f"{POSE_FORMS}"
+    )
+
+
+@njit(cache=True)
+def _matrix_goal(T):
+    """:func:`_pose_goal` of a 4x4 matrix, and how far its last row is off 0 0 0 1."""
+    bottom = abs(T[3, 0]) + abs(T[3, 1]) + abs(T[3, 2]) + abs(T[3, 3] - 1.0)
+    goal, worst, det, finite = _pose_goal(T[:3, 3], T[:3, :3])
+    return goal, worst, det, finite, bottom
+
+
+def _matrix_goal_of(value):
+    """:func:`_matrix_goal` of a 4x4 homogeneous matrix given as numbers (its last row checked)."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.flags.c_contiguous:
+        arr = value  # read, not kept: the goal holds a copy of the numbers
+    else:
+        arr = _numbers(value, "pose")
+    if arr.shape != (4, 4):
+        got = f"an array of shape {arr.shape}" if arr.ndim else type(value).__name__
+        hint = ""
+        if arr.shape == (3,):
+            hint = (
+                " (a position alone: a pose needs a rotation; "
+                "Target.position(p) is the target of a position)"
+            )
+        elif arr.shape == (7,):
+            hint = " (7 numbers are ambiguous: give (position, quaternion x y z w) as a pair)"
+        raise InvalidPoseError(
+            f"target must be a pinik.Target or a pose, got {got}{hint}; {POSE_FORMS}"
+        )
+    goal, worst, det, finite, bottom = _matrix_goal(arr)
+    if not bottom <= _RIGID and np.isfinite(arr[3]).all():
+        raise InvalidPoseError(
+            f"the 4x4 matrix is not a rigid motion: its last row is {arr[3]}, not 0 0 0 1 "
+            "(was it written column by column?)"
+        )
+    return goal, worst, det, finite
+
+
+def is_pose_pair(value) -> bool:
+    """``value`` is one pose (or position) written as a list or tuple of numbers.
+
+    (position, rotation), a nested 4x4 or three numbers, told apart from a list
+    of targets (a target set), whose entries are targets, poses or mappings.
+    """
+    if not isinstance(value, (list, tuple)) or not value:
+        return False
+    first = value[0]
+    if isinstance(first, (np.ndarray, numbers.Real)):
+        return True
+    return isinstance(first, (list, tuple)) and bool(first) and isinstance(first[0], numbers.Real)
+
+
+def pose_goal(value, rotation=None) -> tuple[np.ndarray, float, float, bool]:
+    """The kernel goal of a pose in any form, and what :func:`pose_target` checks of it.
+
+    Args:
+        value: a ``pinocchio.SE3``, a 4x4 homogeneous matrix, a pair (position,
+            quaternion x y z w) or (position, 3x3 rotation); or the position (3,)
+            when ``rotation`` is given.
+        rotation: a 3x3 rotation or a quaternion (x, y, z, w), with a position.
+
+    Returns:
+        The goal (GOAL_SIZE,), |RᵀR − I|, det R, and whether every entry is finite.
+
+    Raises:
+        InvalidPoseError: no pose form (the message names the accepted ones), a
+            quaternion of zero norm, or a 4x4 whose last row is not 0 0 0 1.
+    """
+    if rotation is None:
+        if type(value) is pin.SE3:
+            return _matrix_goal(value.homogeneous)[:4]
+        if isinstance(value, (tuple, list)) and len(value) == 2:
+            return pose_goal(value[0], value[1])
+        if isinstance(value, pin.SE3):
+            return _matrix_goal(value.homogeneous)[:4]
+        if isinstance(value, (str, bytes, Mapping, Target)) or not _is_numeric(value):
+            raise InvalidPoseError(
+                f"target must be a pinik.Target or a pose, got {type(value).__name__}; {POSE_FORMS}"
+            )
+        return _matrix_goal_of(value)
+    if isinstance(value, (pin.SE3, Target)):
+        raise InvalidPoseError("pass either a whole pose or a position and a rotation")
+    position = _numbers(value, "position")
+    if position.shape != (3,):
+        raise InvalidPoseError(f"position must have shape (3,), got {position.shape}")
+    return _pose_goal(position, _rotation_part(rotation))
+
+
+def pose_target(found, *, frame=None, relative_to=None) -> Target:
+    """The pose target of :func:`pose_goal`'s answer, once its numbers are checked.
+
+    A rotation a little off orthonormal (|RᵀR − I| ≤ 1e-6, input noise) is
+    re-orthonormalised, as :meth:`Target.pose` always did. The target's
+    ``position_goal`` and ``rotation_goal`` are views of its ``goal``.
+
+    Raises:
+        InvalidPoseError: NaN or infinite entries, or a matrix that is not a rotation.
+    """
+    goal, worst, det, finite = found
+    if not (finite and worst <= 1e-12 and det > 0.0):  # the rare path: say what is wrong, or repair
+        try:
+            position = _vector(goal[_GOAL_POSITION:_GOAL_ROTATION], "position")
+            rotation = _rotation(goal[_GOAL_ROTATION:_GOAL_AXIS].reshape(3, 3))
+        except InvalidTargetError as exc:
+            raise InvalidPoseError(str(exc)) from None
+        goal = _pose_goal(position, rotation)[0]
+    self = object.__new__(Target)
+    fields = self.__dict__  # a frozen dataclass: filled as its own _set does, without checks
+    fields["kind"] = TargetKind.POSE
+    fields["position_goal"] = goal[_GOAL_POSITION:_GOAL_ROTATION]
+    fields["rotation_goal"] = goal[_GOAL_ROTATION:_GOAL_AXIS].reshape(3, 3)
+    fields["goal"] = goal
+    if frame is not None:
+        fields["frame"] = _frame_name(frame, "frame")
+    if relative_to is not None:
+        fields["relative_to"] = _frame_name(relative_to, "relative_to")
+    return self
+
+
+def as_target(value, rotation=None, *, frame: str | None = None) -> Target:
+    """A target from a :class:`Target` (returned as it is) or a pose in any form.
+
+    The one conversion behind every function that takes a target: a pose is a
+    :class:`Target`, a ``pinocchio.SE3``, a 4x4 homogeneous matrix [m],
+    ``(position, quaternion)`` with the quaternion as (x, y, z, w) (scaled to
+    unit length), or ``(position, rotation)`` with a 3x3 rotation matrix; or,
+    with ``rotation`` given, ``value`` is the position (3,) [m].
+
+    Args:
+        value: the target or pose.
+        rotation: the orientation (3x3 or quaternion x, y, z, w) of a position ``value``.
+        frame: the frame the pose is for, in a target set (a Target keeps its own
+            unless it has none).
+
+    Raises:
+        InvalidPoseError: no accepted form (a position alone, 7 numbers, a
+            string, ...), or a malformed one: NaN or infinite entries, a rotation
+            that is not one, a quaternion of zero norm, a 4x4 whose last row is
+            not 0 0 0 1.
+    """
+    if isinstance(value, Target) and rotation is None:
+        return value if frame is None or value.frame == frame else value.on(frame)
+    return pose_target(pose_goal(value, rotation), frame=frame)
+
+
+def _pose(value, i: int) -> Target:
+    """Pose i of a sequence (a pose target), or the error naming it."""
+    try:
+        target = as_target(value)
+    except InvalidPoseError as exc:
+        raise InvalidPoseError(f"pose {i}: {exc}") from None
+    if target.kind is not TargetKind.POSE:
+        raise InvalidPoseError(f"pose {i} is a {target.kind.name.lower()} target, not a pose")
+    return target
 
 
 def _rows(value, name: str, width: int) -> np.ndarray:
@@ -472,17 +704,32 @@ class Targets(Sequence):
 
     @classmethod
     def poses(cls, T) -> Targets:
-        """Pose targets from homogeneous matrices.
+        """Pose targets from homogeneous matrices, or from a sequence of poses in any form.
 
         Args:
-            T: tip poses in the base frame, shape (n, 4, 4) (or (n, 3, 4)) [m].
+            T: tip poses in the base frame, shape (n, 4, 4) (or (n, 3, 4)) [m]; or
+                a sequence of poses, each in a form :func:`as_target` takes
+                (``pinocchio.SE3``, 4x4, (position, quaternion), (position, rotation)).
+
+        Raises:
+            InvalidPoseError: a pose in no accepted form, or a malformed one (the
+                message names the first).
         """
-        try:
-            arr = np.array(T, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidTargetError("T must be an array of shape (n, 4, 4)") from None
+        if not (isinstance(T, np.ndarray) or _is_numeric(T)):  # SE3s, (position, rotation) pairs
+            if isinstance(T, (str, bytes)):
+                raise InvalidPoseError(f"T must be an array of shape (n, 4, 4); {POSE_FORMS}")
+            return cls.of([_pose(t, i) for i, t in enumerate(T)])
+        arr = np.array(T, dtype=float)
         if arr.ndim != 3 or arr.shape[1:] not in ((4, 4), (3, 4)):
-            raise InvalidTargetError(f"T must have shape (n, 4, 4), got {arr.shape}")
+            raise InvalidPoseError(f"T must have shape (n, 4, 4), got {arr.shape}; {POSE_FORMS}")
+        if arr.shape[1] == 4:
+            bottom = np.abs(arr[:, 3] - (0.0, 0.0, 0.0, 1.0)).max(axis=1)
+            bad = ~(bottom <= _RIGID)
+            if bad.any() and np.isfinite(arr[:, 3]).all():
+                raise InvalidPoseError(
+                    f"pose {int(np.argmax(bad))} is not a rigid motion: its last row is "
+                    f"{arr[int(np.argmax(bad)), 3]}, not 0 0 0 1 (was it written column by column?)"
+                )
         positions = _rows(arr[:, :3, 3], "T[:, :3, 3]", 3)
         return cls(_goal_rows(layout.POSE, positions, _rotations(arr[:, :3, :3], len(arr))))
 
@@ -517,19 +764,15 @@ class Targets(Sequence):
 
     @classmethod
     def of(cls, targets) -> Targets:
-        """Targets from a sequence of :class:`Target` (or ``pinocchio.SE3`` poses)."""
+        """Targets from a sequence of :class:`Target` or poses (the forms of :func:`as_target`)."""
         if isinstance(targets, Targets):
             return targets
         goals = []
         for i, t in enumerate(targets):
-            if isinstance(t, pin.SE3):
-                t = Target.pose(t)
-            if not isinstance(t, Target):
-                raise InvalidTargetError(
-                    f"targets[{i}] must be a pinik.Target or a pinocchio.SE3, "
-                    f"got {type(t).__name__}"
-                )
-            goals.append(t.goal)
+            try:
+                goals.append(as_target(t).goal)
+            except InvalidPoseError as exc:
+                raise InvalidPoseError(f"targets[{i}]: {exc}") from None
         return cls(np.array(goals, dtype=float).reshape(-1, layout.GOAL_SIZE))
 
     def __len__(self) -> int:

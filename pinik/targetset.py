@@ -27,7 +27,7 @@ from .local import ChainProblem, kernel_options
 from .robot import Robot
 from .search import Box, LocalRuns
 from .settings import Settings
-from .targets import Target
+from .targets import Target, as_target, is_pose_pair
 
 
 @dataclass(frozen=True)
@@ -77,9 +77,10 @@ class TargetSet:
 
         Args:
             robot: the robot (a tree from ``load_robot(..., tips=[...])``, or a chain).
-            targets: a mapping ``{frame: Target or pinocchio.SE3}``, a list of
-                targets with ``frame=`` (a target without one is for the robot's
-                tip), or a :class:`TargetSet`.
+            targets: a mapping ``{frame: Target or pose}`` (a pose in any form
+                :func:`pinik.targets.as_target` takes), a list of targets with
+                ``frame=`` (a target without one is for the robot's tip), or a
+                :class:`TargetSet`.
 
         Raises:
             InvalidTargetError: an empty set, an entry that is no target, or a
@@ -275,7 +276,7 @@ def is_target_set(robot: Robot, target) -> bool:
     if isinstance(target, (TargetSet, Mapping)):
         return True
     if isinstance(target, (list, tuple)):
-        return True
+        return not is_pose_pair(target)  # (position, rotation) is one pose, not a set
     if isinstance(target, Target):
         return target.relative_to is not None or target.frame not in (None, robot.tip)
     return False
@@ -284,28 +285,21 @@ def is_target_set(robot: Robot, target) -> bool:
 def _keyed(frame, target) -> Target:
     if not isinstance(frame, str):
         raise InvalidTargetError(f"a target set's keys are frame names, got {frame!r:.80}")
-    if isinstance(target, pin.SE3):
-        return Target.pose(target, frame=frame)
-    if not isinstance(target, Target):
-        raise InvalidTargetError(
-            f"the target for {frame!r} must be a pinik.Target or a pinocchio.SE3, "
-            f"got {type(target).__name__}"
-        )
-    if target.frame is not None and target.frame != frame:
+    if isinstance(target, Target) and target.frame is not None and target.frame != frame:
         raise InvalidTargetError(
             f"the target under key {frame!r} is for frame {target.frame!r}; use one name"
         )
-    return target if target.frame == frame else target.on(frame)
+    try:
+        return as_target(target, frame=frame)
+    except InvalidTargetError as exc:
+        raise type(exc)(f"the target for {frame!r}: {exc}") from None
 
 
 def _listed(target, i: int) -> Target:
-    if isinstance(target, pin.SE3):
-        return Target.pose(target)
-    if not isinstance(target, Target):
-        raise InvalidTargetError(
-            f"entry {i} of the target set must be a pinik.Target, got {type(target).__name__}"
-        )
-    return target
+    try:
+        return as_target(target)
+    except InvalidTargetError as exc:
+        raise type(exc)(f"entry {i} of the target set: {exc}") from None
 
 
 def _check_frame(robot: Robot, name: str) -> None:
@@ -384,19 +378,14 @@ def _entry_target(entry, i: int, path) -> Target:
     try:
         rotation = None
         if "rotation" in entry:
-            rotation = np.asarray(entry["rotation"], dtype=float)
+            rotation = entry["rotation"]
         elif "rpy" in entry:
             rotation = pin.rpy.rpyToMatrix(np.asarray(entry["rpy"], dtype=float))
         elif "quaternion" in entry:
-            x, y, z, w = (float(v) for v in entry["quaternion"])
-            quat = pin.Quaternion(w, x, y, z)
-            if quat.norm() < 1e-9:
-                raise InvalidTargetError(f"{where}: the quaternion is zero")
-            rotation = quat.normalized().matrix()
+            rotation = entry["quaternion"]  # x, y, z, w, as every pose of pinik
         relative = entry.get("relative_to")
         if relative is not None:
-            position = np.asarray(entry["position"], dtype=float)
-            pose = position if rotation is None else _pose_matrix(rotation, position)
+            pose = entry["position"] if rotation is None else (entry["position"], rotation)
             return Target.relative(relative, frame, pose)
         if rotation is not None:
             return Target.pose(entry["position"], rotation, frame=frame)
@@ -408,10 +397,3 @@ def _entry_target(entry, i: int, path) -> Target:
         raise InvalidTargetError(f"{where}: {exc}") from None
     except (TypeError, ValueError) as exc:
         raise InvalidTargetError(f"{where}: {exc}") from None
-
-
-def _pose_matrix(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = rotation
-    T[:3, 3] = position
-    return T

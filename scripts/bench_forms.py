@@ -7,9 +7,9 @@ the UR5's ``tool0`` placement in forward kinematics of random configurations
 within the limits. For each target, every form is made before the clock starts
 and one ``solve(robot, form, seed=i)`` is timed per form, the forms in turn (so
 the machine's drift hits them alike). The last row times ``Target.pose(p, R)``
-made inside the timed call. Each row gives the median over the targets and its
-ratio to the ``Target`` row; the answers of every form are checked to be the
-same configuration as the Target's.
+made inside the timed call. Each row gives the median over the targets, its
+ratio to the ``Target`` row, and how many answers plain Pinocchio FK does not
+put on the pose (within 1e-6 m and rad).
 
 Usage:
     PYTHONPATH=. python scripts/bench_forms.py               # 2000 targets
@@ -54,35 +54,41 @@ def run(n: int, seed: int) -> dict[str, np.ndarray]:
             except pinik.PinikError:  # a form this version of pinik does not take
                 refused.add(name)
     times = {name: np.full(n, np.nan) for name in names}
-    mismatches = dict.fromkeys(names, 0)
+    missed = dict.fromkeys(names, 0)
     for i, M in enumerate(placements):
         made = forms(M)
-        reference = None
         for name, x in made.items():
             if name in refused:
                 continue
             began = time.perf_counter()
             res = pinik.solve(robot, x, seed=i)
             times[name][i] = time.perf_counter() - began
-            if reference is None:
-                reference = res.best.q
-            mismatches[name] += not np.array_equal(res.best.q, reference)
+            missed[name] += not reaches(robot, res.best.q, M)
         p, R = M.translation, M.rotation
         began = time.perf_counter()
         res = pinik.solve(robot, pinik.Target.pose(p, R), seed=i)
         times[names[-1]][i] = time.perf_counter() - began
-        mismatches[names[-1]] += not np.array_equal(res.best.q, reference)
+        missed[names[-1]] += not reaches(robot, res.best.q, M)
     print(f"UR5 tool0, {n} fresh reachable pose targets (FK of random q), seed {seed}")
     base = float(np.median(times["Target"]))
-    print("| form | median [µs] | ratio to Target | answers unlike Target's |")
+    print("| form | median [µs] | ratio to Target | answers off the pose |")
     print("|---|---:|---:|---:|")
     for name in names:
         if name in refused:
             print(f"| {name} | refused | - | - |")
             continue
         med = float(np.median(times[name]))
-        print(f"| {name} | {med * 1e6:.1f} | {med / base:.2f} | {mismatches[name]} |")
+        print(f"| {name} | {med * 1e6:.1f} | {med / base:.2f} | {missed[name]} |")
     return times
+
+
+def reaches(robot: pinik.Robot, q: np.ndarray, M: pin.SE3, tolerance: float = 1e-6) -> bool:
+    """Plain Pinocchio FK of ``q`` puts the tip on ``M`` (position [m] and angle [rad])."""
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    tip = robot.data.oMf[robot.model.getFrameId(robot.tip)]
+    position = np.linalg.norm(tip.translation - M.translation)
+    angle = np.linalg.norm(pin.log3(tip.rotation @ M.rotation.T))
+    return bool(position <= tolerance and angle <= tolerance)
 
 
 def main() -> None:

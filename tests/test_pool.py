@@ -66,7 +66,7 @@ def test_array_targets_are_the_targets_one_by_one(ur5):
         (lambda T: pinik.Targets.positions(T[:, :2, 3]), r"shape \(n, 3\)"),
         (lambda T: pinik.Targets.upright(T[:, :3, 3], axis=np.zeros(3)), "zero direction"),
         (lambda T: pinik.Targets.upright(T[:, :3, 3], axis=np.ones((3, 3))), r"\(4, 3\)"),
-        (lambda T: pinik.Targets.of([1, 2]), r"targets\[0\] must be a pinik.Target"),
+        (lambda T: pinik.Targets.of([1, 2]), r"targets\[0\]: target must be a pinik.Target"),
     ],
 )  # fmt: skip
 def test_bad_array_targets_name_the_row(ur5, make, match):
