@@ -46,8 +46,16 @@ from .local import kernel_options, no_hints, search_arguments
 from .pool import IN_FLIGHT, Pool, Slots, run_chunks, slot_arrays
 from .progress import Progress
 from .robot import Robot
-from .settings import Settings, resolve_settings
-from .solve import IKResult, check_target, mode_options, solve
+from .settings import Settings
+from .solve import (
+    SETTINGS_OPTIONS,
+    CheckedOptions,
+    IKResult,
+    check_solve_options,
+    check_target,
+    mode_options,
+    solve,
+)
 from .targets import Target, Targets
 
 __all__ = ["BatchResult", "ErrorResult", "solve_many"]
@@ -94,24 +102,17 @@ def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
     }
 
 
-def several_chunk(
-    robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings, max_solutions
-) -> dict:
-    """Several-solution searches, one :func:`pinik.solve` per ``goals`` row, packed."""
+def solve_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, options: dict) -> dict:
+    """``solve(robot, target_i, seed=seeds[i], **options)`` per ``goals`` row, packed.
+
+    The chunks of batches with several solutions per target, a time limit,
+    collision checking, a box or start configurations.
+    """
     targets = Targets(goals)
     out: list[IKResult | str] = []
     for i in range(len(targets)):
         try:
-            out.append(
-                solve(
-                    robot,
-                    targets[i],
-                    all_solutions=max_solutions is None,
-                    max_solutions=max_solutions,
-                    preset=settings,
-                    seed=int(seeds[i]),
-                )
-            )
+            out.append(solve(robot, targets[i], seed=int(seeds[i]), **options))
         except Exception as exc:  # keep the batch going; the answer says what happened
             out.append(f"{type(exc).__name__}: {exc}")
     return pack(out, robot.nq)
@@ -168,11 +169,6 @@ def solve_many(
     targets,
     *,
     seed: int = 0,
-    all_solutions: bool = False,
-    max_solutions: int | None = None,
-    tolerance: float | None = None,
-    orientation_tolerance: float | None = None,
-    preset: str | Settings | None = None,
     workers: int | None = None,
     pool: Pool | None = None,
     client=None,
@@ -180,19 +176,18 @@ def solve_many(
     progress: bool = True,
     checkpoint: str | os.PathLike | None = None,
     retries: int = 2,
+    **options,
 ) -> BatchResult:
     """Solve many targets; ``results[i] == solve(robot, targets[i], seed=seed + i, ...)``.
 
     Args:
         robot: the chain.
         targets: a :class:`~pinik.Targets` (arrays: ``Targets.poses(T)``,
-            ``Targets.positions(P)``, ...) or a sequence of Targets (or SE3 poses).
+            ``Targets.positions(P)``, ...), an (n, 4, 4) array of poses or (n, 3)
+            of positions, or a sequence of Targets or poses in any form
+            (:func:`pinik.targets.as_target`: SE3, 4x4, (position, quaternion
+            x y z w), (position, rotation)).
         seed: seed of the first target; target i uses ``seed + i``.
-        all_solutions: look for every distinct solution (as in :func:`pinik.solve`).
-        max_solutions: stop after this many distinct solutions.
-        tolerance: position tolerance [m].
-        orientation_tolerance: orientation tolerance [rad].
-        preset: settings preset or Settings (as in :func:`pinik.solve`).
         workers: processes on this machine. ``None`` (the default): this process,
             or every core when that finishes sooner (decided from the first
             chunk's measured cost); ``1``: this process only; ``k``: k processes.
@@ -204,6 +199,13 @@ def solve_many(
         progress: show a progress bar on standard error.
         checkpoint: folder to write finished chunks to (as they finish) and resume from.
         retries: how often a chunk whose worker died is run again.
+        **options: every keyword of :func:`pinik.solve` (``all_solutions``,
+            ``max_solutions``, ``distinct``, ``tolerance``, ``orientation_tolerance``,
+            ``preset``, ``time_limit``, ``box``, ``start``, ``world``,
+            ``self_collision``, ``clearance``), passed to the solve of every
+            target: ``time_limit`` is each target's budget [s]. With nothing but
+            settings and solution counts, single solutions run the compiled
+            batch search.
 
     Returns:
         A :class:`BatchResult`: entry i is an :class:`~pinik.IKResult`, an
@@ -218,12 +220,8 @@ def solve_many(
     batch = _check_batch(
         robot,
         targets,
+        options,
         seed=seed,
-        all_solutions=all_solutions,
-        max_solutions=max_solutions,
-        preset=preset,
-        tolerance=tolerance,
-        orientation_tolerance=orientation_tolerance,
         workers=workers,
         pool=pool,
         client=client,
@@ -249,9 +247,7 @@ class _Batch:
     goals: np.ndarray  # (n, GOAL_SIZE); rows of invalid entries are zeros
     invalid: dict[int, str]  # entries that are no target, and why
     seed: int
-    settings: Settings
-    several: bool
-    max_solutions: int | None
+    solve: CheckedOptions  # the keywords of every target's solve
     workers: int | None  # None: decide
     pool: Pool | None
     client: Any  # a dask.distributed.Client
@@ -265,17 +261,23 @@ def _goals(robot: Robot, targets) -> tuple[object, np.ndarray, dict[int, str]]:
     if isinstance(targets, Targets):
         return targets, targets.goals, {}
     if isinstance(targets, (Target, pin.SE3, str, bytes)):
-        raise InvalidArgumentError("targets must be a sequence of Targets (or SE3 poses), not one")
+        raise InvalidArgumentError("targets must be a sequence of Targets (or poses), not one")
     if isinstance(targets, np.ndarray):
-        raise InvalidArgumentError(
-            "targets as an array: wrap them, e.g. Targets.poses(T) for (n, 4, 4) poses or "
-            "Targets.positions(P) for (n, 3) positions"
-        )
+        if targets.ndim == 3 and targets.shape[1:] == (4, 4):
+            targets = Targets.poses(targets)
+        elif targets.ndim == 2 and targets.shape[1] == 3:
+            targets = Targets.positions(targets)
+        else:
+            raise InvalidArgumentError(
+                f"targets as an array must be (n, 4, 4) poses or (n, 3) positions, got shape "
+                f"{targets.shape} (Targets.upright(P, axis) makes upright targets)"
+            )
+        return targets, targets.goals, {}
     try:
         targets = list(targets)
     except TypeError:
         raise InvalidArgumentError(
-            f"targets must be a sequence of Targets (or SE3 poses), got {type(targets).__name__}"
+            f"targets must be a sequence of Targets (or poses), got {type(targets).__name__}"
         ) from None
     goals = np.zeros((len(targets), kernels.GOAL_SIZE))
     invalid: dict[int, str] = {}
@@ -287,27 +289,18 @@ def _goals(robot: Robot, targets) -> tuple[object, np.ndarray, dict[int, str]]:
     return targets, goals, invalid
 
 
-def _check_batch(
-    robot, targets, *, seed, all_solutions, max_solutions, workers, pool, client, **rest
-) -> _Batch:
+def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, **rest) -> _Batch:
     """Stage 1: the arguments of :func:`solve_many`, checked (or an error saying what to fix)."""
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
+    checked = check_solve_options(robot, options, "solve_many")
     given, goals, invalid = _goals(robot, targets)
     seed = check_seed(seed, generator=False, none=False)
     if seed + len(goals) > 2**64:
         raise InvalidArgumentError(f"seed + number of targets must stay below 2**64, got {seed}")
-    all_solutions = check_flag(all_solutions, "all_solutions")
-    max_solutions = check_count(max_solutions, "max_solutions", none=True)
     progress = check_flag(rest["progress"], "progress")
     retries = check_count(rest["retries"], "retries", minimum=0)
     chunk_size = check_count(rest["chunk_size"], "chunk_size", none=True)
-    settings = resolve_settings(
-        rest["preset"],
-        tolerance=rest["tolerance"],
-        orientation_tolerance=rest["orientation_tolerance"],
-    )
-    several = all_solutions or (max_solutions is not None and max_solutions > 1)
     given_ways = [name for name, v in (("workers", workers), ("pool", pool), ("client", client))
                   if v is not None]  # fmt: skip
     if len(given_ways) > 1:
@@ -320,9 +313,36 @@ def _check_batch(
     if workers is not None:
         workers = check_count(workers, "workers")
     return _Batch(
-        robot, given, goals, invalid, int(seed), settings, bool(several), max_solutions,
-        workers, pool, client, chunk_size, progress, retries,
-    )  # fmt: skip
+        robot,
+        given,
+        goals,
+        invalid,
+        int(seed),
+        checked,
+        workers,
+        pool,
+        client,
+        chunk_size,
+        progress,
+        retries,
+    )
+
+
+def _option_keys(options: dict) -> dict[str, str]:
+    """The solve options beyond the settings as stable text for a checkpoint's key.
+
+    A world is given by its obstacles (not its address).
+    """
+    out = {}
+    for name, value in options.items():
+        if name in SETTINGS_OPTIONS:  # in the key's settings, solution count and several
+            continue
+        if hasattr(value, "obstacles"):  # a World: its obstacles, not its address
+            value = [o.to_dict() for o in value.obstacles]
+        elif isinstance(value, np.ndarray):
+            value = value.tolist()
+        out[f"solve_{name}"] = repr(value)
+    return out
 
 
 def _slots(batch: _Batch) -> int:
@@ -349,12 +369,14 @@ class _Run:
         # about four chunks per worker: fewer hand-overs, and still a balanced end
         size = batch.chunk_size or saved or max(16, min(2000, -(-n // (4 * max(_slots(batch), 1)))))
         self.chunks = [(i, min(i + size, n)) for i in range(0, n, size)]
-        self.result = BatchResult(batch.robot, batch.targets, batch.several)
+        self.result = BatchResult(batch.robot, batch.targets, batch.solve.several)
         self.store = None
         if checkpoint is not None:
-            key = batch_key(batch.robot, batch.goals, batch.invalid, batch.settings,
-                            seed=batch.seed, chunk_size=size, several=batch.several,
-                            max_solutions=batch.max_solutions)  # fmt: skip
+            opts = batch.solve
+            key = batch_key(batch.robot, batch.goals, batch.invalid, opts.settings,
+                            seed=batch.seed, chunk_size=size, several=opts.several,
+                            max_solutions=opts.max_solutions,
+                            **_option_keys(opts.options))  # fmt: skip
             self.store = Checkpoint(checkpoint, key)
         self.slots: Slots | None = None
         self.slot_of: dict[int, int] = {}
@@ -389,9 +411,9 @@ class _Run:
         b = self.batch
         rows = self.rows(k)
         seeds = (np.uint64(b.seed) + rows.astype(np.uint64)).astype(np.uint64)
-        if b.several:
-            return k, several_chunk, (b.goals[rows], seeds, b.settings, b.max_solutions)
-        return k, first_chunk, (b.goals[rows], seeds, b.settings)
+        if not b.solve.compiled or b.solve.several:
+            return k, solve_chunk, (b.goals[rows], seeds, dict(b.solve.options))
+        return k, first_chunk, (b.goals[rows], seeds, b.solve.settings)
 
     def slot_job(self, k: int):
         """Chunk k's job with its goals in a shared slot (single solutions on a pool)."""
@@ -405,7 +427,7 @@ class _Run:
         contiguous = m == j - i
         goals[:m] = b.goals[i:j] if contiguous else b.goals[rows]
         seeds = b.seed + i if contiguous else (np.uint64(b.seed) + rows.astype(np.uint64))
-        return k, first_chunk_in_slot, (self.slots.spec, slot, m, seeds, b.settings)
+        return k, first_chunk_in_slot, (self.slots.spec, slot, m, seeds, b.solve.settings)
 
     def accept_slot(self, k: int, m: int) -> None:
         """Chunk k's answers from its slot (then the slot is free)."""
@@ -466,7 +488,7 @@ def _execute(batch: _Batch, run: _Run) -> None:
 def _run_pool(pool: Pool, run: _Run, todo: list[int]) -> None:
     """The chunks on a pool; single-solution chunks pass their rows through shared slots."""
     b = run.batch
-    if b.several:
+    if not b.solve.compiled or b.solve.several:
         pool.run(b.robot, (run.job(k) for k in todo), run.accept, run.lost, b.retries)
         return
     run.slots = pool.slots(IN_FLIGHT * pool.workers + 1, run.size, kernels.GOAL_SIZE,

@@ -12,12 +12,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from .robot import Robot
 from .search import SearchStats
 from .solve import IKResult, Solution
-from .targets import Target
+from .targets import Target, as_target
 
 
 @dataclass(frozen=True)
@@ -31,8 +30,8 @@ class ErrorResult:
     solutions: tuple = ()
 
     def to_dict(self) -> dict:
-        """The error as a JSON-ready dictionary."""
-        return {"index": self.index, "error": self.message, "reached": False}
+        """The error as a JSON-ready dictionary, its keys the names of the attributes."""
+        return {"index": self.index, "message": self.message, "reached": False}
 
 
 # ------------------------------------------------------------ packed answers
@@ -98,6 +97,7 @@ class BatchResult(Sequence):
         reached: (n,) a solution meets the tolerances.
         done: (n,) the target was solved (False only after an interruption).
         q: (n, nq) the best configuration (the closest one when not reached).
+        angles: (n, dof) the same as one joint value per degree of freedom [rad or m].
         position_error: (n,) of the best configuration [m].
         orientation_error: (n,) of the best configuration [rad].
         cost: (n,) the objective at the best configuration.
@@ -222,14 +222,24 @@ class BatchResult(Sequence):
         if message is not None:
             return ErrorResult(i, message)
         block = self._blocks.get(i)
+        angles = self.robot.angles
         if block is not None:
             qs, numbers = block
-            sols = tuple(Solution(qs[k].copy(), *_numbers(numbers[k])) for k in range(len(qs)))
+            sols = tuple(
+                Solution(qs[k].copy(), *_numbers(numbers[k]), angles=angles(qs[k]))
+                for k in range(len(qs))
+            )
             best = sols[0]
         else:
-            best = Solution(self.q[i].copy(), float(self.position_error[i]),
-                            float(self.orientation_error[i]), float(self.cost[i]),
-                            bool(self._best_ok[i]))  # fmt: skip
+            q = self.q[i].copy()
+            best = Solution(
+                q,
+                float(self.position_error[i]),
+                float(self.orientation_error[i]),
+                float(self.cost[i]),
+                bool(self._best_ok[i]),
+                angles=angles(q),
+            )
             sols = (best,)
         reached = bool(self.reached[i])
         st = self._stats[i]
@@ -239,7 +249,7 @@ class BatchResult(Sequence):
 
     def _target(self, i: int) -> Target:
         t = self.targets[i]
-        return Target.pose(t) if isinstance(t, pin.SE3) else t
+        return t if isinstance(t, Target) else as_target(t)
 
     def solutions(self, i: int) -> np.ndarray:
         """The distinct solutions of target i as configurations (k, nq), best first."""
@@ -263,6 +273,11 @@ class BatchResult(Sequence):
             if self.reached[i]:
                 q[offsets[i] : offsets[i + 1]] = block
         return q, offsets
+
+    @property
+    def angles(self) -> np.ndarray:
+        """(n, dof) the best configurations as joint values, :meth:`pinik.Robot.angles` of ``q``."""
+        return self.robot.angles(self.q)
 
     @property
     def stats(self) -> dict[str, np.ndarray]:

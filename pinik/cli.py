@@ -826,8 +826,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         orientation_tolerance=args.orientation_tolerance,
         **collisions,
     )
-    clearances = _path_clearances(robot, path, collisions)
-    status = "reached" if path.all_reached else "not_reached"
+    clearances = path.clearances
     if args.json:
         payload = {
             "robot": robot.name,
@@ -838,9 +837,6 @@ def cmd_track(args: argparse.Namespace) -> int:
         if args.world is not None:
             payload["world"] = args.world
         payload.update(path.to_dict())
-        if clearances is not None:
-            payload["status"] = status
-            payload["clearances"] = [_json_distance(c) for c in clearances]
         if args.plots is not None:
             payload["plots"] = [str(f) for f in _track_plots(args, robot, path, targets)]
         _print_json(payload)
@@ -1060,17 +1056,6 @@ def _batch_line(result, elapsed: float, rate, resumed: int, checkpoint, out) -> 
         again = " (run it again with the same --checkpoint to resume)" if checkpoint else ""
         line = f"interrupted: {line}{again}"
     return line
-
-
-def _path_clearances(robot, path, collisions: dict[str, Any]) -> list[float] | None:
-    """Each configuration's clearance [m] when the track checked collisions, else None."""
-    from .solve import check_collision_options
-
-    checked = check_collision_options(**collisions)
-    if checked is None:
-        return None
-    world = collisions["world"] if checked[0] else None
-    return [robot.clearance(q, world, self_collision=checked[1]) for q in path.q]
 
 
 def cmd_grasp(args: argparse.Namespace) -> int:

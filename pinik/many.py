@@ -145,12 +145,15 @@ def _map(subject, fn, items, seed, options, workers, pool, progress, retries) ->
         raise InvalidArgumentError(f"pool must be a pinik.Pool, got {type(pool).__name__}")
     workers = check_count(workers, "workers", none=True)
     target = grasp if fn is _grasp_pair else fn
-    try:
-        inspect.signature(target).bind_partial(**options)
-    except TypeError as exc:
-        raise InvalidArgumentError(f"{target.__name__}() option: {exc}") from None
     if "seed" in options:
         raise InvalidArgumentError("pass seed= itself: call i uses seed + i")
+    allowed = [n for n in list(inspect.signature(target).parameters)[2:] if n != "seed"]
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise InvalidArgumentError(
+            f"{target.__name__}_many() got unknown option(s) {unknown}; it takes every keyword "
+            f"of pinik.{target.__name__}: {', '.join(allowed)}"
+        )
     n = len(items)
     results: list = [None] * n
     bar = Progress(n, enabled=progress)

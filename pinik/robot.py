@@ -534,6 +534,46 @@ class Robot:
             theta[..., self._cont_v] = np.arctan2(q[..., self._sin_q], q[..., self._cos_q])
         return theta
 
+    def angles(self, q: np.ndarray) -> np.ndarray:
+        """One joint value per degree of freedom, beside the Pinocchio ``q``.
+
+        The angle [rad] of each revolute joint, the position [m] of each
+        prismatic one, and for a continuous joint (two entries cos, sin in ``q``)
+        its angle ``atan2(sin, cos)`` in (−π, π]; a planar base gives x, y [m] and
+        its yaw [rad]. The order is :attr:`joint_names`; these are the
+        coordinates the search runs in. :meth:`q_from_angles` is the inverse.
+
+        Args:
+            q: a configuration (nq,) or several (n, nq).
+
+        Returns:
+            (dof,) or (n, dof) joint values.
+
+        Raises:
+            InvalidArgumentError: ``q`` of another size.
+        """
+        q = np.asarray(q, dtype=float)
+        if not self._cont_v.size and q.shape[-1:] == (self.nq,):
+            return q.copy()  # one entry per joint, in the same order
+        return self.theta_from_q(q)
+
+    def q_from_angles(self, angles: np.ndarray) -> np.ndarray:
+        """The Pinocchio configuration(s) of joint values from :meth:`angles`.
+
+        Args:
+            angles: joint values (dof,) or (n, dof) [rad or m].
+
+        Raises:
+            InvalidArgumentError: ``angles`` of another size.
+        """
+        angles = np.asarray(angles, dtype=float)
+        if angles.shape[-1:] != (self.dof,):
+            raise InvalidArgumentError(
+                f"angles have {angles.shape[-1:] or 'no'} entries; {self.name} has dof={self.dof} "
+                f"({', '.join(self.joint_names)})"
+            )
+        return self.q_from_theta(angles)
+
     def wrap(self, theta: np.ndarray) -> np.ndarray:
         """Periodic joints moved into one turn around the centre of their range."""
         theta = np.array(theta, dtype=float)

@@ -14,6 +14,7 @@ When no configuration meets the tolerance, the answer is still an answer:
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 import time
 import warnings
@@ -25,7 +26,14 @@ import numpy as np
 import pinocchio as pin
 
 from . import kernels
-from .checks import check_count, check_flag, check_number, check_seed, check_time_limit
+from .checks import (
+    check_box,
+    check_count,
+    check_flag,
+    check_number,
+    check_seed,
+    check_time_limit,
+)
 from .errors import InvalidArgumentError
 from .local import ChainProblem, first_result, search_arguments
 from .robot import Robot
@@ -65,6 +73,8 @@ class Solution:
         target_errors: for a target set, every term's errors
             (:class:`pinik.targetset.TargetError`); ``position_error`` and
             ``orientation_error`` are then the largest over the terms. None for one target.
+        angles: one joint value per degree of freedom, :meth:`pinik.Robot.angles` of
+            ``q`` [rad or m] (a continuous joint: its angle, not cos and sin).
     """
 
     q: np.ndarray
@@ -74,21 +84,33 @@ class Solution:
     reached: bool
     clearance: float | None = None
     target_errors: tuple | None = None
+    angles: np.ndarray | None = None
 
     def to_dict(self) -> dict:
-        """The solution as a JSON-ready dictionary."""
-        out = {
-            "q": [float(v) for v in self.q],
-            "position_error": self.position_error,
-            "orientation_error": self.orientation_error,
-            "cost": self.cost,
-            "reached": self.reached,
-        }
+        """The solution as a JSON-ready dictionary, its keys the names of the attributes.
+
+        ``clearance`` is None where nothing was near enough to measure (JSON has no
+        infinity); ``clearance``, ``target_errors`` and ``angles`` are left out when unset.
+        """
+        out: dict[str, Any] = {"q": [float(v) for v in self.q]}
+        if self.angles is not None:
+            out["angles"] = [float(v) for v in self.angles]
+        out.update(
+            position_error=self.position_error,
+            orientation_error=self.orientation_error,
+            cost=self.cost,
+            reached=self.reached,
+        )
         if self.clearance is not None:
-            out["clearance"] = self.clearance
+            out["clearance"] = json_distance(self.clearance)
         if self.target_errors is not None:
-            out["targets"] = [e.to_dict() for e in self.target_errors]
+            out["target_errors"] = [e.to_dict() for e in self.target_errors]
         return out
+
+
+def json_distance(distance: float) -> float | None:
+    """A distance [m] for JSON, which has no infinity: None where nothing was near (inf)."""
+    return None if math.isinf(distance) else float(distance)
 
 
 REACHED = "reached"
@@ -140,22 +162,18 @@ class IKResult:
         return () if errors is None else tuple(e.name for e in errors if not e.reached)
 
     def to_dict(self) -> dict:
-        """The result as a JSON-ready dictionary."""
+        """The result as a JSON-ready dictionary, its keys the names of the attributes.
+
+        ``stats`` holds every field of :class:`pinik.search.SearchStats` and its
+        ``estimated_minima``.
+        """
         return {
             "reached": self.reached,
             "status": self.status,
             "best": self.best.to_dict(),
             "solutions": [s.to_dict() for s in self.solutions],
             **({"failed_targets": list(self.failed_targets)} if self.failed_targets else {}),
-            "stats": {
-                "rounds": self.stats.rounds,
-                "samples": self.stats.samples,
-                "local_searches": self.stats.local_searches,
-                "successful_searches": self.stats.successes,
-                "estimated_solutions": self.stats.estimated_minima,
-                "stop_reason": self.stats.stop_reason,
-                "elapsed": self.stats.elapsed,
-            },
+            "stats": {**self.stats._asdict(), "estimated_minima": self.stats.estimated_minima},
         }
 
 
@@ -243,8 +261,9 @@ def make_solution(robot: Robot, target: Target, settings: Settings, minimum: Min
     reached = perr <= settings.tolerance and oerr <= settings.orientation_tolerance
     if minimum.info is not None and len(minimum.info) > 2:  # collisions were checked
         reached = reached and minimum.success
-        return Solution(q, perr, oerr, float(minimum.f), reached, float(minimum.info[2]))
-    return Solution(q, perr, oerr, float(minimum.f), reached)
+        clearance = float(minimum.info[2])
+        return Solution(q, perr, oerr, float(minimum.f), reached, clearance, None, robot.angles(q))
+    return Solution(q, perr, oerr, float(minimum.f), reached, angles=robot.angles(q))
 
 
 def make_solutions(
@@ -265,11 +284,25 @@ def make_solutions(
         (info[:, 0] <= settings.tolerance) & (info[:, 1] <= settings.orientation_tolerance)
     ).tolist()
     perr, oerr = info[:, 0].tolist(), info[:, 1].tolist()
-    return [Solution(q[i], perr[i], oerr[i], float(m.f), reached[i]) for i, m in enumerate(minima)]
+    angles = robot.angles(q)
+    return [
+        Solution(q[i], perr[i], oerr[i], float(m.f), reached[i], angles=angles[i])
+        for i, m in enumerate(minima)
+    ]
 
 
-def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
-    q = np.asarray(start, dtype=float)
+def check_start(robot: Robot, start) -> np.ndarray:
+    """``start`` as configurations (k, nq), checked for shape and finite entries.
+
+    Raises:
+        InvalidArgumentError: another shape, or NaN or infinite entries.
+    """
+    try:
+        q = np.asarray(start, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(
+            f"start must be configurations (numbers), got {start!r:.60}"
+        ) from None
     if q.ndim == 1:
         q = q[None]
     if q.ndim != 2 or q.shape[1] != robot.nq:
@@ -279,7 +312,11 @@ def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
         )
     if not np.all(np.isfinite(q)):
         raise InvalidArgumentError("start contains NaN or infinite entries")
-    theta = robot.theta_from_q(q)
+    return q
+
+
+def _start_points(robot: Robot, problem: ChainProblem, start) -> np.ndarray:
+    theta = robot.theta_from_q(check_start(robot, start))
     box = problem.box
     periodic = box.periodic
     low, high = box.lower, box.upper
@@ -413,6 +450,72 @@ def solve(
     return assemble(robot, target, settings, found, max_solutions, began=began)
 
 
+def solve_option_names() -> tuple[str, ...]:
+    """The keywords :func:`solve` takes besides the robot and the target (its options)."""
+    return tuple(inspect.signature(solve).parameters)[2:]
+
+
+@dataclass(frozen=True)
+class CheckedOptions:
+    """Options of :func:`solve` checked once for many calls (a batch), and what they ask for.
+
+    Attributes:
+        options: the keywords, as given (each call passes them to :func:`solve`).
+        settings: the solver settings they resolve to (preset and overrides).
+        several: several solutions per target are wanted.
+        max_solutions: the checked ``max_solutions`` (None: no cap).
+        compiled: nothing but settings and solution counts: the compiled batch
+            search gives the same answers as a :func:`solve` per target.
+    """
+
+    options: Mapping[str, Any]
+    settings: Settings
+    several: bool
+    max_solutions: int | None
+    compiled: bool
+
+
+SETTINGS_OPTIONS = frozenset(
+    {"all_solutions", "max_solutions", "distinct", "tolerance", "orientation_tolerance", "preset"}
+)
+"""The options of :func:`solve` that :class:`CheckedOptions` folds into its settings and counts."""
+
+
+def check_solve_options(robot: Robot, options: Mapping[str, Any], caller: str) -> CheckedOptions:
+    """Every keyword of :func:`solve` in ``options`` checked as :func:`solve` checks it.
+
+    ``seed`` is not one of them: a batch gives every call its own.
+
+    Raises:
+        InvalidArgumentError: an unknown keyword (the message names the allowed
+            ones), or a value :func:`solve` would refuse.
+    """
+    allowed = [name for name in solve_option_names() if name != "seed"]
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        hint = " (pass seed= itself: target i uses seed + i)" if "seed" in unknown else ""
+        raise InvalidArgumentError(
+            f"{caller}() got unknown option(s) {unknown}{hint}; it takes every keyword of "
+            f"pinik.solve: {', '.join(allowed)}"
+        )
+    get = options.get
+    max_solutions, _, settings, several = solve_mode(
+        get("all_solutions", False), get("max_solutions"), None, get("preset"),
+        get("distinct"), get("tolerance"), get("orientation_tolerance"),
+    )  # fmt: skip
+    check_time_limit(get("time_limit"))
+    checked = check_collision_options(get("world"), get("self_collision"), get("clearance", 0.0))
+    if get("box") is not None:
+        check_box(get("box"), robot.lower, robot.upper, robot.continuous)
+    if get("start") is not None:
+        check_start(robot, get("start"))
+    collisions = ("world", "self_collision", "clearance")  # checked is None: none are checked
+    compiled = checked is None and all(
+        name in SETTINGS_OPTIONS or name in collisions or get(name) is None for name in options
+    )
+    return CheckedOptions(dict(options), settings, several, max_solutions, compiled)
+
+
 def check_collision_options(world, self_collision, clearance) -> tuple[bool, bool] | None:
     """What a solve checks: None (no collisions) or (against the world, against itself).
 
@@ -527,7 +630,8 @@ def _free_fallback(
         perr, oerr = target.errors(robot, q)
         cost = perr + settings.alpha * oerr
         if best is None or cost < best.cost:
-            best = Solution(q, perr, oerr, cost, False, collisions.clearance(q))
+            gap = collisions.clearance(q)
+            best = Solution(q, perr, oerr, cost, False, gap, None, robot.angles(q))
     return best
 
 
@@ -646,8 +750,11 @@ def first_answer(
     ):
         result = first_result(found, search.arguments, time.perf_counter() - began)
         return assemble(robot, target, settings, result, began=began)
-    solution = Solution(robot.q_from_theta(found.x), found.position_error,
-                        found.orientation_error, found.f, True)  # fmt: skip
+    q = robot.q_from_theta(found.x)
+    angles = robot.angles(q)
+    solution = Solution(
+        q, found.position_error, found.orientation_error, found.f, True, angles=angles
+    )
     stats = SearchStats(found.rounds, found.rounds * search.arguments.samples_per_round,
                         found.local_searches, found.successes, "first_solution",
                         time.perf_counter() - began, 1)  # fmt: skip

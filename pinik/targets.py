@@ -134,7 +134,8 @@ def _frame_name(value, name: str) -> str | None:
     return value
 
 
-def _is_numeric(value) -> bool:
+def is_numeric(value) -> bool:
+    """``value`` converts to one float array (a number, a vector, rows of a matrix, a stack)."""
     try:
         np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -300,7 +301,7 @@ class Target:
         a, b = _frame_name(frame_a, "frame_a"), _frame_name(frame_b, "frame_b")
         if a == b:
             raise InvalidTargetError(f"a relative target needs two frames, got {a!r} twice")
-        arr = np.asarray(pose, dtype=float) if _is_numeric(pose) else None
+        arr = np.asarray(pose, dtype=float) if is_numeric(pose) else None
         if arr is not None and arr.shape == (3,):
             return cls._checked(TargetKind.POSITION, _vector(arr, "pose"), frame=b,
                                 relative_to=a)  # fmt: skip
@@ -527,7 +528,7 @@ def pose_goal(value, rotation=None) -> tuple[np.ndarray, float, float, bool]:
             return pose_goal(value[0], value[1])
         if isinstance(value, pin.SE3):
             return _matrix_goal(value.homogeneous)[:4]
-        if isinstance(value, (str, bytes, Mapping, Target)) or not _is_numeric(value):
+        if isinstance(value, (str, bytes, Mapping, Target)) or not is_numeric(value):
             raise InvalidPoseError(
                 f"target must be a pinik.Target or a pose, got {type(value).__name__}; {POSE_FORMS}"
             )
@@ -715,7 +716,7 @@ class Targets(Sequence):
             InvalidPoseError: a pose in no accepted form, or a malformed one (the
                 message names the first).
         """
-        if not (isinstance(T, np.ndarray) or _is_numeric(T)):  # SE3s, (position, rotation) pairs
+        if not (isinstance(T, np.ndarray) or is_numeric(T)):  # SE3s, (position, rotation) pairs
             if isinstance(T, (str, bytes)):
                 raise InvalidPoseError(f"T must be an array of shape (n, 4, 4); {POSE_FORMS}")
             return cls.of([_pose(t, i) for i, t in enumerate(T)])

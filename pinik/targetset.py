@@ -47,9 +47,9 @@ class TargetError:
     reached: bool
 
     def to_dict(self) -> dict:
-        """The errors as a JSON-ready dictionary."""
+        """The errors as a JSON-ready dictionary, its keys the names of the attributes."""
         return {
-            "target": self.name,
+            "name": self.name,
             "position_error": self.position_error,
             "orientation_error": self.orientation_error,
             "reached": self.reached,

@@ -42,13 +42,13 @@ import pinocchio as pin
 
 from .checks import check_count, check_number, check_seed, check_time_limit
 from .clearance import collision_model
-from .errors import InvalidArgumentError
+from .errors import InvalidArgumentError, InvalidPoseError
 from .local import ChainProblem, nearest_solution
 from .robot import Robot
 from .search import Box, Stream
 from .settings import Settings, resolve_settings
-from .solve import IKResult, Solution, check_collision_options, solve
-from .targets import Target
+from .solve import IKResult, Solution, check_collision_options, json_distance, solve
+from .targets import Target, Targets, as_target, is_numeric
 from .targetset import TargetSet
 
 if TYPE_CHECKING:
@@ -56,6 +56,12 @@ if TYPE_CHECKING:
 
 MOTION_IN_COLLISION = "motion_in_collision"
 """Status of a step whose configuration is free but whose motion from the previous one is not."""
+NOT_SEARCHED = "time_limit"
+"""Status of a point the time limit left unsearched (the path stays at the last configuration)."""
+PATH_REACHED = "reached"
+"""Status of a path whose every point was reached."""
+PATH_NOT_REACHED = "not_reached"
+"""Status of a path with a point missed (:attr:`PathResult.statuses` says why)."""
 
 
 @dataclass(frozen=True)
@@ -118,6 +124,15 @@ class PathResult:
         others: the other runs that went the whole way (other starts, or the same
             start without sliding), as paths of their own (without ``others``),
             for comparing them with the kept one (``pinik.viz.show_path`` plots them).
+        angles: the configurations as one joint value per degree of freedom
+            (n × dof), :meth:`pinik.Robot.angles` of ``q`` [rad or m].
+        statuses: each point's answer (n,): ``"reached"``, ``"out_of_reach"``,
+            ``"only_in_collision"`` (reached only by configurations in collision),
+            ``"motion_in_collision"`` (reached, but not by a free motion from the
+            previous point) or ``"time_limit"`` (not searched: the budget ended).
+        clearances: with collision checking, each configuration's clearance (n,):
+            its smallest signed distance to the world and itself [m] (inf where no
+            pair is checked); None without.
     """
 
     q: np.ndarray
@@ -133,6 +148,9 @@ class PathResult:
     elapsed: float = 0.0
     stop_reason: str = "done"
     others: tuple[PathResult, ...] = field(default=(), repr=False)
+    angles: np.ndarray | None = field(default=None, repr=False)
+    statuses: tuple[str, ...] = ()
+    clearances: np.ndarray | None = field(default=None, repr=False)
 
     @classmethod
     def of_run(cls, run: PathCandidate, **extra) -> PathResult:
@@ -140,12 +158,21 @@ class PathResult:
         return cls(q=run.q, reached=run.reached, position_errors=run.position_errors,
                    orientation_errors=run.orientation_errors, joint_steps=run.joint_steps,
                    box_sizes=run.box_sizes, attempts=run.attempts, start_index=run.index,
-                   slid=run.slid, stop_reason=run.stop_reason, **extra)  # fmt: skip
+                   slid=run.slid, stop_reason=run.stop_reason, angles=run.angles,
+                   statuses=run.statuses, **extra)  # fmt: skip
 
     @property
     def all_reached(self) -> bool:
         """Every target of the path was reached."""
         return bool(np.all(self.reached))
+
+    @property
+    def status(self) -> str:
+        """:data:`PATH_REACHED` (``"reached"``: every point) or :data:`PATH_NOT_REACHED`.
+
+        ``statuses`` says why each missed point was missed.
+        """
+        return PATH_REACHED if self.all_reached else PATH_NOT_REACHED
 
     @property
     def step_sizes(self) -> np.ndarray:
@@ -167,10 +194,17 @@ class PathResult:
         return float(steps.mean()) if steps.size else 0.0
 
     def to_dict(self) -> dict:
-        """The path as a JSON-ready dictionary."""
-        return {
+        """The path as a JSON-ready dictionary, its keys the names of the attributes.
+
+        ``clearances`` (with collision checking) holds None where no pair was
+        checked (JSON has no infinity).
+        """
+        out = {
             "q": self.q.tolist(),
+            **({} if self.angles is None else {"angles": self.angles.tolist()}),
             "reached": self.reached.tolist(),
+            "status": self.status,
+            "statuses": list(self.statuses),
             "position_errors": self.position_errors.tolist(),
             "orientation_errors": self.orientation_errors.tolist(),
             "max_joint_step": self.max_joint_step,
@@ -180,30 +214,44 @@ class PathResult:
             "elapsed": self.elapsed,
             "stop_reason": self.stop_reason,
         }
+        if self.clearances is not None:
+            out["clearances"] = [json_distance(c) for c in self.clearances.tolist()]
+        return out
 
 
 def as_targets(targets) -> list[Target]:
-    """A list of Targets from Targets, or from an (n, 3) array of positions."""
-    if isinstance(targets, Target):
-        raise InvalidArgumentError("track needs a sequence of targets, not a single Target")
-    if isinstance(targets, np.ndarray) or (
-        isinstance(targets, Sequence) and targets and not isinstance(targets[0], Target)
-    ):
+    """A path's targets from Targets, poses in any form, (n, 3) positions or (n, 4, 4) poses.
+
+    Raises:
+        InvalidArgumentError: one target or pose instead of a sequence, an empty
+            path, or an array of another shape.
+        InvalidPoseError: an entry that is neither a target nor a pose (the
+            message names it and the accepted forms).
+    """
+    if isinstance(targets, (Target, pin.SE3)):
+        raise InvalidArgumentError("track needs a sequence of targets, not a single Target or pose")
+    if isinstance(targets, Targets):
+        targets = list(targets)
+    elif isinstance(targets, np.ndarray) or (isinstance(targets, Sequence) and is_numeric(targets)):
         points = np.asarray(targets, dtype=float)
+        if points.ndim == 3 and points.shape[1:] == (4, 4) and len(points):
+            return list(Targets.poses(points))
         if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
             raise InvalidArgumentError(
-                f"targets must be Targets or an (n, 3) array of positions, got shape {points.shape}"
+                "targets must be Targets, poses, an (n, 3) array of positions or an (n, 4, 4) "
+                f"array of poses, got shape {points.shape}"
             )
         return [Target.position(p) for p in points]
     targets = list(targets)
     if not targets:
         raise InvalidArgumentError("track needs at least one target")
-    for t in targets:
-        if not isinstance(t, Target):
-            raise InvalidArgumentError(
-                f"every target must be a pinik.Target, got {type(t).__name__}"
-            )
-    return targets
+    out = []
+    for i, t in enumerate(targets):
+        try:
+            out.append(as_target(t))
+        except InvalidPoseError as exc:
+            raise InvalidPoseError(f"targets[{i}]: {exc}") from None
+    return out
 
 
 def _target_sets(robot: Robot, targets) -> list | None:
@@ -312,6 +360,8 @@ class PathCandidate:
         box_sizes: half-widths of the box in which each target was found (n × dof).
         attempts: boxes tried per target (n,).
         stop_reason: ``"done"`` or ``"time_limit"``.
+        angles: ``q`` as joint values (n × dof).
+        statuses: each point's status (see :attr:`PathResult.statuses`).
     """
 
     index: int
@@ -324,6 +374,8 @@ class PathCandidate:
     box_sizes: np.ndarray
     attempts: np.ndarray
     stop_reason: str
+    angles: np.ndarray
+    statuses: tuple[str, ...]
 
     @property
     def misses(self) -> int:
@@ -434,7 +486,7 @@ class _Tracker:
             gap = robot.clearance(q, self.collisions.world,
                                   self_collision=self.collisions.self_collision)  # fmt: skip
         perr, oerr = target.errors(robot, q)
-        best = Solution(q, perr, oerr, perr + preset.alpha * oerr, True, gap)
+        best = Solution(q, perr, oerr, perr + preset.alpha * oerr, True, gap, None, robot.angles(q))
         return replace(res, best=best, solutions=(best,))
 
     def run(
@@ -453,10 +505,12 @@ class _Tracker:
         perr, oerr = np.zeros(n), np.zeros(n)
         halves = np.zeros((n, robot.dof))
         attempts = np.zeros(n, dtype=int)
+        statuses = [NOT_SEARCHED] * n
         reason = "done"
         begin = 0
         if start.first is not None:
             thetas[0], reached[0] = start.theta, start.first.reached
+            statuses[0] = start.first.status
             perr[0], oerr[0] = targets[0].errors(robot, robot.q_from_theta(start.theta))
             halves[0], attempts[0] = start.half, 1
             begin = 1
@@ -477,13 +531,25 @@ class _Tracker:
             if bound is not None and (misses, largest) > bound:
                 return None
             theta = robot.theta_from_q(res.best.q)
-            thetas[i], reached[i] = theta, res.reached
+            thetas[i], reached[i], statuses[i] = theta, res.reached, res.status
             perr[i], oerr[i] = res.best.position_error, res.best.orientation_error
             halves[i], attempts[i] = half, tries
             prev = theta
         q = robot.q_from_theta(thetas)
+        steps, angles = _steps(robot, q), robot.angles(q)
         return PathCandidate(
-            index, self.slide, q, reached, perr, oerr, _steps(robot, q), halves, attempts, reason
+            index,
+            self.slide,
+            q,
+            reached,
+            perr,
+            oerr,
+            steps,
+            halves,
+            attempts,
+            reason,
+            angles,
+            tuple(statuses),
         )
 
 
@@ -676,5 +742,9 @@ def track(
     best, summaries, complete = _best_run(robot, targets, starts, settings, params, stream,
                                           deadline, collisions)  # fmt: skip
     others = tuple(PathResult.of_run(run) for run in complete if run is not best)
+    clearances = None
+    if collisions is not None:
+        model = collision_model(robot, collisions.world, collisions.self_collision)
+        clearances = np.array([model.clearance(q) for q in best.q])
     return PathResult.of_run(best, candidates=summaries, elapsed=time.perf_counter() - began,
-                             others=others)  # fmt: skip
+                             others=others, clearances=clearances)  # fmt: skip

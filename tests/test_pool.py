@@ -60,8 +60,9 @@ def test_array_targets_are_the_targets_one_by_one(ur5):
         (lambda T: pinik.Targets.poses(T[:, :3, :3]), r"shape \(n, 4, 4\)"),
         (lambda T: pinik.Targets.poses(np.where(np.arange(4)[:, None, None] == 2, np.nan, T)),
          r"\[2\] contains NaN"),
-        (lambda T: pinik.Targets.poses(T * np.array([1, 1, 1, 1.0])[None, None] * 1.1),
+        (lambda T: pinik.Targets.poses(T * np.array([1.1, 1.1, 1.1, 1.0])[None, :, None]),
          "rotation 0 is not a rotation"),
+        (lambda T: pinik.Targets.poses(T * 1.1), "pose 0 is not a rigid motion"),
         (lambda T: pinik.Targets.poses(T @ np.diag([1.0, 1, -1, 1])), "rotation 0 .*reflection"),
         (lambda T: pinik.Targets.positions(T[:, :2, 3]), r"shape \(n, 3\)"),
         (lambda T: pinik.Targets.upright(T[:, :3, 3], axis=np.zeros(3)), "zero direction"),
@@ -75,9 +76,13 @@ def test_bad_array_targets_name_the_row(ur5, make, match):
         make(T)
 
 
-def test_a_raw_array_is_refused_with_what_to_wrap_it_in(ur5):
-    with pytest.raises(pinik.InvalidArgumentError, match="Targets.poses"):
-        pinik.solve_many(ur5, _poses(ur5, 3), progress=False)
+def test_a_raw_array_of_poses_is_taken_and_other_shapes_are_refused(ur5):
+    T = _poses(ur5, 3)
+    raw = pinik.solve_many(ur5, T, workers=1, progress=False)
+    wrapped = pinik.solve_many(ur5, pinik.Targets.poses(T), workers=1, progress=False)
+    assert np.array_equal(raw.q, wrapped.q) and raw.reached.all()
+    with pytest.raises(pinik.InvalidArgumentError, match=r"\(n, 4, 4\) poses or \(n, 3\)"):
+        pinik.solve_many(ur5, T[:, :3], progress=False)
 
 
 # ------------------------------------------------------------ BatchResult
