@@ -31,6 +31,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -328,7 +329,7 @@ def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, 
     )
 
 
-def _option_keys(options: dict) -> dict[str, str]:
+def _option_keys(options: Mapping[str, Any]) -> dict[str, str]:
     """The solve options beyond the settings as stable text for a checkpoint's key.
 
     A world is given by its obstacles (not its address).

@@ -319,7 +319,7 @@ def test_cli_solves_a_target_set(baxter, tmp_path, capsys):
     assert np.linalg.norm(_placement(baxter, q_found, left).translation - Ml.translation) < 1e-6
     got = _placement(baxter, q_found, left).inverse() * _placement(baxter, q_found, right)
     assert np.linalg.norm(got.translation - rel.translation) < 1e-6
-        assert [t["name"] for t in payload["best"]["target_errors"]] == [left, f"{right} in {left}"]
+    assert [t["name"] for t in payload["best"]["target_errors"]] == [left, f"{right} in {left}"]
     assert main(["solve", "baxter", "--tips", left, right, "--targets", str(path)]) == 0
     assert "right_gripper in left_gripper" in capsys.readouterr().out
     assert main(["solve", "baxter", "--tips", left, right]) == 2
