@@ -40,8 +40,9 @@ class ErrorResult:
 # alone when not reached; 0 for an error), "q" (m, nq) and "numbers" (m, 4:
 # position error, orientation error, cost, reached) of the solutions, best
 # first, "stats" (c, 6: rounds, samples, local searches, successes, elapsed,
-# distinct solutions), "stop" (c,) codes into "stop_names", and, when targets
-# raised, "error_rows" and "error_messages".
+# distinct solutions), "stop" (c,) codes into "stop_names", optionally "status"
+# (c,) codes into "status_names" (the IKResult status: without them it follows
+# "reached"), and, when targets raised, "error_rows" and "error_messages".
 STATS_COLUMNS = ("rounds", "samples", "local_searches", "successes", "elapsed", "solutions")
 FIRST_STOPS = ("first_solution", "max_local", "max_rounds")
 """The stop reasons of a first-solution search, in the order of their codes."""
@@ -53,8 +54,10 @@ def pack(results: list, nq: int) -> dict:
     reached = np.zeros(n, dtype=bool)
     counts = np.zeros(n, dtype=np.int64)
     qs, numbers, stats, stops = [], [], np.zeros((n, len(STATS_COLUMNS))), []
+    statuses = []
     for i, r in enumerate(results):
         stops.append(r.stats.stop_reason if isinstance(r, IKResult) else "")
+        statuses.append(r.status if isinstance(r, IKResult) else "")
         if not isinstance(r, IKResult):
             continue
         reached[i] = r.reached
@@ -67,6 +70,7 @@ def pack(results: list, nq: int) -> dict:
         stats[i] = [st.rounds, st.samples, st.local_searches, st.successes, st.elapsed,
                     st.solutions]  # fmt: skip
     names, codes = np.unique(np.array(stops, dtype=str), return_inverse=True)
+    status_names, status_codes = np.unique(np.array(statuses, dtype=str), return_inverse=True)
     out = {
         "reached": reached,
         "counts": counts,
@@ -75,6 +79,8 @@ def pack(results: list, nq: int) -> dict:
         "stats": stats,
         "stop": codes.astype(np.int16),
         "stop_names": names,
+        "status": status_codes.astype(np.int16),
+        "status_names": status_names,
     }
     failed = [i for i, r in enumerate(results) if isinstance(r, str)]
     if failed:
@@ -126,6 +132,8 @@ class BatchResult(Sequence):
         self._stats = np.zeros((n, len(STATS_COLUMNS)))
         self._stop = np.zeros(n, dtype=np.int16)
         self._stop_names: list[str] = [""]
+        self._status = np.zeros(n, dtype=np.int16)  # codes into _status_names; "": from reached
+        self._status_names: list[str] = [""]
         self._blocks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------ filling
@@ -148,6 +156,10 @@ class BatchResult(Sequence):
                 self._stop_names.append(name)
         codes = np.array([self._stop_names.index(name) for name in names], dtype=np.int16)
         self._stop[at] = codes[np.asarray(packed["stop"], dtype=np.int64)]
+        if "status" in packed:
+            self._status[at] = self._codes(self._status_names, packed["status_names"])[
+                np.asarray(packed["status"], dtype=np.int64)
+            ]
         best: slice | np.ndarray = at
         first: slice | np.ndarray = slice(None)
         if len(q) != len(rows):  # several rows for some targets: the best is each one's first
@@ -163,6 +175,15 @@ class BatchResult(Sequence):
         self._best_ok[best] = numbers[first, 3] > 0.5
         for k, message in zip(packed.get("error_rows", ()), packed.get("error_messages", ())):
             self.errors[int(rows[k])] = str(message)
+
+    @staticmethod
+    def _codes(known: list[str], names) -> np.ndarray:
+        """The codes in ``known`` (extended as needed) of a packed array's ``names``."""
+        names = np.asarray(names, dtype=str).tolist()
+        for name in names:
+            if name not in known:
+                known.append(name)
+        return np.array([known.index(name) for name in names], dtype=np.int16)
 
     def error(self, i: int, message: str) -> None:
         """Mark target i as failed with ``message``."""
@@ -197,6 +218,8 @@ class BatchResult(Sequence):
             "stats": self._stats[i:j].copy(),
             "stop": self._stop[i:j].copy(),
             "stop_names": np.array(self._stop_names, dtype=str),
+            "status": self._status[i:j].copy(),
+            "status_names": np.array(self._status_names, dtype=str),
         }
         if failed:
             out["error_rows"] = np.array(failed, dtype=np.int64)
@@ -245,7 +268,8 @@ class BatchResult(Sequence):
         st = self._stats[i]
         stats = SearchStats(int(st[0]), int(st[1]), int(st[2]), int(st[3]),
                             self._stop_names[self._stop[i]], float(st[4]), int(st[5]))  # fmt: skip
-        return IKResult(reached, best, sols if reached else (), self._target(i), stats)
+        status = self._status_names[self._status[i]]
+        return IKResult(reached, best, sols if reached else (), self._target(i), stats, status)
 
     def _target(self, i: int) -> Target:
         t = self.targets[i]

@@ -343,3 +343,17 @@ def test_path_statuses_say_why_a_point_is_missed(capsule_arm):
     assert not path.reached[1] and not path.reached[2]
     assert _plain_distances(arm, [_OBSTACLE], path.q[1]) >= 0.0  # the closest free one is kept
     assert np.linalg.norm(_tip(arm, path.q[2]).translation - far) >= 0.1 - 1e-9
+
+
+def test_solve_many_with_a_world_keeps_each_status(capsule_arm):
+    arm = capsule_arm
+    free, inside = np.array([0.6, 0.0, 0.0]), _OBSTACLE[1]
+    targets = [pinik.Target.position(free), pinik.Target.position(inside)]
+    batch = pinik.solve_many(
+        arm, targets, world=_world(), self_collision=False, workers=1, progress=False
+    )
+    assert batch[0].status == "reached" and batch.reached[0]
+    assert _plain_distances(arm, [_OBSTACLE], batch.q[0]) >= 0.0
+    assert np.linalg.norm(_tip(arm, batch.q[0]).translation - free) <= 1e-6
+    assert batch[1].status == "only_in_collision" and not batch.reached[1]
+    assert _plain_distances(arm, [_OBSTACLE], batch.q[1]) >= 0.0  # the closest free one
