@@ -12,12 +12,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from .robot import Robot
 from .search import SearchStats
 from .solve import IKResult, Solution
-from .targets import Target
+from .targets import Target, as_target
 
 
 @dataclass(frozen=True)
@@ -31,8 +30,8 @@ class ErrorResult:
     solutions: tuple = ()
 
     def to_dict(self) -> dict:
-        """The error as a JSON-ready dictionary."""
-        return {"index": self.index, "error": self.message, "reached": False}
+        """The error as a JSON-ready dictionary, its keys the names of the attributes."""
+        return {"index": self.index, "message": self.message, "reached": False}
 
 
 # ------------------------------------------------------------ packed answers
@@ -41,8 +40,9 @@ class ErrorResult:
 # alone when not reached; 0 for an error), "q" (m, nq) and "numbers" (m, 4:
 # position error, orientation error, cost, reached) of the solutions, best
 # first, "stats" (c, 6: rounds, samples, local searches, successes, elapsed,
-# distinct solutions), "stop" (c,) codes into "stop_names", and, when targets
-# raised, "error_rows" and "error_messages".
+# distinct solutions), "stop" (c,) codes into "stop_names", optionally "status"
+# (c,) codes into "status_names" (the IKResult status: without them it follows
+# "reached"), and, when targets raised, "error_rows" and "error_messages".
 STATS_COLUMNS = ("rounds", "samples", "local_searches", "successes", "elapsed", "solutions")
 FIRST_STOPS = ("first_solution", "max_local", "max_rounds")
 """The stop reasons of a first-solution search, in the order of their codes."""
@@ -54,8 +54,10 @@ def pack(results: list, nq: int) -> dict:
     reached = np.zeros(n, dtype=bool)
     counts = np.zeros(n, dtype=np.int64)
     qs, numbers, stats, stops = [], [], np.zeros((n, len(STATS_COLUMNS))), []
+    statuses = []
     for i, r in enumerate(results):
         stops.append(r.stats.stop_reason if isinstance(r, IKResult) else "")
+        statuses.append(r.status if isinstance(r, IKResult) else "")
         if not isinstance(r, IKResult):
             continue
         reached[i] = r.reached
@@ -68,6 +70,7 @@ def pack(results: list, nq: int) -> dict:
         stats[i] = [st.rounds, st.samples, st.local_searches, st.successes, st.elapsed,
                     st.solutions]  # fmt: skip
     names, codes = np.unique(np.array(stops, dtype=str), return_inverse=True)
+    status_names, status_codes = np.unique(np.array(statuses, dtype=str), return_inverse=True)
     out = {
         "reached": reached,
         "counts": counts,
@@ -76,6 +79,8 @@ def pack(results: list, nq: int) -> dict:
         "stats": stats,
         "stop": codes.astype(np.int16),
         "stop_names": names,
+        "status": status_codes.astype(np.int16),
+        "status_names": status_names,
     }
     failed = [i for i, r in enumerate(results) if isinstance(r, str)]
     if failed:
@@ -98,6 +103,7 @@ class BatchResult(Sequence):
         reached: (n,) a solution meets the tolerances.
         done: (n,) the target was solved (False only after an interruption).
         q: (n, nq) the best configuration (the closest one when not reached).
+        angles: (n, dof) the same as one joint value per degree of freedom [rad or m].
         position_error: (n,) of the best configuration [m].
         orientation_error: (n,) of the best configuration [rad].
         cost: (n,) the objective at the best configuration.
@@ -126,6 +132,8 @@ class BatchResult(Sequence):
         self._stats = np.zeros((n, len(STATS_COLUMNS)))
         self._stop = np.zeros(n, dtype=np.int16)
         self._stop_names: list[str] = [""]
+        self._status = np.zeros(n, dtype=np.int16)  # codes into _status_names; "": from reached
+        self._status_names: list[str] = [""]
         self._blocks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------ filling
@@ -148,6 +156,10 @@ class BatchResult(Sequence):
                 self._stop_names.append(name)
         codes = np.array([self._stop_names.index(name) for name in names], dtype=np.int16)
         self._stop[at] = codes[np.asarray(packed["stop"], dtype=np.int64)]
+        if "status" in packed:
+            self._status[at] = self._codes(self._status_names, packed["status_names"])[
+                np.asarray(packed["status"], dtype=np.int64)
+            ]
         best: slice | np.ndarray = at
         first: slice | np.ndarray = slice(None)
         if len(q) != len(rows):  # several rows for some targets: the best is each one's first
@@ -163,6 +175,15 @@ class BatchResult(Sequence):
         self._best_ok[best] = numbers[first, 3] > 0.5
         for k, message in zip(packed.get("error_rows", ()), packed.get("error_messages", ())):
             self.errors[int(rows[k])] = str(message)
+
+    @staticmethod
+    def _codes(known: list[str], names) -> np.ndarray:
+        """The codes in ``known`` (extended as needed) of a packed array's ``names``."""
+        names = np.asarray(names, dtype=str).tolist()
+        for name in names:
+            if name not in known:
+                known.append(name)
+        return np.array([known.index(name) for name in names], dtype=np.int16)
 
     def error(self, i: int, message: str) -> None:
         """Mark target i as failed with ``message``."""
@@ -197,6 +218,8 @@ class BatchResult(Sequence):
             "stats": self._stats[i:j].copy(),
             "stop": self._stop[i:j].copy(),
             "stop_names": np.array(self._stop_names, dtype=str),
+            "status": self._status[i:j].copy(),
+            "status_names": np.array(self._status_names, dtype=str),
         }
         if failed:
             out["error_rows"] = np.array(failed, dtype=np.int64)
@@ -222,24 +245,35 @@ class BatchResult(Sequence):
         if message is not None:
             return ErrorResult(i, message)
         block = self._blocks.get(i)
+        angles = self.robot.angles
         if block is not None:
             qs, numbers = block
-            sols = tuple(Solution(qs[k].copy(), *_numbers(numbers[k])) for k in range(len(qs)))
+            sols = tuple(
+                Solution(qs[k].copy(), *_numbers(numbers[k]), angles=angles(qs[k]))
+                for k in range(len(qs))
+            )
             best = sols[0]
         else:
-            best = Solution(self.q[i].copy(), float(self.position_error[i]),
-                            float(self.orientation_error[i]), float(self.cost[i]),
-                            bool(self._best_ok[i]))  # fmt: skip
+            q = self.q[i].copy()
+            best = Solution(
+                q,
+                float(self.position_error[i]),
+                float(self.orientation_error[i]),
+                float(self.cost[i]),
+                bool(self._best_ok[i]),
+                angles=angles(q),
+            )
             sols = (best,)
         reached = bool(self.reached[i])
         st = self._stats[i]
         stats = SearchStats(int(st[0]), int(st[1]), int(st[2]), int(st[3]),
                             self._stop_names[self._stop[i]], float(st[4]), int(st[5]))  # fmt: skip
-        return IKResult(reached, best, sols if reached else (), self._target(i), stats)
+        status = self._status_names[self._status[i]]
+        return IKResult(reached, best, sols if reached else (), self._target(i), stats, status)
 
     def _target(self, i: int) -> Target:
         t = self.targets[i]
-        return Target.pose(t) if isinstance(t, pin.SE3) else t
+        return t if isinstance(t, Target) else as_target(t)
 
     def solutions(self, i: int) -> np.ndarray:
         """The distinct solutions of target i as configurations (k, nq), best first."""
@@ -263,6 +297,11 @@ class BatchResult(Sequence):
             if self.reached[i]:
                 q[offsets[i] : offsets[i + 1]] = block
         return q, offsets
+
+    @property
+    def angles(self) -> np.ndarray:
+        """(n, dof) the best configurations as joint values, :meth:`pinik.Robot.angles` of ``q``."""
+        return self.robot.angles(self.q)
 
     @property
     def stats(self) -> dict[str, np.ndarray]:
