@@ -391,7 +391,7 @@ _GOAL_AXIS, _GOAL_BODY_AXIS, _POSE = layout.GOAL_AXIS, layout.GOAL_BODY_AXIS, la
 _GOAL_KIND = layout.GOAL_KIND
 
 
-@njit(cache=True)
+@kernel
 def _pose_goal(p, R):
     """The kernel goal of the pose (p, R), |RᵀR − I|, det R, and whether p and R are finite."""
     worst, det = _orthonormality(R)
@@ -409,7 +409,7 @@ def _pose_goal(p, R):
     return goal, worst, det, finite
 
 
-@njit(cache=True)
+@kernel
 def _quaternion_rotation(quat):
     """The rotation matrix of a quaternion (x, y, z, w) scaled to unit length, and its norm."""
     x, y, z, w = quat[0], quat[1], quat[2], quat[3]
@@ -455,7 +455,7 @@ def _rotation_part(value) -> np.ndarray:
     )
 
 
-@njit(cache=True)
+@kernel
 def _matrix_goal(T):
     """:func:`_pose_goal` of a 4x4 matrix, and how far its last row is off 0 0 0 1."""
     bottom = abs(T[3, 0]) + abs(T[3, 1]) + abs(T[3, 2]) + abs(T[3, 3] - 1.0)
