@@ -27,11 +27,15 @@ EXIT_USAGE = 2
 EXIT_COLLISION = 1
 
 
+ERROR_PREFIX = "pinik: error: "
+"""What starts the one line on standard error of every user error, in every subcommand."""
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (status 2) like the rest of the command."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"{ERROR_PREFIX}{message}\n")
 
 
 def _finite_float(text: str) -> float:
@@ -80,8 +84,14 @@ def _add_seed_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("robot", help="shipped or example-robot-data name, .urdf path")
+def _add_robot_arguments(p: argparse.ArgumentParser, optional: bool = False) -> None:
+    """The robot (a name or a file), ``--tip`` and ``--base``."""
+    p.add_argument(
+        "robot",
+        nargs="?" if optional else None,
+        help="shipped or example-robot-data name, .urdf path"
+        + (" (none: list the names)" if optional else ""),
+    )
     p.add_argument("--tip", help="end-effector frame (default: deepest frame of the longest chain)")
     p.add_argument("--base", help="frame the target is expressed in (default: world)")
 
@@ -194,6 +204,13 @@ def _add_solve_parser(sub) -> None:
         names=("R", "P", "Y"),
     )
     group.add_argument(
+        "--quat",
+        nargs=4,
+        type=_finite_float,
+        metavar=("X", "Y", "Z", "W"),
+        help="target orientation as a quaternion x, y, z, w (normalised; full 6D pose)",
+    )
+    group.add_argument(
         "--upright",
         action="store_true",
         help="keep the tip's z axis vertical; rotation about it is free",
@@ -228,15 +245,21 @@ def _add_target_kind_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--target",
         choices=("upright", "position"),
-        default="upright",
         help="keep the tip's z axis along --axis (upright, default) or only reach positions",
     )
     _add_xyz(
-        p,
-        "--axis",
-        "world direction of the tip's z axis for upright targets (default 0 0 -1)",
-        default=(0.0, 0.0, -1.0),
+        p, "--axis", "world direction of the tip's z axis for upright targets (default 0 0 -1)"
     )
+
+
+def _point_targets(args: argparse.Namespace, points):
+    """The :class:`~pinik.Targets` of (n, 3) points, as ``--target`` and ``--axis`` say."""
+    from .targets import Targets
+
+    if args.target == "position":
+        return Targets.positions(points)
+    axis = (0.0, 0.0, -1.0) if args.axis is None else args.axis
+    return Targets.upright(points, axis=axis)
 
 
 def _add_track_parser(sub) -> None:
@@ -246,6 +269,12 @@ def _add_track_parser(sub) -> None:
     src.add_argument("--dataset", help="shipped data set: I or II")
     src.add_argument(
         "--points", help="a .npy or .csv file of (n, 3) positions [m] in the base frame"
+    )
+    src.add_argument(
+        "--poses",
+        metavar="FILE",
+        help="a 6D pose path in the base frame: (n, 4, 4) in a .npy or .npz file, or a JSON "
+        "list of {position, quaternion (x, y, z, w) | rpy | rotation} [m, rad]",
     )
     p.add_argument(
         "--trajectory", default="0", help="trajectory of the data set: name or index (default 0)"
@@ -526,8 +555,10 @@ def _add_bench_parser(sub) -> None:
 
 
 def _add_info_parser(sub) -> None:
-    p = sub.add_parser("info", help="show a robot's chain: joints, limits, tip, frames")
-    _add_robot_arguments(p)
+    p = sub.add_parser(
+        "info", help="show a robot's chain: joints, limits, tip, frames (no robot: list the names)"
+    )
+    _add_robot_arguments(p, optional=True)
     _add_json_argument(p)
     p.set_defaults(func=cmd_info)
 
@@ -621,7 +652,7 @@ def _result_table(robot, result, elapsed: float, collisions: bool = False) -> st
         shown = (result.best,)
     if collisions:
         lines.append(f"status: {result.status}")
-    theta = [robot.theta_from_q(s.q) for s in shown]
+    theta = [_angles(robot, s.q) for s in shown]
     headers = ["#"] + [
         f"q{i} [rad]" if not robot.prismatic[i] else f"q{i} [m]" for i in range(robot.dof)
     ]
@@ -636,6 +667,29 @@ def _result_table(robot, result, elapsed: float, collisions: bool = False) -> st
         )
     lines.append(format_table(headers, rows))
     return "\n".join(lines)
+
+
+def _angles(robot, q) -> list:
+    """One number per joint of ``q`` (nq,) or (n, nq): its angle [rad] or offset [m].
+
+    A continuous joint is (cos, sin) in a Pinocchio ``q`` and its angle here. To be
+    replaced by ``Robot.angles`` once it lands.
+    """
+    import numpy as np
+
+    return robot.theta_from_q(np.asarray(q, dtype=float)).tolist()
+
+
+def _with_angles(robot, entry: dict) -> dict:
+    """``entry`` (a dictionary with ``"q"``) with ``"angles"`` right after ``"q"``."""
+    if "angles" in entry:
+        return entry
+    out: dict = {}
+    for key, value in entry.items():
+        out[key] = value
+        if key == "q":
+            out["angles"] = _angles(robot, value)
+    return out
 
 
 def _print_json(payload) -> None:
@@ -664,9 +718,6 @@ def _collision_options(args: argparse.Namespace) -> dict[str, Any]:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     """``pinik solve``: one target (or a target set), one/several/all solutions."""
-    import numpy as np
-    import pinocchio as pin
-
     from . import Target, load_robot, solve
     from .errors import InvalidArgumentError
 
@@ -674,7 +725,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if several:
         if args.targets is None:
             raise InvalidArgumentError("--tips needs --targets FILE (the targets of every frame)")
-        if args.position is not None or args.rpy is not None or args.upright:
+        if args.position is not None or _oriented(args) or args.upright:
             raise InvalidArgumentError("give --targets FILE or --position, not both")
         if args.tip is not None and args.tips is not None:
             raise InvalidArgumentError("give --tip (one chain) or --tips (several), not both")
@@ -690,8 +741,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         from .targetset import read_target_set
 
         target: Any = read_target_set(args.targets)
-    elif args.rpy is not None:
-        target = Target.pose(args.position, pin.rpy.rpyToMatrix(np.array(args.rpy)))
+    elif _oriented(args):
+        target = Target.pose(args.position, _rotation(args))
     elif args.upright:
         target = Target.upright(args.position)
     else:
@@ -714,7 +765,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     )
     elapsed = time.perf_counter() - start
     if args.json:
-        payload: dict[str, object] = {"robot": robot.name}
+        payload: dict[str, Any] = {"robot": robot.name}
         if several:
             payload["tips"] = list(robot.tips)
         else:
@@ -723,6 +774,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         if args.world is not None and not several:
             payload["world"] = args.world
         payload.update(result.to_dict())
+        payload["best"] = _with_angles(robot, payload["best"])
+        payload["solutions"] = [_with_angles(robot, s) for s in payload["solutions"]]
         payload["time"] = elapsed
         _print_json(payload)
     elif several:
@@ -732,6 +785,28 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if page is not None or plot is not None or args.open:
         _solve_view(args, robot, target, result, collisions["world"], page, plot)
     return 0
+
+
+def _oriented(args: argparse.Namespace) -> bool:
+    """An orientation was given (``--rpy`` or ``--quat``)."""
+    return args.rpy is not None or args.quat is not None
+
+
+def _rotation(args: argparse.Namespace):
+    """The 3x3 rotation of ``--rpy`` or ``--quat`` (read as the target-set files read them).
+
+    Raises:
+        InvalidTargetError: the quaternion is zero.
+    """
+    from .errors import InvalidTargetError
+    from .targetset import entry_rotation
+
+    if args.rpy is not None:
+        return entry_rotation({"rpy": args.rpy})
+    try:
+        return entry_rotation({"quaternion": args.quat})
+    except InvalidTargetError as exc:
+        raise InvalidTargetError(f"--quat: {exc}") from None
 
 
 def _set_table(robot, result, elapsed: float) -> None:
@@ -763,7 +838,134 @@ def _solve_view(args: argparse.Namespace, robot, target, result, world, page, pl
         _show_view(args, scene, page)
 
 
-def _path_points(args: argparse.Namespace, robot):
+def _path_targets(args: argparse.Namespace) -> tuple[list, str]:
+    """The targets of ``pinik track`` (poses, or points as ``--target`` says) and their label.
+
+    Raises:
+        InvalidArgumentError: ``--target``/``--axis`` with ``--poses``, or a file that
+            cannot be read or has the wrong shape.
+        InvalidTargetError: a pose or point is no target (the message names it).
+    """
+    from .errors import InvalidArgumentError
+    from .tunnel import as_targets
+
+    if args.poses is not None:
+        if args.target is not None or args.axis is not None:
+            raise InvalidArgumentError(
+                "--target and --axis are for --points and --dataset; the poses of --poses "
+                "fix the whole orientation"
+            )
+        return _pose_path(args.poses), args.poses
+    points, label = _path_points(args)
+    as_targets(points)  # checks the shape
+    return list(_point_targets(args, points)), label
+
+
+def _pose_path(path: str) -> list:
+    """The pose targets of ``--poses FILE``, every entry checked (errors name it).
+
+    Raises:
+        InvalidArgumentError: the file cannot be read or holds no (n, 4, 4) poses.
+        InvalidTargetError: an entry is no pose (the message gives its index).
+    """
+    from .errors import InvalidArgumentError
+
+    flag = f"--poses {path}"
+    if path.lower().endswith(".json"):
+        entries = _json_entries(path, flag)
+        return [_json_pose(e, f"{flag}: pose {i}") for i, e in enumerate(entries)]
+    data = _checked_poses(_load_array(path, "poses"), flag)
+    if len(data) == 0:
+        raise InvalidArgumentError(f"{flag} holds no poses")
+    return [_matrix_pose(T, f"{flag}: pose {i}") for i, T in enumerate(data)]
+
+
+def _json_entries(path: str, flag: str) -> list:
+    """The list of a JSON poses file (a list, or ``{"poses": [...]}``)."""
+    from pathlib import Path
+
+    from .errors import InvalidArgumentError
+
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidArgumentError(f"cannot read {flag}: {exc}") from None
+    except ValueError as exc:
+        raise InvalidArgumentError(f"{flag} is not JSON: {exc}") from None
+    if isinstance(data, dict) and "poses" in data:
+        data = data["poses"]
+    if not isinstance(data, list) or not data:
+        raise InvalidArgumentError(
+            f"{flag} must hold a non-empty JSON list of poses, each "
+            '{"position": [x, y, z], "quaternion": [x, y, z, w]} (or "rpy", or "rotation")'
+        )
+    return data
+
+
+_POSE_KEYS = ("position", "quaternion", "rpy", "rotation")
+
+
+def _json_pose(entry, where: str):
+    """A pose :class:`~pinik.Target` of a JSON entry (its orientation read as in target sets)."""
+    from . import Target
+    from .errors import InvalidTargetError
+    from .targetset import entry_rotation
+
+    if not isinstance(entry, dict):
+        raise InvalidTargetError(f"{where} must be an object with a position and an orientation")
+    unknown = sorted(set(entry) - set(_POSE_KEYS))
+    if unknown:
+        raise InvalidTargetError(f"{where} has unknown keys {unknown}; known: {list(_POSE_KEYS)}")
+    given = [k for k in _POSE_KEYS[1:] if k in entry]
+    if "position" not in entry or len(given) != 1:
+        raise InvalidTargetError(
+            f'{where} needs a "position" [m] and one orientation: "quaternion" (x, y, z, w), '
+            f'"rpy" [rad] or "rotation" (3x3); it has {sorted(entry)}'
+        )
+    try:
+        return Target.pose(entry["position"], entry_rotation(entry))
+    except (InvalidTargetError, TypeError, ValueError) as exc:
+        raise InvalidTargetError(f"{where}: {exc}") from None
+
+
+def _matrix_pose(T, where: str):
+    """A pose :class:`~pinik.Target` of a 4x4 homogeneous matrix."""
+    from . import Target
+    from .errors import InvalidTargetError
+
+    try:
+        return Target.pose(T[:3, 3], T[:3, :3])
+    except InvalidTargetError as exc:
+        raise InvalidTargetError(f"{where}: {exc}") from None
+
+
+def _checked_poses(data, flag: str):
+    """``data`` checked to be (n, 4, 4) homogeneous transforms (rows of 16 become 4x4).
+
+    Raises:
+        InvalidArgumentError: another shape, or a last row that is not 0 0 0 1.
+    """
+    import numpy as np
+
+    from .errors import InvalidArgumentError
+
+    if data.ndim == 2 and data.shape[1] == 16:
+        data = data.reshape(-1, 4, 4)  # a csv row is a 4x4 matrix, row by row
+    if data.ndim != 3 or data.shape[1:] != (4, 4):
+        raise InvalidArgumentError(
+            f"{flag} must hold (n, 4, 4) poses (.npy, .npz) or rows of 16 numbers, "
+            f"each a 4x4 matrix row by row (.csv); got shape {data.shape}"
+        )
+    bottom = ~np.all(data[:, 3] == (0.0, 0.0, 0.0, 1.0), axis=1)
+    if bottom.any():
+        raise InvalidArgumentError(
+            f"{flag}: pose {int(np.argmax(bottom))} is not a homogeneous transform "
+            "(its last row must be 0 0 0 1; was it written column by column?)"
+        )
+    return data
+
+
+def _path_points(args: argparse.Namespace):
     if args.dataset is not None:
         from .datasets import load_dataset
 
@@ -777,7 +979,10 @@ def _path_points(args: argparse.Namespace, robot):
 
 
 def _load_array(path: str, what: str):
-    """The numbers of a ``.npy`` file, or of a comma-separated text file (rows of numbers).
+    """The numbers of a ``.npy``, ``.npz`` or comma-separated text file.
+
+    An ``.npz`` file gives its one array, or the one named ``what``; a text file
+    gives its rows of numbers.
 
     Raises:
         InvalidArgumentError: the file is missing or does not hold numbers.
@@ -789,6 +994,12 @@ def _load_array(path: str, what: str):
     try:
         if path.endswith(".npy"):
             return np.asarray(np.load(path), dtype=float)
+        if path.endswith(".npz"):
+            with np.load(path) as arrays:
+                names = list(arrays.keys())
+                if what not in names and len(names) != 1:
+                    raise ValueError(f"it holds {names}: name the array {what!r}, or hold one")
+                return np.asarray(arrays[what if what in names else names[0]], dtype=float)
         return np.loadtxt(path, delimiter=",", ndmin=2)
     except (OSError, ValueError, TypeError) as exc:
         raise InvalidArgumentError(f"cannot read {what} from {path}: {exc}") from None
@@ -801,19 +1012,16 @@ def cmd_track(args: argparse.Namespace) -> int:
     writes ``tunnel.png``, ``speeds.png``, ``tilt.png`` (upright targets) or
     ``orientation.png``, and ``residuals.png``.
     """
-    from . import Target, load_robot
-    from .tunnel import as_targets, track
+    from . import load_robot
+    from .tunnel import track
 
     page = _view_page(args)
     if args.plots is not None:
         from .viz.pathplot import write_pngs
 
         write_pngs({}, args.plots)  # the folder, made before any work
+    targets, label = _path_targets(args)
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
-    points, label = _path_points(args, robot)
-    targets = as_targets(points)  # checks the shape
-    if args.target == "upright":
-        targets = [Target.upright(t.position_goal, axis=args.axis) for t in targets]
     collisions = _collision_options(args)
     path = track(
         robot,
@@ -829,7 +1037,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     clearances = _path_clearances(robot, path, collisions)
     status = "reached" if path.all_reached else "not_reached"
     if args.json:
-        payload = {
+        payload: dict[str, Any] = {
             "robot": robot.name,
             "tip": robot.tip,
             "joints": list(robot.joint_names),
@@ -837,7 +1045,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         }
         if args.world is not None:
             payload["world"] = args.world
-        payload.update(path.to_dict())
+        payload.update(_with_angles(robot, path.to_dict()))
         if clearances is not None:
             payload["status"] = status
             payload["clearances"] = [_json_distance(c) for c in clearances]
@@ -907,8 +1115,6 @@ def _batch_targets(args: argparse.Namespace):
         InvalidArgumentError: the file cannot be read or has the wrong shape.
         InvalidTargetError: a row is no target (NaN, not a rotation, a zero axis).
     """
-    import numpy as np
-
     from .errors import InvalidArgumentError, InvalidTargetError
     from .targets import Targets
 
@@ -919,19 +1125,7 @@ def _batch_targets(args: argparse.Namespace):
         raise InvalidArgumentError("--axis is for --upright targets only")
     data = _load_array(path, "targets")
     if kind == "poses":
-        if data.ndim == 2 and data.shape[1] == 16:
-            data = data.reshape(-1, 4, 4)  # a csv row is a 4x4 matrix, row by row
-        if data.ndim != 3 or data.shape[1:] != (4, 4):
-            raise InvalidArgumentError(
-                f"{flag} must hold (n, 4, 4) poses (.npy) or rows of 16 numbers, "
-                f"each a 4x4 matrix row by row (.csv); got shape {data.shape}"
-            )
-        bottom = ~np.all(data[:, 3] == (0.0, 0.0, 0.0, 1.0), axis=1)
-        if bottom.any():
-            raise InvalidArgumentError(
-                f"{flag}: pose {int(np.argmax(bottom))} is not a homogeneous transform "
-                "(its last row must be 0 0 0 1; was it written column by column?)"
-            )
+        data = _checked_poses(data, flag)
     elif data.ndim != 2 or data.shape[1] != 3:
         raise InvalidArgumentError(f"{flag} must hold (n, 3) positions [m]; got shape {data.shape}")
     if len(data) == 0:
@@ -962,6 +1156,7 @@ def _batch_arrays(result, robot, several: bool) -> dict[str, Any]:
         "reached": result.reached,
         "done": result.done,
         "q": result.q,
+        "angles": robot.theta_from_q(result.q),  # to be Robot.angles once it lands
         "position_error": result.position_error,
         "orientation_error": result.orientation_error,
         "cost": result.cost,
@@ -973,6 +1168,7 @@ def _batch_arrays(result, robot, several: bool) -> dict[str, Any]:
     }
     if several:
         arrays["solutions"], arrays["solution_offsets"] = result.all_solutions()
+        arrays["solution_angles"] = robot.theta_from_q(arrays["solutions"])
     return arrays
 
 
@@ -1230,6 +1426,7 @@ def cmd_check(args: argparse.Namespace) -> int:
             {
                 "robot": robot.name,
                 "q": q.tolist(),
+                "angles": _angles(robot, q),
                 "world": args.world,
                 "self_collision": args.self_collision,
                 "margin": args.margin,
@@ -1298,9 +1495,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    """``pinik info``: the chain's joints, limits and frames."""
+    """``pinik info``: the chain's joints, limits and frames; without a robot, the names."""
     from . import load_robot
 
+    if args.robot is None:
+        return _robot_names(args)
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     joints = [
         {
@@ -1346,6 +1545,21 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _robot_names(args: argparse.Namespace) -> int:
+    """``pinik info`` without a robot: the shipped and the example-robot-data names."""
+    from .resources import shipped_names
+    from .robot import example_robot_names
+
+    shipped, others = shipped_names(), example_robot_names()
+    if args.json:
+        _print_json({"shipped": shipped, "example_robot_data": others})
+        return 0
+    print(f"shipped: {', '.join(shipped)}")
+    print(f"example-robot-data: {', '.join(others)}")
+    print("or a path to a .urdf, MJCF or .xacro file")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """``pinik demo``: grasp and transport every task of a data set."""
     from .demo import run_demo
@@ -1375,8 +1589,6 @@ def _design_task(args: argparse.Namespace):
     """(targets, paths, base, world, label) in the world frame from --dataset or --points."""
     import numpy as np
 
-    from . import Targets
-
     if args.dataset is not None:
         from .datasets import load_dataset
 
@@ -1390,16 +1602,12 @@ def _design_task(args: argparse.Namespace):
         points = _load_array(args.points, "points")
         paths, base, label = [], pin.SE3.Identity(), args.points
 
-    def targets(P):
-        if args.target == "upright":
-            return Targets.upright(P, axis=args.axis)
-        return Targets.positions(P)
-
     from .errors import InvalidArgumentError
 
     if points.ndim != 2 or points.shape[1] != 3:
         raise InvalidArgumentError(f"points must be (n, 3) positions, got shape {points.shape}")
-    return targets(points), [list(targets(P)) for P in paths], base, _world(args), label
+    targets = _point_targets(args, points)
+    return targets, [list(_point_targets(args, P)) for P in paths], base, _world(args), label
 
 
 def _design_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -1505,6 +1713,27 @@ def cmd_place(args: argparse.Namespace) -> int:
     return 0
 
 
+_INPUT_FILES = ("world", "targets", "points", "poses", "positions", "upright")
+"""The options that name a file the command reads (``--upright`` of ``pinik batch``)."""
+
+
+def _check_input_files(args: argparse.Namespace) -> None:
+    """Every file the command reads exists, before any work; ``--dataset`` too if it is a path.
+
+    Raises:
+        MissingFileError: a file is missing (the message offers a close name).
+    """
+    from .sources import existing_file, looks_like_path
+
+    for name in _INPUT_FILES:
+        value = getattr(args, name, None)
+        if isinstance(value, str):  # not the flag --upright of pinik solve
+            existing_file(value, f"--{name}")
+    dataset = getattr(args, "dataset", None)
+    if isinstance(dataset, str) and looks_like_path(dataset):
+        existing_file(dataset, "--dataset")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``pinik`` command; returns the exit status."""
     parser = build_parser()
@@ -1512,9 +1741,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .errors import PinikError
 
     try:
+        _check_input_files(args)
         return int(args.func(args) or 0)
     except PinikError as exc:
-        print(f"pinik: error: {exc}", file=sys.stderr)
+        print(f"{ERROR_PREFIX}{exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("pinik: interrupted", file=sys.stderr)

@@ -24,7 +24,11 @@ class PinikError(Exception):
 
 
 class UnknownRobotError(PinikError):
-    """A robot name that is neither shipped, nor in example-robot-data, nor a file."""
+    """A robot name that is neither shipped, nor in example-robot-data, nor a file.
+
+    The message names the close known names and the shipped ones, not all of
+    them; ``pinik info`` without a robot lists every name (so does :attr:`known`).
+    """
 
     def __init__(self, name: str, shipped: Iterable[str], others: Iterable[str] = ()) -> None:
         import difflib
@@ -35,7 +39,7 @@ class UnknownRobotError(PinikError):
         hint = f" (did you mean {', '.join(close)}?)" if close else ""
         super().__init__(
             f"unknown robot {name!r}{hint}; shipped models: {_listing(sorted(shipped))}; "
-            f"example-robot-data: {_listing(sorted(others), 30)}; "
+            f"`pinik info` with no robot lists all {len(self.known)} names; "
             "or pass a path to a .urdf file, or URDF text"
         )
 
@@ -164,3 +168,43 @@ class NoCollisionGeometryError(PinikError):
     Its URDF has no ``<collision>`` elements on the links that move: give them
     collision geometry, or ask for an approximation of the links.
     """
+
+
+def _close_file(path) -> str | None:
+    """A name in ``path``'s folder close to its name (as ``path`` spells the folder), or None."""
+    import difflib
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        names = [p.name for p in path.parent.iterdir()]
+    except OSError:
+        return None
+    close = difflib.get_close_matches(path.name, names, n=1, cutoff=0.6)
+    if not close:
+        return None
+    return close[0] if str(path.parent) == "." else str(path.parent / close[0])
+
+
+class MissingFileError(PinikError, FileNotFoundError):
+    """An input file that does not exist; the message offers a close name in its folder.
+
+    Attributes:
+        path: the file as given.
+        suggestion: a close existing name (``arm4.urdf`` for ``arm4.urfd``), or None.
+    """
+
+    def __init__(self, path, role: str = "") -> None:
+        from pathlib import Path
+
+        self.path = str(path)
+        self.suggestion = _close_file(path)
+        folder = Path(path).parent
+        if self.suggestion is not None:
+            hint = f" (did you mean {self.suggestion}?)"
+        elif not folder.is_dir():
+            hint = f" (there is no folder {folder})"
+        else:
+            hint = ""
+        lead = f"{role}: " if role else ""
+        Exception.__init__(self, f"{lead}file not found: {self.path}{hint}")

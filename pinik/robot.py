@@ -105,8 +105,7 @@ def _decode(data: bytes) -> str:
 
 def _file_source(path: Path) -> URDFSource:
     """A URDF, MJCF or xacro file; the format is told by the root element, not the suffix."""
-    if not path.is_file():
-        raise InvalidURDFError(str(path), "no such file")
+    path = sources.existing_file(path)
     dirs = (str(path.parent),)
     if path.suffix.lower() == ".xacro":
         text = sources.expand_xacro(path)
@@ -136,7 +135,7 @@ def resolve_source(source: str | os.PathLike[str] | bytes) -> URDFSource:
             _preview(text), "not URDF text (no <robot> element), nor a file path or robot name"
         )
     path = Path(text).expanduser()
-    if path.suffix.lower() in (".urdf", ".xml", ".xacro", ".mjcf") or os.sep in text:
+    if sources.looks_like_path(text):
         return _file_source(path)
     shipped = models_dir() / f"{text}.urdf"
     if shipped.is_file():
@@ -961,6 +960,8 @@ def load_robot(
 
     Raises:
         UnknownRobotError: ``source`` is no known name, file or URDF text.
+        MissingFileError: ``source`` names a file (it has a folder separator or a
+            suffix) that does not exist; the message offers a close name in its folder.
         InvalidURDFError: the file cannot be read or parsed, or is no tree.
         FrameNotFoundError: ``tip`` or ``base`` is not a frame of the model.
         FrameNotOnPathError: ``base`` is not upstream of ``tip``.

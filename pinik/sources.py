@@ -27,7 +27,13 @@ from pathlib import Path
 
 import pinocchio as pin
 
-from .errors import InvalidURDFError, MissingDependencyError, PinikWarning
+from .errors import (
+    InvalidArgumentError,
+    InvalidURDFError,
+    MissingDependencyError,
+    MissingFileError,
+    PinikWarning,
+)
 from .mimic import MimicJoint
 
 _FIRST_TAG = re.compile(r"<\s*([A-Za-z_][\w.:-]*)")
@@ -171,6 +177,32 @@ def expand_xacro(path: Path) -> str:
     except Exception as exc:  # xacro raises its own XacroException, NameError, IOError, ...
         reason = " ".join(str(exc).split())[:300] or type(exc).__name__
         raise InvalidURDFError(str(path), f"xacro cannot expand it: {reason}") from None
+
+
+def looks_like_path(text: str) -> bool:
+    """``text`` names a file, not a robot: it has a folder separator, or a file suffix."""
+    separators = {"/", os.sep} | ({os.altsep} if os.altsep else set())
+    return any(s in text for s in separators) or text.startswith("~") or bool(Path(text).suffix)
+
+
+def existing_file(path: str | os.PathLike[str], role: str = "") -> Path:
+    """``path`` as a :class:`~pathlib.Path`, checked to be an existing file.
+
+    Args:
+        path: the file.
+        role: what names it in messages (an option such as ``"--world"``).
+
+    Raises:
+        MissingFileError: there is no such file (the message offers a close name).
+        InvalidArgumentError: ``path`` is a folder.
+    """
+    found = Path(path).expanduser()
+    if found.is_file():
+        return found
+    if found.is_dir():
+        lead = f"{role}: " if role else ""
+        raise InvalidArgumentError(f"{lead}{path} is a folder, not a file")
+    raise MissingFileError(path, role)
 
 
 @dataclass(frozen=True)

@@ -382,17 +382,7 @@ def _entry_target(entry, i: int, path) -> Target:
     if len(given) > 1:
         raise InvalidTargetError(f"{where} gives {given}; give one orientation")
     try:
-        rotation = None
-        if "rotation" in entry:
-            rotation = np.asarray(entry["rotation"], dtype=float)
-        elif "rpy" in entry:
-            rotation = pin.rpy.rpyToMatrix(np.asarray(entry["rpy"], dtype=float))
-        elif "quaternion" in entry:
-            x, y, z, w = (float(v) for v in entry["quaternion"])
-            quat = pin.Quaternion(w, x, y, z)
-            if quat.norm() < 1e-9:
-                raise InvalidTargetError(f"{where}: the quaternion is zero")
-            rotation = quat.normalized().matrix()
+        rotation = entry_rotation(entry)
         relative = entry.get("relative_to")
         if relative is not None:
             position = np.asarray(entry["position"], dtype=float)
@@ -408,6 +398,30 @@ def _entry_target(entry, i: int, path) -> Target:
         raise InvalidTargetError(f"{where}: {exc}") from None
     except (TypeError, ValueError) as exc:
         raise InvalidTargetError(f"{where}: {exc}") from None
+
+
+def entry_rotation(entry: Mapping) -> np.ndarray | None:
+    """The orientation of a file entry as a 3x3 matrix, or None when it gives none.
+
+    ``"rotation"`` is a 3x3 matrix (checked by the target), ``"rpy"`` roll, pitch,
+    yaw [rad], ``"quaternion"`` x, y, z, w (normalised). The target-set files and
+    the pose files of ``pinik track --poses`` read orientations with it.
+
+    Raises:
+        InvalidTargetError: the quaternion is zero.
+        ValueError, TypeError: the numbers cannot be read (wrong count, not numbers).
+    """
+    if "rotation" in entry:
+        return np.asarray(entry["rotation"], dtype=float)
+    if "rpy" in entry:
+        return pin.rpy.rpyToMatrix(np.asarray(entry["rpy"], dtype=float))
+    if "quaternion" in entry:
+        x, y, z, w = (float(v) for v in entry["quaternion"])
+        quat = pin.Quaternion(w, x, y, z)
+        if quat.norm() < 1e-9:
+            raise InvalidTargetError("the quaternion is zero (x y z w all 0); give a unit one")
+        return quat.normalized().matrix()
+    return None
 
 
 def _pose_matrix(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:

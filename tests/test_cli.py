@@ -80,7 +80,7 @@ def test_unreachable_is_an_answer_not_an_error(capsys):
         (["solve", "ur5", "--position", "0", "x", "0"], "not a number"),
         (["solve", "ur5", "--position", "0", "nan", "0"], "not a finite number"),
         (["solve", "ur5", "--position", "0", "0"], "expected 3 argument"),
-        (["solve", "/no/file.urdf", "--position", "0", "0", "0"], "no such file"),
+        (["solve", "/no/file.urdf", "--position", "0", "0", "0"], "file not found: /no/file.urdf"),
         (["solve", "ur5", "--position", "0", "0", "0", "--preset", "fast"], "unknown preset"),
         (["solve", "ur5", "--position", "0", "0", "0", "--time-limit", "-1"], "must be positive"),
         (["frobnicate"], "invalid choice"),
@@ -428,16 +428,16 @@ def test_check_margin_and_json(capsys, block_world):
         (["check", "panda", "--q", "0", "0", "0"], "--q needs 8 values for panda"),
         (
             ["check", "panda", "--q", *PANDA_NEUTRAL, "--world", "/no/scene.json"],
-            "cannot read world",
+            "--world: file not found: /no/scene.json",
         ),
         (["check", "panda", "--q", *PANDA_NEUTRAL, "--no-self-collision"], "nothing to check"),
         (["check", "panda", "--q", *PANDA_NEUTRAL, "--margin", "-1"], "must be at least 0"),
         (
             ["solve", "panda", "--position", "0.4", "0", "0.4", "--world", "/no/s.json"],
-            "world file",
+            "--world: file not found",
         ),
         (["solve", "panda", "--position", "0.4", "0", "0.4", "--clearance", "0.01"], "clearance="),
-        (["track", "ur5", "--dataset", "I", "--world", "/no/s.json"], "cannot read world file"),
+        (["track", "ur5", "--dataset", "I", "--world", "/no/s.json"], "file not found: /no/s.json"),
     ],
 )
 def test_collision_options_errors_are_one_line(capsys, argv, message):
@@ -749,3 +749,304 @@ def test_batch_ctrl_c_on_workers_exits_130_with_the_done_targets(tmp_path, ur5_p
     i = int(np.argmax(done))
     one = pinik.solve(robot, pinik.Targets.poses(T)[i], all_solutions=True, seed=i)
     assert np.array_equal(solutions[offsets[i] : offsets[i + 1]], [s.q for s in one.solutions])
+
+
+# ------------------------------------------------ orientations, pose paths, angles, files
+def _fk(robot, q):
+    """The tip placement of ``q`` by plain Pinocchio."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, np.asarray(q, dtype=float))
+    return data.oMf[robot.model.getFrameId(robot.tip)]
+
+
+def _rotation_angle(R, goal):
+    import pinocchio as pin
+
+    return float(np.linalg.norm(pin.log3(R.T @ goal)))
+
+
+def test_quat_is_the_rotation_rpy_gives(capsys):
+    from scipy.spatial.transform import Rotation
+
+    rpy = (2.9, 0.3, -0.5)
+    goal = Rotation.from_euler("xyz", rpy).as_matrix()  # roll about x, then pitch, then yaw
+    quat = Rotation.from_euler("xyz", rpy).as_quat()  # x, y, z, w
+    robot = pinik.load_robot("ur5", tip="tool0")
+    base = ["solve", "ur5", "--tip", "tool0", "--position", "0.4", "0.2", "0.3", "--json"]
+    answers = {}
+    for name, flag in [
+        ("rpy", ["--rpy", *map(str, rpy)]),
+        ("quat", ["--quat", *map(str, quat)]),
+        ("scaled", ["--quat", *map(str, -3.0 * quat)]),  # the same rotation, not unit
+    ]:
+        code, out, err = run(capsys, *base, *flag)
+        assert code == 0, err
+        data = json.loads(out)
+        assert data["reached"], name
+        for s in data["solutions"]:
+            placement = _fk(robot, s["q"])
+            assert np.allclose(placement.translation, [0.4, 0.2, 0.3], atol=1e-5)
+            assert _rotation_angle(placement.rotation, goal) < 1e-4, name
+        answers[name] = np.array(data["best"]["q"])
+    # the same target: the same seed finds the same configuration
+    assert np.allclose(answers["rpy"], answers["quat"], atol=1e-6)
+    assert np.allclose(answers["quat"], answers["scaled"], atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--rpy", "0", "0", "0", "--quat", "0", "0", "0", "1"], "--quat: not allowed with"),
+        (["--quat", "0", "0", "0", "0"], "--quat: the quaternion is zero"),
+        (["--quat", "0", "0", "1"], "--quat: expected 4 arguments"),
+        (["--quat", "0", "0", "nan", "1"], "not a finite number"),
+        (["--quat", "0", "0", "0", "1", "--upright"], "not allowed with"),
+    ],
+)
+def test_quat_errors_are_one_line(capsys, extra, message):
+    code, _, err = run(capsys, "solve", "ur5", "--position", "0.4", "0.2", "0.3", *extra)
+    assert code == 2 and message in err
+    assert err.startswith("pinik: error: ") and err.count("\n") == 1
+
+
+def _ur5_pose_path(n=8):
+    """Tip poses of ur5 along a smooth joint motion (reachable, orientation changing)."""
+    robot = pinik.load_robot("ur5", tip="tool0")
+    q0 = np.array([0.1, -1.2, 1.4, -1.6, -1.5, 0.3])
+    dq = np.array([0.5, 0.2, -0.3, 0.4, 0.3, -0.6])
+    return robot, [_fk(robot, q0 + t * dq).copy() for t in np.linspace(0.0, 1.0, n)]
+
+
+def _json_pose_entries(poses):
+    """Each pose written with a quaternion, roll-pitch-yaw or rotation matrix in turn."""
+    import pinocchio as pin
+
+    entries = []
+    for i, M in enumerate(poses):
+        entry = {"position": M.translation.tolist()}
+        if i % 3 == 0:
+            entry["quaternion"] = pin.Quaternion(M.rotation).coeffs().tolist()  # x, y, z, w
+        elif i % 3 == 1:
+            entry["rpy"] = pin.rpy.matrixToRpy(M.rotation).tolist()
+        else:
+            entry["rotation"] = M.rotation.tolist()
+        entries.append(entry)
+    return entries
+
+
+@pytest.mark.parametrize("kind", ["json", "npy", "npz"])
+def test_track_a_pose_path_file(capsys, tmp_path, kind):
+    robot, poses = _ur5_pose_path()
+    if kind == "json":
+        file = tmp_path / "path.json"
+        file.write_text(json.dumps(_json_pose_entries(poses)))
+    elif kind == "npy":
+        file = tmp_path / "path.npy"
+        np.save(file, np.array([M.homogeneous for M in poses]))
+    else:
+        file = tmp_path / "path.npz"
+        np.savez(file, poses=np.array([M.homogeneous for M in poses]))
+    code, out, err = run(capsys, "track", "ur5", "--tip", "tool0", "--poses", str(file), "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert all(data["reached"]) and len(data["q"]) == len(poses)
+    for q, angles, goal in zip(data["q"], data["angles"], poses):
+        placement = _fk(robot, q)
+        assert np.linalg.norm(placement.translation - goal.translation) < 1e-4
+        assert _rotation_angle(placement.rotation, goal.rotation) < 1e-3
+        assert len(angles) == robot.dof
+    steps = np.abs(np.diff(np.array(data["q"]), axis=0)).max()
+    assert steps == pytest.approx(data["max_joint_step"], abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    "entries, message",
+    [
+        (
+            [{"position": [0.4, 0, 0.3], "rpy": [0, 0, 0]}, {"position": [0.4, 0, 0.3]}],
+            'pose 1 needs a "position" [m] and one orientation',
+        ),
+        ([{"position": [0.4, 0, 0.3], "quaternion": [0, 0, 0, 0]}], "pose 0: the quaternion"),
+        (
+            [{"position": [0.4, 0, 0.3], "rpy": [0, 0, 0], "quaternion": [0, 0, 0, 1]}],
+            'pose 0 needs a "position"',
+        ),
+        (
+            [{"position": [0.4, 0, 0.3], "rpy": [0, 0, 0]}, {"position": [1, 2], "rpy": [0, 0, 0]}],
+            "pose 1:",
+        ),
+        ([{"position": [0.4, 0, 0.3], "rotation": [[2, 0, 0], [0, 1, 0], [0, 0, 1]]}], "pose 0:"),
+        ([{"position": [0.4, 0, 0.3], "rpy": [0, 0, 0], "speed": 1}], "pose 0 has unknown keys"),
+        ([], "non-empty JSON list"),
+    ],
+)
+def test_a_bad_pose_path_is_refused_before_any_work(
+    capsys, tmp_path, monkeypatch, entries, message
+):
+    def no_work(*args, **kwargs):
+        raise AssertionError("the robot was loaded before the poses were checked")
+
+    monkeypatch.setattr(pinik, "load_robot", no_work)
+    file = tmp_path / "path.json"
+    file.write_text(json.dumps(entries))
+    code, _, err = run(capsys, "track", "ur5", "--poses", str(file))
+    assert code == 2 and message in err, err
+    assert err.startswith(f"pinik: error: --poses {file}") and err.count("\n") == 1
+
+
+def test_a_bad_pose_array_and_options(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(pinik, "load_robot", None)  # never reached
+    columns = np.tile(np.eye(4), (3, 1, 1))
+    columns[1, 3, :3] = 0.2  # a translation written into the last row
+    cases = [
+        (np.zeros((4, 3, 3)), "must hold (n, 4, 4) poses"),
+        (columns, "pose 1 is not a homogeneous transform"),
+        (np.zeros((0, 4, 4)), "holds no poses"),
+    ]
+    for array, message in cases:
+        np.save(tmp_path / "p.npy", array)
+        code, _, err = run(capsys, "track", "ur5", "--poses", str(tmp_path / "p.npy"))
+        assert code == 2 and message in err, err
+    np.save(tmp_path / "p.npy", np.tile(np.eye(4), (2, 1, 1)))
+    code, _, err = run(
+        capsys, "track", "ur5", "--poses", str(tmp_path / "p.npy"), "--target", "position"
+    )
+    assert code == 2 and "--target and --axis are for --points" in err
+
+
+def _continuous_angles(model, q):
+    """One angle per joint of ``q``, read from Pinocchio's joint models (atan2 for cos/sin)."""
+    out = []
+    for joint in list(model.joints)[1:]:
+        i = joint.idx_q
+        out.append(np.arctan2(q[i + 1], q[i]) if joint.nq == 2 else q[i])
+    return np.array(out)
+
+
+def test_json_gives_one_angle_per_joint_for_continuous_joints(capsys):
+    robot = pinik.load_robot("kinova")
+    assert robot.nq == robot.dof + int(robot.continuous.sum())  # cos, sin per continuous joint
+    goal = robot.fk(robot.random_configuration(np.random.default_rng(2))).translation
+    code, out, err = run(
+        capsys, "solve", "kinova", "--position", *map(str, goal), "--max-solutions", "3", "--json"
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["reached"] and len(data["joints"]) == robot.dof
+    for s in [data["best"], *data["solutions"]]:
+        q = np.array(s["q"])
+        assert len(q) == robot.nq and len(s["angles"]) == robot.dof
+        assert np.allclose(s["angles"], _continuous_angles(robot.model, q), atol=1e-12)
+    # the table shows the same angles, one column per joint
+    code, out, _ = run(
+        capsys, "solve", "kinova", "--position", *map(str, goal), "--max-solutions", "3"
+    )
+    row = next(line for line in out.splitlines() if line.strip().startswith("1 "))
+    numbers = [float(v) for v in row.split()[1 : 1 + robot.dof]]
+    assert np.allclose(numbers, data["best"]["angles"], atol=6e-5)
+
+
+def test_check_and_track_json_give_angles(capsys):
+    robot = pinik.load_robot("kinova")
+    q = robot.random_configuration(np.random.default_rng(4))
+    code, out, err = run(capsys, "check", "kinova", "--q", *map(str, q), "--json")
+    assert code in (0, 1), err
+    data = json.loads(out)
+    assert np.allclose(data["angles"], _continuous_angles(robot.model, q), atol=1e-12)
+
+
+def test_missing_files_say_file_not_found_with_a_close_name(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "arm4.urdf").write_text(
+        (Path(pinik.__file__).parent.parent / "models" / "paper_arm.urdf").read_text()
+    )
+    (tmp_path / "scene.json").write_text('{"obstacles": []}')
+    (tmp_path / "targets.json").write_text("[]")
+    np.save(tmp_path / "poses.npy", np.tile(np.eye(4), (2, 1, 1)))
+    with pytest.raises(pinik.MissingFileError) as err:
+        pinik.load_robot("arm4.urfd")
+    assert str(err.value) == "file not found: arm4.urfd (did you mean arm4.urdf?)"
+    assert isinstance(err.value, FileNotFoundError) and err.value.suggestion == "arm4.urdf"
+    with pytest.raises(pinik.MissingFileError, match=r"did you mean .*/arm4.urdf\?"):
+        pinik.load_robot(tmp_path / "arm4.urfd")
+    with pytest.raises(pinik.MissingFileError, match="there is no folder"):
+        pinik.load_robot("robots/arm4.urdf")
+    at = ["--position", "0.3", "0", "0.3"]
+    cases = [
+        (["solve", "arm4.urfd", *at], "file not found: arm4.urfd (did you mean arm4.urdf?)"),
+        (
+            ["solve", "arm4.urdf", *at, "--world", "scene.jsn"],
+            "--world: file not found: scene.jsn (did you mean scene.json?)",
+        ),
+        (
+            ["solve", "baxter", "--targets", "target.json"],
+            "--targets: file not found: target.json (did you mean targets.json?)",
+        ),
+        (
+            ["track", "arm4.urdf", "--poses", "pose.npy"],
+            "--poses: file not found: pose.npy (did you mean poses.npy?)",
+        ),
+        (["track", "arm4.urdf", "--points", "poses.csv"], "--points: file not found: poses.csv"),
+        (["batch", "arm4.urdf", "--poses", "poses.np"], "(did you mean poses.npy?)"),
+        (["check", "arm4.urdf", "--q", "0", "--world", "scen.json"], "did you mean scene.json?"),
+        (["demo", "--world", "Scene.json", "--no-export"], "did you mean scene.json?"),
+        (["design", "arm4.urdf", "--dataset", "sets/I.json"], "--dataset: file not found"),
+        (["grasp", "hand.urdf"], "file not found: hand.urdf"),
+    ]
+    for argv, message in cases:
+        code, _, err = run(capsys, *argv)
+        assert code == 2 and message in err, (argv, err)
+        assert err.startswith("pinik: error: ") and err.count("\n") == 1
+
+
+def test_an_unknown_robot_names_the_close_ones_and_where_to_see_all(capsys):
+    with pytest.raises(pinik.UnknownRobotError) as err:
+        pinik.load_robot("pnda")
+    message = str(err.value)
+    assert "did you mean panda" in message and "pinik info" in message
+    assert len(message) < 250 and "talos_legs" not in message  # not the whole list
+    code, out, _ = run(capsys, "info", "--json")
+    names = json.loads(out)
+    assert code == 0 and "ur5" in names["example_robot_data"] and "paper_arm" in names["shipped"]
+    assert set(names["shipped"]) | set(names["example_robot_data"]) == set(err.value.known)
+
+
+# one user error per subcommand: a bad option (argparse) and one found while running
+_USER_ERRORS = {
+    "solve": ["solve", "nope.urdf", "--position", "0", "0", "0"],
+    "track": ["track", "nope.urdf", "--dataset", "I"],
+    "batch": ["batch", "ur5", "--poses", "missing.npy"],
+    "grasp": ["grasp", "human_hand", "--object", "cone:1"],
+    "reach": ["reach", "nope.urdf"],
+    "design": ["design", "nope.urdf", "--dataset", "I"],
+    "place": ["place", "nope.urdf", "--dataset", "I", "--region", "0", "0", "1", "1"],
+    "check": ["check", "ur5", "--q", "0"],
+    "bench": ["bench", "fastest"],
+    "info": ["info", "ur5", "--tip", "nope"],
+    "demo": ["demo", "--arm", "nope.urdf", "--no-export"],
+}
+
+
+def _subcommands():
+    import argparse
+
+    from pinik.cli import build_parser
+
+    action = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return sorted(action.choices)
+
+
+def test_every_subcommand_is_covered_by_the_prefix_test():
+    assert sorted(_USER_ERRORS) == _subcommands()
+
+
+@pytest.mark.parametrize("command", sorted(_USER_ERRORS))
+def test_every_subcommand_uses_one_error_prefix(capsys, tmp_path, monkeypatch, command):
+    monkeypatch.chdir(tmp_path)
+    for argv in (_USER_ERRORS[command], [command, "--no-such-option"]):
+        code, out, err = run(capsys, *argv)
+        assert code == 2, (argv, err)
+        assert err.startswith("pinik: error: ") and err.count("\n") == 1, (argv, err)
+        assert "Traceback" not in err and out == ""

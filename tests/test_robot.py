@@ -146,7 +146,6 @@ def test_frame_not_found_lists_frames():
             "URDF text",
         ),
         ("<robot name='x'><link", "URDF text"),
-        ("/no/such/file.urdf", "no such file"),
     ],
 )
 def test_invalid_urdf(source, reason):
