@@ -210,7 +210,7 @@ def _pyplot():
         import matplotlib.pyplot as plt
     except ImportError:
         raise InvalidArgumentError(
-            "design pages need matplotlib: pip install 'pinik[plot]'"
+            "design pages need matplotlib: pip install matplotlib (a dependency of pinik)"
         ) from None
     return plt
 

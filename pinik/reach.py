@@ -4,7 +4,7 @@ For each cell centre of a grid over a box, targets are built for a set of
 orientations (or the position alone) and solved with :func:`pinik.solve_many`:
 the map holds, per cell, the fraction of orientations reached and the mean
 number of distinct solutions of the reached ones. Maps save to ``.npz``, plot as
-PNG slices (matplotlib, optional) and draw as a meshcat point cloud.
+PNG slices (matplotlib) and draw as a meshcat point cloud.
 """
 
 from __future__ import annotations
@@ -100,7 +100,9 @@ class ReachabilityMap:
             matplotlib.use("Agg")
             import matplotlib.pyplot as plt
         except ImportError:
-            raise InvalidArgumentError("plots need matplotlib: pip install 'pinik[plot]'") from None
+            raise InvalidArgumentError(
+                "plots need matplotlib (a dependency of pinik): pip install matplotlib"
+            ) from None
         a, index = self._slice_index(axis, value)
         frac = np.take(self.fraction, index, axis=a)
         sols = np.take(self.solutions, index, axis=a)
