@@ -1691,7 +1691,7 @@ def cmd_place(args: argparse.Namespace) -> int:
             "region": {"lower": list(region.lower), "upper": list(region.upper), "z": region.z},
             "time": elapsed,
             "placements": [
-                {"x_y_yaw": list(c.xy_yaw), "score": c.score, "report": c.report.to_dict()}
+                {"xy_yaw": list(c.xy_yaw), "score": c.score, "report": c.report.to_dict()}
                 for c in found
             ],
         }

@@ -965,14 +965,6 @@ def test_missing_files_say_file_not_found_with_a_close_name(capsys, tmp_path, mo
     (tmp_path / "scene.json").write_text('{"obstacles": []}')
     (tmp_path / "targets.json").write_text("[]")
     np.save(tmp_path / "poses.npy", np.tile(np.eye(4), (2, 1, 1)))
-    with pytest.raises(pinik.MissingFileError) as err:
-        pinik.load_robot("arm4.urfd")
-    assert str(err.value) == "file not found: arm4.urfd (did you mean arm4.urdf?)"
-    assert isinstance(err.value, FileNotFoundError) and err.value.suggestion == "arm4.urdf"
-    with pytest.raises(pinik.MissingFileError, match=r"did you mean .*/arm4.urdf\?"):
-        pinik.load_robot(tmp_path / "arm4.urfd")
-    with pytest.raises(pinik.MissingFileError, match="there is no folder"):
-        pinik.load_robot("robots/arm4.urdf")
     at = ["--position", "0.3", "0", "0.3"]
     cases = [
         (["solve", "arm4.urfd", *at], "file not found: arm4.urfd (did you mean arm4.urdf?)"),

@@ -249,7 +249,7 @@ def test_cli_design_and_place_print_json(tmp_path, capsys):
                  "--candidates", "2", "--json"])  # fmt: skip
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and 1 <= len(out["placements"]) <= 2
-    x, y, _ = out["placements"][0]["x_y_yaw"]
+    x, y, _ = out["placements"][0]["xy_yaw"]
     assert np.hypot(x, y) < 0.025 and out["placements"][0]["report"]["all_reached"]
     code = main(["place", str(urdf), "--points", str(points), "--region", "1", "0", "0", "1"])
     assert code == 2 and "swap them" in capsys.readouterr().err

@@ -494,3 +494,48 @@ def test_hand_with_mimic_joints_is_refused_not_decoupled():
     # a grasp moves every hand joint on its own; a coupled hand must not come back decoupled
     with pytest.raises(pinik.UnsupportedJointError, match="mimic joints .*fb"):
         pinik.load_hand(gripper_urdf(), thumb="finger_tip", fingers=["right_tip", "left_jaw"])
+
+
+def _paper_arm_text() -> str:
+    from pinik.resources import models_dir
+
+    return (models_dir() / "paper_arm.urdf").read_text()
+
+
+def test_a_missing_robot_file_says_file_not_found_with_a_close_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "arm4.urdf").write_text(_paper_arm_text())
+    with pytest.raises(pinik.MissingFileError) as err:
+        pinik.load_robot("arm4.urfd")
+    assert str(err.value) == "file not found: arm4.urfd (did you mean arm4.urdf?)"
+    assert isinstance(err.value, FileNotFoundError) and err.value.suggestion == "arm4.urdf"
+    # the suggestion spells the folder as the path does, and loads
+    with pytest.raises(pinik.MissingFileError) as err:
+        pinik.load_robot(tmp_path / "arm4.urfd")
+    assert err.value.suggestion == str(tmp_path / "arm4.urdf")
+    assert pinik.load_robot(err.value.suggestion).dof == 6
+    with pytest.raises(pinik.MissingFileError, match="there is no folder robots"):
+        pinik.load_robot("robots/arm4.urdf")
+    with pytest.raises(pinik.MissingFileError) as err:
+        pinik.load_robot("zzz.urdf")  # nothing close: the path alone
+    assert str(err.value) == "file not found: zzz.urdf" and err.value.suggestion is None
+
+
+@pytest.mark.parametrize("source", ["arm4.urfd", "ur5.json", "models/ur5", "./ur5", "~/ur5.urdf"])
+def test_a_source_that_looks_like_a_path_is_never_an_unknown_robot(source, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(pinik.MissingFileError, match="file not found"):
+        pinik.load_robot(source)
+
+
+def test_an_unknown_robot_names_the_close_ones_not_all():
+    with pytest.raises(pinik.UnknownRobotError) as err:
+        pinik.load_robot("pnda")
+    message = str(err.value)
+    assert message.startswith("unknown robot 'pnda' (did you mean panda")
+    assert "pinik info" in message and len(message) < 250
+    hidden = [n for n in err.value.known if n not in message]
+    assert len(hidden) > 50  # the full list is behind `pinik info`, not in the message
+    with pytest.raises(pinik.UnknownRobotError) as err:
+        pinik.load_robot("qqqqqq")
+    assert "did you mean" not in str(err.value) and "paper_arm" in str(err.value)
