@@ -1,11 +1,14 @@
 """The ``pinik`` command.
 
 Subcommands import what they need when they run, so ``pinik --help`` is fast.
-Errors a user can fix (unknown robot, frame, bad numbers, a world file that
-cannot be read) print one line on stderr and exit with status 2; ``--json``
-prints machine-readable results. ``pinik check`` exits with status 1 when the
-configuration is in collision. Ctrl-C exits with status 130; ``pinik batch``
-first writes the targets it has done.
+Errors a user can fix (unknown robot, frame, bad numbers, a missing or wrong
+file) print one line on stderr, ``pinik: error: ...`` in every subcommand, and
+exit with status 2; every input file is checked to exist before any work.
+``--json`` prints machine-readable results: the fields of the results'
+``to_dict()``, with each configuration ``q`` (Pinocchio's, a continuous joint as
+cos and sin) followed by its ``angles`` (one per joint). ``pinik check`` exits
+with status 1 when the configuration is in collision. Ctrl-C exits with status
+130; ``pinik batch`` first writes the targets it has done.
 """
 
 from __future__ import annotations
