@@ -197,7 +197,7 @@ class MissingFileError(PinikError, FileNotFoundError):
     def __init__(self, path, role: str = "") -> None:
         from pathlib import Path
 
-        self.path = str(path)
+        self.path, self.role = str(path), role
         self.suggestion = _close_file(path)
         folder = Path(path).parent
         if self.suggestion is not None:
@@ -207,4 +207,7 @@ class MissingFileError(PinikError, FileNotFoundError):
         else:
             hint = ""
         lead = f"{role}: " if role else ""
-        Exception.__init__(self, f"{lead}file not found: {self.path}{hint}")
+        super().__init__(f"{lead}file not found: {self.path}{hint}")
+
+    def __reduce__(self):
+        return type(self), (self.path, self.role)  # pickles across worker processes

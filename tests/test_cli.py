@@ -636,14 +636,14 @@ def test_batch_bad_files_are_one_line_with_exit_2(capsys, tmp_path, content, fla
 def test_batch_unreadable_files_and_bad_options(capsys, tmp_path):
     (tmp_path / "words.csv").write_text("a,b,c\n")
     for argv, message in [
-        (["--positions", str(tmp_path / "missing.npy")], "cannot read targets from"),
+        (["--positions", str(tmp_path / "missing.npy")], "--positions: file not found"),
         (["--positions", str(tmp_path / "words.csv")], "cannot read targets from"),
         (["--positions", str(tmp_path / "words.csv"), "--axis", "0", "0", "1"], "--axis"),
         (["--positions", "p.csv", "--poses", "t.npy"], "not allowed with"),
         (["--positions", "p.csv", "--all", "--max-solutions", "2"], "not allowed with"),
         (["--positions", "p.csv", "--workers", "0"], "--workers"),
         ([], "one of the arguments --poses --positions --upright is required"),
-        (["--positions", "p.csv", "--out", "/proc/x.npz"], "cannot write batch file"),
+        (["--positions", str(tmp_path / "words.csv"), "--out", "/proc/x.npz"], "cannot write"),
     ]:
         code, _, err = run(capsys, "batch", "ur5", *argv)
         assert code == 2 and message in err and len(err.strip().splitlines()) == 1, (argv, err)

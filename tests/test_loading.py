@@ -509,6 +509,7 @@ def test_a_missing_robot_file_says_file_not_found_with_a_close_name(tmp_path, mo
         pinik.load_robot("arm4.urfd")
     assert str(err.value) == "file not found: arm4.urfd (did you mean arm4.urdf?)"
     assert isinstance(err.value, FileNotFoundError) and err.value.suggestion == "arm4.urdf"
+    assert str(pickle.loads(pickle.dumps(err.value))) == str(err.value)  # from a worker
     # the suggestion spells the folder as the path does, and loads
     with pytest.raises(pinik.MissingFileError) as err:
         pinik.load_robot(tmp_path / "arm4.urfd")
