@@ -21,7 +21,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from ._version import __version__
 from .tables import format_table
@@ -1492,9 +1492,25 @@ def cmd_bench(args: argparse.Namespace) -> int:
     sys.path.insert(0, str(script.parent))
     try:
         namespace = runpy.run_path(str(script), run_name="pinik_bench")
-        return int(namespace["main"](list(args.args)) or 0)
+        with _one_line_errors():
+            return int(namespace["main"](list(args.args)) or 0)
     finally:
         sys.path.remove(str(script.parent))
+
+
+@contextlib.contextmanager
+def _one_line_errors():
+    """A benchmark script's argparse errors as the command's own: one ``pinik: error:`` line."""
+    original = argparse.ArgumentParser.error
+
+    def error(parser: argparse.ArgumentParser, message: str) -> NoReturn:
+        parser.exit(EXIT_USAGE, f"{ERROR_PREFIX}{message}\n")
+
+    argparse.ArgumentParser.error = error
+    try:
+        yield
+    finally:
+        argparse.ArgumentParser.error = original
 
 
 def cmd_info(args: argparse.Namespace) -> int:

@@ -1037,7 +1037,10 @@ def test_every_subcommand_is_covered_by_the_prefix_test():
 @pytest.mark.parametrize("command", sorted(_USER_ERRORS))
 def test_every_subcommand_uses_one_error_prefix(capsys, tmp_path, monkeypatch, command):
     monkeypatch.chdir(tmp_path)
-    for argv in (_USER_ERRORS[command], [command, "--no-such-option"]):
+    cases = [_USER_ERRORS[command], [command, "--no-such-option"]]
+    if command == "bench":  # the options of the benchmark script itself
+        cases.append(["bench", "ik", "--no-such-option"])
+    for argv in cases:
         code, out, err = run(capsys, *argv)
         assert code == 2, (argv, err)
         assert err.startswith("pinik: error: ") and err.count("\n") == 1, (argv, err)
