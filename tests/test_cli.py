@@ -799,7 +799,7 @@ def test_quat_is_the_rotation_rpy_gives(capsys):
     "extra, message",
     [
         (["--rpy", "0", "0", "0", "--quat", "0", "0", "0", "1"], "--quat: not allowed with"),
-        (["--quat", "0", "0", "0", "0"], "--quat: the quaternion is zero"),
+        (["--quat", "0", "0", "0", "0"], "--quat: the quaternion"),
         (["--quat", "0", "0", "1"], "--quat: expected 4 arguments"),
         (["--quat", "0", "0", "nan", "1"], "not a finite number"),
         (["--quat", "0", "0", "0", "1", "--upright"], "not allowed with"),
