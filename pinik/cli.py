@@ -1569,6 +1569,10 @@ def _robot_names(args: argparse.Namespace) -> int:
     from .resources import shipped_names
     from .robot import example_robot_names
 
+    if args.tip is not None or args.base is not None:
+        from .errors import InvalidArgumentError
+
+        raise InvalidArgumentError("--tip and --base need a robot: pinik info ROBOT --tip FRAME")
     shipped, others = shipped_names(), example_robot_names()
     if args.json:
         _print_json({"shipped": shipped, "example_robot_data": others})

@@ -1003,6 +1003,8 @@ def test_an_unknown_robot_names_the_close_ones_and_where_to_see_all(capsys):
     names = json.loads(out)
     assert code == 0 and "ur5" in names["example_robot_data"] and "paper_arm" in names["shipped"]
     assert set(names["shipped"]) | set(names["example_robot_data"]) == set(err.value.known)
+    code, _, err = run(capsys, "info", "--tip", "tool0")
+    assert code == 2 and "--tip and --base need a robot" in err
 
 
 # one user error per subcommand: a bad option (argparse) and one found while running
