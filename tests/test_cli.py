@@ -948,7 +948,7 @@ def test_json_gives_one_angle_per_joint_for_continuous_joints(capsys):
     assert np.allclose(numbers, data["best"]["angles"], atol=6e-5)
 
 
-def test_check_and_track_json_give_angles(capsys):
+def test_check_json_gives_angles(capsys):
     robot = pinik.load_robot("kinova")
     q = robot.random_configuration(np.random.default_rng(4))
     code, out, err = run(capsys, "check", "kinova", "--q", *map(str, q), "--json")
