@@ -435,8 +435,12 @@ def _numbers(value, what: str) -> np.ndarray:
         raise InvalidPoseError(f"{what} must be numbers, got {value!r:.60}; {POSE_FORMS}") from None
 
 
-def _rotation_part(value) -> np.ndarray:
-    """A 3x3 rotation, or the matrix of a quaternion (x, y, z, w) (not yet checked)."""
+def rotation_part(value) -> np.ndarray:
+    """A 3x3 rotation, or the matrix of a quaternion (x, y, z, w) (not yet checked as a rotation).
+
+    Raises:
+        InvalidPoseError: not numbers, neither shape, or a zero or non-finite quaternion.
+    """
     arr = _numbers(value, "rotation")
     if arr.shape == (3, 3):
         return arr
@@ -538,7 +542,7 @@ def pose_goal(value, rotation=None) -> tuple[np.ndarray, float, float, bool]:
     position = _numbers(value, "position")
     if position.shape != (3,):
         raise InvalidPoseError(f"position must have shape (3,), got {position.shape}")
-    return _pose_goal(position, _rotation_part(rotation))
+    return _pose_goal(position, rotation_part(rotation))
 
 
 def pose_target(found, *, frame=None, relative_to=None) -> Target:

@@ -27,7 +27,7 @@ from .local import ChainProblem, kernel_options
 from .robot import Robot
 from .search import Box, LocalRuns
 from .settings import Settings
-from .targets import Target, as_target, is_pose_pair
+from .targets import Target, as_target, is_pose_pair, rotation_part
 
 
 @dataclass(frozen=True)
@@ -376,13 +376,7 @@ def _entry_target(entry, i: int, path) -> Target:
     if len(given) > 1:
         raise InvalidTargetError(f"{where} gives {given}; give one orientation")
     try:
-        rotation = None
-        if "rotation" in entry:
-            rotation = entry["rotation"]
-        elif "rpy" in entry:
-            rotation = pin.rpy.rpyToMatrix(np.asarray(entry["rpy"], dtype=float))
-        elif "quaternion" in entry:
-            rotation = entry["quaternion"]  # x, y, z, w, as every pose of pinik
+        rotation = entry_rotation(entry)
         relative = entry.get("relative_to")
         if relative is not None:
             pose = entry["position"] if rotation is None else (entry["position"], rotation)
@@ -397,3 +391,25 @@ def _entry_target(entry, i: int, path) -> Target:
         raise InvalidTargetError(f"{where}: {exc}") from None
     except (TypeError, ValueError) as exc:
         raise InvalidTargetError(f"{where}: {exc}") from None
+
+
+def entry_rotation(entry: Mapping) -> np.ndarray | None:
+    """The orientation of a file entry as a 3x3 matrix, or None when it gives none.
+
+    ``"rotation"`` is a 3x3 matrix (checked by the target), ``"rpy"`` roll, pitch,
+    yaw [rad], ``"quaternion"`` x, y, z, w (normalised). The target-set files and
+    the pose files of ``pinik track --poses`` read orientations with it.
+
+    Raises:
+        InvalidTargetError: the quaternion is zero or not four numbers.
+        ValueError, TypeError: the numbers cannot be read (wrong count, not numbers).
+    """
+    if "rotation" in entry:
+        return np.asarray(entry["rotation"], dtype=float)
+    if "rpy" in entry:
+        return pin.rpy.rpyToMatrix(np.asarray(entry["rpy"], dtype=float))
+    if "quaternion" in entry:
+        if len(entry["quaternion"]) != 4:
+            raise InvalidTargetError("a quaternion has four numbers: x, y, z, w")
+        return rotation_part(entry["quaternion"])
+    return None
