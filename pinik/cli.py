@@ -588,6 +588,15 @@ def _add_demo_parser(sub) -> None:
     p.set_defaults(func=cmd_demo)
 
 
+def _add_warmup_parser(sub) -> None:
+    p = sub.add_parser(
+        "warmup",
+        help="compile the kernels of the common calls now (an editable install, a container image)",
+    )
+    _add_json_argument(p)
+    p.set_defaults(func=cmd_warmup)
+
+
 _SUBCOMMANDS = (
     _add_solve_parser,
     _add_track_parser,
@@ -600,6 +609,7 @@ _SUBCOMMANDS = (
     _add_bench_parser,
     _add_info_parser,
     _add_demo_parser,
+    _add_warmup_parser,
 )
 
 
@@ -630,6 +640,12 @@ def _json_distance(distance: float | None) -> float | None:
     return None if distance is None or math.isinf(distance) else float(distance)
 
 
+def _compiling(result) -> str:
+    """What part of a solve's time went into compiling kernels, for its line ("" when none)."""
+    seconds = result.stats.compile_time
+    return f" ({seconds:.1f} s of it compiling kernels, once)" if seconds > 0.0 else ""
+
+
 def _result_table(robot, result, elapsed: float, collisions: bool = False) -> str:
     joints = list(robot.joint_names)
     lines = [
@@ -640,6 +656,7 @@ def _result_table(robot, result, elapsed: float, collisions: bool = False) -> st
     if result.reached:
         lines.append(
             f"reached: {len(result.solutions)} distinct {free}solution(s) in {elapsed * 1e3:.1f} ms"
+            + _compiling(result)
         )
         shown = result.solutions
     else:
@@ -651,6 +668,7 @@ def _result_table(robot, result, elapsed: float, collisions: bool = False) -> st
         lines.append(
             f"NOT reached: {why} {result.best.position_error * 1e3:.3f} mm / "
             f"{result.best.orientation_error:.4f} rad away ({elapsed * 1e3:.1f} ms)"
+            + _compiling(result)
         )
         shown = (result.best,)
     if collisions:
@@ -1471,6 +1489,23 @@ def _one_line_errors():
         yield
     finally:
         argparse.ArgumentParser.error = original
+
+
+def cmd_warmup(args: argparse.Namespace) -> int:
+    """``pinik warmup``: each common kind of call once, so its kernels are compiled and kept."""
+    from .kernels import jit
+    from .warmup import warm_up
+
+    began = time.perf_counter()
+    spent = warm_up(None if args.json else lambda line: print(line, file=sys.stderr))
+    elapsed = time.perf_counter() - began
+    if args.json:
+        _print_json({"compile_time": spent, "time": elapsed, "cache": str(jit.cache_dir())})
+    else:
+        print(
+            f"kernels ready in {jit.cache_dir()}: {spent:.1f} s compiling, {elapsed:.1f} s in all"
+        )
+    return 0
 
 
 def cmd_info(args: argparse.Namespace) -> int:

@@ -1020,6 +1020,7 @@ _USER_ERRORS = {
     "bench": ["bench", "fastest"],
     "info": ["info", "ur5", "--tip", "nope"],
     "demo": ["demo", "--arm", "nope.urdf", "--no-export"],
+    "warmup": ["warmup", "now"],
 }
 
 
