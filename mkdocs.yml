@@ -89,6 +89,7 @@ nav:
       - pinik.world: reference/world.md
       - pinik.clearance: reference/clearance.md
       - pinik.selfpairs: reference/selfpairs.md
+      - pinik.kernels.jit: reference/kernels.md
   # the reports are written by scripts/bench_*.py; they are included unchanged
   - Benchmarks:
       - Single targets: bench_ik.md
