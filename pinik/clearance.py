@@ -503,6 +503,11 @@ class CollisionProblem(ChainProblem):
         self.redundant = robot.dof > self.rank
         self._colliding = np.empty((0, self.box.dim))  # distinct end points left in collision
 
+    @property
+    def colliding(self) -> np.ndarray:
+        """The distinct configurations found that reach the target in collision, (k, dof)."""
+        return self._colliding
+
     def exhausted(self) -> str | None:
         """``"only_in_collision"`` when every configuration that reaches the target collides.
 

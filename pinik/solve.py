@@ -487,43 +487,43 @@ def _solve_free(
     best = result.best
     if best.clearance is None or math.isnan(best.clearance):
         best = replace(best, clearance=collisions.clearance(best.q))
-    if not result.reached and best.clearance is not None and best.clearance < clearance:
-        # no free end point was met: the closest of a few free configurations instead
-        free = _free_fallback(robot, target, settings, collisions, clearance, stream, deadline)
-        best = best if free is None else free
+    if not result.reached:
+        # the free configuration nearest the target, sliding along the obstacles
+        late = None if time_limit is None else began + CLOSEST_SHARE * time_limit
+        best = _closest(problem, collisions, clearance, best, hints, stream, late)
     status = ONLY_IN_COLLISION if not result.reached and problem.collided else result.status
-    return replace(result, best=best, status=status)
+    stats = result.stats._replace(elapsed=time.perf_counter() - began)
+    return replace(result, best=best, status=status, stats=stats)
 
 
-def _free_fallback(
-    robot: Robot,
-    target: Target,
-    settings: Settings,
+def _closest(
+    problem,
     collisions,
     clearance: float,
+    best: Solution,
+    hints: np.ndarray | None,
     stream: Stream,
     deadline: float | None,
-    samples: int = 256,
-) -> Solution | None:
-    """The configuration nearest ``target`` among the neutral one and random ones that are free.
+) -> Solution:
+    """The free configuration nearest the target: ``best`` or one that slides from it does better.
 
-    For a search whose every end point collided: its ``best`` must still be a
-    configuration the robot can take. None if none of them keeps ``clearance``.
+    Starts (:func:`pinik.closest.closest_free`): the configurations that reached the
+    target in collision, ``best`` if it is free and the start configurations
+    (``hints``).
     """
-    box = robot.box
-    thetas = np.vstack([robot.theta_from_q(robot.neutral()), box.sample(stream, samples)])
-    best = None
-    for theta in thetas:
-        if deadline is not None and time.perf_counter() > deadline:
-            break
-        q = robot.q_from_theta(theta)
-        if not collisions.free(q, clearance):
-            continue
-        perr, oerr = target.errors(robot, q)
-        cost = perr + settings.alpha * oerr
-        if best is None or cost < best.cost:
-            best = Solution(q, perr, oerr, cost, False, collisions.clearance(q))
-    return best
+    from .closest import closest_free
+
+    robot = problem.robot
+    is_free = best.clearance is not None and best.clearance >= clearance
+    free = [robot.theta_from_q(best.q)] if is_free else []
+    free += [] if hints is None else list(hints)
+    found = closest_free(problem, collisions, stream, problem.colliding, free, clearance,
+                         deadline)  # fmt: skip
+    if found is None or (is_free and best.cost <= found.f):
+        return best
+    q = robot.q_from_theta(found.x)
+    return Solution(q, found.position_error, found.orientation_error, found.f, False,
+                    found.clearance)  # fmt: skip
 
 
 FAST_TRIES = 3
@@ -532,6 +532,10 @@ FAST_TRIES = 3
 
 SEARCH_SHARE = 0.85
 """Share of a ``time_limit`` given to the search; the rest is kept for packaging its answer."""
+
+CLOSEST_SHARE = 0.95
+"""Share of a ``time_limit`` after which a collision-checked solve that reached nothing
+free starts no more searches for the closest free configuration."""
 
 
 def _nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> SearchResult:

@@ -210,21 +210,10 @@ def test_a_robot_without_collision_geometry_says_so(rprr):
 
 
 def test_without_any_free_end_point_the_best_is_still_free(panda, monkeypatch):
-    """No repair, a block around the hand's pose: every end point collides; a free fallback."""
-    import sys
-
+    """No repair, a block around the hand's pose: every end point collides; the best is free."""
     import pinik.clearance
 
-    solve_module = sys.modules["pinik.solve"]
     monkeypatch.setattr(pinik.clearance, "MAX_REPAIRS", 0)
-    fallbacks = []
-    fallback = solve_module._free_fallback
-
-    def spy(*args, **kwargs):
-        fallbacks.append(fallback(*args, **kwargs))
-        return fallbacks[-1]
-
-    monkeypatch.setattr(solve_module, "_free_fallback", spy)
     q = panda.random_configuration(np.random.default_rng(3))
     M = panda.fk(q)
     size = (0.7, 0.7, 0.7)
@@ -233,7 +222,6 @@ def test_without_any_free_end_point_the_best_is_still_free(panda, monkeypatch):
     check = IndependentCheck(panda, [(size, tuple(M.translation))])
     res = pinik.solve(panda, pinik.Target.pose(M), world=world, seed=2, time_limit=3.0)
     assert not res.reached and res.status == "only_in_collision"
-    assert len(fallbacks) == 1 and fallbacks[0] is res.best
     assert check.free(res.best.q) and res.best.clearance >= 0.0
     assert not res.best.reached
 

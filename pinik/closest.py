@@ -1,0 +1,315 @@
+"""The closest collision-free configuration to a target that is reached only in collision.
+
+When every configuration that meets a target collides, the answer is the free
+configuration nearest the target: the minimum of the target's residual
+``½‖e(θ)‖²`` subject to every checked pair keeping the clearance. :func:`slide`
+searches it locally by sequential quadratic programming: each step is the
+Gauss-Newton step of the residual under the linearised signed distances
+(``dₖ + ∇dₖ·δ ≥ clearance`` for the pairs closer than a margin, the gradients from
+coal's witness points and Pinocchio's joint Jacobians, as in
+:mod:`pinik.clearance`), the joint box and a trust region; a step is taken only
+when the configuration it reaches is free and nearer the target. Started on a
+free configuration that touches the obstacle, it slides along the obstacle
+towards the target.
+
+:func:`closest_free` gives it its starts: for each of the configurations that
+reach the target in collision (the least penetrating first), a free one near it
+and the last free configuration on the joint-space segment from there to it, so
+the slide begins at the obstacle on the side the robot can be; and the free
+configurations known already (the search's closest, the caller's start, the
+best of a few random free ones).
+
+A penetration depth is no guide out of a thin obstacle: a finger that has
+passed the middle of a table top is pushed out through its underside, while the
+hand above it is pushed up. Starting from free configurations keeps every
+distance the slide linearises a true clearance, with its normal on the free side.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import nnls
+
+from .clearance import BUFFER, CollisionModel, OutOfTime
+from .local import ChainProblem
+from .search import Box, Stream
+
+MARGIN = 0.05
+"""Pairs closer than the clearance plus this enter a step's constraints [m]."""
+
+RADIUS = 0.2
+"""First trust region of a slide: the largest joint step [rad]."""
+
+EDGE_STEPS = 12
+"""Bisections that find the last free configuration on a segment (2⁻¹² of its length)."""
+
+NEAR_RADII = (0.05, 0.1, 0.2, 0.4, 0.8)
+"""Half-widths [rad] of the joint cubes a free configuration near a colliding one is drawn in."""
+
+NEAR_DRAWS = 6
+"""Draws in each cube."""
+
+COLLIDING_STARTS = 4
+"""Configurations in collision that a search for the closest free one starts from."""
+
+FREE_SAMPLES = 64
+"""Random configurations drawn for the free start of last resort."""
+
+
+@dataclass(frozen=True)
+class Closest:
+    """A free configuration near a target, as :func:`closest_free` found it.
+
+    Attributes:
+        x: the configuration (search coordinates, one angle per joint) [rad].
+        f: the target's objective there (``position_error + alpha·orientation_error``).
+        position_error: [m].
+        orientation_error: [rad].
+        clearance: its smallest signed distance [m].
+    """
+
+    x: np.ndarray
+    f: float
+    position_error: float
+    orientation_error: float
+    clearance: float
+
+
+def least_squares_above(
+    A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray
+) -> np.ndarray | None:
+    """The minimiser of ``‖A·δ − b‖`` subject to ``C·δ ≥ d`` (None when no δ meets them).
+
+    ``A`` must have full column rank. The problem becomes a least-distance
+    programme (``z = R·δ − Qᵀb``) solved by non-negative least squares, as in
+    Lawson and Hanson, *Solving Least Squares Problems* (1974), chapter 23.
+    """
+    Q, R = np.linalg.qr(A)
+    c = Q.T @ b
+    E = np.linalg.solve(R.T, C.T).T  # C·R⁻¹
+    f = d - E @ c
+    n = A.shape[1]
+    G = np.vstack([E.T, f[None]])
+    target = np.zeros(n + 1)
+    target[n] = 1.0
+    u, _ = nnls(G, target, maxiter=50 * G.shape[1])
+    r = G @ u - target
+    if abs(r[n]) < 1e-12:
+        return None
+    z = -r[:n] / r[n]
+    return np.linalg.solve(R, z + c)
+
+
+class _Slide:
+    """One slide's problem: the target's residual and the pairs near a configuration."""
+
+    def __init__(self, problem: ChainProblem, collisions: CollisionModel, clearance: float,
+                 deadline: float | None) -> None:  # fmt: skip
+        self.problem, self.collisions = problem, collisions
+        self.clearance, self.deadline = clearance, deadline
+        self.want = clearance + BUFFER
+        self.weight = problem.settings.weight
+
+    def cost(self, x: np.ndarray) -> float:
+        e, _ = self.problem.residual_and_jacobian(x, self.weight)
+        return float(e @ e)
+
+    def free(self, x: np.ndarray) -> bool:
+        return self.collisions.free(self.problem.robot.q_from_theta(x), self.clearance)
+
+    def constraints(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Gradients (rows) and distances of the pairs closer than the margin at ``x``."""
+        q = self.problem.robot.q_from_theta(x)
+        close = self.collisions.near(q, self.want + MARGIN, self.deadline)
+        G = np.empty((len(close), x.shape[0]))
+        if close:
+            pin.computeJointJacobians(self.collisions.model, self.collisions.data, q)
+            for i, p in enumerate(close):
+                G[i] = self.collisions.gradient(p)
+        return G, np.array([p.distance for p in close])
+
+    def step(self, x: np.ndarray, box: Box, radius: float) -> np.ndarray:
+        """The Gauss-Newton step under the linearised distances, the box and ``radius``."""
+        e, J = self.problem.residual_and_jacobian(x, self.weight)
+        G, distance = self.constraints(x)
+        n = x.shape[0]
+        low = np.where(box.periodic, -radius, np.maximum(box.lower - x, -radius))
+        high = np.where(box.periodic, radius, np.minimum(box.upper - x, radius))
+        eye = np.eye(n)
+        A = np.vstack([J, 1e-4 * eye])  # a little damping: full column rank on a redundant arm
+        b = np.concatenate([-e, np.zeros(n)])
+        C = np.vstack([G, eye, -eye])
+        want = self.want - distance
+        for gap in (want, np.minimum(want, 0.0)):  # the clearance, else no deeper than now
+            step = least_squares_above(A, b, C, np.concatenate([gap, low, -high]))
+            if step is not None:
+                return step
+        return np.zeros(n)
+
+
+def slide(
+    problem: ChainProblem,
+    collisions: CollisionModel,
+    theta: np.ndarray,
+    clearance: float = 0.0,
+    deadline: float | None = None,
+    iterations: int = 40,
+) -> np.ndarray:
+    """Slide a free configuration along the obstacles towards ``problem``'s target.
+
+    Sequential quadratic programming with a trust region (see the module's
+    docstring). Every point it moves to is free by ``clearance`` [m]; it returns
+    the last one (``theta`` itself if no step was taken or ``theta`` is not free).
+    """
+    fit = _Slide(problem, collisions, clearance, deadline)
+    box = problem.box
+    x = np.array(theta, dtype=float)
+    if not fit.free(x):
+        return x
+    cost, radius = fit.cost(x), RADIUS
+    try:
+        for _ in range(iterations):
+            if radius < 1e-5 or cost < 1e-20:
+                break
+            if deadline is not None and time.perf_counter() > deadline:
+                break
+            step = fit.step(x, box, radius)
+            moved = _wrapped(box, x + step)
+            new = fit.cost(moved)
+            if new < cost and fit.free(moved):
+                done = cost - new < 1e-12 * max(cost, 1e-12) or np.abs(step).max() < 1e-9
+                x, cost = moved, new
+                radius = min(2.0 * radius, 4.0 * RADIUS)
+                if done:
+                    break
+            else:
+                radius = 0.25 * min(radius, float(np.abs(step).max()))
+    except OutOfTime:  # the last free point so far
+        pass
+    return x
+
+
+def _wrapped(box: Box, x: np.ndarray) -> np.ndarray:
+    """``x`` inside ``box``: bounded joints clamped, periodic ones wrapped into their turn."""
+    wrapped = box.center + np.mod(x - box.center + np.pi, 2 * np.pi) - np.pi
+    return np.where(box.periodic, wrapped, np.clip(x, box.lower, box.upper))
+
+
+def edge(fit: _Slide, box: Box, free: np.ndarray, colliding: np.ndarray) -> np.ndarray:
+    """The last free configuration on the joint-space segment from ``free`` to ``colliding``.
+
+    Found by bisection (:data:`EDGE_STEPS`); periodic joints go the short way round.
+    """
+    delta = box.delta(free, colliding)
+    low, high = 0.0, 1.0
+    for _ in range(EDGE_STEPS):
+        middle = 0.5 * (low + high)
+        if fit.free(_wrapped(box, free + middle * delta)):
+            low = middle
+        else:
+            high = middle
+    return _wrapped(box, free + low * delta)
+
+
+def free_near(fit: _Slide, box: Box, theta: np.ndarray, stream: Stream) -> np.ndarray | None:
+    """A free configuration drawn near ``theta``, in ever larger joint cubes (None if none)."""
+    d = theta.shape[0]
+    for radius in NEAR_RADII:
+        if fit.deadline is not None and time.perf_counter() > fit.deadline:
+            return None
+        draws = stream.uniform(np.full(d, -radius), np.full(d, 2 * radius), NEAR_DRAWS)
+        for offset in draws:
+            x = _wrapped(box, theta + offset)
+            if fit.free(x):
+                return x
+    return None
+
+
+def closest_free(
+    problem: ChainProblem,
+    collisions: CollisionModel,
+    stream: Stream,
+    colliding: Sequence[np.ndarray] = (),
+    free: Sequence[np.ndarray] = (),
+    clearance: float = 0.0,
+    deadline: float | None = None,
+) -> Closest | None:
+    """The free configuration nearest ``problem``'s target that slides from the starts reach.
+
+    Args:
+        problem: the target's problem (its residual, errors and box).
+        collisions: the pairs to keep apart.
+        stream: random numbers for the free configurations drawn near colliding ones.
+        colliding: configurations (search coordinates) that reach the target in
+            collision; the :data:`COLLIDING_STARTS` least penetrating are used.
+        free: free configurations known to be near the target (others are skipped).
+        clearance: the distance every pair keeps [m].
+        deadline: a ``time.perf_counter()`` time after which no slide starts or goes on.
+
+    Returns:
+        The best end point of the slides (none starts without a free configuration:
+        then the best of :data:`FREE_SAMPLES` random ones is slid), or None if no
+        free configuration was found.
+    """
+    fit = _Slide(problem, collisions, clearance, deadline)
+    starts = [np.asarray(x, dtype=float) for x in free if fit.free(np.asarray(x, dtype=float))]
+    starts += _edges(fit, problem, colliding, stream)
+    if not starts:
+        sample = _best_free_sample(fit, problem, stream)
+        starts = [] if sample is None else [sample]
+    best: Closest | None = None
+    for x0 in starts:
+        if best is not None and deadline is not None and time.perf_counter() > deadline:
+            break
+        x = slide(problem, collisions, x0, clearance, deadline)
+        runs = problem.measure(x)
+        assert runs.info is not None
+        if best is None or float(runs.f[0]) < best.f:
+            perr, oerr = (float(v) for v in runs.info[0][:2])
+            best = Closest(x, float(runs.f[0]), perr, oerr, math.nan)
+    if best is None:
+        return None
+    gap = collisions.clearance(problem.robot.q_from_theta(best.x))
+    return Closest(best.x, best.f, best.position_error, best.orientation_error, gap)
+
+
+def _edges(
+    fit: _Slide, problem: ChainProblem, colliding: Sequence[np.ndarray], stream: Stream
+) -> list[np.ndarray]:
+    """Starts at the obstacle: for the least penetrating colliding configurations, an edge each."""
+    if not len(colliding):
+        return []
+    robot, box = problem.robot, problem.box
+    depth = [fit.collisions.clearance(robot.q_from_theta(x)) for x in colliding]
+    order = np.argsort(depth)[::-1][:COLLIDING_STARTS]
+    out = []
+    for k in order.tolist():
+        inside = np.asarray(colliding[k], dtype=float)
+        near = free_near(fit, box, inside, stream)
+        if near is not None:
+            out.append(edge(fit, box, near, inside))
+    return out
+
+
+def _best_free_sample(fit: _Slide, problem: ChainProblem, stream: Stream) -> np.ndarray | None:
+    """The free configuration nearest the target among the neutral one and random ones."""
+    robot = problem.robot
+    thetas = np.vstack(
+        [robot.theta_from_q(robot.neutral())[None], problem.box.sample(stream, FREE_SAMPLES)]
+    )
+    best, best_f = None, math.inf
+    for x in thetas:
+        if fit.deadline is not None and time.perf_counter() > fit.deadline:
+            break
+        if not fit.free(x):
+            continue
+        f = float(problem.measure(x).f[0])
+        if f < best_f:
+            best, best_f = x, f
+    return best
