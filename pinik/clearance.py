@@ -20,7 +20,9 @@ motion gives the distance's gradient: ``∂d/∂θ = nᵀ (J₂ − J₁)`` for 
 second. :func:`repair` uses it: Levenberg-Marquardt on the target's residual
 plus one row per pair that is closer than it should be, so that a pose
 solution in collision slides to a free one nearby (the null space of a
-redundant arm, a wrist that turns out of a shelf board).
+redundant arm, a wrist that turns out of a shelf board). A target that no
+repair frees is reached only in collision; :mod:`pinik.closest` then finds the
+free configuration nearest it.
 """
 
 from __future__ import annotations
@@ -53,11 +55,6 @@ PENETRATION = 1.0
 
 COLLIDED = 1.0
 """Objective added to a local end point that is in collision, so free ones always rank first."""
-
-ESCAPE_POSE = 0.05
-"""Weight of the target's rows when a repair that failed pushes out of collision."""
-
-"""How many of a chain's degrees of freedom each kind of target takes."""
 
 MAX_REPAIRS = 12
 """Repairs per search: past them, end points in collision are only counted (an unreachable
@@ -360,10 +357,9 @@ class _Repair:
         problem: ChainProblem,
         collisions: CollisionModel,
         clearance: float,
-        pose: float,
         deadline: float | None,
     ) -> None:
-        self.problem, self.collisions, self.pose = problem, collisions, pose
+        self.problem, self.collisions = problem, collisions
         self.deadline = deadline
         self.best: np.ndarray | None = None  # the last point a step was accepted at
         self.want = clearance + BUFFER
@@ -378,11 +374,11 @@ class _Repair:
         rows = [p for p in close if p.distance < self.want]
         missing = [PENETRATION * (self.want - p.distance) for p in rows]
         self.missing = len(missing)
-        r = np.concatenate([self.pose * e, missing])
+        r = np.concatenate([e, missing])
         if not jacobian:
             return r, None
         J = np.empty((m + len(rows), theta.shape[0]))
-        J[:m] = self.pose * Je
+        J[:m] = Je
         if rows:
             pin.computeJointJacobians(self.collisions.model, self.collisions.data, q)
             for i, p in enumerate(rows):
@@ -397,7 +393,6 @@ def repair(
     clearance: float = 0.0,
     iterations: int = 30,
     deadline: float | None = None,
-    pose: float = 1.0,
 ) -> np.ndarray:
     """Slide ``theta`` to a configuration that reaches the target and keeps ``clearance``.
 
@@ -405,13 +400,11 @@ def repair(
     than ``clearance`` plus a small buffer, the missing distance (its gradient
     from the witness points); joints stay in the problem's box. Returns the end
     point; whether it reaches the target and is free is for the caller to check.
-    ``pose`` weighs the target's rows: a small weight pushes a configuration out
-    of collision while it stays as near the target as it can.
     """
     x = np.array(theta, dtype=float)
     if deadline is not None and time.perf_counter() > deadline:
         return x
-    fit = _Repair(problem, collisions, clearance, pose, deadline)
+    fit = _Repair(problem, collisions, clearance, deadline)
     try:
         return _repair_steps(fit, problem.box, x, iterations, deadline)
     except OutOfTime:  # the best point so far is where the caller's time ended
@@ -569,13 +562,6 @@ class CollisionProblem(ChainProblem):
                     gap = self.collisions.clearance(qy)
                     return y, float(runs.f[0]), True, np.array([*runs.info[0][:2], gap])
                 if closest is None:  # free, near the target: what an unreachable one gets
-                    closest = (y, float(runs.f[0]), False, np.array([*runs.info[0][:2], math.nan]))
-            if closest is None:  # out of collision first, as near the target as it goes
-                y = repair(self, self.collisions, y, self.clearance, deadline=self.deadline,
-                           pose=ESCAPE_POSE)  # fmt: skip
-                if self.collisions.free(self.robot.q_from_theta(y), self.clearance):
-                    runs = self.measure(y)
-                    assert runs.info is not None
                     closest = (y, float(runs.f[0]), False, np.array([*runs.info[0][:2], math.nan]))
         if ok:
             self._colliding = (

@@ -30,15 +30,19 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
 from scipy.optimize import nnls
 
-from .clearance import BUFFER, CollisionModel, OutOfTime
+from .clearance import CollisionModel, OutOfTime
 from .local import ChainProblem
 from .search import Box, Stream
+from .targets import Target
+
+BUFFER = 2e-4
+"""How much farther than the clearance a slide aims to keep each pair [m] (so it stays free)."""
 
 MARGIN = 0.05
 """Pairs closer than the clearance plus this enter a step's constraints [m]."""
@@ -57,6 +61,18 @@ NEAR_DRAWS = 6
 
 COLLIDING_STARTS = 4
 """Configurations in collision that a search for the closest free one starts from."""
+
+WITHDRAW_CONTACTS = 3
+"""Deepest contacts whose normals a tip is withdrawn along."""
+
+WITHDRAW_SCALES = (1.0, 1.5, 2.5)
+"""Multiples of a contact's depth the tip is withdrawn by along its normal."""
+
+WITHDRAW_RADII = (0.02, 0.05, 0.1, 0.2)
+"""Distances [m] the tip is then moved by in random directions."""
+
+WITHDRAW_DRAWS = 4
+"""Random directions at each distance."""
 
 FREE_SAMPLES = 64
 """Random configurations drawn for the free start of last resort."""
@@ -109,8 +125,13 @@ def least_squares_above(
 class _Slide:
     """One slide's problem: the target's residual and the pairs near a configuration."""
 
-    def __init__(self, problem: ChainProblem, collisions: CollisionModel, clearance: float,
-                 deadline: float | None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        problem: ChainProblem,
+        collisions: CollisionModel,
+        clearance: float,
+        deadline: float | None,
+    ) -> None:
         self.problem, self.collisions = problem, collisions
         self.clearance, self.deadline = clearance, deadline
         self.want = clearance + BUFFER
@@ -134,8 +155,11 @@ class _Slide:
                 G[i] = self.collisions.gradient(p)
         return G, np.array([p.distance for p in close])
 
-    def step(self, x: np.ndarray, box: Box, radius: float) -> np.ndarray:
-        """The Gauss-Newton step under the linearised distances, the box and ``radius``."""
+    def step(self, x: np.ndarray, box: Box, radius: float) -> tuple[np.ndarray, float]:
+        """The Gauss-Newton step under the linearised distances, the box and ``radius``.
+
+        Also returns the cost the linearised residual predicts at its end.
+        """
         e, J = self.problem.residual_and_jacobian(x, self.weight)
         G, distance = self.constraints(x)
         n = x.shape[0]
@@ -147,10 +171,11 @@ class _Slide:
         C = np.vstack([G, eye, -eye])
         want = self.want - distance
         for gap in (want, np.minimum(want, 0.0)):  # the clearance, else no deeper than now
-            step = least_squares_above(A, b, C, np.concatenate([gap, low, -high]))
-            if step is not None:
-                return step
-        return np.zeros(n)
+            bound = np.concatenate([gap, low, -high])
+            step = least_squares_above(A, b, C, bound)
+            if step is not None and np.all(C @ step >= bound - 1e-9):
+                return step, float(np.sum((e + J @ step) ** 2))
+        return np.zeros(n), float(e @ e)
 
 
 def slide(
@@ -179,15 +204,14 @@ def slide(
                 break
             if deadline is not None and time.perf_counter() > deadline:
                 break
-            step = fit.step(x, box, radius)
+            step, predicted = fit.step(x, box, radius)
+            if predicted >= cost * (1.0 - 1e-9):  # no way nearer the target to first order
+                break
             moved = _wrapped(box, x + step)
             new = fit.cost(moved)
             if new < cost and fit.free(moved):
-                done = cost - new < 1e-12 * max(cost, 1e-12) or np.abs(step).max() < 1e-9
                 x, cost = moved, new
                 radius = min(2.0 * radius, 4.0 * RADIUS)
-                if done:
-                    break
             else:
                 radius = 0.25 * min(radius, float(np.abs(step).max()))
     except OutOfTime:  # the last free point so far
@@ -253,9 +277,9 @@ def closest_free(
         deadline: a ``time.perf_counter()`` time after which no slide starts or goes on.
 
     Returns:
-        The best end point of the slides (none starts without a free configuration:
-        then the best of :data:`FREE_SAMPLES` random ones is slid), or None if no
-        free configuration was found.
+        The best of the starts and the end points of their slides (by the target's
+        objective), or None if no free configuration was found. Without any
+        start, the best of :data:`FREE_SAMPLES` random free configurations is slid.
     """
     fit = _Slide(problem, collisions, clearance, deadline)
     starts = [np.asarray(x, dtype=float) for x in free if fit.free(np.asarray(x, dtype=float))]
@@ -267,12 +291,12 @@ def closest_free(
     for x0 in starts:
         if best is not None and deadline is not None and time.perf_counter() > deadline:
             break
-        x = slide(problem, collisions, x0, clearance, deadline)
-        runs = problem.measure(x)
-        assert runs.info is not None
-        if best is None or float(runs.f[0]) < best.f:
-            perr, oerr = (float(v) for v in runs.info[0][:2])
-            best = Closest(x, float(runs.f[0]), perr, oerr, math.nan)
+        for x in (x0, slide(problem, collisions, x0, clearance, deadline)):
+            runs = problem.measure(x)
+            assert runs.info is not None
+            if best is None or float(runs.f[0]) < best.f:
+                perr, oerr = (float(v) for v in runs.info[0][:2])
+                best = Closest(x, float(runs.f[0]), perr, oerr, math.nan)
     if best is None:
         return None
     gap = collisions.clearance(problem.robot.q_from_theta(best.x))
@@ -282,7 +306,11 @@ def closest_free(
 def _edges(
     fit: _Slide, problem: ChainProblem, colliding: Sequence[np.ndarray], stream: Stream
 ) -> list[np.ndarray]:
-    """Starts at the obstacle: for the least penetrating colliding configurations, an edge each."""
+    """Free starts beside the least penetrating colliding configurations.
+
+    For each: the tip withdrawn out of the obstacles (:func:`withdrawn`), and the
+    edge of the obstacle on the way from a free configuration drawn near it.
+    """
     if not len(colliding):
         return []
     robot, box = problem.robot, problem.box
@@ -291,10 +319,51 @@ def _edges(
     out = []
     for k in order.tolist():
         inside = np.asarray(colliding[k], dtype=float)
+        out += [x for x in (withdrawn(fit, problem, inside, stream),) if x is not None]
         near = free_near(fit, box, inside, stream)
         if near is not None:
             out.append(edge(fit, box, near, inside))
     return out
+
+
+def withdrawn(
+    fit: _Slide, problem: ChainProblem, theta: np.ndarray, stream: Stream
+) -> np.ndarray | None:
+    """A free configuration near ``theta`` with the tip moved out of the obstacles, or None.
+
+    Levenberg-Marquardt from ``theta`` towards the target moved by a shift: first
+    out along the normals of the deepest contacts with obstacles (by their depth,
+    then further), then in random directions ever farther (:data:`WITHDRAW_RADII`).
+    The first end point that is free is returned. Only for a single target (a
+    target set has no one tip to move).
+    """
+    target, robot = problem.target, problem.robot
+    if not isinstance(target, Target):
+        return None
+    collisions = fit.collisions
+    contacts = [
+        p
+        for p in collisions.near(robot.q_from_theta(theta), 0.0, fit.deadline)
+        if collisions.second[p.pair] >= collisions.robot_shapes
+    ]
+    contacts.sort(key=lambda p: p.distance)
+    shifts = [
+        -p.normal * (fit.want - p.distance) * scale
+        for p in contacts[:WITHDRAW_CONTACTS]
+        for scale in WITHDRAW_SCALES
+    ]
+    for radius in WITHDRAW_RADII:
+        directions = stream.uniform(np.full(3, -1.0), np.full(3, 2.0), WITHDRAW_DRAWS)
+        shifts += [radius * u / max(float(np.linalg.norm(u)), 1e-9) for u in directions]
+    box = None if problem.box is robot.box else problem.box
+    for shift in shifts:
+        if fit.deadline is not None and time.perf_counter() > fit.deadline:
+            return None
+        moved = replace(target, position_goal=target.position_goal + shift)
+        x = ChainProblem(robot, moved, problem.settings, box).local(theta[None], True).x[0]
+        if fit.free(x):
+            return x
+    return None
 
 
 def _best_free_sample(fit: _Slide, problem: ChainProblem, stream: Stream) -> np.ndarray | None:

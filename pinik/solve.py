@@ -517,13 +517,13 @@ def _closest(
     is_free = best.clearance is not None and best.clearance >= clearance
     free = [robot.theta_from_q(best.q)] if is_free else []
     free += [] if hints is None else list(hints)
-    found = closest_free(problem, collisions, stream, problem.colliding, free, clearance,
-                         deadline)  # fmt: skip
+    found = closest_free(problem, collisions, stream, problem.colliding, free, clearance, deadline)
     if found is None or (is_free and best.cost <= found.f):
         return best
     q = robot.q_from_theta(found.x)
-    return Solution(q, found.position_error, found.orientation_error, found.f, False,
-                    found.clearance)  # fmt: skip
+    return Solution(
+        q, found.position_error, found.orientation_error, found.f, False, found.clearance
+    )
 
 
 FAST_TRIES = 3

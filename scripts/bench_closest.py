@@ -6,18 +6,25 @@ beside it (boxes, size and centre in metres, in the robot's base frame: table
 (0.3, 0.75, 0.6); boards 0.6 × 0.3 × 0.02 at (0.3, 0.6, 0.5) and (0.3, 0.6, 0.8)).
 
 Targets: the issue's pose (the hand pointing down at (0.55, 0.1, 0.25)) and
-``--poses`` random hand-down poses (``--seed``): a yaw about the vertical uniform
-in [−π/2, π/2], the position uniform either over the table top (x in [0.3, 0.9],
-y in [−0.5, 0.5], z in [0.19, 0.27]: the fingers inside the top, or just above
-it) or over the upper board (x in [0.1, 0.5], y in [0.5, 0.7], z in
-[0.79, 0.87]), each half the time. A draw is kept when ``pinik.solve(robot,
-target, world=world, seed=0)`` says ``"only_in_collision"`` and a witness exists.
+``--poses`` random poses (``--seed``), drawn in one of two regions, each half the time:
 
-Witness: the same target raised in steps of ``--step`` (5 mm) up to 0.3 m, each
-step solved with ``world=`` (seed 0); the first step reached free is the witness.
-Its errors are measured against the unraised target. The witness *beats* pinik
-when it is better on both errors by more than 1 mm and 0.01 rad: then pinik's
-answer was not the closest.
+- on the table: the hand pointing down, turned about the vertical by a yaw
+  uniform in [−π/2, π/2], at a position uniform in x ∈ [0.3, 0.9],
+  y ∈ [−0.5, 0.5], z ∈ [0.19, 0.27] (the fingers inside the top, or just above it);
+  the way out is up (+z);
+- in the lower compartment of the shelf: the hand pointing into it (+y), rolled
+  about that axis by an angle uniform in [−π/4, π/4], at x ∈ [0.1, 0.5],
+  y ∈ [0.66, 0.74], z ∈ [0.58, 0.72] (the fingers in the back, or just before
+  it); the way out is towards the open side (−y).
+
+A draw is kept when ``pinik.solve(robot, target, world=world, seed=0)`` says
+``"only_in_collision"`` and a witness exists.
+
+Witness: the same target moved out (its region's way out) in steps of ``--step``
+(5 mm) up to 0.3 m, each step solved with ``world=`` (seed 0); the first step
+reached free is the witness. Its errors are measured against the unmoved target.
+The witness *beats* pinik when it is better on both errors by more than 1 mm
+and 0.01 rad: then pinik's answer was not the closest.
 
 Per target the table gives pinik's closest (position [mm] / orientation [rad]),
 its clearance by ``robot.clearance`` [mm], the witness's errors and raise, and
@@ -51,9 +58,10 @@ BOXES = {  # name: (size, centre) [m]
     "board_low": ((0.6, 0.3, 0.02), (0.3, 0.6, 0.5)),
     "board_high": ((0.6, 0.3, 0.02), (0.3, 0.6, 0.8)),
 }
-REGIONS = (  # (lower, upper) corners of the drawn positions [m]
-    ((0.3, -0.5, 0.19), (0.9, 0.5, 0.27)),  # on the table top
-    ((0.1, 0.5, 0.79), (0.5, 0.7, 0.87)),  # on the upper board
+INTO_SHELF = np.column_stack([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # hand along +y
+REGIONS = (  # (lower, upper) corners of the drawn positions [m], the hand, the way out
+    ((0.3, -0.5, 0.19), (0.9, 0.5, 0.27), DOWN, "z", np.pi / 2, (0.0, 0.0, 1.0)),
+    ((0.1, 0.66, 0.58), (0.5, 0.74, 0.72), INTO_SHELF, "y", np.pi / 4, (0.0, -1.0, 0.0)),
 )
 RAISE = 0.3  # [m] how far a witness is looked for
 BEATS = (1e-3, 1e-2)  # [m], [rad]: the witness beats pinik when better by more on both
@@ -73,15 +81,18 @@ def hand_down(position, yaw: float = 0.0) -> pinik.Target:
     return pinik.Target.pose(np.asarray(position, float), pin.utils.rotate("z", yaw) @ DOWN)
 
 
-def witness(robot, world, target: pinik.Target, step: float) -> dict | None:
-    """The first free solution of ``target`` raised by ``step``, 2·step, ... (None up to RAISE)."""
-    rotation = target.rotation_goal
+def witness(robot, world, target: pinik.Target, out, step: float) -> dict | None:
+    """The first free solution of ``target`` moved by ``step``, 2·step, ... along ``out``.
+
+    None if there is none within :data:`RAISE`.
+    """
+    rotation, out = target.rotation_goal, np.asarray(out, dtype=float)
     for k in range(1, int(round(RAISE / step)) + 1):
-        raised = pinik.Target.pose(target.position_goal + (0.0, 0.0, k * step), rotation)
+        raised = pinik.Target.pose(target.position_goal + k * step * out, rotation)
         res = pinik.solve(robot, raised, world=world, seed=0)
         if res.reached:
             perr, oerr = target.errors(robot, res.best.q)
-            return {"raise": k * step, "position_error": perr, "orientation_error": oerr}
+            return {"moved": k * step, "position_error": perr, "orientation_error": oerr}
     return None
 
 
@@ -91,18 +102,23 @@ def closest(robot, world, target: pinik.Target) -> dict:
     res = pinik.solve(robot, target, world=world, seed=0)
     elapsed = time.perf_counter() - began
     best = res.best
-    return {"status": res.status, "position_error": best.position_error,
-            "orientation_error": best.orientation_error, "clearance": best.clearance,
-            "measured_clearance": robot.clearance(best.q, world), "time": elapsed}  # fmt: skip
+    return {
+        "status": res.status,
+        "position_error": best.position_error,
+        "orientation_error": best.orientation_error,
+        "clearance": best.clearance,
+        "measured_clearance": robot.clearance(best.q, world),
+        "time": elapsed,
+    }
 
 
 def draw_targets(rng: np.random.Generator, n: int):
-    """Random hand-down targets over the table top or the upper board (a generator)."""
+    """Random targets on the table or in the shelf, with their way out (a generator)."""
     for _ in range(MAX_DRAWS if n else 0):
-        low, high = REGIONS[int(rng.integers(len(REGIONS)))]
+        low, high, hand, axis, turn, out = REGIONS[int(rng.integers(len(REGIONS)))]
         position = rng.uniform(low, high)
-        yaw = float(rng.uniform(-np.pi / 2, np.pi / 2))
-        yield position, yaw
+        angle = float(rng.uniform(-turn, turn))
+        yield pinik.Target.pose(position, pin.utils.rotate(axis, angle) @ hand), angle, out
 
 
 def run(args: argparse.Namespace) -> list[dict]:
@@ -111,28 +127,33 @@ def run(args: argparse.Namespace) -> list[dict]:
     world = scene()
     pinik.solve(robot, hand_down(ISSUE_POSITION), world=world, seed=1)  # compile the kernels
     rows: list[dict] = []
-    candidates = [(np.array(ISSUE_POSITION), 0.0)]
+    candidates = [(hand_down(ISSUE_POSITION), 0.0, REGIONS[0][5])]
     drawn = draw_targets(np.random.default_rng(args.seed), args.poses)
     while len(rows) < args.poses + 1:
         if candidates:
-            position, yaw = candidates.pop()
+            target, angle, out = candidates.pop()
         else:
-            position, yaw = next(drawn, (None, 0.0))
-            if position is None:
+            target, angle, out = next(drawn, (None, 0.0, None))
+            if target is None:
                 break
-        target = hand_down(position, yaw)
         answer = closest(robot, world, target)
         if answer["status"] != "only_in_collision":
             continue
-        seen = witness(robot, world, target, args.step)
+        seen = witness(robot, world, target, out, args.step)
         if seen is None:
             continue
         beaten = (
             seen["position_error"] < answer["position_error"] - BEATS[0]
             and seen["orientation_error"] < answer["orientation_error"] - BEATS[1]
         )
-        row = {"position": [float(v) for v in position], "yaw": yaw, "pinik": answer,
-               "witness": seen, "beaten": beaten}  # fmt: skip
+        row = {
+            "position": target.position_goal.tolist(),
+            "angle": angle,
+            "out": list(out),
+            "pinik": answer,
+            "witness": seen,
+            "beaten": beaten,
+        }
         rows.append(row)
         print(_line(len(rows), row), file=sys.stderr)
     return rows
@@ -141,12 +162,13 @@ def run(args: argparse.Namespace) -> list[dict]:
 def _line(i: int, row: dict) -> str:
     p, w = row["pinik"], row["witness"]
     x, y, z = row["position"]
+    way = "+z" if row["out"][2] > 0 else "−y"
     return (
-        f"| {i} | ({x:.3f}, {y:.3f}, {z:.3f}) {np.degrees(row['yaw']):+.0f}° "
+        f"| {i} | ({x:.3f}, {y:.3f}, {z:.3f}) {np.degrees(row['angle']):+.0f}°, out {way} "
         f"| {1e3 * p['position_error']:.1f} / {p['orientation_error']:.3f} "
         f"| {1e3 * p['measured_clearance']:.2f} "
         f"| {1e3 * w['position_error']:.1f} / {w['orientation_error']:.3f} "
-        f"({1e3 * w['raise']:.0f} mm) | {'yes' if row['beaten'] else 'no'} "
+        f"({1e3 * w['moved']:.0f} mm) | {'yes' if row['beaten'] else 'no'} "
         f"| {1e3 * p['time']:.0f} |"
     )
 
@@ -154,8 +176,8 @@ def _line(i: int, row: dict) -> str:
 def report(rows: list[dict], command: str) -> str:
     """The Markdown table and its summary."""
     head = (
-        "| # | target (yaw) | pinik closest [mm / rad] | clearance [mm] "
-        "| witness [mm / rad] (raise) | witness beats pinik | pinik time [ms] |\n"
+        "| # | target (turn, way out) | pinik closest [mm / rad] | clearance [mm] "
+        "| witness [mm / rad] (moved) | witness beats pinik | pinik time [ms] |\n"
         "|---|---|---|---|---|---|---|"
     )
     lines = [head, *(_line(i + 1, r) for i, r in enumerate(rows))]
