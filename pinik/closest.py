@@ -319,7 +319,10 @@ def _edges(
     out = []
     for k in order.tolist():
         inside = np.asarray(colliding[k], dtype=float)
-        out += [x for x in (withdrawn(fit, problem, inside, stream),) if x is not None]
+        try:
+            out += [x for x in (withdrawn(fit, problem, inside, stream),) if x is not None]
+        except OutOfTime:  # the deadline passed during a distance query
+            break
         near = free_near(fit, box, inside, stream)
         if near is not None:
             out.append(edge(fit, box, near, inside))
@@ -373,9 +376,9 @@ def _best_free_sample(fit: _Slide, problem: ChainProblem, stream: Stream) -> np.
         [robot.theta_from_q(robot.neutral())[None], problem.box.sample(stream, FREE_SAMPLES)]
     )
     best, best_f = None, math.inf
-    for x in thetas:
-        if fit.deadline is not None and time.perf_counter() > fit.deadline:
-            break
+    for k, x in enumerate(thetas):
+        if k and fit.deadline is not None and time.perf_counter() > fit.deadline:
+            break  # (the neutral configuration is always tried)
         if not fit.free(x):
             continue
         f = float(problem.measure(x).f[0])

@@ -154,8 +154,9 @@ def test_a_target_set_gets_the_closest_free_answer_too(panda, world, check, issu
     assert_not_beaten(panda, ISSUE, mine, issue_witness)
 
 
-def test_a_time_limit_still_gives_a_free_answer(panda, world, check):
-    res = pinik.solve(panda, ISSUE, world=world, seed=1, time_limit=0.5)
+@pytest.mark.parametrize("time_limit", [0.02, 0.5])
+def test_a_time_limit_still_gives_a_free_answer(panda, world, check, time_limit):
+    res = pinik.solve(panda, ISSUE, world=world, seed=1, time_limit=time_limit)
     assert not res.reached and res.status in ("only_in_collision", "out_of_reach")
     assert check.free(res.best.q) and res.best.clearance >= 0.0
 
