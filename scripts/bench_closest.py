@@ -23,11 +23,11 @@ A draw is kept when ``pinik.solve(robot, target, world=world, seed=0)`` says
 Witness: the same target moved out (its region's way out) in steps of ``--step``
 (5 mm) up to 0.3 m, each step solved with ``world=`` (seed 0); the first step
 reached free is the witness. Its errors are measured against the unmoved target.
-The witness *beats* pinik when it is better on both errors by more than 1 mm
-and 0.01 rad: then pinik's answer was not the closest.
+The witness *beats* pinik when it is as close on both errors and closer on one,
+beyond 1 mm and 0.01 rad: then pinik's answer was not the closest.
 
 Per target the table gives pinik's closest (position [mm] / orientation [rad]),
-its clearance by ``robot.clearance`` [mm], the witness's errors and raise, and
+its clearance by ``robot.clearance`` [mm], the witness's errors and how far it moved, and
 pinik's time (the kernels are compiled before timing).
 
 Usage:
@@ -64,7 +64,8 @@ REGIONS = (  # (lower, upper) corners of the drawn positions [m], the hand, the 
     ((0.1, 0.66, 0.58), (0.5, 0.74, 0.72), INTO_SHELF, "y", np.pi / 4, (0.0, -1.0, 0.0)),
 )
 RAISE = 0.3  # [m] how far a witness is looked for
-BEATS = (1e-3, 1e-2)  # [m], [rad]: the witness beats pinik when better by more on both
+BEATS = (1e-3, 1e-2)  # [m], [rad]: tolerances of the comparison with the witness
+ERRORS = ("position_error", "orientation_error")
 MAX_DRAWS = 400
 
 
@@ -142,9 +143,9 @@ def run(args: argparse.Namespace) -> list[dict]:
         seen = witness(robot, world, target, out, args.step)
         if seen is None:
             continue
-        beaten = (
-            seen["position_error"] < answer["position_error"] - BEATS[0]
-            and seen["orientation_error"] < answer["orientation_error"] - BEATS[1]
+        pairs = [(seen[k], answer[k], tol) for k, tol in zip(ERRORS, BEATS)]
+        beaten = all(w <= p + tol for w, p, tol in pairs) and any(
+            w < p - tol for w, p, tol in pairs
         )
         row = {
             "position": target.position_goal.tolist(),

@@ -3,8 +3,9 @@
 Each case's answer is held to a witness: the same target moved out of the
 obstacle step by step (the issue's table and shelf; up for the table, out of
 the shelf for its back), each step solved with ``world=``; the first step
-reached free gives a free configuration whose errors against the unmoved target
-pinik's ``best`` must not lose to on both position and orientation. ``best`` is
+reached free gives a free configuration that must not beat pinik's ``best``:
+be as close to the unmoved target on both position and orientation and closer
+on one (beyond 1 mm and 0.01 rad). ``best`` is
 checked free again with plain Pinocchio + coal on the robot's meshes, and its
 errors with Pinocchio's forward kinematics.
 """
@@ -29,7 +30,7 @@ BOXES = [  # (size, centre) [m], in the robot's base frame
 DOWN = np.diag([1.0, -1.0, -1.0])  # the hand pointing down
 INTO_SHELF = np.column_stack([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # along +y
 UP, OUT_OF_SHELF = (0.0, 0.0, 1.0), (0.0, -1.0, 0.0)
-LOSES = (1e-3, 1e-2)  # [m], [rad]: pinik loses to the witness when worse by more on both
+LOSES = (1e-3, 1e-2)  # [m], [rad]: the tolerances of the comparison with a witness
 COARSE, FINE, FARTHEST = 0.02, 0.005, 0.3  # [m] witness steps
 
 
@@ -101,9 +102,11 @@ def assert_free_and_measured(robot, world, check, target, res) -> tuple[float, f
 
 
 def assert_not_beaten(robot, target, mine: tuple[float, float], q_witness) -> None:
+    """The witness is not as good on both errors and better on one (beyond the tolerances)."""
     theirs = errors(robot, target, q_witness)
-    beaten = theirs[0] < mine[0] - LOSES[0] and theirs[1] < mine[1] - LOSES[1]
-    assert not beaten, f"the witness {theirs} beats pinik's closest {mine} on both errors"
+    as_good = all(t <= m + tol for t, m, tol in zip(theirs, mine, LOSES))
+    better = any(t < m - tol for t, m, tol in zip(theirs, mine, LOSES))
+    assert not (as_good and better), f"the witness {theirs} beats pinik's closest {mine}"
 
 
 ISSUE = pinik.Target.pose([0.55, 0.1, 0.25], DOWN)
