@@ -39,7 +39,7 @@ import pinocchio as pin
 from .collision import bounding_spheres, cold_start
 from .errors import InvalidArgumentError, NoCollisionGeometryError
 from .local import ChainProblem
-from .search import LocalRuns, bayes_estimate
+from .search import Box, LocalRuns, bayes_estimate
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -431,7 +431,7 @@ def _repair_steps(
             step = np.zeros_like(x)
             damped = A + lam * np.diag(np.diag(A) + 1e-9)
             step[free] = -np.linalg.solve(damped, g[free])
-            x_new = _clip(box, x + step)
+            x_new = inside_box(box, x + step)
             r_new, _ = fit.residual(x_new, False)
             cost_new = float(r_new @ r_new)
             if cost_new < cost:
@@ -448,7 +448,7 @@ def _repair_steps(
     return x
 
 
-def _clip(box, x: np.ndarray) -> np.ndarray:
+def inside_box(box: Box, x: np.ndarray) -> np.ndarray:
     """``x`` inside ``box``: bounded joints clamped, periodic ones wrapped into their turn."""
     wrapped = box.center + np.mod(x - box.center + np.pi, 2 * np.pi) - np.pi
     return np.where(box.periodic, wrapped, np.clip(x, box.lower, box.upper))

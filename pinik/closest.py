@@ -13,11 +13,13 @@ free configuration that touches the obstacle, it slides along the obstacle
 towards the target.
 
 :func:`closest_free` gives it its starts: for each of the configurations that
-reach the target in collision (the least penetrating first), a free one near it
-and the last free configuration on the joint-space segment from there to it, so
-the slide begins at the obstacle on the side the robot can be; and the free
-configurations known already (the search's closest, the caller's start, the
-best of a few random free ones).
+reach the target in collision (the least penetrating first), one with the tip
+withdrawn out of the obstacles (the target moved out along
+the contacts' normals, or in random directions, and Levenberg-Marquardt towards
+it) and the last free configuration on the joint-space segment from a free
+configuration drawn near it, so the slide begins at the obstacle
+on the side the robot can be; and the free configurations known already (the
+search's best, the caller's start; else the best of a few random free ones).
 
 A penetration depth is no guide out of a thin obstacle: a finger that has
 passed the middle of a table top is pushed out through its underside, while the
@@ -36,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import nnls
 
-from .clearance import CollisionModel, OutOfTime
+from .clearance import CollisionModel, OutOfTime, inside_box
 from .local import ChainProblem
 from .search import Box, Stream
 from .targets import Target
@@ -207,7 +209,7 @@ def slide(
             step, predicted = fit.step(x, box, radius)
             if predicted >= cost * (1.0 - 1e-9):  # no way nearer the target to first order
                 break
-            moved = _wrapped(box, x + step)
+            moved = inside_box(box, x + step)
             new = fit.cost(moved)
             if new < cost and fit.free(moved):
                 x, cost = moved, new
@@ -219,13 +221,7 @@ def slide(
     return x
 
 
-def _wrapped(box: Box, x: np.ndarray) -> np.ndarray:
-    """``x`` inside ``box``: bounded joints clamped, periodic ones wrapped into their turn."""
-    wrapped = box.center + np.mod(x - box.center + np.pi, 2 * np.pi) - np.pi
-    return np.where(box.periodic, wrapped, np.clip(x, box.lower, box.upper))
-
-
-def edge(fit: _Slide, box: Box, free: np.ndarray, colliding: np.ndarray) -> np.ndarray:
+def _edge(fit: _Slide, box: Box, free: np.ndarray, colliding: np.ndarray) -> np.ndarray:
     """The last free configuration on the joint-space segment from ``free`` to ``colliding``.
 
     Found by bisection (:data:`EDGE_STEPS`); periodic joints go the short way round.
@@ -234,14 +230,14 @@ def edge(fit: _Slide, box: Box, free: np.ndarray, colliding: np.ndarray) -> np.n
     low, high = 0.0, 1.0
     for _ in range(EDGE_STEPS):
         middle = 0.5 * (low + high)
-        if fit.free(_wrapped(box, free + middle * delta)):
+        if fit.free(inside_box(box, free + middle * delta)):
             low = middle
         else:
             high = middle
-    return _wrapped(box, free + low * delta)
+    return inside_box(box, free + low * delta)
 
 
-def free_near(fit: _Slide, box: Box, theta: np.ndarray, stream: Stream) -> np.ndarray | None:
+def _free_near(fit: _Slide, box: Box, theta: np.ndarray, stream: Stream) -> np.ndarray | None:
     """A free configuration drawn near ``theta``, in ever larger joint cubes (None if none)."""
     d = theta.shape[0]
     for radius in NEAR_RADII:
@@ -249,7 +245,7 @@ def free_near(fit: _Slide, box: Box, theta: np.ndarray, stream: Stream) -> np.nd
             return None
         draws = stream.uniform(np.full(d, -radius), np.full(d, 2 * radius), NEAR_DRAWS)
         for offset in draws:
-            x = _wrapped(box, theta + offset)
+            x = inside_box(box, theta + offset)
             if fit.free(x):
                 return x
     return None
@@ -308,7 +304,7 @@ def _edges(
 ) -> list[np.ndarray]:
     """Free starts beside the least penetrating colliding configurations.
 
-    For each: the tip withdrawn out of the obstacles (:func:`withdrawn`), and the
+    For each: the tip withdrawn out of the obstacles (:func:`_withdrawn`), and the
     edge of the obstacle on the way from a free configuration drawn near it.
     """
     if not len(colliding):
@@ -320,16 +316,16 @@ def _edges(
     for k in order.tolist():
         inside = np.asarray(colliding[k], dtype=float)
         try:
-            out += [x for x in (withdrawn(fit, problem, inside, stream),) if x is not None]
+            out += [x for x in (_withdrawn(fit, problem, inside, stream),) if x is not None]
         except OutOfTime:  # the deadline passed during a distance query
             break
-        near = free_near(fit, box, inside, stream)
+        near = _free_near(fit, box, inside, stream)
         if near is not None:
-            out.append(edge(fit, box, near, inside))
+            out.append(_edge(fit, box, near, inside))
     return out
 
 
-def withdrawn(
+def _withdrawn(
     fit: _Slide, problem: ChainProblem, theta: np.ndarray, stream: Stream
 ) -> np.ndarray | None:
     """A free configuration near ``theta`` with the tip moved out of the obstacles, or None.
