@@ -255,7 +255,7 @@ def closest_free(
     problem: ChainProblem,
     collisions: CollisionModel,
     stream: Stream,
-    colliding: Sequence[np.ndarray] = (),
+    colliding: Sequence[np.ndarray] | np.ndarray = (),
     free: Sequence[np.ndarray] = (),
     clearance: float = 0.0,
     deadline: float | None = None,
@@ -300,7 +300,7 @@ def closest_free(
 
 
 def _edges(
-    fit: _Slide, problem: ChainProblem, colliding: Sequence[np.ndarray], stream: Stream
+    fit: _Slide, problem: ChainProblem, colliding: Sequence[np.ndarray] | np.ndarray, stream: Stream
 ) -> list[np.ndarray]:
     """Free starts beside the least penetrating colliding configurations.
 

@@ -45,6 +45,7 @@ from .targets import Target
 from .targetset import TargetSet, is_target_set
 
 if TYPE_CHECKING:
+    from .clearance import CollisionModel, CollisionProblem
     from .world import World
 
 
@@ -497,8 +498,8 @@ def _solve_free(
 
 
 def _closest(
-    problem,
-    collisions,
+    problem: CollisionProblem,
+    collisions: CollisionModel,
     clearance: float,
     best: Solution,
     hints: np.ndarray | None,
