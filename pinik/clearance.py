@@ -20,7 +20,9 @@ motion gives the distance's gradient: ``∂d/∂θ = nᵀ (J₂ − J₁)`` for 
 second. :func:`repair` uses it: Levenberg-Marquardt on the target's residual
 plus one row per pair that is closer than it should be, so that a pose
 solution in collision slides to a free one nearby (the null space of a
-redundant arm, a wrist that turns out of a shelf board).
+redundant arm, a wrist that turns out of a shelf board). A target that no
+repair frees is reached only in collision; :mod:`pinik.closest` then finds the
+free configuration nearest it.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ import pinocchio as pin
 from .collision import bounding_spheres, cold_start
 from .errors import InvalidArgumentError, NoCollisionGeometryError
 from .local import ChainProblem
-from .search import LocalRuns, bayes_estimate
+from .search import Box, LocalRuns, bayes_estimate
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -53,11 +55,6 @@ PENETRATION = 1.0
 
 COLLIDED = 1.0
 """Objective added to a local end point that is in collision, so free ones always rank first."""
-
-ESCAPE_POSE = 0.05
-"""Weight of the target's rows when a repair that failed pushes out of collision."""
-
-"""How many of a chain's degrees of freedom each kind of target takes."""
 
 MAX_REPAIRS = 12
 """Repairs per search: past them, end points in collision are only counted (an unreachable
@@ -360,10 +357,9 @@ class _Repair:
         problem: ChainProblem,
         collisions: CollisionModel,
         clearance: float,
-        pose: float,
         deadline: float | None,
     ) -> None:
-        self.problem, self.collisions, self.pose = problem, collisions, pose
+        self.problem, self.collisions = problem, collisions
         self.deadline = deadline
         self.best: np.ndarray | None = None  # the last point a step was accepted at
         self.want = clearance + BUFFER
@@ -378,11 +374,11 @@ class _Repair:
         rows = [p for p in close if p.distance < self.want]
         missing = [PENETRATION * (self.want - p.distance) for p in rows]
         self.missing = len(missing)
-        r = np.concatenate([self.pose * e, missing])
+        r = np.concatenate([e, missing])
         if not jacobian:
             return r, None
         J = np.empty((m + len(rows), theta.shape[0]))
-        J[:m] = self.pose * Je
+        J[:m] = Je
         if rows:
             pin.computeJointJacobians(self.collisions.model, self.collisions.data, q)
             for i, p in enumerate(rows):
@@ -397,7 +393,6 @@ def repair(
     clearance: float = 0.0,
     iterations: int = 30,
     deadline: float | None = None,
-    pose: float = 1.0,
 ) -> np.ndarray:
     """Slide ``theta`` to a configuration that reaches the target and keeps ``clearance``.
 
@@ -405,13 +400,11 @@ def repair(
     than ``clearance`` plus a small buffer, the missing distance (its gradient
     from the witness points); joints stay in the problem's box. Returns the end
     point; whether it reaches the target and is free is for the caller to check.
-    ``pose`` weighs the target's rows: a small weight pushes a configuration out
-    of collision while it stays as near the target as it can.
     """
     x = np.array(theta, dtype=float)
     if deadline is not None and time.perf_counter() > deadline:
         return x
-    fit = _Repair(problem, collisions, clearance, pose, deadline)
+    fit = _Repair(problem, collisions, clearance, deadline)
     try:
         return _repair_steps(fit, problem.box, x, iterations, deadline)
     except OutOfTime:  # the best point so far is where the caller's time ended
@@ -438,7 +431,7 @@ def _repair_steps(
             step = np.zeros_like(x)
             damped = A + lam * np.diag(np.diag(A) + 1e-9)
             step[free] = -np.linalg.solve(damped, g[free])
-            x_new = _clip(box, x + step)
+            x_new = inside_box(box, x + step)
             r_new, _ = fit.residual(x_new, False)
             cost_new = float(r_new @ r_new)
             if cost_new < cost:
@@ -455,7 +448,7 @@ def _repair_steps(
     return x
 
 
-def _clip(box, x: np.ndarray) -> np.ndarray:
+def inside_box(box: Box, x: np.ndarray) -> np.ndarray:
     """``x`` inside ``box``: bounded joints clamped, periodic ones wrapped into their turn."""
     wrapped = box.center + np.mod(x - box.center + np.pi, 2 * np.pi) - np.pi
     return np.where(box.periodic, wrapped, np.clip(x, box.lower, box.upper))
@@ -502,6 +495,11 @@ class CollisionProblem(ChainProblem):
         # target constrains, solutions are isolated and there is nowhere to slide
         self.redundant = robot.dof > self.rank
         self._colliding = np.empty((0, self.box.dim))  # distinct end points left in collision
+
+    @property
+    def colliding(self) -> np.ndarray:
+        """The distinct configurations found that reach the target in collision, (k, dof)."""
+        return self._colliding
 
     def exhausted(self) -> str | None:
         """``"only_in_collision"`` when every configuration that reaches the target collides.
@@ -564,13 +562,6 @@ class CollisionProblem(ChainProblem):
                     gap = self.collisions.clearance(qy)
                     return y, float(runs.f[0]), True, np.array([*runs.info[0][:2], gap])
                 if closest is None:  # free, near the target: what an unreachable one gets
-                    closest = (y, float(runs.f[0]), False, np.array([*runs.info[0][:2], math.nan]))
-            if closest is None:  # out of collision first, as near the target as it goes
-                y = repair(self, self.collisions, y, self.clearance, deadline=self.deadline,
-                           pose=ESCAPE_POSE)  # fmt: skip
-                if self.collisions.free(self.robot.q_from_theta(y), self.clearance):
-                    runs = self.measure(y)
-                    assert runs.info is not None
                     closest = (y, float(runs.f[0]), False, np.array([*runs.info[0][:2], math.nan]))
         if ok:
             self._colliding = (
