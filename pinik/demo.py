@@ -263,6 +263,7 @@ def _print_report(dataset, arm_name, hand_name, summary, total, page, obstacles)
 
 def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name, extra=None):
     from .viz import PALETTE, Scene, add_virtual_grasp
+    from .viz.scene import SOLID_CELL
 
     scene = Scene(f"pinik demo: data set {data.name}", live=open_viewer)
     scene.add_dataset(data)
@@ -275,18 +276,14 @@ def _scene(data, rig, obj, results, export, open_viewer, arm_name, hand_name, ex
         tracks.append(res.configurations(rig))
         placements.extend(base * M for M in res.object_placements(rig))
     first_q = tracks[0][0] if tracks else rig.configuration(rig.arm.neutral(), rig.hand.neutral())
-    scene.add_robot("robot", rig.model, rig.visual_model, first_q, base=base)
+    scene.add_robot("robot", rig.model, rig.visual_model, first_q, base=base, cell=SOLID_CELL)
     if done:  # the layers of the done task with the most arm solutions (the first on ties)
         trajectory, res = max(done, key=lambda d: len(d[1].arm.solutions))
-        for k, sol in enumerate(res.arm.solutions[1:]):  # every other arm solution, a ghost
-            scene.add_robot(
-                f"solutions/{k}",
-                rig.model,
-                rig.visual_model,
-                rig.configuration(sol.q, res.grasp.q),
-                base=base,
-                color=PALETTE[k % len(PALETTE)],
-            )
+        others = res.arm.solutions[1:]  # every other arm solution, a ghost
+        if others:
+            qs = [rig.configuration(sol.q, res.grasp.q) for sol in others]
+            colors = [PALETTE[k % len(PALETTE)] for k in range(len(others))]
+            scene.add_ghosts("solutions", rig.model, rig.visual_model, qs, colors, base=base)
         add_virtual_grasp(scene, rig.hand, res.grasp, base=base * rig.arm.base_placement)
         carrier = rig.arm.with_tool(res.carry_tool, name="held_object")
         scene.add_tunnel("tunnel", carrier, res.path, base)

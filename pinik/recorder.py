@@ -13,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import meshcat
+import numpy as np
 import umsgpack
 from meshcat.servers.tree import SceneTree, find_node, walk
 from meshcat.servers.zmqserver import create_command
@@ -44,6 +45,27 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 """
 
 
+_UINT16 = 20
+"""msgpack extension type of a Uint16Array in meshcat's viewer (a Uint32Array is 22)."""
+
+
+def _small_indices(command: dict) -> None:
+    """Store the triangle indices of every mesh with fewer than 65536 vertices as 16-bit numbers.
+
+    meshcat packs indices as 32-bit numbers; three.js draws 16-bit ones alike,
+    and they take half the bytes.
+    """
+    for geometry in command.get("object", {}).get("geometries", []):
+        data = geometry.get("data") if isinstance(geometry, dict) else None
+        index = data.get("index") if isinstance(data, dict) else None  # a mesh file's is text
+        if not isinstance(index, dict) or index.get("type") != "Uint32Array":
+            continue
+        values = np.frombuffer(index["array"].data, dtype=np.uint32)
+        if values.size and values.max() < 2**16:
+            index["type"] = "Uint16Array"
+            index["array"] = umsgpack.Ext(_UINT16, values.astype(np.uint16).tobytes())
+
+
 class RecordingWindow:
     """Stands in for meshcat's ViewerWindow: records the scene instead of serving it."""
 
@@ -55,8 +77,12 @@ class RecordingWindow:
         """Record a meshcat command in the scene tree, as meshcat's server does."""
         data = command.lower()
         kind = data["type"]
+        if kind == "set_object":
+            _small_indices(data)
         path = [p for p in data["path"].split("/") if p]
-        blob = umsgpack.packb(data)
+        # key frames in single precision (as meshcat's viewer keeps them): half the bytes
+        precision = "single" if kind == "set_animation" else "double"
+        blob = umsgpack.packb(data, force_float_precision=precision)
         if kind == "set_object":
             node = find_node(self.tree, path)
             node.object = blob

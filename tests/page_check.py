@@ -38,6 +38,24 @@ def objects(cmds: list[dict], prefix: str) -> dict[str, dict]:
     }
 
 
+def ghosts(cmds: list[dict], path: str = "/meshcat/solutions") -> dict[str, list[dict]]:
+    """The ghosts of :meth:`pinik.viz.Scene.add_ghosts` at ``path``: ghost name -> its meshes.
+
+    Each mesh is a three.js JSON child (``name``, ``geometry`` and ``material``
+    uuids, ``matrix``) with its ``material`` resolved to the material's JSON.
+    Empty when the page has no ghosts there.
+    """
+    found = objects(cmds, path).get(path)
+    if found is None:
+        return {}
+    tree = found["object"]
+    materials = {m["uuid"]: m for m in tree["materials"]}
+    return {
+        ghost["name"]: [{**m, "material": materials[m["material"]]} for m in ghost["children"]]
+        for ghost in tree["object"]["children"]
+    }
+
+
 def offline(page: str) -> bool:
     """No network URL is fetched or linked by the page."""
     return not re.search(r'(src|href)\s*=\s*["\']?(https?:)?//', page) and not re.search(

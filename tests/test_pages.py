@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from page_check import commands
+from page_check import commands, ghosts
 
 import pinik
 
@@ -71,13 +71,12 @@ def test_demo_page_ghosts_are_translucent_and_it_shows_the_virtual_grasp(tmp_pat
     capsys.readouterr()
     text = page.read_text()
     drawn = [c for c in commands(text) if c["type"] == "set_object"]
-    ghosts = [c for c in drawn if c["path"].startswith("/meshcat/solutions/")]
-    assert ghosts, "the demo page draws no other arm solution"
-    for c in ghosts:
-        materials = c["object"].get("materials", [])
-        assert materials, c["path"]
-        for m in materials:
-            assert m["opacity"] < 1.0 and m["transparent"], (c["path"], m)
+    others = ghosts(commands(text))
+    assert others, "the demo page draws no other arm solution"
+    for name, meshes in others.items():
+        assert meshes, name
+        for m in meshes:
+            assert m["material"]["opacity"] < 1.0 and m["material"]["transparent"], (name, m)
     # the chosen task's virtual shut chain, goals and sticks
     chain = [c for c in drawn if c["path"].startswith("/meshcat/virtual/chain/visuals/")]
     hand = pinik.load_hand("human_hand")

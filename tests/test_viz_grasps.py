@@ -111,11 +111,13 @@ def test_the_stages_are_the_virtual_chain_the_fingers_and_the_polish(grasped, pa
     tips = hand.fingertips(result.q, result.wrist) - obj.placement.translation
     radial = np.linalg.norm(tips[:, :2], axis=1) - obj.radius
     assert np.allclose(stages[-1].contact, radial, atol=1e-6)
-    # two key frames per stage: the stage held, then the move to the next
+    # two key frames per stage (the stage held, then the move to the next), after the answer's
     anim = next(c for c in commands(page.read_text()) if c["type"] == "set_animation")
     hand_tracks = [a for a in anim["animations"] if a["path"].startswith("/meshcat/hand")]
     assert hand_tracks
-    assert all(len(t["keys"]) == 2 * len(stages) for a in hand_tracks for t in a["clip"]["tracks"])
+    assert all(
+        len(t["keys"]) == 2 * (len(stages) + 1) for a in hand_tracks for t in a["clip"]["tracks"]
+    )
     text = page.read_text()
     assert "virtual chain → fingers → polish" in text
 

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pinocchio as pin
 import pytest
-from page_check import changed_pixels, commands, needs_browser, objects, offline
+from page_check import changed_pixels, commands, ghosts, needs_browser, objects, offline
 from PIL import Image
 
 import pinik
@@ -61,14 +61,13 @@ def page(arm, solved, trace, tmp_path_factory):
 def test_one_translucent_ghost_per_other_solution(arm, solved, page):
     assert len(solved.solutions) >= 3
     cmds = commands(page.read_text())
-    ghosts = objects(cmds, "/meshcat/solutions/")
-    names = {p.split("/")[3] for p in ghosts}
-    assert names == {str(k) for k in range(1, len(solved.solutions))}
+    drawn = ghosts(cmds)
+    assert set(drawn) == {str(k) for k in range(1, len(solved.solutions))}
     # every visual of every ghost: a translucent material
-    assert len(ghosts) == (len(solved.solutions) - 1) * arm.geometry("visual").ngeoms
-    for c in ghosts.values():
-        for m in c["object"]["materials"]:
-            assert m["transparent"] is True and m["opacity"] < 1, c["path"]
+    for name, meshes in drawn.items():
+        assert len(meshes) == arm.geometry("visual").ngeoms
+        for m in meshes:
+            assert m["material"]["transparent"] is True and m["material"]["opacity"] < 1, name
     # the best, solid
     for c in objects(cmds, "/meshcat/robot/visuals/").values():
         assert all(not m.get("transparent") for m in c["object"]["materials"]), c["path"]
@@ -79,16 +78,16 @@ def test_one_translucent_ghost_per_other_solution(arm, solved, page):
     anim = next(c for c in cmds if c["type"] == "set_animation")
     assert anim["options"]["play"] is False
     fewer = show_solutions(arm, solved, max_ghosts=1)
-    assert {p.split("/")[3] for p in objects(commands(fewer.html()), "/meshcat/solutions/")} == {
-        "1"
-    }
+    assert set(ghosts(commands(fewer.html()))) == {"1"}
 
 
 def test_a_coloured_robot_with_dae_meshes_is_translucent():
     ur5 = pinik.load_robot("ur5", tip="tool0")
     scene = Scene()
-    scene.add_robot("ghost", ur5.model, ur5.geometry("visual"), color=(0.2, 0.4, 0.8, 0.4))
-    scene.add_robot("own", ur5.model, ur5.geometry("visual"))
+    scene.add_robot(
+        "ghost", ur5.model, ur5.geometry("visual"), color=(0.2, 0.4, 0.8, 0.4), cell=None
+    )  # the DAE files, coloured
+    scene.add_robot("own", ur5.model, ur5.geometry("visual"), cell=None)
     cmds = commands(scene.html())
     ghost = objects(cmds, "/meshcat/ghost/visuals/")
     assert len(ghost) == ur5.geometry("visual").ngeoms
@@ -96,7 +95,7 @@ def test_a_coloured_robot_with_dae_meshes_is_translucent():
         (m,) = c["object"]["materials"]
         assert m["transparent"] is True and m["opacity"] == pytest.approx(0.4)
         assert m["color"] == (int(0.2 * 255) << 16) + (int(0.4 * 255) << 8) + int(0.8 * 255)
-    # without a colour: the DAE files' own materials
+    # without a colour, drawn from the files: the DAE files' own materials
     for c in objects(cmds, "/meshcat/own/visuals/").values():
         assert c["object"]["object"]["type"] == "_meshfile_object"
 
@@ -117,7 +116,7 @@ def test_unreachable_target_shows_the_miss_and_its_length(arm):
     (texture,) = label["object"]["textures"]
     text = f"{result.best.position_error:.3f} m"
     assert texture["type"] == "_text" and texture["text"] == text
-    assert text in scene.caption and not objects(cmds, "/meshcat/solutions/")
+    assert text in scene.caption and not ghosts(cmds)
 
 
 def test_world_obstacles_and_links_in_contact(arm, solved):
@@ -237,8 +236,7 @@ def test_cli_writes_the_page_and_the_search_plot(capsys, tmp_path, pose_target):
     assert code == 0
     assert f"wrote {plots / 'search.png'}" in out and f"wrote {page}" in out
     assert Image.open(plots / "search.png").format == "PNG"
-    ghosts = objects(commands(page.read_text()), "/meshcat/solutions/")
-    assert len({p.split("/")[3] for p in ghosts}) >= 2
+    assert len(ghosts(commands(page.read_text()))) >= 2
     # a single solution, and an unreachable target
     code, out = _run(capsys, "solve", "paper_arm", "--position", x, y, z, "--html", str(page))
     assert code == 0 and "wrote" in out and page.stat().st_size < PAGE_LIMIT

@@ -6,7 +6,9 @@ the virtual shut chain the grasp solved, drawn as its own Pinocchio model
 (:attr:`pinik.virtual.VirtualChain.robot`, with capsules along its links built
 by :func:`chain_geometry`, in violet), the orientation stick (green, from the
 virtual finger's root along the palm) and the aim stick (blue, from the
-virtual finger's goal), and the hand animated through the grasp's stages:
+virtual finger's goal), and the hand at the answer. The page opens on the
+finished grasp; its animation (paused until played) goes from the answer through
+the grasp's stages:
 
 1. ``virtual chain``: the thumb and palm joints and the wrist the chain gives,
    the fingers at rest;
@@ -281,10 +283,11 @@ def show_grasp(
     if obj is not None:
         _add_object(scene, obj, base * obj.placement)
     add_virtual_grasp(scene, hand, result, goals=goals, base=base)
-    scene.add_robot("hand", hand.model, hand.visual_model, stages[0].q, base=base * stages[0].wrist)
-    held = [s for s in stages for _ in range(2)]  # each stage held, then moved to the next
+    answer = stages[-1]  # the page opens on the finished grasp
+    scene.add_robot("hand", hand.model, hand.visual_model, answer.q, base=base * answer.wrist)
+    held = [s for s in [answer, *stages] for _ in range(2)]  # each held, then moved to the next
     scene.animate([("hand", [s.q for s in held])], [("hand", [base * s.wrist for s in held])],
-                  frames_per_step=frames_per_stage)  # fmt: skip
+                  frames_per_step=frames_per_stage, play=False)  # fmt: skip
     if plots:
         scene.add_image(_stages_png(result.tips, stages), STAGES_TITLE)
     centre = base.act(goals.mean(axis=0))
@@ -345,7 +348,8 @@ def _caption(hand: Hand, result: GraspResult, stages: list[GraspStage]) -> str:
     lines = [
         f"pinik: {hand.name}, {'reached' if result.reached else 'NOT reached'}, "
         f"{'collision-free' if result.collision_free else 'COLLIDING'}, "
-        f"{result.elapsed * 1e3:.0f} ms. Stages (animated): "
+        f"{result.elapsed * 1e3:.0f} ms. The hand shows the answer; play the animation "
+        "(Open Controls ▸ Animations) to step through the stages: "
         + " → ".join(s.name for s in stages)
         + ".",
         "Violet: the virtual shut chain and the virtual finger's goal; green: orientation "

@@ -6,8 +6,10 @@ missed), the tunnel in task space (:meth:`Scene.add_tunnel`), the world's
 obstacles, and the plots of :mod:`pinik.viz.pathplot` (joint bands, joint
 speed, tilt or orientation deviation, position residual) in a panel beside
 the scene. A page of a 20-point path of the paper arm is about 1.2 MB
-(meshcat's viewer is about 0.85 MB of it, the four plots about 0.15 MB); pages
-of shipped robots stay below :data:`PAGE_LIMIT`.
+(meshcat's viewer is about 0.85 MB of it, the four plots about 0.15 MB). The
+robot is drawn from its meshes thinned on :data:`~pinik.viz.scene.SOLID_CELL`
+(each sent once; key frames hold poses only): a 50-point Panda path with a
+world is about 2.7 MB. Pages of shipped robots stay below :data:`PAGE_LIMIT`.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import pinocchio as pin
 
 from ..errors import InvalidArgumentError
 from .pathplot import PLOT_TITLES, path_pngs
-from .scene import LIFT_COLOR, Scene
+from .scene import LIFT_COLOR, SOLID_CELL, Scene
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -105,7 +107,7 @@ def show_path(
     if world is not None:
         scene.add_world(world, frame)
     scene.add_robot("robot", robot.model, robot.geometry("visual"), path.q[0], base=base,
-                    robot=robot, world=world)  # fmt: skip
+                    robot=robot, world=world, cell=SOLID_CELL)  # fmt: skip
     tips = np.array([frame.act(robot.fk(q).translation) for q in path.q])
     scene.add_line("trajectory", tips, LIFT_COLOR)
     scene.add_points("trajectory_points", tips, radius=0.004, color=LIFT_COLOR)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import html
 import io
+import uuid
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -26,11 +27,13 @@ import meshcat.geometry as g
 import meshcat.transformations as tf
 import numpy as np
 import pinocchio as pin
+import umsgpack
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import (
     applyScalingOnHomegeneousTransform,
     createCapsule,
     loadMesh,
+    loadPrimitive,
 )
 
 from ..errors import InvalidArgumentError
@@ -107,6 +110,130 @@ def _is_dae(obj: pin.GeometryObject) -> bool:
     return Path(obj.meshPath).suffix.lower() == ".dae"
 
 
+SOLID_CELL = 0.003
+"""Grid [m] a page's solid robot's meshes are thinned on (:func:`thin_visuals`)."""
+GHOST_CELL = 0.004
+"""Grid [m] the ghosts' meshes are thinned on (they are translucent: detail does not show)."""
+
+
+def _tag(element) -> str:
+    return str(element.tag).rsplit("}", 1)[-1]
+
+
+def _area(tris, ids: dict) -> float:
+    """The area of a DAE ``<triangles>`` element in the file's units (0 if it cannot be read)."""
+    inputs = [e for e in tris if _tag(e) == "input"]
+    vertex = next((e for e in inputs if e.get("semantic") == "VERTEX"), None)
+    p = next((e for e in tris if _tag(e) == "p"), None)
+    if vertex is None or p is None or not p.text:
+        return 0.0
+    vertices = ids.get(str(vertex.get("source", "")).lstrip("#"))
+    position = (
+        next((e for e in vertices if e.get("semantic") == "POSITION"), None)
+        if vertices is not None
+        else None
+    )
+    source = ids.get(str(position.get("source", "")).lstrip("#")) if position is not None else None
+    floats = (
+        next((e for e in source.iter() if _tag(e) == "float_array"), None)
+        if source is not None
+        else None
+    )
+    if floats is None or not floats.text:
+        return 0.0
+    points = np.array(floats.text.split(), dtype=float).reshape(-1, 3)
+    stride = 1 + max(int(e.get("offset", 0)) for e in inputs)
+    index = np.array(p.text.split(), dtype=np.int64)[int(vertex.get("offset", 0)) :: stride]
+    corners = points[index[: len(index) // 3 * 3].reshape(-1, 3)]
+    sides = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    return 0.5 * float(np.linalg.norm(sides, axis=1).sum())
+
+
+def _diffuse(material: str, ids: dict) -> tuple[float, float, float, float] | None:
+    effect = (
+        next((e for e in ids[material].iter() if _tag(e) == "instance_effect"), None)
+        if material in ids
+        else None
+    )
+    node = ids.get(str(effect.get("url", "")).lstrip("#")) if effect is not None else None
+    for diffuse in (e for e in (node.iter() if node is not None else ()) if _tag(e) == "diffuse"):
+        color = [e for e in diffuse if _tag(e) == "color"]
+        if color and color[0].text:
+            r, gg, b = (float(v) for v in color[0].text.split()[:3])
+            return (r, gg, b, 1.0)
+    return None
+
+
+def dae_color(path: str | Path) -> tuple[float, float, float, float] | None:
+    """The diffuse colour (RGBA) of the material that covers the most area of a DAE file.
+
+    None when the file names no diffuse colour (or cannot be read as XML).
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(str(path)).getroot()
+    except (OSError, ET.ParseError):
+        return None
+    ids = {e.get("id"): e for e in root.iter() if e.get("id")}
+    areas: dict[str, float] = {}
+    for inst in (e for e in root.iter() if _tag(e) == "instance_geometry"):
+        bound = {
+            m.get("symbol"): str(m.get("target", "")).lstrip("#")
+            for m in inst.iter()
+            if _tag(m) == "instance_material"
+        }
+        geometry = ids.get(str(inst.get("url", "")).lstrip("#"))
+        for tris in (
+            e for e in (geometry.iter() if geometry is not None else ()) if _tag(e) == "triangles"
+        ):
+            material = bound.get(tris.get("material"), "")
+            areas[material] = areas.get(material, 0.0) + _area(tris, ids)
+    for material in sorted(areas, key=areas.__getitem__, reverse=True):
+        if (color := _diffuse(material, ids)) is not None:
+            return color
+    return None
+
+
+def thin_visuals(visual_model: pin.GeometryModel, cell: float) -> pin.GeometryModel:
+    """A light copy of a visual model for pages: meshes thinned by vertex clustering.
+
+    Every mesh's vertices are snapped to a grid of ``cell`` [m] and merged, and
+    the triangles that collapse are dropped (and the points only they used); the
+    copy draws the mesh coal loaded
+    (already scaled) as a triangle buffer instead of the mesh file. A DAE visual
+    takes the colour of the material most of its triangles have
+    (:func:`dae_color`), as meshcat draws it in one colour now. Primitives are kept.
+    """
+    import coal
+
+    light = pin.GeometryModel()
+    for obj in visual_model.geometryObjects:
+        copy = pin.GeometryObject(obj)
+        mesh = obj.geometry
+        if isinstance(mesh, coal.BVHModelBase) and mesh.num_tris > 0:
+            V = np.asarray(mesh.vertices(), dtype=float)
+            tris = (mesh.tri_indices(k) for k in range(mesh.num_tris))
+            F = np.array([(t[0], t[1], t[2]) for t in tris], dtype=np.int64)
+            grid, inverse = np.unique(np.round(V / cell), axis=0, return_inverse=True)
+            F = inverse.reshape(-1)[F]
+            F = F[(F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])]
+            used, F = np.unique(F, return_inverse=True)  # the grid points a triangle keeps
+            grid, F = grid[used], F.reshape(-1, 3)
+            thin = coal.BVHModelOBBRSS()
+            thin.beginModel(len(F), len(grid))
+            thin.addVertices(grid * cell)
+            thin.addTriangles(F)
+            thin.endModel()
+            if _is_dae(obj) and (color := dae_color(obj.meshPath)) is not None:
+                copy.meshColor = np.array(color)
+            copy.geometry = thin
+            copy.meshPath = ""  # drawn from the triangles, not the file
+            copy.meshScale = np.ones(3)  # coal's vertices are scaled already
+        light.addGeometryObject(copy)
+    return light
+
+
 def png_bytes(fig, dpi: float | None = None) -> bytes:
     """A matplotlib figure as PNG bytes, at ``dpi`` (default: the figure's own).
 
@@ -115,6 +242,106 @@ def png_bytes(fig, dpi: float | None = None) -> bytes:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)
     return buffer.getvalue()
+
+
+def _shape(obj: pin.GeometryObject) -> g.Geometry:
+    """The meshcat geometry of a visual, as Pinocchio's meshcat viewer draws it."""
+    import coal
+
+    if isinstance(obj.geometry, coal.BVHModelBase):
+        return loadMesh(obj.geometry)
+    return loadPrimitive(obj)
+
+
+class _Ghosts(g.Object):
+    """Copies of a visual model in three.js JSON: one object, each geometry and material once.
+
+    Args:
+        visual_model: the geometry drawn (meshes as coal loaded them).
+        placements: per copy, the scene placement (4 × 4, scale included) of every visual.
+        colors: RGBA of each copy.
+    """
+
+    def __init__(self, visual_model: pin.GeometryModel, placements, colors) -> None:
+        g.SceneElement.__init__(self)  # a whole tree: no one geometry and material of its own
+        self.shapes = [_shape(obj) for obj in visual_model.geometryObjects]
+        self.names = [obj.name for obj in visual_model.geometryObjects]
+        self.placements = placements
+        self.materials = [_phong(color) for color in colors]
+
+    def lower(self) -> dict:
+        """The copies as one three.js object (a group of groups of meshes)."""
+        data: dict = {
+            "metadata": {"version": 4.5, "type": "Object"},
+            "geometries": [],
+            "materials": [],
+        }
+        for shape in self.shapes:
+            shape.lower_in_object(data)
+        for geometry in data["geometries"]:
+            _add_normals(geometry)
+        children = []
+        for k, (placements, material) in enumerate(zip(self.placements, self.materials), start=1):
+            material.lower_in_object(data)
+            meshes = [
+                {
+                    "uuid": str(uuid.uuid1()),
+                    "type": "Mesh",
+                    "name": name,
+                    "geometry": shape.uuid,
+                    "material": material.uuid,
+                    "matrix": list((M @ shape.intrinsic_transform()).T.flatten()),
+                }
+                for name, shape, M in zip(self.names, self.shapes, placements)
+            ]
+            children.append(
+                {"uuid": str(uuid.uuid1()), "type": "Group", "name": str(k), "children": meshes}
+            )
+        data["object"] = {"uuid": self.uuid, "type": "Group", "children": children}
+        return data
+
+
+_INT8 = 17
+"""msgpack extension type of an Int8Array in meshcat's viewer."""
+
+
+def _add_normals(geometry: dict) -> None:
+    """Give a lowered triangle buffer without normals its vertex normals (8-bit, normalised).
+
+    meshcat's viewer computes missing normals only for an object's own
+    geometry, not for the children of a group; a mesh without them is drawn
+    black. Each vertex's normal is the area-weighted mean of its triangles' (one
+    of its triangles' where opposite faces cancel; +z where all have no area).
+    """
+    data = geometry.get("data") if geometry.get("type") == "BufferGeometry" else None
+    if not isinstance(data, dict):
+        return
+    attributes, index = data.get("attributes", {}), data.get("index")
+    if "position" not in attributes or "normal" in attributes or index is None:
+        return
+    V = np.frombuffer(attributes["position"]["array"].data, dtype=np.float32).reshape(-1, 3)
+    F = np.frombuffer(index["array"].data, dtype=np.uint32).reshape(-1, 3)
+    sides = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    N, one = np.zeros_like(V, dtype=float), np.zeros_like(V, dtype=float)
+    for k in range(3):
+        np.add.at(N, F[:, k], sides)
+        one[F[:, k]] = sides  # one of its triangles', where opposite faces cancel
+    cancelled = np.linalg.norm(N, axis=1) < 1e-3 * np.linalg.norm(one, axis=1)
+    N[cancelled] = one[cancelled]
+    N[np.linalg.norm(N, axis=1) == 0] = (0.0, 0.0, 1.0)  # only on triangles of no area
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    packed = np.round(127 * N).astype(np.int8)
+    attributes["normal"] = {
+        "itemSize": 3,
+        "type": "Int8Array",
+        "normalized": True,
+        "array": umsgpack.Ext(_INT8, packed.tobytes()),
+    }
+
+
+def _phong(color) -> g.MeshPhongMaterial:
+    alpha = float(color[3]) if len(color) > 3 else 1.0
+    return g.MeshPhongMaterial(color=_hex(color), opacity=alpha, transparent=alpha < 1.0)
 
 
 class RobotView:
@@ -133,6 +360,8 @@ class RobotView:
         world: obstacles the collisions are checked against (the robot's base
             frame, as for :meth:`pinik.Robot.collisions`).
         show_collisions: the default of :meth:`show` and :meth:`record`.
+        cell: draw the meshes thinned on a grid of ``cell`` [m] (:func:`thin_visuals`)
+            instead of from their files (default: the files).
     """
 
     def __init__(
@@ -147,6 +376,7 @@ class RobotView:
         robot: Robot | None = None,
         world: World | None = None,
         show_collisions: bool = False,
+        cell: float | None = None,
     ) -> None:
         self.scene = scene
         self.name = name
@@ -154,6 +384,8 @@ class RobotView:
         self.world = world
         self.show_collisions = bool(show_collisions)
         self.color = None if color is None else list(color)
+        if cell is not None:
+            visual_model = thin_visuals(visual_model, cell)
         self.viz = MeshcatVisualizer(model, None, visual_model)
         with contextlib.redirect_stdout(io.StringIO()):
             self.viz.initViewer(viewer=scene.vis)
@@ -360,6 +592,7 @@ class Scene:
         robot: Robot | None = None,
         world: World | None = None,
         show_collisions: bool = False,
+        cell: float | None = SOLID_CELL,
     ) -> RobotView:
         """Draw a model (arm, hand, arm with hand) at configuration ``q``.
 
@@ -377,15 +610,66 @@ class Scene:
                 frame; draw them with :meth:`add_world`).
             show_collisions: draw the links in contact red, here and in later
                 :meth:`RobotView.show` and :meth:`animate` calls.
+            cell: draw the meshes thinned on this grid [m] (:func:`thin_visuals`;
+                default :data:`SOLID_CELL`), which keeps a page of a robot with
+                large mesh files small and quick to draw; None: send the mesh
+                files (a DAE file with its own materials; headless Chromium can
+                take minutes to draw a page of them).
 
         Raises:
             InvalidArgumentError: ``show_collisions`` without ``robot``.
         """
         view = RobotView(self, name, model, visual_model, base, color, robot=robot, world=world,
-                         show_collisions=show_collisions)  # fmt: skip
+                         show_collisions=show_collisions, cell=cell)  # fmt: skip
         view.show(pin.neutral(model) if q is None else q)
         self.robots[name] = view
         return view
+
+    def add_ghosts(
+        self,
+        name: str,
+        model: pin.Model,
+        visual_model: pin.GeometryModel,
+        qs,
+        colors,
+        base: pin.SE3 | None = None,
+        cell: float = GHOST_CELL,
+    ) -> None:
+        """Draw a model at many configurations, each in its colour (translucent ghosts).
+
+        The ghosts are one meshcat object: each visual's geometry is sent once and
+        every ghost's copy of it refers to it, so a page grows by a ghost's poses
+        and colour only. In the object, ghost ``k`` (from 1) is a group named
+        ``k`` whose meshes are named as the visual model's geometry objects;
+        meshcat's scene tree shows the ghosts as the one node ``name`` (they are
+        hidden and shown together). The ghosts do not move in animations.
+
+        Args:
+            name: the ghosts' node.
+            model: the Pinocchio model drawn.
+            visual_model: its visual geometry.
+            qs: the configurations, one ghost each.
+            colors: RGBA of each ghost (an alpha below 1 draws it translucent).
+            base: placement of the model's universe in the scene (default identity).
+            cell: the grid [m] the meshes are thinned on (:func:`thin_visuals`).
+        """
+        qs, colors = list(qs), list(colors)
+        if len(qs) != len(colors):
+            raise InvalidArgumentError(f"{len(qs)} ghost configurations but {len(colors)} colours")
+        light = thin_visuals(visual_model, cell)
+        base_M = (pin.SE3.Identity() if base is None else base).homogeneous
+        data, gdata = model.createData(), light.createData()
+        ghosts = []
+        for q in qs:
+            pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
+            pin.updateGeometryPlacements(model, data, light, gdata)
+            ghosts.append(
+                [
+                    base_M @ applyScalingOnHomegeneousTransform(M.homogeneous, o.meshScale)
+                    for M, o in zip(gdata.oMg, light.geometryObjects)
+                ]
+            )
+        self.vis[name].set_object(_Ghosts(light, ghosts, colors))
 
     def add_world(
         self,
@@ -572,6 +856,7 @@ class Scene:
         frames_per_step: int = 8,
         fps: int = 30,
         show_collisions: bool | None = None,
+        play: bool = True,
     ) -> None:
         """Record an animation.
 
@@ -583,6 +868,8 @@ class Scene:
             fps: frames per second of playback.
             show_collisions: colour links in contact red in every frame (default:
                 each robot's setting from :meth:`add_robot`).
+            play: play it (looping) when the page opens; False: the page opens on
+                the scene as drawn, and the animation runs once its play button is pressed.
         """
         anim = meshcat.animation.Animation(default_framerate=fps)
         lengths = {len(qs) for _, qs in tracks} | {len(p) for _, p in objects}
@@ -597,7 +884,7 @@ class Scene:
                 for node, placements in objects:
                     frame[node].set_transform(_matrix(placements[k]))
         self._animation = anim
-        self.vis.set_animation(anim, play=True, repetitions=1000)
+        self.vis.set_animation(anim, play=play, repetitions=1000)
 
     # ----------------------------------------------------------------- output
     def html(self) -> str:

@@ -3,10 +3,11 @@
 The scene holds the target (a point; for pose targets also a triad of axes, red
 x, green y, blue z; for upright targets the axis), the best solution drawn
 solid (node ``robot``), each other distinct solution ``result.solutions[k]`` as a
-translucent ghost under ``solutions/k`` coloured by its cost, and an animation
+translucent ghost coloured by its cost (all ghosts are one meshcat object
+under ``solutions``, which sends each link's mesh once), and an animation
 that moves the solid robot through the solutions one by one (meshcat's
-Animations panel: drag its time slider; solution k is shown from t = k s). Each
-ghost can be hidden in meshcat's scene tree (Scene ▸ meshcat ▸ solutions ▸ k).
+Animations panel: drag its time slider; solution k is shown from t = k s). The
+ghosts can be hidden in meshcat's scene tree (Scene ▸ meshcat ▸ solutions).
 An unreachable target shows the closest configuration and a line from the tip
 to the target (``miss/line``) labelled with the distance. With a world, its
 obstacles are drawn and the links in contact red.
@@ -25,7 +26,7 @@ import pinocchio as pin
 from ..errors import InvalidArgumentError
 from ..targets import Target, TargetKind
 from ..targetset import TargetSet
-from .scene import Scene, png_bytes
+from .scene import GHOST_CELL, SOLID_CELL, Scene, png_bytes, thin_visuals
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -33,15 +34,20 @@ if TYPE_CHECKING:
     from ..world import World
     from .searchplot import SearchTrace
 
-__all__ = ["GHOST_ALPHA", "GHOST_CELL", "MAX_GHOSTS", "ghost_colors", "ghost_visuals",
-           "show_solutions"]  # fmt: skip
+__all__ = [
+    "GHOST_ALPHA",
+    "GHOST_CELL",
+    "MAX_GHOSTS",
+    "SOLID_CELL",
+    "ghost_colors",
+    "ghost_visuals",
+    "show_solutions",
+]
 
 MAX_GHOSTS = 24
-"""Ghosts drawn by default (a page holds each ghost's meshes once more)."""
+"""Ghosts drawn by default (a page holds the ghosts' meshes once, and each ghost's poses)."""
 GHOST_ALPHA = 0.35
 """Opacity of a ghost."""
-GHOST_CELL = 0.004
-"""Grid [m] the ghosts' meshes are thinned on (:func:`ghost_visuals`)."""
 HOLD_FRAMES = 30
 """Animation frames each solution is held for (at 30 frames per second: 1 s)."""
 _MISS_COLOR = 0x111111
@@ -78,51 +84,11 @@ def ghost_colors(costs) -> list[tuple[float, float, float, float]]:
 
 
 def ghost_visuals(visual_model: pin.GeometryModel, cell: float = GHOST_CELL) -> pin.GeometryModel:
-    """A light copy of a visual model for ghosts: meshes thinned by vertex clustering.
+    """A light copy of a visual model for ghosts: :func:`~pinik.viz.scene.thin_visuals` at ``cell``.
 
-    Every mesh's vertices are snapped to a grid of ``cell`` [m] and merged, and
-    the triangles that collapse are dropped; the copy draws the mesh coal loaded
-    (already scaled) in whatever colour the view gives. A ghost of the UR5 then
-    takes about a tenth of the page its DAE files would. Primitives are kept.
+    A ghost of the UR5 then takes about a tenth of the page its DAE files would.
     """
-    import coal
-
-    light = pin.GeometryModel()
-    for obj in visual_model.geometryObjects:
-        copy = pin.GeometryObject(obj)
-        mesh = obj.geometry
-        if isinstance(mesh, coal.BVHModelBase) and mesh.num_tris > 0:
-            V = np.asarray(mesh.vertices(), dtype=float)
-            tris = (mesh.tri_indices(k) for k in range(mesh.num_tris))
-            F = np.array([(t[0], t[1], t[2]) for t in tris], dtype=np.int64)
-            grid, inverse = np.unique(np.round(V / cell), axis=0, return_inverse=True)
-            F = inverse.reshape(-1)[F]
-            F = F[(F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])]
-            thin = coal.BVHModelOBBRSS()
-            thin.beginModel(len(F), len(grid))
-            thin.addVertices(grid * cell)
-            thin.addTriangles(F)
-            thin.endModel()
-            copy.geometry = thin
-            copy.meshPath = ""  # drawn from the triangles, not the file
-            copy.meshScale = np.ones(3)  # coal's vertices are scaled already
-        light.addGeometryObject(copy)
-    return light
-
-
-SOLID_MESH_BYTES = 8_000_000
-"""Above this much mesh data [bytes] the solid robot is drawn thinned too (at :data:`SOLID_CELL`),
-so that a page of a robot with heavy meshes (Baxter's are about 40 MB) stays small."""
-SOLID_CELL = 0.002
-"""Grid of the solid robot's thinned meshes [m] (see :func:`ghost_visuals`)."""
-
-
-def _mesh_bytes(visual_model: pin.GeometryModel) -> int:
-    """Bytes of the distinct mesh files a visual model draws."""
-    import os
-
-    paths = {obj.meshPath for obj in visual_model.geometryObjects if obj.meshPath}
-    return sum(os.path.getsize(p) for p in paths if os.path.isfile(p))
+    return thin_visuals(visual_model, cell)
 
 
 def _turn(z, v) -> np.ndarray:
@@ -239,8 +205,10 @@ def show_solutions(
     """Draw a :func:`pinik.solve` result: the target, the best solution, the others as ghosts.
 
     The exported page (:meth:`Scene.export_html`) is about 0.9 MB for the
-    paper arm with a few ghosts; a robot with DAE meshes adds its meshes once per
-    ghost (UR5: about 0.4 MB each), and an embedded search picture 0.1–0.5 MB.
+    paper arm with a few ghosts; a robot with mesh files is drawn from thinned
+    meshes (:data:`SOLID_CELL`, the ghosts :data:`GHOST_CELL`), each sent once
+    however many ghosts share it (UR5 with all its solutions: about 2 MB), and an
+    embedded search picture adds 0.1–0.5 MB.
 
     Args:
         robot: the robot solved for.
@@ -286,16 +254,16 @@ def show_solutions(
     if world is not None:
         scene.add_world(world, base)
     visual = robot.geometry("visual")
-    solid = visual if _mesh_bytes(visual) <= SOLID_MESH_BYTES else ghost_visuals(visual, SOLID_CELL)
     checked = world is not None
-    scene.add_robot("robot", robot.model, solid, best.q, robot=robot if checked else None,
-                    world=world, show_collisions=checked)  # fmt: skip
+    scene.add_robot("robot", robot.model, visual, best.q, robot=robot if checked else None,
+                    world=world, show_collisions=checked, cell=SOLID_CELL)  # fmt: skip
     sols = list(result.solutions) if result.reached else [best]
     colors = ghost_colors([s.cost for s in sols])
     shown = sols[1 : 1 + max_ghosts]
-    light = ghost_visuals(visual) if shown else visual
-    for k, sol in enumerate(shown, start=1):
-        scene.add_robot(f"solutions/{k}", robot.model, light, sol.q, color=colors[k])
+    if shown:
+        scene.add_ghosts(
+            "solutions", robot.model, visual, [s.q for s in shown], colors[1 : 1 + len(shown)]
+        )
     centre = 0.5 * (goal + base.translation)
     camera = centre + size * np.array([1.0, -1.35, 0.9])
     scene.set_camera(camera, centre)
@@ -352,7 +320,8 @@ def _solution_lines(sols, shown, colors) -> list[str]:
         lines.append(
             f"Translucent ghosts: the other solutions{more}, coloured by cost on viridis "
             "(dark purple lowest, yellow highest; legend at the top left); ghost k is "
-            "result.solutions[k], node solutions/k in the scene tree (Open Controls ▸ Scene)."
+            "result.solutions[k]; hide them all at solutions in the scene tree "
+            "(Open Controls ▸ Scene)."
         )
         lines.append(
             "Step through them: Open Controls ▸ Animations, drag the time slider: "
