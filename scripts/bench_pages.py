@@ -20,7 +20,10 @@ WebGL, the flags of :data:`pinik.viz.CHROMIUM_FLAGS`) that loads the page and
 takes a screenshot once ``--virtual-time-budget`` (default 6000 ms of page time:
 the viewer drawing and playing the animation) has run out; the process's start
 and the empty viewer take some seconds of it (the empty page's time is reported
-as ``empty``). A page whose screenshot has not come after ``--timeout`` is
+as ``empty``). Each page is drawn ``--repeat`` times, one Chromium at a time,
+and the median and the range are reported: on a shared machine the times
+spread by several times (and two headless Chromiums at once slow each other
+down far more). A page whose screenshot has not come after ``--timeout`` is
 reported as ``inf``. The screenshots are written beside the pages.
 
 Usage:
@@ -155,6 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("out/bench_pages"))
     parser.add_argument("--budget", type=int, default=6000, help="virtual time budget [ms]")
     parser.add_argument("--timeout", type=float, default=600, help="give up drawing after [s]")
+    parser.add_argument("--repeat", type=int, default=3, help="draws of each page")
     parser.add_argument("--no-browser", action="store_true", help="sizes only")
     parser.add_argument(
         "--existing", action="store_true", help="measure the pages in --out instead of writing them"
@@ -164,11 +168,12 @@ def main(argv: list[str] | None = None) -> int:
     from pinik.viz import Scene
 
     rows = []
-    draw = (
-        (lambda page: float("nan"))
-        if args.no_browser
-        else (lambda page: draw_time(page, args.budget, args.timeout))
-    )
+
+    def draw(page: Path) -> list[float]:
+        if args.no_browser:
+            return [float("nan")]
+        return [draw_time(page, args.budget, args.timeout) for _ in range(args.repeat)]
+
     if not args.no_browser:
         empty = Scene().export_html(args.out / "empty.html")
         rows.append(("empty", breakdown(empty.read_text()), draw(empty)))
@@ -178,16 +183,13 @@ def main(argv: list[str] | None = None) -> int:
             PAGES[name](page)
         rows.append((name, breakdown(page.read_text()), draw(page)))
     keys = ["size", "viewer", "geometry", "animation", "other", "images"]
-    print(
-        f"| page | {' | '.join(f'{k} [MB]' for k in keys)} | set_object | geometries | draw [s] |"
-    )
+    head = " | ".join(f"{k} [MB]" for k in keys)
+    print(f"| page | {head} | set_object | geometries | draw [s], median (min–max) |")
     print("|" + " --- |" * (len(keys) + 4))
     for name, parts, seconds in rows:
-        cells = [f"{parts[k]:.2f}" for k in keys]
-        print(
-            f"| {name} | {' | '.join(cells)} | {parts['set_object']} | {parts['geometries']} "
-            f"| {seconds:.1f} |"
-        )
+        cells = " | ".join(f"{parts[k]:.2f}" for k in keys)
+        drawn = f"{np.median(seconds):.1f} ({min(seconds):.1f}–{max(seconds):.1f})"
+        print(f"| {name} | {cells} | {parts['set_object']} | {parts['geometries']} | {drawn} |")
     return 0
 
 

@@ -4,7 +4,10 @@ A :class:`Scene` draws into meshcat. By default it records offline
 (:class:`pinik.recorder.RecordingWindow`) and :meth:`Scene.export_html` writes one
 self-contained page that works without network or server; ``Scene(live=True)``
 starts meshcat's server for a live viewer at a desk (:meth:`Scene.open`).
-Robot geometry is drawn by Pinocchio's own ``MeshcatVisualizer``; a
+Robot geometry is drawn by Pinocchio's own ``MeshcatVisualizer``, meshes
+thinned on a grid (:func:`thin_visuals`, :data:`SOLID_CELL`) so that a page stays
+small and quick to draw; many translucent copies of a robot are drawn at once by
+:meth:`Scene.add_ghosts`, which sends each mesh once; a
 :class:`pinik.World`'s obstacles by :meth:`Scene.add_world` (nodes
 ``world/<name>``). With ``show_collisions=True`` the links of a robot whose
 collision shapes are in contact (:meth:`pinik.Robot.collisions`, margin 0) are
@@ -200,10 +203,9 @@ def thin_visuals(visual_model: pin.GeometryModel, cell: float) -> pin.GeometryMo
 
     Every mesh's vertices are snapped to a grid of ``cell`` [m] and merged, and
     the triangles that collapse are dropped (and the points only they used); the
-    copy draws the mesh coal loaded
-    (already scaled) as a triangle buffer instead of the mesh file. A DAE visual
-    takes the colour of the material most of its triangles have
-    (:func:`dae_color`), as meshcat draws it in one colour now. Primitives are kept.
+    copy draws the mesh coal loaded (already scaled) as a triangle buffer instead
+    of the mesh file. A DAE visual, drawn in one colour now, takes that of the
+    material covering most of its surface (:func:`dae_color`). Primitives are kept.
     """
     import coal
 
