@@ -218,8 +218,8 @@ def test_dae_links_in_contact_are_swapped_for_red_copies(panda_in_a_box):
     robot, world, q_hit, q_free = panda_in_a_box
     scene = Scene()
     view = scene.add_robot("robot", robot.model, robot.geometry("visual"), q_hit, robot=robot,
-                           world=world, show_collisions=True)  # fmt: skip
-    cmds = _commands(scene.html())
+                           world=world, show_collisions=True, cell=None)  # fmt: skip
+    cmds = _commands(scene.html())  # drawn from the DAE files (cell=None)
     red = _links_hit(robot, world, q_hit)
     assert {"/meshcat/robot/visuals/panda_hand_0"} <= red
     visible, placed = _visible(cmds), _transforms(cmds, "/meshcat/robot/")
