@@ -341,6 +341,21 @@ def _add_normals(geometry: dict) -> None:
     }
 
 
+SMALL_SPHERE = 0.02
+"""Radius [m] below which :meth:`Scene.add_sphere` draws 10 × 8 segments, not 20 × 20."""
+
+
+class _Sphere(g.Sphere):
+    """The meshcat sphere, with fewer segments when it is small."""
+
+    def lower(self, object_data):
+        """The sphere as three.js JSON."""
+        data = super().lower(object_data)
+        if self.radius < SMALL_SPHERE:
+            data.update(widthSegments=10, heightSegments=8)
+        return data
+
+
 def _phong(color) -> g.MeshPhongMaterial:
     alpha = float(color[3]) if len(color) > 3 else 1.0
     return g.MeshPhongMaterial(color=_hex(color), opacity=alpha, transparent=alpha < 1.0)
@@ -738,8 +753,12 @@ class Scene:
     def add_sphere(
         self, name: str, radius: float, position, color=PLACE_COLOR, opacity: float = 1.0
     ) -> None:
-        """A sphere of ``radius`` [m] at ``position``."""
-        self.vis[name].set_object(g.Sphere(float(radius)), _material(color, opacity))
+        """A sphere of ``radius`` [m] at ``position``.
+
+        One below :data:`SMALL_SPHERE` is drawn with fewer triangles (a path's
+        points and tunnel are a hundred or more of them, drawn again every frame).
+        """
+        self.vis[name].set_object(_Sphere(float(radius)), _material(color, opacity))
         self.vis[name].set_transform(_matrix(np.asarray(position, dtype=float)))
 
     def add_shape(
