@@ -36,7 +36,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
-from scipy.optimize import nnls
 
 from .clearance import CollisionModel, OutOfTime, inside_box
 from .local import ChainProblem
@@ -108,6 +107,8 @@ def least_squares_above(
     programme (``z = R·δ − Qᵀb``) solved by non-negative least squares, as in
     Lawson and Hanson, *Solving Least Squares Problems* (1974), chapter 23.
     """
+    from scipy.optimize import nnls  # imported here: scipy.optimize adds 0.3 s to importing pinik
+
     Q, R = np.linalg.qr(A)
     c = Q.T @ b
     E = np.linalg.solve(R.T, C.T).T  # C·R⁻¹
