@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import math
 import os
 import warnings
 from collections.abc import Sequence
@@ -555,6 +556,27 @@ class Robot:
         if not self._cont_v.size and q.shape[-1:] == (self.nq,):
             return q.copy()  # one entry per joint, in the same order
         return self.theta_from_q(q)
+
+    def angles_of_theta(self, theta: np.ndarray) -> np.ndarray:
+        """:meth:`angles` of the configuration at search coordinates ``theta``, without ``q``.
+
+        The same values (to rounding): ``theta`` itself, each continuous joint's
+        angle wrapped into [−π, π). The solvers use it for the angles of their
+        answers, whose coordinates they have.
+
+        Args:
+            theta: search coordinates (dof,) or (n, dof).
+        """
+        theta = np.array(theta, dtype=float)
+        if not self._cont_v.size:
+            return theta
+        if theta.ndim == 1:  # one answer: a few floats, cheaper than numpy's indexing
+            for j in self._cont_v.tolist():
+                theta[j] = (theta[j] + math.pi) % (2.0 * math.pi) - math.pi
+            return theta
+        turn = theta[..., self._cont_v]
+        theta[..., self._cont_v] = np.mod(turn + np.pi, 2.0 * np.pi) - np.pi
+        return theta
 
     def q_from_angles(self, angles: np.ndarray) -> np.ndarray:
         """The Pinocchio configuration(s) of joint values from :meth:`angles`.

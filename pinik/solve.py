@@ -265,8 +265,11 @@ def make_solution(robot: Robot, target: Target, settings: Settings, minimum: Min
     if minimum.info is not None and len(minimum.info) > 2:  # collisions were checked
         reached = reached and minimum.success
         clearance = float(minimum.info[2])
-        return Solution(q, perr, oerr, float(minimum.f), reached, clearance, None, robot.angles(q))
-    return Solution(q, perr, oerr, float(minimum.f), reached, angles=robot.angles(q))
+        angles = robot.angles_of_theta(minimum.x)
+        return Solution(q, perr, oerr, float(minimum.f), reached, clearance, None, angles)
+    return Solution(
+        q, perr, oerr, float(minimum.f), reached, angles=robot.angles_of_theta(minimum.x)
+    )
 
 
 def make_solutions(
@@ -777,7 +780,7 @@ def first_answer(
         result = first_result(found, search.arguments, time.perf_counter() - began)
         return assemble(robot, target, settings, result, began=began)
     q = robot.q_from_theta(found.x)
-    angles = robot.angles(q)
+    angles = robot.angles_of_theta(found.x)
     solution = Solution(
         q, found.position_error, found.orientation_error, found.f, True, angles=angles
     )

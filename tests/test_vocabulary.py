@@ -357,3 +357,12 @@ def test_solve_many_with_a_world_keeps_each_status(capsule_arm):
     assert np.linalg.norm(_tip(arm, batch.q[0]).translation - free) <= 1e-6
     assert batch[1].status == "only_in_collision" and not batch.reached[1]
     assert _plain_distances(arm, [_OBSTACLE], batch.q[1]) >= 0.0  # the closest free one
+
+
+def test_angles_of_search_coordinates_are_the_angles_of_their_configuration(kinova):
+    rng = np.random.default_rng(4)
+    theta = rng.uniform(-7.0, 7.0, (50, kinova.dof))  # continuous joints beyond a turn too
+    expected = np.array([_atan2_angles(kinova, kinova.q_from_theta(t)) for t in theta])
+    for t, want in zip(theta, expected):
+        assert np.allclose(kinova.angles_of_theta(t), want, rtol=0, atol=1e-12)
+    assert np.allclose(kinova.angles_of_theta(theta), expected, rtol=0, atol=1e-12)
