@@ -86,6 +86,7 @@ def test_a_50_point_panda_path_with_a_world_is_small_and_sends_each_mesh_once(pa
     assert {p.rsplit("/", 1)[1] for p in drawn} == {o.name for o in visuals.geometryObjects}
     # the key frames carry poses only: one per point for every link, no geometry
     (anim,) = [c for c in cmds if c["type"] == "set_animation"]
+    assert anim["options"]["play"] is False  # opens on the first point: drawn once, not each frame
     robot_clips = [a for a in anim["animations"] if a["path"].startswith("/meshcat/robot/visuals")]
     assert len(robot_clips) == visuals.ngeoms
     for clip in robot_clips:

@@ -115,7 +115,7 @@ def show_path(
         color = TARGET_COLOR if path.reached[i] else MISSED_COLOR
         scene.add_sphere(f"targets/{i}", 0.006, frame.act(t.position_goal), color, 0.6)
     scene.add_tunnel("tunnel", robot, path, frame)
-    scene.animate([("robot", path.q)], frames_per_step=frames_per_step)
+    scene.animate([("robot", path.q)], frames_per_step=frames_per_step, play=False)
     if plots:
         for name, png in path_pngs(robot, path, targets=targets or None, others=others).items():
             scene.add_image(png, PLOT_TITLES[name])
@@ -135,5 +135,6 @@ def _caption(robot: Robot, path: PathResult) -> str:
         f"Kept: start {path.start_index}{' (slid)' if path.slid else ''} of {tried} runs "
         f"tried ({abandoned} abandoned once worse than the best).",
         "Red: the tip's trajectory; grey: targets (red where missed); "
-        "purple: the tunnel (how far each point's box lets the tip move).",
+        "purple: the tunnel (how far each point's box lets the tip move). "
+        "Play the path: Open Controls > Animations.",
     ])  # fmt: skip
