@@ -635,11 +635,6 @@ def _millimetres(distance: float | None) -> str:
     return "inf" if math.isinf(distance) else f"{distance * 1e3:.3f}"
 
 
-def _json_distance(distance: float | None) -> float | None:
-    """A distance for JSON (which has no infinity): None when unknown or nothing is checked."""
-    return None if distance is None or math.isinf(distance) else float(distance)
-
-
 def _compiling(result) -> str:
     """What part of a solve's time went into compiling kernels, for its line ("" when none)."""
     seconds = result.stats.compile_time
@@ -930,7 +925,7 @@ def _matrix_pose(T, where: str):
     from .errors import InvalidTargetError
 
     try:
-        return Target.pose(T[:3, 3], T[:3, :3])
+        return Target.pose(T)
     except InvalidTargetError as exc:
         raise InvalidTargetError(f"{where}: {exc}") from None
 
@@ -1388,6 +1383,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
     from . import load_robot
     from .errors import InvalidArgumentError
+    from .solve import json_distance
 
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     if len(args.q) != robot.nq:
@@ -1412,7 +1408,7 @@ def cmd_check(args: argparse.Namespace) -> int:
                 "self_collision": args.self_collision,
                 "margin": args.margin,
                 "free": not colliding,
-                "clearance": _json_distance(clearance),
+                "clearance": json_distance(clearance),
                 "contacts": [
                     {
                         "first": c.first,
