@@ -81,14 +81,14 @@ nav:
       - How it works: guide/method.md
   - API reference:
       - pinik: reference/pinik.md
-      - pinik.targetset: reference/targetset.md
-      - pinik.transport: reference/transport.md
-      - pinik.treegrasp: reference/treegrasp.md
+      - pinik.ik.targetset: reference/targetset.md
+      - pinik.apps.transport: reference/transport.md
+      - pinik.apps.treegrasp: reference/treegrasp.md
       - pinik.viz: reference/viz.md
-      - pinik.search: reference/search.md
-      - pinik.world: reference/world.md
-      - pinik.clearance: reference/clearance.md
-      - pinik.selfpairs: reference/selfpairs.md
+      - pinik.search.minimize: reference/search.md
+      - pinik.collision.world: reference/world.md
+      - pinik.collision.model: reference/clearance.md
+      - pinik.collision.selfpairs: reference/selfpairs.md
       - pinik.kernels.jit: reference/kernels.md
   # the reports are written by scripts/bench_*.py; they are included unchanged
   - Benchmarks:

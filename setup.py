@@ -1,7 +1,7 @@
 """Build hook: a built wheel ships pinik's kernels compiled (see pinik/kernels/jit.py).
 
 Everything else of the build is declared in pyproject.toml. After the package is
-copied into the build folder, ``python -m pinik.warmup --ship`` runs there and
+copied into the build folder, ``python -m pinik.apps.warmup --ship`` runs there and
 compiles the kernels of the common calls into ``pinik/kernels/compiled``, so that
 the first call of a fresh install does not wait for the compiler. An editable
 install compiles on first use instead. If compiling fails, the wheel is built
@@ -26,7 +26,7 @@ class BuildWithKernels(build_py):
             return
         built = os.path.abspath(self.build_lib)
         env = dict(os.environ, PYTHONPATH=built)
-        command = [sys.executable, "-m", "pinik.warmup", "--ship"]
+        command = [sys.executable, "-m", "pinik.apps.warmup", "--ship"]
         done = subprocess.run(command, env=env, cwd=built)
         if done.returncode != 0:
             sys.stderr.write("pinik: kernels not compiled into the wheel (first use compiles)\n")

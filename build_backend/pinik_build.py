@@ -1,7 +1,7 @@
 """pinik's build backend: setuptools, with what compiling the kernels into a wheel needs.
 
 Only a wheel is built with the kernels compiled into it (``setup.py`` runs
-``python -m pinik.warmup --ship``), which needs pinik's own dependencies in the
+``python -m pinik.apps.warmup --ship``), which needs pinik's own dependencies in the
 build environment. An sdist and an editable install need setuptools alone, so
 they do not install them.
 """

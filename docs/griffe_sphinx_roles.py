@@ -4,11 +4,11 @@ pinik's docstrings name other objects the Sphinx way (:func:`pinik.solve`,
 :class:`~pinik.Target`, :meth:`upright`). mkdocstrings reads Markdown, so this
 extension rewrites each role, once the package is loaded, into
 
-* a cross-reference ``[`pinik.solve`][pinik.solve.solve]`` when the object it
+* a cross-reference ``[`pinik.solve`][pinik.ik.solve.solve]`` when the object it
   names is one the reference pages render (every name of ``pinik.__all__`` and
   the public objects of the modules in ``MODULES``, with their documented
   members), or
-* plain code ``pinik.search.minimize`` otherwise (private helpers, other
+* plain code ``pinik.search.minimize.minimize`` otherwise (private helpers, other
   libraries), so that no link can dangle in strict mode.
 
 A leading ``~`` keeps only the last part of the name, as in Sphinx. A module
@@ -27,7 +27,14 @@ import re
 
 import griffe
 
-MODULES = ("pinik.viz", "pinik.transport", "pinik.search", "pinik.targetset", "pinik.treegrasp")
+MODULES = (
+    "pinik.viz",
+    "pinik.apps.transport",
+    "pinik.apps.rig",
+    "pinik.search.minimize",
+    "pinik.ik.targetset",
+    "pinik.apps.treegrasp",
+)
 """Modules with a reference page of their own (besides ``pinik`` itself)."""
 
 LISTED_SEPARATELY = ("solve", "grasp", "PRESETS", "__version__")

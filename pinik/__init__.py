@@ -1,10 +1,16 @@
 """pinik: global inverse kinematics for any serial chain, built on Pinocchio."""
 
-from ._version import __version__
-from .batch import BatchResult, ErrorResult, solve_many
-from .datasets import Dataset, load_dataset
-from .design import DesignComparison, DesignReport, compare_designs, evaluate_design
-from .errors import (
+from pinik._version import __version__
+from pinik.analysis.design import compare_designs, evaluate_design
+from pinik.analysis.placement import BasePlacement, BaseRegion, place_base
+from pinik.analysis.reach import ReachabilityMap, reachability
+from pinik.analysis.report import DesignComparison, DesignReport
+from pinik.apps.datasets import Dataset, load_dataset
+from pinik.batch.many import grasp_many, track_many
+from pinik.batch.solve import BatchResult, ErrorResult, solve_many
+from pinik.collision.shapes import Box, Cylinder, Sphere
+from pinik.collision.world import Obstacle, World
+from pinik.core.errors import (
     CheckpointMismatchError,
     FrameNotFoundError,
     FrameNotOnPathError,
@@ -29,20 +35,17 @@ from .errors import (
     UnknownRobotError,
     UnsupportedJointError,
 )
-from .grasp import GraspResult, grasp
-from .hand import Hand, load_hand
-from .many import grasp_many, track_many
-from .objects import Box, Cylinder, Sphere, grasp_goals
-from .placement import BasePlacement, BaseRegion, place_base
-from .pool import Pool
-from .reach import ReachabilityMap, reachability
-from .robot import Robot, load_robot
-from .settings import PRESETS, Settings
-from .solve import IKResult, Solution, solve
-from .targets import OrientationMetric, Target, TargetKind, Targets
-from .targetset import TargetError, TargetSet
-from .tunnel import PathResult, track
-from .world import Obstacle, World
+from pinik.core.kinds import OrientationMetric, TargetKind
+from pinik.hands.goals import grasp_goals
+from pinik.hands.grasp import GraspResult, grasp
+from pinik.hands.hand import Hand, load_hand
+from pinik.ik.settings import PRESETS, Settings
+from pinik.ik.solve import IKResult, Solution, solve
+from pinik.ik.targets import Target, Targets
+from pinik.ik.targetset import TargetError, TargetSet
+from pinik.model.robot import Robot, load_robot
+from pinik.parallel.pool import Pool
+from pinik.path.tunnel import PathResult, track
 
 __all__ = [
     "__version__",

@@ -399,8 +399,7 @@ def main(argv: list[str] | None = None) -> int:
     ]
     if "cold" in parts:  # first: no pool has been started in this process yet
         text, report["cold"] = part_cold(robot, mats, sizes, args.repeats)
-        lines += ["", "### Cold: `solve_many` with its defaults, no pool started before", "",
-                  *text]  # fmt: skip
+        lines += ["", "### Cold: `solve_many` with its defaults, no pool started before", "", *text]
     t_pool = None
     if "pool" in parts:
         text, report["pool"] = part_pool(robot, mats, args.targets, args.workers, args.repeats)

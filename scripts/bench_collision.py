@@ -23,7 +23,7 @@ docs/bench_collision.md, the figures to out/bench_collision.json):
 4. ``transport``: every task of data sets I and II as ``pinik demo`` runs it
    (paper arm + human hand, the data set's table and floor as the world):
    done or impossible with the reason, the configurations walked and the worst
-   overlap per pair kind from ``pinik.transport.collision_report``, checked again
+   overlap per pair kind from ``pinik.apps.transport.collision_report``, checked again
    by an independent walk written here (Pinocchio + coal, the table and floor
    built from the data set's numbers), the largest joint step, the time.
 
@@ -372,8 +372,13 @@ def part_clutter(args: argparse.Namespace) -> dict:
     checker = Checker(robot, "panda", obstacles)
     rng = np.random.default_rng(args.seed)
     poses, inside = sample_targets(robot, checker, args.clutter_targets, rng, shelf=True)
-    out: dict = {"targets": len(poses), "in_shelf": int(sum(inside)), "notes": [],
-                 "self_pairs": checker.self_pairs, "obstacles": len(obstacles)}  # fmt: skip
+    out: dict = {
+        "targets": len(poses),
+        "in_shelf": int(sum(inside)),
+        "notes": [],
+        "self_pairs": checker.self_pairs,
+        "obstacles": len(obstacles),
+    }
     methods: dict = {}
     if isinstance(world, str):
         out["notes"].append(world)
@@ -405,8 +410,12 @@ def part_clutter(args: argparse.Namespace) -> dict:
 
 def part_all(robot: pinik.Robot, poses: list[pin.SE3], checker: Checker, world) -> dict:
     """Distinct solutions per target with and without the world (verified by the check)."""
-    rows: dict[str, list] = {"unconstrained": [], "unconstrained_free": [], "free": [],
-                             "free_verified": []}  # fmt: skip
+    rows: dict[str, list] = {
+        "unconstrained": [],
+        "unconstrained_free": [],
+        "free": [],
+        "free_verified": [],
+    }
     times: dict[str, list] = {"free": [], "unconstrained": []}
     use_world = not isinstance(world, str)
     if poses:  # warm up: load the compiled kernels of the all-solutions searches
@@ -417,24 +426,35 @@ def part_all(robot: pinik.Robot, poses: list[pin.SE3], checker: Checker, world) 
             use_world = False
     for i, M in enumerate(poses):
         start = time.perf_counter()
-        res = pinik.solve(robot, _target(M), all_solutions=True, tolerance=TOL,
-                          orientation_tolerance=TOL, seed=i)  # fmt: skip
+        res = pinik.solve(
+            robot, _target(M), all_solutions=True, tolerance=TOL, orientation_tolerance=TOL, seed=i
+        )
         times["unconstrained"].append(time.perf_counter() - start)
         rows["unconstrained"].append(len(res.solutions))
         rows["unconstrained_free"].append(sum(checker.accepts(s.q, M) for s in res.solutions))
         if not use_world:
             continue
         start = time.perf_counter()
-        res = pinik.solve(robot, _target(M), all_solutions=True, world=world,
-                          tolerance=TOL, orientation_tolerance=TOL, seed=i)  # fmt: skip
+        res = pinik.solve(
+            robot,
+            _target(M),
+            all_solutions=True,
+            world=world,
+            tolerance=TOL,
+            orientation_tolerance=TOL,
+            seed=i,
+        )
         times["free"].append(time.perf_counter() - start)
         rows["free"].append(len(res.solutions))
         rows["free_verified"].append(sum(checker.accepts(s.q, M) for s in res.solutions))
     summary = {"targets": len(poses)}
     for key, values in rows.items():
         if values:
-            summary[key] = {"mean": float(np.mean(values)), "min": int(np.min(values)),
-                            "max": int(np.max(values))}  # fmt: skip
+            summary[key] = {
+                "mean": float(np.mean(values)),
+                "min": int(np.min(values)),
+                "max": int(np.max(values)),
+            }
     for key, values in times.items():
         if values:
             summary[f"{key}_median_ms"] = float(np.median(values) * 1e3)
@@ -450,8 +470,14 @@ def part_self(args: argparse.Namespace) -> list[dict]:
         checker = Checker(robot, name)
         rng = np.random.default_rng(args.seed + 1)
         poses, _ = sample_targets(robot, checker, args.targets, rng, shelf=False)
-        row: dict = {"robot": name, "tip": tip, "targets": len(poses), "notes": [],
-                     "self_pairs": checker.self_pairs, "methods": {}}  # fmt: skip
+        row: dict = {
+            "robot": name,
+            "tip": tip,
+            "targets": len(poses),
+            "notes": [],
+            "self_pairs": checker.self_pairs,
+            "methods": {},
+        }
         print("    pinik self_collision=True ...", file=sys.stderr)
         res = run_pinik(robot, poses, checker, self_collision=True)
         if isinstance(res, str):
@@ -810,8 +836,9 @@ class TransportChecker:
 
 def part_transport(args: argparse.Namespace) -> list[dict]:
     """Transport: every task of data sets I and II as ``pinik demo`` runs it, walked twice."""
-    from pinik.datasets import load_dataset, world_of
-    from pinik.transport import attach_hand, base_bottom, collision_report, transport
+    from pinik.apps.datasets import load_dataset, world_of
+    from pinik.apps.rig import attach_hand, base_bottom
+    from pinik.apps.transport import collision_report, transport
 
     rig = attach_hand(pinik.load_robot("paper_arm"), pinik.load_hand("human_hand"))
     rows = []
@@ -994,22 +1021,24 @@ def path_summary(p: dict) -> list[dict]:
         if not ms:
             continue
         done = [m for m in ms if m.get("points")]
-        out.append({
-            "method": method,
-            "paths": len(ms),
-            "meet_goals": sum(meets_path_goals(m) for m in ms),
-            "points": sum(m.get("points", 0) for m in ms),
-            "of": sum(m.get("of", m.get("points", 0)) for m in ms),
-            "within": sum(bool(m.get("within")) for m in ms),
-            "colliding_configurations": sum(m["colliding_configurations"] for m in done),
-            "colliding_motions": sum(m["colliding_motions"] for m in done),
-            "max_step": max((m["max_step"] for m in done), default=float("nan")),
-            "max_position_mm": max((m["max_position_mm"] for m in done), default=float("nan")),
-            "max_orientation_deg": max(
-                (m["max_orientation_deg"] for m in done), default=float("nan")
-            ),
-            "median_time_s": float(np.median([m["time_s"] for m in ms])),
-        })  # fmt: skip
+        out.append(
+            {
+                "method": method,
+                "paths": len(ms),
+                "meet_goals": sum(meets_path_goals(m) for m in ms),
+                "points": sum(m.get("points", 0) for m in ms),
+                "of": sum(m.get("of", m.get("points", 0)) for m in ms),
+                "within": sum(bool(m.get("within")) for m in ms),
+                "colliding_configurations": sum(m["colliding_configurations"] for m in done),
+                "colliding_motions": sum(m["colliding_motions"] for m in done),
+                "max_step": max((m["max_step"] for m in done), default=float("nan")),
+                "max_position_mm": max((m["max_position_mm"] for m in done), default=float("nan")),
+                "max_orientation_deg": max(
+                    (m["max_orientation_deg"] for m in done), default=float("nan")
+                ),
+                "median_time_s": float(np.median([m["time_s"] for m in ms])),
+            }
+        )
     return out
 
 
@@ -1024,9 +1053,11 @@ def md_path_summary(p: dict) -> list[str]:
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        ratio = "–" if base is None or r["method"] == "pinik track world=" else (
-            f"{r['median_time_s'] / base:.2f}"
-        )  # fmt: skip
+        ratio = (
+            "–"
+            if base is None or r["method"] == "pinik track world="
+            else (f"{r['median_time_s'] / base:.2f}")
+        )
         lines.append(
             f"| {PATH_LABELS[r['method']]} | {r['meet_goals']} / {r['paths']} | "
             f"{r['points']} / {r['of']} | {r['max_position_mm']:.4f} / "
@@ -1187,7 +1218,8 @@ def md_transport(rows: list[dict]) -> str:
             lines.append(f"- {r['dataset']} {r['task']}: {r['failed']} stage: {r['reason']}")
     lines += [
         "",
-        "Worst overlap: from `pinik.transport.collision_report` (the grasp, every carried point "
+        "Worst overlap: from `pinik.apps.transport.collision_report` (the grasp, every carried "
+        "point "
         "and configurations between them at most 0.05 rad apart; 0: the shapes never overlap). "
         "The independent walk, written here with plain Pinocchio + coal, checks the same "
         "configurations: the arm's and the hand's URDF collision geometry placed by Pinocchio, "

@@ -11,7 +11,7 @@ Parts:
   at its best base.
 * ``place``: :func:`pinik.place_base` for the UR5 on data set II over a region
   around the data set's base (±10 cm, ±20° by default), against a brute-force
-  grid of :func:`pinik.placement.placement_scores` over the same region (5 mm and
+  grid of :func:`pinik.analysis.placement.placement_scores` over the same region (5 mm and
   2° by default: about 35 000 placements, a few minutes; ``--grid-step`` and
   ``--grid-yaw-step`` make it coarser). The search's time includes the full
   evaluation of the placement it returns; the grid's does not. Reported: the
@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 import pinik
-from pinik.placement import placement_scores
+from pinik.analysis.placement import placement_scores
 
 ARMS = {
     "ur5": "tool0",
@@ -87,13 +87,19 @@ def part_compare(arms, sets, seed, best_bases, half, yaw_half, workers) -> tuple
         began = time.perf_counter()
         placed = {
             arm: pinik.place_base(
-                robot, targets, region=region, paths=paths, seed=seed, candidates=1,
+                robot,
+                targets,
+                region=region,
+                paths=paths,
+                seed=seed,
+                candidates=1,
                 workers=workers,
             )[0].placement
             for arm, robot in robots.items()
-        }  # fmt: skip
-        again = pinik.compare_designs(robots, targets, paths=paths, bases=placed, seed=seed,
-                                      workers=workers)  # fmt: skip
+        }
+        again = pinik.compare_designs(
+            robots, targets, paths=paths, bases=placed, seed=seed, workers=workers
+        )
         elapsed = time.perf_counter() - began
         lines += [f"## Data set {name}, each robot at its best base ({elapsed:.1f} s)", ""]
         lines += [again.to_markdown().split("\n\n")[1], ""]
@@ -115,8 +121,9 @@ def part_place(seed, half, yaw_half, step, yaw_step, workers) -> tuple[list[str]
     )
     placement_scores(robot, targets, [base], paths=paths, seed=seed)  # compile outside the clocks
     began = time.perf_counter()
-    found = pinik.place_base(robot, targets, region=region, paths=paths, seed=seed, candidates=1,
-                             workers=workers)  # fmt: skip
+    found = pinik.place_base(
+        robot, targets, region=region, paths=paths, seed=seed, candidates=1, workers=workers
+    )
     search_time = time.perf_counter() - began
     best = found[0]
     xs = np.arange(region.lower[0], region.upper[0] + 1e-9, step)
@@ -124,11 +131,14 @@ def part_place(seed, half, yaw_half, step, yaw_step, workers) -> tuple[list[str]
     yaws = np.arange(region.lower[2], region.upper[2] + 1e-9, yaw_step)
     grid = [region.placement(a, b, c) for a in xs for b in ys for c in yaws]
     began = time.perf_counter()
-    scores = np.concatenate([
-        placement_scores(robot, targets, grid[i : i + 256], paths=paths, seed=seed,
-                         workers=workers)
-        for i in range(0, len(grid), 256)
-    ])  # fmt: skip
+    scores = np.concatenate(
+        [
+            placement_scores(
+                robot, targets, grid[i : i + 256], paths=paths, seed=seed, workers=workers
+            )
+            for i in range(0, len(grid), 256)
+        ]
+    )
     grid_time = time.perf_counter() - began
     k = int(np.argmin(scores))
     grid_best = grid[k]
@@ -154,14 +164,23 @@ def part_place(seed, half, yaw_half, step, yaw_step, workers) -> tuple[list[str]
         "",
     ]
     out = {
-        "search": {"score": best.score, "x_y_yaw": list(best.xy_yaw), "time": search_time,
-                   "all_reached": best.report.all_reached},
-        "grid": {"score": float(scores[k]), "placements": len(grid), "step": step,
-                 "yaw_step": yaw_step, "time": grid_time,
-                 "x_y_yaw": [*grid_best.translation[:2].tolist(), _yaw(grid_best)]},
+        "search": {
+            "score": best.score,
+            "x_y_yaw": list(best.xy_yaw),
+            "time": search_time,
+            "all_reached": best.report.all_reached,
+        },
+        "grid": {
+            "score": float(scores[k]),
+            "placements": len(grid),
+            "step": step,
+            "yaw_step": yaw_step,
+            "time": grid_time,
+            "x_y_yaw": [*grid_best.translation[:2].tolist(), _yaw(grid_best)],
+        },
         "score_ratio": ratio,
         "time_ratio": search_time / grid_time,
-    }  # fmt: skip
+    }
     return lines, out
 
 
@@ -190,17 +209,23 @@ def main() -> None:
     if args.quick:
         arms, sets = {"ur5": "tool0", "paper_arm": None}, ["I"]
         step, yaw_step, args.half, args.yaw_half = 0.05, np.radians(15), 0.1, np.radians(15)
-    lines = ["# Design analysis benchmark", "",
-             f"{platform.processor() or platform.machine()}, {platform.python_version()}, "
-             f"pinik {pinik.__version__}, seed {args.seed}", ""]  # fmt: skip
+    lines = [
+        "# Design analysis benchmark",
+        "",
+        f"{platform.processor() or platform.machine()}, {platform.python_version()}, "
+        f"pinik {pinik.__version__}, seed {args.seed}",
+        "",
+    ]
     result: dict = {}
     if "compare" in parts:
-        more, result["compare"] = part_compare(arms, sets, args.seed, args.best_bases,
-                                               args.half, args.yaw_half, args.workers)  # fmt: skip
+        more, result["compare"] = part_compare(
+            arms, sets, args.seed, args.best_bases, args.half, args.yaw_half, args.workers
+        )
         lines += more
     if "place" in parts:
-        more, result["place"] = part_place(args.seed, args.half, args.yaw_half, step, yaw_step,
-                                           args.workers)  # fmt: skip
+        more, result["place"] = part_place(
+            args.seed, args.half, args.yaw_half, step, yaw_step, args.workers
+        )
         lines += more
     text = "\n".join(lines)
     print(text)

@@ -21,12 +21,12 @@ Goal sets, the same for every method and deterministic from ``--seed``:
 Methods, same run, same goals:
 
 * **virtual shut grasp**: ``pinik.grasp(hand, thumb, fingers, obj=obj_or_None, seed=s)``;
-* **G, global over all joints + wrist**: one MLSL search (``pinik.grasp.search_whole_hand``,
+* **G, global over all joints + wrist**: one MLSL search (``pinik.hands.grasp.search_whole_hand``,
   first solution, ``--global-time`` s) over x = [hand q, wrist position, wrist
   rotation vector]: joint limits, wrist position within ±0.25 m of the goals'
   centroid, rotation vector in [−π, π]³ (not periodic); objective = sum of the
   fingertip distances; local search = pinik's own polish
-  (``pinik.grasp.Grasper.polish``, Levenberg-Marquardt on all fingertips with
+  (``pinik.hands.grasp.Grasper.polish``, Levenberg-Marquardt on all fingertips with
   collision residuals) from each start; a local search succeeds when every tip
   is within 1e-4 m;
 * **L, local from a neutral hand, pinik LM**: the same polish from the neutral hand
@@ -43,7 +43,7 @@ Methods, same run, same goals:
 Every answer is measured here, the same way for every method: fingertip errors
 from ``hand.fingertips(q, wrist)``; *reached* = every tip within 1e-4 m;
 *collision-free* = no pair (finger–finger, finger–palm, hand–object) overlapping
-by more than 1 mm (``pinik.collision.HandCollisions``); *success* = reached,
+by more than 1 mm (``pinik.collision.hand.HandCollisions``); *success* = reached,
 collision-free and within the joint limits. For object grasps also: *thumb
 opposes* (the object's axis point nearest the fingers' centroid projects between
 the thumb tip and the fingers' centroid, 0 < t < 1) and *palm near* (the hand's
@@ -74,10 +74,10 @@ import numpy as np
 import pinocchio as pin
 
 import pinik
-from pinik.collision import HandCollisions
-from pinik.grasp import Grasper, search_whole_hand
-from pinik.resources import models_dir
-from pinik.search import Stream
+from pinik.collision.hand import HandCollisions
+from pinik.core.resources import models_dir
+from pinik.core.stream import Stream
+from pinik.hands.grasp import Grasper, search_whole_hand
 
 HANDS = {
     "human_hand": ("human_hand", {}),
@@ -877,7 +877,7 @@ def markdown(result: dict) -> str:
         "",
         "Methods: **virtual shut grasp** = `pinik.grasp(hand, thumb, fingers, obj=…, seed=s)` "
         "(defaults); "
-        "**G** = one MLSL search (`pinik.grasp.search_whole_hand`, first solution, "
+        "**G** = one MLSL search (`pinik.hands.grasp.search_whole_hand`, first solution, "
         f"{meta['global_time']:g} s budget) "
         "over the joints + wrist position (±0.25 m around the goals' centroid) + wrist rotation "
         "vector "

@@ -362,8 +362,13 @@ def part_panda(n_targets: int, seed: int) -> dict:
     u = pinik.PRESETS["precise"].distinct
     rng = np.random.default_rng(seed + 4)
     pinik.solve(robot, pinik.Target.pose(robot.fk(robot.neutral())), all_solutions=True, seed=0)
-    pinik.solve(robot, pinik.Target.pose(robot.fk(robot.neutral())), all_solutions=True,
-                time_limit=1.0, seed=0)  # fmt: skip
+    pinik.solve(
+        robot,
+        pinik.Target.pose(robot.fk(robot.neutral())),
+        all_solutions=True,
+        time_limit=1.0,
+        seed=0,
+    )
     out = {}
     for kind in ("pose", "position"):
         rows: dict[str, dict[str, list[float]]] = {
@@ -380,7 +385,7 @@ def part_panda(n_targets: int, seed: int) -> dict:
                 for k in range(UNION_RUNS)
             ]
             stacked = np.vstack(runs)
-            keep = pinik.search.distinct_rows(stacked, robot.periodic, u, len(stacked))
+            keep = pinik.search.minimize.distinct_rows(stacked, robot.periodic, u, len(stacked))
             union = stacked[keep]
             unions.append(len(union))
             for limit in PANDA_LIMITS:

@@ -117,8 +117,14 @@ def world_cases(repeats: int):
 
             def call(seed, limit=limit, all_solutions=all_solutions):
                 target, world = blocked(2000 + seed)
-                return lambda: pinik.solve(panda, target, world=world, time_limit=limit,
-                                           all_solutions=all_solutions, seed=seed)  # fmt: skip
+                return lambda: pinik.solve(
+                    panda,
+                    target,
+                    world=world,
+                    time_limit=limit,
+                    all_solutions=all_solutions,
+                    seed=seed,
+                )
 
             yield name, limit, call
 

@@ -20,7 +20,7 @@ Four parts, each printed as Markdown (and saved to out/bench_multi.json):
    (``left_lower_elbow``), one solution; and the UR5, tool0 pose plus
    ``forearm_link`` position, all solutions, against the tool-only solutions and
    the analytic set of ``ur-analytic-ik``.
-4. ``mobile``: the UR5 on a planar base (``pinik.urdfgen.on_planar_base``), tool
+4. ``mobile``: the UR5 on a planar base (``pinik.model.urdfgen.on_planar_base``), tool
    poses beyond the arm's reach from the base's start: pinik from the start and
    without one, pink from the start.
 
@@ -355,7 +355,9 @@ def part_relative(n_targets: int, seed: int) -> dict:
             verified = sum(checker.relative_ok(q, a, b, M) for q in qs)
             if len(qs) > 1:  # every pair at least `distinct` apart
                 X = np.array(qs)
-                keep = pinik.search.distinct_rows(X, robot.periodic, u * (1 - 1e-9), len(X))
+                keep = pinik.search.minimize.distinct_rows(
+                    X, robot.periodic, u * (1 - 1e-9), len(X)
+                )
                 verified = min(verified, len(keep))
             r = rows[str(limit)]
             r["found"].append(len(qs))
@@ -436,9 +438,15 @@ def part_elbow(n_baxter: int, n_ur5: int, seed: int) -> dict:
         P = checker.poses(ur5.random_configuration(rng), (tool, fore))
         cases.append((P[tool], P[fore].translation.copy()))
     pinik.solve(ur5, cases[0][0], all_solutions=True, seed=0)
-    pinik.solve(ur5, [pinik.Target.pose(cases[0][0], frame=tool),
-                      pinik.Target.position(cases[0][1], frame=fore)],
-                all_solutions=True, seed=0)  # fmt: skip
+    pinik.solve(
+        ur5,
+        [
+            pinik.Target.pose(cases[0][0], frame=tool),
+            pinik.Target.position(cases[0][1], frame=fore),
+        ],
+        all_solutions=True,
+        seed=0,
+    )
     counts = {"tool": [], "both": [], "subset": [], "verified": [], "analytic": [], "survive": []}
     counts["match"], counts["analytic_subset"], counts["subset_missing_seeds"] = [], [], []
     times = []
@@ -521,13 +529,13 @@ MOBILE_HEIGHT = 0.3
 def part_mobile(n_targets: int, n_pink: int, seed: int) -> dict:
     """The UR5 on a planar base: tool poses beyond the arm's reach from the base's start.
 
-    The robot is ``pinik.urdfgen.on_planar_base`` of example-robot-data's UR5 URDF,
+    The robot is ``pinik.model.urdfgen.on_planar_base`` of example-robot-data's UR5 URDF,
     the base 0.3 m above the floor and free in x, y (:data:`MOBILE_BOX`) and yaw.
     Targets: tool0 poses of random configurations (the base anywhere in its box)
     farther from the base's start than the arm alone reaches. pinik from the start
     configuration (base at the origin) and without one; pink from the start.
     """
-    from pinik.urdfgen import on_planar_base
+    from pinik.model.urdfgen import on_planar_base
 
     ur5 = pinik.load_robot("ur5")
     text = on_planar_base(ur5.urdf_path.read_text(), height=MOBILE_HEIGHT)
@@ -547,8 +555,14 @@ def part_mobile(n_targets: int, n_pink: int, seed: int) -> dict:
         for i, targets in enumerate(sets):
             start = robot.neutral() if mode == "from_start" else None
             began = time.perf_counter()
-            res = pinik.solve(robot, targets["tool0"], seed=seed + i, start=start,
-                              tolerance=TOL, orientation_tolerance=TOL)  # fmt: skip
+            res = pinik.solve(
+                robot,
+                targets["tool0"],
+                seed=seed + i,
+                start=start,
+                tolerance=TOL,
+                orientation_tolerance=TOL,
+            )
             times.append(time.perf_counter() - began)
             ok.append(checker.pose_ok(res.best.q if res.reached else None, targets))
         out[mode] = stats(times, ok)
@@ -574,13 +588,17 @@ def markdown_mobile(mobile: dict) -> list[str]:
         "| method | success | median / p95 [ms] |",
         "|---|---|---|",
     ]
-    for key, label in (("from_start", "pinik, from the start configuration"),
-                       ("global", "pinik, no start (global)"),
-                       ("pink", "pink, from the start configuration")):  # fmt: skip
+    for key, label in (
+        ("from_start", "pinik, from the start configuration"),
+        ("global", "pinik, no start (global)"),
+        ("pink", "pink, from the start configuration"),
+    ):
         s = mobile.get(key)
         if s:
-            lines.append(f"| {label} | {s['success']:.1%} (n={s['n']}) | "
-                         f"{s['median_ms']:.3f} / {s['p95_ms']:.3f} |")  # fmt: skip
+            lines.append(
+                f"| {label} | {s['success']:.1%} (n={s['n']}) | "
+                f"{s['median_ms']:.3f} / {s['p95_ms']:.3f} |"
+            )
         else:
             why = mobile.get("pink_error", "not installed") if key == "pink" else "–"
             lines.append(f"| {label} | – ({why}) | – |")

@@ -82,7 +82,7 @@ def ur5_solutions(page: Path) -> Path:
 
 def demo(page: Path) -> Path:
     """``pinik demo --export PAGE``."""
-    command = "import sys; from pinik.cli import main; sys.exit(main(sys.argv[1:]))"
+    command = "import sys; from pinik.cli.main import main; sys.exit(main(sys.argv[1:]))"
     subprocess.run(
         [sys.executable, "-c", command, "demo", "--export", str(page)],
         check=True,

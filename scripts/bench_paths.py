@@ -12,7 +12,7 @@ about the vertical free) is tracked on three arms -- the paper's arm, the UR5
   unreached point keeps ``res.best`` (the closest) and counts as missed;
 * **B, warm-started local (pinik LM)**: from the tunnel's first configuration, one
   Levenberg-Marquardt search per next point from the previous configuration, no
-  restarts (``pinik.local.ChainProblem`` with the robot's default joint box);
+  restarts (``pinik.ik.local.ChainProblem`` with the robot's default joint box);
 * **B′, the same with a clamped box** (an addition): the default box of B wraps
   joints whose range spans a full turn into one turn (the UR5's ±2π joints into
   [−π, π], the paper arm's [0, 2π] joints into that window), so B can jump by 2π
@@ -59,10 +59,10 @@ import numpy as np
 import pinocchio as pin
 
 import pinik
-from pinik.datasets import load_dataset
-from pinik.local import ChainProblem
-from pinik.settings import resolve_settings
-from pinik.tunnel import track
+from pinik.apps.datasets import load_dataset
+from pinik.ik.local import ChainProblem
+from pinik.ik.settings import resolve_settings
+from pinik.path.tunnel import track
 
 ARMS = {"paper_arm": None, "ur5": "tool0", "panda": "panda_hand"}
 SETS = ("I", "II")

@@ -83,15 +83,35 @@ CHILD = textwrap.dedent(
 )
 
 
-def run_child(runner: str, side: int, workers: int, max_solutions: int, seed: int, out: Path,
-              half: str = "reach"):  # fmt: skip
+def run_child(
+    runner: str,
+    side: int,
+    workers: int,
+    max_solutions: int,
+    seed: int,
+    out: Path,
+    half: str = "reach",
+):
     """One map in a child process; its time and the peak memory of its process tree."""
     env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
     proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD, runner, str(side), str(workers), str(max_solutions),
-         str(seed), str(out), half],
-        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-c",
+            CHILD,
+            runner,
+            str(side),
+            str(workers),
+            str(max_solutions),
+            str(seed),
+            str(out),
+            half,
+        ],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     assert proc.stdout is not None and proc.stdin is not None
     if proc.stdout.readline().strip() != "ready":
         proc.wait()
@@ -135,8 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="pinik-reach-") as tmp:
         for runner in runs:
             out = Path(tmp) / f"{runner}.npz"
-            results[runner] = run_child(runner, side, args.workers, args.max_solutions,
-                                        args.seed, out, args.half)  # fmt: skip
+            results[runner] = run_child(
+                runner, side, args.workers, args.max_solutions, args.seed, out, args.half
+            )
             maps[runner] = pinik.ReachabilityMap.load(out)
     first = maps[runs[0]]
     same = all(
@@ -163,8 +184,10 @@ def main(argv: list[str] | None = None) -> int:
         "added by the map [MiB] | peak RSS [MiB] |",
         "|---|---|---|---|---|---|---|",
     ]
-    names = {"dask": f"Dask LocalCluster ({args.workers} worker processes)",
-             "pool": f"pinik.Pool({args.workers})"}  # fmt: skip
+    names = {
+        "dask": f"Dask LocalCluster ({args.workers} worker processes)",
+        "pool": f"pinik.Pool({args.workers})",
+    }
     for runner, r in results.items():
         lines.append(
             f"| {names.get(runner, runner)} | {r['time']:.1f} | {cells / r['time']:,.0f} | "
@@ -185,8 +208,14 @@ def main(argv: list[str] | None = None) -> int:
         args.md.write_text(text + "\n", encoding="utf-8")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        report = {"side": side, "cells": cells, "same": same, "reached": int(reached.sum()),
-                  "saturated": saturated, "runs": results}  # fmt: skip
+        report = {
+            "side": side,
+            "cells": cells,
+            "same": same,
+            "reached": int(reached.sum()),
+            "saturated": saturated,
+            "runs": results,
+        }
         args.out.write_text(json.dumps(report, indent=1, default=float), encoding="utf-8")
     return 0
 

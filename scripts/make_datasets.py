@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pinik import urdfgen
+from pinik.model import urdfgen
 
 OUT = Path(__file__).resolve().parent.parent / "models" / "scenes"
 N_POINTS = 20

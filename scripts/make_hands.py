@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from pinik import urdfgen
+from pinik.model import urdfgen
 
 OUT_DIR = Path(__file__).resolve().parent.parent / "models"
 

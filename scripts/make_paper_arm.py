@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from pinik import urdfgen
+from pinik.model import urdfgen
 
 LINK = 0.3
 TWIST = np.pi / 2

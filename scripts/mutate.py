@@ -46,7 +46,7 @@ MUTATIONS = [
     # A mutation whose text is gone is reported STALE: refresh its snippet with the code.
     Mutation(
         "grasp-cutback-skipped",
-        "pinik/grasp.py",
+        "pinik/hands/grasp.py",
         "        if after.free or not before.free:\n            return q2, W2, after",
         "        if True:\n            return q2, W2, after",
         ("tests/test_grasp.py",),
@@ -54,7 +54,7 @@ MUTATIONS = [
     ),
     Mutation(
         "grasp-clearance-residual-dropped",
-        "pinik/grasp.py",
+        "pinik/hands/grasp.py",
         "            if prox.distance < wanted:\n                rows.append(",
         "            if False:\n                rows.append(",
         ("tests/test_grasp.py",),
@@ -70,7 +70,7 @@ MUTATIONS = [
     ),
     Mutation(
         "bayes-stop",
-        "pinik/search.py",
+        "pinik/search/minimize.py",
         "    return w * (n - 1) / (n - w - 2)",
         "    return w * (n - 1) / (n + w - 2)",
         ("tests/test_oracles.py", "tests/test_search.py"),
@@ -113,7 +113,7 @@ MUTATIONS = [
     # ------------------------------------------------------------------------------ stable
     Mutation(
         "tunnel-growth-shrinks",
-        "pinik/tunnel.py",
+        "pinik/path/tunnel.py",
         "            half = half + np.maximum(delta, params.min_growth * half)",
         "            half = half - np.maximum(delta, params.min_growth * half)",
         ("tests/test_tunnel.py",),
@@ -121,7 +121,7 @@ MUTATIONS = [
     ),
     Mutation(
         "tunnel-growth-ignores-eq6",
-        "pinik/tunnel.py",
+        "pinik/path/tunnel.py",
         "            delta = params.m * abs(e - settings.tolerance) / robot.dof",
         "            delta = 0.0 * abs(e - settings.tolerance) / robot.dof",
         ("tests/test_tunnel.py",),
@@ -129,7 +129,7 @@ MUTATIONS = [
     ),
     Mutation(
         "tunnel-box-not-cut-at-limits",
-        "pinik/tunnel.py",
+        "pinik/path/tunnel.py",
         "        np.where(cont, lo, np.maximum(robot.lower, lo)),\n",
         "        lo,\n",
         ("tests/test_tunnel.py",),
@@ -137,7 +137,7 @@ MUTATIONS = [
     ),
     Mutation(
         "tunnel-starts-not-diverse",
-        "pinik/tunnel.py",
+        "pinik/path/tunnel.py",
         "        pick = int(np.argmax(nearest))",
         "        pick = int(np.argmin(nearest))",
         ("tests/test_tunnel.py",),
@@ -153,7 +153,7 @@ MUTATIONS = [
     ),
     Mutation(
         "orientation-error-sign",
-        "pinik/targets.py",
+        "pinik/ik/targets.py",
         "weight * pin.log3(M.rotation @ self.rotation_goal.T)])",
         "weight * pin.log3(self.rotation_goal @ M.rotation.T)])",
         ("tests/test_targets.py",),
@@ -161,7 +161,7 @@ MUTATIONS = [
     ),
     Mutation(
         "mimic-multiplier-ignored",
-        "pinik/mimic.py",
+        "pinik/model/mimic.py",
         "        direct[index[m.follower]] = (index[m.leader], m.multiplier, m.offset)",
         "        direct[index[m.follower]] = (index[m.leader], 1.0, m.offset)",
         ("tests/test_loading.py",),
@@ -169,7 +169,7 @@ MUTATIONS = [
     ),
     Mutation(
         "reach-cloud-draws-unreached-cells",
-        "pinik/reach.py",
+        "pinik/analysis/reach.py",
         "        mask = self.fraction > 0",
         "        mask = self.fraction >= 0",
         ("tests/test_pages.py",),
@@ -177,7 +177,7 @@ MUTATIONS = [
     ),
     Mutation(
         "reach-counts-one-solution",
-        "pinik/reach.py",
+        "pinik/analysis/reach.py",
         "    counts[cell, o] = np.maximum(1, counted)",
         "    counts[cell, o] = 1",
         ("tests/test_reach.py",),
@@ -186,7 +186,7 @@ MUTATIONS = [
     # ------------------------------------------------------------------- collision-free IK
     Mutation(
         "collision-end-point-not-checked",
-        "pinik/clearance.py",
+        "pinik/ik/collisionproblem.py",
         "        if self.collisions.free(q, self.clearance):\n"
         "            self.successes += int(ok)",
         "        if True:\n            self.successes += int(ok)",
@@ -195,7 +195,7 @@ MUTATIONS = [
     ),
     Mutation(
         "collision-gradient-sign",
-        "pinik/clearance.py",
+        "pinik/collision/model.py",
         "            (self.joints[self.first[k]], near.point1, -1.0),",
         "            (self.joints[self.first[k]], near.point1, 1.0),",
         ("tests/test_clearance.py",),
@@ -203,7 +203,7 @@ MUTATIONS = [
     ),
     Mutation(
         "collision-warm-start",
-        "pinik/collision.py",
+        "pinik/collision/hand.py",
         "            request.enable_cached_gjk_guess = False",
         "            request.enable_cached_gjk_guess = True",
         ("tests/test_clearance.py", "tests/test_grasp.py"),
@@ -211,7 +211,7 @@ MUTATIONS = [
     ),
     Mutation(
         "collision-world-pairs-dropped",
-        "pinik/clearance.py",
+        "pinik/collision/model.py",
         "                pairs += [(m, k) for m in moving]",
         "                pairs += [(m, k) for m in moving[:1]]",
         ("tests/test_clearance.py", "tests/test_track_collisions.py"),
@@ -219,7 +219,7 @@ MUTATIONS = [
     ),
     Mutation(
         "motion-not-checked",
-        "pinik/tunnel.py",
+        "pinik/path/tunnel.py",
         "        return all(model.free(pin.interpolate(robot.model, q0, q1, k / n))"
         " for k in range(1, n))",
         "        return all(model.free(pin.interpolate(robot.model, q0, q1, k / n))"
@@ -229,7 +229,7 @@ MUTATIONS = [
     ),
     Mutation(
         "srdf-pairs-not-removed",
-        "pinik/selfpairs.py",
+        "pinik/collision/selfpairs.py",
         "        pin.removeCollisionPairsFromXML(model, geom, text, False)",
         "        pass",
         ("tests/test_selfpairs.py",),
@@ -237,7 +237,7 @@ MUTATIONS = [
     ),
     Mutation(
         "slot-seeds-shifted",
-        "pinik/batch.py",
+        "pinik/batch/solve.py",
         "        seeds = b.seed + i if contiguous else",
         "        seeds = b.seed + i + 1 if contiguous else",
         ("tests/test_pool.py",),
@@ -245,7 +245,7 @@ MUTATIONS = [
     ),
     Mutation(
         "batch-best-not-first",
-        "pinik/batchresult.py",
+        "pinik/batch/result.py",
         "            best, first = rows[counts > 0], starts[counts > 0]",
         "            best, first = rows[counts > 0], starts[counts > 0] + (counts[counts > 0] > 1)",
         ("tests/test_pool.py",),
@@ -253,7 +253,7 @@ MUTATIONS = [
     ),
     Mutation(
         "array-rotations-not-orthonormalised",
-        "pinik/targets.py",
+        "pinik/ik/targets.py",
         "    noisy = np.flatnonzero(ortho > 1e-12)",
         "    noisy = np.flatnonzero(ortho > 1e-6)",
         ("tests/test_pool.py",),
@@ -277,7 +277,7 @@ MUTATIONS = [
     ),
     Mutation(
         "set-parts-never-joined",
-        "pinik/targetset.py",
+        "pinik/ik/targetset.py",
         "            joined = [p for p in parts if p[1] & cols]",
         "            joined = []",
         ("tests/test_targetset.py",),
@@ -285,7 +285,7 @@ MUTATIONS = [
     ),
     Mutation(
         "planar-y-turns",
-        "pinik/chain.py",
+        "pinik/model/chain.py",
         "                    row[AXIS_PRISMATIC] = 1.0 if axis < 2 else 0.0",
         "                    row[AXIS_PRISMATIC] = 1.0 if axis < 1 else 0.0",
         ("tests/test_targetset.py",),

@@ -22,7 +22,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     page = args.page
     if page is None:
-        from pinik.demo import run_demo
+        from pinik.apps.demo import run_demo
 
         page = Path("out/demo.html")
         run_demo(export=page)

@@ -8,7 +8,7 @@ import numpy as np
 import yourdfpy
 
 import pinik
-from pinik import urdfgen
+from pinik.model import urdfgen
 
 
 @functools.cache
@@ -126,9 +126,15 @@ def planar_urdf(kind: str = "revolute", elbow=(-np.pi, np.pi), capsules: bool = 
 
     def joint(name, parent, child, x, lower, upper):
         limit = yourdfpy.Limit(effort=1, velocity=1, lower=lower, upper=upper)
-        return yourdfpy.Joint(name=name, type=kind, parent=parent, child=child,
-                              origin=urdfgen.placement((x, 0, 0)), axis=np.array([0, 0, 1.0]),
-                              limit=limit if kind == "revolute" else None)  # fmt: skip
+        return yourdfpy.Joint(
+            name=name,
+            type=kind,
+            parent=parent,
+            child=child,
+            origin=urdfgen.placement((x, 0, 0)),
+            axis=np.array([0, 0, 1.0]),
+            limit=limit if kind == "revolute" else None,
+        )
 
     joints = [
         joint("shoulder", "base", "a", 0.0, -np.pi, np.pi),
@@ -139,6 +145,6 @@ def planar_urdf(kind: str = "revolute", elbow=(-np.pi, np.pi), capsules: bool = 
             parent="b",
             child="tip",
             origin=urdfgen.placement((l2, 0, 0)),
-        ),  # fmt: skip
+        ),
     ]
     return urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import pinik
-from pinik.batch import ErrorResult, solve_many
-from pinik.reach import reachability
+from pinik.analysis.reach import reachability
+from pinik.batch.solve import ErrorResult, solve_many
 
 
 def _targets(robot, n, seed=0):
@@ -164,8 +164,9 @@ def test_a_worker_killed_as_the_batch_ends_does_not_hang_it():
     import subprocess
     import sys
 
-    run = subprocess.run([sys.executable, "-c", KILL_NEAR_THE_END], capture_output=True,
-                         text=True, timeout=240)  # fmt: skip
+    run = subprocess.run(
+        [sys.executable, "-c", KILL_NEAR_THE_END], capture_output=True, text=True, timeout=240
+    )
     assert run.returncode == 0 and "done" in run.stdout, run.stderr[-2000:]
 
 
@@ -173,8 +174,14 @@ def test_batches_one_after_another_on_one_dask_client(ur5):
     """Each batch scatters the robot under a key of its own: the release of the previous
     batch's copy cannot take the next batch's robot with it."""
     distributed = pytest.importorskip("dask.distributed")
-    targets = pinik.Targets.poses(np.array([ur5.fk(q).homogeneous for q in (
-        ur5.random_configuration(np.random.default_rng(s)) for s in range(6))]))  # fmt: skip
+    targets = pinik.Targets.poses(
+        np.array(
+            [
+                ur5.fk(q).homogeneous
+                for q in (ur5.random_configuration(np.random.default_rng(s)) for s in range(6))
+            ]
+        )
+    )
     with (
         distributed.LocalCluster(
             n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None

@@ -4,7 +4,7 @@ import numpy as np
 from page_check import needs_browser
 from PIL import Image
 
-from pinik.demo import run_demo
+from pinik.apps.demo import run_demo
 from pinik.viz import chromium, render_png
 
 

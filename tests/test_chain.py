@@ -6,7 +6,7 @@ import pytest
 from helpers import robot
 
 from pinik import kernels as K
-from pinik import local
+from pinik.ik import local
 
 ROBOTS = [
     ("ur5", "tool0"),

@@ -13,8 +13,8 @@ import pytest
 from collision_check import IndependentCheck
 
 import pinik
-from pinik.clearance import CollisionModel, collision_model
-from pinik.resources import scenes_dir
+from pinik.collision.model import CollisionModel, collision_model
+from pinik.core.resources import scenes_dir
 
 
 def _reaches(robot, q, M, tol=1e-5) -> bool:
@@ -105,8 +105,14 @@ def test_clearance_and_contacts_against_coal(panda):
             M = data.oMi[g.parentJoint] * g.placement
             request, result = coal.DistanceRequest(), coal.DistanceResult()
             request.enable_signed_distance = True
-            coal.distance(g.geometry, coal.Transform3s(M.rotation, M.translation), ball, ball_at,
-                          request, result)  # fmt: skip
+            coal.distance(
+                g.geometry,
+                coal.Transform3s(M.rotation, M.translation),
+                ball,
+                ball_at,
+                request,
+                result,
+            )
             direct.append(result.min_distance)
         measured = panda.clearance(q, world, self_collision=False)
         assert measured == pytest.approx(min(direct), abs=1e-6)
@@ -122,8 +128,9 @@ def test_solve_with_a_world_gives_free_answers(panda):
     unconstrained_hits = 0
     for i, (_q, M) in enumerate(_free_targets(panda, check, 25, seed=11)):
         target = pinik.Target.pose(M)
-        res = pinik.solve(panda, target, world=world, seed=i, tolerance=1e-5,
-                          orientation_tolerance=1e-5)  # fmt: skip
+        res = pinik.solve(
+            panda, target, world=world, seed=i, tolerance=1e-5, orientation_tolerance=1e-5
+        )
         assert res.reached and res.status == "reached", i
         assert _reaches(panda, res.best.q, M)
         assert check.free(res.best.q), i
@@ -139,8 +146,9 @@ def test_clearance_is_kept(panda):
     check = IndependentCheck(panda, BOXES, SPHERES)
     reached = 0
     for i, (_q, M) in enumerate(_free_targets(panda, check, 8, seed=4)):
-        res = pinik.solve(panda, pinik.Target.position(M.translation), world=world,
-                          clearance=0.01, seed=i)  # fmt: skip
+        res = pinik.solve(
+            panda, pinik.Target.position(M.translation), world=world, clearance=0.01, seed=i
+        )
         if not res.reached:
             continue
         reached += 1
@@ -182,8 +190,14 @@ def test_a_target_reachable_only_in_collision(panda):
 def test_self_collision_only(panda):
     check = IndependentCheck(panda)
     for i, (_q, M) in enumerate(_free_targets(panda, check, 15, seed=31)):
-        res = pinik.solve(panda, pinik.Target.pose(M), self_collision=True, seed=i,
-                          tolerance=1e-5, orientation_tolerance=1e-5)  # fmt: skip
+        res = pinik.solve(
+            panda,
+            pinik.Target.pose(M),
+            self_collision=True,
+            seed=i,
+            tolerance=1e-5,
+            orientation_tolerance=1e-5,
+        )
         assert res.reached and check.free(res.best.q) and _reaches(panda, res.best.q, M)
 
 
@@ -211,9 +225,9 @@ def test_a_robot_without_collision_geometry_says_so(rprr):
 
 def test_without_any_free_end_point_the_best_is_still_free(panda, monkeypatch):
     """No repair, a block around the hand's pose: every end point collides; the best is free."""
-    import pinik.clearance
+    import pinik.ik.collisionproblem
 
-    monkeypatch.setattr(pinik.clearance, "MAX_REPAIRS", 0)
+    monkeypatch.setattr(pinik.ik.collisionproblem, "MAX_REPAIRS", 0)
     q = panda.random_configuration(np.random.default_rng(3))
     M = panda.fk(q)
     size = (0.7, 0.7, 0.7)
@@ -242,8 +256,10 @@ def test_capsules_stand_in_for_missing_collision_geometry(rprr):
             ends = [M.translation - half, M.translation + half]
             assert np.allclose(ends[0], data.oMi[g.parentJoint].translation, atol=1e-9)
             model = rprr.model  # where each joint sits on its parent (before its own motion)
-            origins = [(data.oMi[model.parents[j]] * model.jointPlacements[j]).translation
-                       for j in range(1, model.njoints)]  # fmt: skip
+            origins = [
+                (data.oMi[model.parents[j]] * model.jointPlacements[j]).translation
+                for j in range(1, model.njoints)
+            ]
             origins.append(data.oMf[rprr.tip_id].translation)
             assert min(np.linalg.norm(ends[1] - o) for o in origins) < 1e-9
     world = pinik.World()
@@ -260,8 +276,9 @@ def test_capsules_stand_in_for_missing_collision_geometry(rprr):
             continue
         M = data.oMi[g.parentJoint] * g.placement
         request, result = coal.DistanceRequest(), coal.DistanceResult()
-        coal.distance(g.geometry, coal.Transform3s(M.rotation, M.translation), wall, wall_at,
-                      request, result)  # fmt: skip
+        coal.distance(
+            g.geometry, coal.Transform3s(M.rotation, M.translation), wall, wall_at, request, result
+        )
         assert result.min_distance >= 0.0
     with pytest.raises(pinik.InvalidArgumentError):
         rprr.with_capsules(-0.01)
@@ -279,8 +296,9 @@ def test_queries_do_not_depend_on_the_queries_before(panda):
     def answers(order):
         out = {}
         for k in order:
-            pin.computeDistances(model.model, model.data, model.geometry, model.geometry_data,
-                                 qs[k])  # fmt: skip
+            pin.computeDistances(
+                model.model, model.data, model.geometry, model.geometry_data, qs[k]
+            )
             distances = [r.min_distance for r in model.geometry_data.distanceResults]
             out[k] = (distances, model.free(qs[k]))
         return out

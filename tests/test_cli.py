@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import pinik
-from pinik.cli import main
+from pinik.cli.main import main
 
 
 def run(capsys, *argv):
@@ -109,7 +109,7 @@ def test_console_script_runs():
         [
             sys.executable,
             "-m",
-            "pinik.cli",
+            "pinik.cli.main",
             "solve",
             "ur5",
             "--position",
@@ -127,7 +127,7 @@ def test_console_script_runs():
         [
             sys.executable,
             "-m",
-            "pinik.cli",
+            "pinik.cli.main",
             "solve",
             "ur5",
             "--tip",
@@ -175,11 +175,17 @@ def test_demo_world_file_blocks_a_task(capsys, tmp_path):
     # a box around the first task's start (data set I's world frame): the held object
     # would be inside it, so the task cannot be done and the summary says what collides
     scene = tmp_path / "scene.json"
-    box = {"name": "block", "type": "box", "size": [0.12, 0.12, 0.16],
-           "position": [0.33, 0.12, 0.08], "rpy": [0, 0, 0]}  # fmt: skip
+    box = {
+        "name": "block",
+        "type": "box",
+        "size": [0.12, 0.12, 0.16],
+        "position": [0.33, 0.12, 0.08],
+        "rpy": [0, 0, 0],
+    }
     scene.write_text(json.dumps([box]))
-    code, out, err = run(capsys, "demo", "--tasks", "1", "--world", str(scene), "--json",
-                         "--no-export")  # fmt: skip
+    code, out, err = run(
+        capsys, "demo", "--tasks", "1", "--world", str(scene), "--json", "--no-export"
+    )
     data = json.loads(out)
     assert code == 1 and data["obstacles"] == ["table", "floor", "block"]
     _check_demo_tasks(data)
@@ -321,12 +327,12 @@ def test_counts_and_seeds_are_checked_while_parsing(capsys, argv, message):
     ],
 )
 def test_unwritable_outputs_fail_before_the_work(capsys, argv, monkeypatch):
-    import pinik.robot
+    import pinik.model.robot
 
     def no_work(*args, **kwargs):
         raise AssertionError("the work started before the output path was checked")
 
-    monkeypatch.setattr(pinik.robot, "load_robot", no_work)
+    monkeypatch.setattr(pinik.model.robot, "load_robot", no_work)
     monkeypatch.setattr(pinik, "load_robot", no_work)
     code, out, err = run(capsys, *argv)
     assert code == 2 and "cannot write" in err and "/proc/" in err
@@ -334,8 +340,8 @@ def test_unwritable_outputs_fail_before_the_work(capsys, argv, monkeypatch):
 
 
 def test_output_check_leaves_no_file_and_refuses_folders(tmp_path):
-    from pinik.errors import OutputPathError
-    from pinik.output import writable_path
+    from pinik.core.errors import OutputPathError
+    from pinik.core.output import writable_path
 
     target = tmp_path / "new" / "deeper" / "page.html"
     assert writable_path(target) == target
@@ -345,12 +351,12 @@ def test_output_check_leaves_no_file_and_refuses_folders(tmp_path):
 
 
 def test_bench_outside_a_checkout_says_what_to_run(capsys, tmp_path, monkeypatch):
-    import pinik.cli
+    import pinik.cli.main
 
     monkeypatch.chdir(tmp_path)
     fake = tmp_path / "site" / "pinik" / "cli.py"
     fake.parent.mkdir(parents=True)
-    monkeypatch.setattr(pinik.cli, "__file__", str(fake))
+    monkeypatch.setattr(pinik.cli.main, "__file__", str(fake))
     code, _, err = run(capsys, "bench", "paths", "--seeds", "1")
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "python scripts/bench_paths.py --seeds 1" in err
@@ -403,8 +409,18 @@ def test_check_prints_the_pairs_robot_collisions_finds(capsys, block_world):
 def test_check_margin_and_json(capsys, block_world):
     robot, world = pinik.load_robot("panda"), pinik.World.from_file(block_world)
     q = np.array(PANDA_FREE, dtype=float)
-    code, out, _ = run(capsys, "check", "panda", "--q", *PANDA_FREE, "--world", block_world,
-                       "--margin", "0.05", "--json")  # fmt: skip
+    code, out, _ = run(
+        capsys,
+        "check",
+        "panda",
+        "--q",
+        *PANDA_FREE,
+        "--world",
+        block_world,
+        "--margin",
+        "0.05",
+        "--json",
+    )
     data = json.loads(out)
     expected = robot.collisions(q, world, margin=0.05)
     assert code == 0 and data["free"] is True and expected
@@ -457,17 +473,34 @@ def test_a_bad_world_file_is_one_line(capsys, tmp_path):
 
 @pytest.fixture
 def shelf_world(tmp_path):
-    return _world_file(tmp_path, [
-        {"name": "table", "type": "box", "size": [0.6, 1.0, 0.04], "position": [0.6, 0, 0.2]},
-        {"name": "block", "type": "box", "size": [0.1, 0.1, 0.3], "position": [0.45, 0, 0.4]},
-    ])  # fmt: skip
+    return _world_file(
+        tmp_path,
+        [
+            {"name": "table", "type": "box", "size": [0.6, 1.0, 0.04], "position": [0.6, 0, 0.2]},
+            {"name": "block", "type": "box", "size": [0.1, 0.1, 0.3], "position": [0.45, 0, 0.4]},
+        ],
+    )
 
 
 def test_solve_with_a_world_prints_status_and_a_free_clearance(capsys, shelf_world):
     robot = pinik.load_robot("panda", tip="panda_hand")
     world = pinik.World.from_file(shelf_world)
-    argv = ["solve", "panda", "--tip", "panda_hand", "--position", "0.45", "0.2", "0.45",
-            "--rpy", "3.14159", "0", "0", "--world", shelf_world]  # fmt: skip
+    argv = [
+        "solve",
+        "panda",
+        "--tip",
+        "panda_hand",
+        "--position",
+        "0.45",
+        "0.2",
+        "0.45",
+        "--rpy",
+        "3.14159",
+        "0",
+        "0",
+        "--world",
+        shelf_world,
+    ]
     code, out, err = run(capsys, *argv, "--json")
     assert code == 0, err
     data = json.loads(out)
@@ -488,9 +521,22 @@ def test_track_with_a_world_prints_each_clearance(capsys, shelf_world, tmp_path)
     world = pinik.World.from_file(shelf_world)
     points = tmp_path / "points.csv"
     np.savetxt(points, [[0.45, 0.25, 0.45], [0.45, 0.2, 0.45]], delimiter=",")
-    code, out, err = run(capsys, "track", "panda", "--tip", "panda_hand", "--points", str(points),
-                         "--target", "position", "--world", shelf_world, "--k-best", "2",
-                         "--json")  # fmt: skip
+    code, out, err = run(
+        capsys,
+        "track",
+        "panda",
+        "--tip",
+        "panda_hand",
+        "--points",
+        str(points),
+        "--target",
+        "position",
+        "--world",
+        shelf_world,
+        "--k-best",
+        "2",
+        "--json",
+    )
     assert code == 0, err
     data = json.loads(out)
     assert data["status"] == ("reached" if all(data["reached"]) else "not_reached")
@@ -535,15 +581,33 @@ def test_batch_poses_npy_equal_solve_and_reach_the_poses(capsys, tmp_path, ur5_p
     robot, T = ur5_poses
     np.save(tmp_path / "T.npy", T)
     out = tmp_path / "res" / "b.npz"
-    code, text, err = run(capsys, "batch", "ur5", "--tip", "tool0", "--poses",
-                          str(tmp_path / "T.npy"), "--out", str(out), "--quiet")  # fmt: skip
+    code, text, err = run(
+        capsys,
+        "batch",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--poses",
+        str(tmp_path / "T.npy"),
+        "--out",
+        str(out),
+        "--quiet",
+    )
     assert code == 0, err
     assert text.startswith("12 targets: 12 reached, 0 not reached in ") and str(out) in text
     assert err == ""  # --quiet: no progress bar
     with np.load(out) as f:
         a = {k: f[k] for k in f.files}
-    assert {"reached", "done", "q", "position_error", "orientation_error", "cost",
-            "solution_counts", "stop_reasons"} <= set(a)  # fmt: skip
+    assert {
+        "reached",
+        "done",
+        "q",
+        "position_error",
+        "orientation_error",
+        "cost",
+        "solution_counts",
+        "stop_reasons",
+    } <= set(a)
     assert "solutions" not in a and a["q"].shape == (12, robot.nq)
     assert a["done"].all() and a["reached"].all() and (a["solution_counts"] == 1).all()
     targets = pinik.Targets.poses(T)
@@ -562,9 +626,22 @@ def test_batch_positions_csv_with_several_solutions(capsys, tmp_path, ur5_poses)
     P = T[:6, :3, 3]
     np.savetxt(tmp_path / "P.csv", P, delimiter=",")
     out = tmp_path / "p.npz"
-    code, text, err = run(capsys, "batch", "ur5", "--tip", "tool0", "--positions",
-                          str(tmp_path / "P.csv"), "--out", str(out), "--max-solutions", "3",
-                          "--seed", "5", "--json")  # fmt: skip
+    code, text, err = run(
+        capsys,
+        "batch",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--positions",
+        str(tmp_path / "P.csv"),
+        "--out",
+        str(out),
+        "--max-solutions",
+        "3",
+        "--seed",
+        "5",
+        "--json",
+    )
     assert code == 0, err
     summary = json.loads(text)  # the progress bar went to stderr
     assert "6/6" in err
@@ -590,16 +667,40 @@ def test_batch_positions_csv_with_several_solutions(capsys, tmp_path, ur5_poses)
 def test_batch_poses_csv_rows_and_upright(capsys, tmp_path, ur5_poses):
     robot, T = ur5_poses
     np.savetxt(tmp_path / "T.csv", T[:4].reshape(4, 16), delimiter=",")
-    code, _, err = run(capsys, "batch", "ur5", "--tip", "tool0", "--poses", str(tmp_path / "T.csv"),
-                       "--out", str(tmp_path / "t.npz"), "--quiet")  # fmt: skip
+    code, _, err = run(
+        capsys,
+        "batch",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--poses",
+        str(tmp_path / "T.csv"),
+        "--out",
+        str(tmp_path / "t.npz"),
+        "--quiet",
+    )
     assert code == 0, err
     with np.load(tmp_path / "t.npz") as f:
         q = f["q"]
     assert all(max(fk_errors(robot, q[i], T[i])) <= 1e-6 for i in range(4))
     np.save(tmp_path / "U.npy", T[:4, :3, 3])
-    code, text, err = run(capsys, "batch", "ur5", "--tip", "tool0", "--upright",
-                          str(tmp_path / "U.npy"), "--axis", "0", "0", "-1",
-                          "--out", str(tmp_path / "u.npz"), "--json", "--quiet")  # fmt: skip
+    code, text, err = run(
+        capsys,
+        "batch",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--upright",
+        str(tmp_path / "U.npy"),
+        "--axis",
+        "0",
+        "0",
+        "-1",
+        "--out",
+        str(tmp_path / "u.npz"),
+        "--json",
+        "--quiet",
+    )
     assert code == 0, err
     assert json.loads(text)["kind"] == "upright"
     with np.load(tmp_path / "u.npz") as f:
@@ -653,9 +754,21 @@ def test_batch_checkpoint_resumes_without_solving_again(capsys, tmp_path, ur5_po
     robot, T = ur5_poses
     np.save(tmp_path / "P.npy", T[:, :3, 3])
     folder = tmp_path / "ck"
-    argv = ["batch", "ur5", "--tip", "tool0", "--positions", str(tmp_path / "P.npy"),
-            "--checkpoint", str(folder), "--chunk-size", "5", "--workers", "1",
-            "--quiet"]  # fmt: skip
+    argv = [
+        "batch",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--positions",
+        str(tmp_path / "P.npy"),
+        "--checkpoint",
+        str(folder),
+        "--chunk-size",
+        "5",
+        "--workers",
+        "1",
+        "--quiet",
+    ]
     code, first, err = run(capsys, *argv, "--out", str(tmp_path / "a.npz"))
     assert code == 0 and "resumed" not in first, err
     chunks = sorted(folder.glob("chunk_*.npz"))
@@ -671,13 +784,14 @@ def test_batch_checkpoint_resumes_without_solving_again(capsys, tmp_path, ur5_po
         assert np.array_equal(a["q"], b["q"]) and np.array_equal(a["reached"], b["reached"])
 
 
-def test_batch_interrupted_writes_what_is_done_and_exits_130(capsys, tmp_path, ur5_poses,
-                                                             monkeypatch):  # fmt: skip
-    import pinik.batch
+def test_batch_interrupted_writes_what_is_done_and_exits_130(
+    capsys, tmp_path, ur5_poses, monkeypatch
+):
+    import pinik.batch.solve
 
     robot, T = ur5_poses
     np.save(tmp_path / "T.npy", T)
-    solved = pinik.batch.first_chunk
+    solved = pinik.batch.solve.first_chunk
     calls = []
 
     def ctrl_c_on_the_second_chunk(*args, **kwargs):
@@ -686,11 +800,24 @@ def test_batch_interrupted_writes_what_is_done_and_exits_130(capsys, tmp_path, u
             raise KeyboardInterrupt
         return solved(*args, **kwargs)
 
-    monkeypatch.setattr(pinik.batch, "first_chunk", ctrl_c_on_the_second_chunk)
+    monkeypatch.setattr(pinik.batch.solve, "first_chunk", ctrl_c_on_the_second_chunk)
     out = tmp_path / "o.npz"
-    argv = ["batch", "ur5", "--tip", "tool0", "--poses", str(tmp_path / "T.npy"), "--out",
-            str(out), "--checkpoint", str(tmp_path / "ck"), "--chunk-size", "4",
-            "--workers", "1"]  # fmt: skip
+    argv = [
+        "batch",
+        "ur5",
+        "--tip",
+        "tool0",
+        "--poses",
+        str(tmp_path / "T.npy"),
+        "--out",
+        str(out),
+        "--checkpoint",
+        str(tmp_path / "ck"),
+        "--chunk-size",
+        "4",
+        "--workers",
+        "1",
+    ]
     code, text, err = run(capsys, *argv)
     assert code == 130
     assert text.startswith("interrupted: 12 targets: 4 reached, 0 not reached, 8 not done")
@@ -702,7 +829,7 @@ def test_batch_interrupted_writes_what_is_done_and_exits_130(capsys, tmp_path, u
     assert all(
         np.array_equal(q[i], pinik.solve(robot, targets[i], seed=i).best.q) for i in range(4)
     )
-    monkeypatch.setattr(pinik.batch, "first_chunk", solved)
+    monkeypatch.setattr(pinik.batch.solve, "first_chunk", solved)
     code, text, _ = run(capsys, *argv, "--quiet")  # the same call resumes and finishes
     assert code == 0 and "4 of them resumed" in text and "12 reached" in text
 
@@ -719,15 +846,32 @@ def test_batch_ctrl_c_on_workers_exits_130_with_the_done_targets(tmp_path, ur5_p
     np.save(tmp_path / "T.npy", T)
     env = {**os.environ, "PYTHONPATH": str(Path(pinik.__file__).resolve().parents[1])}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pinik.cli", "batch", "ur5", "--tip", "tool0", "--poses",
-         str(tmp_path / "T.npy"), "--all", "--workers", "2", "--chunk-size", "4",
-         "--out", str(tmp_path / "o.npz"), "--checkpoint", str(tmp_path / "ck")],
+        [
+            sys.executable,
+            "-m",
+            "pinik.cli.main",
+            "batch",
+            "ur5",
+            "--tip",
+            "tool0",
+            "--poses",
+            str(tmp_path / "T.npy"),
+            "--all",
+            "--workers",
+            "2",
+            "--chunk-size",
+            "4",
+            "--out",
+            str(tmp_path / "o.npz"),
+            "--checkpoint",
+            str(tmp_path / "ck"),
+        ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         env=env,
         start_new_session=True,  # its own process group, as a terminal gives a command
-    )  # fmt: skip
+    )
     try:
         waited = time.perf_counter()
         while (
@@ -1027,7 +1171,7 @@ _USER_ERRORS = {
 def _subcommands():
     import argparse
 
-    from pinik.cli import build_parser
+    from pinik.cli.main import build_parser
 
     action = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     return sorted(action.choices)

@@ -1,4 +1,4 @@
-"""The closest free configuration of a target reached only in collision (pinik.closest).
+"""The closest free configuration of a target reached only in collision (pinik.ik.closest).
 
 Each case's answer is held to a witness: the same target moved out of the
 obstacle step by step (the issue's table and shelf; up for the table, out of
@@ -19,7 +19,7 @@ from collision_check import IndependentCheck
 from scipy.optimize import linprog, nnls
 
 import pinik
-from pinik.closest import least_squares_above
+from pinik.ik.closest import least_squares_above
 
 BOXES = [  # (size, centre) [m], in the robot's base frame
     ((0.8, 1.2, 0.05), (0.6, 0.0, 0.175)),  # a thin table top

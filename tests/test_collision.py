@@ -5,8 +5,8 @@ import pinocchio as pin
 import pytest
 from grasp_check import hand, independent
 
-from pinik.collision import HandCollisions, self_collision_pairs
-from pinik.objects import Sphere
+from pinik.collision.hand import HandCollisions, self_collision_pairs
+from pinik.collision.shapes import Sphere
 
 
 def _joint(h, name):

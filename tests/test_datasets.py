@@ -6,15 +6,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pinik.datasets import (
+from pinik.apps.datasets import (
     DATASET_NAMES,
     Dataset,
     InvalidDatasetError,
     UnknownDatasetError,
     load_dataset,
 )
-from pinik.errors import PinikError
-from pinik.resources import scenes_dir
+from pinik.core.errors import PinikError
+from pinik.core.resources import scenes_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 NAMES = ["I", "II"]

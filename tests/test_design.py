@@ -15,9 +15,9 @@ import pytest
 from helpers import PLANAR_L1, PLANAR_L2, planar_urdf
 
 import pinik
-from pinik.cli import main
-from pinik.design import in_base_frame, joint_margin, manipulability
-from pinik.placement import placement_scores
+from pinik.analysis.design import in_base_frame, joint_margin, manipulability
+from pinik.analysis.placement import placement_scores
+from pinik.cli.main import main
 
 L1, L2 = PLANAR_L1, PLANAR_L2
 CENTRE = np.array([0.3, 0.2, 0.0])
@@ -56,9 +56,11 @@ def test_the_ring_is_reached_from_its_centre_and_not_from_5_cm_off(arm, centred)
     assert np.all(off.solutions[far] == 0) and np.isnan(off.manipulability[far]).all()
     assert not off.all_reached
     # the ranking puts the centred base first
-    comparison = pinik.compare_designs({"off": arm, "centred": arm}, POINTS,
-                                       bases={"off": _at(CENTRE + [0.05, 0, 0]),
-                                              "centred": _at(CENTRE)})  # fmt: skip
+    comparison = pinik.compare_designs(
+        {"off": arm, "centred": arm},
+        POINTS,
+        bases={"off": _at(CENTRE + [0.05, 0, 0]), "centred": _at(CENTRE)},
+    )
     assert comparison.ranking == ("centred", "off")
     assert np.array_equal(comparison.reports["centred"].solutions, centred.solutions)
 
@@ -79,10 +81,12 @@ def test_manipulability_against_a_finite_difference_jacobian(arm):
     for _ in range(5):
         q = arm.random_configuration(rng)
         h = 1e-6
-        J = np.column_stack([
-            (arm.fk(q + h * e).translation - arm.fk(q - h * e).translation) / (2 * h)
-            for e in np.eye(2)
-        ])  # fmt: skip
+        J = np.column_stack(
+            [
+                (arm.fk(q + h * e).translation - arm.fk(q - h * e).translation) / (2 * h)
+                for e in np.eye(2)
+            ]
+        )
         expected = np.sqrt(np.linalg.det(J.T @ J))  # 3 x 2: det(J Jᵀ) is 0, det(Jᵀ J) is not
         target = pinik.Target.position(arm.fk(q).translation)
         assert manipulability(arm, q, target) == pytest.approx(expected, rel=1e-6)
@@ -169,8 +173,10 @@ def test_placement_scores_measure_the_reach_deficit(arm):
 
 
 def test_paths_are_tracked_in_the_base_frame(arm):
-    arc = CENTRE + 0.6 * np.c_[np.cos(np.linspace(0, 1, 8)), np.sin(np.linspace(0, 1, 8)),
-                               np.zeros(8)]  # fmt: skip
+    arc = (
+        CENTRE
+        + 0.6 * np.c_[np.cos(np.linspace(0, 1, 8)), np.sin(np.linspace(0, 1, 8)), np.zeros(8)]
+    )
     report = pinik.evaluate_design(arm, POINTS[:2], paths=[arc], base=_at(CENTRE), seed=4)
     (stats,) = report.paths
     direct = pinik.track(arm, arc - CENTRE, seed=4)
@@ -189,10 +195,12 @@ def test_a_world_counts_collision_free_solutions():
     local = world.copy()
     local.remove("post")
     local.add_box("post", (0.06, 0.06, 0.2), pin.SE3(np.eye(3), np.array([0.45, 0.22, 0.0])))
-    many = pinik.solve_many(arm, pinik.Targets.positions(POINTS - CENTRE), all_solutions=True,
-                            progress=False)  # fmt: skip
-    expected = [sum(not arm.collisions(q, local) for q in many.solutions(i))
-                for i in range(len(POINTS))]  # fmt: skip
+    many = pinik.solve_many(
+        arm, pinik.Targets.positions(POINTS - CENTRE), all_solutions=True, progress=False
+    )
+    expected = [
+        sum(not arm.collisions(q, local) for q in many.solutions(i)) for i in range(len(POINTS))
+    ]
     assert report.free_solutions.tolist() == expected
     assert min(expected) < 2  # the post does block some solutions
     for i in np.flatnonzero(report.reachable):
@@ -237,16 +245,39 @@ def test_cli_design_and_place_print_json(tmp_path, capsys):
     urdf.write_text(_urdf())
     points = tmp_path / "ring.csv"
     np.savetxt(points, POINTS - CENTRE, delimiter=",")
-    code = main(["design", str(urdf), "--points", str(points), "--target", "position", "--json",
-                 "--html", str(tmp_path / "d.html")])  # fmt: skip
+    code = main(
+        [
+            "design",
+            str(urdf),
+            "--points",
+            str(points),
+            "--target",
+            "position",
+            "--json",
+            "--html",
+            str(tmp_path / "d.html"),
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and out["ranking"] == [str(urdf)]
     report = out["reports"][str(urdf)]
     assert report["all_reached"] and report["solutions"] == [2] * 12
     assert (tmp_path / "d.html").is_file()
     region = ["--region", "-0.1", "-0.1", "0.1", "0.1"]
-    code = main(["place", str(urdf), "--points", str(points), "--target", "position", *region,
-                 "--candidates", "2", "--json"])  # fmt: skip
+    code = main(
+        [
+            "place",
+            str(urdf),
+            "--points",
+            str(points),
+            "--target",
+            "position",
+            *region,
+            "--candidates",
+            "2",
+            "--json",
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and 1 <= len(out["placements"]) <= 2
     x, y, _ = out["placements"][0]["xy_yaw"]
@@ -260,25 +291,34 @@ def test_cli_design_and_place_print_json(tmp_path, capsys):
 def cluster():
     distributed = pytest.importorskip("dask.distributed")
     with (
-        distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                                 protocol="tcp://", dashboard_address=None) as cluster,
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=2,
+            processes=False,
+            protocol="tcp://",
+            dashboard_address=None,
+        ) as cluster,
         distributed.Client(cluster) as client,
-    ):  # fmt: skip
+    ):
         yield cluster, client
 
 
 def test_a_design_on_dask_equals_the_design_here(arm, centred, cluster):
     _, client = cluster
-    arc = CENTRE + 0.6 * np.c_[np.cos(np.linspace(0, 1, 5)), np.sin(np.linspace(0, 1, 5)),
-                               np.zeros(5)]  # fmt: skip
+    arc = (
+        CENTRE
+        + 0.6 * np.c_[np.cos(np.linspace(0, 1, 5)), np.sin(np.linspace(0, 1, 5)), np.zeros(5)]
+    )
     there = pinik.evaluate_design(arm, POINTS, base=_at(CENTRE), client=client, paths=[arc])
     for name in ("reachable", "solutions", "manipulability", "joint_margin", "q"):
         assert np.array_equal(getattr(there, name), getattr(centred, name))
     # paths have no Dask path: they are tracked here, as without a client
-    assert there.paths == pinik.evaluate_design(arm, POINTS[:1], base=_at(CENTRE),
-                                                paths=[arc]).paths  # fmt: skip
-    comparison = pinik.compare_designs({"a": arm, "b": arm}, POINTS, bases=_at(CENTRE),
-                                       client=client)  # fmt: skip
+    assert (
+        there.paths == pinik.evaluate_design(arm, POINTS[:1], base=_at(CENTRE), paths=[arc]).paths
+    )
+    comparison = pinik.compare_designs(
+        {"a": arm, "b": arm}, POINTS, bases=_at(CENTRE), client=client
+    )
     assert np.array_equal(comparison.reports["b"].q, centred.q)
 
 

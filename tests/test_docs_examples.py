@@ -140,7 +140,7 @@ def test_the_pages_have_shell_commands():
 
 @pytest.mark.parametrize("page", [p for p in ALL_PAGES if shell_commands(p)], ids=lambda p: p.stem)
 def test_every_shell_command_parses(page, capsys):
-    from pinik.cli import build_parser
+    from pinik.cli.main import build_parser
 
     for line, argv in shell_commands(page):
         if "--help" in argv or "--version" in argv:

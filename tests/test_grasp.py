@@ -8,9 +8,10 @@ import pytest
 from grasp_check import assert_valid_grasp, hand, independent, reachable_goals
 
 import pinik
-from pinik.grasp import Grasper, grasp, virtual_wrists
-from pinik.objects import Box, Cylinder, Sphere, grasp_goals
-from pinik.search import Stream
+from pinik.collision.shapes import Box, Cylinder, Sphere
+from pinik.core.stream import Stream
+from pinik.hands.goals import grasp_goals
+from pinik.hands.grasp import Grasper, grasp, virtual_wrists
 
 
 @pytest.mark.parametrize("name", ["human_hand", "paper_hand", "allegro"])

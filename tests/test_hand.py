@@ -6,7 +6,7 @@ import pytest
 from grasp_check import hand
 
 import pinik
-from pinik.hand import load_hand
+from pinik.hands.hand import load_hand
 
 
 def test_human_hand_structure():

@@ -16,7 +16,7 @@ import pytest
 
 import pinik
 from pinik import kernels as K
-from pinik.errors import (
+from pinik.core.errors import (
     FrameNotOnPathError,
     InvalidURDFError,
     JointLimitError,
@@ -29,8 +29,19 @@ from pinik.errors import (
 LIMIT = '<limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/>'
 
 
-def joint(name, kind, parent, child, xyz="0 0 0.1", rpy="0 0 0", axis="0 0 1", lo=-2, hi=2,
-          extra="", limit=True):  # fmt: skip
+def joint(
+    name,
+    kind,
+    parent,
+    child,
+    xyz="0 0 0.1",
+    rpy="0 0 0",
+    axis="0 0 1",
+    lo=-2,
+    hi=2,
+    extra="",
+    limit=True,
+):
     lim = LIMIT.format(lo=lo, hi=hi) if limit and kind != "fixed" else ""
     ax = f'<axis xyz="{axis}"/>' if kind != "fixed" else ""
     return (
@@ -99,7 +110,7 @@ def test_link_and_joint_with_the_same_name_load_and_solve(kind):
 
 
 def test_find_frame_prefers_the_link():
-    from pinik.robot import find_frame
+    from pinik.model.robot import find_frame
 
     model = pin.buildModelFromXML(same_name_urdf("fixed"))
     fid = find_frame(model, "hand")
@@ -226,16 +237,33 @@ def gripper_urdf(follower_limits=(-2, 2), swap=False):
     mimic = '<mimic joint="fa" multiplier="1.5" offset="0.1"/>'
     jaw = f'<mimic joint="{left}" multiplier="-1" offset="0"/>'
     joints = arm_joints() + [
-        joint("fa", "revolute", "l3", "fa_link",
-              "0.02 0 0.1", axis="1 0 0", lo=-1, hi=1),
-        joint("fb", "revolute", "fa_link", "fb_link", "0 0 0.05", axis="1 0 0",
-              lo=lo, hi=hi, extra=mimic),
+        joint("fa", "revolute", "l3", "fa_link", "0.02 0 0.1", axis="1 0 0", lo=-1, hi=1),
+        joint(
+            "fb",
+            "revolute",
+            "fa_link",
+            "fb_link",
+            "0 0 0.05",
+            axis="1 0 0",
+            lo=lo,
+            hi=hi,
+            extra=mimic,
+        ),
         joint("tipj", "fixed", "fb_link", "finger_tip", "0 0.01 0.04"),
         joint(left, "prismatic", "l3", "left_jaw", "0 0.02 0.1", axis="0 1 0", lo=0, hi=0.04),
-        joint(right, "prismatic", "l3", "right_jaw", "0 -0.02 0.1", axis="0 1 0",
-              lo=-0.04, hi=0, extra=jaw),
+        joint(
+            right,
+            "prismatic",
+            "l3",
+            "right_jaw",
+            "0 -0.02 0.1",
+            axis="0 1 0",
+            lo=-0.04,
+            hi=0,
+            extra=jaw,
+        ),
         joint("rt", "fixed", "right_jaw", "right_tip", "0 0 0.04"),
-    ]  # fmt: skip
+    ]
     links = ARM_LINKS + ["fa_link", "fb_link", "finger_tip", "left_jaw", "right_jaw", "right_tip"]
     return urdf(links, joints)
 
@@ -274,8 +302,9 @@ def test_solutions_keep_the_mimic_rule(tip, rules):
     text = gripper_urdf()
     robot = pinik.load_robot(text, tip=tip)
     goal = robot.fk(robot.random_configuration(11)).translation
-    res = pinik.solve(robot, pinik.Target.position(goal), all_solutions=True, seed=0,
-                      max_solutions=5)  # fmt: skip
+    res = pinik.solve(
+        robot, pinik.Target.position(goal), all_solutions=True, seed=0, max_solutions=5
+    )
     assert res.reached and res.solutions
     for sol in res.solutions:
         _rule_holds(robot, sol.q, rules)
@@ -305,8 +334,13 @@ def _check_kernel(robot, n=10, tol=1e-12):
         for k in range(robot.dof):
             d = np.zeros(robot.dof)
             d[k] = h
-            K.fk_batch(np.array([theta + d, theta - d]), chain.links, chain.axes,
-                       Rs := np.empty((2, 3, 3)), ps := np.empty((2, 3)))  # fmt: skip
+            K.fk_batch(
+                np.array([theta + d, theta - d]),
+                chain.links,
+                chain.axes,
+                Rs := np.empty((2, 3, 3)),
+                ps := np.empty((2, 3)),
+            )
             assert np.allclose((ps[0] - ps[1]) / (2 * h), J[:3, k], atol=1e-6)
             w = pin.log3(Rs[0] @ Rs[1].T) / (2 * h)
             assert np.allclose(w, J[3:, k], atol=1e-6)
@@ -497,7 +531,7 @@ def test_hand_with_mimic_joints_is_refused_not_decoupled():
 
 
 def _paper_arm_text() -> str:
-    from pinik.resources import models_dir
+    from pinik.core.resources import models_dir
 
     return (models_dir() / "paper_arm.urdf").read_text()
 

@@ -5,11 +5,12 @@ import pytest
 from helpers import robot  # noqa: F401  (fixtures)
 
 import pinik
-from pinik.local import ChainProblem
-from pinik.search import Stream, minimize
-from pinik.settings import resolve_settings
-from pinik.solve import mode_options
-from pinik.targets import objective
+from pinik.core.stream import Stream
+from pinik.ik.local import ChainProblem
+from pinik.ik.settings import resolve_settings
+from pinik.ik.solve import mode_options
+from pinik.ik.targets import objective
+from pinik.search.minimize import minimize
 
 
 @pytest.mark.parametrize("distance", [0.05, 0.15, 0.199, 0.201, 0.25, 0.29, 0.31, 0.5])
@@ -27,9 +28,16 @@ def test_compiled_objective_matches_the_reference_around_the_repulsion_cut_off(u
         theta[joint] += distance
         compiled = problem.objective(theta[None], known[None])[0]
         plain = problem.objective(theta[None], np.empty((0, ur5.dof)))[0]
-        reference = objective(ur5, target, ur5.q_from_theta(theta), alpha=settings.alpha,
-                              metric=settings.metric, known=known[None], gamma=settings.gamma,
-                              u=settings.distinct)  # fmt: skip
+        reference = objective(
+            ur5,
+            target,
+            ur5.q_from_theta(theta),
+            alpha=settings.alpha,
+            metric=settings.metric,
+            known=known[None],
+            gamma=settings.gamma,
+            u=settings.distinct,
+        )
         assert compiled == pytest.approx(reference, abs=1e-9)
         per_joint = settings.distinct / ur5.dof
         if distance < settings.distinct:

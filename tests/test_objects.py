@@ -9,7 +9,8 @@ import pytest
 from grasp_check import hand
 
 import pinik
-from pinik.objects import Box, Cylinder, Sphere, fingertip_radius, grasp_goals, parse_object
+from pinik.collision.shapes import Box, Cylinder, Sphere, parse_object
+from pinik.hands.goals import fingertip_radius, grasp_goals
 
 
 def test_parse_object():

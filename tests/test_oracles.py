@@ -69,7 +69,7 @@ def test_ur5_all_solutions_are_the_analytic_set(ur5):
 
 def test_critical_distance_ball_holds_its_share_of_the_cube():
     """r_k is the radius of a ball of volume σ·log(kN)/(kN) (hand-written ball volumes)."""
-    from pinik.search import critical_distance
+    from pinik.search.minimize import critical_distance
 
     volume = {1: lambda r: 2 * r, 2: lambda r: np.pi * r**2, 3: lambda r: 4 / 3 * np.pi * r**3}
     for k in (10, 100, 5000):
@@ -85,7 +85,7 @@ def test_critical_distance_ball_holds_its_share_of_the_cube():
 
 def test_bayes_estimate_hand_values():
     """W = w(n − 1)/(n − w − 2), worked by hand; no estimate while n ≤ w + 2."""
-    from pinik.search import bayes_estimate
+    from pinik.search.minimize import bayes_estimate
 
     assert bayes_estimate(2, 20) == pytest.approx(2.375)  # 2·19/16
     assert bayes_estimate(5, 30) == pytest.approx(145 / 23)
@@ -96,7 +96,7 @@ def test_bayes_estimate_hand_values():
 
 def test_compiled_repulsion_is_eq2_by_hand(ur5):
     """The compiled objective's repulsion, worked by hand: gated by the whole distance < u."""
-    from pinik.local import ChainProblem
+    from pinik.ik.local import ChainProblem
 
     settings = pinik.Settings()
     u, gamma = settings.distinct, settings.gamma

@@ -148,8 +148,8 @@ def test_page_meshes_hold_16_bit_indices_that_stay_inside_their_vertices(ur5_pag
 
 
 def test_the_demo_page_is_small_and_its_ghosts_share_the_rigs_geometry(tmp_path, capsys):
-    from pinik.demo import run_demo
-    from pinik.transport import attach_hand
+    from pinik.apps.demo import run_demo
+    from pinik.apps.rig import attach_hand
 
     page = tmp_path / "demo.html"
     assert run_demo(export=page) == 0
@@ -220,7 +220,8 @@ def test_a_dae_visual_takes_the_colour_that_covers_most_of_it(tmp_path):
 
 @pytest.fixture(scope="module")
 def grasped():
-    from pinik.objects import grasp_goals, parse_object
+    from pinik.collision.shapes import parse_object
+    from pinik.hands.goals import grasp_goals
 
     hand = pinik.load_hand("human_hand")
     obj = parse_object("cylinder:0.03,0.15", pin.SE3(np.eye(3), np.array([0.1, 0.0, 0.05])))

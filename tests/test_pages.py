@@ -62,7 +62,7 @@ def test_reachability_page_places_the_cloud_at_the_base():
 
 
 def test_demo_page_ghosts_are_translucent_and_it_shows_the_virtual_grasp(tmp_path, capsys):
-    from pinik.demo import run_demo
+    from pinik.apps.demo import run_demo
     from pinik.viz import chain_geometry
 
     page = tmp_path / "demo.html"
@@ -80,7 +80,7 @@ def test_demo_page_ghosts_are_translucent_and_it_shows_the_virtual_grasp(tmp_pat
     # the chosen task's virtual shut chain, goals and sticks
     chain = [c for c in drawn if c["path"].startswith("/meshcat/virtual/chain/visuals/")]
     hand = pinik.load_hand("human_hand")
-    from pinik.virtual import virtual_chain
+    from pinik.hands.virtual import virtual_chain
 
     assert len(chain) == chain_geometry(virtual_chain(hand).robot.model).ngeoms
     paths = {c["path"] for c in drawn}

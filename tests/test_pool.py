@@ -11,7 +11,7 @@ from grasp_check import hand, reachable_goals
 from helpers import interrupted_run
 
 import pinik
-from pinik.pool import use_processes
+from pinik.parallel.pool import use_processes
 
 
 def _poses(robot, n, seed=0):
@@ -58,10 +58,14 @@ def test_array_targets_are_the_targets_one_by_one(ur5):
     "make, match",
     [
         (lambda T: pinik.Targets.poses(T[:, :3, :3]), r"shape \(n, 4, 4\)"),
-        (lambda T: pinik.Targets.poses(np.where(np.arange(4)[:, None, None] == 2, np.nan, T)),
-         r"\[2\] contains NaN"),
-        (lambda T: pinik.Targets.poses(T * np.array([1.1, 1.1, 1.1, 1.0])[None, :, None]),
-         "rotation 0 is not a rotation"),
+        (
+            lambda T: pinik.Targets.poses(np.where(np.arange(4)[:, None, None] == 2, np.nan, T)),
+            r"\[2\] contains NaN",
+        ),
+        (
+            lambda T: pinik.Targets.poses(T * np.array([1.1, 1.1, 1.1, 1.0])[None, :, None]),
+            "rotation 0 is not a rotation",
+        ),
         (lambda T: pinik.Targets.poses(T * 1.1), "pose 0 is not a rigid motion"),
         (lambda T: pinik.Targets.poses(T @ np.diag([1.0, 1, -1, 1])), "rotation 0 .*reflection"),
         (lambda T: pinik.Targets.positions(T[:, :2, 3]), r"shape \(n, 3\)"),
@@ -69,7 +73,7 @@ def test_array_targets_are_the_targets_one_by_one(ur5):
         (lambda T: pinik.Targets.upright(T[:, :3, 3], axis=np.ones((3, 3))), r"\(4, 3\)"),
         (lambda T: pinik.Targets.of([1, 2]), r"targets\[0\]: target must be a pinik.Target"),
     ],
-)  # fmt: skip
+)
 def test_bad_array_targets_name_the_row(ur5, make, match):
     T = _poses(ur5, 4)
     with pytest.raises(pinik.InvalidTargetError, match=match):
@@ -125,8 +129,9 @@ def test_unreachable_and_bad_entries_are_flagged_in_the_arrays(ur5):
 
 def test_several_solutions_in_arrays(ur5):
     targets = pinik.Targets.poses(_poses(ur5, 4, seed=5))
-    batch = pinik.solve_many(ur5, targets, all_solutions=True, workers=1, chunk_size=2,
-                             progress=False)  # fmt: skip
+    batch = pinik.solve_many(
+        ur5, targets, all_solutions=True, workers=1, chunk_size=2, progress=False
+    )
     for i in range(4):
         one = pinik.solve(ur5, targets[i], all_solutions=True, seed=i)
         _same(batch[i], one)
@@ -189,7 +194,7 @@ def test_a_pool_serves_several_robots_and_batches(ur5, panda):
         pool.start()
         assert "running" in repr(pool)
         a = pinik.solve_many(ur5, u, pool=pool, chunk_size=8, progress=False)
-        b = pool.solve_many(panda, p, seed=3, chunk_size=8, progress=False)
+        b = pinik.solve_many(panda, p, seed=3, chunk_size=8, progress=False, pool=pool)
         c = pinik.solve_many(ur5, u, pool=pool, all_solutions=True, chunk_size=8, progress=False)
     assert "closed" in repr(pool)
     for i in range(0, 40, 7):
@@ -220,8 +225,9 @@ def test_a_pool_whose_worker_dies_reruns_its_chunks_and_goes_on(ur5):
         victim = next(iter(pool._executor._processes))  # noqa: SLF001 - a worker's pid
         timer = threading.Timer(0.05, os.kill, (victim, signal.SIGKILL))
         timer.start()
-        batch = pinik.solve_many(ur5, u, pool=pool, all_solutions=True, chunk_size=4,
-                                 progress=False)  # fmt: skip
+        batch = pinik.solve_many(
+            ur5, u, pool=pool, all_solutions=True, chunk_size=4, progress=False
+        )
         timer.join()
         assert victim not in (pool._executor._processes if pool._executor else {})  # noqa: SLF001
         after = pinik.solve_many(ur5, u[:10], pool=pool, progress=False)

@@ -143,12 +143,13 @@ def test_blocks_do_not_change_the_map(annulus_map, small_blocks):
 
 def test_blocks_on_one_pool_give_the_same_map(annulus_map, small_blocks):
     with pinik.Pool(2) as pool:
-        on_pool = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
-                                     pool=pool)  # fmt: skip
+        on_pool = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, pool=pool)
     _same_map(on_pool, annulus_map)
     # workers=2: one pool of two processes for every block
-    _same_map(pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
-                                 workers=2), annulus_map)  # fmt: skip
+    _same_map(
+        pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=2),
+        annulus_map,
+    )
 
 
 def _chunks(folder):
@@ -166,8 +167,10 @@ def test_a_map_resumes_from_its_checkpoint(annulus_map, small_blocks, tmp_path):
     assert reached_blocks[0] == "block_00000" and len(reached_blocks) >= 2
     assert len(list((folder / "solutions").iterdir())) >= 2
     saved = _chunks(folder)
-    lost = [next((folder / "reached" / "block_00001").glob("chunk_*.npz")),
-            next((folder / "solutions" / "block_00000").glob("chunk_*.npz"))]  # fmt: skip
+    lost = [
+        next((folder / "reached" / "block_00001").glob("chunk_*.npz")),
+        next((folder / "solutions" / "block_00000").glob("chunk_*.npz")),
+    ]
     for p in lost:
         p.unlink()
     again = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), **run)
@@ -183,7 +186,7 @@ def test_a_map_resumes_from_its_checkpoint(annulus_map, small_blocks, tmp_path):
 
 
 def test_an_interrupted_map_raises_and_resumes(annulus_map, small_blocks, tmp_path, monkeypatch):
-    real = pinik.reach.solve_many
+    real = pinik.analysis.reach.solve_many
     calls = []
 
     def interrupted_on_the_third_block(*args, **kwargs):
@@ -196,13 +199,15 @@ def test_an_interrupted_map_raises_and_resumes(annulus_map, small_blocks, tmp_pa
     folder = tmp_path / "map"
     monkeypatch.setattr(pinik.reach, "solve_many", interrupted_on_the_third_block)
     with pytest.raises(KeyboardInterrupt):
-        pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1,
-                           checkpoint=folder)  # fmt: skip
+        pinik.reachability(
+            _planar_arm(), REGION, (12, 12, 3), progress=False, workers=1, checkpoint=folder
+        )
     monkeypatch.setattr(pinik.reach, "solve_many", real)
     assert calls[:2] == [folder / "reached" / "block_00000", folder / "reached" / "block_00001"]
     saved = _chunks(folder / "reached" / "block_00000")
-    resumed = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, workers=1,
-                                 checkpoint=folder)  # fmt: skip
+    resumed = pinik.reachability(
+        _planar_arm(), REGION, (12, 12, 3), progress=False, workers=1, checkpoint=folder
+    )
     _same_map(resumed, annulus_map)
     assert _chunks(folder / "reached" / "block_00000") == saved
 
@@ -215,14 +220,20 @@ def test_a_map_on_dask_equals_the_local_one(annulus_map, small_blocks):
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
-        rmap = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False,
-                                  client=client)  # fmt: skip
+        rmap = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), progress=False, client=client)
     _same_map(rmap, annulus_map)
 
 
 def test_one_solution_counted_needs_no_second_pass(annulus_map, tmp_path):
-    rmap = pinik.reachability(_planar_arm(), REGION, (12, 12, 3), max_solutions=1,
-                              progress=False, workers=1, checkpoint=tmp_path)  # fmt: skip
+    rmap = pinik.reachability(
+        _planar_arm(),
+        REGION,
+        (12, 12, 3),
+        max_solutions=1,
+        progress=False,
+        workers=1,
+        checkpoint=tmp_path,
+    )
     assert np.array_equal(rmap.fraction, annulus_map.fraction)
     assert np.array_equal(rmap.solutions, (annulus_map.fraction > 0).astype(float))
     assert [p.name for p in tmp_path.iterdir()] == ["reached"]
@@ -239,7 +250,7 @@ def _free_port() -> int:
 
 def test_cli_reach_on_a_scheduler_equals_the_map_here(tmp_path, capsys):
     distributed = pytest.importorskip("dask.distributed")
-    from pinik.cli import main
+    from pinik.cli.main import main
 
     urdf = tmp_path / "planar.urdf"
     urdf.write_text(PLANAR_URDF)
@@ -247,9 +258,14 @@ def test_cli_reach_on_a_scheduler_equals_the_map_here(tmp_path, capsys):
     common = ["reach", str(urdf), *region, "--orientations", "0", "--json"]
     assert main([*common, "--workers", "1", "--npz", str(tmp_path / "here.npz")]) == 0
     with (
-        distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                                 protocol="tcp://", dashboard_address=None) as cluster,
-    ):  # fmt: skip
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=2,
+            processes=False,
+            protocol="tcp://",
+            dashboard_address=None,
+        ) as cluster,
+    ):
         there = ["--npz", str(tmp_path / "there.npz"), "--checkpoint", str(tmp_path / "ck")]
         code = main([*common, "--scheduler", cluster.scheduler_address, *there])
     assert code == 0
@@ -263,13 +279,25 @@ def test_cli_reach_on_a_scheduler_equals_the_map_here(tmp_path, capsys):
 
 def test_cli_reach_with_a_wrong_scheduler_fails_at_once(tmp_path, capsys):
     pytest.importorskip("dask.distributed")
-    from pinik.cli import main
+    from pinik.cli.main import main
 
     urdf = tmp_path / "planar.urdf"
     urdf.write_text(PLANAR_URDF)
     address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
-    code = main(["reach", str(urdf), "--resolution", "0.5", "--scheduler", address,
-                 "--scheduler-timeout", "0.5", "--npz", str(tmp_path / "m.npz")])  # fmt: skip
+    code = main(
+        [
+            "reach",
+            str(urdf),
+            "--resolution",
+            "0.5",
+            "--scheduler",
+            address,
+            "--scheduler-timeout",
+            "0.5",
+            "--npz",
+            str(tmp_path / "m.npz"),
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2 and "cannot connect to the Dask scheduler" in err and address in err
     assert "after 0.5 s" in err  # the timeout given, not a default

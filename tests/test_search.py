@@ -7,11 +7,11 @@ import pytest
 import scipy.optimize
 
 import pinik
-from pinik.search import (
-    Box,
+from pinik.core.box import Box
+from pinik.core.stream import Stream
+from pinik.search.minimize import (
     LocalRuns,
     SearchOptions,
-    Stream,
     bayes_estimate,
     critical_distance,
     minimize,
@@ -132,7 +132,7 @@ def test_stream_is_reproducible_and_uniform():
 
 
 def test_distinct_rows_keeps_rows_at_least_distinct_apart_modulo_two_pi():
-    from pinik.search import distinct_rows
+    from pinik.search.minimize import distinct_rows
 
     xs = np.array(
         [
@@ -159,7 +159,7 @@ def _wrapped_distance(a, b, periodic):
 def test_merge_minima_is_the_plain_sequential_merge_modulo_two_pi():
     """The compiled merge against a plain Python loop: hits, new minima, refinements, rows."""
     from pinik.kernels.mlsl import MERGE_FAILED, MERGE_HIT, MERGE_MOVED, MERGE_NEW, REFINE
-    from pinik.search import merge_minima
+    from pinik.search.minimize import merge_minima
 
     rng = np.random.default_rng(0)
     periodic = np.array([True, False, True])
@@ -209,7 +209,7 @@ def test_merge_minima_is_the_plain_sequential_merge_modulo_two_pi():
 
 
 def test_merged_order_is_a_stable_sort_of_sorted_and_new_values():
-    from pinik.search import merged_order
+    from pinik.search.minimize import merged_order
 
     rng = np.random.default_rng(1)
     for trial in range(50):
@@ -228,7 +228,7 @@ def test_merged_order_is_a_stable_sort_of_sorted_and_new_values():
 
 def test_unseen_volume_rule_stops_sooner_than_the_estimate():
     """w(w + 1)/(n(n − 1)) < ε needs about w/√ε successes; W < w + 1/2 about 2w² + 3w + 2."""
-    from pinik.search import stop_code, unseen_volume
+    from pinik.search.minimize import stop_code, unseen_volume
 
     assert unseen_volume(8, 80) == pytest.approx(72 / 6320)
     assert unseen_volume(3, 1) == 1.0

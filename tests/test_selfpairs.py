@@ -12,8 +12,9 @@ import yourdfpy
 from helpers import prismatic_urdf
 
 import pinik
-from pinik import selfpairs, urdfgen
-from pinik.errors import InvalidArgumentError, InvalidSRDFError
+from pinik.collision import selfpairs
+from pinik.core.errors import InvalidArgumentError, InvalidSRDFError
+from pinik.model import urdfgen
 
 SAMPLES = 200
 
@@ -69,9 +70,15 @@ def _arm_urdf(
 
     def joint(name, kind, parent, child, xyz, axis, lower, upper):
         limit = yourdfpy.Limit(effort=1, velocity=1, lower=lower, upper=upper)
-        return yourdfpy.Joint(name=name, type=kind, parent=parent, child=child,
-                              origin=urdfgen.placement(xyz), axis=np.array(axis, float),
-                              limit=limit)  # fmt: skip
+        return yourdfpy.Joint(
+            name=name,
+            type=kind,
+            parent=parent,
+            child=child,
+            origin=urdfgen.placement(xyz),
+            axis=np.array(axis, float),
+            limit=limit,
+        )
 
     joints = [
         joint("j1", "revolute", "base", "l1", (0, 0, 0), (0, 1, 0), -2.0, 2.0),
@@ -83,7 +90,7 @@ def _arm_urdf(
             parent="l3",
             child="tool",
             origin=urdfgen.placement((0, 0, 0.05)),
-        ),  # fmt: skip
+        ),
     ]
     return urdfgen.to_xml(yourdfpy.Robot(name="slider_arm", links=links, joints=joints))
 
@@ -284,8 +291,11 @@ def test_computed_pairs_rules(cache):
     # collision in at least 95 % of the samples, (base, l3) only sometimes
     q0 = selfpairs.neutral_configuration(model)
     assert _colliding(model, geometry, [(base, l1), (l1, l2), (l2, l3), (l1, l3)], q0) == [
-        True, True, True, False,
-    ]  # fmt: skip
+        True,
+        True,
+        True,
+        False,
+    ]
     qs = selfpairs.sample_configurations(model, SAMPLES, 0)
     hits = np.array([_colliding(model, geometry, [(l1, l3), (base, l3)], q) for q in qs])
     assert hits[:, 0].mean() >= 0.95

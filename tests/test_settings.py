@@ -6,10 +6,10 @@ from dataclasses import fields
 import pytest
 
 import pinik
-from pinik.search import SearchOptions
-from pinik.settings import PRESETS, Settings, resolve_settings
-from pinik.solve import search_options
-from pinik.targets import OrientationMetric
+from pinik.core.kinds import OrientationMetric
+from pinik.ik.settings import PRESETS, Settings, resolve_settings
+from pinik.ik.solve import search_options
+from pinik.search.minimize import SearchOptions
 
 SHARED = ("distinct", "max_rounds", "max_local", "samples_per_round", "keep_fraction", "sigma")
 

@@ -7,10 +7,11 @@ import pinocchio as pin
 import pytest
 
 import pinik
-from pinik.local import ChainProblem
-from pinik.search import Stream, minimize
-from pinik.settings import resolve_settings
-from pinik.solve import search_options
+from pinik.core.stream import Stream
+from pinik.ik.local import ChainProblem
+from pinik.ik.settings import resolve_settings
+from pinik.ik.solve import search_options
+from pinik.search.minimize import minimize
 
 # the property test (solve(FK(q)) on random configurations) is tests/test_properties.py
 
@@ -112,7 +113,7 @@ def test_compiled_first_solution_equals_generic_search(ur5, kinova, paper_arm):
 
 def test_single_solve_equals_the_generic_search_packaged(ur5, kinova):
     """solve()'s direct path for one solution gives what minimize() + assemble() give."""
-    from pinik.solve import assemble
+    from pinik.ik.solve import assemble
 
     rng = np.random.default_rng(21)
     for r in (ur5, kinova):
@@ -276,8 +277,9 @@ def test_compiled_all_solutions_equals_generic_search(ur5, kinova, paper_arm):
     assert a.minima == [] and a.stop_reason == "max_rounds"
     # a local search budget
     options = dataclasses.replace(search_options(problem.settings, first_only=False), max_local=7)
-    problem = ChainProblem(kinova, pinik.Target.position(kinova.fk(kinova.neutral()).translation),
-                           problem.settings)  # fmt: skip
+    problem = ChainProblem(
+        kinova, pinik.Target.position(kinova.fk(kinova.neutral()).translation), problem.settings
+    )
     a = problem.all_solutions(Stream(6), options)
     _same_search(a, minimize(problem, problem.box, Stream(6), options))
     assert a.stop_reason == "max_local"
@@ -295,8 +297,9 @@ def test_compiled_all_solutions_minima_are_solutions_apart(ur5):
         q = ur5.q_from_theta(m.x)
         err = pin.log6(M.actInv(ur5.fk(q))).vector
         assert np.linalg.norm(err) <= 1e-5
-        assert m.info[0] == pytest.approx(np.linalg.norm(ur5.fk(q).translation - M.translation),
-                                          abs=1e-9)  # fmt: skip
+        assert m.info[0] == pytest.approx(
+            np.linalg.norm(ur5.fk(q).translation - M.translation), abs=1e-9
+        )
         for n in found.minima[:k]:
             assert ur5.distance(m.x, n.x) >= settings_.distinct
     assert [m.f for m in found.minima] == sorted(m.f for m in found.minima)
@@ -304,11 +307,16 @@ def test_compiled_all_solutions_minima_are_solutions_apart(ur5):
 
 def test_solve_all_solutions_equals_the_generic_search_packaged(ur5, kinova, paper_arm):
     """solve(all_solutions=True) gives what minimize() + assemble() give: the same q, exactly."""
-    from pinik.solve import assemble
+    from pinik.ik.solve import assemble
 
     rng = np.random.default_rng(17)
-    cases = [(ur5, "precise", None), (kinova, "precise", None), (ur5, "precise", 3),
-             (paper_arm, "paper", None), (paper_arm, "precise", 12)]  # fmt: skip
+    cases = [
+        (ur5, "precise", None),
+        (kinova, "precise", None),
+        (ur5, "precise", 3),
+        (paper_arm, "paper", None),
+        (paper_arm, "precise", 12),
+    ]
     for i, (r, preset, max_solutions) in enumerate(cases * 2):
         settings_ = resolve_settings(preset)
         M = r.fk(r.random_configuration(rng))
@@ -377,10 +385,12 @@ def test_walk_steps_along_the_self_motion_of_a_redundant_chain(panda, ur5, paper
     pose6 = ChainProblem(ur5, pinik.Target.pose(ur5.fk(qu)), resolve_settings(None))
     assert kernels.walk(pose6.kernel, qu, 0.24).shape == (0, 6)
     qp = np.array([1.0, 2.0, 2.5, 1.5, 2.0, 1.0])
-    up = ChainProblem(paper_arm, pinik.Target.upright(paper_arm.fk(qp).translation),
-                      resolve_settings(None))  # fmt: skip
-    assert kernels.walk(up.kernel, paper_arm.theta_from_q(paper_arm.q_from_theta(qp)),
-                        0.24).shape == (2, 6)  # fmt: skip
+    up = ChainProblem(
+        paper_arm, pinik.Target.upright(paper_arm.fk(qp).translation), resolve_settings(None)
+    )
+    assert kernels.walk(
+        up.kernel, paper_arm.theta_from_q(paper_arm.q_from_theta(qp)), 0.24
+    ).shape == (2, 6)
 
 
 def test_all_solutions_of_a_panda_pose_cover_its_self_motion(panda):
@@ -406,5 +416,7 @@ def test_all_solutions_of_a_panda_pose_cover_its_self_motion(panda):
     options = search_options(settings_, first_only=False)
     problem = ChainProblem(panda, pinik.Target.pose(M), settings_)
     hints = np.array([q + 0.05])
-    _same_search(problem.all_solutions(Stream(3), options, hints),
-                 minimize(problem, problem.box, Stream(3), options, hints=hints))  # fmt: skip
+    _same_search(
+        problem.all_solutions(Stream(3), options, hints),
+        minimize(problem, problem.box, Stream(3), options, hints=hints),
+    )

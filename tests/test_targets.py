@@ -7,7 +7,8 @@ from helpers import robot
 
 import pinik
 from pinik import kernels as K
-from pinik.targets import OrientationMetric, objective, repulsion
+from pinik.core.kinds import OrientationMetric
+from pinik.ik.targets import objective, repulsion
 
 
 def _targets_for(r, rng):
@@ -120,7 +121,7 @@ def test_compiled_objective_matches_reference(ur5):
     thetas[5] = known[0] + 0.004
     for metric in OrientationMetric:
         settings = pinik.Settings(metric=metric)
-        from pinik.local import ChainProblem
+        from pinik.ik.local import ChainProblem
 
         for target in _targets_for(ur5, rng):
             problem = ChainProblem(ur5, target, settings)
@@ -180,8 +181,8 @@ def test_compiled_repulsion_equals_eq2(ur5):
     """The search's own repulsion kernel (it drops a known point once it is u away) gives
     Eq. 2 of the reference, for known points inside, near and beyond u."""
     from pinik import kernels
-    from pinik.local import kernel_options
-    from pinik.settings import resolve_settings
+    from pinik.ik.local import kernel_options
+    from pinik.ik.settings import resolve_settings
 
     rng = np.random.default_rng(3)
     target = pinik.Target.position([0.3, 0.2, 0.4])

@@ -14,9 +14,9 @@ import pytest
 
 import pinik
 from pinik import kernels
-from pinik.errors import FrameNotFoundError, InvalidArgumentError, InvalidTargetError
-from pinik.settings import resolve_settings
-from pinik.targetset import TargetSet
+from pinik.core.errors import FrameNotFoundError, InvalidArgumentError, InvalidTargetError
+from pinik.ik.settings import resolve_settings
+from pinik.ik.targetset import TargetSet
 
 TREES = {
     "baxter": ["left_gripper", "right_gripper"],
@@ -194,8 +194,12 @@ def test_a_set_on_a_serial_chain_elbow_up():
     q = ur5.random_configuration(2)
     tip = ur5.frame_placement(q, ur5.tip)
     elbow = ur5.frame_placement(q, "forearm_link").translation
-    res = pinik.solve(ur5, {ur5.tip: tip, "forearm_link": pinik.Target.position(elbow)},
-                      all_solutions=True, seed=0)  # fmt: skip
+    res = pinik.solve(
+        ur5,
+        {ur5.tip: tip, "forearm_link": pinik.Target.position(elbow)},
+        all_solutions=True,
+        seed=0,
+    )
     assert res.reached and 1 <= len(res.solutions) <= 8
     for s in res.solutions:
         assert np.linalg.norm(_placement(ur5, s.q, "forearm_link").translation - elbow) < 1e-6
@@ -206,8 +210,11 @@ def test_a_set_on_a_serial_chain_elbow_up():
 def test_unreachable_set_names_the_failing_target(baxter):
     left, right = baxter.tips
     reachable = baxter.frame_placement(baxter.random_configuration(13), left).translation
-    res = pinik.solve(baxter, {left: pinik.Target.position(reachable),
-                               right: pinik.Target.position([5.0, 0.0, 0.0])}, seed=0)  # fmt: skip
+    res = pinik.solve(
+        baxter,
+        {left: pinik.Target.position(reachable), right: pinik.Target.position([5.0, 0.0, 0.0])},
+        seed=0,
+    )
     assert not res.reached and res.status == "out_of_reach"
     assert res.failed_targets == (right,)
     assert np.linalg.norm(_placement(baxter, res.best.q, left).translation - reachable) < 1e-6
@@ -269,15 +276,19 @@ def test_bad_sets_are_refused_before_any_search(baxter):
 
 
 def test_read_target_set_kinds_and_errors(tmp_path):
-    from pinik.targetset import read_target_set
+    from pinik.ik.targetset import read_target_set
 
     path = tmp_path / "t.json"
-    path.write_text(json.dumps({
-        "a": {"position": [0.1, 0.2, 0.3], "quaternion": [0, 0, 0, 1]},
-        "b": {"position": [0.1, 0.2, 0.3], "upright": True},
-        "c": {"position": [0.1, 0.2, 0.3], "relative_to": "a", "rpy": [0, 0, 0.5]},
-        "d": {"position": [0.1, 0.2, 0.3]},
-    }))  # fmt: skip
+    path.write_text(
+        json.dumps(
+            {
+                "a": {"position": [0.1, 0.2, 0.3], "quaternion": [0, 0, 0, 1]},
+                "b": {"position": [0.1, 0.2, 0.3], "upright": True},
+                "c": {"position": [0.1, 0.2, 0.3], "relative_to": "a", "rpy": [0, 0, 0.5]},
+                "d": {"position": [0.1, 0.2, 0.3]},
+            }
+        )
+    )
     a, b, c, d = read_target_set(path)
     assert (a.kind.name, b.kind.name, c.kind.name, d.kind.name) == (
         "POSE",
@@ -299,18 +310,30 @@ def test_read_target_set_kinds_and_errors(tmp_path):
 
 
 def test_cli_solves_a_target_set(baxter, tmp_path, capsys):
-    from pinik.cli import main
+    from pinik.cli.main import main
 
     left, right = baxter.tips
     q = baxter.random_configuration(21)
     Ml, Mr = baxter.frame_placement(q, left), baxter.frame_placement(q, right)
     rel = Ml.inverse() * Mr
     path = tmp_path / "targets.json"
-    path.write_text(json.dumps([
-        {"frame": left, "position": Ml.translation.tolist(), "rotation": Ml.rotation.tolist()},
-        {"frame": right, "relative_to": left, "position": rel.translation.tolist(),
-         "rotation": rel.rotation.tolist()},
-    ]))  # fmt: skip
+    path.write_text(
+        json.dumps(
+            [
+                {
+                    "frame": left,
+                    "position": Ml.translation.tolist(),
+                    "rotation": Ml.rotation.tolist(),
+                },
+                {
+                    "frame": right,
+                    "relative_to": left,
+                    "position": rel.translation.tolist(),
+                    "rotation": rel.rotation.tolist(),
+                },
+            ]
+        )
+    )
     code = main(["solve", "baxter", "--tips", left, right, "--targets", str(path), "--json"])
     assert code == 0
     payload = json.loads(capsys.readouterr().out)
@@ -352,7 +375,7 @@ def test_track_a_box_carried_by_both_hands(baxter):
 
 
 def _ur5_on_wheels(height=0.3):
-    from pinik.urdfgen import on_planar_base
+    from pinik.model.urdfgen import on_planar_base
 
     ur5 = pinik.load_robot("ur5")
     return on_planar_base(ur5.urdf_path.read_text(), height=height)

@@ -30,8 +30,9 @@ def test_a_path_past_a_block(panda):
     check = IndependentCheck(panda, [BLOCK])
     plain = pinik.track(panda, targets, seed=0)
     assert sum(not check.free(q) for q in plain.q) > 10  # the unconstrained tunnel hits it
-    path = pinik.track(panda, targets, seed=0, world=world, tolerance=1e-5,
-                       orientation_tolerance=1e-5)  # fmt: skip
+    path = pinik.track(
+        panda, targets, seed=0, world=world, tolerance=1e-5, orientation_tolerance=1e-5
+    )
     assert path.all_reached
     assert path.max_joint_step <= 0.12
     for q, t in zip(path.q, targets):
@@ -44,7 +45,7 @@ def test_a_path_past_a_block(panda):
 
 
 def test_motion_check_finds_a_collision_between_free_ends(panda):
-    from pinik.tunnel import PathCollisions
+    from pinik.path.tunnel import PathCollisions
 
     wall = ((0.04, 0.3, 0.6), (0.5, 0.0, 0.5))
     world = pinik.World()

@@ -8,8 +8,9 @@ import pytest
 from grasp_check import assert_valid_grasp
 
 import pinik
-from pinik.datasets import load_dataset
-from pinik.transport import attach_hand, transport
+from pinik.apps.datasets import load_dataset
+from pinik.apps.rig import attach_hand
+from pinik.apps.transport import transport
 
 
 @functools.cache

@@ -17,16 +17,9 @@ import pinocchio as pin
 import pytest
 
 import pinik
-from pinik.datasets import load_dataset, world_of
-from pinik.transport import (
-    _likely_first,
-    _sides,
-    attach_hand,
-    bare_carrier,
-    base_bottom,
-    collision_report,
-    transport,
-)
+from pinik.apps.datasets import load_dataset, world_of
+from pinik.apps.rig import attach_hand, base_bottom
+from pinik.apps.transport import _likely_first, _sides, bare_carrier, collision_report, transport
 
 OVERLAP = 1e-3
 MAX_STEP = 0.25

@@ -10,9 +10,10 @@ import pytest
 from grasp_check import assert_valid_grasp
 
 import pinik
-from pinik.objects import Cylinder
-from pinik.transport import attach_hand, transport
-from pinik.treegrasp import arm_hand_tree, grasp_with_arm
+from pinik.apps.rig import attach_hand
+from pinik.apps.transport import transport
+from pinik.apps.treegrasp import arm_hand_tree, grasp_with_arm
+from pinik.collision.shapes import Cylinder
 
 
 @pytest.fixture(scope="module")

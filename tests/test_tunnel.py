@@ -5,8 +5,8 @@ import pinocchio as pin
 import pytest
 
 import pinik
-from pinik.search import Box
-from pinik.tunnel import TunnelParameters, track, tunnel_box
+from pinik.core.box import Box
+from pinik.path.tunnel import TunnelParameters, track, tunnel_box
 
 
 def _line(a, b, n=20):
@@ -153,8 +153,8 @@ def test_time_limit_ends_the_path(ur5):
 
 
 def test_nearest_solution_slides_along_the_solution_set(paper_arm):
-    from pinik.local import ChainProblem, nearest_solution
-    from pinik.settings import resolve_settings
+    from pinik.ik.local import ChainProblem, nearest_solution
+    from pinik.ik.settings import resolve_settings
 
     target = pinik.Target.upright([0.5, 0.3, 0.1], axis=(0, 0, -1))
     sols = pinik.solve(paper_arm, target, max_solutions=10, seed=2).solutions
@@ -173,7 +173,7 @@ def test_nearest_solution_slides_along_the_solution_set(paper_arm):
 
 def test_missed_targets_grow_the_box_by_eq6(ur5, monkeypatch):
     """A jump wider than l_c makes the first boxes miss; each miss grows l_j by δ = m·|e − t|/M."""
-    import pinik.tunnel as tunnel_module
+    import pinik.path.tunnel as tunnel_module
 
     points = np.vstack([_line([0.35, -0.2, 0.2], [0.35, -0.1, 0.2], 3), [[0.45, 0.1, 0.3]]])
     targets = [pinik.Target.position(p) for p in points]
@@ -199,7 +199,7 @@ def test_missed_targets_grow_the_box_by_eq6(ur5, monkeypatch):
         assert np.linalg.norm(ur5.fk(q).translation - p) <= 1e-6
     assert path.attempts[3] > 1  # the jump missed at first
     assert len(boxes) == len(results)
-    tol = pinik.settings.resolve_settings(None).tolerance
+    tol = pinik.ik.settings.resolve_settings(None).tolerance
     grown_by_delta = 0
     for k in range(len(boxes) - 1):
         if np.all(boxes[k + 1] == params.l_c):  # a new target starts from l_c again

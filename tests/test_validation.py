@@ -15,10 +15,10 @@ import yourdfpy
 from helpers import interrupted_run
 
 import pinik
-from pinik import urdfgen
-from pinik.batch import solve_many
-from pinik.errors import CheckpointMismatchError, InvalidArgumentError, InvalidTargetError
-from pinik.search import Box
+from pinik.batch.solve import solve_many
+from pinik.core.box import Box
+from pinik.core.errors import CheckpointMismatchError, InvalidArgumentError, InvalidTargetError
+from pinik.model import urdfgen
 
 
 def _fk_position(r, q):
@@ -34,14 +34,32 @@ def _planar_urdf(l1=0.5, l2=0.3) -> str:
     ]
     limit = yourdfpy.Limit(effort=1, velocity=1, lower=-np.pi, upper=np.pi)
     joints = [
-        yourdfpy.Joint(name="j1", type="revolute", parent="base", child="l1", origin=np.eye(4),
-                       axis=np.array([0, 0, 1.0]), limit=limit),
-        yourdfpy.Joint(name="j2", type="revolute", parent="l1", child="l2",
-                       origin=urdfgen.placement((l1, 0, 0)), axis=np.array([0, 0, 1.0]),
-                       limit=limit),
-        yourdfpy.Joint(name="tip_joint", type="fixed", parent="l2", child="tip",
-                       origin=urdfgen.placement((l2, 0, 0))),
-    ]  # fmt: skip
+        yourdfpy.Joint(
+            name="j1",
+            type="revolute",
+            parent="base",
+            child="l1",
+            origin=np.eye(4),
+            axis=np.array([0, 0, 1.0]),
+            limit=limit,
+        ),
+        yourdfpy.Joint(
+            name="j2",
+            type="revolute",
+            parent="l1",
+            child="l2",
+            origin=urdfgen.placement((l1, 0, 0)),
+            axis=np.array([0, 0, 1.0]),
+            limit=limit,
+        ),
+        yourdfpy.Joint(
+            name="tip_joint",
+            type="fixed",
+            parent="l2",
+            child="tip",
+            origin=urdfgen.placement((l2, 0, 0)),
+        ),
+    ]
     return urdfgen.to_xml(yourdfpy.Robot(name="planar", links=links, joints=joints))
 
 
@@ -51,16 +69,26 @@ def _long_chain_urdf(n=60, link=0.05) -> str:
     links = [yourdfpy.Link(name=x, inertial=urdfgen.inertial()) for x in names]
     limit = yourdfpy.Limit(effort=1, velocity=1, lower=-2.0, upper=2.0)
     joints = [
-        yourdfpy.Joint(name=f"j{k + 1}", type="revolute", parent=names[k], child=names[k + 1],
-                       origin=urdfgen.placement((0, 0, link if k else 0.0)),
-                       axis=np.array([0, 0, 1.0]) if k % 2 == 0 else np.array([0, 1.0, 0]),
-                       limit=limit)
+        yourdfpy.Joint(
+            name=f"j{k + 1}",
+            type="revolute",
+            parent=names[k],
+            child=names[k + 1],
+            origin=urdfgen.placement((0, 0, link if k else 0.0)),
+            axis=np.array([0, 0, 1.0]) if k % 2 == 0 else np.array([0, 1.0, 0]),
+            limit=limit,
+        )
         for k in range(n)
-    ]  # fmt: skip
+    ]
     joints.append(
-        yourdfpy.Joint(name="tip_joint", type="fixed", parent=names[n], child="tip",
-                       origin=urdfgen.placement((0, 0, link)))
-    )  # fmt: skip
+        yourdfpy.Joint(
+            name="tip_joint",
+            type="fixed",
+            parent=names[n],
+            child="tip",
+            origin=urdfgen.placement((0, 0, link)),
+        )
+    )
     return urdfgen.to_xml(yourdfpy.Robot(name="long", links=links, joints=joints))
 
 
@@ -422,13 +450,19 @@ def test_reachability_arguments(kwargs, match):
 
 
 def test_settings_refuse_booleans_and_strings():
-    wrong = [("tolerance", True), ("max_rounds", "3"), ("samples_per_round", 0),
-             ("keep_fraction", 2.0), ("sigma", float("nan")), ("metric", 3)]  # fmt: skip
+    wrong = [
+        ("tolerance", True),
+        ("max_rounds", "3"),
+        ("samples_per_round", 0),
+        ("keep_fraction", 2.0),
+        ("sigma", float("nan")),
+        ("metric", 3),
+    ]
     for name, value in wrong:
         with pytest.raises(InvalidArgumentError, match=name):
             pinik.Settings(**{name: value})
     # a cached override with the value 1 is not the answer to True
-    from pinik.settings import resolve_settings
+    from pinik.ik.settings import resolve_settings
 
     assert resolve_settings(None, tolerance=1).tolerance == 1.0
     with pytest.raises(InvalidArgumentError):

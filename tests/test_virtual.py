@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from grasp_check import hand
 
-from pinik.virtual import aim_direction, mean_rotation, virtual_chain
+from pinik.hands.virtual import aim_direction, mean_rotation, virtual_chain
 
 
 @pytest.mark.parametrize("name", ["human_hand", "paper_hand", "allegro"])

@@ -197,8 +197,15 @@ def test_links_in_contact_turn_red_and_back():
     world = pinik.World()
     world.add_sphere("ball", 0.05, arm.fk(q_hit).translation)
     scene = Scene()
-    view = scene.add_robot("robot", arm.model, arm.geometry("visual"), q_hit, robot=arm,
-                           world=world, show_collisions=True)  # fmt: skip
+    view = scene.add_robot(
+        "robot",
+        arm.model,
+        arm.geometry("visual"),
+        q_hit,
+        robot=arm,
+        world=world,
+        show_collisions=True,
+    )
     before = _objects(_commands(scene.html()), "/meshcat/robot/visuals/")
     colors = _colors(_commands(scene.html()))
     red = _links_hit(arm, world, q_hit)
@@ -217,8 +224,16 @@ def test_links_in_contact_turn_red_and_back():
 def test_dae_links_in_contact_are_swapped_for_red_copies(panda_in_a_box):
     robot, world, q_hit, q_free = panda_in_a_box
     scene = Scene()
-    view = scene.add_robot("robot", robot.model, robot.geometry("visual"), q_hit, robot=robot,
-                           world=world, show_collisions=True, cell=None)  # fmt: skip
+    view = scene.add_robot(
+        "robot",
+        robot.model,
+        robot.geometry("visual"),
+        q_hit,
+        robot=robot,
+        world=world,
+        show_collisions=True,
+        cell=None,
+    )
     cmds = _commands(scene.html())  # drawn from the DAE files (cell=None)
     red = _links_hit(robot, world, q_hit)
     assert {"/meshcat/robot/visuals/panda_hand_0"} <= red

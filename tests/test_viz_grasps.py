@@ -8,15 +8,11 @@ import pytest
 from page_check import changed_pixels, commands, needs_browser, offline
 
 import pinik
-from pinik.cli import main
-from pinik.errors import InvalidArgumentError
-from pinik.objects import grasp_goals, parse_object
-from pinik.viz import (
-    chain_geometry,
-    grasp_stages,
-    show_grasp,
-    stick_ends,
-)
+from pinik.cli.main import main
+from pinik.collision.shapes import parse_object
+from pinik.core.errors import InvalidArgumentError
+from pinik.hands.goals import grasp_goals
+from pinik.viz import chain_geometry, grasp_stages, show_grasp, stick_ends
 from pinik.viz.grasps import PAGE_LIMIT
 
 
@@ -90,9 +86,10 @@ def test_the_sticks_are_those_of_the_virtual_finger_code(grasped, page):
     lines = {
         c["path"]: c["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
         for c in commands(page.read_text())
-        if c["type"] == "set_object" and c["path"].startswith("/meshcat/virtual/sticks/")
+        if c["type"] == "set_object"
+        and c["path"].startswith("/meshcat/virtual/sticks/")
         and c["object"]["object"]["type"] == "Line"
-    }  # fmt: skip
+    }
     for name in ("orientation", "aim"):
         drawn = np.frombuffer(lines[f"/meshcat/virtual/sticks/{name}"].data, np.float32)
         assert np.allclose(drawn.reshape(-1, 3), ends[name], atol=1e-6)

@@ -7,9 +7,9 @@ import pytest
 from page_check import changed_pixels, commands, needs_browser, offline
 
 import pinik
-from pinik.cli import main
-from pinik.datasets import load_dataset
-from pinik.errors import InvalidArgumentError
+from pinik.apps.datasets import load_dataset
+from pinik.cli.main import main
+from pinik.core.errors import InvalidArgumentError
 from pinik.viz import joint_bands, path_figures, show_path
 from pinik.viz.paths import PAGE_LIMIT
 
@@ -117,8 +117,20 @@ def test_the_page_renders_more_than_an_empty_scene(page, tmp_path):
 
 def test_the_cli_writes_the_page_and_the_plots(tmp_path, capsys):
     page, plots = tmp_path / "track.html", tmp_path / "plots"
-    code = main(["track", "paper_arm", "--dataset", "I", "--k-best", "2", "--html", str(page),
-                 "--plots", str(plots)])  # fmt: skip
+    code = main(
+        [
+            "track",
+            "paper_arm",
+            "--dataset",
+            "I",
+            "--k-best",
+            "2",
+            "--html",
+            str(page),
+            "--plots",
+            str(plots),
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 0
     assert page.stat().st_size < PAGE_LIMIT and offline(page.read_text())

@@ -11,11 +11,12 @@ from page_check import changed_pixels, commands, ghosts, needs_browser, objects,
 from PIL import Image
 
 import pinik
-from pinik.cli import main
-from pinik.local import ChainProblem
-from pinik.search import Stream, minimize
-from pinik.settings import resolve_settings
-from pinik.solve import mode_options
+from pinik.cli.main import main
+from pinik.core.stream import Stream
+from pinik.ik.local import ChainProblem
+from pinik.ik.settings import resolve_settings
+from pinik.ik.solve import mode_options
+from pinik.search.minimize import minimize
 from pinik.viz import (
     CONTACT_COLOR,
     Scene,
@@ -125,8 +126,13 @@ def test_world_obstacles_and_links_in_contact(arm, solved):
     scene = show_solutions(arm, solved, world=world)
     cmds = commands(scene.html())
     assert "/meshcat/world/ball" in objects(cmds, "/meshcat/world/")
-    reds = {c["path"] for c in cmds if c["type"] == "set_property" and c["property"] == "color"
-            and c["value"] == list(CONTACT_COLOR)}  # fmt: skip
+    reds = {
+        c["path"]
+        for c in cmds
+        if c["type"] == "set_property"
+        and c["property"] == "color"
+        and c["value"] == list(CONTACT_COLOR)
+    }
     links = scene.robots["robot"].links_in_contact(solved.best.q)
     assert links and reds and all(p.startswith("/meshcat/robot/visuals/") for p in reds)
 
@@ -194,9 +200,19 @@ def test_a_trace_does_not_change_the_search(arm, pose_target, seed):
 
     traced = minimize(problem, problem.box, Stream(seed), options, trace=Counter())
     assert Counter.calls > 0
-    assert (plain.rounds, plain.samples, plain.local_searches, plain.successes,
-            plain.stop_reason) == (traced.rounds, traced.samples, traced.local_searches,
-                                   traced.successes, traced.stop_reason)  # fmt: skip
+    assert (
+        plain.rounds,
+        plain.samples,
+        plain.local_searches,
+        plain.successes,
+        plain.stop_reason,
+    ) == (
+        traced.rounds,
+        traced.samples,
+        traced.local_searches,
+        traced.successes,
+        traced.stop_reason,
+    )
     assert len(plain.minima) == len(traced.minima)
     for a, b in zip(plain.minima, traced.minima):
         assert np.array_equal(a.x, b.x) and a.f == b.f and a.hits == b.hits
@@ -231,8 +247,24 @@ def test_cli_writes_the_page_and_the_search_plot(capsys, tmp_path, pose_target):
     x, y, z = (f"{v:.6f}" for v in pose_target.position_goal)
     r, p, w = (f"{v:.9f}" for v in pin.rpy.matrixToRpy(pose_target.rotation_goal))
     page, plots = tmp_path / "s.html", tmp_path / "plots"
-    code, out = _run(capsys, "solve", "paper_arm", "--position", x, y, z, "--rpy", r, p, w,
-                     "--all", "--html", str(page), "--plots", str(plots))  # fmt: skip
+    code, out = _run(
+        capsys,
+        "solve",
+        "paper_arm",
+        "--position",
+        x,
+        y,
+        z,
+        "--rpy",
+        r,
+        p,
+        w,
+        "--all",
+        "--html",
+        str(page),
+        "--plots",
+        str(plots),
+    )
     assert code == 0
     assert f"wrote {plots / 'search.png'}" in out and f"wrote {page}" in out
     assert Image.open(plots / "search.png").format == "PNG"
@@ -240,8 +272,9 @@ def test_cli_writes_the_page_and_the_search_plot(capsys, tmp_path, pose_target):
     # a single solution, and an unreachable target
     code, out = _run(capsys, "solve", "paper_arm", "--position", x, y, z, "--html", str(page))
     assert code == 0 and "wrote" in out and page.stat().st_size < PAGE_LIMIT
-    code, out = _run(capsys, "solve", "paper_arm", "--position", "3", "0.5", "0.4", "--html",
-                     str(page))  # fmt: skip
+    code, out = _run(
+        capsys, "solve", "paper_arm", "--position", "3", "0.5", "0.4", "--html", str(page)
+    )
     assert "/meshcat/miss/line" in objects(commands(page.read_text()), "/meshcat/miss/")
 
 
@@ -255,8 +288,9 @@ def test_ghosts_let_what_is_behind_them_show_through(tmp_path):
         scene = Scene()
         scene.add_box("wall", [2.0, 0.05, 1.2], np.array([0.4, 0.6, 0.2]), color=0x22BB22)
         if alpha is not None:
-            scene.add_robot("ghost", ur5.model, ur5.geometry("visual"), q,
-                            color=(0.1, 0.2, 0.9, alpha))  # fmt: skip
+            scene.add_robot(
+                "ghost", ur5.model, ur5.geometry("visual"), q, color=(0.1, 0.2, 0.9, alpha)
+            )
         scene.set_camera([0.4, -1.2, 0.3], [0.4, 0.0, 0.2])
         page = scene.export_html(tmp_path / f"{alpha}.html")
         png = render_png(page, tmp_path / f"{alpha}.png", size=(600, 400))
@@ -305,8 +339,11 @@ def test_a_target_set_page_marks_every_term_and_each_miss(tmp_path):
     assert set(objects(cmds, "/meshcat/target/0/")) and set(objects(cmds, "/meshcat/target/1/"))
     assert len(objects(cmds, "/meshcat/target/0/")) == 4  # a pose: its point and three axes
     lines = objects(cmds, "/meshcat/miss/")
-    missed = [f"/meshcat/miss/{k}/line" for k, name in enumerate(res.best.target_errors)
-              if not name.reached]  # fmt: skip
+    missed = [
+        f"/meshcat/miss/{k}/line"
+        for k, name in enumerate(res.best.target_errors)
+        if not name.reached
+    ]
     assert sorted(p for p in lines if p.endswith("/line")) == missed
     (geometry,) = lines["/meshcat/miss/1/line"]["object"]["geometries"]
     points = np.frombuffer(geometry["data"]["attributes"]["position"]["array"].data, np.float32)

@@ -14,9 +14,9 @@ import pytest
 from helpers import PLANAR_L1, PLANAR_L2, planar_urdf
 
 import pinik
-from pinik.search import SearchStats
-from pinik.targets import as_target
-from pinik.targetset import read_target_set
+from pinik.ik.targets import as_target
+from pinik.ik.targetset import read_target_set
+from pinik.search.minimize import SearchStats
 
 
 def _tip(robot, q, frame=None) -> pin.SE3:

@@ -64,10 +64,20 @@ def venv(built, tmp_path_factory):
     outer = sysconfig.get_paths()["purelib"]
     Path(site, "_pinik_test_deps.pth").write_text(f"import site; site.addsitedir({outer!r})\n")
     _run(
-        [sys.executable, "-m", "pip", "--python", python, "install", "--quiet", "--no-deps",
-         "--no-index", wheel],
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "--python",
+            python,
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-index",
+            wheel,
+        ],
         cwd=env_dir,
-    )  # fmt: skip
+    )
     return env_dir
 
 

@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 import pinik
-from pinik.world import OBSTACLE_COLOR, Obstacle, World, as_placement
+from pinik.collision.world import OBSTACLE_COLOR, Obstacle, World, as_placement
 
 PROBE_RADIUS = 0.02
 
@@ -231,13 +231,19 @@ def test_a_hand_written_file(tmp_path):
             {
                 "obstacles": [
                     {"name": "board", "type": "box", "size": [0.6, 0.3, 0.02]},
-                    {"name": "pole", "type": "cylinder", "radius": 0.01, "length": 0.5,
-                     "position": [1, 2, 3], "quaternion": half_turn_z},
+                    {
+                        "name": "pole",
+                        "type": "cylinder",
+                        "radius": 0.01,
+                        "length": 0.5,
+                        "position": [1, 2, 3],
+                        "quaternion": half_turn_z,
+                    },
                     {"name": "bin", "type": "mesh", "path": "../cube.stl", "rpy": [0, 0, 0.5]},
                 ]
             }
         )
-    )  # fmt: skip
+    )
     world = World.from_file(path)
     assert world.names == ("board", "pole", "bin")
     assert world["board"].placement == pin.SE3.Identity()

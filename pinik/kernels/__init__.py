@@ -27,15 +27,15 @@ Nothing outside this package indexes into the kernels' arrays.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, NamedTuple, Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from . import layout
-from .curves import walk_starts
-from .kinematics import fk_batch, residual_and_jacobian, task_rank, tip_jacobian
-from .layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
-from .mlsl import (
+from pinik.kernels import layout
+from pinik.kernels.curves import walk_starts
+from pinik.kernels.kinematics import fk_batch, residual_and_jacobian, task_rank, tip_jacobian
+from pinik.kernels.layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
+from pinik.kernels.mlsl import (
     STOP_BAYES,
     STOP_MAX_LOCAL,
     STOP_MAX_MINIMA,
@@ -45,13 +45,10 @@ from .mlsl import (
     _repel,
     first_solution_batch,
 )
-from .mlsl import all_solutions as _all_solutions
-from .mlsl import first_solution as _first_solution
-from .problems import lm_batch, objective_rows
-from .sets import set_rank, set_residual_and_jacobian, term_rows
-
-if TYPE_CHECKING:
-    from ..search import Box, SearchOptions
+from pinik.kernels.mlsl import all_solutions as _all_solutions
+from pinik.kernels.mlsl import first_solution as _first_solution
+from pinik.kernels.problems import lm_batch, objective_rows
+from pinik.kernels.sets import set_rank, set_residual_and_jacobian, term_rows
 
 __all__ = [
     "EULER_ZYX",
@@ -92,8 +89,45 @@ __all__ = [
 ]
 
 
+class BoxBounds(Protocol):
+    """A search box as the kernels read it (a :class:`pinik.core.box.Box` is one)."""
+
+    @property
+    def lower(self) -> np.ndarray: ...
+    @property
+    def upper(self) -> np.ndarray: ...
+    @property
+    def periodic(self) -> np.ndarray: ...
+    @property
+    def center(self) -> np.ndarray: ...
+    @property
+    def sample_low(self) -> np.ndarray: ...
+    @property
+    def sample_span(self) -> np.ndarray: ...
+    @property
+    def scale(self) -> np.ndarray: ...
+
+    @property
+    def dim(self) -> int:
+        """Number of coordinates."""
+        ...
+
+
+class SearchBudget(Protocol):
+    """The global search's parameters the kernels take (a ``SearchOptions`` has them)."""
+
+    @property
+    def keep_fraction(self) -> float: ...
+    @property
+    def sigma(self) -> float: ...
+    @property
+    def max_rounds(self) -> int: ...
+    @property
+    def max_local(self) -> int: ...
+
+
 class ChainArrays(Protocol):
-    """What the kernels read of a chain (:class:`pinik.chain.Chain` has it)."""
+    """What the kernels read of a chain (:class:`pinik.model.chain.Chain` has it)."""
 
     @property
     def links(self) -> np.ndarray:
@@ -243,8 +277,16 @@ def set_kernel(
     terms = np.empty((len(goal), 3), dtype=np.int64)
     terms[:, :2] = np.asarray(frames, dtype=np.int64).reshape(-1, 2)
     terms[:, 2] = np.concatenate([[0], np.cumsum(rows)[:-1]])
-    return SetKernel(links, axes, chains[0].box if box is None else box, goal, opts,
-                     link_start, axis_start, terms)  # fmt: skip
+    return SetKernel(
+        links,
+        axes,
+        chains[0].box if box is None else box,
+        goal,
+        opts,
+        link_start,
+        axis_start,
+        terms,
+    )
 
 
 class SearchArguments(NamedTuple):
@@ -354,8 +396,8 @@ def stack_goals(goals: Sequence[np.ndarray]) -> np.ndarray:
     return np.ascontiguousarray(np.array(goals, dtype=float).reshape(-1, GOAL_SIZE))
 
 
-def box_array(box: Box) -> np.ndarray:
-    """A :class:`pinik.search.Box` in the kernels' (d, 4) layout."""
+def box_array(box: BoxBounds) -> np.ndarray:
+    """A search box (a :class:`pinik.core.box.Box`) in the kernels' (d, 4) layout."""
     out = np.empty((box.dim, layout.BOX_SIZE))
     out[:, layout.BOX_LOWER] = box.lower
     out[:, layout.BOX_UPPER] = box.upper
@@ -383,7 +425,9 @@ def kernel(
     return Kernel(chain.links, chain.axes, chain.box if box is None else box, goal, opts)
 
 
-def search_arguments(box: Box, options: SearchOptions, samples_per_round: int) -> SearchArguments:
+def search_arguments(
+    box: BoxBounds, options: SearchBudget, samples_per_round: int
+) -> SearchArguments:
     """The compiled search's arguments for ``box``, ``options`` and N points per round."""
     return SearchArguments(
         box.sample_low,
@@ -436,8 +480,17 @@ def first_solution(
     )
     x = out[:d].copy() if local_count else None
     f, success, position_error, orientation_error = out[d:].tolist()
-    return FirstSolution(bool(found), int(rounds), int(local_count), int(successes), x, f,
-                         success > 0.5, position_error, orientation_error)  # fmt: skip
+    return FirstSolution(
+        bool(found),
+        int(rounds),
+        int(local_count),
+        int(successes),
+        x,
+        f,
+        success > 0.5,
+        position_error,
+        orientation_error,
+    )
 
 
 class FirstSearch:
@@ -462,13 +515,25 @@ class FirstSearch:
         d = self._box.shape[0]
         out = np.empty(d + 4)
         found, rounds, local_count, successes = _first_solution(
-            (self._links, self._axes, self._box, goal, self._opts), state, self._search,
-            self._hints, out,
-        )  # fmt: skip
+            (self._links, self._axes, self._box, goal, self._opts),
+            state,
+            self._search,
+            self._hints,
+            out,
+        )
         x = out[:d] if local_count else None
         f, success, position_error, orientation_error = out[d:].tolist()
-        return FirstSolution(bool(found), int(rounds), int(local_count), int(successes), x, f,
-                             success > 0.5, position_error, orientation_error)  # fmt: skip
+        return FirstSolution(
+            bool(found),
+            int(rounds),
+            int(local_count),
+            int(successes),
+            x,
+            f,
+            success > 0.5,
+            position_error,
+            orientation_error,
+        )
 
 
 def first_solutions(
@@ -479,10 +544,20 @@ def first_solutions(
     n = k.goal.shape[0]
     out = np.empty((n, d + 4))
     meta = np.zeros((n, 4), dtype=np.int64)
-    first_solution_batch(tuple(k), np.asarray(seeds, dtype=np.uint64), tuple(search), hints, out,
-                         meta)  # fmt: skip
-    return FirstSolutions(meta[:, 0] == 1, meta[:, 1], meta[:, 2], meta[:, 3], out[:, :d],
-                          out[:, d], out[:, d + 1] > 0.5, out[:, d + 2], out[:, d + 3])  # fmt: skip
+    first_solution_batch(
+        tuple(k), np.asarray(seeds, dtype=np.uint64), tuple(search), hints, out, meta
+    )
+    return FirstSolutions(
+        meta[:, 0] == 1,
+        meta[:, 1],
+        meta[:, 2],
+        meta[:, 3],
+        out[:, :d],
+        out[:, d],
+        out[:, d + 1] > 0.5,
+        out[:, d + 2],
+        out[:, d + 3],
+    )
 
 
 class AllSolutions(NamedTuple):
@@ -492,7 +567,7 @@ class AllSolutions(NamedTuple):
         rounds: rounds run.
         local_searches: local searches run.
         successes: local searches that met the tolerances.
-        stop_reason: why the search stopped, as :class:`pinik.search.SearchResult` says it.
+        stop_reason: why the search stopped, as :class:`pinik.search.minimize.SearchResult` says it.
         x: the distinct successful minima, best first (k, d).
         f: the objective at each (k,).
         hits: successful local searches merged into each (k,).
@@ -559,15 +634,16 @@ def all_solutions(
         gamma: γ of the repulsion from the minima found so far.
         u: its radius u [box units].
         unseen: with ``bayes``, also stop once the expected volume of the regions of
-            attraction not yet seen is below this (:func:`pinik.search.unseen_volume`;
+            attraction not yet seen is below this (:func:`pinik.search.minimize.unseen_volume`;
             None: only the estimate of the number of minima stops).
         walk: follow curves of solutions from each new minimum in steps of
             ``walk·distinct`` (:func:`walk`; None: no walks).
     """
     d = k.box.shape[0]
     cap = int(search.max_local) + hints.shape[0] + 1
-    minima = _Minima(np.empty((cap, d)), np.empty(cap), np.empty(cap, dtype=np.int64),
-                     np.empty((cap, 2)))  # fmt: skip
+    minima = _Minima(
+        np.empty((cap, d)), np.empty(cap), np.empty(cap, dtype=np.int64), np.empty((cap, 2))
+    )
     closest = np.empty(d + 4)
     meta = np.zeros(6, dtype=np.int64)
     several = (
@@ -586,10 +662,21 @@ def all_solutions(
     info = minima.info[order]
     f, success, position_error, orientation_error = closest[d:].tolist()
     return AllSolutions(
-        int(rounds), int(local_count), int(successes), _STOP_REASONS[reason],
-        minima.x[order], minima.f[order], minima.hits[order], info[:, 0], info[:, 1],
-        closest[:d].copy() if ran else None, f, success > 0.5, position_error, orientation_error,
-    )  # fmt: skip
+        int(rounds),
+        int(local_count),
+        int(successes),
+        _STOP_REASONS[reason],
+        minima.x[order],
+        minima.f[order],
+        minima.hits[order],
+        info[:, 0],
+        info[:, 1],
+        closest[:d].copy() if ran else None,
+        f,
+        success > 0.5,
+        position_error,
+        orientation_error,
+    )
 
 
 def walk(k: Kernel, x: np.ndarray, step: float, away: np.ndarray | None = None) -> np.ndarray:

@@ -3,7 +3,7 @@
 When a chain has one joint more than its target constrains, its solutions form
 curves; the several-solutions search walks along them (:func:`walk_starts`).
 The distances it measures (:func:`joint_distance`, periodic joints the short way
-round, :func:`wrap`) are those of :meth:`pinik.search.Box.distance`, bit for bit.
+round, :func:`wrap`) are those of :meth:`pinik.core.box.Box.distance`, bit for bit.
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 
-from .descent import project
-from .jit import kernel
-from .kinematics import residual_and_jacobian, task_rank
-from .layout import BOX_PERIODIC, WEIGHT
+from pinik.kernels.descent import project
+from pinik.kernels.jit import kernel
+from pinik.kernels.kinematics import residual_and_jacobian, task_rank
+from pinik.kernels.layout import BOX_PERIODIC, WEIGHT
 
 _PI = np.pi
 _TWO_PI = 2.0 * np.pi

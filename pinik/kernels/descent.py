@@ -9,9 +9,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .jit import kernel
-from .kinematics import fk, jacobian, residual, residual_jacobian
-from .layout import (
+from pinik.kernels.jit import kernel
+from pinik.kernels.kinematics import fk, jacobian, residual, residual_jacobian
+from pinik.kernels.layout import (
     BOX_CENTER,
     BOX_LOWER,
     BOX_PERIODIC,
@@ -207,8 +207,22 @@ class Work(NamedTuple):
 def make_work(n, rows):
     """Scratch arrays of one Levenberg-Marquardt search: n degrees of freedom, ``rows`` joints."""
     return Work(
-        np.empty((3, 3)), np.empty(3), np.empty((rows, 3)), np.empty((rows, 3)),
-        np.empty((6, n)), np.empty((6, n)), np.empty(6), np.empty(3), np.empty((3, 3)),
-        np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(6), np.empty(3),
-        np.empty((n, n)), np.empty(n), np.empty(n),
-    )  # fmt: skip
+        np.empty((3, 3)),
+        np.empty(3),
+        np.empty((rows, 3)),
+        np.empty((rows, 3)),
+        np.empty((6, n)),
+        np.empty((6, n)),
+        np.empty(6),
+        np.empty(3),
+        np.empty((3, 3)),
+        np.empty((n, n)),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(6),
+        np.empty(3),
+        np.empty((n, n)),
+        np.empty(n),
+        np.empty(n),
+    )

@@ -8,7 +8,7 @@ per-file stamps miss), the numba, numpy and Python versions. The machine's CPU
 is checked by numba itself for each entry.
 
 A built wheel ships the kernels compiled when the wheel was built (the folder
-``pinik/kernels/compiled``, written by ``python -m pinik.warmup``). The first time a
+``pinik/kernels/compiled``, written by ``python -m pinik.apps.warmup``). The first time a
 process of that install needs them, they are copied into the user's cache, so a
 fresh install answers at once. When the code must be compiled after all (an
 editable checkout, another CPU, other numba or numpy versions), pinik says so
@@ -48,7 +48,7 @@ KERNEL_FILES = (
     "kernels/problems.py",
     "kernels/sets.py",
     "kernels/jit.py",
-    "targets.py",
+    "ik/targets.py",
 )
 """The files (relative to the package) whose text the compiled code depends on."""
 

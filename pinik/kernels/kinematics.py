@@ -2,14 +2,14 @@
 
 The arrays (``links``, ``axes``, ``box``, ``goal``, ``opts``; see
 :mod:`pinik.kernels.layout`) are read off the Pinocchio model by
-:meth:`pinik.chain.Chain.from_model`; the tests hold every function here to
+:meth:`pinik.model.chain.Chain.from_model`; the tests hold every function here to
 Pinocchio's own values and to finite differences.
 """
 
 import numpy as np
 
-from .jit import kernel
-from .layout import (
+from pinik.kernels.jit import kernel
+from pinik.kernels.layout import (
     ALPHA,
     AXIS_COLUMN,
     AXIS_OFFSET,

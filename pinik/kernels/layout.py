@@ -4,7 +4,7 @@ numba wants flat arrays; these constants name their columns so the kernels read
 ``goal[GOAL_KIND]`` and ``opts[ALPHA]`` rather than bare positions. Code outside
 :mod:`pinik.kernels` does not index these arrays: it builds them with the
 functions of :mod:`pinik.kernels` and reads them through
-:class:`pinik.chain.Chain`'s named views.
+:class:`pinik.model.chain.Chain`'s named views.
 
 * ``links`` (n + 1, 12): rows ``[R (9, row-major), t (3)]`` for the n joints on the
   path from the base to the tip; row i is joint i's placement in joint i-1 (row 0
@@ -20,7 +20,7 @@ functions of :mod:`pinik.kernels` and reads them through
 * ``opts`` (OPTS_SIZE,): see the ``TOL_POSITION`` ... ``REACH_ORIENTATION`` indices.
 """
 
-# target kinds and orientation metrics (the values of pinik.targets' enums)
+# target kinds and orientation metrics (the values of pinik.ik.targets' enums)
 POSITION, POSE, UPRIGHT = 0, 1, 2
 GEODESIC, EULER_ZYX = 0, 1
 

@@ -1,16 +1,16 @@
 """Compiled parts of the global search, and whole searches fused with the chain.
 
-:func:`pinik.search.minimize` calls the first functions (critical distance,
+:func:`pinik.search.minimize.minimize` calls the first functions (critical distance,
 seed selection, the merge of the reduced sample and of the minima, the
 repulsion, the stop rules, the walks along curves of solutions, the random
 stream), so that nothing on its path grows with the number of minima in Python;
 :func:`first_solution` is the same search in first-solution mode in one
 compiled call, for :func:`pinik.solve` without a time limit and for
-:func:`pinik.batch.solve_many`, and :func:`all_solutions` the same search
+:func:`pinik.batch.solve.solve_many`, and :func:`all_solutions` the same search
 looking for several or all minima (the repulsion from the minima found so far,
 their merging, the walks, the Bayesian and ``stop_value`` rules), for
 :func:`pinik.solve` without a time limit or start. Both give what
-:func:`pinik.search.minimize` gives, bit for bit (the tests hold them together).
+:func:`pinik.search.minimize.minimize` gives, bit for bit (the tests hold them together).
 """
 
 import math
@@ -18,10 +18,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .curves import joint_distance, wrap
-from .descent import Work
-from .jit import kernel
-from .layout import (
+from pinik.kernels.curves import joint_distance, wrap
+from pinik.kernels.descent import Work
+from pinik.kernels.jit import kernel
+from pinik.kernels.layout import (
     ALPHA,
     BOX_PERIODIC,
     GEODESIC,
@@ -29,7 +29,7 @@ from .layout import (
     REACH_ORIENTATION,
     REACH_POSITION,
 )
-from .problems import (
+from pinik.kernels.problems import (
     problem_lm,
     problem_objective,
     problem_rank,
@@ -187,9 +187,15 @@ def _round_buffers(keep_fraction, n_round, max_rounds, d):
     """The reduced sample with room for every round, a round's points, and seed scratch."""
     cap = int(math.ceil(keep_fraction * n_round * max_rounds)) + n_round + 1
     sample = _Reduced(
-        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
-        np.empty((cap, d)), np.empty(cap), np.zeros(cap, dtype=np.bool_), np.full(cap, np.inf),
-    )  # fmt: skip
+        np.empty((cap, d)),
+        np.empty(cap),
+        np.zeros(cap, dtype=np.bool_),
+        np.full(cap, np.inf),
+        np.empty((cap, d)),
+        np.empty(cap),
+        np.zeros(cap, dtype=np.bool_),
+        np.full(cap, np.inf),
+    )
     seeds = np.empty(cap, dtype=np.int64)
     order = np.empty(cap, dtype=np.int64)
     return sample, np.empty((n_round, d)), np.empty(n_round), seeds, order
@@ -277,9 +283,17 @@ def _seeds(sample, count, radius, scale, periodic, no_minima, max_seeds, seeds):
     """Seeds of one round (marked used): :func:`select_seeds`, or the best unused point."""
     used = sample.used[:count]
     nseeds = select_seeds(
-        sample.xs[:count], used, sample.block[:count], radius, scale, periodic, no_minima, 0,
-        max_seeds, seeds,
-    )  # fmt: skip
+        sample.xs[:count],
+        used,
+        sample.block[:count],
+        radius,
+        scale,
+        periodic,
+        no_minima,
+        0,
+        max_seeds,
+        seeds,
+    )
     if nseeds == 0:
         for i in range(count):
             if not used[i]:
@@ -293,7 +307,7 @@ def _seeds(sample, count, radius, scale, periodic, no_minima, max_seeds, seeds):
 
 @kernel
 def first_solution(problem, state, search, hints, out):
-    """:func:`pinik.search.minimize` in first-solution mode, fused with the chain kernels.
+    """:func:`pinik.search.minimize.minimize` in first-solution mode, fused with the chain kernels.
 
     The same rounds, in the same order, with the same random stream: sample N
     points, keep the best fraction of all points so far, seed local searches from
@@ -380,7 +394,7 @@ def _end_point(start, problem, scratch):
     """One local search from ``start``, its end point left in ``scratch.trial``.
 
     Returns (success, objective without repulsion, position error, orientation
-    error), as :meth:`pinik.local.ChainProblem.local` measures them.
+    error), as :meth:`pinik.ik.local.ChainProblem.local` measures them.
     """
     opts = problem[4]
     trial = scratch.trial
@@ -408,8 +422,9 @@ def _absorb(x, f, pe, oe, minima, count, distinct, near, periodic, squares):
     otherwise the end point is a
     new minimum. Returns the number of minima.
     """
-    j, moved = _merge(x, f, minima.x, minima.f, minima.hits, count, distinct, near, periodic,
-                      squares)  # fmt: skip
+    j, moved = _merge(
+        x, f, minima.x, minima.f, minima.hits, count, distinct, near, periodic, squares
+    )
     if moved:
         minima.info[j, 0] = pe
         minima.info[j, 1] = oe
@@ -474,11 +489,12 @@ MERGE_FAILED, MERGE_HIT, MERGE_MOVED, MERGE_NEW = 0, 1, 2, 3
 
 
 @kernel
-def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, near, periodic, what,
-                 where):  # fmt: skip
+def merge_minima(
+    x, f, success, minima_x, minima_f, hits, count, distinct, near, periodic, what, where
+):
     """Merge a batch of local search end points into the minima, in order (compiled).
 
-    The merge of :func:`all_solutions` for :func:`pinik.search.minimize`: each
+    The merge of :func:`all_solutions` for :func:`pinik.search.minimize.minimize`: each
     successful end point x[k] is a hit of the nearest minimum closer than
     ``distinct`` (periodic coordinates modulo 2π), and takes its place if its
     objective is lower and it is closer than ``near`` (``distinct``, or
@@ -497,8 +513,9 @@ def merge_minima(x, f, success, minima_x, minima_f, hits, count, distinct, near,
             what[k] = MERGE_FAILED
             where[k] = -1
             continue
-        j, moved = _merge(x[k], f[k], minima_x, minima_f, hits, count, distinct, near, periodic,
-                          squares)  # fmt: skip
+        j, moved = _merge(
+            x[k], f[k], minima_x, minima_f, hits, count, distinct, near, periodic, squares
+        )
         if j == count:
             count += 1
             what[k] = MERGE_NEW
@@ -611,7 +628,7 @@ def stop_code(solutions, w, n, max_minima, bayes, unseen):
 
 @kernel
 def all_solutions(problem, state, search, several, hints, minima, closest, meta):
-    """:func:`pinik.search.minimize` looking for several minima, fused with the chain kernels.
+    """:func:`~pinik.search.minimize.minimize` for several minima, fused with the chain kernels.
 
     The same rounds, in the same order, with the same random stream: sample N
     points and evaluate the objective repelled from the minima found so far,
@@ -668,8 +685,14 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
                 trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
             )
     if hints.shape[0]:
-        reason = stop_code(count_min, count_min - walk_minima, successes - walk_successes,
-                           max_minima, bayes, unseen)  # fmt: skip
+        reason = stop_code(
+            count_min,
+            count_min - walk_minima,
+            successes - walk_successes,
+            max_minima,
+            bayes,
+            unseen,
+        )
 
     sample, new_x, new_f, seeds, order = _round_buffers(keep_fraction, n_round, max_rounds, d)
     count = 0
@@ -686,8 +709,18 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
         radius = critical_distance(total, d, sigma)
         used = sample.used[:count]
-        nseeds = select_seeds(sample.xs[:count], used, sample.block[:count], radius, scale,
-                              periodic, minima.x, count_min, min(room, count), seeds)  # fmt: skip
+        nseeds = select_seeds(
+            sample.xs[:count],
+            used,
+            sample.block[:count],
+            radius,
+            scale,
+            periodic,
+            minima.x,
+            count_min,
+            min(room, count),
+            seeds,
+        )
         if nseeds == 0 and count_min == 0:
             # no seed yet: start from the best unused point so the search makes progress
             for i in range(count):
@@ -717,8 +750,9 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
             i = walked
             while i < count_min and local_count < max_local:
                 p = parent[i]
-                nstarts = problem_walk_starts(problem, minima.x[i], walk * distinct,
-                                      minima.x[max(p, 0)], p >= 0, starts)  # fmt: skip
+                nstarts = problem_walk_starts(
+                    problem, minima.x[i], walk * distinct, minima.x[max(p, 0)], p >= 0, starts
+                )
                 for k in range(min(nstarts, max_local - local_count)):
                     local_count += 1
                     ok, f, pe, oe = _end_point(starts[k], problem, scratch)
@@ -729,16 +763,22 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
                     successes += 1
                     walk_successes += 1
                     before = count_min
-                    count_min = _absorb(trial, f, pe, oe, minima, count_min, distinct, near,
-                                        periodic,
-                                        squares)  # fmt: skip
+                    count_min = _absorb(
+                        trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
+                    )
                     if count_min > before:
                         parent[before] = i
                         walk_minima += 1
                 i += 1
             walked = i
-        reason = stop_code(count_min, count_min - walk_minima, successes - walk_successes,
-                           max_minima, bayes, unseen)  # fmt: skip
+        reason = stop_code(
+            count_min,
+            count_min - walk_minima,
+            successes - walk_successes,
+            max_minima,
+            bayes,
+            unseen,
+        )
         if reason < 0 and nseeds and count_min and best_new > stop_value:
             reason = STOP_VALUE
     meta[0] = rounds

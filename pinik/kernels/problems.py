@@ -14,11 +14,11 @@ unchanged, a UR5 several-solutions search a few per cent slower).
 import numpy as np
 from numba.extending import overload
 
-from .curves import walk_starts
-from .descent import lm, make_work
-from .jit import kernel
-from .kinematics import objective_batch, task_rank
-from .sets import make_set_work, set_lm, set_objective_batch, set_rank
+from pinik.kernels.curves import walk_starts
+from pinik.kernels.descent import lm, make_work
+from pinik.kernels.jit import kernel
+from pinik.kernels.kinematics import objective_batch, task_rank
+from pinik.kernels.sets import make_set_work, set_lm, set_objective_batch, set_rank
 
 _CHAIN = 5
 

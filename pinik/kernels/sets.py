@@ -29,10 +29,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .descent import damped_step, project
-from .jit import kernel
-from .kinematics import fk, jacobian, repulsion, residual, residual_jacobian
-from .layout import (
+from pinik.kernels.descent import damped_step, project
+from pinik.kernels.jit import kernel
+from pinik.kernels.kinematics import fk, jacobian, repulsion, residual, residual_jacobian
+from pinik.kernels.layout import (
     ALPHA,
     DAMPING,
     GOAL_KIND,
@@ -102,12 +102,28 @@ def make_set_work(n, problem):
     k = goal.shape[0]
     _, m = term_rows(goal)
     return SetWork(
-        np.empty((c, 3, 3)), np.empty((c, 3)), np.empty((a, 3)), np.empty((a, 3)),
-        np.zeros((c, 6, n)), np.empty((6, n)), np.empty((3, 3)), np.empty(3),
-        np.zeros((m, n)), np.empty(m), np.empty(m), np.zeros((k, 3)), np.zeros((k, 3)),
-        np.empty((3, 3)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
-        np.empty((n, n)), np.empty(n), np.empty(n),
-    )  # fmt: skip
+        np.empty((c, 3, 3)),
+        np.empty((c, 3)),
+        np.empty((a, 3)),
+        np.empty((a, 3)),
+        np.zeros((c, 6, n)),
+        np.empty((6, n)),
+        np.empty((3, 3)),
+        np.empty(3),
+        np.zeros((m, n)),
+        np.empty(m),
+        np.empty(m),
+        np.zeros((k, 3)),
+        np.zeros((k, 3)),
+        np.empty((3, 3)),
+        np.empty((n, n)),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty(n),
+        np.empty(n),
+    )
 
 
 @kernel
@@ -116,8 +132,15 @@ def set_fk(theta, problem, Rs, ps, origins, zaxes):
     links, axes, box, goal, opts, link_start, axis_start, terms = problem
     for c in range(link_start.shape[0] - 1):
         a0, a1 = axis_start[c], axis_start[c + 1]
-        fk(theta, links[link_start[c] : link_start[c + 1]], axes[a0:a1], Rs[c], ps[c],
-           origins[a0:a1], zaxes[a0:a1])  # fmt: skip
+        fk(
+            theta,
+            links[link_start[c] : link_start[c + 1]],
+            axes[a0:a1],
+            Rs[c],
+            ps[c],
+            origins[a0:a1],
+            zaxes[a0:a1],
+        )
 
 
 @kernel
@@ -173,8 +196,9 @@ def set_jacobian(problem, work, weight):
         c, ref, off = terms[k, 0], terms[k, 1], terms[k, 2]
         rows = 3 if int(goal[k, GOAL_KIND]) == POSITION else 6
         if ref < 0:
-            residual_jacobian(Rs[c], work.w[k], goal[k], weight, Jc[c], Jr[off : off + rows],
-                              work.tmp33)  # fmt: skip
+            residual_jacobian(
+                Rs[c], work.w[k], goal[k], weight, Jc[c], Jr[off : off + rows], work.tmp33
+            )
             continue
         Ra, pa, pb, Ja, Jb = Rs[ref], ps[ref], ps[c], Jc[ref], Jc[c]
         dx, dy, dz = pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]
@@ -188,8 +212,7 @@ def set_jacobian(problem, work, weight):
             for i in range(3):
                 Jrel[i, q] = Ra[0, i] * vx + Ra[1, i] * vy + Ra[2, i] * vz
                 Jrel[3 + i, q] = Ra[0, i] * wx + Ra[1, i] * wy + Ra[2, i] * wz
-        residual_jacobian(Rrel, work.w[k], goal[k], weight, Jrel, Jr[off : off + rows],
-                          work.tmp33)  # fmt: skip
+        residual_jacobian(Rrel, work.w[k], goal[k], weight, Jrel, Jr[off : off + rows], work.tmp33)
 
 
 @kernel
@@ -254,8 +277,9 @@ def set_lm(theta, problem, work):
             set_jacobian(problem, work, weight)
             have_jac = True
         it += 1
-        if not damped_step(theta, box, work.Jr, e, m, lam, work.A, work.g, work.dq, work.A0,
-                           work.g0, work.free):  # fmt: skip
+        if not damped_step(
+            theta, box, work.Jr, e, m, lam, work.A, work.g, work.dq, work.A0, work.g0, work.free
+        ):
             lam *= 10.0
             continue
         for a in range(n):

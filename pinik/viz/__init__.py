@@ -7,7 +7,7 @@ build a whole view of one result on it. Visualisation only reads results;
 nothing here changes them.
 """
 
-from .grasps import (
+from pinik.viz.grasps import (
     GraspStage,
     add_virtual_grasp,
     chain_geometry,
@@ -16,9 +16,9 @@ from .grasps import (
     show_grasp,
     stick_ends,
 )
-from .pathplot import JointBands, joint_bands, path_figures, path_pngs, write_pngs
-from .paths import show_path
-from .scene import (
+from pinik.viz.pathplot import JointBands, joint_bands, path_figures, path_pngs, write_pngs
+from pinik.viz.paths import show_path
+from pinik.viz.scene import (
     CHROMIUM_FLAGS,
     CONTACT_COLOR,
     LIFT_COLOR,
@@ -32,8 +32,14 @@ from .scene import (
     chromium,
     render_png,
 )
-from .searchplot import SearchTrace, plot_search, search_png, search_trace, separating_joints
-from .solutions import ghost_colors, show_solutions
+from pinik.viz.searchplot import (
+    SearchTrace,
+    plot_search,
+    search_png,
+    search_trace,
+    separating_joints,
+)
+from pinik.viz.solutions import ghost_colors, show_solutions
 
 __all__ = [
     "CHROMIUM_FLAGS",

@@ -3,7 +3,7 @@
 The page shows the object, the fingertip goals (the thumb's in orange), the
 virtual finger's goal (the mean of the finger goals, a larger violet sphere),
 the virtual shut chain the grasp solved, drawn as its own Pinocchio model
-(:attr:`pinik.virtual.VirtualChain.robot`, with capsules along its links built
+(:attr:`pinik.hands.virtual.VirtualChain.robot`, with capsules along its links built
 by :func:`chain_geometry`, in violet), the orientation stick (green, from the
 virtual finger's root along the palm) and the aim stick (blue, from the
 virtual finger's goal), and the hand at the answer. The page opens on the
@@ -30,14 +30,14 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidArgumentError
-from .pathplot import PLOT_DPI
-from .scene import ORANGE, Scene, png_bytes
+from pinik.core.errors import InvalidArgumentError
+from pinik.viz.pathplot import PLOT_DPI
+from pinik.viz.scene import ORANGE, Scene, png_bytes
 
 if TYPE_CHECKING:
-    from ..grasp import GraspResult
-    from ..hand import Hand
-    from ..objects import Shape
+    from pinik.collision.shapes import Shape
+    from pinik.hands.grasp import GraspResult
+    from pinik.hands.hand import Hand
 
 PAGE_LIMIT = 5_000_000
 """Largest page size of a shipped hand's grasp [bytes]."""
@@ -147,8 +147,13 @@ def grasp_stages(
     if virtual is None:
         raise InvalidArgumentError("the grasp result holds no virtual shut chain to show")
     goals = _goals(hand, result, goals)
-    postures = [("virtual chain", virtual.chain.hand_configuration(hand, virtual.theta),
-                 virtual.chain.wrist(virtual.theta, virtual.thumb_goal))]  # fmt: skip
+    postures = [
+        (
+            "virtual chain",
+            virtual.chain.hand_configuration(hand, virtual.theta),
+            virtual.chain.wrist(virtual.theta, virtual.thumb_goal),
+        )
+    ]
     if result.fingers_q is not None and result.fingers_wrist is not None:
         postures.append(("fingers", result.fingers_q, result.fingers_wrist))
     postures.append(("polish", result.q, result.wrist))
@@ -164,10 +169,10 @@ def stick_ends(result: GraspResult, length: float | None = None) -> dict[str, np
     """End points of the orientation stick and the aim stick (2 × 3 each) [m], grasp frame.
 
     The orientation stick starts at the virtual finger's root and points along
-    :attr:`pinik.virtual.VirtualChain.stick` (its direction in the virtual
+    :attr:`pinik.hands.virtual.VirtualChain.stick` (its direction in the virtual
     fingertip frame) of the solved chain; the aim stick starts at the virtual
     finger's goal (the mean of the finger goals) along the grasp's aim
-    direction (:func:`pinik.virtual.aim_direction`). Both are ``length`` long
+    direction (:func:`pinik.hands.virtual.aim_direction`). Both are ``length`` long
     (default: the spread of the finger roots along the stick, at least 3 cm).
     """
     virtual = result.virtual
@@ -191,9 +196,14 @@ def stick_ends(result: GraspResult, length: float | None = None) -> dict[str, np
 
 
 def add_virtual_grasp(
-    scene: Scene, hand: Hand, result: GraspResult, *, goals=None,
-    base: pin.SE3 | None = None, name: str = "virtual",
-) -> pin.GeometryModel:  # fmt: skip
+    scene: Scene,
+    hand: Hand,
+    result: GraspResult,
+    *,
+    goals=None,
+    base: pin.SE3 | None = None,
+    name: str = "virtual",
+) -> pin.GeometryModel:
     """Draw a grasp's goals, its virtual finger goal, virtual shut chain and sticks.
 
     Nodes: ``<name>/goals/<i>`` (thumb first), ``<name>/virtual_goal``,
@@ -219,13 +229,20 @@ def add_virtual_grasp(
     for i, goal in enumerate(goals):
         color = ORANGE if i == 0 else GOAL_COLOR
         scene.add_sphere(f"{name}/goals/{i}", 0.004, base.act(goal), color)
-    scene.add_sphere(f"{name}/virtual_goal", 0.006, base.act(goals[1:].mean(axis=0)),
-                     VIRTUAL_GOAL_COLOR)  # fmt: skip
+    scene.add_sphere(
+        f"{name}/virtual_goal", 0.006, base.act(goals[1:].mean(axis=0)), VIRTUAL_GOAL_COLOR
+    )
     chain = virtual.chain.robot
     geometry = chain_geometry(chain.model)
     thumb = pin.SE3(np.eye(3), np.asarray(virtual.thumb_goal, dtype=float))
-    scene.add_robot(f"{name}/chain", chain.model, geometry, chain.q_from_theta(virtual.theta),
-                    base=base * thumb, color=VIRTUAL_COLOR)  # fmt: skip
+    scene.add_robot(
+        f"{name}/chain",
+        chain.model,
+        geometry,
+        chain.q_from_theta(virtual.theta),
+        base=base * thumb,
+        color=VIRTUAL_COLOR,
+    )
     for stick, color in (("orientation", ORIENTATION_STICK_COLOR), ("aim", AIM_STICK_COLOR)):
         ends = np.array([base.act(p) for p in stick_ends(result)[stick]])
         scene.add_line(f"{name}/sticks/{stick}", ends, color)
@@ -266,8 +283,8 @@ def show_grasp(
     Raises:
         InvalidArgumentError: no hand, or a result of another hand or without its virtual chain.
     """
-    from ..grasp import GraspResult
-    from ..hand import Hand
+    from pinik.hands.grasp import GraspResult
+    from pinik.hands.hand import Hand
 
     if not isinstance(hand, Hand):
         raise InvalidArgumentError("show_grasp needs a pinik.Hand (from pinik.load_hand)")
@@ -286,8 +303,12 @@ def show_grasp(
     answer = stages[-1]  # the page opens on the finished grasp
     scene.add_robot("hand", hand.model, hand.visual_model, answer.q, base=base * answer.wrist)
     held = [s for s in [answer, *stages] for _ in range(2)]  # each held, then moved to the next
-    scene.animate([("hand", [s.q for s in held])], [("hand", [base * s.wrist for s in held])],
-                  frames_per_step=frames_per_stage, play=False)  # fmt: skip
+    scene.animate(
+        [("hand", [s.q for s in held])],
+        [("hand", [base * s.wrist for s in held])],
+        frames_per_step=frames_per_stage,
+        play=False,
+    )
     if plots:
         scene.add_image(_stages_png(result.tips, stages), STAGES_TITLE)
     centre = base.act(goals.mean(axis=0))
@@ -330,7 +351,7 @@ def grasp_pngs(hand: Hand, result: GraspResult, obj: Shape | None = None) -> dic
 
 def _add_object(scene: Scene, obj: Shape, placement: pin.SE3) -> None:
     """The object, translucent so the virtual chain inside the grasp shows."""
-    from ..objects import Box, Cylinder, Sphere
+    from pinik.collision.shapes import Box, Cylinder, Sphere
 
     if isinstance(obj, Cylinder):
         scene.add_cylinder("object", obj.radius, obj.length, placement, OBJECT_COLOR, 0.45)

@@ -31,13 +31,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..errors import InvalidArgumentError
-from .scene import png_bytes
+from pinik.core.errors import InvalidArgumentError
+from pinik.viz.scene import png_bytes
 
 if TYPE_CHECKING:
-    from ..robot import Robot
-    from ..targets import Target
-    from ..tunnel import PathResult
+    from pinik.ik.targets import Target
+    from pinik.model.robot import Robot
+    from pinik.path.tunnel import PathResult
 
 PLOT_DPI = 80
 """Resolution of the PNGs [dots per inch]; a 6.4 × 3.6 inch plot is 512 × 288 pixels."""
@@ -127,7 +127,7 @@ def path_curves(path: PathResult, label: str = "chosen start") -> PathCurves:
 
 def angle_plot(targets: Sequence[Target] | None) -> tuple[str, str]:
     """Name and axis label of the angle plot: ``tilt`` for upright targets, else ``orientation``."""
-    from ..targets import TargetKind
+    from pinik.core.kinds import TargetKind
 
     if targets and all(t.kind is TargetKind.UPRIGHT for t in targets):
         return "tilt", "tilt of the carried axis [rad]"
@@ -142,8 +142,15 @@ def _tunnel_figure(bands: JointBands) -> Figure:
     axes = fig.subplots(rows, cols, squeeze=False, sharex=True).ravel()
     for j in range(dof):
         ax = axes[j]
-        ax.fill_between(bands.index, bands.lower[:, j], bands.upper[:, j], color=CHOSEN_COLOR,
-                        alpha=0.25, step="mid", linewidth=0)  # fmt: skip
+        ax.fill_between(
+            bands.index,
+            bands.lower[:, j],
+            bands.upper[:, j],
+            color=CHOSEN_COLOR,
+            alpha=0.25,
+            step="mid",
+            linewidth=0,
+        )
         ax.plot(bands.index, bands.theta[:, j], ".-", color=CHOSEN_COLOR, markersize=3)
         lo, hi = bands.joint_lower[j], bands.joint_upper[j]
         span = bands.theta[:, j].max() - bands.theta[:, j].min()
@@ -164,14 +171,21 @@ def _speed_figure(chosen: PathCurves, others: Sequence[PathCurves], starts) -> F
     ax = fig.subplots()
     steps = np.arange(1, len(chosen.speeds) + 1)
     for other in others:
-        ax.plot(steps[: len(other.speeds)], other.speeds, color="grey", alpha=OTHER_ALPHA,
-                linewidth=0.8)  # fmt: skip
+        ax.plot(
+            steps[: len(other.speeds)], other.speeds, color="grey", alpha=OTHER_ALPHA, linewidth=0.8
+        )
     for j in range(chosen.speeds.shape[1] if chosen.speeds.ndim == 2 else 0):
         ax.plot(steps, chosen.speeds[:, j], ".-", markersize=3, label=f"joint {j + 1}")
     finite = [largest for _, largest in starts if np.isfinite(largest)]
     for k, largest in enumerate(finite):
-        ax.axhline(largest, color="grey", alpha=OTHER_ALPHA, linestyle="--", linewidth=0.8,
-                   label="largest step of the other starts" if k == 0 else None)  # fmt: skip
+        ax.axhline(
+            largest,
+            color="grey",
+            alpha=OTHER_ALPHA,
+            linestyle="--",
+            linewidth=0.8,
+            label="largest step of the other starts" if k == 0 else None,
+        )
     ax.set_xlabel("step", fontsize=8)
     ax.set_ylabel("|Δθ| per step [rad]", fontsize=8)
     ax.tick_params(labelsize=7)
@@ -185,8 +199,13 @@ def _per_point_figure(chosen, others, field: str, scale: float, ylabel: str, tit
     ax = fig.subplots()
     for k, other in enumerate(others):
         values = getattr(other, field) * scale
-        ax.plot(np.arange(len(values)), values, color="grey", alpha=OTHER_ALPHA,
-                label=other.label if k == 0 else None)  # fmt: skip
+        ax.plot(
+            np.arange(len(values)),
+            values,
+            color="grey",
+            alpha=OTHER_ALPHA,
+            label=other.label if k == 0 else None,
+        )
     values = getattr(chosen, field) * scale
     ax.plot(np.arange(len(values)), values, ".-", color=CHOSEN_COLOR, label=chosen.label)
     ax.set_xlabel("point", fontsize=8)
@@ -218,8 +237,9 @@ def path_figures(
     """
     chosen = path_curves(path)
     others = path.others if others is None else tuple(others)
-    lighter = [path_curves(o, f"start {o.start_index}{'' if o.slid else ', no slide'}")
-               for o in others]  # fmt: skip
+    lighter = [
+        path_curves(o, f"start {o.start_index}{'' if o.slid else ', no slide'}") for o in others
+    ]
     # without the other runs themselves, their largest steps are shown as lines
     kept = [] if lighter else [c for k, c in enumerate(path.candidates) if k != _chosen_run(path)]
     name, label = angle_plot(targets)
@@ -228,9 +248,10 @@ def path_figures(
         "tunnel": _tunnel_figure(joint_bands(robot, path)),
         "speeds": _speed_figure(chosen, lighter, kept),
         name: _per_point_figure(chosen, lighter, "angle", 1.0, label, f"{what} (paper Fig. 8)"),
-        "residuals": _per_point_figure(chosen, lighter, "residual", 1e3,
-                                       "position residual [mm]", "position residual (Fig. 8)"),
-    }  # fmt: skip
+        "residuals": _per_point_figure(
+            chosen, lighter, "residual", 1e3, "position residual [mm]", "position residual (Fig. 8)"
+        ),
+    }
 
 
 def _chosen_run(path: PathResult) -> int:

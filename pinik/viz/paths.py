@@ -20,15 +20,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidArgumentError
-from .pathplot import PLOT_TITLES, path_pngs
-from .scene import LIFT_COLOR, SOLID_CELL, Scene
+from pinik.core.errors import InvalidArgumentError
+from pinik.viz.pathplot import PLOT_TITLES, path_pngs
+from pinik.viz.scene import LIFT_COLOR, SOLID_CELL, Scene
 
 if TYPE_CHECKING:
-    from ..robot import Robot
-    from ..targets import Target
-    from ..tunnel import PathResult
-    from ..world import World
+    from pinik.collision.world import World
+    from pinik.ik.targets import Target
+    from pinik.model.robot import Robot
+    from pinik.path.tunnel import PathResult
 
 PAGE_LIMIT = 5_000_000
 """Largest page size of a shipped robot's path [bytes]."""
@@ -37,8 +37,8 @@ MISSED_COLOR = 0xD62728
 
 
 def _checked(robot, path, targets, others) -> list:
-    from ..robot import Robot
-    from ..tunnel import PathResult, as_targets
+    from pinik.model.robot import Robot
+    from pinik.path.tunnel import PathResult, as_targets
 
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("show_path needs a pinik.Robot (from pinik.load_robot)")
@@ -106,8 +106,16 @@ def show_path(
     frame = base * robot.base_placement  # the robot's base frame in the scene
     if world is not None:
         scene.add_world(world, frame)
-    scene.add_robot("robot", robot.model, robot.geometry("visual"), path.q[0], base=base,
-                    robot=robot, world=world, cell=SOLID_CELL)  # fmt: skip
+    scene.add_robot(
+        "robot",
+        robot.model,
+        robot.geometry("visual"),
+        path.q[0],
+        base=base,
+        robot=robot,
+        world=world,
+        cell=SOLID_CELL,
+    )
     tips = np.array([frame.act(robot.fk(q).translation) for q in path.q])
     scene.add_line("trajectory", tips, LIFT_COLOR)
     scene.add_points("trajectory_points", tips, radius=0.004, color=LIFT_COLOR)
@@ -129,12 +137,14 @@ def show_path(
 def _caption(robot: Robot, path: PathResult) -> str:
     tried = len(path.candidates)
     abandoned = sum(1 for misses, _ in path.candidates if misses < 0)
-    return "\n".join([
-        f"pinik: {robot.name}, {len(path.q)} points, {int(path.reached.sum())} reached, "
-        f"max joint step {path.max_joint_step:.3f} rad, {path.elapsed:.2f} s.",
-        f"Kept: start {path.start_index}{' (slid)' if path.slid else ''} of {tried} runs "
-        f"tried ({abandoned} abandoned once worse than the best).",
-        "Red: the tip's trajectory; grey: targets (red where missed); "
-        "purple: the tunnel (how far each point's box lets the tip move). "
-        "Play the path: Open Controls > Animations.",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            f"pinik: {robot.name}, {len(path.q)} points, {int(path.reached.sum())} reached, "
+            f"max joint step {path.max_joint_step:.3f} rad, {path.elapsed:.2f} s.",
+            f"Kept: start {path.start_index}{' (slid)' if path.slid else ''} of {tried} runs "
+            f"tried ({abandoned} abandoned once worse than the best).",
+            "Red: the tip's trajectory; grey: targets (red where missed); "
+            "purple: the tunnel (how far each point's box lets the tip move). "
+            "Play the path: Open Controls > Animations.",
+        ]
+    )

@@ -1,7 +1,7 @@
 """meshcat scenes of pinik's results: robots, hands, objects, data sets, tunnels, animations.
 
 A :class:`Scene` draws into meshcat. By default it records offline
-(:class:`pinik.recorder.RecordingWindow`) and :meth:`Scene.export_html` writes one
+(:class:`pinik.viz.recorder.RecordingWindow`) and :meth:`Scene.export_html` writes one
 self-contained page that works without network or server; ``Scene(live=True)``
 starts meshcat's server for a live viewer at a desk (:meth:`Scene.open`).
 Robot geometry is drawn by Pinocchio's own ``MeshcatVisualizer``, meshes
@@ -39,12 +39,12 @@ from pinocchio.visualize.meshcat_visualizer import (
     loadPrimitive,
 )
 
-from ..errors import InvalidArgumentError
-from ..recorder import RecordingWindow
-from ..world import OBSTACLE_COLOR, Obstacle, World, as_placement
+from pinik.collision.world import OBSTACLE_COLOR, Obstacle, World, as_placement
+from pinik.core.errors import InvalidArgumentError
+from pinik.viz.recorder import RecordingWindow
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from pinik.model.robot import Robot
 
 ORANGE = (0.95, 0.45, 0.1, 1.0)
 PALETTE = [
@@ -636,8 +636,18 @@ class Scene:
         Raises:
             InvalidArgumentError: ``show_collisions`` without ``robot``.
         """
-        view = RobotView(self, name, model, visual_model, base, color, robot=robot, world=world,
-                         show_collisions=show_collisions, cell=cell)  # fmt: skip
+        view = RobotView(
+            self,
+            name,
+            model,
+            visual_model,
+            base,
+            color,
+            robot=robot,
+            world=world,
+            show_collisions=show_collisions,
+            cell=cell,
+        )
         view.show(pin.neutral(model) if q is None else q)
         self.robots[name] = view
         return view
@@ -765,7 +775,7 @@ class Scene:
         self, name: str, shape, color=(0.9, 0.8, 0.2, 1.0), placement: pin.SE3 | None = None
     ) -> None:
         """Draw a pinik Box, Cylinder or Sphere (at ``placement``, default its own)."""
-        from ..objects import Box, Cylinder, Sphere
+        from pinik.collision.shapes import Box, Cylinder, Sphere
 
         M = shape.placement if placement is None else placement
         if isinstance(shape, Cylinder):
@@ -861,8 +871,10 @@ class Scene:
         for title, data in self.images:
             uri = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
             name = html.escape(title)
-            parts.append(f'<details open><summary>{name}</summary><img alt="{name}" src="{uri}" '
-                         'style="display:block;max-width:100%"></details>')  # fmt: skip
+            parts.append(
+                f'<details open><summary>{name}</summary><img alt="{name}" src="{uri}" '
+                'style="display:block;max-width:100%"></details>'
+            )
         style = (
             "position:fixed;left:12px;top:12px;max-width:34vw;max-height:75vh;overflow:auto;"
             "padding:6px;background:rgba(255,255,255,0.9);border-radius:4px"
@@ -960,10 +972,15 @@ class Scene:
 
 
 CHROMIUM_FLAGS = (
-    "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
     "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--disable-quic",
-)  # fmt: skip
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-quic",
+)
 """Flags for a headless Chromium that makes no network connections of its own."""
 
 
@@ -988,9 +1005,17 @@ def render_png(page: str | Path, out: str | Path, size=(1200, 800), wait_ms: int
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as profile:
         subprocess.run(
-            [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
-             f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={wait_ms}",
-             f"--screenshot={out.resolve()}", Path(page).resolve().as_uri()],
-            check=True, capture_output=True, timeout=300,
-        )  # fmt: skip
+            [
+                browser,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                f"--window-size={size[0]},{size[1]}",
+                f"--virtual-time-budget={wait_ms}",
+                f"--screenshot={out.resolve()}",
+                Path(page).resolve().as_uri(),
+            ],
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
     return out

@@ -1,7 +1,7 @@
 """What the global search did for one target, as data (:class:`SearchTrace`) and as a picture.
 
 :func:`search_trace` runs the search of :func:`pinik.solve` again for a target
-through :func:`pinik.search.minimize` with a recorder (the compiled search keeps
+through :func:`pinik.search.minimize.minimize` with a recorder (the compiled search keeps
 no trace; the Python driver runs the same method and gives the same minima for
 the same seed). :func:`plot_search` draws, projected on the two joints that
 separate the minima most (:func:`separating_joints`), the samples, the reduced
@@ -18,16 +18,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import InvalidArgumentError
-from ..search import LocalRuns, SearchResult, bayes_estimate, minimize
-from .scene import png_bytes
+from pinik.core.errors import InvalidArgumentError
+from pinik.search.minimize import LocalRuns, SearchResult, bayes_estimate, minimize
+from pinik.viz.scene import png_bytes
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ..robot import Robot
-    from ..solve import IKResult
-    from ..world import World
+    from pinik.collision.world import World
+    from pinik.ik.solve import IKResult
+    from pinik.model.robot import Robot
 
 __all__ = ["SearchTrace", "plot_search", "search_png", "search_trace", "separating_joints"]
 
@@ -83,7 +83,7 @@ class SearchTrace:
 
 
 class _Recorder:
-    """The :class:`pinik.search.SearchTracer` that collects a :class:`SearchTrace`'s arrays."""
+    """The search tracer that collects a :class:`SearchTrace`'s arrays."""
 
     def __init__(self, dim: int) -> None:
         self.dim = dim
@@ -146,7 +146,7 @@ def search_trace(
     joint part by part).
 
     The arguments are those of :func:`pinik.solve`. Without a world the search
-    is the one ``solve`` runs (the compiled search and :func:`~pinik.search.minimize`
+    is the one ``solve`` runs (the compiled search and :func:`~pinik.search.minimize.minimize`
     give the same minima for the same seed), so ``trace.result.solutions`` are
     ``solve``'s solutions. With a world the search is the collision-checked one
     of ``solve(..., world=)`` (which may answer a single-solution call from the
@@ -155,11 +155,11 @@ def search_trace(
     Returns:
         A :class:`SearchTrace`.
     """
-    from ..local import ChainProblem
-    from ..search import Stream
-    from ..settings import resolve_settings
-    from ..solve import assemble, check_target, mode_options
-    from ..targetset import SetCollisionProblem, SetProblem, TargetSet, is_target_set
+    from pinik.core.stream import Stream
+    from pinik.ik.local import ChainProblem
+    from pinik.ik.settings import resolve_settings
+    from pinik.ik.solve import assemble, check_target, mode_options
+    from pinik.ik.targetset import SetCollisionProblem, SetProblem, TargetSet, is_target_set
 
     target = (
         TargetSet.of(robot, target) if is_target_set(robot, target) else check_target(robot, target)
@@ -173,11 +173,13 @@ def search_trace(
     should_stop = None
     problem: Any
     if world is not None:
-        from ..clearance import CollisionProblem, collision_model
+        from pinik.collision.model import collision_model
+        from pinik.ik.collisionproblem import CollisionProblem
 
         kind = SetCollisionProblem if is_set else CollisionProblem
-        problem = kind(robot, target, settings, collision_model(robot, world, True), 0.0, None,
-                       None)  # fmt: skip
+        problem = kind(
+            robot, target, settings, collision_model(robot, world, True), 0.0, None, None
+        )
         should_stop = problem.exhausted
     else:
         problem = (SetProblem if is_set else ChainProblem)(robot, target, settings)
@@ -189,11 +191,15 @@ def search_trace(
     rounds = np.array([r for r, _, _ in rec.counts], dtype=int)
     return SearchTrace(
         joint_names=tuple(robot.joint_names),
-        lower=box.lower.copy(), upper=box.upper.copy(),
-        periodic=box.periodic.copy(), center=box.center.copy(),
-        samples=_stack(rec.points, box.dim), sample_round=np.array(rec.point_round, dtype=int),
+        lower=box.lower.copy(),
+        upper=box.upper.copy(),
+        periodic=box.periodic.copy(),
+        center=box.center.copy(),
+        samples=_stack(rec.points, box.dim),
+        sample_round=np.array(rec.point_round, dtype=int),
         reduced=rec.last_reduced,
-        seeds=_stack(rec.starts, box.dim), seed_round=np.array(rec.start_round, dtype=int),
+        seeds=_stack(rec.starts, box.dim),
+        seed_round=np.array(rec.start_round, dtype=int),
         ends=_stack(rec.end_x, box.dim),
         end_success=np.concatenate(rec.end_ok) if rec.end_ok else np.empty(0, bool),
         end_walk=np.array(rec.end_walk, dtype=bool),
@@ -205,7 +211,7 @@ def search_trace(
         ),
         result=result,
         search=found,
-    )  # fmt: skip
+    )
 
 
 def _spread(x: np.ndarray, periodic: np.ndarray) -> np.ndarray:
@@ -283,8 +289,17 @@ def plot_search(trace: SearchTrace, path: str | Path | None = None) -> Figure:
     if len(trace.minima):
         m = trace.wrapped(trace.minima)
         kind = "minima" if trace.result.reached else "closest"
-        ax.scatter(m[:, i], m[:, j], s=110, marker="*", c="tab:red", edgecolors="k",
-                   linewidths=0.5, zorder=5, label=f"{kind} ({len(m)})")  # fmt: skip
+        ax.scatter(
+            m[:, i],
+            m[:, j],
+            s=110,
+            marker="*",
+            c="tab:red",
+            edgecolors="k",
+            linewidths=0.5,
+            zorder=5,
+            label=f"{kind} ({len(m)})",
+        )
         for k, (a, b) in enumerate(m[:, [i, j]]):
             ax.annotate(str(k), (a, b), xytext=(4, 4), textcoords="offset points", fontsize=8)
     names = trace.joint_names
@@ -295,8 +310,14 @@ def plot_search(trace: SearchTrace, path: str | Path | None = None) -> Figure:
     bx.step(trace.rounds, trace.found, where="post", c="tab:red", label="w: distinct minima")
     finite = np.isfinite(trace.estimate)
     if finite.any():
-        bx.plot(trace.rounds[finite], trace.estimate[finite], "o-", ms=3, c="tab:blue",
-                label="W = w(n−1)/(n−w−2)")  # fmt: skip
+        bx.plot(
+            trace.rounds[finite],
+            trace.estimate[finite],
+            "o-",
+            ms=3,
+            c="tab:blue",
+            label="W = w(n−1)/(n−w−2)",
+        )
     bx.set_xlabel("round")
     bx.set_ylabel("number of minima")
     bx.set_title(f"Bayesian estimate (stopped: {trace.search.stop_reason})", fontsize=10)

@@ -23,16 +23,17 @@ import meshcat.geometry as g
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidArgumentError
-from ..targets import Target, TargetKind
-from ..targetset import TargetSet
-from .scene import GHOST_CELL, SOLID_CELL, Scene, png_bytes, thin_visuals
+from pinik.core.errors import InvalidArgumentError
+from pinik.core.kinds import TargetKind
+from pinik.ik.targets import Target
+from pinik.ik.targetset import TargetSet
+from pinik.viz.scene import GHOST_CELL, SOLID_CELL, Scene, png_bytes, thin_visuals
 
 if TYPE_CHECKING:
-    from ..robot import Robot
-    from ..solve import IKResult
-    from ..world import World
-    from .searchplot import SearchTrace
+    from pinik.collision.world import World
+    from pinik.ik.solve import IKResult
+    from pinik.model.robot import Robot
+    from pinik.viz.searchplot import SearchTrace
 
 __all__ = [
     "GHOST_ALPHA",
@@ -63,8 +64,14 @@ class _Plane(g.Geometry):
 
     def lower(self, object_data):
         """The geometry as three.js JSON."""
-        return {"uuid": self.uuid, "type": "PlaneGeometry", "width": self.width,
-                "height": self.height, "widthSegments": 1, "heightSegments": 1}  # fmt: skip
+        return {
+            "uuid": self.uuid,
+            "type": "PlaneGeometry",
+            "width": self.width,
+            "height": self.height,
+            "widthSegments": 1,
+            "heightSegments": 1,
+        }
 
 
 def ghost_colors(costs) -> list[tuple[float, float, float, float]]:
@@ -136,8 +143,9 @@ def _set_terms(robot: Robot, tset, q: np.ndarray) -> list[tuple[str, Target, str
 
 def _label(scene: Scene, node: str, text: str, position, facing, width: float) -> None:
     """Text on a transparent square at ``position``, facing the horizontal direction ``facing``."""
-    texture = g.GenericTexture({"type": "_text", "text": text, "font_size": 48,
-                                "font_face": "sans-serif"})  # fmt: skip
+    texture = g.GenericTexture(
+        {"type": "_text", "text": text, "font_size": 48, "font_face": "sans-serif"}
+    )
     material = g.MeshBasicMaterial(map=texture, transparent=True, opacity=1.0)
     scene.vis[node].set_object(g.Mesh(_Plane(width, width), material))
     n = np.array([facing[0], facing[1], 0.0])
@@ -158,8 +166,9 @@ def _legend_png(costs: list[float], colors) -> bytes:
     x = np.log10(np.maximum(np.asarray(costs, float), 1e-16))
     ax.scatter(x, np.zeros_like(x), c=[c[:3] for c in colors], s=90, edgecolors="k")
     for k, v in enumerate(x):
-        ax.annotate(str(k), (v, 0.0), xytext=(0, 7), textcoords="offset points", fontsize=7,
-                    ha="center")  # fmt: skip
+        ax.annotate(
+            str(k), (v, 0.0), xytext=(0, 7), textcoords="offset points", fontsize=7, ha="center"
+        )
     ax.set_yticks([])
     ax.set_ylim(-1, 1.6)
     ax.set_xlabel("log10 cost of solution k (the paper's objective; 0: the best, solid)")
@@ -228,7 +237,7 @@ def show_solutions(
     Raises:
         InvalidArgumentError: ``result`` is not an IKResult, or ``max_ghosts`` is negative.
     """
-    from ..solve import IKResult
+    from pinik.ik.solve import IKResult
 
     if not isinstance(result, IKResult):
         raise InvalidArgumentError(
@@ -255,8 +264,16 @@ def show_solutions(
         scene.add_world(world, base)
     visual = robot.geometry("visual")
     checked = world is not None
-    scene.add_robot("robot", robot.model, visual, best.q, robot=robot if checked else None,
-                    world=world, show_collisions=checked, cell=SOLID_CELL)  # fmt: skip
+    scene.add_robot(
+        "robot",
+        robot.model,
+        visual,
+        best.q,
+        robot=robot if checked else None,
+        world=world,
+        show_collisions=checked,
+        cell=SOLID_CELL,
+    )
     sols = list(result.solutions) if result.reached else [best]
     colors = ghost_colors([s.cost for s in sols])
     shown = sols[1 : 1 + max_ghosts]
@@ -278,8 +295,20 @@ def show_solutions(
             if name in missed:
                 at = base.act(np.asarray(term.position_goal, float))
                 tip = base.act(robot.frame_placement(best.q, frame).translation)
-                lines.append(_draw_miss(scene, robot, best, at, base, camera - centre, size,
-                                        node=f"miss/{k}", tip=tip, what=name))  # fmt: skip
+                lines.append(
+                    _draw_miss(
+                        scene,
+                        robot,
+                        best,
+                        at,
+                        base,
+                        camera - centre,
+                        size,
+                        node=f"miss/{k}",
+                        tip=tip,
+                        what=name,
+                    )
+                )
     else:
         lines.append(_draw_miss(scene, robot, best, goal, base, camera - centre, size))
     if world is not None:
@@ -287,10 +316,12 @@ def show_solutions(
     scene.caption = "\n".join(lines)
     if len(shown):
         drawn = 1 + len(shown)
-        scene.add_image(_legend_png([s.cost for s in sols[:drawn]], colors[:drawn]),
-                        "ghost colours: cost of each solution")  # fmt: skip
+        scene.add_image(
+            _legend_png([s.cost for s in sols[:drawn]], colors[:drawn]),
+            "ghost colours: cost of each solution",
+        )
     if trace is not None:
-        from .searchplot import search_png
+        from pinik.viz.searchplot import search_png
 
         scene.add_image(search_png(trace), "what the global search did")
     return scene
@@ -330,16 +361,27 @@ def _solution_lines(sols, shown, colors) -> list[str]:
     return lines
 
 
-def _draw_miss(scene: Scene, robot: Robot, best, goal, base, facing, size, node: str = "miss",
-               tip=None, what: str = "the target") -> str:  # fmt: skip
+def _draw_miss(
+    scene: Scene,
+    robot: Robot,
+    best,
+    goal,
+    base,
+    facing,
+    size,
+    node: str = "miss",
+    tip=None,
+    what: str = "the target",
+) -> str:
     """The line from the closest configuration's tip (or ``tip``) to the target, and its label."""
     if tip is None:
         tip = base.act(robot.fk(best.q).translation)
     scene.add_line(f"{node}/line", np.array([tip, goal]), _MISS_COLOR)
     d = float(np.linalg.norm(goal - tip))
     text = f"{1000 * d:.1f} mm" if d < 1.0 else f"{d:.3f} m"
-    _label(scene, f"{node}/label", text, 0.5 * (tip + goal) + [0, 0, 0.04 * size], facing,
-           0.3 * size)  # fmt: skip
+    _label(
+        scene, f"{node}/label", text, 0.5 * (tip + goal) + [0, 0, 0.04 * size], facing, 0.3 * size
+    )
     tilt = best.orientation_error
     extra = (
         ""

@@ -1,0 +1,1 @@
+"""Hands and grasps: the hand model, the virtual shut chain, fingertip goals, grasp."""

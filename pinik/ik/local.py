@@ -1,0 +1,336 @@
+"""The IK problem the global search sees: a robot, a target and settings as a box and a function.
+
+:class:`ChainProblem` packages them as the "box and function" that
+:func:`pinik.search.minimize.minimize` needs; its objective and its local searches
+(Levenberg-Marquardt on the target's residual, ``½‖e(θ)‖²``) are the compiled
+kernels of :mod:`pinik.kernels`, on the chain read off the Pinocchio model.
+:func:`nearest_solution` slides a solution of a redundant target towards a
+reference configuration.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+
+import numpy as np
+
+from pinik import kernels
+from pinik.core.box import Box
+from pinik.core.checks import check_box
+from pinik.core.stream import Stream
+from pinik.ik.settings import Settings
+from pinik.ik.targets import Target
+from pinik.model.robot import Robot
+from pinik.search.minimize import LocalRuns, Minimum, SearchOptions, SearchResult, default_samples
+
+
+@functools.lru_cache(maxsize=64)
+def kernel_options(settings: Settings) -> np.ndarray:
+    """The kernels' ``opts`` array for a set of settings (cached and read-only)."""
+    tol_p, tol_o = settings.local_tolerances
+    return kernels.Options(
+        tol_position=tol_p,
+        tol_orientation=tol_o,
+        weight=settings.weight,
+        max_iterations=settings.max_iterations,
+        damping=settings.damping,
+        alpha=settings.alpha,
+        metric=settings.metric.value,
+        reach_position=settings.tolerance,
+        reach_orientation=settings.orientation_tolerance,
+    ).array()
+
+
+_LAST_ARGUMENTS: dict[SearchOptions, tuple[Box, kernels.SearchArguments]] = {}
+
+
+def search_arguments(box: Box, options: SearchOptions) -> kernels.SearchArguments:
+    """:func:`pinik.search.minimize.minimize`'s options for the compiled searches.
+
+    The last arguments made for each set of options are kept with their box: a run
+    of solves on one robot's whole joint box builds them once.
+    """
+    last = _LAST_ARGUMENTS.get(options)
+    if last is not None and last[0] is box:
+        return last[1]
+    n_round = options.samples_per_round or default_samples(box.dim, options.first_only)
+    made = kernels.search_arguments(box, options, n_round)
+    if len(_LAST_ARGUMENTS) > 64:
+        _LAST_ARGUMENTS.clear()
+    _LAST_ARGUMENTS[options] = (box, made)
+    return made
+
+
+def first_result(
+    found: kernels.FirstSolution, search: kernels.SearchArguments, elapsed: float
+) -> SearchResult:
+    """The :class:`SearchResult` of a compiled first-solution search."""
+    best = None
+    if found.x is not None:
+        errors = np.array([found.position_error, found.orientation_error])
+        best = Minimum(found.x, found.f, found.success, info=errors)
+    return SearchResult(
+        minima=[best] if found.found and best is not None else [],
+        rounds=found.rounds,
+        samples=found.rounds * search.samples_per_round,
+        local_searches=found.local_searches,
+        successes=found.successes,
+        stop_reason=first_stop_reason(found.found, found.local_searches, search.max_local),
+        elapsed=elapsed,
+        closest=best,
+    )
+
+
+def all_result(
+    found: kernels.AllSolutions, search: kernels.SearchArguments, elapsed: float
+) -> SearchResult:
+    """The :class:`SearchResult` of a compiled several-solutions search."""
+    info = np.column_stack([found.position_error, found.orientation_error])
+    minima = [
+        Minimum(x, f, True, hits, row)
+        for x, f, hits, row in zip(found.x, found.f.tolist(), found.hits.tolist(), info)
+    ]
+    closest = None
+    if found.closest is not None:
+        errors = np.array([found.closest_position_error, found.closest_orientation_error])
+        closest = Minimum(found.closest, found.closest_f, found.closest_success, info=errors)
+    return SearchResult(
+        minima=minima,
+        rounds=found.rounds,
+        samples=found.rounds * search.samples_per_round,
+        local_searches=found.local_searches,
+        successes=found.successes,
+        stop_reason=found.stop_reason,
+        elapsed=elapsed,
+        closest=closest,
+    )
+
+
+def first_stop_reason(found: bool, local_searches: int, max_local: int) -> str:
+    """Why a first-solution search stopped: a solution, or the budget it ran out of."""
+    if found:
+        return "first_solution"
+    return "max_local" if local_searches >= max_local else "max_rounds"
+
+
+@functools.lru_cache(maxsize=16)
+def no_hints(d: int) -> np.ndarray:
+    """An empty (0, d) array of start points (shared; do not modify it)."""
+    return np.empty((0, d))
+
+
+def _hints(hints: np.ndarray | None, d: int) -> np.ndarray:
+    if hints is None:
+        return no_hints(d)
+    return np.ascontiguousarray(hints, dtype=float).reshape(-1, d)
+
+
+class ChainProblem:
+    """A robot, a target and settings as a box and a function (a search ``Problem``).
+
+    Args:
+        robot: the chain.
+        target: the goal of its tip.
+        settings: tolerances and weights.
+        box: search box, a :class:`pinik.core.box.Box` (a (dof, 4) array of rows
+            (lower, upper, periodic, centre) is still accepted but deprecated);
+            default: the robot's whole joint box. It is checked
+            (:func:`pinik.core.checks.check_box`) and cut at the joint limits; local
+            searches stay inside it.
+
+    Attributes:
+        box: the search box.
+        kernel: the compiled kernels' view of the problem (:class:`pinik.kernels.Kernel`).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        target: Target,
+        settings: Settings,
+        box: Box | np.ndarray | None = None,
+    ) -> None:
+        self.robot = robot
+        self.target = target
+        self.settings = settings
+        box_array = self._search_box(box)
+        self.kernel = kernels.kernel(robot.chain, target.goal, kernel_options(settings), box_array)
+
+    def _search_box(self, box: Box | np.ndarray | None) -> np.ndarray | None:
+        """Set :attr:`box` from ``box`` (checked and cut at the joint limits); its kernel array.
+
+        None (the robot's whole joint box) gives None: the kernels then read the chain's.
+        """
+        robot = self.robot
+        if box is None:
+            self.box = robot.box
+            return None
+        box_array = check_box(box, robot.lower, robot.upper, robot.continuous)
+        if isinstance(box, Box) and (
+            np.array_equal(box_array[:, 0], box.lower)
+            and np.array_equal(box_array[:, 1], box.upper)
+        ):
+            self.box = box  # already inside the joint limits: no second copy
+        else:
+            self.box = Box.from_array(box_array)
+        return box_array
+
+    def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
+        """The paper's objective (with the repulsion r from ``known``) at each row of ``x``."""
+        return kernels.objective(self.kernel, x, known, self.settings.gamma, self.settings.distinct)
+
+    def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
+        """Levenberg-Marquardt from each row of ``x0``."""
+        ends = kernels.local_searches(self.kernel, x0, first_only)
+        perr, oerr = ends.position_error, ends.orientation_error
+        success = (
+            ends.converged
+            & (perr <= self.settings.tolerance)
+            & (oerr <= self.settings.orientation_tolerance)
+        )
+        if self.kernel.geodesic:
+            f = perr + self.settings.alpha * oerr
+        else:
+            f = self.objective(ends.x, np.empty((0, ends.x.shape[1])))
+        return LocalRuns(ends.x, f, success, np.column_stack([perr, oerr]))
+
+    @property
+    def curves(self) -> bool:
+        """The solutions form curves: the chain has one joint more than the target constrains."""
+        return kernels.has_curves(self.kernel)
+
+    def neighbours(self, x: np.ndarray, step: float, away: np.ndarray | None) -> np.ndarray:
+        """Start points a ``step`` along the curve of solutions through ``x``.
+
+        See :func:`pinik.kernels.walk` (none at a singular ``x`` or without :attr:`curves`).
+        """
+        return kernels.walk(self.kernel, x, step, away)
+
+    @property
+    def rank(self) -> int:
+        """Rows of the residual that constrain the robot (position 3, pose 6, upright 5)."""
+        return int(kernels.task_rank(self.kernel.goal))
+
+    def residual_and_jacobian(self, x: np.ndarray, weight: float) -> tuple[np.ndarray, np.ndarray]:
+        """The target's residual at ``x`` (orientation rows times ``weight``) and its Jacobian."""
+        k = self.kernel
+        x = np.asarray(x, dtype=float)
+        e, J = np.empty(6), np.empty((6, x.shape[0]))
+        m, _, _ = kernels.residual_and_jacobian(x, k.links, k.axes, k.goal, weight, e, J)
+        return e[:m], J[:m]
+
+    def measure(self, x: np.ndarray) -> LocalRuns:
+        """The target's errors at one configuration ``x`` (as if a local search ended there)."""
+        k = self.kernel
+        x = np.asarray(x, dtype=float)
+        e, J = np.empty(6), np.empty((6, x.shape[0]))
+        _, perr, oerr = kernels.residual_and_jacobian(
+            x, k.links, k.axes, k.goal, self.settings.weight, e, J
+        )
+        ok = perr <= self.settings.tolerance and oerr <= self.settings.orientation_tolerance
+        if self.kernel.geodesic:
+            f = perr + self.settings.alpha * oerr
+        else:
+            f = float(self.objective(x[None], np.empty((0, x.shape[0])))[0])
+        return LocalRuns(x[None].copy(), np.array([f]), np.array([ok]), np.array([[perr, oerr]]))
+
+    def first_solution(
+        self, stream: Stream, options: SearchOptions, hints: np.ndarray | None = None
+    ) -> SearchResult:
+        """The first-solution search of :func:`pinik.search.minimize.minimize` in one compiled call.
+
+        Gives the same result as ``minimize(self, self.box, stream, options)`` with
+        ``options.first_only`` (the tests hold the two to each other); it cannot
+        watch a time limit, so callers with one use :func:`~pinik.search.minimize.minimize`.
+        """
+        start = time.perf_counter()
+        search = search_arguments(self.box, options)
+        found = kernels.first_solution(
+            self.kernel, search, stream.state, _hints(hints, self.box.dim)
+        )
+        return first_result(found, search, time.perf_counter() - start)
+
+    def all_solutions(
+        self, stream: Stream, options: SearchOptions, hints: np.ndarray | None = None
+    ) -> SearchResult:
+        """The several-solutions search of :func:`~pinik.search.minimize.minimize`, compiled.
+
+        Gives the same result as ``minimize(self, self.box, stream, options,
+        hints=hints)`` (the same rounds, samples, local searches, stop reason and
+        minima, in the same order; the tests hold the two to each other). With
+        ``options.first_only`` it is :meth:`first_solution`. It cannot watch a
+        time limit (``options.time_limit`` is not read), so callers with one use
+        :func:`~pinik.search.minimize.minimize`.
+        """
+        if options.first_only:
+            return self.first_solution(stream, options, hints)
+        start = time.perf_counter()
+        search = search_arguments(self.box, options)
+        found = kernels.all_solutions(
+            self.kernel,
+            search,
+            stream.state,
+            _hints(hints, self.box.dim),
+            max_minima=options.max_minima,
+            distinct=options.distinct,
+            bayes=options.bayes,
+            stop_value=options.stop_value,
+            gamma=self.settings.gamma,
+            u=self.settings.distinct,
+            unseen=options.unseen,
+            walk=options.walk,
+        )
+        return all_result(found, search, time.perf_counter() - start)
+
+
+def nearest_solution(
+    problem: ChainProblem, theta: np.ndarray, reference: np.ndarray, iterations: int = 12
+) -> np.ndarray:
+    """Slide a solution along the target's solution set towards ``reference``.
+
+    For a redundant target (a 7-joint arm, an upright target on a 6-joint arm)
+    the solutions form a continuum; this moves ``theta`` to the one nearest
+    ``reference`` (in joint space) by steps ``δ = −J⁺e + (I − J⁺J)(reference − θ)``:
+    a Gauss-Newton correction of the residual plus the part of the way to the
+    reference that does not disturb it. Joints stay inside the problem's box.
+    The result is returned only if it still meets the tolerances and is nearer;
+    otherwise ``theta`` comes back unchanged.
+    """
+    k = problem.kernel
+    links, axes, goal = k.links, k.axes, k.goal
+    box = problem.box
+    weight = problem.settings.weight
+    d = theta.shape[0]
+    e = np.empty(6)
+    J = np.empty((6, d))
+    x = np.array(theta, dtype=float)
+    ref = np.asarray(reference, dtype=float)
+    delta = box.delta(x, ref)
+    start_dist = float(np.linalg.norm(delta))
+    if start_dist < 1e-9:
+        return np.array(theta, dtype=float)
+    for _ in range(iterations):
+        m, _, _ = kernels.residual_and_jacobian(x, links, axes, goal, weight, e, J)
+        Jm, em = J[:m], e[:m]
+        U, S, Vt = np.linalg.svd(Jm, full_matrices=False)
+        keep = S > 1e-6 * max(S[0], 1e-12)
+        Vk = Vt[keep]
+        correction = -Vk.T @ ((U[:, keep].T @ em) / S[keep])
+        pull = box.delta(x, ref)
+        pull -= Vk.T @ (Vk @ pull)
+        x = x + correction + pull
+        x = (
+            np.clip(x, box.lower, box.upper)
+            if not box.periodic.any()
+            else np.where(box.periodic, x, np.clip(x, box.lower, box.upper))
+        )
+        if np.linalg.norm(pull) < 1e-9 and np.linalg.norm(correction) < 1e-12:
+            break
+    m, perr, oerr = kernels.residual_and_jacobian(x, links, axes, goal, weight, e, J)
+    # finish on the solution set with Levenberg-Marquardt from the slid point
+    runs = problem.local(x[None], True)
+    x_final = runs.x[0]
+    if runs.success[0] and np.linalg.norm(box.delta(x_final, ref)) < start_dist:
+        return x_final
+    return np.array(theta, dtype=float)

@@ -1,0 +1,1 @@
+"""Paths: track a sequence of targets with smooth joints (adaptive tunneling)."""
