@@ -81,9 +81,9 @@ def _python(code: str, cache: Path) -> subprocess.CompletedProcess:
 COUNTED = """
     import numpy as np
     import pinik
-    from pinik import targets
+    from pinik.ik import targets
     from pinik.kernels import jit
-    from pinik.solve import counts_compile_time
+    from pinik.ik.solve import counts_compile_time
 
     arm = pinik.load_robot("paper_arm")
     target = pinik.Target.position(arm.fk(np.full(6, 0.4)).translation)

@@ -104,7 +104,7 @@ def test_installed_wheel_loads_everything_from_another_folder(venv, tmp_path):
     script = textwrap.dedent(
         f"""
         import json, pinik
-        from pinik.resources import shipped_names
+        from pinik.core.resources import shipped_names
         robots = {{}}
         for name in shipped_names():
             robot = pinik.load_robot(name)
