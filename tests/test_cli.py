@@ -351,12 +351,12 @@ def test_output_check_leaves_no_file_and_refuses_folders(tmp_path):
 
 
 def test_bench_outside_a_checkout_says_what_to_run(capsys, tmp_path, monkeypatch):
-    import pinik.cli.main
+    import pinik.cli.bench
 
     monkeypatch.chdir(tmp_path)
-    fake = tmp_path / "site" / "pinik" / "cli.py"
+    fake = tmp_path / "site" / "pinik" / "cli" / "bench.py"
     fake.parent.mkdir(parents=True)
-    monkeypatch.setattr(pinik.cli.main, "__file__", str(fake))
+    monkeypatch.setattr(pinik.cli.bench, "__file__", str(fake))
     code, _, err = run(capsys, "bench", "paths", "--seeds", "1")
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "python scripts/bench_paths.py --seeds 1" in err
