@@ -362,6 +362,14 @@ def test_bench_outside_a_checkout_says_what_to_run(capsys, tmp_path, monkeypatch
     assert "python scripts/bench_paths.py --seeds 1" in err
 
 
+def test_bench_finds_the_scripts_of_the_checkout_from_another_folder(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no scripts/ here: the ones of the checkout pinik runs from
+    with pytest.raises(SystemExit) as stop:
+        main(["bench", "ik", "--help"])
+    out = capsys.readouterr().out
+    assert stop.value.code == 0 and "--targets" in out and "pinik: error" not in out
+
+
 # ------------------------------------------------------------- collisions
 PANDA_NEUTRAL = ["0", "0", "0", "-0.0698", "0", "0", "0", "0"]  # hand at (0.103, 0, 0.867)
 PANDA_FREE = ["1.5", "-0.5", "0", "-1.5", "0", "1.5", "0", "0"]
