@@ -351,15 +351,23 @@ def test_output_check_leaves_no_file_and_refuses_folders(tmp_path):
 
 
 def test_bench_outside_a_checkout_says_what_to_run(capsys, tmp_path, monkeypatch):
-    import pinik.cli.main
+    import pinik.cli.bench
 
     monkeypatch.chdir(tmp_path)
-    fake = tmp_path / "site" / "pinik" / "cli.py"
+    fake = tmp_path / "site" / "pinik" / "cli" / "bench.py"
     fake.parent.mkdir(parents=True)
-    monkeypatch.setattr(pinik.cli.main, "__file__", str(fake))
+    monkeypatch.setattr(pinik.cli.bench, "__file__", str(fake))
     code, _, err = run(capsys, "bench", "paths", "--seeds", "1")
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "python scripts/bench_paths.py --seeds 1" in err
+
+
+def test_bench_finds_the_scripts_of_the_checkout_from_another_folder(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no scripts/ here: the ones of the checkout pinik runs from
+    with pytest.raises(SystemExit) as stop:
+        main(["bench", "ik", "--help"])
+    out = capsys.readouterr().out
+    assert stop.value.code == 0 and "--targets" in out and "pinik: error" not in out
 
 
 # ------------------------------------------------------------- collisions
