@@ -79,11 +79,11 @@ def solve_set(
 
         result = _solve_free(
             robot,
-            tset,
+            tset,  # type: ignore[arg-type]
             settings,
             world,
             checked,
-            float(clearance),  # type: ignore[arg-type]
+            float(clearance),
             several,
             max_solutions,
             seed,
