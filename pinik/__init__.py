@@ -43,7 +43,8 @@ from pinik.ik.settings import PRESETS, Settings
 from pinik.ik.solve import IKResult, Solution, solve
 from pinik.ik.targets import Target, Targets
 from pinik.ik.targetset import TargetError, TargetSet
-from pinik.model.robot import Robot, load_robot
+from pinik.model.loading import load_robot
+from pinik.model.robot import Robot
 from pinik.parallel.pool import Pool
 from pinik.path.tunnel import PathResult, track
 

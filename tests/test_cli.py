@@ -327,12 +327,12 @@ def test_counts_and_seeds_are_checked_while_parsing(capsys, argv, message):
     ],
 )
 def test_unwritable_outputs_fail_before_the_work(capsys, argv, monkeypatch):
-    import pinik.model.robot
+    import pinik.model.loading
 
     def no_work(*args, **kwargs):
         raise AssertionError("the work started before the output path was checked")
 
-    monkeypatch.setattr(pinik.model.robot, "load_robot", no_work)
+    monkeypatch.setattr(pinik.model.loading, "load_robot", no_work)
     monkeypatch.setattr(pinik, "load_robot", no_work)
     code, out, err = run(capsys, *argv)
     assert code == 2 and "cannot write" in err and "/proc/" in err

@@ -110,7 +110,7 @@ def test_link_and_joint_with_the_same_name_load_and_solve(kind):
 
 
 def test_find_frame_prefers_the_link():
-    from pinik.model.robot import find_frame
+    from pinik.model.frames import find_frame
 
     model = pin.buildModelFromXML(same_name_urdf("fixed"))
     fid = find_frame(model, "hand")

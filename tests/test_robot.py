@@ -6,7 +6,8 @@ import pytest
 from helpers import prismatic_urdf, robot
 
 import pinik
-from pinik.model.robot import example_robot_names, shipped_names
+from pinik.core.resources import shipped_names
+from pinik.model.loading import example_robot_names
 
 
 def test_panda_with_hand_tip_has_seven_joints(panda):

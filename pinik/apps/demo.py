@@ -138,7 +138,7 @@ def run_demo(
     from pinik.apps.rig import attach_hand, base_bottom
     from pinik.collision.shapes import Cylinder
     from pinik.hands.hand import load_hand
-    from pinik.model.robot import load_robot
+    from pinik.model.loading import load_robot
 
     began = time.perf_counter()
     data = load_dataset(dataset)

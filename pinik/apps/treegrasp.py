@@ -27,7 +27,8 @@ from pinik.hands.goals import grasp_goals
 from pinik.hands.grasp import GraspResult
 from pinik.ik.solve import IKResult, solve
 from pinik.ik.targets import Target
-from pinik.model.robot import Robot, load_robot
+from pinik.model.loading import load_robot
+from pinik.model.robot import Robot
 
 if TYPE_CHECKING:
     from pinik.apps.rig import ArmHand

@@ -30,7 +30,7 @@ from pinik.hands.hand import load_hand
 from pinik.ik.solve import solve
 from pinik.ik.targets import Target, Targets
 from pinik.kernels import jit
-from pinik.model.robot import load_robot
+from pinik.model.loading import load_robot
 from pinik.path.tunnel import track
 
 Q = np.array([0.3, 1.2, -0.8, 0.5, 0.9, -0.4])

@@ -1578,7 +1578,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 def _robot_names(args: argparse.Namespace) -> int:
     """``pinik info`` without a robot: the shipped and the example-robot-data names."""
     from pinik.core.resources import shipped_names
-    from pinik.model.robot import example_robot_names
+    from pinik.model.loading import example_robot_names
 
     if args.tip is not None or args.base is not None:
         from pinik.core.errors import InvalidArgumentError

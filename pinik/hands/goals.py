@@ -16,7 +16,7 @@ import numpy as np
 
 from pinik.collision.shapes import Shape
 from pinik.core.errors import InvalidArgumentError
-from pinik.model.robot import find_frame
+from pinik.model.frames import find_frame
 
 if TYPE_CHECKING:
     from pinik.hands.hand import Hand

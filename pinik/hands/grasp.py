@@ -45,7 +45,8 @@ from pinik.hands.virtual import VirtualChain, aim_direction, virtual_chain
 from pinik.ik.settings import PRESETS
 from pinik.ik.solve import IKResult, Solution, solve
 from pinik.ik.targets import Target
-from pinik.model.robot import Robot, find_frame
+from pinik.model.frames import find_frame
+from pinik.model.robot import Robot
 from pinik.search.minimize import LocalRuns, SearchOptions, SearchResult, minimize
 
 

@@ -25,7 +25,9 @@ from pinik.core.errors import (
     InvalidHandError,
     UnsupportedJointError,
 )
-from pinik.model.robot import Robot, find_frame, frame_names, load_robot, resolve_source
+from pinik.model.frames import find_frame, frame_names
+from pinik.model.loading import load_robot, resolve_source
+from pinik.model.robot import Robot
 from pinik.model.sources import URDFSource, build_geometry, read_description
 
 _THUMB_NAMES = ("thumb", "pollex")

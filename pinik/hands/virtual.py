@@ -32,7 +32,8 @@ import pinocchio as pin
 from pinik.core.errors import InvalidGoalError, InvalidHandError
 from pinik.hands.hand import Hand
 from pinik.model.chain import joint_motion
-from pinik.model.robot import Robot, find_frame
+from pinik.model.frames import find_frame
+from pinik.model.robot import Robot
 
 FREE_AXES = ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0))
 

@@ -123,18 +123,7 @@ class Chain:
         data = model.createData()
         pin.forwardKinematics(model, data, pin.neutral(model))
         tip_joint = model.frames[tip_id].parentJoint
-        path = [int(j) for j in model.supports[tip_joint] if j != 0 and _moves(model.joints[j])]
-        if not whole and not path:
-            raise ValueError("no joint moves this frame")
-        if whole and (not path or path[-1] != tip_joint):
-            raise ValueError("the tip frame is not attached to the last joint of the chain")
-        for k, j in enumerate(path):
-            if model.parents[j] != (path[k - 1] if k else 0):
-                raise ValueError("the reduced model is not a serial chain")
-        columns = {int(model.joints[j].idx_v) for j in path}
-        for j in range(1, model.njoints if whole else 1):
-            if model.joints[j].nv and int(model.joints[j].idx_v) not in columns:
-                raise ValueError(f"joint {model.names[j]!r} does not move the tip")
+        path = _serial_path(model, tip_joint, whole)
         link_rows, axis_rows = [], []
         for k, j in enumerate(path):
             placement = model.jointPlacements[j]
@@ -166,6 +155,28 @@ class Chain:
             tip = data.oMi[path[-1]].inverse() * data.oMi[tip_joint] * tip
         links[n] = _link_row(tip)
         return cls(np.ascontiguousarray(links), np.ascontiguousarray(axes), box_array(box), box)
+
+
+def _serial_path(model: pin.Model, tip_joint: int, whole: bool) -> list[int]:
+    """The moving joints from the root to ``tip_joint``, checked to be one serial chain.
+
+    Raises:
+        ValueError: no joint moves the tip; or, with ``whole``, the tip is not on the
+            last joint or some joint with a degree of freedom does not move the tip.
+    """
+    path = [int(j) for j in model.supports[tip_joint] if j != 0 and _moves(model.joints[j])]
+    if not whole and not path:
+        raise ValueError("no joint moves this frame")
+    if whole and (not path or path[-1] != tip_joint):
+        raise ValueError("the tip frame is not attached to the last joint of the chain")
+    for k, j in enumerate(path):
+        if model.parents[j] != (path[k - 1] if k else 0):
+            raise ValueError("the reduced model is not a serial chain")
+    columns = {int(model.joints[j].idx_v) for j in path}
+    for j in range(1, model.njoints if whole else 1):
+        if model.joints[j].nv and int(model.joints[j].idx_v) not in columns:
+            raise ValueError(f"joint {model.names[j]!r} does not move the tip")
+    return path
 
 
 def joint_motion(data: pin.Data, j: int) -> np.ndarray:
