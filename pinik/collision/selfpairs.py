@@ -458,16 +458,23 @@ def self_pairs(
             _write_cache(path, names, *cached)
     kept, stuck_pairs = cached
     if stuck_pairs:
-        shown = ", ".join(f"{names[a]}–{names[b]}" for a, b in stuck_pairs[:6])
-        more = ", ..." if len(stuck_pairs) > 6 else ""
-        warnings.warn(
-            f"SRDF {os.fspath(srdf)} leaves {len(stuck_pairs)} pairs in collision in at "
-            f"least {always:.0%} of random configurations ({shown}{more}); they cannot be "
-            "avoided and are not checked (add <disable_collisions> for them to the SRDF)",
-            PinikWarning,
-            stacklevel=3,
-        )
+        _warn_unavoidable(srdf, names, stuck_pairs, always)
     return kept
+
+
+def _warn_unavoidable(
+    srdf: str | os.PathLike[str], names: list[str], stuck: list[Pair], always: float
+) -> None:
+    """Warn that the SRDF leaves pairs in collision nearly always (they are not checked)."""
+    shown = ", ".join(f"{names[a]}–{names[b]}" for a, b in stuck[:6])
+    more = ", ..." if len(stuck) > 6 else ""
+    warnings.warn(
+        f"SRDF {os.fspath(srdf)} leaves {len(stuck)} pairs in collision in at "
+        f"least {always:.0%} of random configurations ({shown}{more}); they cannot be "
+        "avoided and are not checked (add <disable_collisions> for them to the SRDF)",
+        PinikWarning,
+        stacklevel=4,
+    )
 
 
 def _compute(
@@ -524,7 +531,7 @@ def _shape(shape) -> dict[str, object]:
 
 
 def _mimic(joint) -> list[float]:
-    """A mimic joint's scaling and offset ([] for other joints)."""
+    """A mimic joint's scaling, offset and leader's entry in ``q`` ([] for other joints)."""
     if joint.shortname() != "JointModelMimic":
         return []
     inner = joint.extract()
@@ -543,7 +550,7 @@ def _fingerprint(model: pin.Model, geometry: pin.GeometryModel) -> dict[str, obj
                 "type": jm.shortname(),
                 "parent": int(model.parents[j]),
                 "placement": _array(model.jointPlacements[j].homogeneous),
-                "axis": _array(data.joints[j].S) if jm.nv else [],
+                "axis": _array(data.joints[j].S),  # a mimic joint's too (it has no nv)
                 "q": [int(jm.idx_q), int(jm.nq)],
                 "mimic": _mimic(jm),
             }
