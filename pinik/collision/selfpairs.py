@@ -354,8 +354,9 @@ def computed_pairs(
     seen in collision are kept (a sample may miss the postures where they touch).
 
     The answer is cached on disk, as JSON under a SHA-256 of the model's joints
-    (placements, axes, limits), the geometries (names, joints, placements, shapes
-    and sizes) and ``samples``, ``seed`` and ``always``, in the folder
+    (kinds, placements, axes, a mimic joint's coupling and axis, limits), the
+    geometries (names, joints, placements, shapes and sizes, a mesh's scaled
+    vertices and its scale) and ``samples``, ``seed`` and ``always``, in the folder
     ``selfpairs`` of ``$PINIK_CACHE_DIR``, else ``$XDG_CACHE_HOME/pinik``, else
     ``~/.cache/pinik``. A cache file that cannot be read, or that belongs to
     other geometry, is recomputed and rewritten.

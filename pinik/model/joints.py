@@ -18,6 +18,7 @@ The search ranges:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,15 +106,16 @@ def joint_range(name: str, lo: float, hi: float, prismatic: bool) -> tuple[float
             has no finite limits.
     """
     kind = "prismatic joint" if prismatic else "joint"
-    if np.isfinite(lo) and np.isfinite(hi) and hi < lo:
+    finite = math.isfinite(lo) and math.isfinite(hi)
+    if finite and hi < lo:
         raise JointLimitError(
             f"{kind} {name!r} has its lower limit {lo:g} above its upper limit {hi:g}"
         )
     if prismatic:
-        if not (np.isfinite(lo) and np.isfinite(hi)):
+        if not finite:
             raise JointLimitError(f"prismatic joint {name!r} needs finite limits in the URDF")
         return lo, hi
-    if not (np.isfinite(lo) and np.isfinite(hi)) or hi - lo >= TWO_PI * 10:
+    if not finite or hi - lo >= TWO_PI * 10:
         return -np.pi, np.pi
     return lo, hi
 
@@ -135,25 +137,30 @@ def joint_records(model: pin.Model) -> tuple[JointRecord, ...]:
     """
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
+    limits = (model.lowerPositionLimit, model.upperPositionLimit)  # each read is a copy
     records = []
     for j in range(1, model.njoints):
-        if model.joints[j].nv == 0:
+        jm = model.joints[j]
+        if jm.nv == 0:
             continue
-        if model.joints[j].shortname() == "JointModelPlanar":
-            records.append(_planar_record(model, j))
+        if jm.shortname() == "JointModelPlanar":
+            records.append(_planar_record(model.names[j], j, jm, limits))
         else:
-            records.append(_axis_record(model, j, joint_motion(data, j)))
+            records.append(_axis_record(model.names[j], j, jm, joint_motion(data, j), limits))
     return tuple(records)
 
 
-def _planar_record(model: pin.Model, j: int) -> JointRecord:
-    """A mobile base: x and y [m] in the parent's plane, then the yaw [rad]."""
-    jm, name = model.joints[j], model.names[j]
+Limits = tuple[np.ndarray, np.ndarray]
+"""A model's lower and upper position limits, one entry per entry of ``q``."""
+
+
+def _planar_record(name: str, j: int, jm: pin.JointModel, limits: Limits) -> JointRecord:
+    """A mobile base ``jm`` (joint ``j``): x and y [m] in the parent's plane, then the yaw [rad]."""
     lower, upper = [], []
     for axis in range(2):
-        lo = float(model.lowerPositionLimit[jm.idx_q + axis])
-        hi = float(model.upperPositionLimit[jm.idx_q + axis])
-        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        lo = float(limits[0][jm.idx_q + axis])
+        hi = float(limits[1][jm.idx_q + axis])
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise JointLimitError(
                 f"planar joint {name!r} has no box for its x and y; give "
                 "load_robot(..., base_box=((x_min, y_min), (x_max, y_max))) [m]"
@@ -173,22 +180,23 @@ def _planar_record(model: pin.Model, j: int) -> JointRecord:
     )
 
 
-def _axis_record(model: pin.Model, j: int, motion: np.ndarray) -> JointRecord:
-    """A joint of one degree of freedom along or about an axis (motion subspace ``motion``)."""
-    jm, name = model.joints[j], model.names[j]
+def _axis_record(
+    name: str, j: int, jm: pin.JointModel, motion: np.ndarray, limits: Limits
+) -> JointRecord:
+    """Joint ``j`` (``jm``), one degree of freedom along or about an axis (subspace ``motion``)."""
     kind = jm.shortname()
     if jm.nv != 1 or motion.shape != (6, 1):
         raise UnsupportedJointError(
             f"joint {name!r} is a {kind}; pinik searches revolute, "
             "continuous, prismatic and planar joints only"
         )
-    linear, angular = motion[:3, 0], motion[3:, 0]
-    lo = float(model.lowerPositionLimit[jm.idx_q])
-    hi = float(model.upperPositionLimit[jm.idx_q])
+    linear, angular = math.hypot(*motion[:3, 0]), math.hypot(*motion[3:, 0])  # norms
+    lo = float(limits[0][jm.idx_q])
+    hi = float(limits[1][jm.idx_q])
     if jm.nq == 2:  # continuous: q = (cos, sin)
         what, lo, hi, periodic = CONTINUOUS, -np.pi, np.pi, True
-    elif np.linalg.norm(angular) > 0.5 or np.linalg.norm(linear) > 0.5:
-        prismatic = bool(np.linalg.norm(angular) <= 0.5)
+    elif angular > 0.5 or linear > 0.5:
+        prismatic = angular <= 0.5
         lo, hi = joint_range(name, lo, hi, prismatic)
         what = PRISMATIC if prismatic else REVOLUTE
         periodic = not prismatic and hi - lo >= TWO_PI - 1e-9
