@@ -354,8 +354,9 @@ def computed_pairs(
     seen in collision are kept (a sample may miss the postures where they touch).
 
     The answer is cached on disk, as JSON under a SHA-256 of the model's joints
-    (placements, axes, limits), the geometries (names, joints, placements, shapes
-    and sizes) and ``samples``, ``seed`` and ``always``, in the folder
+    (kinds, placements, axes, a mimic joint's coupling and axis, limits), the
+    geometries (names, joints, placements, shapes and sizes, a mesh's scaled
+    vertices and its scale) and ``samples``, ``seed`` and ``always``, in the folder
     ``selfpairs`` of ``$PINIK_CACHE_DIR``, else ``$XDG_CACHE_HOME/pinik``, else
     ``~/.cache/pinik``. A cache file that cannot be read, or that belongs to
     other geometry, is recomputed and rewritten.
@@ -458,16 +459,23 @@ def self_pairs(
             _write_cache(path, names, *cached)
     kept, stuck_pairs = cached
     if stuck_pairs:
-        shown = ", ".join(f"{names[a]}–{names[b]}" for a, b in stuck_pairs[:6])
-        more = ", ..." if len(stuck_pairs) > 6 else ""
-        warnings.warn(
-            f"SRDF {os.fspath(srdf)} leaves {len(stuck_pairs)} pairs in collision in at "
-            f"least {always:.0%} of random configurations ({shown}{more}); they cannot be "
-            "avoided and are not checked (add <disable_collisions> for them to the SRDF)",
-            PinikWarning,
-            stacklevel=3,
-        )
+        _warn_unavoidable(srdf, names, stuck_pairs, always)
     return kept
+
+
+def _warn_unavoidable(
+    srdf: str | os.PathLike[str], names: list[str], stuck: list[Pair], always: float
+) -> None:
+    """Warn that the SRDF leaves pairs in collision nearly always (they are not checked)."""
+    shown = ", ".join(f"{names[a]}–{names[b]}" for a, b in stuck[:6])
+    more = ", ..." if len(stuck) > 6 else ""
+    warnings.warn(
+        f"SRDF {os.fspath(srdf)} leaves {len(stuck)} pairs in collision in at "
+        f"least {always:.0%} of random configurations ({shown}{more}); they cannot be "
+        "avoided and are not checked (add <disable_collisions> for them to the SRDF)",
+        PinikWarning,
+        stacklevel=4,
+    )
 
 
 def _compute(
@@ -524,7 +532,7 @@ def _shape(shape) -> dict[str, object]:
 
 
 def _mimic(joint) -> list[float]:
-    """A mimic joint's scaling and offset ([] for other joints)."""
+    """A mimic joint's scaling, offset and leader's entry in ``q`` ([] for other joints)."""
     if joint.shortname() != "JointModelMimic":
         return []
     inner = joint.extract()
@@ -543,7 +551,7 @@ def _fingerprint(model: pin.Model, geometry: pin.GeometryModel) -> dict[str, obj
                 "type": jm.shortname(),
                 "parent": int(model.parents[j]),
                 "placement": _array(model.jointPlacements[j].homogeneous),
-                "axis": _array(data.joints[j].S) if jm.nv else [],
+                "axis": _array(data.joints[j].S),  # a mimic joint's too (it has no nv)
                 "q": [int(jm.idx_q), int(jm.nq)],
                 "mimic": _mimic(jm),
             }
