@@ -35,17 +35,17 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
-from typing import Any
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from pinik import kernels
+from pinik.analysis.options import DesignOptions, from_keywords
 from pinik.analysis.report import DesignComparison, DesignReport, PathStats
 from pinik.batch.many import track_many
 from pinik.batch.solve import solve_many
 from pinik.collision.world import World
-from pinik.core.checks import check_flag, check_seed
 from pinik.core.errors import InvalidArgumentError, PinikError
 from pinik.core.kinds import TargetKind
 from pinik.ik.settings import Settings
@@ -57,6 +57,7 @@ from pinik.path.tunnel import as_targets
 
 __all__ = [
     "DesignComparison",
+    "DesignOptions",
     "DesignReport",
     "PathStats",
     "compare_designs",
@@ -296,6 +297,7 @@ def evaluate_design(
     orientation_tolerance: float | None = None,
     preset: str | Settings | None = None,
     name: str | None = None,
+    options: DesignOptions | None = None,
 ) -> DesignReport:
     """How a robot placed at ``base`` does on targets and paths given in the world frame.
 
@@ -322,6 +324,8 @@ def evaluate_design(
         orientation_tolerance: orientation tolerance [rad].
         preset: settings preset or Settings.
         name: the design's name in the report (default: the robot's).
+        options: ``seed`` to ``preset`` as one :class:`DesignOptions` value
+            (those keywords then stay at their defaults).
 
     Returns:
         A :class:`DesignReport`.
@@ -335,96 +339,154 @@ def evaluate_design(
     world_targets = check_targets(targets)
     path_list = check_paths(paths)
     base = check_base(base)
-    seed = check_seed(seed, generator=False, none=False)
-    progress = check_flag(progress, "progress")
-    local_world = world_in_base(world, base)
-    if local_world is not None:
-        from pinik.collision.model import collision_model
-
-        checker = collision_model(robot, local_world)  # raises without collision geometry
-    options: dict[str, Any] = {
+    keywords = {
+        "seed": seed,
+        "pool": pool,
+        "client": client,
+        "workers": workers,
+        "progress": progress,
         "tolerance": tolerance,
         "orientation_tolerance": orientation_tolerance,
         "preset": preset,
     }
+    opts = from_keywords(DesignOptions, options, keywords)
+    design = _Design(robot, world_in_base(world, base), opts)
     local = TargetParts(world_targets).in_base(base)
-    where: dict[str, Any] = (
-        {"client": client} if client is not None else {"pool": pool, "workers": workers}
+    found = design.solve_targets(local)
+    manip, margin = _measures(robot, local, found.reachable, found.q)
+    return DesignReport(
+        name=robot.name if name is None else str(name),
+        base=base.copy(),
+        positions=np.array([world_targets[i].position_goal for i in range(len(world_targets))]),
+        reachable=found.reachable,
+        solutions=found.solutions,
+        manipulability=manip,
+        joint_margin=margin,
+        position_error=found.position_error,
+        q=found.q,
+        free_solutions=found.free,
+        clearance=found.clearance,
+        paths=design.track_paths([TargetParts(p).in_base(base) for p in path_list]),
+        elapsed=time.perf_counter() - began,
     )
-    many = solve_many(
-        robot, local, all_solutions=True, seed=seed, progress=progress, **where, **options
-    )
-    reachable = many.reached.copy()
-    best = many.q.copy()
-    free = clearance = None
-    if local_world is not None:
-        free, clearance, free_q = _free_solutions(
-            robot, local, many, checker, local_world, seed, options
+
+
+class _Found(NamedTuple):
+    """The answers of a design's target searches, per target.
+
+    Attributes:
+        reachable: reached (with a world: by a collision-free solution).
+        solutions: distinct solutions found.
+        position_error: the best solution's position error [m].
+        q: the best (with a world: the best free) configuration, (n, nq).
+        free: with a world, the collision-free solutions per target (else None).
+        clearance: with a world, the best free solution's clearance [m] (NaN: none).
+    """
+
+    reachable: np.ndarray
+    solutions: np.ndarray
+    position_error: np.ndarray
+    q: np.ndarray
+    free: np.ndarray | None
+    clearance: np.ndarray | None
+
+
+class _Design:
+    """One robot's evaluation in its base frame: the world there, its collision model, options.
+
+    Raises:
+        NoCollisionGeometryError: a world is given and the robot has no collision geometry.
+    """
+
+    def __init__(self, robot: Robot, world: World | None, options: DesignOptions) -> None:
+        self.robot, self.world, self.options = robot, world, options
+        self.checker = None
+        if world is not None:
+            from pinik.collision.model import collision_model
+
+            self.checker = collision_model(robot, world)  # raises without collision geometry
+
+    def solve_targets(self, local: Targets) -> _Found:
+        """All solutions of every target (one batch), and with a world the free ones."""
+        o = self.options
+        many = solve_many(
+            self.robot,
+            local,
+            all_solutions=True,
+            seed=o.seed,
+            progress=o.progress,
+            **o.runner,
+            **o.settings,
         )
-        reachable = free > 0
-        best = np.where(reachable[:, None], free_q, best)
+        reachable = many.reached.copy()
+        best = many.q.copy()
+        free = clearance = None
+        if self.checker is not None:
+            free, clearance, free_q = self._free_solutions(local, many, self.checker)
+            reachable = free > 0
+            best = np.where(reachable[:, None], free_q, best)
+        counts, errors = many.solution_counts.copy(), many.position_error.copy()
+        return _Found(reachable, counts, errors, best, free, clearance)
+
+    def _free_solutions(
+        self, local: Targets, many, checker
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Collision-free solutions per target, the best free one's clearance (NaN: none) and q.
+
+        Every distinct solution is checked; a target whose solutions all collide is
+        searched again with the world (``pinik.solve(world=...)``), which looks for
+        free solutions in the whole joint space.
+        """
+        robot, o = self.robot, self.options
+        n = len(local)
+        qs, offsets = many.all_solutions()
+        free = np.zeros(n, dtype=np.int64)
+        clear = np.full(n, np.nan)
+        best = np.full((n, robot.nq), np.nan)
+        for i in range(n):
+            first = None
+            for q in qs[offsets[i] : offsets[i + 1]]:
+                if checker.free(q):
+                    free[i] += 1
+                    first = q if first is None else first
+            if first is None:
+                res = solve(robot, local[i], world=self.world, seed=o.seed + i, **o.settings)
+                if res.reached:
+                    free[i], first = 1, res.best.q
+            if first is not None:
+                best[i] = first
+                clear[i] = checker.clearance(first)
+        return free, clear, best
+
+    def track_paths(self, paths: list[Targets]) -> tuple[PathStats, ...]:
+        """The tunnel's statistics of every path (in the base frame), tracked as one batch."""
+        if not paths:
+            return ()
+        o = self.options
+        local_paths = [list(p) for p in paths]
+        tracked = track_many(
+            self.robot,
+            local_paths,
+            seed=o.seed,
+            pool=o.pool,
+            workers=o.workers,
+            progress=o.progress,
+            world=self.world,
+            **o.settings,
+        )
+        return tuple(PathStats.of(r, len(p)) for r, p in zip(tracked, local_paths))
+
+
+def _measures(
+    robot: Robot, local: Targets, reachable: np.ndarray, best: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Manipulability and joint margin at each reached target's best solution (NaN: not reached)."""
     manip = np.full(len(local), np.nan)
     margin = np.full(len(local), np.nan)
     for i in np.flatnonzero(reachable):
         manip[i] = manipulability(robot, best[i], local[int(i)])
         margin[i] = joint_margin(robot, best[i])
-    stats: tuple[PathStats, ...] = ()
-    if path_list:
-        local_paths = [list(TargetParts(p).in_base(base)) for p in path_list]
-        tracked = track_many(
-            robot,
-            local_paths,
-            seed=seed,
-            pool=pool,
-            workers=workers,
-            progress=progress,
-            world=local_world,
-            **options,
-        )
-        stats = tuple(PathStats.of(r, len(p)) for r, p in zip(tracked, local_paths))
-    return DesignReport(
-        name=robot.name if name is None else str(name),
-        base=base.copy(),
-        positions=np.array([world_targets[i].position_goal for i in range(len(world_targets))]),
-        reachable=reachable,
-        solutions=many.solution_counts.copy(),
-        manipulability=manip,
-        joint_margin=margin,
-        position_error=many.position_error.copy(),
-        q=best,
-        free_solutions=free,
-        clearance=clearance,
-        paths=stats,
-        elapsed=time.perf_counter() - began,
-    )
-
-
-def _free_solutions(robot, local: Targets, many, checker, world, seed, options):
-    """Collision-free solutions per target, the best free one's clearance (NaN: none) and q.
-
-    Every distinct solution is checked; a target whose solutions all collide is
-    searched again with the world (``pinik.solve(world=...)``), which looks for
-    free solutions in the whole joint space.
-    """
-    n = len(local)
-    qs, offsets = many.all_solutions()
-    free = np.zeros(n, dtype=np.int64)
-    clear = np.full(n, np.nan)
-    best = np.full((n, robot.nq), np.nan)
-    for i in range(n):
-        first = None
-        for q in qs[offsets[i] : offsets[i + 1]]:
-            if checker.free(q):
-                free[i] += 1
-                first = q if first is None else first
-        if first is None:
-            res = solve(robot, local[i], world=world, seed=seed + i, **options)
-            if res.reached:
-                free[i], first = 1, res.best.q
-        if first is not None:
-            best[i] = first
-            clear[i] = checker.clearance(first)
-    return free, clear, best
+    return manip, margin
 
 
 def compare_designs(
@@ -448,7 +510,8 @@ def compare_designs(
         world: obstacles in the world.
         seed: seed of every design's searches.
         **options: passed to :func:`evaluate_design` (``pool``, ``client``,
-            ``workers``, ``tolerance``, ``progress``, ...).
+            ``workers``, ``tolerance``, ``progress``, ..., or ``options=`` a
+            :class:`DesignOptions`).
 
     Returns:
         A :class:`DesignComparison`, ranked best first.
@@ -459,17 +522,7 @@ def compare_designs(
         )
     for key, robot in robots.items():
         check_robot(robot, f"robots[{key!r}]")
-    if isinstance(bases, pin.SE3) or bases is None:
-        base_of = {name: bases for name in robots}
-    elif isinstance(bases, Mapping):
-        unknown = sorted(set(bases) - set(robots))
-        if unknown:
-            raise InvalidArgumentError(f"bases names robots that are not compared: {unknown}")
-        base_of = {name: bases.get(name) for name in robots}
-    else:
-        raise InvalidArgumentError("bases must be a pinocchio.SE3 or a mapping of names to SE3")
-    for b in base_of.values():
-        check_base(b)
+    base_of = _bases_by_name(robots, bases)
     check_targets(targets)
     check_paths(paths)
     reports = {
@@ -487,3 +540,23 @@ def compare_designs(
     }
     ranking = tuple(sorted(reports, key=lambda n: reports[n].order_key()))
     return DesignComparison(reports, ranking)
+
+
+def _bases_by_name(robots: Mapping[str, Robot], bases) -> dict:
+    """Each robot's base placement (checked): ``bases`` by name, or one placement for all.
+
+    Raises:
+        InvalidArgumentError: ``bases`` names a robot not compared, or is not SE3 placements.
+    """
+    if isinstance(bases, pin.SE3) or bases is None:
+        base_of = {name: bases for name in robots}
+    elif isinstance(bases, Mapping):
+        unknown = sorted(set(bases) - set(robots))
+        if unknown:
+            raise InvalidArgumentError(f"bases names robots that are not compared: {unknown}")
+        base_of = {name: bases.get(name) for name in robots}
+    else:
+        raise InvalidArgumentError("bases must be a pinocchio.SE3 or a mapping of names to SE3")
+    for b in base_of.values():
+        check_base(b)
+    return base_of

@@ -26,20 +26,21 @@ from pinik.analysis.design import (
     margin_fractions,
     world_in_base,
 )
+from pinik.analysis.options import DesignOptions, PlacementOptions, from_keywords
 from pinik.analysis.report import DesignReport
 from pinik.batch.solve import first_chunk, solve_many
 from pinik.collision.world import World
 from pinik.core.box import Box
-from pinik.core.checks import check_count, check_number, check_seed
+from pinik.core.checks import check_number
 from pinik.core.errors import InvalidArgumentError
 from pinik.core.stream import Stream
 from pinik.ik.settings import Settings, resolve_settings
 from pinik.ik.targets import Targets
 from pinik.model.robot import Robot
 from pinik.parallel.pool import Pool
-from pinik.search.minimize import LocalRuns, SearchOptions, minimize
+from pinik.search.minimize import LocalRuns, minimize
 
-__all__ = ["BasePlacement", "BaseRegion", "place_base", "placement_scores"]
+__all__ = ["BasePlacement", "BaseRegion", "PlacementOptions", "place_base", "placement_scores"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -136,16 +137,11 @@ class _Scorer:
     """
 
     def __init__(
-        self,
-        robot: Robot,
-        parts: TargetParts,
-        seed: int,
-        settings: Settings,
-        slack: float,
-        runner: dict,
+        self, robot: Robot, parts: TargetParts, settings: Settings, options: PlacementOptions
     ) -> None:
-        self.robot, self.parts, self.seed, self.settings = robot, parts, seed, settings
-        self.slack, self.runner = slack, runner
+        self.robot, self.parts, self.settings = robot, parts, settings
+        self.seed, self.slack = options.seed, options.slack_weight
+        self.runner = options.design.runner
         self.evaluations = 0
         self.shared: Any = None  # the robot scattered to a Dask client
 
@@ -154,29 +150,7 @@ class _Scorer:
         if n == 0:
             return np.zeros(0)
         self.evaluations += n
-        client = self.runner.get("client")
-        if client is not None or all(v is None for v in self.runner.values()):
-            goals = np.vstack([self.parts.goals(b) for b in placements])
-            seeds = np.tile(np.uint64(self.seed) + np.arange(m, dtype=np.uint64), n)
-            packed = self._first(goals, seeds, n, client)
-            perr, oerr = packed["numbers"][:, 0], packed["numbers"][:, 1]
-            q, reached = packed["q"], packed["reached"]
-        else:
-            runs = [
-                solve_many(
-                    self.robot,
-                    self.parts.in_base(b),
-                    seed=self.seed,
-                    preset=self.settings,
-                    progress=False,
-                    **self.runner,
-                )
-                for b in placements
-            ]
-            perr = np.concatenate([r.position_error for r in runs])
-            oerr = np.concatenate([r.orientation_error for r in runs])
-            q = np.vstack([r.q for r in runs])
-            reached = np.concatenate([r.reached for r in runs])
+        perr, oerr, q, reached = self._searched(placements)
         s = self.settings
         miss = np.maximum(perr - s.tolerance, 0.0) + s.alpha * np.maximum(
             oerr - s.orientation_tolerance, 0.0
@@ -184,6 +158,37 @@ class _Scorer:
         theta = np.array([self.robot.theta_from_q(row) for row in q]).reshape(len(q), -1)
         frac = np.where(reached, margin_fractions(self.robot, theta), 0.0)
         return miss.reshape(n, m).sum(axis=1) + self.slack * (1.0 - frac.reshape(n, m).mean(axis=1))
+
+    def _searched(self, placements: Sequence[pin.SE3]) -> tuple[np.ndarray, ...]:
+        """Position and orientation errors, q and reached of every target at every placement.
+
+        Rows are placement by placement, target by target.
+        """
+        client = self.runner.get("client")
+        if client is not None or all(v is None for v in self.runner.values()):
+            n, m = len(placements), self.parts.n
+            goals = np.vstack([self.parts.goals(b) for b in placements])
+            seeds = np.tile(np.uint64(self.seed) + np.arange(m, dtype=np.uint64), n)
+            packed = self._first(goals, seeds, n, client)
+            numbers = packed["numbers"]
+            return numbers[:, 0], numbers[:, 1], packed["q"], packed["reached"]
+        runs = [
+            solve_many(
+                self.robot,
+                self.parts.in_base(b),
+                seed=self.seed,
+                preset=self.settings,
+                progress=False,
+                **self.runner,
+            )
+            for b in placements
+        ]
+        return (
+            np.concatenate([r.position_error for r in runs]),
+            np.concatenate([r.orientation_error for r in runs]),
+            np.vstack([r.q for r in runs]),
+            np.concatenate([r.reached for r in runs]),
+        )
 
     def _first(self, goals: np.ndarray, seeds: np.ndarray, n: int, client) -> dict:
         """:func:`~pinik.batch.solve.first_chunk` of the rows here, or Dask tasks of placements."""
@@ -299,33 +304,18 @@ class _PlacementProblem:
         return LocalRuns(x, np.array(fs), np.ones(len(xs), dtype=bool))
 
 
-def _scorer(
-    robot,
-    targets,
-    paths,
-    seed,
-    *,
-    preset,
-    tolerance,
-    orientation_tolerance,
-    slack,
-    search_local,
-    runner,
-) -> _Scorer:
+def _scorer(robot: Robot, targets, paths, options: PlacementOptions) -> _Scorer:
     """The placement score of the targets and every path point (checked arguments)."""
     world_targets = check_targets(targets)
     path_list = check_paths(paths)
     goals = np.vstack([world_targets.goals] + [p.goals for p in path_list])
     settings = resolve_settings(
-        preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+        options.preset,
+        tolerance=options.tolerance,
+        orientation_tolerance=options.orientation_tolerance,
     )
-    cheap = replace(settings, max_local=min(settings.max_local, search_local))
-    return _Scorer(robot, TargetParts(Targets(goals)), seed, cheap, slack, runner)
-
-
-def _runner(pool: Pool | None, client, workers: int | None) -> dict:
-    """Where the scoring batches run: on the Dask client if there is one, else as solve_many's."""
-    return {"client": client} if client is not None else {"pool": pool, "workers": workers}
+    cheap = replace(settings, max_local=min(settings.max_local, options.search_local))
+    return _Scorer(robot, TargetParts(Targets(goals)), cheap, options)
 
 
 def placement_scores(
@@ -343,6 +333,7 @@ def placement_scores(
     pool: Pool | None = None,
     client=None,
     workers: int | None = None,
+    options: PlacementOptions | None = None,
 ) -> np.ndarray:
     """The score :func:`place_base` minimises, at each of ``placements`` (lower is better) [m].
 
@@ -373,25 +364,26 @@ def placement_scores(
             there as tasks of whole placements (same scores as here).
         workers: processes here (one batch per placement); default: one batch
             for all placements in this process.
+        options: ``seed`` to ``workers`` as one :class:`PlacementOptions` value
+            (those keywords then stay at their defaults; the search's budget
+            fields are not used here): the score :func:`place_base` minimises
+            with the same options.
     """
     robot = check_robot(robot)
-    seed = check_seed(seed, generator=False, none=False)
-    slack = check_number(slack_weight, "slack_weight", minimum=0.0, strict=False)
-    local = check_count(search_local, "search_local")
+    keywords = {
+        "seed": seed,
+        "slack_weight": slack_weight,
+        "search_local": search_local,
+        "preset": preset,
+        "tolerance": tolerance,
+        "orientation_tolerance": orientation_tolerance,
+        "pool": pool,
+        "client": client,
+        "workers": workers,
+    }
+    opts = from_keywords(PlacementOptions, options, keywords)
     placements = [check_base(b) for b in placements]
-    score = _scorer(
-        robot,
-        targets,
-        paths,
-        seed,
-        preset=preset,
-        tolerance=tolerance,
-        orientation_tolerance=orientation_tolerance,
-        slack=slack,
-        search_local=local,
-        runner=_runner(pool, client, workers),
-    )
-    return score(placements)
+    return _scorer(robot, targets, paths, opts)(placements)
 
 
 def place_base(
@@ -416,6 +408,7 @@ def place_base(
     preset: str | Settings | None = None,
     tolerance: float | None = None,
     orientation_tolerance: float | None = None,
+    options: PlacementOptions | None = None,
 ) -> list[BasePlacement]:
     """Where to put a robot's base so that it does the task best.
 
@@ -452,6 +445,8 @@ def place_base(
         preset: settings preset or Settings.
         tolerance: position tolerance [m].
         orientation_tolerance: orientation tolerance [rad].
+        options: ``seed`` to ``orientation_tolerance`` as one
+            :class:`PlacementOptions` value (those keywords then stay at their defaults).
 
     Returns:
         Up to ``candidates`` :class:`BasePlacement`, best first: those whose
@@ -461,57 +456,61 @@ def place_base(
         InvalidArgumentError: bad arguments (before any search).
     """
     robot = check_robot(robot)
+    _check_region(region)
+    keywords = {
+        "seed": seed,
+        "pool": pool,
+        "client": client,
+        "workers": workers,
+        "candidates": candidates,
+        "rounds": rounds,
+        "samples": samples,
+        "local_searches": local_searches,
+        "local_evaluations": local_evaluations,
+        "slack_weight": slack_weight,
+        "search_local": search_local,
+        "progress": progress,
+        "preset": preset,
+        "tolerance": tolerance,
+        "orientation_tolerance": orientation_tolerance,
+    }
+    opts = from_keywords(PlacementOptions, options, keywords)
+    world_in_base(world, pin.SE3.Identity())  # checks it
+    problem = _PlacementProblem(
+        region, _scorer(robot, targets, paths, opts), opts.local_evaluations
+    )
+    found = minimize(problem, region.box, Stream(opts.seed), opts.search)
+    best = problem.best(found.minima, opts.candidates, 0.05)
+    placements = [(region.placement(*x), f) for x, f in best]
+    return _evaluated(robot, targets, paths, world, placements, opts.design)
+
+
+def _check_region(region) -> None:
+    """Raises InvalidArgumentError unless ``region`` is a :class:`BaseRegion`."""
     if not isinstance(region, BaseRegion):
         raise InvalidArgumentError(
             f"region must be a pinik.BaseRegion(lower=(x, y, yaw), upper=(x, y, yaw)), "
             f"got {type(region).__name__}"
         )
-    seed = check_seed(seed, generator=False, none=False)
-    candidates = check_count(candidates, "candidates")
-    options = SearchOptions(
-        samples_per_round=check_count(samples, "samples"),
-        max_rounds=check_count(rounds, "rounds"),
-        max_local=check_count(local_searches, "local_searches"),
-        distinct=0.01,
-        bayes=False,
-    )
-    slack = check_number(slack_weight, "slack_weight", minimum=0.0, strict=False)
-    world_in_base(world, pin.SE3.Identity())  # checks it
-    settings: dict[str, Any] = {
-        "preset": preset,
-        "tolerance": tolerance,
-        "orientation_tolerance": orientation_tolerance,
-    }
-    score = _scorer(
-        robot,
-        targets,
-        paths,
-        seed,
-        slack=slack,
-        search_local=check_count(search_local, "search_local"),
-        runner=_runner(pool, client, workers),
-        **settings,
-    )
-    if client is not None:  # the scorer's batches share one copy of the robot on the cluster
-        score.shared = client.scatter(robot, broadcast=True, hash=False)
-    problem = _PlacementProblem(region, score, check_count(local_evaluations, "local_evaluations"))
-    found = minimize(problem, region.box, Stream(seed), options)
+
+
+def _evaluated(
+    robot: Robot,
+    targets,
+    paths,
+    world: World | None,
+    placements: list[tuple[pin.SE3, float]],
+    options: DesignOptions,
+) -> list[BasePlacement]:
+    """The candidate placements (with their scores) evaluated in full, best first.
+
+    Those whose report reaches every target and path come first, then by score.
+    """
     out = []
-    for x, f in problem.best(found.minima, candidates, 0.05):
-        placement = region.placement(*x)
+    for placement, score in placements:
         report = evaluate_design(
-            robot,
-            targets,
-            paths=paths,
-            world=world,
-            base=placement,
-            seed=seed,
-            pool=pool,
-            client=client,
-            workers=workers,
-            progress=progress,
-            **settings,
+            robot, targets, paths=paths, world=world, base=placement, options=options
         )
-        out.append(BasePlacement(placement, float(f), report))
+        out.append(BasePlacement(placement, float(score), report))
     out.sort(key=lambda c: (not c.report.all_reached, c.score))
     return out
