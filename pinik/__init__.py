@@ -2,6 +2,7 @@
 
 from pinik._version import __version__
 from pinik.analysis.design import compare_designs, evaluate_design
+from pinik.analysis.options import DesignOptions, PlacementOptions
 from pinik.analysis.placement import BasePlacement, BaseRegion, place_base
 from pinik.analysis.reach import ReachabilityMap, reachability
 from pinik.analysis.report import DesignComparison, DesignReport
@@ -72,7 +73,9 @@ __all__ = [
     "BasePlacement",
     "BaseRegion",
     "DesignComparison",
+    "DesignOptions",
     "DesignReport",
+    "PlacementOptions",
     "compare_designs",
     "evaluate_design",
     "place_base",

@@ -7,6 +7,8 @@ all reached from a base at most 2 cm from c, and not from one 5 cm away.
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import json
 
 import numpy as np
@@ -170,6 +172,107 @@ def test_placement_scores_measure_the_reach_deficit(arm):
     together = placement_scores(arm, POINTS, bases)
     batched = placement_scores(arm, POINTS, bases, workers=1)
     assert alone[0] == together[1] and np.array_equal(together, batched)
+
+
+# ------------------------------------------------------- options as values
+def test_the_options_defaults_are_the_keywords_defaults():
+    # the keywords are a shorthand for the options: one name, one default
+    for function, kind in (
+        (pinik.evaluate_design, pinik.DesignOptions),
+        (pinik.place_base, pinik.PlacementOptions),
+        (placement_scores, pinik.PlacementOptions),
+    ):
+        parameters = inspect.signature(function).parameters
+        assert parameters["options"].default is None
+        names = [f.name for f in dataclasses.fields(kind) if f.name in parameters]
+        assert len(names) >= 8
+        for f in dataclasses.fields(kind):
+            if function is not placement_scores or f.name in parameters:
+                assert parameters[f.name].default == f.default, (function.__name__, f.name)
+
+
+def test_place_base_with_options_finds_the_ring_centre(arm):
+    region = pinik.BaseRegion(lower=(0.15, 0.05, 0.0), upper=(0.45, 0.35, 0.0))
+    quick = pinik.PlacementOptions(
+        candidates=2, rounds=2, samples=16, local_searches=2, local_evaluations=30, seed=2
+    )
+    found = pinik.place_base(arm, POINTS, region=region, options=quick)
+    assert 1 <= len(found) <= 2
+    best = found[0]
+    x, y, _ = best.xy_yaw
+    assert best.report.all_reached and np.hypot(x - CENTRE[0], y - CENTRE[1]) < 0.025
+    # with w = 0 the score is the reach deficit of the 2R arm's annulus, in closed form
+    b = best.placement.translation
+    deficit = np.maximum(np.linalg.norm(POINTS - b, axis=1) - (L1 + L2), 0.0).sum()
+    unweighted = dataclasses.replace(quick, slack_weight=0.0)
+    assert placement_scores(arm, POINTS, [best.placement], options=unweighted)[0] == (
+        pytest.approx(deficit, abs=1e-5)
+    )
+    # each candidate is evaluated with the options' seed and settings
+    assert quick.design == pinik.DesignOptions(seed=2)
+
+
+def test_design_options_reach_every_search(arm):
+    arc = (
+        CENTRE
+        + 0.6 * np.c_[np.cos(np.linspace(0, 1, 8)), np.sin(np.linspace(0, 1, 8)), np.zeros(8)]
+    )
+    loose = pinik.DesignOptions(seed=4, tolerance=1e-3)
+    report = pinik.evaluate_design(arm, POINTS[:2], paths=[arc], base=_at(CENTRE), options=loose)
+    (stats,) = report.paths
+    direct = pinik.track(arm, arc - CENTRE, seed=4, tolerance=1e-3)
+    assert stats.all_reached and stats.max_joint_step == pytest.approx(direct.max_joint_step)
+    assert report.all_reached and np.all(report.position_error <= 1e-3)
+    comparison = pinik.compare_designs({"a": arm}, POINTS, bases=_at(CENTRE), options=loose)
+    # two elbow branches per ring target, each within the looser tolerance
+    assert np.all(comparison.reports["a"].solutions == 2)
+    for i, q in enumerate(comparison.reports["a"].q):
+        tip = arm.fk(q).translation
+        assert np.linalg.norm(tip[:2] - (POINTS[i] - CENTRE)[:2]) <= 1e-3
+
+
+def test_options_are_checked_before_any_search(arm, monkeypatch):
+    import pinik.analysis.placement as placement
+
+    def no_search(*args, **kwargs):
+        raise AssertionError("the search ran before the options were checked")
+
+    monkeypatch.setattr(placement, "minimize", no_search)
+    region = pinik.BaseRegion(lower=(0.15, 0.05, 0.0), upper=(0.45, 0.35, 0.0))
+    with pytest.raises(pinik.InvalidArgumentError, match="progress must be True or False"):
+        pinik.place_base(arm, POINTS, region=region, progress="yes")
+    with pytest.raises(pinik.InvalidArgumentError, match="local_evaluations must be at least 1"):
+        pinik.place_base(arm, POINTS, region=region, local_evaluations=0)
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: pinik.PlacementOptions(candidates=0), "candidates must be at least 1"),
+        (lambda: pinik.PlacementOptions(slack_weight=-1.0), "slack_weight"),
+        (lambda: pinik.PlacementOptions(samples=2.5), "samples must be a whole number"),
+        (lambda: pinik.DesignOptions(seed=-1), "seed must be"),
+        (lambda: pinik.DesignOptions(progress=1), "progress must be True or False"),
+    ],
+)
+def test_bad_options_are_refused_when_built(call, message):
+    with pytest.raises(pinik.InvalidArgumentError, match=message):
+        call()
+
+
+def test_a_call_takes_the_options_or_the_keywords(arm):
+    region = pinik.BaseRegion(lower=(0.15, 0.05, 0.0), upper=(0.45, 0.35, 0.0))
+    quick = pinik.PlacementOptions(candidates=1)
+    with pytest.raises(pinik.InvalidArgumentError, match=r"seed=, rounds= came with options="):
+        pinik.place_base(arm, POINTS, region=region, options=quick, seed=3, rounds=2)
+    with pytest.raises(pinik.InvalidArgumentError, match="options must be a pinik.DesignOptions"):
+        pinik.evaluate_design(arm, POINTS, options=quick)
+    with pytest.raises(
+        pinik.InvalidArgumentError, match="options must be a pinik.PlacementOptions"
+    ):
+        pinik.place_base(arm, POINTS, region=region, options=pinik.DesignOptions())
+    with pytest.raises(pinik.InvalidArgumentError, match="workers= came with options="):
+        placement_scores(arm, POINTS, [_at(CENTRE)], workers=1, options=quick)
 
 
 def test_paths_are_tracked_in_the_base_frame(arm):
