@@ -132,8 +132,8 @@ def _same_map(a, b):
 @pytest.fixture
 def small_blocks(monkeypatch):
     """Blocks of a few samples, so that a small map runs as many solve_many calls."""
-    monkeypatch.setattr(pinik.reach, "REACHED_BLOCK", 50)
-    monkeypatch.setattr(pinik.reach, "COUNTED_BLOCK", 30)
+    monkeypatch.setattr(pinik.analysis.reach, "REACHED_BLOCK", 50)
+    monkeypatch.setattr(pinik.analysis.reach, "COUNTED_BLOCK", 30)
 
 
 def test_blocks_do_not_change_the_map(annulus_map, small_blocks):
@@ -197,12 +197,12 @@ def test_an_interrupted_map_raises_and_resumes(annulus_map, small_blocks, tmp_pa
         return result
 
     folder = tmp_path / "map"
-    monkeypatch.setattr(pinik.reach, "solve_many", interrupted_on_the_third_block)
+    monkeypatch.setattr(pinik.analysis.reach, "solve_many", interrupted_on_the_third_block)
     with pytest.raises(KeyboardInterrupt):
         pinik.reachability(
             _planar_arm(), REGION, (12, 12, 3), progress=False, workers=1, checkpoint=folder
         )
-    monkeypatch.setattr(pinik.reach, "solve_many", real)
+    monkeypatch.setattr(pinik.analysis.reach, "solve_many", real)
     assert calls[:2] == [folder / "reached" / "block_00000", folder / "reached" / "block_00001"]
     saved = _chunks(folder / "reached" / "block_00000")
     resumed = pinik.reachability(

@@ -268,39 +268,58 @@ def reachability(
         raise InvalidArgumentError("region must be a pair (lower xyz, upper xyz) [m]") from None
     centers = grid(lower, upper, resolution)
     rotations = _rotations(orientations, seed)
+    folder = _checkpoint_folder(checkpoint)
+    samples = _Samples(centers.reshape(-1, 3), robot, rotations)
+    with _runner(robot, workers, pool, client, len(samples)) as where:
+        where["progress"] = progress
+        hit, counted = _two_passes(robot, samples, seed, max_solutions, where, folder)
+    return _map_of(robot, centers, samples, hit, counted)
+
+
+def _checkpoint_folder(checkpoint: str | os.PathLike | None) -> Path | None:
+    """The folder of a map's finished chunks (None: none).
+
+    Raises:
+        InvalidArgumentError: ``checkpoint`` is a file.
+    """
     folder = None if checkpoint is None else Path(checkpoint)
     if folder is not None and folder.exists() and not folder.is_dir():
         raise InvalidArgumentError(f"checkpoint {folder} is a file, not a folder")
-    points = centers.reshape(-1, 3)
-    samples = _Samples(points, robot, rotations)
-    with _runner(robot, workers, pool, client, len(samples)) as where:
-        where["progress"] = progress
-        first = _blocks(
-            robot,
-            samples,
-            np.arange(len(samples)),
-            seed,
-            None,
-            where,
-            folder and folder / "reached",
-            REACHED_BLOCK,
-        )
-        hit = np.flatnonzero(first)
-        counted = np.ones(len(hit), dtype=np.int64)  # max_solutions=1: the first pass says it
-        if max_solutions > 1:
-            counted = _blocks(
-                robot,
-                samples,
-                hit,
-                seed,
-                max_solutions,
-                where,
-                folder and folder / "solutions",
-                COUNTED_BLOCK,
-            )
+    return folder
+
+
+def _two_passes(
+    robot: Robot,
+    samples: _Samples,
+    seed: int,
+    max_solutions: int,
+    where: dict,
+    folder: Path | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The samples reached (first pass) and their distinct solutions (second pass).
+
+    Returns:
+        The indices of the reached samples, and each one's solution count (all
+        1 when ``max_solutions`` is 1: the first pass says it).
+    """
+    everything = np.arange(len(samples))
+    reached = folder and folder / "reached"
+    first = _blocks(robot, samples, everything, seed, None, where, reached, REACHED_BLOCK)
+    hit = np.flatnonzero(first)
+    if max_solutions == 1:
+        return hit, np.ones(len(hit), dtype=np.int64)
+    counted = folder and folder / "solutions"
+    return hit, _blocks(robot, samples, hit, seed, max_solutions, where, counted, COUNTED_BLOCK)
+
+
+def _map_of(
+    robot: Robot, centers: np.ndarray, samples: _Samples, hit: np.ndarray, counted: np.ndarray
+) -> ReachabilityMap:
+    """The map of the reached samples ``hit`` and their solution counts, cell by cell."""
     k = samples.k
-    reached = np.zeros((len(points), k), dtype=bool)
-    counts = np.zeros((len(points), k))
+    n = len(samples.points)
+    reached = np.zeros((n, k), dtype=bool)
+    counts = np.zeros((n, k))
     cell, o = samples.cells[hit // k], hit % k
     reached[cell, o] = True
     counts[cell, o] = np.maximum(1, counted)  # a second search that missed still leaves one
@@ -313,7 +332,7 @@ def reachability(
         centers,
         fraction.reshape(shape),
         mean_solutions.reshape(shape),
-        rotations,
+        samples.rotations,
         f"{robot.name} ({robot.tip})",
     )
 
