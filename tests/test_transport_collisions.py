@@ -19,7 +19,13 @@ import pytest
 import pinik
 from pinik.apps.datasets import load_dataset, world_of
 from pinik.apps.rig import attach_hand, base_bottom
-from pinik.apps.transport import _likely_first, _sides, bare_carrier, collision_report, transport
+from pinik.apps.transport import (
+    bare_carrier,
+    collision_report,
+    likely_first,
+    thumb_sides,
+    transport,
+)
 
 OVERLAP = 1e-3
 MAX_STEP = 0.25
@@ -191,7 +197,7 @@ def test_sides_are_reordered_never_dropped():
     world = world_of(data, floor=floor, base_frame=True)
     points = data.in_base_frame(data.trajectory(0).points)
     held = pinik.Cylinder(pin.SE3(np.eye(3), points[0]), 0.03, data.object_height)
-    sides = _sides(points)
-    order = _likely_first(rig(), held, sides, world, 0)
+    sides = thumb_sides(points)
+    order = likely_first(rig(), held, sides, world, 0)
     assert len(order) == len(sides)
     assert sorted(map(tuple, order)) == sorted(map(tuple, sides))

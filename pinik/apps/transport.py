@@ -38,9 +38,10 @@ collision, and a grasp (its fingers and their collision-aware polish) costs far
 more than the arm's check of it. The sides are therefore tried cheapest-first,
 none dropped: those where the arm and the carpus (:func:`bare_carrier`) reach
 the grasp's starting wrist (:func:`pinik.hands.grasp.virtual_wrists`) free of the
-world first; each side first with a quick grasp (no restarts, no whole-hand
-fallback) and a carry within :data:`CARRY_BUDGET`, the full grasp search and the
-unbounded carry afterwards for the sides that ran short of them. Only the order
+world first (:func:`likely_first`); each side first with a quick grasp (no
+restarts, no whole-hand fallback) and a carry within :data:`CARRY_BUDGET`, the
+full grasp search and the unbounded carry afterwards for the sides that ran
+short of them. Only the order
 of the tries changes: every answer passes the same full checks.
 """
 
@@ -55,6 +56,7 @@ import numpy as np
 import pinocchio as pin
 
 from pinik.apps.rig import ArmHand
+from pinik.apps.treegrasp import grasp_with_arm
 from pinik.collision.shapes import Shape
 from pinik.collision.world import World
 from pinik.core.errors import InvalidArgumentError
@@ -365,12 +367,20 @@ def collision_report(
 
 
 # ---------------------------------------------------------------------- transport
-def _sides(points: np.ndarray, count: int = SIDES) -> list[np.ndarray]:
+def thumb_sides(points: np.ndarray, count: int = SIDES) -> list[np.ndarray]:
     """Thumb sides to try: across the reaching direction first, then ``count`` around it.
 
     After the two across the reaching direction and the two behind them (at
     45°), the others go every ``360° / count`` around the vertical, nearest the
-    across direction first.
+    across direction first. This is the order :func:`transport` tries by default.
+
+    Args:
+        points: the trajectory (n × 3) [m], arm base frame; its first point gives
+            the reaching direction (from the base, in the horizontal plane).
+        count: directions around the vertical.
+
+    Returns:
+        Horizontal unit vectors (object frame directions), without repeats.
     """
     reach = np.asarray(points[0], float).copy()
     reach[2] = 0.0
@@ -413,7 +423,7 @@ def transport(
             the hand and the held object are then kept free of them and of each
             other at the grasp, at every carried point and between (see the module).
         sides: thumb sides to try (object frame directions); default: across the
-            reaching direction, then :data:`SIDES` around the object.
+            reaching direction, then :data:`SIDES` around the object (:func:`thumb_sides`).
         k_best: arm solutions to start the carry from.
         seed: seed of every search.
         time_limit: budget [s] for each carry.
@@ -431,61 +441,17 @@ def transport(
         raise InvalidArgumentError(
             "world must be a pinik.World (obstacles in the arm's base frame)"
         )
-    start = pin.SE3(obj.placement.rotation, points[0])
-    held = replace(obj, placement=start)
-    times: dict[str, float] = {"order": 0.0, "grasp": 0.0, "arm": 0.0, "path": 0.0}
-    best: TransportResult | None = None
-    last: TransportResult | None = None  # the furthest a failed side got
-    order = [np.asarray(s, dtype=float) for s in (sides or _sides(points))]
+    held = replace(obj, placement=pin.SE3(obj.placement.rotation, points[0]))
+    run = _Tries(rig, held, points, world, k_best, seed, time_limit, smooth)
+    order = [np.asarray(s, dtype=float) for s in (sides or thumb_sides(points))]
     if world is not None:
-        order = _timed(times, "order", _likely_first, rig, held, order, world, seed)
-    # cheap first, thorough later, nothing dropped: quick grasps (no restarts, no
-    # whole-hand fallback) and carries within CARRY_BUDGET first; the full grasp search
-    # and the unbounded carry afterwards, only for the sides that ran short of them
-    queue = [_Try(side) for side in order]
-    for item in _growing(queue):
-        side, g = item.side, item.grasp
-        if g is None:
-            g = _grasp_stage(rig, held, side, seed, times, quick=item.quick)
-            if item.quick and g is not None and not g.reached:
-                queue.append(_Try(side, quick=False))
-        base = TransportResult(
-            g, None, None, start, points, "grasp", side, {}, obj=held, world=world
-        )
-        if g is None:
-            continue
-        if not (g.reached and g.collision_free):
-            why = "the fingers miss their goals" if not g.reached else "the fingers collide"
-            last = last or replace(base, reason=f"no grasp on any side ({why})", times=dict(times))
-            continue
-        tip_goal, carry_tool, carrier = _holding(rig, g, held, world)
-        target = Target.pose(tip_goal)
-        arm = item.arm
-        if arm is None:
-            arm = _timed(
-                times, "arm", solve, carrier, target, all_solutions=True, seed=seed, world=world
-            )
-        if not arm.reached:
-            if last is None or last.failed == "grasp":
-                reason = _unreached_reason(carrier, target, arm, world, "the grasp")
-                last = replace(base, arm=arm, failed="arm", reason=reason, times=dict(times))
-            continue
-        budget = time_limit
-        if item.bounded and (time_limit is None or time_limit > CARRY_BUDGET):
-            budget = CARRY_BUDGET
-        path = _carry_stage(carrier, carry_tool, arm, points, k_best, seed, budget, world, times)
-        if budget != time_limit and path.stop_reason == "time_limit":
-            queue.append(_Try(side, grasp=g, arm=arm, bounded=False))
-        result = replace(base, arm=arm, path=path, failed=None, carry_tool=carry_tool)
-        result = _verdict(rig, carrier, carry_tool, result, smooth)
-        if best is None or _rank(result) < _rank(best):
-            best = result
-        if result.ok:
-            break
+        order = _timed(run.times, "order", likely_first, rig, held, order, world, seed)
+    best = run.two_stage(order)
+    last = run.last
     if best is None and with_arm and last is not None and last.failed == "arm":
-        best = _tree_pass(rig, held, points, order, world, k_best, seed, time_limit, smooth, times)
+        best = run.with_arm(order)
     if best is not None:
-        return replace(best, times=dict(times))
+        return replace(best, times=dict(run.times))
     if last is None:
         raise InvalidArgumentError("the object is too small for the hand's fingers on every side")
     return last
@@ -503,26 +469,147 @@ def _holding(rig: ArmHand, g: GraspResult, held: Shape, world: World | None):
     return tip_goal, carry_tool, carrier
 
 
-def _tree_pass(
-    rig: ArmHand,
-    held: Shape,
-    points: np.ndarray,
-    order: list,
-    world: World | None,
-    k_best: int,
-    seed: int | None,
-    time_limit: float | None,
-    smooth: float,
-    times: dict[str, float],
-) -> TransportResult | None:
-    """Every side's grasp solved with the arm as one tree, and the carry from it; the best."""
-    from pinik.apps.treegrasp import grasp_with_arm
+class _Tries:
+    """The tries of one transport, side after side, and what each stage cost (``times``).
 
-    best = None
-    for side in order:
-        found = _timed(times, "grasp", grasp_with_arm, rig, held, side, seed=seed, world=world)
+    :meth:`two_stage` grasps with the hand first and then solves the arm;
+    :meth:`with_arm` grasps with the arm and the hand as one tree. Each keeps
+    the best carry (:func:`_rank`) and stops at the first that succeeds;
+    ``last`` is the furthest a failed two-stage try got.
+    """
+
+    def __init__(
+        self,
+        rig: ArmHand,
+        held: Shape,
+        points: np.ndarray,
+        world: World | None,
+        k_best: int,
+        seed: int | None,
+        time_limit: float | None,
+        smooth: float,
+    ) -> None:
+        self.rig, self.held, self.points, self.world = rig, held, points, world
+        self.k_best, self.seed, self.time_limit, self.smooth = k_best, seed, time_limit, smooth
+        self.times: dict[str, float] = {"order": 0.0, "grasp": 0.0, "arm": 0.0, "path": 0.0}
+        self.last: TransportResult | None = None
+
+    def two_stage(self, order: list[np.ndarray]) -> TransportResult | None:
+        """The best carry of the two-stage grasps of the sides in ``order`` (None: no carry).
+
+        Cheap first, thorough later, nothing dropped: quick grasps (no restarts, no
+        whole-hand fallback) and carries within :data:`CARRY_BUDGET` first; the full
+        grasp search and the unbounded carry afterwards, only for the sides that ran
+        short of them.
+        """
+        queue = [_Try(side) for side in order]
+        best: TransportResult | None = None
+        for item in _growing(queue):
+            result = self._attempt(item, queue)
+            if result is None:
+                continue
+            if best is None or _rank(result) < _rank(best):
+                best = result
+            if result.ok:
+                break
+        return best
+
+    def _attempt(self, item: _Try, queue: list[_Try]) -> TransportResult | None:
+        """One try of a side: its grasp, the arm's solutions, the carry (None: no carry).
+
+        A try that ran short of the quick grasp or of the carry's budget queues the
+        thorough one; a try that fails before the carry is remembered in ``last``.
+        """
+        g = item.grasp
+        if g is None:
+            g = _grasp_stage(self.rig, self.held, item.side, self.seed, self.times, item.quick)
+            if item.quick and g is not None and not g.reached:
+                queue.append(_Try(item.side, quick=False))
+        if g is None:
+            return None
+        base = TransportResult(
+            grasp=g,
+            arm=None,
+            path=None,
+            object_start=self.held.placement,
+            points=self.points,
+            failed="grasp",
+            side=item.side,
+            obj=self.held,
+            world=self.world,
+        )
+        if not (g.reached and g.collision_free):
+            why = "the fingers miss their goals" if not g.reached else "the fingers collide"
+            reason = f"no grasp on any side ({why})"
+            self.last = self.last or replace(base, reason=reason, times=dict(self.times))
+            return None
+        tip_goal, carry_tool, carrier = _holding(self.rig, g, self.held, self.world)
+        target = Target.pose(tip_goal)
+        arm = self._arm_stage(carrier, target) if item.arm is None else item.arm
+        if not arm.reached:
+            if self.last is None or self.last.failed == "grasp":
+                reason = _unreached_reason(carrier, target, arm, self.world, "the grasp")
+                self.last = replace(
+                    base, arm=arm, failed="arm", reason=reason, times=dict(self.times)
+                )
+            return None
+        budget = self.time_limit
+        if item.bounded and (self.time_limit is None or self.time_limit > CARRY_BUDGET):
+            budget = CARRY_BUDGET
+        path = self._carry(carrier, carry_tool, arm, budget)
+        if budget != self.time_limit and path.stop_reason == "time_limit":
+            queue.append(_Try(item.side, grasp=g, arm=arm, bounded=False))
+        result = replace(base, arm=arm, path=path, failed=None, carry_tool=carry_tool)
+        return _verdict(self.rig, carrier, carry_tool, result, self.smooth)
+
+    def _arm_stage(self, carrier: Robot, target: Target) -> IKResult:
+        """Every arm solution for the grasp's wrist placement (with the world, if any)."""
+        return _timed(
+            self.times,
+            "arm",
+            solve,
+            carrier,
+            target,
+            all_solutions=True,
+            seed=self.seed,
+            world=self.world,
+        )
+
+    def _carry(
+        self, carrier: Robot, carry_tool: pin.SE3, arm: IKResult, time_limit: float | None
+    ) -> PathResult:
+        """The carry from the best ``k_best`` arm solutions, within ``time_limit`` [s]."""
+        return _carry_stage(
+            carrier,
+            carry_tool,
+            arm,
+            self.points,
+            self.k_best,
+            self.seed,
+            time_limit,
+            self.world,
+            self.times,
+        )
+
+    def with_arm(self, order: list[np.ndarray]) -> TransportResult | None:
+        """Every side's grasp solved with the arm as one tree, and the carry from it; the best."""
+        best = None
+        for side in order:
+            result = self._tree_attempt(side)
+            if result is None:
+                continue
+            if best is None or _rank(result) < _rank(best):
+                best = result
+            if result.ok:
+                break
+        return best
+
+    def _tree_attempt(self, side: np.ndarray) -> TransportResult | None:
+        """The tree grasp of one side, the arm's solutions near it and the carry (None: none)."""
+        rig, held, world, times = self.rig, self.held, self.world, self.times
+        found = _timed(times, "grasp", grasp_with_arm, rig, held, side, seed=self.seed, world=world)
         if found is None or not (found.grasp.reached and found.grasp.collision_free):
-            continue
+            return None
         g = found.grasp
         tip_goal, carry_tool, carrier = _holding(rig, g, held, world)
         arm = _timed(
@@ -531,22 +618,20 @@ def _tree_pass(
             solve,
             carrier,
             Target.pose(tip_goal),
-            max_solutions=k_best,
-            seed=seed,
+            max_solutions=self.k_best,
+            seed=self.seed,
             world=world,
             start=found.q_arm,
         )
         if not arm.reached:
-            continue
-        path = _carry_stage(
-            carrier, carry_tool, arm, points, k_best, seed, time_limit, world, times
-        )
+            return None
+        path = self._carry(carrier, carry_tool, arm, self.time_limit)
         result = TransportResult(
             g,
             arm,
             path,
             held.placement,
-            points,
+            self.points,
             None,
             side,
             {},
@@ -555,12 +640,7 @@ def _tree_pass(
             world=world,
             with_arm=True,
         )
-        result = _verdict(rig, carrier, carry_tool, result, smooth)
-        if best is None or _rank(result) < _rank(best):
-            best = result
-        if result.ok:
-            break
-    return best
+        return _verdict(rig, carrier, carry_tool, result, self.smooth)
 
 
 def _verdict(
@@ -661,7 +741,7 @@ def bare_carrier(rig: ArmHand) -> Robot:
     )
 
 
-def _likely_first(
+def likely_first(
     rig: ArmHand, held: Shape, sides: list[np.ndarray], world: World, seed: int | None
 ) -> list[np.ndarray]:
     """``sides`` reordered: first those where the arm likely reaches the grasp free of the world.
@@ -671,7 +751,15 @@ def _likely_first(
     and the carpus (:func:`bare_carrier`) against the world, first solution
     only. Sides where that succeeds come first, in their order; the others follow.
     No side is dropped: the fingers and the polish move the wrist, so this only
-    guesses which grasps the arm will reach.
+    guesses which grasps the arm will reach. :func:`transport` orders its sides
+    so when it has a world.
+
+    Args:
+        rig: the arm with its hand.
+        held: the object at its start placement.
+        sides: the sides to order (e.g. :func:`thumb_sides`).
+        world: obstacles in the arm's base frame.
+        seed: seed of the searches.
     """
     robot = bare_carrier(rig)
     likely: list[np.ndarray] = []
