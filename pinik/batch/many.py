@@ -139,12 +139,56 @@ def _map(subject, fn, items, seed, options, workers, pool, progress, retries) ->
     seed = check_seed(seed, generator=False, none=False)
     progress = check_flag(progress, "progress")
     retries = check_count(retries, "retries", minimum=0)
+    workers = _checked_where(workers, pool)
+    _check_options(grasp if fn is _grasp_pair else fn, options)
+    n = len(items)
+    slots = pool.workers if pool is not None else workers or os.cpu_count() or 1
+    size = max(1, min(16, n // (8 * slots)))
+    chunks = [(i, min(i + size, n)) for i in range(0, n, size)]
+    out = _Answers(n, chunks, Progress(n, enabled=progress))
+
+    def job(k: int):
+        i, j = chunks[k]
+        return k, call_chunk, (fn, items[i:j], [seed + r for r in range(i, j)], options)
+
+    def on_pool(runner: Pool, todo: list[int]) -> None:
+        runner.run(subject, (job(k) for k in todo), out.accept, out.lost, retries)
+
+    try:
+        todo = list(range(len(chunks)))
+        if pool is not None:
+            on_pool(pool, todo)
+        else:
+            run_chunks(
+                subject,
+                todo,
+                job,
+                out.accept,
+                lambda k: chunks[k][1] - chunks[k][0],
+                workers,
+                on_pool,
+            )
+    except KeyboardInterrupt:
+        if out.bar.enabled:
+            print(f"\ninterrupted: {out.finished} of {n} done", file=sys.stderr, flush=True)
+    return out.results
+
+
+def _checked_where(workers, pool) -> int | None:
+    """The processes to start here (None: decided later), checked against ``pool``.
+
+    Raises:
+        InvalidArgumentError: both are given, ``pool`` is not a Pool, or ``workers`` is not a count.
+    """
     if workers is not None and pool is not None:
         raise InvalidArgumentError("pass either workers (processes here) or pool, not both")
     if pool is not None and not isinstance(pool, Pool):
         raise InvalidArgumentError(f"pool must be a pinik.Pool, got {type(pool).__name__}")
-    workers = check_count(workers, "workers", none=True)
-    target = grasp if fn is _grasp_pair else fn
+    return check_count(workers, "workers", none=True)
+
+
+def _check_options(target: Callable, options: dict) -> None:
+    """Raises InvalidArgumentError unless every option is a keyword of ``target`` (seed aside)."""
     if "seed" in options:
         raise InvalidArgumentError("pass seed= itself: call i uses seed + i")
     allowed = [n for n in list(inspect.signature(target).parameters)[2:] if n != "seed"]
@@ -154,46 +198,35 @@ def _map(subject, fn, items, seed, options, workers, pool, progress, retries) ->
             f"{target.__name__}_many() got unknown option(s) {unknown}; it takes every keyword "
             f"of pinik.{target.__name__}: {', '.join(allowed)}"
         )
-    n = len(items)
-    results: list = [None] * n
-    bar = Progress(n, enabled=progress)
-    finished = 0
 
-    def accept(k: int, answers: list) -> None:
-        nonlocal finished
+
+class _Answers:
+    """The answers of a batch of calls, in order, filled chunk by chunk as chunks come back.
+
+    A call that raised becomes an :class:`~pinik.ErrorResult`; so does every call of
+    a chunk whose worker process died. The progress bar counts the calls answered.
+    """
+
+    def __init__(self, n: int, chunks: list[tuple[int, int]], bar: Progress) -> None:
+        self.results: list = [None] * n
+        self.chunks, self.bar = chunks, bar
+        self.finished = 0
+
+    def accept(self, k: int, answers: list) -> None:
+        """The answers of chunk ``k``."""
         for m, answer in enumerate(answers):
-            i = chunks[k][0] + m
-            results[i] = ErrorResult(i, str(answer)) if isinstance(answer, _Failed) else answer
-        finished += len(answers)
-        bar.update(finished)
+            i = self.chunks[k][0] + m
+            self.results[i] = ErrorResult(i, str(answer)) if isinstance(answer, _Failed) else answer
+        self._count(len(answers))
 
-    def lost(k: int) -> None:
-        nonlocal finished
-        i, j = chunks[k]
-        results[i:j] = [ErrorResult(r, "the worker process died on this call") for r in range(i, j)]
-        finished += j - i
-        bar.update(finished)
+    def lost(self, k: int) -> None:
+        """Chunk ``k`` is lost: its worker process died."""
+        i, j = self.chunks[k]
+        self.results[i:j] = [
+            ErrorResult(r, "the worker process died on this call") for r in range(i, j)
+        ]
+        self._count(j - i)
 
-    slots = pool.workers if pool is not None else workers or os.cpu_count() or 1
-    size = max(1, min(16, n // (8 * slots)))
-    chunks = [(i, min(i + size, n)) for i in range(0, n, size)]
-
-    def job(k: int):
-        i, j = chunks[k]
-        return k, call_chunk, (fn, items[i:j], [seed + r for r in range(i, j)], options)
-
-    def on_pool(runner: Pool, todo: list[int]) -> None:
-        runner.run(subject, (job(k) for k in todo), accept, lost, retries)
-
-    try:
-        todo = list(range(len(chunks)))
-        if pool is not None:
-            on_pool(pool, todo)
-        else:
-            run_chunks(
-                subject, todo, job, accept, lambda k: chunks[k][1] - chunks[k][0], workers, on_pool
-            )
-    except KeyboardInterrupt:
-        if bar.enabled:
-            print(f"\ninterrupted: {finished} of {n} done", file=sys.stderr, flush=True)
-    return results
+    def _count(self, calls: int) -> None:
+        self.finished += calls
+        self.bar.update(self.finished)
