@@ -134,8 +134,8 @@ def run_demo(
     if export is not None:
         export = writable_path(export, "page")
     extra = _extra_world(world)
-    from pinik.apps.datasets import load_dataset, world_of
-    from pinik.apps.rig import attach_hand, base_bottom
+    from pinik.apps.datasets import load_dataset
+    from pinik.apps.rig import attach_hand
     from pinik.collision.shapes import Cylinder
     from pinik.hands.hand import load_hand
     from pinik.model.robot import load_robot
@@ -144,10 +144,7 @@ def run_demo(
     data = load_dataset(dataset)
     rig = attach_hand(load_robot(arm_name), load_hand(hand_name))
     obj = Cylinder(radius=0.03, length=data.object_height)
-    floor = data.base.translation[2] + base_bottom(rig.arm)
-    world = world_of(data, floor=floor if floor < data.table.height else None, base_frame=True)
-    if extra is not None:
-        world = _joined(world, extra, data.base.inverse())
+    world = _task_world(data, rig, extra)
     chosen = list(data.trajectories)[: tasks or None]
     results = _run_tasks(data, rig, obj, world, chosen, seed, as_json)
     page = None
@@ -161,6 +158,22 @@ def run_demo(
     else:
         _print_report(data.name, arm_name, hand_name, summary, total, page, world.names)
     return 0 if ok else 1
+
+
+def _task_world(data, rig, extra: World | None) -> World:
+    """The obstacles of the tasks in the arm's base frame: the table, the floor, ``extra``.
+
+    The floor counts when the arm's base reaches below the table top; ``extra``
+    is in the data set's world frame.
+    """
+    from pinik.apps.datasets import world_of
+    from pinik.apps.rig import base_bottom
+
+    floor = data.base.translation[2] + base_bottom(rig.arm)
+    world = world_of(data, floor=floor if floor < data.table.height else None, base_frame=True)
+    if extra is not None:
+        world = _joined(world, extra, data.base.inverse())
+    return world
 
 
 def _extra_world(world) -> World | None:
