@@ -2,8 +2,9 @@
 
 A folder holds ``batch.json`` (a digest of everything that determines the
 answers: the model's chain, tip and base, the targets, the settings, the seed
-and the solve options) and one ``chunk_NNNNNN.npz`` of packed answers per
-finished chunk, each written to a temporary name and renamed. A folder made for
+and the solve options, and the collision geometry when collisions are checked)
+and one ``chunk_NNNNNN.npz`` of packed answers per finished chunk, each written
+to a temporary name and renamed. A folder made for
 other work is refused with :class:`~pinik.CheckpointMismatchError` naming what differs.
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -63,6 +65,32 @@ def model_digest(robot: Robot) -> str:
     return _hash(*parts)
 
 
+def geometry_digest(robot: Robot, self_collision: bool) -> str:
+    """A digest of the collision geometry a collision-checked batch's answers depend on.
+
+    Every collision shape (its link, placement and scale, a mesh's vertices and
+    triangles, a primitive's parameters) and, with ``self_collision``, the pairs
+    checked against each other.
+    """
+    parts: list = []
+    for o in robot.geometry("collision").geometryObjects:
+        shape = o.geometry
+        parts += [o.name, o.parentJoint, o.placement.homogeneous.tobytes()]
+        parts += [np.asarray(o.meshScale, dtype=float).tobytes(), type(shape).__name__]
+        if hasattr(shape, "vertices"):  # a mesh: its points and triangles
+            parts.append(np.asarray(shape.vertices(), dtype=float).tobytes())
+            tris = [shape.tri_indices(i) for i in range(shape.num_tris)]
+            parts.append(np.array([[t[0], t[1], t[2]] for t in tris], dtype=np.int64).tobytes())
+        else:  # a primitive (box, sphere, capsule, ...): coal's own serialisation of it,
+            # its bounding box computed (a collision check computes it on the shape itself)
+            shape = shape.clone()
+            shape.computeLocalAABB()
+            parts.append(pickle.dumps(shape))
+    if self_collision:
+        parts.append(sorted(robot.self_collision_pairs()))
+    return _hash(*parts)
+
+
 def targets_digest(goals: np.ndarray, errors: dict[int, str]) -> str:
     """A digest of a batch's targets: their kernel goals, and which entries were no target."""
     h = hashlib.sha256(np.ascontiguousarray(goals).tobytes())
@@ -71,10 +99,29 @@ def targets_digest(goals: np.ndarray, errors: dict[int, str]) -> str:
     return h.hexdigest()
 
 
-def batch_key(robot: Robot, goals: np.ndarray, errors: dict, settings: Settings, **options) -> dict:
-    """What a checkpoint folder is for: a digest per part, and one over all of them."""
+def batch_key(
+    robot: Robot,
+    goals: np.ndarray,
+    errors: dict,
+    settings: Settings,
+    collisions: tuple[bool, bool] | None = None,
+    **options,
+) -> dict:
+    """What a checkpoint folder is for: a digest per part, and one over all of them.
+
+    Args:
+        robot: the robot the batch solves for.
+        goals: the targets' kernel goals (k, GOAL_SIZE).
+        errors: target index → message, for the entries that are no target.
+        settings: the solver settings.
+        collisions: what the solves check (against the world, against itself), or
+            None: the collision geometry is then no part of the key.
+        **options: every other option that changes the answers, as stable text.
+    """
+    geometry = {} if collisions is None else {"geometry": geometry_digest(robot, collisions[1])}
     parts = {
         "model": model_digest(robot),
+        **geometry,
         "targets": targets_digest(goals, errors),
         "settings": _hash(repr(settings)),
         **{name: repr(value) for name, value in sorted(options.items())},

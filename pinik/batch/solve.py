@@ -22,8 +22,9 @@ what is done (``None`` for the rest) and the workers print no tracebacks. With
 as it arrives, and a later call with the same arguments resumes from them. The
 folder is keyed by a digest of everything that determines the answers (the
 model's chain, tip and base, the targets, the settings, the seed and the solve
-options); a folder made for other work is refused with
-:class:`~pinik.CheckpointMismatchError` instead of handing back its answers.
+options, and the collision geometry when collisions are checked); a folder made
+for other work is refused with :class:`~pinik.CheckpointMismatchError` instead
+of handing back its answers.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ from pinik.ik.solve import (
     SETTINGS_OPTIONS,
     CheckedOptions,
     IKResult,
+    check_collision_options,
     check_solve_options,
     check_target,
     mode_options,
@@ -388,6 +390,11 @@ class _Run:
                 batch.goals,
                 batch.invalid,
                 opts.settings,
+                check_collision_options(
+                    opts.options.get("world"),
+                    opts.options.get("self_collision"),
+                    opts.options.get("clearance", 0.0),
+                ),
                 seed=batch.seed,
                 chunk_size=size,
                 several=opts.several,
