@@ -4,6 +4,9 @@ Answers are re-checked independently: fingertips by plain Pinocchio FK on the
 joined model, collisions by ``grasp_check`` (coal on the hand's URDF shapes).
 """
 
+import itertools
+import time
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -63,3 +66,26 @@ def test_transport_grasps_with_the_arm_where_two_stages_find_no_arm_solution(rig
     # the arm's first carried configuration holds the hand where the grasp says
     wrist = rig.wrist(res.path.q[0])
     assert np.allclose(wrist.homogeneous, res.grasp.wrist.homogeneous, atol=1e-5)
+
+
+def test_grasp_with_arm_does_not_depend_on_the_clock(rig, monkeypatch):
+    # the searches end after a number of local searches, not a time: a clock running a
+    # second per reading (a very busy machine, as the searches see it) gives the same grasp
+    obj = Cylinder(pin.SE3(np.eye(3), np.array([0.4, 0.3, 0.15])), radius=0.03, length=0.12)
+    here = grasp_with_arm(rig, obj, (-1, 0, 0), seed=0)
+    readings = itertools.count()
+    monkeypatch.setattr(time, "perf_counter", lambda: float(next(readings)))
+    slow = grasp_with_arm(rig, obj, (-1, 0, 0), seed=0)
+    monkeypatch.undo()
+    assert next(readings) > 10  # the clock was read, and ran on
+    assert slow.grasp.reached and slow.grasp.collision_free
+    assert np.array_equal(slow.q_arm, here.q_arm) and np.array_equal(slow.grasp.q, here.grasp.q)
+    assert_valid_grasp(rig.hand, slow.grasp, obj, tolerance=1e-3)
+
+
+def test_grasp_with_arm_checks_its_budgets(rig):
+    obj = Cylinder(pin.SE3(np.eye(3), np.array([0.4, 0.3, 0.15])), radius=0.03, length=0.12)
+    with pytest.raises(pinik.InvalidArgumentError, match="max_local"):
+        grasp_with_arm(rig, obj, max_local=0)
+    with pytest.raises(pinik.InvalidArgumentError, match="time_limit"):
+        grasp_with_arm(rig, obj, time_limit=-1.0)

@@ -22,9 +22,11 @@ import numpy as np
 
 from pinik.collision.shapes import Box, Cylinder, Shape, Sphere
 from pinik.collision.world import World
+from pinik.core.checks import check_count, check_time_limit
 from pinik.core.errors import InvalidArgumentError
 from pinik.hands.goals import grasp_goals
 from pinik.hands.grasp import GraspResult
+from pinik.ik.settings import resolve_settings
 from pinik.ik.solve import IKResult, solve
 from pinik.ik.targets import Target
 from pinik.model.robot import Robot, load_robot
@@ -32,12 +34,18 @@ from pinik.model.robot import Robot, load_robot
 if TYPE_CHECKING:
     from pinik.apps.rig import ArmHand
 
-FIRST_BUDGET = 0.5
-"""Budget of :func:`grasp_with_arm`'s first search, without collisions [s]: a reachable
-set of fingertip goals is met in milliseconds, one out of reach would use the whole search."""
+FIRST_LOCAL_SEARCHES = 60
+"""Local searches of :func:`grasp_with_arm`'s first search, without collisions: a reachable
+set of fingertip goals is met by the first one or two, a set out of reach uses them all
+(compiled: a fraction of a second)."""
 
-SEARCH_BUDGET = 2.0
-"""Default budget of the collision-checked search of :func:`grasp_with_arm` [s]."""
+SEARCH_LOCAL_SEARCHES = 24
+"""Default budget of the collision-checked search of :func:`grasp_with_arm`, in local searches.
+
+The search stops at the first collision-free answer; the paper arm with the human hand
+needs 5 to 20 of these on a cylinder it reaches (each a few tenths of a second, about
+what the two seconds this budget once was in time allowed on an idle machine). A count,
+not a time: the same seed gives the same grasp on a busy machine as on an idle one."""
 
 PAD_SLACK = 5e-4
 """How much smaller than the object the obstacle the search keeps the hand from is [m].
@@ -96,6 +104,7 @@ def grasp_with_arm(
     world: World | None = None,
     time_limit: float | None = None,
     tolerance: float = 1e-3,
+    max_local: int = SEARCH_LOCAL_SEARCHES,
 ) -> ArmGrasp | None:
     """Solve the arm and the hand together so every fingertip is on its goal on ``obj``.
 
@@ -107,10 +116,13 @@ def grasp_with_arm(
         seed: seed of the search.
         world: obstacles in the arm's base frame; the arm and the hand keep free of
             them and of themselves.
-        time_limit: budget of the whole call [s] (default: :data:`FIRST_BUDGET` for a
-            search without collisions, then :data:`SEARCH_BUDGET` for the
-            collision-checked one).
+        time_limit: wall-clock budget of the whole call [s]; default none: the
+            searches end after their local searches (:data:`FIRST_LOCAL_SEARCHES`
+            without collisions, then ``max_local`` with them), so the answer does
+            not depend on the machine's speed.
         tolerance: a fingertip is on its goal within this distance [m] (as :func:`pinik.grasp`).
+        max_local: local searches of the collision-checked search before it gives up
+            (default :data:`SEARCH_LOCAL_SEARCHES`).
 
     Returns:
         The grasp, or None when the hand's fingers do not fit on that side of the
@@ -119,6 +131,8 @@ def grasp_with_arm(
         ``grasp.collision_free`` whether the hand keeps clear of itself and the object.
     """
     began = time.perf_counter()
+    max_local = check_count(max_local, "max_local")
+    time_limit = check_time_limit(time_limit)
     hand = rig.hand
     try:
         thumb, fingers = grasp_goals(obj, hand, side=obj.placement.rotation.T @ np.asarray(side))
@@ -134,21 +148,21 @@ def grasp_with_arm(
         if np.linalg.norm(goal - chain.base_position) > reach:
             return None  # beyond the reach of the arm and that finger together
     # first without collisions (one compiled search): out of reach is known at once
-    first = FIRST_BUDGET if time_limit is None else min(time_limit, FIRST_BUDGET)
-    res = solve(tree, targets, seed=seed, tolerance=tolerance, time_limit=first)
+    first = resolve_settings(None, tolerance=tolerance, max_local=FIRST_LOCAL_SEARCHES)
+    res = solve(tree, targets, seed=seed, preset=first, time_limit=time_limit)
     if res.reached:
         # the object is an obstacle a little smaller than itself: the pads touch its surface
         around = World() if world is None else world.copy()
         _add_object(around, obj, PAD_SLACK)
-        left = SEARCH_BUDGET if time_limit is None else time_limit - (time.perf_counter() - began)
+        left = None if time_limit is None else max(time_limit - (time.perf_counter() - began), 1e-3)
         res = solve(
             tree,
             targets,
             seed=seed,
             world=around,
             start=res.best.q,
-            time_limit=max(left, 1e-3),
-            tolerance=tolerance,
+            time_limit=left,
+            preset=resolve_settings(None, tolerance=tolerance, max_local=max_local),
         )
     q = res.best.q
     nq_arm = rig.arm.nq
