@@ -177,3 +177,30 @@ def test_panda_answers_keep_clear_of_rotated_boxes_by_coal():
         if solved == 6:
             break
     assert solved == 6
+
+
+def test_answers_solved_on_dask_keep_clear_of_boxes_and_reach_by_pinocchio(planar):
+    # joins the Dask-equals-here tests: the answers from the cluster checked on their own
+    distributed = pytest.importorskip("dask.distributed")
+    check = CoalBoxes(planar, PLANAR_BOXES)
+    targets = _planar_targets(8, seed=2)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        batch = pinik.solve_many(
+            planar, targets, client=client, chunk_size=3, world=_world(PLANAR_BOXES), progress=False
+        )
+    data = planar.model.createData()
+    reached = 0
+    for t, res in zip(targets, batch):
+        if not res.reached:
+            continue
+        reached += 1
+        pin.framesForwardKinematics(planar.model, data, res.best.q)
+        tip = data.oMf[planar.model.getFrameId(planar.tip)].translation
+        assert np.linalg.norm(tip - t.position_goal) <= 1e-6
+        assert not check.collide(res.best.q) and check.distances(res.best.q).min() >= -1e-9
+    assert reached >= 6
