@@ -42,6 +42,7 @@ import pinocchio as pin
 from pinik import kernels
 from pinik.batch.checkpoint import Checkpoint, batch_key, saved_chunk_size
 from pinik.batch.result import FIRST_STOPS, STATS_COLUMNS, BatchResult, ErrorResult, pack
+from pinik.core.box import Box
 from pinik.core.checks import check_count, check_flag, check_seed
 from pinik.core.errors import InvalidArgumentError, PinikError
 from pinik.core.progress import Progress
@@ -343,7 +344,8 @@ def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, 
 def _option_keys(options: Mapping[str, Any]) -> dict[str, str]:
     """The solve options beyond the settings as stable text for a checkpoint's key.
 
-    A world is given by its obstacles (not its address).
+    A world is given by its obstacles (not its address), a box by its bounds in
+    full (its repr rounds them to 8 digits).
     """
     out = {}
     for name, value in options.items():
@@ -351,6 +353,11 @@ def _option_keys(options: Mapping[str, Any]) -> dict[str, str]:
             continue
         if hasattr(value, "obstacles"):  # a World: its obstacles, not its address
             value = [o.to_dict() for o in value.obstacles]
+        elif isinstance(value, Box):
+            value = [
+                np.asarray(v).tolist()
+                for v in (value.lower, value.upper, value.periodic, value.center)
+            ]
         elif isinstance(value, np.ndarray):
             value = value.tolist()
         out[f"solve_{name}"] = repr(value)
