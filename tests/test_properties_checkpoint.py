@@ -119,3 +119,30 @@ def test_a_checkpoint_resumes_when_only_the_way_of_running_changes(arm, folder):
     )
     assert res.resumed == len(TARGETS)  # every answer read back, none solved again
     assert sorted(p.stat().st_mtime_ns for p in folder.glob("chunk_*.npz")) == before
+
+
+def _tetrahedron(path, edge: float) -> None:
+    """An ASCII STL tetrahedron with edges along x, y and z of length ``edge`` [m]."""
+    v = [(0, 0, 0), (edge, 0, 0), (0, edge, 0), (0, 0, edge)]
+    faces = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+    lines = ["solid t"]
+    for f in faces:
+        lines += ["facet normal 0 0 0", "outer loop"]
+        lines += [f"vertex {v[i][0]} {v[i][1]} {v[i][2]}" for i in f]
+        lines += ["endloop", "endfacet"]
+    path.write_text("\n".join([*lines, "endsolid t", ""]))
+
+
+def test_a_checkpoint_refuses_a_mesh_obstacle_whose_file_changed(arm, tmp_path):
+    mesh = tmp_path / "rock.stl"
+    _tetrahedron(mesh, 0.1)
+    world = pinik.World()
+    world.add_mesh("rock", mesh, [0.4, -0.5, 0.0])
+    kw = dict(workers=1, progress=False, checkpoint=tmp_path / "ck", world=world)
+    first = pinik.solve_many(arm, TARGETS, **kw)
+    assert all(r.reached for r in first)
+    again = pinik.solve_many(arm, TARGETS, **kw)
+    assert again.resumed == len(TARGETS)
+    _tetrahedron(mesh, 0.3)  # the same path, a larger rock
+    with pytest.raises(pinik.CheckpointMismatchError, match="world"):
+        pinik.solve_many(arm, TARGETS, **kw)

@@ -91,6 +91,14 @@ def geometry_digest(robot: Robot, self_collision: bool) -> str:
     return _hash(*parts)
 
 
+def file_digest(path: str | os.PathLike) -> str:
+    """A digest of a file's contents (a mesh obstacle's), or a note that it cannot be read."""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError as error:
+        return f"unreadable: {error}"
+
+
 def targets_digest(goals: np.ndarray, errors: dict[int, str]) -> str:
     """A digest of a batch's targets: their kernel goals, and which entries were no target."""
     h = hashlib.sha256(np.ascontiguousarray(goals).tobytes())

@@ -34,13 +34,13 @@ import sys
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from pinik import kernels
-from pinik.batch.checkpoint import Checkpoint, batch_key, saved_chunk_size
+from pinik.batch.checkpoint import Checkpoint, batch_key, file_digest, saved_chunk_size
 from pinik.batch.result import FIRST_STOPS, STATS_COLUMNS, BatchResult, ErrorResult, pack
 from pinik.core.box import Box
 from pinik.core.checks import check_count, check_flag, check_seed
@@ -61,6 +61,9 @@ from pinik.ik.solve import (
 from pinik.ik.targets import Target, Targets
 from pinik.model.robot import Robot
 from pinik.parallel.pool import IN_FLIGHT, Pool, Slots, run_chunks, slot_arrays
+
+if TYPE_CHECKING:
+    from pinik.collision.world import Obstacle
 
 __all__ = ["BatchResult", "ErrorResult", "solve_many"]
 
@@ -344,15 +347,15 @@ def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, 
 def _option_keys(options: Mapping[str, Any]) -> dict[str, str]:
     """The solve options beyond the settings as stable text for a checkpoint's key.
 
-    A world is given by its obstacles (not its address), a box by its bounds in
-    full (its repr rounds them to 8 digits).
+    A world is given by its obstacles (not its address; a mesh by its file's
+    contents too), a box by its bounds in full (its repr rounds them to 8 digits).
     """
     out = {}
     for name, value in options.items():
         if name in SETTINGS_OPTIONS:  # in the key's settings, solution count and several
             continue
         if hasattr(value, "obstacles"):  # a World: its obstacles, not its address
-            value = [o.to_dict() for o in value.obstacles]
+            value = [_obstacle_key(o) for o in value.obstacles]
         elif isinstance(value, Box):
             value = [
                 np.asarray(v).tolist()
@@ -362,6 +365,14 @@ def _option_keys(options: Mapping[str, Any]) -> dict[str, str]:
             value = value.tolist()
         out[f"solve_{name}"] = repr(value)
     return out
+
+
+def _obstacle_key(obstacle: Obstacle) -> dict[str, Any]:
+    """An obstacle as it enters a checkpoint's key: its file entry, and a mesh file's contents."""
+    entry = obstacle.to_dict()
+    if obstacle.path is not None:
+        entry["file"] = file_digest(obstacle.path)
+    return entry
 
 
 def _slots(batch: _Batch) -> int:
