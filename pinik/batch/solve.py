@@ -22,8 +22,9 @@ what is done (``None`` for the rest) and the workers print no tracebacks. With
 as it arrives, and a later call with the same arguments resumes from them. The
 folder is keyed by a digest of everything that determines the answers (the
 model's chain, tip and base, the targets, the settings, the seed and the solve
-options); a folder made for other work is refused with
-:class:`~pinik.CheckpointMismatchError` instead of handing back its answers.
+options, and the collision geometry when collisions are checked); a folder made
+for other work is refused with :class:`~pinik.CheckpointMismatchError` instead
+of handing back its answers.
 """
 
 from __future__ import annotations
@@ -33,14 +34,15 @@ import sys
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from pinik import kernels
-from pinik.batch.checkpoint import Checkpoint, batch_key, saved_chunk_size
+from pinik.batch.checkpoint import Checkpoint, batch_key, file_digest, saved_chunk_size
 from pinik.batch.result import FIRST_STOPS, STATS_COLUMNS, BatchResult, ErrorResult, pack
+from pinik.core.box import Box
 from pinik.core.checks import check_count, check_flag, check_seed
 from pinik.core.errors import InvalidArgumentError, PinikError
 from pinik.core.progress import Progress
@@ -50,6 +52,7 @@ from pinik.ik.solve import (
     SETTINGS_OPTIONS,
     CheckedOptions,
     IKResult,
+    check_collision_options,
     check_solve_options,
     check_target,
     mode_options,
@@ -58,6 +61,9 @@ from pinik.ik.solve import (
 from pinik.ik.targets import Target, Targets
 from pinik.model.robot import Robot
 from pinik.parallel.pool import IN_FLIGHT, Pool, Slots, run_chunks, slot_arrays
+
+if TYPE_CHECKING:
+    from pinik.collision.world import Obstacle
 
 __all__ = ["BatchResult", "ErrorResult", "solve_many"]
 
@@ -341,18 +347,32 @@ def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, 
 def _option_keys(options: Mapping[str, Any]) -> dict[str, str]:
     """The solve options beyond the settings as stable text for a checkpoint's key.
 
-    A world is given by its obstacles (not its address).
+    A world is given by its obstacles (not its address; a mesh by its file's
+    contents too), a box by its bounds in full (its repr rounds them to 8 digits).
     """
     out = {}
     for name, value in options.items():
         if name in SETTINGS_OPTIONS:  # in the key's settings, solution count and several
             continue
         if hasattr(value, "obstacles"):  # a World: its obstacles, not its address
-            value = [o.to_dict() for o in value.obstacles]
+            value = [_obstacle_key(o) for o in value.obstacles]
+        elif isinstance(value, Box):
+            value = [
+                np.asarray(v).tolist()
+                for v in (value.lower, value.upper, value.periodic, value.center)
+            ]
         elif isinstance(value, np.ndarray):
             value = value.tolist()
         out[f"solve_{name}"] = repr(value)
     return out
+
+
+def _obstacle_key(obstacle: Obstacle) -> dict[str, Any]:
+    """An obstacle as it enters a checkpoint's key: its file entry, and a mesh file's contents."""
+    entry = obstacle.to_dict()
+    if obstacle.path is not None:
+        entry["file"] = file_digest(obstacle.path)
+    return entry
 
 
 def _slots(batch: _Batch) -> int:
@@ -388,6 +408,11 @@ class _Run:
                 batch.goals,
                 batch.invalid,
                 opts.settings,
+                check_collision_options(
+                    opts.options.get("world"),
+                    opts.options.get("self_collision"),
+                    opts.options.get("clearance", 0.0),
+                ),
                 seed=batch.seed,
                 chunk_size=size,
                 several=opts.several,
