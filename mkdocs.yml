@@ -79,6 +79,7 @@ nav:
       - Looking at results: guide/viewing.md
       - Looking at paths and grasps: guide/viewing-paths.md
       - How it works: guide/method.md
+      - How the code is organised: guide/house.md
   - API reference:
       - pinik: reference/pinik.md
       - pinik.ik.targetset: reference/targetset.md
