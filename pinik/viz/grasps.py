@@ -283,6 +283,26 @@ def show_grasp(
     Raises:
         InvalidArgumentError: no hand, or a result of another hand or without its virtual chain.
     """
+    _check_grasp_arguments(hand, result)
+    base = pin.SE3.Identity() if base is None else base
+    goals = _goals(hand, result, goals)
+    stages = grasp_stages(hand, result, obj, goals)
+    if scene is None:
+        scene = Scene(f"pinik: grasp with {hand.name}", live=live)
+    if obj is not None:
+        _add_object(scene, obj, base * obj.placement)
+    add_virtual_grasp(scene, hand, result, goals=goals, base=base)
+    _animate_stages(scene, hand, stages, base, frames_per_stage)
+    if plots:
+        scene.add_image(_stages_png(result.tips, stages), STAGES_TITLE)
+    centre = base.act(goals.mean(axis=0))
+    scene.set_camera(centre + np.array([0.12, -0.2, 0.12]), centre)
+    scene.caption = _caption(hand, result, stages)
+    return scene
+
+
+def _check_grasp_arguments(hand, result) -> None:
+    """Refuse anything but a pinik Hand and a GraspResult of that hand."""
     from pinik.hands.grasp import GraspResult
     from pinik.hands.hand import Hand
 
@@ -292,14 +312,12 @@ def show_grasp(
         raise InvalidArgumentError(
             f"show_grasp needs a pinik.GraspResult of {hand.name} (from pinik.grasp)"
         )
-    base = pin.SE3.Identity() if base is None else base
-    goals = _goals(hand, result, goals)
-    stages = grasp_stages(hand, result, obj, goals)
-    if scene is None:
-        scene = Scene(f"pinik: grasp with {hand.name}", live=live)
-    if obj is not None:
-        _add_object(scene, obj, base * obj.placement)
-    add_virtual_grasp(scene, hand, result, goals=goals, base=base)
+
+
+def _animate_stages(
+    scene: Scene, hand: Hand, stages: list[GraspStage], base: pin.SE3, frames_per_stage: int
+) -> None:
+    """Draw the hand at the finished grasp and animate it through the stages, each held."""
     answer = stages[-1]  # the page opens on the finished grasp
     scene.add_robot("hand", hand.model, hand.visual_model, answer.q, base=base * answer.wrist)
     held = [s for s in [answer, *stages] for _ in range(2)]  # each held, then moved to the next
@@ -309,12 +327,6 @@ def show_grasp(
         frames_per_step=frames_per_stage,
         play=False,
     )
-    if plots:
-        scene.add_image(_stages_png(result.tips, stages), STAGES_TITLE)
-    centre = base.act(goals.mean(axis=0))
-    scene.set_camera(centre + np.array([0.12, -0.2, 0.12]), centre)
-    scene.caption = _caption(hand, result, stages)
-    return scene
 
 
 STAGES_TITLE = "fingertip errors and distances from the surface, per stage"

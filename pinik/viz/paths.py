@@ -104,24 +104,8 @@ def show_path(
     if scene is None:
         scene = Scene(f"pinik: path of {robot.name}", live=live)
     frame = base * robot.base_placement  # the robot's base frame in the scene
-    if world is not None:
-        scene.add_world(world, frame)
-    scene.add_robot(
-        "robot",
-        robot.model,
-        robot.geometry("visual"),
-        path.q[0],
-        base=base,
-        robot=robot,
-        world=world,
-        cell=SOLID_CELL,
-    )
-    tips = np.array([frame.act(robot.fk(q).translation) for q in path.q])
-    scene.add_line("trajectory", tips, LIFT_COLOR)
-    scene.add_points("trajectory_points", tips, radius=0.004, color=LIFT_COLOR)
-    for i, t in enumerate(targets):
-        color = TARGET_COLOR if path.reached[i] else MISSED_COLOR
-        scene.add_sphere(f"targets/{i}", 0.006, frame.act(t.position_goal), color, 0.6)
+    _draw_robot(scene, robot, path, world, base)
+    tips = _draw_trajectory(scene, robot, path, targets, frame)
     scene.add_tunnel("tunnel", robot, path, frame)
     scene.animate([("robot", path.q)], frames_per_step=frames_per_step, play=False)
     if plots:
@@ -132,6 +116,41 @@ def show_path(
     scene.set_camera(centre + reach * np.array([0.9, -1.3, 0.8]), centre)
     scene.caption = _caption(robot, path)
     return scene
+
+
+def _draw_robot(
+    scene: Scene, robot: Robot, path: PathResult, world: World | None, base: pin.SE3
+) -> None:
+    """Draw the world's obstacles and the robot at the path's first point (contacts red)."""
+    if world is not None:
+        scene.add_world(world, base * robot.base_placement)
+    scene.add_robot(
+        "robot",
+        robot.model,
+        robot.geometry("visual"),
+        path.q[0],
+        base=base,
+        robot=robot,
+        world=world,
+        cell=SOLID_CELL,
+    )
+
+
+def _draw_trajectory(
+    scene: Scene, robot: Robot, path: PathResult, targets: list, frame: pin.SE3
+) -> np.ndarray:
+    """Draw the tip's trajectory (a line through its points) and the targets (red where missed).
+
+    Returns:
+        The tip positions in the scene [m], one row per point of the path.
+    """
+    tips = np.array([frame.act(robot.fk(q).translation) for q in path.q])
+    scene.add_line("trajectory", tips, LIFT_COLOR)
+    scene.add_points("trajectory_points", tips, radius=0.004, color=LIFT_COLOR)
+    for i, t in enumerate(targets):
+        color = TARGET_COLOR if path.reached[i] else MISSED_COLOR
+        scene.add_sphere(f"targets/{i}", 0.006, frame.act(t.position_goal), color, 0.6)
+    return tips
 
 
 def _caption(robot: Robot, path: PathResult) -> str:

@@ -237,6 +237,36 @@ def show_solutions(
     Raises:
         InvalidArgumentError: ``result`` is not an IKResult, or ``max_ghosts`` is negative.
     """
+    _check_show_arguments(result, max_ghosts)
+    target = result.target if target is None else target
+    if scene is None:
+        scene = Scene(title or f"pinik solve: {robot.name}", live=live)
+    base = robot.base_placement
+    best = result.best
+    terms, size, goal = _draw_targets(scene, robot, target, best.q)
+    if world is not None:
+        scene.add_world(world, base)
+    sols = list(result.solutions) if result.reached else [best]
+    colors = ghost_colors([s.cost for s in sols])
+    shown = sols[1 : 1 + max_ghosts]
+    _draw_robot(scene, robot, world, best.q, [s.q for s in shown], colors[1 : 1 + len(shown)])
+    view = _aim_camera(scene, goal, base.translation, size)
+    lines = [_headline(robot, target, result)]
+    if result.reached:
+        lines += _solution_lines(sols, shown, colors)
+        if shown:
+            _step_through(scene, "robot", [s.q for s in sols[: 1 + len(shown)]])
+    else:
+        lines += _draw_misses(scene, robot, result, terms, goal, view, size)
+    if world is not None:
+        lines.append(f"Obstacles in grey ({len(world)}); links in contact red.")
+    scene.caption = "\n".join(lines)
+    _add_images(scene, sols, colors, len(shown), trace)
+    return scene
+
+
+def _check_show_arguments(result, max_ghosts) -> None:
+    """Refuse a result that is not an IKResult and a ``max_ghosts`` that is not a count."""
     from pinik.ik.solve import IKResult
 
     if not isinstance(result, IKResult):
@@ -245,77 +275,98 @@ def show_solutions(
         )
     if isinstance(max_ghosts, bool) or not isinstance(max_ghosts, int) or max_ghosts < 0:
         raise InvalidArgumentError(f"max_ghosts must be a whole number ≥ 0, got {max_ghosts!r}")
-    target = result.target if target is None else target
-    if scene is None:
-        scene = Scene(title or f"pinik solve: {robot.name}", live=live)
+
+
+def _draw_targets(
+    scene: Scene, robot: Robot, target, q: np.ndarray
+) -> tuple[list | None, float, np.ndarray]:
+    """Draw the target (or every term of a target set) in the world frame.
+
+    Returns:
+        The set's terms (None for one target), the scene's size [m] and the goal
+        the camera looks at (the mean of a set's goal positions) [m].
+    """
     base = robot.base_placement
-    best = result.best
-    terms = _set_terms(robot, target, best.q) if isinstance(target, TargetSet) else None
-    if terms is not None:
-        points = [base.act(np.asarray(term.position_goal, float)) for _, term, _ in terms]
-        size = _size(robot, best.q, np.mean(points, axis=0))
-        for k, (_, term, _) in enumerate(terms):
-            _draw_target(scene, term, base, size, node=f"target/{k}")
-        goal = np.mean(points, axis=0)
-    else:
-        size = _size(robot, best.q, base.act(np.asarray(target.position_goal, float)))
-        goal = _draw_target(scene, target, base, size)
-    if world is not None:
-        scene.add_world(world, base)
+    terms = _set_terms(robot, target, q) if isinstance(target, TargetSet) else None
+    if terms is None:
+        size = _size(robot, q, base.act(np.asarray(target.position_goal, float)))
+        return None, size, _draw_target(scene, target, base, size)
+    points = [base.act(np.asarray(term.position_goal, float)) for _, term, _ in terms]
+    size = _size(robot, q, np.mean(points, axis=0))
+    for k, (_, term, _) in enumerate(terms):
+        _draw_target(scene, term, base, size, node=f"target/{k}")
+    return terms, size, np.mean(points, axis=0)
+
+
+def _draw_robot(
+    scene: Scene,
+    robot: Robot,
+    world: World | None,
+    q: np.ndarray,
+    ghosts: list[np.ndarray],
+    colors,
+) -> None:
+    """Draw the solid robot at ``q`` (links in contact with ``world`` red) and the ghosts."""
     visual = robot.geometry("visual")
     checked = world is not None
     scene.add_robot(
         "robot",
         robot.model,
         visual,
-        best.q,
+        q,
         robot=robot if checked else None,
         world=world,
         show_collisions=checked,
         cell=SOLID_CELL,
     )
-    sols = list(result.solutions) if result.reached else [best]
-    colors = ghost_colors([s.cost for s in sols])
-    shown = sols[1 : 1 + max_ghosts]
-    if shown:
-        scene.add_ghosts(
-            "solutions", robot.model, visual, [s.q for s in shown], colors[1 : 1 + len(shown)]
-        )
-    centre = 0.5 * (goal + base.translation)
+    if ghosts:
+        scene.add_ghosts("solutions", robot.model, visual, ghosts, colors)
+
+
+def _aim_camera(scene: Scene, goal: np.ndarray, origin: np.ndarray, size: float) -> np.ndarray:
+    """Look at the middle of the goal and the robot's base from a corner; the view direction."""
+    centre = 0.5 * (goal + origin)
     camera = centre + size * np.array([1.0, -1.35, 0.9])
     scene.set_camera(camera, centre)
-    lines = [_headline(robot, target, result)]
-    if result.reached:
-        lines += _solution_lines(sols, shown, colors)
-        if shown:
-            _step_through(scene, "robot", [s.q for s in sols[: 1 + len(shown)]])
-    elif terms is not None:
-        missed = set(result.failed_targets)
-        for k, (name, term, frame) in enumerate(terms):
-            if name in missed:
-                at = base.act(np.asarray(term.position_goal, float))
-                tip = base.act(robot.frame_placement(best.q, frame).translation)
-                lines.append(
-                    _draw_miss(
-                        scene,
-                        robot,
-                        best,
-                        at,
-                        base,
-                        camera - centre,
-                        size,
-                        node=f"miss/{k}",
-                        tip=tip,
-                        what=name,
-                    )
+    return camera - centre
+
+
+def _draw_misses(
+    scene: Scene,
+    robot: Robot,
+    result: IKResult,
+    terms: list | None,
+    goal: np.ndarray,
+    view: np.ndarray,
+    size: float,
+) -> list[str]:
+    """Draw how far the best answer stays from the target (each target of a set it missed).
+
+    Returns:
+        One caption line per target missed.
+    """
+    base = robot.base_placement
+    best = result.best
+    if terms is None:
+        return [_draw_miss(scene, robot, best, goal, base, view, size)]
+    missed = set(result.failed_targets)
+    lines = []
+    for k, (name, term, frame) in enumerate(terms):
+        if name in missed:
+            at = base.act(np.asarray(term.position_goal, float))
+            tip = base.act(robot.frame_placement(best.q, frame).translation)
+            lines.append(
+                _draw_miss(
+                    scene, robot, best, at, base, view, size, node=f"miss/{k}", tip=tip, what=name
                 )
-    else:
-        lines.append(_draw_miss(scene, robot, best, goal, base, camera - centre, size))
-    if world is not None:
-        lines.append(f"Obstacles in grey ({len(world)}); links in contact red.")
-    scene.caption = "\n".join(lines)
-    if len(shown):
-        drawn = 1 + len(shown)
+            )
+    return lines
+
+
+def _add_images(scene: Scene, sols: list, colors, nshown: int, trace: SearchTrace | None) -> None:
+    """Add the ghost colour legend (when ghosts are drawn) and the search picture (with a trace)."""
+    if nshown:
+        drawn = 1 + nshown
         scene.add_image(
             _legend_png([s.cost for s in sols[:drawn]], colors[:drawn]),
             "ghost colours: cost of each solution",
@@ -324,7 +375,6 @@ def show_solutions(
         from pinik.viz.searchplot import search_png
 
         scene.add_image(search_png(trace), "what the global search did")
-    return scene
 
 
 def _headline(robot: Robot, target, result: IKResult) -> str:
