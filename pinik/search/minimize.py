@@ -573,6 +573,91 @@ def _stop_reason(
     return reason
 
 
+def _run_hints(
+    problem: Problem,
+    box: Box,
+    hints: np.ndarray | None,
+    found: _Found,
+    options: SearchOptions,
+    trace: SearchTracer | None,
+) -> str | None:
+    """Local searches from the hints before the first round; why to stop already, if at all."""
+    if hints is None or not len(hints):
+        return None
+    starts = np.asarray(hints, dtype=float).reshape(-1, box.dim)
+    first = problem.local(starts, options.first_only)
+    found.absorb(first)
+    if trace is not None:
+        trace.local_ends(0, first, False)
+        _trace_minima(trace, 0, found)
+    return found.done(options)
+
+
+def _sample_round(
+    problem: Problem,
+    box: Box,
+    stream: Stream,
+    n_round: int,
+    round_: int,
+    sample: _Reduced,
+    found: _Found,
+    options: SearchOptions,
+    trace: SearchTracer | None,
+) -> np.ndarray:
+    """Sample a round's points, merge them into the reduced sample, and choose the seeds.
+
+    Returns:
+        The rows of ``sample`` to start local searches from (at most the local
+        searches left in the budget).
+    """
+    room = options.max_local - found.local_count
+    new_x = box.sample(stream, n_round)
+    total = round_ * n_round
+    new_f = problem.objective(new_x, found.x)
+    sample.add(new_x, new_f, options.keep_fraction, total)
+    radius = critical_distance(total, box.dim, options.sigma)
+    seeds = sample.seeds(radius, box, found, room)
+    if trace is not None:
+        trace.samples(round_, new_x, new_f)
+        trace.reduced(round_, sample.xs, sample.fs)
+        trace.seeds(round_, sample.xs[seeds])
+    return seeds
+
+
+def _local_round(
+    problem: Problem,
+    sample: _Reduced,
+    seeds: np.ndarray,
+    found: _Found,
+    options: SearchOptions,
+    deadline: float | None,
+    trace: SearchTracer | None,
+    round_: int,
+) -> tuple[float, int]:
+    """A round's local searches from the seeds, merged into the minima.
+
+    With a deadline they run in slices sized to the time left, and the seeds
+    not reached are free again for later rounds.
+
+    Returns:
+        The lowest objective of the round's new minima (∞: none) and how many
+        seeds were searched from.
+    """
+    if deadline is not None:
+        best_new, ran = _timed_local(
+            problem, sample.xs[seeds], options.first_only, found, deadline, trace, round_
+        )
+        sample.used[seeds[ran:]] = False
+        return best_new, ran
+    if not seeds.size:
+        return math.inf, 0
+    runs = problem.local(sample.xs[seeds], options.first_only)
+    best_new = found.absorb(runs)
+    if trace is not None:
+        trace.local_ends(round_, runs, False)
+    return best_new, int(seeds.size)
+
+
 def minimize(
     problem: Problem,
     box: Box,
@@ -617,49 +702,23 @@ def minimize(
     walking = bool(options.walk) and options.max_minima is None and not options.first_only
     found = _Found(box, options.distinct, known, walking and getattr(problem, "curves", False))
     sample = _Reduced(box.dim)
-    reason = None
+    reason = _run_hints(problem, box, hints, found, options, trace)
     rounds = 0
-    if hints is not None and len(hints):
-        starts = np.asarray(hints, dtype=float).reshape(-1, box.dim)
-        first = problem.local(starts, options.first_only)
-        found.absorb(first)
-        if trace is not None:
-            trace.local_ends(0, first, False)
-            _trace_minima(trace, 0, found)
-        reason = found.done(options)
     while reason is None and rounds < options.max_rounds:
         rounds += 1
         room = options.max_local - found.local_count
         if room <= 0:
             reason = "max_local"
             break
-        new_x = box.sample(stream, n_round)
-        total = rounds * n_round
-        new_f = problem.objective(new_x, found.x)
-        sample.add(new_x, new_f, options.keep_fraction, total)
-        radius = critical_distance(total, box.dim, options.sigma)
-        seeds = sample.seeds(radius, box, found, room)
-        if trace is not None:
-            trace.samples(rounds, new_x, new_f)
-            trace.reduced(rounds, sample.xs, sample.fs)
-            trace.seeds(rounds, sample.xs[seeds])
-        if deadline is None:
-            runs = problem.local(sample.xs[seeds], options.first_only) if seeds.size else None
-            best_new = found.absorb(runs) if runs is not None else math.inf
-            if trace is not None and runs is not None:
-                trace.local_ends(rounds, runs, False)
-            late = False
-        else:
-            best_new, ran = _timed_local(
-                problem, sample.xs[seeds], options.first_only, found, deadline, trace, rounds
-            )
-            sample.used[seeds[ran:]] = False
+        seeds = _sample_round(problem, box, stream, n_round, rounds, sample, found, options, trace)
+        best_new, ran = _local_round(
+            problem, sample, seeds, found, options, deadline, trace, rounds
+        )
         if not options.first_only:
             _walk(problem, found, options, deadline, trace, rounds)
         if trace is not None:
             _trace_minima(trace, rounds, found)
-        if deadline is not None:
-            late = ran < seeds.size or time.perf_counter() >= deadline
+        late = deadline is not None and (ran < seeds.size or time.perf_counter() >= deadline)
         if on_round is not None:
             on_round(rounds, found.minima)
         reason = _stop_reason(found, options, seeds.size, best_new, late)
