@@ -881,15 +881,9 @@ def grasp(
     """
     began = time.perf_counter()
     thumb_goal, finger_goals = _checked_goals(hand, thumb_goal, finger_goals)
-    tolerance = check_number(tolerance, "tolerance")
-    time_limit = check_time_limit(time_limit)
-    candidates = check_count(candidates, "candidates")
-    restarts = check_count(restarts, "restarts", minimum=0)
-    fallback_time = check_number(fallback_time, "fallback_time", strict=False)
-    if wrist_ok is not None and not callable(wrist_ok):
-        raise InvalidArgumentError(
-            f"wrist_ok must be a function of a pin.SE3 returning a bool, got {wrist_ok!r}"
-        )
+    tolerance, time_limit, candidates, restarts, fallback_time = _checked_options(
+        tolerance, time_limit, candidates, restarts, fallback_time, wrist_ok
+    )
     stream = Stream(check_seed(seed))
     if obj is not None and not isinstance(obj, Shape):
         raise InvalidArgumentError("obj must be a pinik Box, Cylinder or Sphere")
@@ -903,38 +897,77 @@ def grasp(
     best, theta, tried, rejected = _candidates_stage(grasper, chain, vres, thumb_goal, wrist_ok)
     virtual = VirtualGrasp(chain, theta, target, vres, thumb_goal, aim)
     if best is None:  # every candidate's wrist was rejected: the fingers were not solved
-        q = chain.hand_configuration(hand, theta)
-        posture = grasper.posture(q, chain.wrist(theta, thumb_goal))
-        return GraspResult(
-            q=posture.q,
-            wrist=posture.wrist,
-            fingertip_errors=posture.errors,
-            reached=False,
-            collision_free=posture.report.free,
-            collisions=posture.report.collisions,
-            goals=goals,
-            tips=hand.tips,
-            virtual=virtual,
-            elapsed=time.perf_counter() - began,
-            stats=GraspStats(rejected=rejected),
-            wrists_rejected=True,
-        )
+        return _rejected_result(grasper, virtual, rejected, began)
     best, restarted, turned_down = _restart_stage(grasper, chain, best, restarts, wrist_ok)
     best, searches = _fallback_stage(grasper, best, fallback_time)
+    stats = GraspStats(
+        tried, restarted, searches, grasper.polishes, grasper.cut_backs, rejected + turned_down
+    )
+    return _result(grasper, best, virtual, stats, began)
+
+
+def _result(
+    grasper: Grasper, best: _Posture, virtual: VirtualGrasp, stats: GraspStats, began: float
+) -> GraspResult:
+    """The answer from the best posture of the stages (reached: every tip within tolerance)."""
     return GraspResult(
         q=best.q,
         wrist=best.wrist,
         fingertip_errors=best.errors,
-        reached=bool(np.max(best.errors) <= tolerance),
+        reached=bool(np.max(best.errors) <= grasper.tolerance),
         collision_free=best.report.free,
         collisions=best.report.collisions,
-        goals=goals,
+        goals=grasper.goals,
+        tips=grasper.hand.tips,
+        virtual=virtual,
+        elapsed=time.perf_counter() - began,
+        stats=stats,
+        fingers_q=None if best.fingers is None else best.fingers[0],
+        fingers_wrist=None if best.fingers is None else best.fingers[1],
+    )
+
+
+def _checked_options(
+    tolerance, time_limit, candidates, restarts, fallback_time, wrist_ok
+) -> tuple[float, float | None, int, int, float]:
+    """:func:`grasp`'s numbers checked (tolerance, time limit, candidates, restarts, fallback time).
+
+    Raises:
+        InvalidArgumentError: a number out of range, or a ``wrist_ok`` that is not a function.
+    """
+    tolerance = check_number(tolerance, "tolerance")
+    time_limit = check_time_limit(time_limit)
+    candidates = check_count(candidates, "candidates")
+    restarts = check_count(restarts, "restarts", minimum=0)
+    fallback_time = check_number(fallback_time, "fallback_time", strict=False)
+    if wrist_ok is not None and not callable(wrist_ok):
+        raise InvalidArgumentError(
+            f"wrist_ok must be a function of a pin.SE3 returning a bool, got {wrist_ok!r}"
+        )
+    return tolerance, time_limit, candidates, restarts, fallback_time
+
+
+def _rejected_result(
+    grasper: Grasper, virtual: VirtualGrasp, rejected: int, began: float
+) -> GraspResult:
+    """The answer when ``wrist_ok`` rejected every candidate's wrist: the virtual chain's posture.
+
+    The fingers were not solved: ``reached`` is False and ``wrists_rejected`` True.
+    """
+    hand, chain, theta = grasper.hand, virtual.chain, virtual.theta
+    q = chain.hand_configuration(hand, theta)
+    posture = grasper.posture(q, chain.wrist(theta, virtual.thumb_goal))
+    return GraspResult(
+        q=posture.q,
+        wrist=posture.wrist,
+        fingertip_errors=posture.errors,
+        reached=False,
+        collision_free=posture.report.free,
+        collisions=posture.report.collisions,
+        goals=grasper.goals,
         tips=hand.tips,
         virtual=virtual,
         elapsed=time.perf_counter() - began,
-        stats=GraspStats(
-            tried, restarted, searches, grasper.polishes, grasper.cut_backs, rejected + turned_down
-        ),
-        fingers_q=None if best.fingers is None else best.fingers[0],
-        fingers_wrist=None if best.fingers is None else best.fingers[1],
+        stats=GraspStats(rejected=rejected),
+        wrists_rejected=True,
     )

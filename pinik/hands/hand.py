@@ -266,8 +266,26 @@ def load_hand(
         )
     if model.nv == 0:
         raise InvalidHandError(f"{src.label} has no joints; a hand needs moving digits")
-    names = frame_names(model)
     tips = _leaf_tips(model)
+    _check_frames_exist(model, tips, thumb, wrist, fingers)
+    thumb, fingers = _choose_digits(src.label, tips, thumb, fingers)
+    wrist = _choose_wrist(model, wrist)
+    return Hand(model, thumb, fingers, wrist=wrist, name=src.label, source=src)
+
+
+def _check_frames_exist(
+    model: pin.Model,
+    tips: list[str],
+    thumb: str | None,
+    wrist: str | None,
+    fingers: list[str] | tuple[str, ...] | None,
+) -> None:
+    """Refuse a thumb, wrist or finger frame the model does not have (listing the tips first).
+
+    Raises:
+        FrameNotFoundError: a named frame does not exist.
+    """
+    names = frame_names(model)
     for role, name in (("thumb", thumb), ("wrist", wrist)):
         if name is not None and not model.existFrame(name):
             raise FrameNotFoundError(
@@ -278,11 +296,25 @@ def load_hand(
             raise FrameNotFoundError(
                 name, tips + [n for n in names if n not in tips], "finger frame"
             )
+
+
+def _choose_digits(
+    label: str,
+    tips: list[str],
+    thumb: str | None,
+    fingers: list[str] | tuple[str, ...] | None,
+) -> tuple[str, tuple[str, ...]]:
+    """The thumb (the one tip named like a thumb, unless given) and the fingers (the other tips).
+
+    Raises:
+        InvalidHandError: the thumb cannot be told from the fingers, is also a
+            finger, or there is no finger.
+    """
     if thumb is None:
         candidates = [t for t in tips if any(k in t.lower() for k in _THUMB_NAMES)]
         if len(candidates) != 1:
             raise InvalidHandError(
-                f"cannot tell which digit of {src.label} is the thumb; name its tip frame "
+                f"cannot tell which digit of {label} is the thumb; name its tip frame "
                 f"(thumb= or --thumb), one of the tips found: {', '.join(tips)}"
             )
         thumb = candidates[0]
@@ -293,14 +325,23 @@ def load_hand(
         raise InvalidHandError(f"{thumb!r} is given both as the thumb and as a finger")
     if len(fingers) < 1:
         raise InvalidHandError(
-            f"{src.label}: a hand needs a thumb and at least one finger; tips found: {tips}"
+            f"{label}: a hand needs a thumb and at least one finger; tips found: {tips}"
         )
+    return thumb, fingers
+
+
+def _choose_wrist(model: pin.Model, wrist: str | None) -> str:
+    """The wrist frame: the model's root body by default; a given one must be fixed to the root.
+
+    Raises:
+        InvalidHandError: the given frame hangs from a digit's joint.
+    """
     if wrist is None:
-        wrist = next(
+        return next(
             (f.name for f in model.frames if f.type == pin.FrameType.BODY), model.frames[0].name
         )
-    elif model.frames[find_frame(model, wrist, "wrist frame")].parentJoint != 0:
+    if model.frames[find_frame(model, wrist, "wrist frame")].parentJoint != 0:
         raise InvalidHandError(
             f"wrist frame {wrist!r} must be fixed to the hand's root, not on a digit"
         )
-    return Hand(model, thumb, fingers, wrist=wrist, name=src.label, source=src)
+    return wrist

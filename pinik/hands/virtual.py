@@ -103,42 +103,61 @@ def virtual_finger(hand: Hand) -> VirtualFinger:
             f"({', '.join(f'{f}: {len(c)}' for f, c in zip(hand.fingers, chains))}); "
             "the virtual finger needs fingers of the same structure"
         )
-    n = counts.pop()
-    placements, axes, prismatic, lower, upper = [], [], [], [], []
-    for k in range(n):
-        joints = [c[k] for c in chains]
-        placements.append(mean_placement([model.jointPlacements[j] for j in joints]))
-        ax = [_joint_axis(data, j) for j in joints]
-        if len({p for _, p in ax}) != 1:
-            raise InvalidHandError("fingers mix revolute and prismatic joints at the same place")
-        a = np.mean([v for v, _ in ax], axis=0)
-        axes.append(a / np.linalg.norm(a))
-        prismatic.append(ax[0][1])
-        lower.append(np.mean([model.lowerPositionLimit[model.joints[j].idx_q] for j in joints]))
-        upper.append(np.mean([model.upperPositionLimit[model.joints[j].idx_q] for j in joints]))
+    joints = [_mean_joint(model, data, [c[k] for c in chains]) for k in range(counts.pop())]
     tip = mean_placement([model.frames[find_frame(model, f)].placement for f in hand.fingers])
-    # fold the joints whose axis is not parallel to the flexion (last) axis
-    flexion = axes[-1]
+    return _fold_across_flexion(joints, tip)
+
+
+def _mean_joint(
+    model: pin.Model, data: pin.Data, joints: list[int]
+) -> tuple[pin.SE3, np.ndarray, bool, float, float]:
+    """The mean of the fingers' k-th joints: placement, unit axis, prismatic, limits [rad or m].
+
+    Raises:
+        InvalidHandError: the joints mix revolute and prismatic ones.
+    """
+    placement = mean_placement([model.jointPlacements[j] for j in joints])
+    ax = [_joint_axis(data, j) for j in joints]
+    if len({p for _, p in ax}) != 1:
+        raise InvalidHandError("fingers mix revolute and prismatic joints at the same place")
+    a = np.mean([v for v, _ in ax], axis=0)
+    lower = np.mean([model.lowerPositionLimit[model.joints[j].idx_q] for j in joints])
+    upper = np.mean([model.upperPositionLimit[model.joints[j].idx_q] for j in joints])
+    return placement, a / np.linalg.norm(a), ax[0][1], lower, upper
+
+
+def _fold_across_flexion(
+    joints: list[tuple[pin.SE3, np.ndarray, bool, float, float]], tip: pin.SE3
+) -> VirtualFinger:
+    """The virtual finger from its mean joints, folding those not parallel to the flexion axis.
+
+    The flexion axis is the last joint's. A folded joint (abduction) is held at
+    zero (or its nearest limit) and its motion carried into the next kept
+    joint's placement; kept axes point along the flexion axis (their limits
+    mirrored when turned).
+    """
+    n = len(joints)
+    flexion = joints[-1][1]
     keep_p, keep_a, keep_pr, keep_lo, keep_hi = [], [], [], [], []
     carry = pin.SE3.Identity()
     folded = 0
-    for k in range(n):
-        P = carry * placements[k]
-        parallel = abs(float(axes[k] @ flexion)) > 0.99 and not prismatic[k]
+    for k, (placement, axis, prismatic, lower, upper) in enumerate(joints):
+        P = carry * placement
+        parallel = abs(float(axis @ flexion)) > 0.99 and not prismatic
         if parallel or k == n - 1:
             keep_p.append(P)
-            keep_a.append(axes[k] if axes[k] @ flexion > 0 else -axes[k])
-            keep_pr.append(prismatic[k])
-            lo, hi = (lower[k], upper[k]) if axes[k] @ flexion > 0 else (-upper[k], -lower[k])
+            keep_a.append(axis if axis @ flexion > 0 else -axis)
+            keep_pr.append(prismatic)
+            lo, hi = (lower, upper) if axis @ flexion > 0 else (-upper, -lower)
             keep_lo.append(lo)
             keep_hi.append(hi)
             carry = pin.SE3.Identity()
         else:
-            q0 = float(np.clip(0.0, lower[k], upper[k]))
+            q0 = float(np.clip(0.0, lower, upper))
             motion = pin.exp6(
                 pin.Motion(
-                    axes[k] * q0 if prismatic[k] else np.zeros(3),
-                    np.zeros(3) if prismatic[k] else axes[k] * q0,
+                    axis * q0 if prismatic else np.zeros(3),
+                    np.zeros(3) if prismatic else axis * q0,
                 )
             )
             carry = P * motion
