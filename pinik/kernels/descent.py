@@ -116,6 +116,15 @@ def damped_step(theta, box, Jr, e, m, lam, A, g, dq, A0, g0, free):
 
 
 @kernel
+def _squared_norm(e, m):
+    """The sum of the squares of the first ``m`` entries of ``e``."""
+    s = 0.0
+    for i in range(m):
+        s += e[i] * e[i]
+    return s
+
+
+@kernel
 def lm(theta, problem, work):
     """Levenberg-Marquardt on the target residual from ``theta`` (modified in place).
 
@@ -134,9 +143,7 @@ def lm(theta, problem, work):
     R, p, origins, zaxes, J, Jr, e, tmp3, tmp33, A, g, dq, trial, e2, w3, A0, g0, free = work
     fk(theta, links, axes, R, p, origins, zaxes)
     m, perr, oerr = residual(R, p, goal, weight, e, tmp3, tmp33)
-    cost = 0.0
-    for i in range(m):
-        cost += e[i] * e[i]
+    cost = _squared_norm(e, m)
     have_jac = False
     it = 0
     limit = max_iter
@@ -159,9 +166,7 @@ def lm(theta, problem, work):
         project(trial, box)
         fk(trial, links, axes, R, p, origins, zaxes)
         m2, perr2, oerr2 = residual(R, p, goal, weight, e2, w3, tmp33)
-        cost2 = 0.0
-        for i in range(m2):
-            cost2 += e2[i] * e2[i]
+        cost2 = _squared_norm(e2, m2)
         if cost2 < cost:
             for a in range(n):
                 theta[a] = trial[a]

@@ -543,20 +543,20 @@ def first_lowest(f, current, have):
 
 
 @kernel
-def _keep_closest(closest, x, f, ok, pe, oe, closest_f, any_run):
+def _keep_closest(closest, x, f, ok, pe, oe, have):
     """Make the end point x the closest one if its objective is lower (or it is the first).
 
-    ``closest`` receives (x, f, success, errors); returns the closest objective so far.
+    ``closest`` holds (x, f, success, errors) of the closest end point so far
+    (if ``have``: there is one).
     """
-    if any_run and not f < closest_f:
-        return closest_f
     d = x.shape[0]
+    if have and not f < closest[d]:
+        return
     closest[:d] = x
     closest[d] = f
     closest[d + 1] = 1.0 if ok else 0.0
     closest[d + 2] = pe
     closest[d + 3] = oe
-    return f
 
 
 @kernel
@@ -626,6 +626,148 @@ def stop_code(solutions, w, n, max_minima, bayes, unseen):
     return -1
 
 
+# what all_solutions counts as it goes (entries of its tally)
+TALLY_MINIMA, TALLY_LOCAL, TALLY_SUCCESSES, TALLY_WALK_MINIMA, TALLY_WALK_SUCCESSES = 0, 1, 2, 3, 4
+TALLY_RAN = 5  # 1 once any local search ran
+TALLY_SIZE = 6
+
+
+class _Run(NamedTuple):
+    """What the local searches of :func:`all_solutions` need and fill.
+
+    ``distinct`` and ``near`` are how successful end points merge into the
+    minima (see :func:`_absorb`).
+    """
+
+    problem: tuple
+    scratch: _Scratch
+    minima: _Minima
+    closest: np.ndarray  # x, f, success and errors of the closest end point (d + 4,)
+    tally: np.ndarray  # counts, at the TALLY_ entries
+    distinct: float
+    near: float
+    periodic: np.ndarray
+    squares: np.ndarray  # scratch (d,)
+
+
+@kernel
+def _local_into_minima(start, run):
+    """One local search of :func:`all_solutions` from ``start``, counted in ``run.tally``.
+
+    Its end point becomes the closest one if it is (:func:`_keep_closest`), and
+    is merged into the minima if it succeeds (:func:`_absorb`). Returns
+    (success, objective, whether it is a new minimum).
+    """
+    tally = run.tally
+    tally[TALLY_LOCAL] += 1
+    ok, f, pe, oe = _end_point(start, run.problem, run.scratch)
+    trial = run.scratch.trial
+    _keep_closest(run.closest, trial, f, ok, pe, oe, tally[TALLY_RAN] > 0)
+    tally[TALLY_RAN] = 1
+    if not ok:
+        return False, f, False
+    tally[TALLY_SUCCESSES] += 1
+    before = tally[TALLY_MINIMA]
+    count = _absorb(
+        trial, f, pe, oe, run.minima, before, run.distinct, run.near, run.periodic, run.squares
+    )
+    tally[TALLY_MINIMA] = count
+    return True, f, count > before
+
+
+@kernel
+def _tally_stop(tally, max_minima, bayes, unseen):
+    """:func:`stop_code` of the tally: the minima and successes of walks do not count as draws."""
+    count = tally[TALLY_MINIMA]
+    return stop_code(
+        count,
+        count - tally[TALLY_WALK_MINIMA],
+        tally[TALLY_SUCCESSES] - tally[TALLY_WALK_SUCCESSES],
+        max_minima,
+        bayes,
+        unseen,
+    )
+
+
+@kernel
+def _round_seeds(state, search, gamma, u, rounds, room, buffers, count, run):
+    """A round of :func:`all_solutions`: sample, merge into the reduced sample, choose the seeds.
+
+    The round's N points are evaluated repelled (γ, u) from the minima found so
+    far; at most ``room`` seeds, marked used. Returns (points in the reduced
+    sample, seeds, in the seed rows of ``buffers``).
+    """
+    low, span, scale, periodic, n_round, keep_fraction, sigma, _, _ = search
+    sample, new_x, new_f, seeds, order = buffers
+    problem, minima, nminima = run.problem, run.minima, run.tally[TALLY_MINIMA]
+    fill_uniform(state, low, span, new_x)
+    problem_objective(problem, new_x, run.scratch.no_minima, 0, 0.0, 1.0, new_f)
+    _repel(new_x, minima.x, nminima, problem[2], gamma, u, new_f)
+    total = rounds * n_round
+    count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
+    radius = critical_distance(total, low.shape[0], sigma)
+    used = sample.used[:count]
+    nseeds = select_seeds(
+        sample.xs[:count],
+        used,
+        sample.block[:count],
+        radius,
+        scale,
+        periodic,
+        minima.x,
+        nminima,
+        min(room, count),
+        seeds,
+    )
+    if nseeds == 0 and nminima == 0:
+        # no seed yet: start from the best unused point so the search makes progress
+        for i in range(count):
+            if not used[i]:
+                seeds[0] = i
+                nseeds = 1
+                break
+    for k in range(nseeds):
+        used[seeds[k]] = True
+    return count, nseeds
+
+
+@kernel
+def _search_from_seeds(buffers, nseeds, run):
+    """The round's local searches from its seeds; the lowest objective of a new minimum, or ∞."""
+    sample, seeds = buffers[0], buffers[3]
+    best_new = np.inf
+    for k in range(nseeds):
+        ok, f, new = _local_into_minima(sample.xs[seeds[k]], run)
+        if new and f < best_new:
+            best_new = f
+    return best_new
+
+
+@kernel
+def _walk_curves(walked, parent, starts, step, max_local, run):
+    """Walk along the curves of solutions from the minima not walked from yet, in order.
+
+    Each step (:func:`problem_walk_starts`, ``step`` long, away from the minimum
+    the walk came from, ``parent``) starts local searches; the new minima they
+    find are walked from in turn, until the budget of local searches ends.
+    Returns the number of minima walked from.
+    """
+    tally, x = run.tally, run.minima.x
+    i = walked
+    while i < tally[TALLY_MINIMA] and tally[TALLY_LOCAL] < max_local:
+        p = parent[i]
+        nstarts = problem_walk_starts(run.problem, x[i], step, x[max(p, 0)], p >= 0, starts)
+        for k in range(min(nstarts, max_local - tally[TALLY_LOCAL])):
+            ok, f, new = _local_into_minima(starts[k], run)
+            if ok:
+                tally[TALLY_WALK_SUCCESSES] += 1
+            if new:
+                parent[tally[TALLY_MINIMA] - 1] = i
+                tally[TALLY_WALK_MINIMA] += 1
+        i += 1
+    return i
+
+
 @kernel
 def all_solutions(problem, state, search, several, hints, minima, closest, meta):
     """:func:`~pinik.search.minimize.minimize` for several minima, fused with the chain kernels.
@@ -633,157 +775,61 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     The same rounds, in the same order, with the same random stream: sample N
     points and evaluate the objective repelled from the minima found so far,
     keep the best fraction of all points so far, seed local searches from reduced
-    points with no better point and no minimum within the critical distance,
-    merge successful end points closer than ``distinct`` to a minimum into it,
-    walk (without a limit on the minima) from each new minimum along its curve of
-    solutions (:func:`walk_starts`, steps of ``walk·distinct``) while the steps
-    find new minima, and stop on the
-    Bayesian rules (:func:`stop_code`), enough minima, a round whose new minima
-    are all above ``stop_value``, or a budget. ``problem`` and ``search`` are a
-    :class:`pinik.kernels.Kernel` and :class:`pinik.kernels.SearchArguments` as
-    plain tuples; ``several`` is (max_minima (−1: no limit), distinct, bayes,
-    stop_value (∞: none), γ, u, unseen (0: off), walk (0: off)); ``hints`` (k, d)
-    are tried first. ``minima``
-    (a :class:`_Minima` of at least ``max_local + k`` rows) receives the
-    minima in the order they were found, ``closest`` (d + 4) the x, f, success
-    and errors of the end point with the lowest objective, and ``meta`` (6) the
+    points with no better point and no minimum within the critical distance
+    (:func:`_round_seeds`), merge successful end points closer than ``distinct``
+    to a minimum into it (:func:`_search_from_seeds`), walk (without a limit on
+    the minima) from each new minimum along its curve of solutions
+    (:func:`_walk_curves`, steps of ``walk·distinct``) while the steps find new
+    minima, and stop on the Bayesian rules (:func:`stop_code`), enough minima, a
+    round whose new minima are all above ``stop_value``, or a budget.
+    ``problem`` and ``search`` are a :class:`pinik.kernels.Kernel` and
+    :class:`pinik.kernels.SearchArguments` as plain tuples; ``several`` is
+    (max_minima (−1: no limit), distinct, bayes, stop_value (∞: none), γ, u,
+    unseen (0: off), walk (0: off)); ``hints`` (k, d) are tried first. ``minima``
+    (a :class:`_Minima` of at least ``max_local + k`` rows) receives the minima
+    in the order they were found, ``closest`` (d + 4) the x, f, success and
+    errors of the end point with the lowest objective, and ``meta`` (6) the
     rounds, local searches, successes, minima, stop code and whether any local
     search ran.
     """
     low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search
     max_minima, distinct, bayes, stop_value, gamma, u, unseen, walk = several
     d = low.shape[0]
-    parent = np.full(minima.x.shape[0], -1, dtype=np.int64)  # the minimum a walk came from
-    starts = np.empty((2, d))
-    walked = 0  # minima before this one have been walked from
     walking = walk > 0.0 and max_minima < 0 and d - problem_rank(problem) == 1
     near = REFINE * distinct if walking else distinct  # see REFINE
-    walk_minima = 0  # minima found by walks
-    walk_successes = 0  # successful local searches of walks
-    no_minima = np.empty((0, d))
     scratch = _Scratch(
-        problem_work(d, problem), np.empty(d), np.empty((1, d)), np.empty(1), no_minima
+        problem_work(d, problem), np.empty(d), np.empty((1, d)), np.empty(1), np.empty((0, d))
     )
-    squares = np.empty(d)
-    count_min = 0
-    local_count = 0
-    successes = 0
-    closest_f = np.inf
-    any_run = False
+    tally = np.zeros(TALLY_SIZE, dtype=np.int64)
+    run = _Run(problem, scratch, minima, closest, tally, distinct, near, periodic, np.empty(d))
     reason = -1
-    rounds = 0
-    trial = scratch.trial
-
     for k in range(hints.shape[0]):
-        local_count += 1
-        ok, f, pe, oe = _end_point(hints[k], problem, scratch)
-        closest_f = _keep_closest(closest, trial, f, ok, pe, oe, closest_f, any_run)
-        any_run = True
-        if ok:
-            successes += 1
-            count_min = _absorb(
-                trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
-            )
+        _local_into_minima(hints[k], run)
     if hints.shape[0]:
-        reason = stop_code(
-            count_min,
-            count_min - walk_minima,
-            successes - walk_successes,
-            max_minima,
-            bayes,
-            unseen,
-        )
-
-    sample, new_x, new_f, seeds, order = _round_buffers(keep_fraction, n_round, max_rounds, d)
-    count = 0
+        reason = _tally_stop(tally, max_minima, bayes, unseen)
+    buffers = _round_buffers(keep_fraction, n_round, max_rounds, d)
+    parent = np.full(minima.x.shape[0], -1, dtype=np.int64)  # the minimum a walk came from
+    starts = np.empty((2, d))
+    count = 0  # points in the reduced sample
+    walked = 0  # minima before this one have been walked from
+    rounds = 0
     while reason < 0 and rounds < max_rounds:
         rounds += 1
-        room = max_local - local_count
+        room = max_local - tally[TALLY_LOCAL]
         if room <= 0:
             reason = STOP_MAX_LOCAL
             break
-        fill_uniform(state, low, span, new_x)
-        problem_objective(problem, new_x, no_minima, 0, 0.0, 1.0, new_f)
-        _repel(new_x, minima.x, count_min, problem[2], gamma, u, new_f)
-        total = rounds * n_round
-        count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
-        radius = critical_distance(total, d, sigma)
-        used = sample.used[:count]
-        nseeds = select_seeds(
-            sample.xs[:count],
-            used,
-            sample.block[:count],
-            radius,
-            scale,
-            periodic,
-            minima.x,
-            count_min,
-            min(room, count),
-            seeds,
-        )
-        if nseeds == 0 and count_min == 0:
-            # no seed yet: start from the best unused point so the search makes progress
-            for i in range(count):
-                if not used[i]:
-                    seeds[0] = i
-                    nseeds = 1
-                    break
-        for k in range(nseeds):
-            used[seeds[k]] = True
-        best_new = np.inf
-        for k in range(nseeds):
-            local_count += 1
-            ok, f, pe, oe = _end_point(sample.xs[seeds[k]], problem, scratch)
-            closest_f = _keep_closest(closest, trial, f, ok, pe, oe, closest_f, any_run)
-            any_run = True
-            if not ok:
-                continue
-            successes += 1
-            before = count_min
-            count_min = _absorb(
-                trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
-            )
-            if count_min > before and f < best_new:
-                best_new = f
+        count, nseeds = _round_seeds(state, search, gamma, u, rounds, room, buffers, count, run)
+        best_new = _search_from_seeds(buffers, nseeds, run)
         if walking:
             # follow the curves of solutions through the new minima, a step at a time
-            i = walked
-            while i < count_min and local_count < max_local:
-                p = parent[i]
-                nstarts = problem_walk_starts(
-                    problem, minima.x[i], walk * distinct, minima.x[max(p, 0)], p >= 0, starts
-                )
-                for k in range(min(nstarts, max_local - local_count)):
-                    local_count += 1
-                    ok, f, pe, oe = _end_point(starts[k], problem, scratch)
-                    closest_f = _keep_closest(closest, trial, f, ok, pe, oe, closest_f, any_run)
-                    any_run = True
-                    if not ok:
-                        continue
-                    successes += 1
-                    walk_successes += 1
-                    before = count_min
-                    count_min = _absorb(
-                        trial, f, pe, oe, minima, count_min, distinct, near, periodic, squares
-                    )
-                    if count_min > before:
-                        parent[before] = i
-                        walk_minima += 1
-                i += 1
-            walked = i
-        reason = stop_code(
-            count_min,
-            count_min - walk_minima,
-            successes - walk_successes,
-            max_minima,
-            bayes,
-            unseen,
-        )
-        if reason < 0 and nseeds and count_min and best_new > stop_value:
+            walked = _walk_curves(walked, parent, starts, walk * distinct, max_local, run)
+        reason = _tally_stop(tally, max_minima, bayes, unseen)
+        if reason < 0 and nseeds and tally[TALLY_MINIMA] and best_new > stop_value:
             reason = STOP_VALUE
     meta[0] = rounds
-    meta[1] = local_count
-    meta[2] = successes
-    meta[3] = count_min
+    meta[1] = tally[TALLY_LOCAL]
+    meta[2] = tally[TALLY_SUCCESSES]
+    meta[3] = tally[TALLY_MINIMA]
     meta[4] = STOP_MAX_ROUNDS if reason < 0 else reason
-    meta[5] = 1 if any_run else 0
+    meta[5] = tally[TALLY_RAN]
