@@ -62,6 +62,9 @@ class Hand:
             finger" of the virtual shut grasp (the little finger).
         palm_joints: joints shared by every finger (before the fingers branch).
         lower, upper: joint limits (model.nq entries; revolute joints only).
+        virtual_chain: the hand's virtual shut chain once
+            :func:`pinik.hands.virtual.virtual_chain` has built it (None before;
+            a pickled hand leaves it behind).
     """
 
     def __init__(
@@ -82,6 +85,7 @@ class Hand:
         self.fingers = tuple(fingers)
         self._source = source
         self._digit_robots: dict[str, Robot] = {}
+        self.virtual_chain: object | None = None
         for j in range(1, model.njoints):
             if model.joints[j].nq != 1 or model.joints[j].nv != 1:
                 raise UnsupportedJointError(
@@ -126,11 +130,13 @@ class Hand:
         return best if best is not None else self.wrist
 
     def __getstate__(self) -> dict:
-        # pickled without its geometry and collision checker (Pinocchio's GeometryData does
-        # not pickle): a copy in another process builds them again when it needs them
+        # pickled without its geometry, collision checker (Pinocchio's GeometryData does
+        # not pickle) and virtual chain: a copy in another process builds them again when it
+        # needs them
         state = dict(self.__dict__)
         for name in ("collision_model", "visual_model", "collisions"):
             state.pop(name, None)
+        state["virtual_chain"] = None
         return state
 
     def __repr__(self) -> str:

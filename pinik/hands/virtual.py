@@ -23,7 +23,6 @@ fingertip frame, which makes it an upright-type target of the chain's tip
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -243,16 +242,14 @@ def _add_joint(
     return j
 
 
-_CHAINS: weakref.WeakKeyDictionary[Hand, VirtualChain] = weakref.WeakKeyDictionary()
-"""Virtual shut chains already built, by hand (a hand's chain depends only on its model)."""
-
-
 def virtual_chain(hand: Hand) -> VirtualChain:
-    """Build the virtual shut chain of ``hand`` (built once per hand, then reused)."""
-    cached = _CHAINS.get(hand)
-    if cached is None:
-        cached = _CHAINS[hand] = _build_chain(hand)
-    return cached
+    """Build the virtual shut chain of ``hand``: once per hand, kept in ``hand.virtual_chain``.
+
+    A hand's chain depends only on its model.
+    """
+    if not isinstance(hand.virtual_chain, VirtualChain):
+        hand.virtual_chain = _build_chain(hand)
+    return hand.virtual_chain
 
 
 def _limits(model: pin.Model, joint: int) -> tuple[float, float]:
