@@ -107,29 +107,75 @@ def _euler_zyx(R, out):
 
 # ---------------------------------------------------------------- kinematics
 @kernel
+def _through_link(L, r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz):
+    """The frame (R, p) moved through a fixed link L: (R Rl, p + R t), R row by row.
+
+    ``L`` holds the link's rotation Rl (row-major) and, at ``LINK_TRANSLATION``,
+    its translation t.
+    """
+    t = LINK_TRANSLATION
+    tx, ty, tz = L[t], L[t + 1], L[t + 2]
+    px += r00 * tx + r01 * ty + r02 * tz
+    py += r10 * tx + r11 * ty + r12 * tz
+    pz += r20 * tx + r21 * ty + r22 * tz
+    a00 = r00 * L[0] + r01 * L[3] + r02 * L[6]
+    a01 = r00 * L[1] + r01 * L[4] + r02 * L[7]
+    a02 = r00 * L[2] + r01 * L[5] + r02 * L[8]
+    a10 = r10 * L[0] + r11 * L[3] + r12 * L[6]
+    a11 = r10 * L[1] + r11 * L[4] + r12 * L[7]
+    a12 = r10 * L[2] + r11 * L[5] + r12 * L[8]
+    a20 = r20 * L[0] + r21 * L[3] + r22 * L[6]
+    a21 = r20 * L[1] + r21 * L[4] + r22 * L[7]
+    a22 = r20 * L[2] + r21 * L[5] + r22 * L[8]
+    return a00, a01, a02, a10, a11, a12, a20, a21, a22, px, py, pz
+
+
+@kernel
+def _turned(r00, r01, r02, r10, r11, r12, r20, r21, r22, ax, ay, az, zx, zy, zz, q):
+    """R exp([a] q) = c R + s R[a]x + (1 − c)(R a) aᵀ, R row by row, for unit axis a [rad].
+
+    (zx, zy, zz) is R a, the joint's axis in the world.
+    """
+    c = np.cos(q)
+    s = np.sin(q)
+    v = 1.0 - c
+    # rows of R times [a]x: (r_i . [a]x) = r_i x ... : (R[a]x)_{ij} = (r_i x a)_j with sign
+    b00 = r01 * az - r02 * ay
+    b01 = r02 * ax - r00 * az
+    b02 = r00 * ay - r01 * ax
+    b10 = r11 * az - r12 * ay
+    b11 = r12 * ax - r10 * az
+    b12 = r10 * ay - r11 * ax
+    b20 = r21 * az - r22 * ay
+    b21 = r22 * ax - r20 * az
+    b22 = r20 * ay - r21 * ax
+    return (
+        c * r00 + s * b00 + v * zx * ax,
+        c * r01 + s * b01 + v * zx * ay,
+        c * r02 + s * b02 + v * zx * az,
+        c * r10 + s * b10 + v * zy * ax,
+        c * r11 + s * b11 + v * zy * ay,
+        c * r12 + s * b12 + v * zy * az,
+        c * r20 + s * b20 + v * zz * ax,
+        c * r21 + s * b21 + v * zz * ay,
+        c * r22 + s * b22 + v * zz * az,
+    )
+
+
+@kernel
 def fk(theta, links, axes, R, p, origins, zaxes):
-    """Tip rotation R and position p; joint origins and world axes for the Jacobian."""
+    """Tip rotation R and position p; joint origins and world axes for the Jacobian.
+
+    Link by link (:func:`_through_link`), each joint after its link: a prismatic
+    joint moves p along its world axis, a revolute one turns R (:func:`_turned`).
+    """
     n = axes.shape[0]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     px, py, pz = 0.0, 0.0, 0.0
     for i in range(n + 1):
-        L = links[i]
-        # p += R t ; R = R Rl
-        t = LINK_TRANSLATION
-        tx, ty, tz = L[t], L[t + 1], L[t + 2]
-        px += r00 * tx + r01 * ty + r02 * tz
-        py += r10 * tx + r11 * ty + r12 * tz
-        pz += r20 * tx + r21 * ty + r22 * tz
-        a00 = r00 * L[0] + r01 * L[3] + r02 * L[6]
-        a01 = r00 * L[1] + r01 * L[4] + r02 * L[7]
-        a02 = r00 * L[2] + r01 * L[5] + r02 * L[8]
-        a10 = r10 * L[0] + r11 * L[3] + r12 * L[6]
-        a11 = r10 * L[1] + r11 * L[4] + r12 * L[7]
-        a12 = r10 * L[2] + r11 * L[5] + r12 * L[8]
-        a20 = r20 * L[0] + r21 * L[3] + r22 * L[6]
-        a21 = r20 * L[1] + r21 * L[4] + r22 * L[7]
-        a22 = r20 * L[2] + r21 * L[5] + r22 * L[8]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = a00, a01, a02, a10, a11, a12, a20, a21, a22
+        r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz = _through_link(
+            links[i], r00, r01, r02, r10, r11, r12, r20, r21, r22, px, py, pz
+        )
         if i == n:
             break
         ax, ay, az = axes[i, 0], axes[i, 1], axes[i, 2]
@@ -144,29 +190,9 @@ def fk(theta, links, axes, R, p, origins, zaxes):
             py += zy * q
             pz += zz * q
         else:
-            # R <- R exp([a] q) = c R + s R[a]x + (1 - c) (R a) a^T
-            c = np.cos(q)
-            s = np.sin(q)
-            v = 1.0 - c
-            # rows of R times [a]x: (r_i . [a]x) = r_i x ... : (R[a]x)_{ij} = (r_i x a)_j with sign
-            b00 = r01 * az - r02 * ay
-            b01 = r02 * ax - r00 * az
-            b02 = r00 * ay - r01 * ax
-            b10 = r11 * az - r12 * ay
-            b11 = r12 * ax - r10 * az
-            b12 = r10 * ay - r11 * ax
-            b20 = r21 * az - r22 * ay
-            b21 = r22 * ax - r20 * az
-            b22 = r20 * ay - r21 * ax
-            r00 = c * r00 + s * b00 + v * zx * ax
-            r01 = c * r01 + s * b01 + v * zx * ay
-            r02 = c * r02 + s * b02 + v * zx * az
-            r10 = c * r10 + s * b10 + v * zy * ax
-            r11 = c * r11 + s * b11 + v * zy * ay
-            r12 = c * r12 + s * b12 + v * zy * az
-            r20 = c * r20 + s * b20 + v * zz * ax
-            r21 = c * r21 + s * b21 + v * zz * ay
-            r22 = c * r22 + s * b22 + v * zz * az
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = _turned(
+                r00, r01, r02, r10, r11, r12, r20, r21, r22, ax, ay, az, zx, zy, zz, q
+            )
     R[0, 0], R[0, 1], R[0, 2] = r00, r01, r02
     R[1, 0], R[1, 1], R[1, 2] = r10, r11, r12
     R[2, 0], R[2, 1], R[2, 2] = r20, r21, r22
