@@ -121,18 +121,12 @@ class TargetParts:
         R, p = base.rotation, base.translation
         P = (self.positions - p) @ R  # Rᵀ (x − p), row by row
         goals = np.empty((self.n, kernels.GOAL_SIZE))
-        for kind in np.unique(self.kinds).tolist():
-            rows = self.kinds == kind
-            if kind == TargetKind.POSITION.value:
-                part = Targets.positions(P[rows])
-            elif kind == TargetKind.POSE.value:
-                T = np.zeros((int(rows.sum()), 4, 4))
-                T[:, :3, :3] = np.einsum("ji,njk->nik", R, self.rotations[rows])
-                T[:, :3, 3] = P[rows]
-                T[:, 3, 3] = 1.0
-                part = Targets.poses(T)
-            else:
-                part = Targets.upright(P[rows], self.axes[rows] @ R, self.body_axes[rows])
+        for kind in map(TargetKind, np.unique(self.kinds).tolist()):
+            rows = self.kinds == kind.value
+            rotations = np.einsum("ji,njk->nik", R, self.rotations[rows])  # Rᵀ R_d
+            part = Targets.of_kind(
+                kind, P[rows], rotations, self.axes[rows] @ R, self.body_axes[rows]
+            )
             goals[rows] = part.goals
         return goals
 
@@ -227,14 +221,12 @@ def check_paths(paths) -> list[Targets]:
 def _target_rows(robot: Robot, target: Target, q: np.ndarray) -> np.ndarray:
     """The tip Jacobian rows ``target`` constrains (base-frame axes)."""
     J = robot.jacobian(q)
-    if target.kind is TargetKind.POSITION:
-        return J[:3]
-    if target.kind is TargetKind.POSE:
-        return J
-    assert target.axis is not None  # an upright target always has one
+    fixed = target.kind.angular  # rotation directions the kind fixes: none, all, or two tilts
+    if fixed in (0, 3):
+        return J[: 3 + fixed]
     # the tilt: angular velocity about the two directions perpendicular to the world axis
     _, _, vt = np.linalg.svd(np.asarray(target.axis)[None, :])
-    return np.vstack([J[:3], vt[1:] @ J[3:]])
+    return np.vstack([J[:3], vt[3 - fixed :] @ J[3:]])
 
 
 def manipulability(robot: Robot, q: np.ndarray, target: Target | None = None) -> float:

@@ -169,22 +169,20 @@ class Target:
                 ) from None
         position = _vector(self.position_goal, "position_goal")
         rotation, axis, body_axis = self.rotation_goal, self.axis, self.body_axis
-        unused = {
-            TargetKind.POSITION: ("rotation_goal", "axis", "body_axis"),
-            TargetKind.POSE: ("axis", "body_axis"),
-            TargetKind.UPRIGHT: ("rotation_goal",),
-        }[kind]
-        given = [name for name in unused if getattr(self, name) is not None]
+        reads = {"rotation_goal": kind.rotation, "axis": kind.axes, "body_axis": kind.axes}
+        given = [
+            name for name, used in reads.items() if not used and getattr(self, name) is not None
+        ]
         if given:
+            makers = ", ".join(f"Target.{k.label}" for k in TargetKind)
             raise InvalidTargetError(
-                f"a {kind.name.lower()} target has no {', '.join(given)}; "
-                "use Target.position, Target.pose or Target.upright"
+                f"a {kind.label} target has no {', '.join(given)}; use one of {makers}"
             )
-        if kind is TargetKind.POSE:
+        if kind.rotation:
             if rotation is None:
-                raise InvalidTargetError("a pose target needs a rotation_goal (3x3)")
+                raise InvalidTargetError(f"a {kind.label} target needs a rotation_goal (3x3)")
             rotation = _rotation(rotation)
-        elif kind is TargetKind.UPRIGHT:
+        if kind.axes:
             axis = _unit(_UP if axis is None else axis, "axis")
             body_axis = _unit(_UP if body_axis is None else body_axis, "body_axis")
         self._set(kind, position, rotation, axis, body_axis)
@@ -304,7 +302,7 @@ class Target:
     @property
     def rows(self) -> int:
         """Number of residual rows."""
-        return 3 if self.kind is TargetKind.POSITION else 6
+        return self.kind.rows
 
     # ------------------------------------------------- Pinocchio reference
     def residual(self, robot: Robot, q: np.ndarray, weight: float = 1.0) -> np.ndarray:
@@ -353,7 +351,7 @@ class Target:
         self, robot: Robot, q: np.ndarray, metric: OrientationMetric = OrientationMetric.GEODESIC
     ) -> float:
         """The ``‖o_r − o_d‖`` term of the paper's O_o [rad]."""
-        if self.kind is not TargetKind.POSE or metric is OrientationMetric.GEODESIC:
+        if not self.kind.rotation or metric is OrientationMetric.GEODESIC:
             return self.errors(robot, q)[1]
         zyx = pin.rpy.matrixToRpy(robot.fk(q).rotation)[::-1]
         zyx_d = pin.rpy.matrixToRpy(self.rotation_goal)[::-1]
@@ -691,7 +689,7 @@ class Targets(Sequence):
                 "build targets with Targets.poses, Targets.positions or Targets.upright"
             )
         kinds = goals[:, layout.GOAL_KIND]
-        if not np.isin(kinds, (layout.POSITION, layout.POSE, layout.UPRIGHT)).all():
+        if not np.isin(kinds, [k.value for k in TargetKind]).all():
             raise InvalidTargetError("goals hold an unknown target kind")
         goals.setflags(write=False)
         self.goals = goals
@@ -734,7 +732,7 @@ class Targets(Sequence):
         Args:
             P: tip positions in the base frame, shape (n, 3) [m].
         """
-        return cls(_goal_rows(layout.POSITION, _rows(P, "P", 3)))
+        return cls.of_kind(TargetKind.POSITION, P)
 
     @classmethod
     def upright(cls, P, axis=_UP, body_axis=_UP) -> Targets:
@@ -745,16 +743,29 @@ class Targets(Sequence):
             axis: world direction the body axis points along, (3,) or one per target (n, 3).
             body_axis: the tip frame's axis that stays upright, (3,) or (n, 3).
         """
+        return cls.of_kind(TargetKind.UPRIGHT, P, axes=axis, body_axes=body_axis)
+
+    @classmethod
+    def of_kind(cls, kind: TargetKind, P, rotations=None, axes=_UP, body_axes=_UP) -> Targets:
+        """Targets of one kind from the parts it reads (the others are left out).
+
+        Args:
+            kind: the targets' kind.
+            P: tip positions in the base frame, shape (n, 3) [m].
+            rotations: orientations (n, 3, 3) of a kind with a rotation goal.
+            axes: world axes (3,) or (n, 3) of a kind that keeps a body axis upright.
+            body_axes: the tip frame's axes, (3,) or (n, 3), for the same kinds.
+
+        Raises:
+            InvalidTargetError: a row is no target (NaN, not a rotation, a zero axis).
+        """
         positions = _rows(P, "P", 3)
         n = len(positions)
-        return cls(
-            _goal_rows(
-                layout.UPRIGHT,
-                positions,
-                axes=_units(axis, "axis", n),
-                body_axes=_units(body_axis, "body_axis", n),
-            )
-        )
+        R = _rotations(rotations, n) if kind.rotation else None
+        if not kind.axes:
+            return cls(_goal_rows(kind.value, positions, R))
+        axes, body_axes = _units(axes, "axis", n), _units(body_axes, "body_axis", n)
+        return cls(_goal_rows(kind.value, positions, R, axes, body_axes))
 
     @classmethod
     def of(cls, targets) -> Targets:
@@ -784,14 +795,13 @@ class Targets(Sequence):
         g = self.goals[i]  # IndexError past the end, as a list
         kind = TargetKind(int(g[layout.GOAL_KIND]))
         position = g[layout.GOAL_POSITION : layout.GOAL_ROTATION].copy()
-        if kind is TargetKind.POSITION:
-            return Target._checked(kind, position)
-        if kind is TargetKind.POSE:
+        rotation = axis = body_axis = None  # only the parts the kind reads
+        if kind.rotation:
             rotation = g[layout.GOAL_ROTATION : layout.GOAL_AXIS].reshape(3, 3).copy()
-            return Target._checked(kind, position, rotation)
-        axis = g[layout.GOAL_AXIS : layout.GOAL_BODY_AXIS].copy()
-        body_axis = g[layout.GOAL_BODY_AXIS :].copy()
-        return Target._checked(kind, position, axis=axis, body_axis=body_axis)
+        if kind.axes:
+            axis = g[layout.GOAL_AXIS : layout.GOAL_BODY_AXIS].copy()
+            body_axis = g[layout.GOAL_BODY_AXIS :].copy()
+        return Target._checked(kind, position, rotation, axis, body_axis)
 
     @property
     def kinds(self) -> np.ndarray:
@@ -799,9 +809,8 @@ class Targets(Sequence):
         return self.goals[:, layout.GOAL_KIND].astype(np.int64)
 
     def __repr__(self) -> str:
-        names = {k.value: k.name.lower() for k in TargetKind}
-        counts = np.bincount(self.kinds, minlength=3)
-        parts = [f"{c} {names[k]}" for k, c in enumerate(counts.tolist()) if c]
+        counts = np.bincount(self.kinds, minlength=len(TargetKind))
+        parts = [f"{c} {TargetKind(k).label}" for k, c in enumerate(counts.tolist()) if c]
         return f"Targets({len(self)}: {', '.join(parts) or 'empty'})"
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from pinik.kernels.descent import project
 from pinik.kernels.jit import kernel
 from pinik.kernels.kinematics import residual_and_jacobian, task_rank
-from pinik.kernels.layout import BOX_PERIODIC, WEIGHT
+from pinik.kernels.layout import BOX_PERIODIC, MAX_ROWS, WEIGHT
 
 _PI = np.pi
 _TWO_PI = 2.0 * np.pi
@@ -88,8 +88,8 @@ def walk_starts(problem, x, step, away, has_away, out):
     d = x.shape[0]
     if d - task_rank(goal) != 1:
         return 0
-    e = np.empty(6)
-    J = np.empty((6, d))
+    e = np.empty(MAX_ROWS)
+    J = np.empty((MAX_ROWS, d))
     m, _, _ = residual_and_jacobian(x, links, axes, goal, opts[WEIGHT], e, J)
     _, S, Vt = np.linalg.svd(J[:m])
     if S[d - 2] <= 1e-9 * S[0]:

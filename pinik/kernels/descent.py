@@ -18,6 +18,7 @@ from pinik.kernels.layout import (
     BOX_UPPER,
     DAMPING,
     MAX_ITERATIONS,
+    MAX_ROWS,
     TOL_ORIENTATION,
     TOL_POSITION,
     WEIGHT,
@@ -188,15 +189,15 @@ class Work(NamedTuple):
     origins: np.ndarray  # joint origins (joints, 3)
     zaxes: np.ndarray  # world joint axes (joints, 3)
     J: np.ndarray  # tip Jacobian (6, dof)
-    Jr: np.ndarray  # residual Jacobian (6, dof)
-    e: np.ndarray  # residual (6,)
+    Jr: np.ndarray  # residual Jacobian (MAX_ROWS, dof)
+    e: np.ndarray  # residual (MAX_ROWS,)
     tmp3: np.ndarray  # rotation vector / tilted axis of the residual (3,)
     tmp33: np.ndarray  # (3, 3) scratch
     A: np.ndarray  # normal matrix with held joints (dof, dof)
     g: np.ndarray  # right-hand side with held joints (dof,)
     dq: np.ndarray  # step (dof,)
     trial: np.ndarray  # trial configuration (dof,)
-    e2: np.ndarray  # trial residual (6,)
+    e2: np.ndarray  # trial residual (MAX_ROWS,)
     w3: np.ndarray  # trial rotation vector (3,)
     A0: np.ndarray  # damped normal matrix (dof, dof)
     g0: np.ndarray  # −Jᵀe (dof,)
@@ -212,15 +213,15 @@ def make_work(n, rows):
         np.empty((rows, 3)),
         np.empty((rows, 3)),
         np.empty((6, n)),
-        np.empty((6, n)),
-        np.empty(6),
+        np.empty((MAX_ROWS, n)),
+        np.empty(MAX_ROWS),
         np.empty(3),
         np.empty((3, 3)),
         np.empty((n, n)),
         np.empty(n),
         np.empty(n),
         np.empty(n),
-        np.empty(6),
+        np.empty(MAX_ROWS),
         np.empty(3),
         np.empty((n, n)),
         np.empty(n),

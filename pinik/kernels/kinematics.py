@@ -22,10 +22,14 @@ from pinik.kernels.layout import (
     GOAL_KIND,
     GOAL_POSITION,
     GOAL_ROTATION,
+    KIND_RANK,
+    KIND_ROWS,
     LINK_TRANSLATION,
+    MAX_ROWS,
     METRIC,
     POSE,
     POSITION,
+    UPRIGHT,
 )
 
 _PI = np.pi
@@ -208,6 +212,9 @@ def jacobian(p, origins, zaxes, axes, J):
 def residual(R, p, goal, weight, e, tmp3, tmp33):
     """Residual e of the target at tip pose (R, p): returns (rows, position, orientation error).
 
+    Each kind has its branch here and in :func:`residual_jacobian`, writing the
+    rows its row of :data:`~pinik.kernels.layout.TARGET_KINDS` gives.
+
     Position rows are p - p_d. Pose rows add weight · log(R R_d^T); upright rows
     add weight · (R b - a) for body axis b and world axis a. Orientation error is
     the geodesic angle (pose) or the tilt angle (upright) [rad].
@@ -218,7 +225,7 @@ def residual(R, p, goal, weight, e, tmp3, tmp33):
     perr = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
     kind = int(goal[GOAL_KIND])
     if kind == POSITION:
-        return 3, perr, 0.0
+        return KIND_ROWS[POSITION], perr, 0.0
     if kind == POSE:
         # E = R R_d^T
         for i in range(3):
@@ -232,7 +239,7 @@ def residual(R, p, goal, weight, e, tmp3, tmp33):
         e[3] = weight * tmp3[0]
         e[4] = weight * tmp3[1]
         e[5] = weight * tmp3[2]
-        return 6, perr, theta
+        return KIND_ROWS[POSE], perr, theta
     bx, by, bz = goal[GOAL_BODY_AXIS], goal[GOAL_BODY_AXIS + 1], goal[GOAL_BODY_AXIS + 2]
     wx = R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz
     wy = R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
@@ -244,7 +251,7 @@ def residual(R, p, goal, weight, e, tmp3, tmp33):
     chord = np.sqrt(dx * dx + dy * dy + dz * dz)
     tilt = 2.0 * np.arcsin(min(1.0, 0.5 * chord))
     tmp3[0], tmp3[1], tmp3[2] = wx, wy, wz
-    return 6, perr, tilt
+    return KIND_ROWS[UPRIGHT], perr, tilt
 
 
 @kernel
@@ -332,7 +339,7 @@ def objective_batch(problem, thetas, known, nknown, gamma, u, out):
     p = np.empty(3)
     origins = np.empty((n, 3))
     zaxes = np.empty((n, 3))
-    e = np.empty(6)
+    e = np.empty(MAX_ROWS)
     tmp3 = np.empty(3)
     tmp3b = np.empty(3)
     tmp33 = np.empty((3, 3))
@@ -390,10 +397,5 @@ def tip_jacobian(theta, links, axes, J):
 
 @kernel
 def task_rank(goal):
-    """Rows of the target's residual that constrain the tip (position 3, pose 6, upright 5)."""
-    kind = int(goal[GOAL_KIND])
-    if kind == POSITION:
-        return 3
-    if kind == POSE:
-        return 6
-    return 5
+    """Rows of the target's residual that constrain the tip (its kind's ``rank``)."""
+    return KIND_RANK[int(goal[GOAL_KIND])]

@@ -18,10 +18,53 @@ functions of :mod:`pinik.kernels` and reads them through
 * ``goal`` (GOAL_SIZE,): target kind, position, rotation (row-major), world axis,
   body axis.
 * ``opts`` (OPTS_SIZE,): see the ``TOL_POSITION`` ... ``REACH_ORIENTATION`` indices.
+
+The target kinds are one table, :data:`TARGET_KINDS`: the kernels read its row
+counts and ranks (:data:`KIND_ROWS`, :data:`KIND_RANK`), :class:`pinik.TargetKind`
+names its rows, and the code outside the kernels reads the rest of it through
+that enum instead of branching on the kind.
 """
 
-# target kinds and orientation metrics (the values of pinik.ik.targets' enums)
+from typing import NamedTuple
+
+
+class KindRow(NamedTuple):
+    """One row of :data:`TARGET_KINDS`: what a target kind fixes and what its residual holds."""
+
+    name: str
+    """Its name: its :class:`pinik.TargetKind` member in upper case, its ``Target`` constructor."""
+    rows: int
+    """Rows of the residual its residual kernel writes (at most :data:`MAX_ROWS`)."""
+    rank: int
+    """Rank of that residual's Jacobian at a regular configuration: the tip motions it fixes."""
+    angular: int
+    """Tip rotation directions it fixes: 0 none, 3 all, 2 the two tilts away from ``GOAL_AXIS``."""
+    rotation: bool
+    """It reads ``GOAL_ROTATION`` (a whole orientation; the Euler metric applies to it)."""
+    axes: bool
+    """It reads ``GOAL_AXIS`` and ``GOAL_BODY_AXIS`` (a body axis kept along a world axis)."""
+    angle: str
+    """What its orientation error measures, as plots name it ("" for none)."""
+    angle_label: str
+    """The same in words, for an axis label."""
+
+
+# The target kinds, one row each; a kind's code (``goal[GOAL_KIND]``) is its row.
+# A new kind is a row here, its code below, its member in pinik.core.kinds.TargetKind
+# and its branch of the residual kernels (kinematics.residual, residual_jacobian).
+TARGET_KINDS = (
+    KindRow("position", 3, 3, 0, False, False, "", ""),
+    KindRow("pose", 6, 6, 3, True, False, "orientation", "orientation deviation"),
+    KindRow("upright", 6, 5, 2, False, True, "tilt", "tilt of the carried axis"),
+)
 POSITION, POSE, UPRIGHT = 0, 1, 2
+
+# the columns the kernels read, as constants (numba freezes module-level tuples)
+KIND_ROWS = tuple(k.rows for k in TARGET_KINDS)
+KIND_RANK = tuple(k.rank for k in TARGET_KINDS)
+MAX_ROWS = max(KIND_ROWS)  # room for any kind's residual
+
+# orientation metrics (the values of pinik.core.kinds.OrientationMetric)
 GEODESIC, EULER_ZYX = 0, 1
 
 # links: rotation (row-major) then translation

@@ -36,9 +36,9 @@ from pinik.kernels.layout import (
     ALPHA,
     DAMPING,
     GOAL_KIND,
+    KIND_RANK,
+    KIND_ROWS,
     MAX_ITERATIONS,
-    POSE,
-    POSITION,
     TOL_ORIENTATION,
     TOL_POSITION,
     WEIGHT,
@@ -73,23 +73,22 @@ class SetWork(NamedTuple):
 
 @kernel
 def term_rows(goal):
-    """Residual rows of each term (3 for a position, 6 otherwise) and their total."""
+    """Residual rows of each term (its kind's ``rows``) and their total."""
     k = goal.shape[0]
     rows = np.empty(k, dtype=np.int64)
     total = 0
     for i in range(k):
-        rows[i] = 3 if int(goal[i, GOAL_KIND]) == POSITION else 6
+        rows[i] = KIND_ROWS[int(goal[i, GOAL_KIND])]
         total += rows[i]
     return rows, total
 
 
 @kernel
 def set_rank(goal):
-    """Rows of the set's residual that constrain the tree (position 3, pose 6, upright 5 each)."""
+    """Rows of the set's residual that constrain the tree (the sum of its kinds' ``rank``)."""
     total = 0
     for i in range(goal.shape[0]):
-        kind = int(goal[i, GOAL_KIND])
-        total += 3 if kind == POSITION else (6 if kind == POSE else 5)
+        total += KIND_RANK[int(goal[i, GOAL_KIND])]
     return total
 
 
@@ -194,7 +193,7 @@ def set_jacobian(problem, work, weight):
         jacobian(ps[c], work.origins[a0:a1], work.zaxes[a0:a1], axes[a0:a1], Jc[c])
     for k in range(goal.shape[0]):
         c, ref, off = terms[k, 0], terms[k, 1], terms[k, 2]
-        rows = 3 if int(goal[k, GOAL_KIND]) == POSITION else 6
+        rows = KIND_ROWS[int(goal[k, GOAL_KIND])]
         if ref < 0:
             residual_jacobian(
                 Rs[c], work.w[k], goal[k], weight, Jc[c], Jr[off : off + rows], work.tmp33

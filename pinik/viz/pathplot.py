@@ -126,11 +126,14 @@ def path_curves(path: PathResult, label: str = "chosen start") -> PathCurves:
 
 
 def angle_plot(targets: Sequence[Target] | None) -> tuple[str, str]:
-    """Name and axis label of the angle plot: ``tilt`` for upright targets, else ``orientation``."""
-    from pinik.core.kinds import TargetKind
+    """Name and axis label of the angle plot: what the targets' kind measures (upright: ``tilt``).
 
-    if targets and all(t.kind is TargetKind.UPRIGHT for t in targets):
-        return "tilt", "tilt of the carried axis [rad]"
+    Targets of several kinds, or of a kind with no orientation error, give ``orientation``.
+    """
+    kinds = {t.kind for t in targets or ()}
+    kind = kinds.pop() if len(kinds) == 1 else None
+    if kind is not None and kind.angle:
+        return kind.angle, f"{kind.angle_label} [rad]"
     return "orientation", "orientation deviation [rad]"
 
 

@@ -24,7 +24,6 @@ import numpy as np
 import pinocchio as pin
 
 from pinik.core.errors import InvalidArgumentError
-from pinik.core.kinds import TargetKind
 from pinik.ik.targets import Target
 from pinik.ik.targetset import TargetSet
 from pinik.viz.scene import GHOST_CELL, SOLID_CELL, Scene, png_bytes, thin_visuals
@@ -111,10 +110,10 @@ def _draw_target(
     scene.add_sphere(f"{node}/point", 0.02 * size, p, _TARGET_COLOR)
     length, radius = 0.15 * size, 0.006 * size
     axes = []
-    if target.kind is TargetKind.POSE and target.rotation_goal is not None:
+    if target.kind.rotation and target.rotation_goal is not None:
         R = base.rotation @ np.asarray(target.rotation_goal, float)
         axes = [("x", R[:, 0], 0xD62728), ("y", R[:, 1], 0x2CA02C), ("z", R[:, 2], 0x1F77B4)]
-    elif target.kind is TargetKind.UPRIGHT and target.axis is not None:
+    elif target.kind.axes and target.axis is not None:
         axes = [("axis", base.rotation @ np.asarray(target.axis, float), 0x1F77B4)]
     for name, v, color in axes:
         M = pin.SE3(_turn([0, 0, 1], v), p + 0.5 * length * v)
