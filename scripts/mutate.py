@@ -291,6 +291,14 @@ MUTATIONS = [
         ("tests/test_targetset.py",),
         "a planar base's y is read as a turn, not a slide",
     ),
+    Mutation(
+        "upright-rank-in-the-table",
+        "pinik/kernels/layout.py",
+        '    KindRow("upright", 6, 5, 2,',
+        '    KindRow("upright", 6, 6, 2,',
+        ("tests/test_kinds.py",),
+        "the kinds' table says an upright target fixes all six tip motions, not five",
+    ),
 ]
 
 
