@@ -375,10 +375,10 @@ def encode_goal(kind: int, position, rotation=None, axis=None, body_axis=None) -
     """Pack a target into the kernels' ``goal`` array.
 
     Args:
-        kind: :data:`POSITION`, :data:`POSE` or :data:`UPRIGHT`.
+        kind: the kind's code, its row of :data:`~pinik.kernels.layout.TARGET_KINDS`.
         position: target position (3,) [m].
-        rotation: target rotation (3, 3) (pose targets; default identity).
-        axis: world axis (3,) of an upright target (default +z).
+        rotation: target rotation (3, 3) (kinds with a rotation goal; default identity).
+        axis: world axis (3,) of a kind that keeps a body axis along it (default +z).
         body_axis: tip-frame axis (3,) that must point along ``axis`` (default +z).
     """
     goal = np.zeros(GOAL_SIZE)
