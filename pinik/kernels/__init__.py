@@ -41,9 +41,9 @@ from pinik.kernels.mlsl import (
     STOP_MAX_MINIMA,
     STOP_MAX_ROUNDS,
     STOP_VALUE,
-    _Minima,
-    _repel,
+    Minima,
     first_solution_batch,
+    repel,
 )
 from pinik.kernels.mlsl import all_solutions as _all_solutions
 from pinik.kernels.mlsl import first_solution as _first_solution
@@ -453,7 +453,7 @@ def objective(k: Kernel, x: np.ndarray, known: np.ndarray, gamma: float, u: floa
     x = np.ascontiguousarray(x, dtype=float)
     known = np.ascontiguousarray(known, dtype=float).reshape(-1, x.shape[1])
     objective_rows(tuple(k), x, out)
-    _repel(x, known, known.shape[0], k.box, gamma, u, out)
+    repel(x, known, known.shape[0], k.box, gamma, u, out)
     return out
 
 
@@ -641,7 +641,7 @@ def all_solutions(
     """
     d = k.box.shape[0]
     cap = int(search.max_local) + hints.shape[0] + 1
-    minima = _Minima(
+    minima = Minima(
         np.empty((cap, d)), np.empty(cap), np.empty(cap, dtype=np.int64), np.empty((cap, 2))
     )
     closest = np.empty(d + 4)

@@ -380,7 +380,7 @@ def first_solution_batch(problem, seeds, search, hints, out, meta):
 STOP_MAX_ROUNDS, STOP_MAX_LOCAL, STOP_MAX_MINIMA, STOP_BAYES, STOP_VALUE = 0, 1, 2, 3, 4
 
 
-class _Minima(NamedTuple):
+class Minima(NamedTuple):
     """The distinct successful minima of :func:`all_solutions`, in the order they were found."""
 
     x: np.ndarray  # (cap, d)
@@ -432,7 +432,7 @@ def _absorb(x, f, pe, oe, minima, count, distinct, near, periodic, squares):
 
 
 @kernel
-def _repel(thetas, known, nknown, box, gamma, u, out):
+def repel(thetas, known, nknown, box, gamma, u, out):
     """Add the paper's repulsion r (Eq. 2) from ``known[:nknown]`` to ``out``, row by row.
 
     The same value as :func:`pinik.kernels.kinematics.repulsion`, bit for bit
@@ -641,7 +641,7 @@ class _Run(NamedTuple):
 
     problem: tuple
     scratch: _Scratch
-    minima: _Minima
+    minima: Minima
     closest: np.ndarray  # x, f, success and errors of the closest end point (d + 4,)
     tally: np.ndarray  # counts, at the TALLY_ entries
     distinct: float
@@ -702,7 +702,7 @@ def _round_seeds(state, search, gamma, u, rounds, room, buffers, count, run):
     problem, minima, nminima = run.problem, run.minima, run.tally[TALLY_MINIMA]
     fill_uniform(state, low, span, new_x)
     problem_objective(problem, new_x, run.scratch.no_minima, 0, 0.0, 1.0, new_f)
-    _repel(new_x, minima.x, nminima, problem[2], gamma, u, new_f)
+    repel(new_x, minima.x, nminima, problem[2], gamma, u, new_f)
     total = rounds * n_round
     count = _reduce(sample, count, new_x, new_f, keep_fraction, total, order)
     radius = critical_distance(total, low.shape[0], sigma)
@@ -786,7 +786,7 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     :class:`pinik.kernels.SearchArguments` as plain tuples; ``several`` is
     (max_minima (−1: no limit), distinct, bayes, stop_value (∞: none), γ, u,
     unseen (0: off), walk (0: off)); ``hints`` (k, d) are tried first. ``minima``
-    (a :class:`_Minima` of at least ``max_local + k`` rows) receives the minima
+    (a :class:`Minima` of at least ``max_local + k`` rows) receives the minima
     in the order they were found, ``closest`` (d + 4) the x, f, success and
     errors of the end point with the lowest objective, and ``meta`` (6) the
     rounds, local searches, successes, minima, stop code and whether any local
