@@ -9,6 +9,7 @@ a scene can stand it on a table.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -17,6 +18,7 @@ import pinocchio as pin
 
 from pinik.core.errors import InvalidArgumentError
 from pinik.hands.hand import Hand
+from pinik.model.loading import load_robot
 from pinik.model.robot import Robot
 
 
@@ -38,6 +40,21 @@ class ArmHand:
     model: pin.Model
     visual_model: pin.GeometryModel
     collision_model: pin.GeometryModel
+
+    @functools.cached_property
+    def tree(self) -> Robot:
+        """The arm with its hand as one tree robot whose tips are the thumb and the fingertips.
+
+        Made on first use and kept by the rig.
+        """
+        hand = self.hand
+        return load_robot(
+            self.model,
+            base=self.arm.base,
+            tips=[hand.thumb, *hand.fingers],
+            visual_model=self.visual_model,
+            collision_model=self.collision_model,
+        )
 
     def configuration(self, q_arm: np.ndarray, q_hand: np.ndarray) -> np.ndarray:
         """The joined model's configuration from the arm's and the hand's."""

@@ -29,7 +29,6 @@ from pinik.hands.grasp import GraspResult
 from pinik.ik.settings import resolve_settings
 from pinik.ik.solve import IKResult, solve
 from pinik.ik.targets import Target
-from pinik.model.loading import load_robot
 from pinik.model.robot import Robot
 
 if TYPE_CHECKING:
@@ -71,29 +70,12 @@ class ArmGrasp:
     result: IKResult
 
 
-_TREES: dict[int, tuple[ArmHand, Robot]] = {}
-
-
 def arm_hand_tree(rig: ArmHand) -> Robot:
     """The arm with its hand as one tree robot whose tips are the thumb and the fingertips.
 
-    The last trees made are kept, one per rig.
+    The rig keeps it (:attr:`pinik.apps.rig.ArmHand.tree`): it is made once per rig.
     """
-    kept = _TREES.get(id(rig))
-    if kept is not None and kept[0] is rig:
-        return kept[1]
-    hand = rig.hand
-    tree = load_robot(
-        rig.model,
-        base=rig.arm.base,
-        tips=[hand.thumb, *hand.fingers],
-        visual_model=rig.visual_model,
-        collision_model=rig.collision_model,
-    )
-    if len(_TREES) > 8:
-        _TREES.clear()
-    _TREES[id(rig)] = (rig, tree)
-    return tree
+    return rig.tree
 
 
 def grasp_with_arm(
