@@ -8,7 +8,8 @@ import pinocchio as pin
 import pytest
 
 import pinik
-from pinik.collision.world import OBSTACLE_COLOR, Obstacle, World, as_placement
+from pinik.collision.placement import as_placement
+from pinik.collision.world import OBSTACLE_COLOR, Obstacle, World
 
 PROBE_RADIUS = 0.02
 

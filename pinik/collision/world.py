@@ -1,17 +1,20 @@
 """Static obstacles in the frame targets are given in: boxes, spheres, cylinders, capsules, meshes.
 
-A :class:`World` is an ordered set of named :class:`Obstacle` objects. Each
-obstacle gives coal a new collision geometry (:meth:`Obstacle.shape`), and the
-world gives Pinocchio one ``pin.GeometryObject`` per obstacle
+A :class:`World` is an ordered set of named :class:`Obstacle` objects. An
+obstacle is a shape of :mod:`pinik.collision.shapes` (the family the grasp
+objects belong to) with a name: the shape gives coal a new collision geometry
+(:meth:`Obstacle.shape`), its entry of a world file and its drawing; the world
+gives Pinocchio one ``pin.GeometryObject`` per obstacle
 (:meth:`World.geometry_objects`), fixed to the universe, so that a robot's
-collision checks can add them to its geometry model.
+collision checks can add them to its geometry model. A new kind of obstacle is
+one class in :mod:`pinik.collision.shapes`.
 
 A placement argument is any of: a ``pin.SE3``; a 4x4 homogeneous matrix; a
 ``(position, rpy)`` pair (roll, pitch, yaw [rad], as ``pin.rpy.rpyToMatrix``);
 a ``(position, rotation)`` pair with a 3x3 rotation matrix; a position alone
 (3 numbers [m]); or None (the identity). Numbers must be finite and a rotation
 proper (orthonormal with determinant +1, to 1e-6; it is stored projected onto
-the nearest exact rotation).
+the nearest exact rotation). See :func:`pinik.collision.placement.as_placement`.
 
 Sizes follow coal's conventions: a box has full edge lengths (x, y, z) [m]; a
 sphere a radius [m]; a cylinder and a capsule a radius and a length [m] along
@@ -45,134 +48,39 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from pinik.collision.placement import as_placement, placement_from_entry
+from pinik.collision.shapes import (
+    SHAPES,
+    Solid,
+    entry_class,
+    primitive_class,
+    shape_class,
+    size_tuple,
+)
 from pinik.core.errors import InvalidWorldError, OutputPathError
 
-KINDS = ("box", "sphere", "cylinder", "capsule", "mesh")
+KINDS = tuple(SHAPES)
 """The obstacle kinds, as written in ``Obstacle.kind`` and in a file's ``"type"``."""
 
 OBSTACLE_COLOR = (0.6, 0.6, 0.6, 1.0)
 """The RGBA colour of obstacle geometry objects (a neutral grey)."""
 
-ROTATION_TOLERANCE = 1e-6
-"""Largest deviation of a rotation matrix from orthonormality that is accepted."""
-
-_SIZE_FIELDS = {
-    "box": "(x, y, z) full edge lengths [m]",
-    "sphere": "(radius,) [m]",
-    "cylinder": "(radius, length) [m]",
-    "capsule": "(radius, length) [m]",
-    "mesh": "(scale,) or (sx, sy, sz)",
-}
-_SIZE_COUNTS = {"box": (3,), "sphere": (1,), "cylinder": (2,), "capsule": (2,), "mesh": (1, 3)}
-
-
-def _finite_array(value: Any, what: str) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidWorldError(f"{what} must be numbers, got {value!r}") from None
-    if not np.all(np.isfinite(array)):
-        raise InvalidWorldError(f"{what} must be finite numbers (no NaN or inf), got {value!r}")
-    return array
-
-
-def _rotation(matrix: np.ndarray, what: str) -> np.ndarray:
-    """A proper rotation matrix (projected onto the nearest exact one) or an error."""
-    deviation = float(np.abs(matrix.T @ matrix - np.eye(3)).max())
-    if deviation > ROTATION_TOLERANCE or np.linalg.det(matrix) <= 0.0:
-        raise InvalidWorldError(
-            f"{what} is not a rotation (orthonormal with determinant +1, to "
-            f"{ROTATION_TOLERANCE:g}; deviation {deviation:.3g}, determinant "
-            f"{np.linalg.det(matrix):.6g}): give a rotation matrix, rpy angles or a quaternion"
-        )
-    if deviation > 1e-12:
-        u, _, vt = np.linalg.svd(matrix)
-        matrix = u @ vt
-    return matrix
-
-
-def as_placement(value: Any, what: str = "placement") -> pin.SE3:
-    """A placement argument as a new ``pin.SE3``, checked.
-
-    Args:
-        value: a ``pin.SE3``, a 4x4 homogeneous matrix, a ``(position, rpy)`` pair
-            (position [m], roll-pitch-yaw [rad]), a ``(position, rotation)`` pair
-            with a 3x3 rotation matrix, a position alone (3 numbers [m]) or None
-            (the identity).
-        what: how the error message names the value (e.g. ``obstacle 'table' placement``).
-
-    Returns:
-        The placement (a copy: later changes to ``value`` do not reach it).
-
-    Raises:
-        InvalidWorldError: NaN or infinite numbers, a wrong shape, or a matrix that
-            is not a proper rotation.
-    """
-    if value is None:
-        return pin.SE3.Identity()
-    if isinstance(value, pin.SE3):
-        rotation = _rotation(_finite_array(value.rotation, what), what)
-        return pin.SE3(rotation, _finite_array(value.translation, what).copy())
-    if isinstance(value, (tuple, list)) and len(value) == 2 and np.shape(value[1]) == (3, 3):
-        position = _finite_array(value[0], f"{what} position").reshape(-1)
-        rotation = _rotation(_finite_array(value[1], f"{what} rotation"), what)
-        if position.shape != (3,):
-            raise InvalidWorldError(f"{what} position must be 3 numbers [m], got {value[0]!r}")
-        return pin.SE3(rotation, position.copy())
-    array = _finite_array(value, what)
-    if array.shape == (3,):
-        return pin.SE3(np.eye(3), array.copy())
-    if array.shape == (2, 3):
-        return pin.SE3(pin.rpy.rpyToMatrix(array[1]), array[0].copy())
-    if array.shape == (4, 4):
-        if np.abs(array[3] - (0.0, 0.0, 0.0, 1.0)).max() > ROTATION_TOLERANCE:
-            raise InvalidWorldError(
-                f"{what}: the last row of a 4x4 homogeneous matrix must be (0, 0, 0, 1), "
-                f"got {array[3].tolist()}"
-            )
-        return pin.SE3(_rotation(array[:3, :3], what), array[:3, 3].copy())
-    raise InvalidWorldError(
-        f"{what} of shape {array.shape} is not a placement: give a pin.SE3, a 4x4 matrix, "
-        "a (position, rpy) pair, a position (3 numbers) or None"
-    )
-
-
-def _sizes(value: Any) -> tuple[Any, ...]:
-    """A size or scale argument as a tuple (a single number as a 1-tuple), checked later."""
-    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
-        return (value,)
-    return tuple(value)
-
-
-def _coal_reason(exc: Exception) -> str:
-    """The message of a coal loader error without its source location, resource line and hint."""
-    text = str(exc).split("message:")[-1].split("Hint:")[0]
-    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    kept = [ln for ln in lines if not ln.startswith("Could not load resource")]
-    return "; ".join(kept or lines) or type(exc).__name__
-
-
-def _load_mesh(path: str, scale: np.ndarray) -> coal.BVHModelBase:
-    mesh = coal.MeshLoader().load(path, scale)
-    if mesh.num_tris == 0:
-        raise ValueError("the file holds no triangles")
-    return mesh
-
 
 @dataclass(frozen=True)
 class Obstacle:
-    """One named static obstacle, checked when it is made.
+    """One named static obstacle: a shape (:attr:`solid`) with a name, checked when it is made.
 
     Attributes:
         name: a non-empty name, unique in its world.
-        kind: ``"box"``, ``"sphere"``, ``"cylinder"``, ``"capsule"`` or ``"mesh"``.
+        kind: ``"box"``, ``"sphere"``, ``"cylinder"``, ``"capsule"`` or ``"mesh"``
+            (a name of :data:`pinik.collision.shapes.SHAPES`).
         size: box: (x, y, z) full edge lengths [m]; sphere: (radius,) [m];
             cylinder and capsule: (radius, length) [m] (length along the local z
             axis, centred); mesh: (scale,) or (sx, sy, sz).
@@ -181,6 +89,8 @@ class Obstacle:
             accepted and stored as a ``pin.SE3``.
         path: the mesh file (STL, OBJ, DAE, ... as coal loads them), stored
             absolute; None for the primitive kinds.
+        solid: the shape of :mod:`pinik.collision.shapes` the obstacle is (made
+            from the fields above; see :meth:`of` for the other way round).
 
     Raises:
         InvalidWorldError: an empty name, an unknown kind, sizes that are not
@@ -193,55 +103,33 @@ class Obstacle:
     size: tuple[float, ...]
     placement: pin.SE3
     path: str | None = None
+    solid: Solid = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
             raise InvalidWorldError(f"an obstacle needs a non-empty name, got {self.name!r}")
         label = f"obstacle {self.name!r}"
-        if self.kind not in KINDS:
-            raise InvalidWorldError(
-                f"{label}: unknown kind {self.kind!r}; the kinds are {', '.join(KINDS)}"
-            )
-        size = _finite_array(self.size, f"{label} ({self.kind}) size").reshape(-1)
-        if size.size not in _SIZE_COUNTS[self.kind] or np.any(size <= 0.0):
-            raise InvalidWorldError(
-                f"{label}: a {self.kind} size must be {_SIZE_FIELDS[self.kind]}, "
-                f"all positive, got {self.size!r}"
-            )
-        object.__setattr__(self, "size", tuple(float(s) for s in size))
-        object.__setattr__(self, "placement", as_placement(self.placement, f"{label} placement"))
-        if self.kind == "mesh":
-            object.__setattr__(self, "path", self._checked_mesh(label))
-        elif self.path is not None:
-            raise InvalidWorldError(
-                f"{label}: a {self.kind} has no mesh path (got {self.path!r}); "
-                "use kind 'mesh' for a mesh file"
-            )
-
-    def _checked_mesh(self, label: str) -> str:
-        if not isinstance(self.path, (str, os.PathLike)) or not str(self.path).strip():
-            raise InvalidWorldError(
-                f"{label}: a mesh needs the path of its file (STL, OBJ, DAE), got {self.path!r}"
-            )
-        path = os.path.abspath(os.fspath(self.path))
-        if not os.path.isfile(path):
-            raise InvalidWorldError(f"{label}: mesh file {path} does not exist: fix the path")
+        cls = shape_class(self.kind, label)
+        size = cls.checked_size(self.size, label)
+        placement = as_placement(self.placement, f"{label} placement")
         try:
-            _load_mesh(path, self.mesh_scale)
-        except ValueError as exc:
-            reason = _coal_reason(exc)
-            raise InvalidWorldError(
-                f"{label}: coal cannot load mesh file {path} ({reason}): give an STL, OBJ or "
-                "DAE file with triangles"
-            ) from None
-        return path
+            solid = cls.from_size(size, placement, self.path)
+        except InvalidWorldError as exc:
+            raise InvalidWorldError(f"{label}: {exc}") from None
+        object.__setattr__(self, "solid", solid)
+        object.__setattr__(self, "size", solid.size)
+        object.__setattr__(self, "placement", solid.placement)
+        object.__setattr__(self, "path", solid.path)
+
+    @classmethod
+    def of(cls, name: str, solid: Solid) -> Obstacle:
+        """The obstacle called ``name`` that is ``solid`` (e.g. a grasp object left on a table)."""
+        return cls(name, solid.kind, solid.size, solid.placement, solid.path)
 
     @property
     def mesh_scale(self) -> np.ndarray:
         """The scale of each axis, (sx, sy, sz) (meshes; ones for the primitive kinds)."""
-        if self.kind != "mesh":
-            return np.ones(3)
-        return np.broadcast_to(np.asarray(self.size, dtype=float), (3,)).copy()
+        return self.solid.mesh_scale
 
     def shape(self) -> coal.CollisionGeometry:
         """A new coal geometry of the obstacle, in its own frame (place it with ``placement``).
@@ -250,119 +138,21 @@ class Obstacle:
             ``coal.Box``, ``coal.Sphere``, ``coal.Cylinder``, ``coal.Capsule``, or the
             mesh loaded by ``coal.MeshLoader`` with its scale (a ``BVHModelOBBRSS``).
         """
-        if self.kind == "box":
-            return coal.Box(*self.size)
-        if self.kind == "sphere":
-            return coal.Sphere(self.size[0])
-        if self.kind == "cylinder":
-            return coal.Cylinder(*self.size)
-        if self.kind == "capsule":
-            return coal.Capsule(*self.size)
-        return _load_mesh(str(self.path), self.mesh_scale)
+        return self.solid.geometry()
 
     def to_dict(self) -> dict[str, Any]:
         """The obstacle as one entry of the JSON file format (mesh path absolute)."""
-        entry: dict[str, Any] = {"name": self.name, "type": self.kind}
-        if self.kind == "box":
-            entry["size"] = list(self.size)
-        elif self.kind == "sphere":
-            entry["radius"] = self.size[0]
-        elif self.kind in ("cylinder", "capsule"):
-            entry["radius"], entry["length"] = self.size
-        else:
-            entry["path"] = self.path
-            entry["scale"] = self.size[0] if len(self.size) == 1 else list(self.size)
-        entry["position"] = (self.placement.translation + 0.0).tolist()
-        entry.update(_rotation_entry(self.placement.rotation))
-        return entry
-
-
-def _rotation_entry(rotation: np.ndarray) -> dict[str, list[float]]:
-    """``rpy`` for a rotation, or ``quaternion`` where rpy cannot reproduce it to 1e-12."""
-    rpy = pin.rpy.matrixToRpy(rotation)
-    if np.abs(pin.rpy.rpyToMatrix(rpy) - rotation).max() <= 1e-12:
-        return {"rpy": (rpy + 0.0).tolist()}  # + 0.0: no -0.0 in files
-    return {"quaternion": pin.Quaternion(rotation).normalized().coeffs().tolist()}
-
-
-_COMMON_FIELDS = ("name", "type", "position", "rpy", "quaternion")
-_KIND_FIELDS = {
-    "box": ("size",),
-    "sphere": ("radius",),
-    "cylinder": ("radius", "length"),
-    "capsule": ("radius", "length"),
-    "mesh": ("path", "scale"),
-}
-
-
-def _file_placement(entry: dict[str, Any]) -> pin.SE3:
-    position = entry.get("position", (0.0, 0.0, 0.0))
-    if "rpy" in entry and "quaternion" in entry:
-        raise InvalidWorldError("give either 'rpy' or 'quaternion', not both")
-    if "quaternion" in entry:
-        quat = _finite_array(entry["quaternion"], "'quaternion'")
-        norm = float(np.linalg.norm(quat)) if quat.shape == (4,) else 0.0
-        if abs(norm - 1.0) > 1e-3:
-            raise InvalidWorldError(
-                f"'quaternion' must be 4 numbers (x, y, z, w) of unit length, "
-                f"got {entry['quaternion']!r}"
-            )
-        x, y, z, w = quat / norm
-        return as_placement((position, pin.Quaternion(w, x, y, z).matrix()), "'position'")
-    rpy = _finite_array(entry.get("rpy", (0.0, 0.0, 0.0)), "'rpy'")
-    if rpy.shape != (3,):
-        raise InvalidWorldError(f"'rpy' must be 3 angles [rad], got {entry['rpy']!r}")
-    return as_placement((position, pin.rpy.rpyToMatrix(rpy)), "'position'")
-
-
-def _required(entry: dict[str, Any], field: str, kind: str) -> Any:
-    if field not in entry:
-        raise InvalidWorldError(f"a {kind} entry needs the field {field!r}")
-    return entry[field]
+        return {"name": self.name, **self.solid.to_dict()}
 
 
 def _obstacle_from_entry(entry: Any, folder: str) -> Obstacle:
     """One obstacle of a JSON file; mesh paths relative to ``folder``."""
-    if not isinstance(entry, dict):
-        raise InvalidWorldError(f"an obstacle entry must be a JSON object, got {entry!r}")
-    kind = entry.get("type")
-    if kind not in KINDS:
-        raise InvalidWorldError(f"unknown or missing 'type' {kind!r}; the types are {KINDS}")
-    allowed = _COMMON_FIELDS + _KIND_FIELDS[kind]
-    unknown = sorted(set(entry) - set(allowed))
-    if unknown:
-        raise InvalidWorldError(
-            f"unknown field(s) {', '.join(unknown)} for a {kind}; the fields are "
-            f"{', '.join(allowed)}"
-        )
-    name = _required(entry, "name", kind)
-    placement = _file_placement(entry)
-    path = None
-    if kind == "box":
-        size = _sizes(_required(entry, "size", kind))
-    elif kind == "sphere":
-        size = (_required(entry, "radius", kind),)
-    elif kind in ("cylinder", "capsule"):
-        size = (_required(entry, "radius", kind), _required(entry, "length", kind))
-    else:
-        raw = _required(entry, "path", kind)
-        if not isinstance(raw, str):
-            raise InvalidWorldError(f"a mesh 'path' must be a string, got {raw!r}")
-        path = os.path.join(folder, os.path.expanduser(raw))
-        size = _sizes(entry.get("scale", 1.0))
-    return Obstacle(name, kind, size, placement, path)
-
-
-def _primitive_of(geometry: coal.CollisionGeometry) -> tuple[str, tuple[float, ...]] | None:
-    if isinstance(geometry, coal.Box):
-        return "box", tuple(2.0 * geometry.halfSide)
-    if isinstance(geometry, coal.Sphere):
-        return "sphere", (geometry.radius,)
-    if isinstance(geometry, coal.Capsule):
-        return "capsule", (geometry.radius, 2.0 * geometry.halfLength)
-    if isinstance(geometry, coal.Cylinder):
-        return "cylinder", (geometry.radius, 2.0 * geometry.halfLength)
-    return None
+    cls = entry_class(entry, leading=("name",))
+    if "name" not in entry:
+        raise InvalidWorldError(f"a {cls.kind} entry needs the field 'name'")
+    placement = placement_from_entry(entry)
+    size, path = cls.size_from_entry(entry, folder)
+    return Obstacle(entry["name"], cls.kind, size, placement, path)
 
 
 class World:
@@ -403,7 +193,7 @@ class World:
 
     def add_box(self, name: str, size: Sequence[float], placement: Any = None) -> Obstacle:
         """Add a box of full edge lengths ``size`` = (x, y, z) [m], centred on its placement."""
-        return self.add(Obstacle(name, "box", _sizes(size), placement))
+        return self.add(Obstacle(name, "box", size_tuple(size), placement))
 
     def add_sphere(self, name: str, radius: float, placement: Any = None) -> Obstacle:
         """Add a sphere of ``radius`` [m] centred on its placement."""
@@ -428,7 +218,7 @@ class World:
 
         A relative ``path`` is taken from the current folder and stored absolute.
         """
-        size = _sizes(scale)
+        size = size_tuple(scale)
         return self.add(Obstacle(name, "mesh", size, placement, os.fspath(path)))
 
     def remove(self, name: str) -> None:
@@ -492,13 +282,8 @@ class World:
         base = as_placement(placement, "world placement")
         objects = []
         for obstacle in self._obstacles.values():
-            obj = pin.GeometryObject(
-                f"world/{obstacle.name}", 0, 0, base * obstacle.placement, obstacle.shape()
-            )
+            obj = obstacle.solid.geometry_object(f"world/{obstacle.name}", base)
             obj.meshColor = np.array(OBSTACLE_COLOR)
-            if obstacle.kind == "mesh":
-                obj.meshPath = str(obstacle.path)
-                obj.meshScale = obstacle.mesh_scale
             objects.append(obj)
         return objects
 
@@ -608,9 +393,11 @@ class World:
             link = model.frames[obj.parentFrame].name
             name = f"{link}/{counts.get(link, 0)}"
             counts[link] = counts.get(link, 0) + 1
-            primitive = _primitive_of(obj.geometry)
+            primitive = primitive_class(obj.geometry)
             if primitive is not None:
-                world.add(Obstacle(name, primitive[0], primitive[1], root * oMg))
+                world.add(
+                    Obstacle(name, primitive.kind, primitive.size_of(obj.geometry), root * oMg)
+                )
             elif isinstance(obj.geometry, coal.BVHModelBase) and obj.meshPath:
                 scale = np.asarray(obj.meshScale, dtype=float)
                 size = (scale[0],) if np.all(scale == scale[0]) else tuple(scale)

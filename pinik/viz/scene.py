@@ -34,12 +34,13 @@ import umsgpack
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import (
     applyScalingOnHomegeneousTransform,
-    createCapsule,
     loadMesh,
     loadPrimitive,
 )
 
-from pinik.collision.world import OBSTACLE_COLOR, Obstacle, World, as_placement
+from pinik.collision.placement import as_placement
+from pinik.collision.shapes import Solid
+from pinik.collision.world import OBSTACLE_COLOR, World
 from pinik.core.errors import InvalidArgumentError
 from pinik.viz.recorder import RecordingWindow
 
@@ -62,12 +63,6 @@ TABLE_COLOR = 0xC8B49A
 CONTACT_COLOR = (0.9, 0.05, 0.05, 1.0)
 """RGBA of a link whose collision shapes are in contact (``show_collisions=True``)."""
 
-_MESH_LOADERS = {
-    ".stl": g.StlMeshGeometry.from_file,
-    ".obj": g.ObjMeshGeometry.from_file,
-    ".dae": g.DaeMeshGeometry.from_file,
-}
-
 
 def _hex(rgba) -> int:
     r, gg, b = (int(round(255 * c)) for c in rgba[:3])
@@ -85,27 +80,6 @@ def _matrix(placement) -> np.ndarray:
     M = np.eye(4)
     M[:3, 3] = placement
     return M
-
-
-_Y_TO_Z = tf.rotation_matrix(np.pi / 2, [1, 0, 0])
-"""meshcat's cylinders run along y; this turns their axis onto z."""
-
-
-def _obstacle_geometry(obstacle: Obstacle) -> tuple[g.Geometry, np.ndarray]:
-    """The meshcat geometry of an obstacle and the transform from the obstacle's frame to it."""
-    kind, size = obstacle.kind, obstacle.size
-    if kind == "box":
-        return g.Box(list(size)), np.eye(4)
-    if kind == "sphere":
-        return g.Sphere(size[0]), np.eye(4)
-    if kind == "cylinder":
-        return g.Cylinder(size[1], size[0]), _Y_TO_Z
-    if kind == "capsule":  # Pinocchio's capsule mesh, along z like coal's
-        return createCapsule(size[1], size[0]), np.eye(4)
-    loader = _MESH_LOADERS.get(Path(str(obstacle.path)).suffix.lower())
-    if loader is None:  # a format meshcat cannot read: the triangles coal loaded
-        return loadMesh(obstacle.shape()), np.eye(4)
-    return loader(str(obstacle.path)), np.diag([*obstacle.mesh_scale, 1.0])
 
 
 def _is_dae(obj: pin.GeometryObject) -> bool:
@@ -729,7 +703,7 @@ class Scene:
         names = []
         for obstacle in world:
             node = f"world/{obstacle.name}"
-            geometry, local = _obstacle_geometry(obstacle)
+            geometry, local = obstacle.solid.drawing()
             self.vis[node].set_object(geometry, _material(color, float(opacity)))
             self.vis[node].set_transform(base @ obstacle.placement.homogeneous @ local)
             names.append(node)
@@ -772,21 +746,32 @@ class Scene:
         self.vis[name].set_transform(_matrix(np.asarray(position, dtype=float)))
 
     def add_shape(
-        self, name: str, shape, color=(0.9, 0.8, 0.2, 1.0), placement: pin.SE3 | None = None
+        self,
+        name: str,
+        shape: Solid,
+        color=(0.9, 0.8, 0.2, 1.0),
+        placement: pin.SE3 | None = None,
+        opacity: float = 1.0,
     ) -> None:
-        """Draw a pinik Box, Cylinder or Sphere (at ``placement``, default its own)."""
-        from pinik.collision.shapes import Box, Cylinder, Sphere
+        """Draw a shape of :mod:`pinik.collision.shapes` (a grasp object such as a pinik Box).
 
-        M = shape.placement if placement is None else placement
-        if isinstance(shape, Cylinder):
-            self.add_cylinder(name, shape.radius, shape.length, M, color)
-        elif isinstance(shape, Box):
-            self.add_box(name, shape.size, M, color)
-        elif isinstance(shape, Sphere):
-            self.vis[name].set_object(g.Sphere(shape.radius), _material(color))
-            self.vis[name].set_transform(M.homogeneous)
-        else:
+        Args:
+            name: the node's name.
+            shape: a :class:`~pinik.collision.shapes.Solid` (Box, Cylinder, Sphere,
+                Capsule, Mesh); its :meth:`~pinik.collision.shapes.Solid.drawing` is drawn.
+            color: RGBA tuple or 0xRRGGBB.
+            placement: where to draw it in the scene (default the shape's own placement).
+            opacity: 0 (invisible) to 1 (opaque).
+
+        Raises:
+            InvalidArgumentError: ``shape`` is not a shape of :mod:`pinik.collision.shapes`.
+        """
+        if not isinstance(shape, Solid):
             raise InvalidArgumentError(f"cannot draw {type(shape).__name__}")
+        M = shape.placement if placement is None else placement
+        geometry, local = shape.drawing()
+        self.vis[name].set_object(geometry, _material(color, float(opacity)))
+        self.vis[name].set_transform(M.homogeneous @ local)
 
     def add_line(self, name: str, points, color=LIFT_COLOR) -> None:
         """A polyline through ``points`` (n × 3) [m]."""
