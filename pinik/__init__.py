@@ -10,6 +10,7 @@ from pinik.batch.many import grasp_many, track_many
 from pinik.batch.solve import BatchResult, ErrorResult, solve_many
 from pinik.collision.shapes import Box, Cylinder, Sphere
 from pinik.collision.world import Obstacle, World
+from pinik.core.box import Box as SearchBox
 from pinik.core.errors import (
     CheckpointMismatchError,
     FrameNotFoundError,
@@ -113,5 +114,6 @@ __all__ = [
     "UnsupportedJointError",
     "load_robot",
     "Obstacle",
+    "SearchBox",
     "World",
 ]

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pinik.collision.hand import self_collision_pairs
+from pinik.collision.selfpairs import moving_pairs
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "scripts" / "make_hands.py"
@@ -253,11 +253,11 @@ def test_other_joint_signs(hand):
 def _collision_model(model, path: Path):
     """Collision geometry with the pairs pinik's checker looks at (all but adjacent links).
 
-    The pair filter is the library's (:func:`pinik.collision.hand.self_collision_pairs`);
+    The pair filter is the library's (:func:`pinik.collision.selfpairs.moving_pairs`);
     tests/test_collision.py checks it against one written from the URDF's link tree.
     """
     geom = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.COLLISION)
-    for first, second in self_collision_pairs(model, geom):
+    for first, second in moving_pairs(model, geom):
         geom.addCollisionPair(pin.CollisionPair(first, second))
     return geom
 

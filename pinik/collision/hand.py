@@ -1,12 +1,15 @@
 """Collision checks of a hand (finger–finger, finger–palm) and of a hand against a grasped object.
 
 The hand's collision geometry comes from its URDF through Pinocchio's
-GeometryModel; coal does the geometry. Pairs of geometries on adjacent links (one
-hangs from the other, links without geometry skipped) always touch and are not
-checked. A pair is a collision when the two shapes overlap by more than
-``tolerance``: fingertips are meant to touch the object, and neighbouring fingers
-may brush each other. Collision queries use coal's security margin (negative:
-allowed overlap), so a yes/no check does not compute distances.
+GeometryModel; coal does the geometry. The pairs checked are those of
+:func:`pinik.collision.selfpairs.moving_pairs`, the rule a robot's computed
+self-collision pairs start from too: two geometries on one joint never move
+against each other, and geometries on adjacent links (one hangs from the other,
+links without geometry skipped) always touch; neither is checked. A pair is a
+collision when the two shapes overlap by more than ``tolerance``: fingertips are
+meant to touch the object, and neighbouring fingers may brush each other.
+Collision queries use coal's security margin (negative: allowed overlap), so a
+yes/no check does not compute distances.
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ from dataclasses import dataclass
 import coal
 import numpy as np
 import pinocchio as pin
+
+from pinik.collision.selfpairs import moving_pairs
 
 CONTACT_TOLERANCE = 1e-3
 """Allowed overlap of two shapes before it counts as a collision [m]."""
@@ -63,37 +68,6 @@ class Proximity:
     joint1: int = 0
     joint2: int = 0
     on_object: bool = False
-
-
-def _geometric_parent(model: pin.Model, joint: int, with_geometry: set[int]) -> int:
-    parent = model.parents[joint]
-    while parent != 0 and parent not in with_geometry:
-        parent = model.parents[parent]
-    return parent
-
-
-def self_collision_pairs(model: pin.Model, geometry: pin.GeometryModel) -> list[tuple[int, int]]:
-    """The pairs of geometries a self-collision check looks at, as (first, second) indices.
-
-    Every pair except two shapes on the same joint and shapes on adjacent joints
-    (one hangs from the other, joints without geometry skipped): those always touch.
-    """
-    objs = geometry.geometryObjects
-    joints = [int(o.parentJoint) for o in objs]
-    with_geometry = set(joints)
-    pairs = []
-    for a in range(len(objs)):
-        for b in range(a + 1, len(objs)):
-            ja, jb = joints[a], joints[b]
-            if ja == jb:
-                continue
-            if (
-                _geometric_parent(model, ja, with_geometry) == jb
-                or _geometric_parent(model, jb, with_geometry) == ja
-            ):
-                continue
-            pairs.append((a, b))
-    return pairs
 
 
 def cold_start(data: pin.GeometryData) -> None:
@@ -174,7 +148,7 @@ class HandCollisions:
         self.data = model.createData()
         self.tolerance = tolerance
         geom = pin.GeometryModel(geometry)
-        for a, b in self_collision_pairs(model, geom):
+        for a, b in moving_pairs(model, geom):
             geom.addCollisionPair(pin.CollisionPair(a, b))
         self.hand_geoms = len(geom.geometryObjects)
         self._hand = _Scene(geom)

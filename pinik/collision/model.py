@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import coal
 import numpy as np
@@ -111,22 +112,67 @@ def convex_shape(shape: coal.CollisionGeometry) -> coal.CollisionGeometry:
     return copy.convex
 
 
+class _Kept:
+    """At most ``size`` values by key, the least recently used dropped first.
+
+    A key holds ``id``s of objects; each value is kept with those objects (so that
+    no new object can take a kept id) and with a ``stamp`` of the inputs that can
+    change (a value is used again only while its stamp is equal).
+    """
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self._items: OrderedDict[tuple, tuple[tuple, tuple, Any]] = OrderedDict()
+
+    def get(self, key: tuple, stamp: tuple = ()) -> Any:
+        """The value kept for ``key`` and ``stamp``, or None."""
+        kept = self._items.get(key)
+        if kept is None or kept[1] != stamp:
+            return None
+        self._items.move_to_end(key)
+        return kept[2]
+
+    def put(self, key: tuple, owners: tuple, stamp: tuple, value: Any) -> None:
+        """Keep ``value`` for ``key`` (whose ids are those of ``owners``) and ``stamp``."""
+        self._items[key] = (owners, stamp, value)
+        self._items.move_to_end(key)
+        while len(self._items) > self.size:
+            self._items.popitem(last=False)
+
+    def clear(self) -> None:
+        """Forget every kept value."""
+        self._items.clear()
+
+
+KEPT_HULLS = 64
+"""How many geometry models' convex hulls :func:`convex_shapes` keeps."""
+
+KEPT_MODELS = 16
+"""How many collision models :func:`collision_model` keeps."""
+
+_HULLS = _Kept(KEPT_HULLS)
+"""Convex hulls by geometry model (key: its id; the model is kept with them).
+
+A module-level cache because its owner, the robot whose geometry this is, lives
+in a layer above this one (:mod:`pinik.model`): the collision layer knows a
+robot only through :class:`RobotGeometry` and keeps nothing in it. A robot's
+geometry model is made once and not changed after, so its identity names every
+input of its hulls.
+"""
+
+
 def convex_shapes(geometry: pin.GeometryModel) -> list[coal.CollisionGeometry]:
     """:func:`convex_shape` of every shape of ``geometry``, made once per geometry model.
 
-    The models of one robot with many worlds share its hulls.
+    The models of one robot with many worlds share its hulls (the last
+    :data:`KEPT_HULLS` geometry models' hulls are kept).
     """
-    kept = _HULLS.get(id(geometry))
-    if kept is not None and kept[0] is geometry:
-        return kept[1]
+    kept = _HULLS.get((id(geometry),))
+    if kept is not None:
+        return kept
     made = [convex_shape(o.geometry) for o in geometry.geometryObjects]
-    if len(_HULLS) > 64:
-        _HULLS.clear()
-    _HULLS[id(geometry)] = (geometry, made)
+    _HULLS.put((id(geometry),), (geometry,), (), made)
     return made
-
-
-_HULLS: dict[int, tuple[pin.GeometryModel, list[coal.CollisionGeometry]]] = {}
 
 
 def link_capsules(robot: RobotGeometry, radius: float) -> pin.GeometryModel:
@@ -364,23 +410,30 @@ class CollisionModel:
         return grad
 
 
-_MODELS: dict[tuple[int, int, bool], tuple[RobotGeometry, World | None, tuple, CollisionModel]] = {}
+_MODELS = _Kept(KEPT_MODELS)
+"""Collision models by (robot, world, self_collision), while the world holds the same obstacles.
+
+Module-level for the reason of :data:`_HULLS` (a robot, their owner, is above this
+layer). The key holds the ids of the robot and the world (both kept with the
+model) and the self-collision switch; the stamp is the world's obstacles
+(obstacles are immutable, so equal obstacles are the same geometry). The rest a
+model reads of a robot (its geometry, base placement and self-collision pairs)
+is fixed when the robot is made.
+"""
 
 
 def collision_model(
     robot: RobotGeometry, world: World | None = None, self_collision: bool = True
 ) -> CollisionModel:
-    """The :class:`CollisionModel` of ``robot`` and ``world`` (the last ones made are kept).
+    """The :class:`CollisionModel` of ``robot`` and ``world`` (the last :data:`KEPT_MODELS` kept).
 
     A kept model is used again while the world holds the same obstacles.
     """
     key = (id(robot), id(world), bool(self_collision))
     obstacles = () if world is None else world.obstacles
-    kept = _MODELS.get(key)
-    if kept is not None and kept[0] is robot and kept[1] is world and kept[2] == obstacles:
-        return kept[3]
+    kept = _MODELS.get(key, obstacles)
+    if kept is not None:
+        return kept
     made = CollisionModel(robot, world, self_collision)
-    if len(_MODELS) > 16:
-        _MODELS.clear()
-    _MODELS[key] = (robot, world, obstacles, made)
+    _MODELS.put(key, (robot, world), obstacles, made)
     return made
