@@ -399,9 +399,12 @@ def solve(
         preset: ``"precise"`` (default), ``"paper"`` or a :class:`~pinik.Settings`.
         seed: seed of the random search; the same seed gives the same result.
         time_limit: wall-clock budget [s]; the best answer so far is returned.
-        box: a :class:`pinik.core.box.Box` for searches inside part of the joint
-            space; default the whole box. (A (dof, 4) array of rows (lower, upper,
-            periodic, centre) is still accepted; it is deprecated.)
+        box: the search box, a :class:`pinik.SearchBox` (the class
+            :class:`pinik.core.box.Box`: bounds per joint coordinate), for searches
+            inside part of the joint space; default the whole box. Not
+            :class:`pinik.Box`, which is a grasp object (a shape). (A (dof, 4) array
+            of rows (lower, upper, periodic, centre) is still accepted; it is
+            deprecated.)
         start: optional configuration(s) (nq,) or (k, nq) to run local searches
             from before the global rounds: a solution near ``start`` is found
             first when one exists (useful when the robot's current configuration
