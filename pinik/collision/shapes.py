@@ -143,9 +143,9 @@ class Solid:
         return cls(placement, *size)
 
     @classmethod
-    def size_of(cls, geometry: coal.CollisionGeometry) -> tuple[float, ...]:
+    def size_of(cls, geometry: coal.CollisionGeometry) -> tuple[float, ...]:  # pragma: no cover
         """The size of a coal geometry of :attr:`coal_type` (a URDF's primitive)."""
-        return (float(geometry.radius),)
+        raise NotImplementedError
 
     def geometry(self) -> coal.CollisionGeometry:  # pragma: no cover - implemented by the shapes
         """A new coal geometry of the shape, in its own frame (place it with ``placement``)."""
@@ -342,6 +342,11 @@ class Sphere(Shape):
     def size(self) -> tuple[float, ...]:
         """``(radius,)`` [m]."""
         return (self.radius,)
+
+    @classmethod
+    def size_of(cls, geometry: coal.CollisionGeometry) -> tuple[float, ...]:
+        """The radius."""
+        return (float(geometry.radius),)
 
     def geometry(self) -> coal.CollisionGeometry:
         """The shape as coal's sphere."""
