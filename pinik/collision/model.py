@@ -238,6 +238,8 @@ class CollisionModel:
             copy.geometry = hull
             geometry.addGeometryObject(copy)
         self.robot_shapes = geometry.ngeoms
+        # obstacles are fixed to the universe: robot shapes fixed to it too are on the
+        # same body as every obstacle and, as in selfpairs.moving_pairs, not checked
         moving = [k for k, o in enumerate(geometry.geometryObjects) if o.parentJoint != 0]
         pairs: list[tuple[int, int]] = []
         if self_collision:
