@@ -2,8 +2,9 @@
 
 Each mutation is one exact text replacement in one source file, plus the tests
 that should catch it. For each, the repository is copied to a temporary folder
-(source and tests only, so the copy has no ``__pycache__`` and numba compiles
-afresh, into its own cache folder), the edit is applied (the old text must occur
+(source and tests only, so the copy has no ``__pycache__``; its numba cache
+folder is its own, seeded with this checkout's compiled kernels unless the
+mutation is in a kernel file), the edit is applied (the old text must occur
 exactly once, otherwise the mutation is STALE: the code changed and the snippet
 needs refreshing), and the selected tests run with ``pytest -x -q``. A failing
 run KILLS the mutation; a passing one means it SURVIVED: no test noticed the bug.
@@ -331,9 +332,26 @@ def _copy(root: Path, dest: Path) -> None:
         shutil.copy2(root / rel, target)
 
 
+def _seed_kernels(copy: Path, root: Path) -> None:
+    """Give the copy this checkout's compiled kernels when its kernel files are unchanged.
+
+    The kernels are kept under a key that hashes the text of every kernel file
+    (pinik/kernels/jit.py), so a mutation in a kernel file gets a key of its own
+    and compiles afresh; any other mutation runs on the kernels already compiled.
+    """
+    from pinik.kernels import jit
+
+    key = jit.package_key(copy / "pinik")
+    compiled = jit.cache_root() / f"kernels-{key}"
+    if key == jit.package_key(ROOT / "pinik") and compiled.is_dir():
+        shutil.copytree(compiled, root / f"kernels-{key}", dirs_exist_ok=True)
+
+
 def _pytest(copy: Path, tests: tuple[str, ...], timeout: float) -> tuple[int | None, str]:
     """Run the selection in ``copy``; (exit code or None on timeout, last output lines)."""
     env = dict(os.environ, PYTHONPATH=str(copy), NUMBA_CACHE_DIR=str(copy / ".numba-cache"))
+    env.pop("PINIK_KERNEL_CACHE", None)
+    _seed_kernels(copy, Path(env["NUMBA_CACHE_DIR"]) / "pinik")
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
     try:

@@ -232,6 +232,32 @@ class CollisionModel:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
+        geometry = self._hulls_and_obstacles(robot, source, world, self_collision)
+        self.geometry = geometry
+        self.geometry_data = geometry.createData()
+        cold_start(self.geometry_data)
+        for request in self.geometry_data.distanceRequests:
+            request.enable_signed_distance = True
+        self.first = np.array([p.first for p in geometry.collisionPairs], dtype=int)
+        self.second = np.array([p.second for p in geometry.collisionPairs], dtype=int)
+        self.joints = np.array([o.parentJoint for o in geometry.geometryObjects], dtype=int)
+        self.names = [o.name for o in geometry.geometryObjects]
+        self._centres, self._radii = bounding_spheres(geometry)
+        self._margin: float | None = None
+        self._world_centres = np.array(
+            [o.placement.act(c) for o, c in zip(geometry.geometryObjects, self._centres)]
+        ).reshape(-1, 3)
+        self._by_joint = self._spheres_by_joint()
+        self._boxes = self._obstacle_boxes()
+
+    def _hulls_and_obstacles(
+        self,
+        robot: RobotGeometry,
+        source: pin.GeometryModel,
+        world: World | None,
+        self_collision: bool,
+    ) -> pin.GeometryModel:
+        """The robot's convex hulls, then the world's obstacles, with the pairs to check."""
         geometry = pin.GeometryModel()
         for obj, hull in zip(source.geometryObjects, convex_shapes(source)):
             copy = pin.GeometryObject(obj)
@@ -250,45 +276,33 @@ class CollisionModel:
                 pairs += [(m, k) for m in moving]
         for a, b in pairs:
             geometry.addCollisionPair(pin.CollisionPair(a, b))
-        self.geometry = geometry
-        self.geometry_data = geometry.createData()
-        cold_start(self.geometry_data)
-        for request in self.geometry_data.distanceRequests:
-            request.enable_signed_distance = True
-        self.first = np.array([p.first for p in geometry.collisionPairs], dtype=int)
-        self.second = np.array([p.second for p in geometry.collisionPairs], dtype=int)
-        self.joints = np.array([o.parentJoint for o in geometry.geometryObjects], dtype=int)
-        self.names = [o.name for o in geometry.geometryObjects]
-        self._centres, self._radii = bounding_spheres(geometry)
-        self._margin: float | None = None
-        self._world_centres = np.array(
-            [o.placement.act(c) for o, c in zip(geometry.geometryObjects, self._centres)]
-        ).reshape(-1, 3)
-        # bounding-sphere centres of the robot's shapes in their joint's frame, by joint
-        self._by_joint = []
+        return geometry
+
+    def _spheres_by_joint(self) -> list[tuple[int, np.ndarray, np.ndarray]]:
+        """Bounding-sphere centres of the robot's shapes in their joint's frame, by joint."""
+        by_joint = []
+        objects = self.geometry.geometryObjects
         for joint in sorted(set(self.joints[: self.robot_shapes].tolist()) - {0}):
             shapes = np.flatnonzero(self.joints[: self.robot_shapes] == joint)
-            local = np.array(
-                [geometry.geometryObjects[int(k)].placement.act(self._centres[k]) for k in shapes]
-            )
-            self._by_joint.append((int(joint), shapes, local))
-        # obstacle boxes: the distance of a shape's bounding sphere to the box bounds its
-        # distance far better than the box's own sphere (a table's is a metre wide)
-        self._boxes = []
-        for b in range(self.robot_shapes, geometry.ngeoms):
-            shape = geometry.geometryObjects[b].geometry
-            if isinstance(shape, coal.Box):
-                M = geometry.geometryObjects[b].placement
+            local = np.array([objects[int(k)].placement.act(self._centres[k]) for k in shapes])
+            by_joint.append((int(joint), shapes, local))
+        return by_joint
+
+    def _obstacle_boxes(self) -> list[tuple]:
+        """Box obstacles with the pairs they are in, for the bound on a pair's distance.
+
+        The distance of a shape's bounding sphere to the box bounds its distance far
+        better than the box's own sphere (a table's is a metre wide).
+        """
+        boxes = []
+        for b in range(self.robot_shapes, self.geometry.ngeoms):
+            obstacle = self.geometry.geometryObjects[b]
+            if isinstance(obstacle.geometry, coal.Box):
+                M = obstacle.placement
                 ks = np.flatnonzero(self.second == b)
-                self._boxes.append(
-                    (
-                        ks,
-                        self.first[ks],
-                        M.rotation.copy(),
-                        M.translation.copy(),
-                        np.array(shape.halfSide),
-                    )
-                )
+                half = np.array(obstacle.geometry.halfSide)
+                boxes.append((ks, self.first[ks], M.rotation.copy(), M.translation.copy(), half))
+        return boxes
 
     @property
     def pairs(self) -> int:

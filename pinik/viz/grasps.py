@@ -363,18 +363,13 @@ def grasp_pngs(hand: Hand, result: GraspResult, obj: Shape | None = None) -> dic
 
 def _add_object(scene: Scene, obj: Shape, placement: pin.SE3) -> None:
     """The object, translucent so the virtual chain inside the grasp shows."""
-    from pinik.collision.shapes import Box, Cylinder, Sphere
+    from pinik.collision.shapes import Shape
 
-    if isinstance(obj, Cylinder):
-        scene.add_cylinder("object", obj.radius, obj.length, placement, OBJECT_COLOR, 0.45)
-    elif isinstance(obj, Box):
-        scene.add_box("object", obj.size, placement, OBJECT_COLOR, 0.45)
-    elif isinstance(obj, Sphere):
-        scene.add_sphere("object", obj.radius, placement.translation, OBJECT_COLOR, 0.45)
-    else:
+    if not isinstance(obj, Shape):
         raise InvalidArgumentError(
             f"cannot draw {type(obj).__name__}: use a pinik Box, Cylinder or Sphere"
         )
+    scene.add_shape("object", obj, OBJECT_COLOR, placement, 0.45)
 
 
 def _caption(hand: Hand, result: GraspResult, stages: list[GraspStage]) -> str:
