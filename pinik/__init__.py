@@ -39,8 +39,10 @@ from pinik.core.kinds import OrientationMetric, TargetKind
 from pinik.hands.goals import grasp_goals
 from pinik.hands.grasp import GraspResult, grasp
 from pinik.hands.hand import Hand, load_hand
+from pinik.ik.options import CollisionOptions, SolveOptions
+from pinik.ik.result import IKResult, Solution
 from pinik.ik.settings import PRESETS, Settings
-from pinik.ik.solve import IKResult, Solution, solve
+from pinik.ik.solve import solve
 from pinik.ik.targets import Target, Targets
 from pinik.ik.targetset import TargetError, TargetSet
 from pinik.model.robot import Robot, load_robot
@@ -61,6 +63,7 @@ __all__ = [
     "reachability",
     "solve_many",
     "Box",
+    "CollisionOptions",
     "Cylinder",
     "GraspResult",
     "Hand",
@@ -84,6 +87,7 @@ __all__ = [
     "PRESETS",
     "Settings",
     "Solution",
+    "SolveOptions",
     "Target",
     "TargetKind",
     "solve",

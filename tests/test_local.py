@@ -8,7 +8,7 @@ import pinik
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
 from pinik.ik.settings import resolve_settings
-from pinik.ik.solve import mode_options
+from pinik.ik.options import mode_options
 from pinik.ik.targets import objective
 from pinik.search.minimize import minimize
 

@@ -10,7 +10,7 @@ import pinik
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
 from pinik.ik.settings import resolve_settings
-from pinik.ik.solve import search_options
+from pinik.ik.options import search_options
 from pinik.search.minimize import minimize
 
 # the property test (solve(FK(q)) on random configurations) is tests/test_properties.py
@@ -113,7 +113,7 @@ def test_compiled_first_solution_equals_generic_search(ur5, kinova, paper_arm):
 
 def test_single_solve_equals_the_generic_search_packaged(ur5, kinova):
     """solve()'s direct path for one solution gives what minimize() + assemble() give."""
-    from pinik.ik.solve import assemble
+    from pinik.ik.result import assemble
 
     rng = np.random.default_rng(21)
     for r in (ur5, kinova):
@@ -307,7 +307,7 @@ def test_compiled_all_solutions_minima_are_solutions_apart(ur5):
 
 def test_solve_all_solutions_equals_the_generic_search_packaged(ur5, kinova, paper_arm):
     """solve(all_solutions=True) gives what minimize() + assemble() give: the same q, exactly."""
-    from pinik.ik.solve import assemble
+    from pinik.ik.result import assemble
 
     rng = np.random.default_rng(17)
     cases = [

@@ -15,7 +15,7 @@ from pinik.cli.main import main
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
 from pinik.ik.settings import resolve_settings
-from pinik.ik.solve import mode_options
+from pinik.ik.options import mode_options
 from pinik.search.minimize import minimize
 from pinik.viz import (
     CONTACT_COLOR,

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pinik.ik.solve import IKResult, Solution
+from pinik.ik.result import IKResult, Solution
 from pinik.ik.targets import Target, as_target
 from pinik.model.robot import Robot
 from pinik.search.minimize import SearchStats

@@ -32,7 +32,7 @@ import os
 import sys
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -45,16 +45,11 @@ from pinik.core.checks import check_count, check_flag, check_seed
 from pinik.core.errors import InvalidArgumentError, PinikError
 from pinik.core.progress import Progress
 from pinik.ik.local import kernel_options, no_hints, search_arguments
+from pinik.ik.options import SolveOptions, mode_options
+from pinik.ik.problems import check_target
+from pinik.ik.result import IKResult
 from pinik.ik.settings import Settings
-from pinik.ik.solve import (
-    SETTINGS_OPTIONS,
-    CheckedOptions,
-    IKResult,
-    check_solve_options,
-    check_target,
-    mode_options,
-    solve,
-)
+from pinik.ik.solve import SETTINGS_OPTIONS, CheckedOptions, check_solve_options, solve
 from pinik.ik.targets import Target, Targets
 from pinik.model.robot import Robot
 from pinik.parallel.pool import IN_FLIGHT, Pool, Slots, run_chunks, slot_arrays
@@ -116,10 +111,11 @@ def solve_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, options: dic
     collision checking, a box or start configurations.
     """
     targets = Targets(goals)
+    common = SolveOptions.of(**options)  # checked before the batch began
     out: list[IKResult | str] = []
     for i in range(len(targets)):
         try:
-            out.append(solve(robot, targets[i], seed=int(seeds[i]), **options))
+            out.append(solve(robot, targets[i], options=replace(common, seed=int(seeds[i]))))
         except Exception as exc:  # keep the batch going; the answer says what happened
             out.append(f"{type(exc).__name__}: {exc}")
     return pack(out, robot.nq)

@@ -27,8 +27,10 @@ free configuration nearest it.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -182,6 +184,8 @@ class CollisionProblem(ChainProblem):
         repairs: repairs run.
     """
 
+    compiled = False  # the end points are checked in Python: only minimize runs it
+
     def __init__(
         self,
         robot: Robot,
@@ -201,10 +205,21 @@ class CollisionProblem(ChainProblem):
         self.collided = 0
         self.repairs = 0
         self.successes = 0
-        # a repair slides along the target's solution set: with no more joints than the
-        # target constrains, solutions are isolated and there is nowhere to slide
-        self.redundant = robot.dof > self.rank
         self._colliding = np.empty((0, self.box.dim))  # distinct end points left in collision
+
+    @functools.cached_property
+    def redundant(self) -> bool:
+        """The robot has more joints than the target constrains.
+
+        A repair slides along the target's solution set: without joints to spare,
+        solutions are isolated and there is nowhere to slide.
+        """
+        return self.robot.dof > self.rank
+
+    @property
+    def stop_check(self) -> Callable[[], str | None]:  # type: ignore[override]
+        """:meth:`exhausted`: the search stops when every solution found collides."""
+        return self.exhausted
 
     @property
     def colliding(self) -> np.ndarray:

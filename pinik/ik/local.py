@@ -4,7 +4,9 @@
 :func:`pinik.search.minimize.minimize` needs; its objective and its local searches
 (Levenberg-Marquardt on the target's residual, ``½‖e(θ)‖²``) are the compiled
 kernels of :mod:`pinik.kernels`, on the chain read off the Pinocchio model.
-:func:`nearest_solution` slides a solution of a redundant target towards a
+Its hooks (:meth:`ChainProblem.quick_answer`, :meth:`ChainProblem.package`, ...) are
+the steps of :func:`pinik.ik.problems.run` that the other problems (target sets,
+collision checks) change. :func:`nearest_solution` slides a solution of a redundant target towards a
 reference configuration.
 """
 
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -19,10 +22,19 @@ from pinik import kernels
 from pinik.core.box import Box
 from pinik.core.checks import check_box
 from pinik.core.stream import Stream
+from pinik.ik.options import SolveOptions, mode_options
+from pinik.ik.result import IKResult, Solution, assemble
 from pinik.ik.settings import Settings
 from pinik.ik.targets import Target
 from pinik.model.robot import Robot
-from pinik.search.minimize import LocalRuns, Minimum, SearchOptions, SearchResult, default_samples
+from pinik.search.minimize import (
+    LocalRuns,
+    Minimum,
+    SearchOptions,
+    SearchResult,
+    SearchStats,
+    default_samples,
+)
 
 
 @functools.lru_cache(maxsize=64)
@@ -141,8 +153,15 @@ class ChainProblem:
 
     Attributes:
         box: the search box.
-        kernel: the compiled kernels' view of the problem (:class:`pinik.kernels.Kernel`).
+        kernel: the compiled kernels' view of the problem (:class:`pinik.kernels.Kernel`),
+            made when first read.
+        compiled: the compiled searches run this problem (:meth:`first_solution`,
+            :meth:`all_solutions`); else only :func:`~pinik.search.minimize.minimize` does.
+        stop_check: a function the search asks after each round whether to stop, or None.
     """
+
+    compiled: bool = True
+    stop_check: Callable[[], str | None] | None = None
 
     def __init__(
         self,
@@ -154,8 +173,13 @@ class ChainProblem:
         self.robot = robot
         self.target = target
         self.settings = settings
-        box_array = self._search_box(box)
-        self.kernel = kernels.kernel(robot.chain, target.goal, kernel_options(settings), box_array)
+        self.box_array = self._search_box(box)
+
+    @functools.cached_property
+    def kernel(self) -> kernels.Kernel:
+        """The compiled kernels' view of the problem (made once, when first read)."""
+        options = kernel_options(self.settings)
+        return kernels.kernel(self.robot.chain, self.target.goal, options, self.box_array)
 
     def _search_box(self, box: Box | np.ndarray | None) -> np.ndarray | None:
         """Set :attr:`box` from ``box`` (checked and cut at the joint limits); its kernel array.
@@ -175,6 +199,28 @@ class ChainProblem:
         else:
             self.box = Box.from_array(box_array)
         return box_array
+
+    def plain_answer(self, stream: Stream, options: SolveOptions, began: float) -> IKResult:
+        """The compiled first-solution search's answer over the whole joint box, packaged."""
+        return first_answer(self.robot, self.target, self.settings, stream, began)
+
+    def quick_answer(self, stream: Stream, options: SolveOptions, began: float) -> IKResult | None:
+        """The answer of a whole search without the general pipeline, or None.
+
+        Asked when :attr:`~pinik.ik.options.SolveOptions.whole_search`; for a
+        chain, :meth:`plain_answer`.
+        """
+        return self.plain_answer(stream, options, began)
+
+    def package(self, found: SearchResult, options: SolveOptions, began: float) -> IKResult:
+        """The search's result as the answer of a solve (:func:`pinik.ik.result.assemble`)."""
+        return assemble(
+            self.robot, self.target, self.settings, found, options.max_solutions, began=began
+        )
+
+    def measured(self, result: IKResult, began: float) -> IKResult:
+        """``result`` with what this problem measures on its own added (a chain: nothing)."""
+        return result
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
         """The paper's objective (with the repulsion r from ``known``) at each row of ``x``."""
@@ -334,3 +380,62 @@ def nearest_solution(
     if runs.success[0] and np.linalg.norm(box.delta(x_final, ref)) < start_dist:
         return x_final
     return np.array(theta, dtype=float)
+
+
+_FIRST_SEARCHES: dict[tuple[int, int], tuple[object, Settings, kernels.FirstSearch]] = {}
+
+
+def first_search(robot: Robot, settings: Settings) -> kernels.FirstSearch:
+    """The compiled first-solution search of ``robot``'s whole joint box under ``settings``.
+
+    The last one made for each robot and settings object is kept (settings from
+    :func:`pinik.ik.settings.resolve_settings` are shared objects), so a run of
+    single solves builds its search once.
+    """
+    key = (id(robot.chain), id(settings))
+    kept = _FIRST_SEARCHES.get(key)
+    if kept is not None and kept[0] is robot.chain and kept[1] is settings:
+        return kept[2]
+    problem = ChainProblem(robot, Target.position(np.zeros(3)), settings)
+    options = mode_options(settings, True)
+    made = kernels.FirstSearch(problem.kernel, search_arguments(problem.box, options))
+    if len(_FIRST_SEARCHES) > 64:
+        _FIRST_SEARCHES.clear()
+    _FIRST_SEARCHES[key] = (robot.chain, settings, made)
+    return made
+
+
+def first_answer(
+    robot: Robot, target: Target, settings: Settings, stream: Stream, began: float
+) -> IKResult:
+    """:func:`pinik.solve` for one solution over the whole joint box, without a time limit.
+
+    The same answer as :func:`pinik.ik.result.assemble` of :meth:`ChainProblem.first_solution`
+    (the tests hold them to each other), made without the intermediate search
+    result when the search found a solution.
+    """
+    search = first_search(robot, settings)
+    found = search(target.goal, stream.state)
+    if not (
+        found.found
+        and found.x is not None
+        and found.position_error <= settings.tolerance
+        and found.orientation_error <= settings.orientation_tolerance
+    ):
+        result = first_result(found, search.arguments, time.perf_counter() - began)
+        return assemble(robot, target, settings, result, began=began)
+    q = robot.q_from_theta(found.x)
+    angles = robot.angles_of_theta(found.x)
+    solution = Solution(
+        q, found.position_error, found.orientation_error, found.f, True, angles=angles
+    )
+    stats = SearchStats(
+        found.rounds,
+        found.rounds * search.arguments.samples_per_round,
+        found.local_searches,
+        found.successes,
+        "first_solution",
+        time.perf_counter() - began,
+        1,
+    )
+    return IKResult(True, solution, (solution,), target, stats)

@@ -14,8 +14,11 @@ term must meet the tolerances; a result reports each term's errors
 
 from __future__ import annotations
 
+import functools
+import time
+import weakref
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -23,12 +26,15 @@ import pinocchio as pin
 from pinik import kernels
 from pinik.core.box import Box
 from pinik.core.errors import FrameNotFoundError, InvalidArgumentError, InvalidTargetError
+from pinik.core.stream import Stream
 from pinik.ik.collisionproblem import CollisionProblem
-from pinik.ik.local import ChainProblem, kernel_options
+from pinik.ik.local import ChainProblem, kernel_options, search_arguments
+from pinik.ik.options import SolveOptions
+from pinik.ik.result import IKResult, Solution, assemble
 from pinik.ik.settings import Settings
 from pinik.ik.targets import Target, as_target, is_pose_pair, rotation_part
 from pinik.model.robot import Robot
-from pinik.search.minimize import LocalRuns
+from pinik.search.minimize import LocalRuns, Minimum, SearchOptions, SearchResult
 
 
 @dataclass(frozen=True)
@@ -168,7 +174,9 @@ class TargetSet:
         relative target, one.
         """
         key = tuple((t.frame, t.relative_to) for t in self.targets)
-        kept = robot.__dict__.setdefault("_set_groups", {})
+        kept = _GROUPS.get(robot)
+        if kept is None:
+            kept = _GROUPS[robot] = {}
         if key not in kept:
             kept[key] = self._groups(robot)
         return kept[key]
@@ -210,6 +218,11 @@ class TargetSet:
         return f"TargetSet({', '.join(self.names)})"
 
 
+_GROUPS: weakref.WeakKeyDictionary[Robot, dict[tuple, list]] = weakref.WeakKeyDictionary()
+"""Each robot's target-set parts (:meth:`TargetSet.groups`), by the sets' frames; a robot's
+entry goes with the robot."""
+
+
 class SetProblem(ChainProblem):
     """A robot, a target set and settings as the global search's box and function.
 
@@ -223,9 +236,19 @@ class SetProblem(ChainProblem):
     ) -> None:
         self.robot = robot
         self.target = targets  # type: ignore[assignment]  # the set, not one target
+        self.targets = targets
         self.settings = settings
-        self.set_kernel = targets.kernel(robot, settings, self._search_box(box))
-        self.kernel = self.set_kernel  # the searches read either kind
+        self.box_array = self._search_box(box)
+
+    @functools.cached_property
+    def kernel(self) -> kernels.SetKernel:  # type: ignore[override]
+        """The set's compiled kernels (the searches read either kind; made when first read)."""
+        return self.targets.kernel(self.robot, self.settings, self.box_array)
+
+    @property
+    def set_kernel(self) -> kernels.SetKernel:
+        """The set's compiled kernels (:attr:`kernel`)."""
+        return self.kernel
 
     @property
     def curves(self) -> bool:
@@ -261,6 +284,133 @@ class SetProblem(ChainProblem):
         f = float(self.objective(x[None], np.empty((0, x.shape[0])))[0])
         return LocalRuns(x[None].copy(), np.array([f]), np.array([ok]), np.array([[perr, oerr]]))
 
+    # ------------------------------------------------- the steps of a solve that sets change
+    def plain_answer(self, stream: Stream, options: SolveOptions, began: float) -> IKResult:
+        """The compiled first-solution search of the whole set, packaged (no term errors)."""
+        found = self.first_solution(stream, options.search)
+        return assemble(self.robot, self.targets, self.settings, found)  # type: ignore[arg-type]
+
+    def quick_answer(self, stream: Stream, options: SolveOptions, began: float) -> IKResult | None:
+        """A set whose parts share no joint, searched part by part (:meth:`first_by_parts`).
+
+        None for a set of one part: the general pipeline searches it whole.
+        """
+        groups = self.targets.groups(self.robot)
+        if len(groups) < 2:
+            return None
+        found, measured = self.first_by_parts(options.search, stream, groups)
+        if not any(m.success for m in found.minima) and found.closest is not None:
+            found, measured = self.polish_closest(found), None
+        return self.packaged(found, options.max_solutions, began, measured)
+
+    def package(self, found: SearchResult, options: SolveOptions, began: float) -> IKResult:
+        """The search's result, every solution carrying its terms' errors.
+
+        When nothing was reached (and time is left) the closest configuration is
+        polished first (:meth:`polish_closest`).
+        """
+        deadline = options.search_deadline(began)
+        late = deadline is not None and time.perf_counter() > deadline
+        if not any(m.success for m in found.minima) and found.closest is not None and not late:
+            found = self.polish_closest(found)
+        return self.packaged(found, options.max_solutions, began)
+
+    def measured(self, result: IKResult, began: float) -> IKResult:
+        """``result`` with every solution's (and the best's) term errors measured with Pinocchio."""
+        solutions = tuple(self.with_errors(s) for s in result.solutions)
+        best = solutions[0] if result.reached else self.with_errors(result.best)
+        stats = result.stats._replace(elapsed=time.perf_counter() - began)
+        return replace(result, best=best, solutions=solutions, stats=stats)
+
+    def with_errors(self, solution: Solution) -> Solution:
+        """``solution`` with its terms' errors (Pinocchio's FK); reached only if every term is."""
+        errors = self.targets.target_errors(self.robot, solution.q, self.settings)
+        reached = solution.reached and all(e.reached for e in errors)
+        return replace(solution, target_errors=errors, reached=reached)
+
+    def packaged(
+        self,
+        found: SearchResult,
+        max_solutions: int | None,
+        began: float,
+        measured: list | None = None,
+    ) -> IKResult:
+        """The search's result as an IKResult whose solutions carry every term's errors.
+
+        The errors are measured with Pinocchio, or, with ``measured`` (each term's
+        errors at the one solution, as its part's compiled chain measured them at the
+        end of its local search), taken from there.
+        """
+        tset, settings = self.targets, self.settings
+        result = assemble(self.robot, tset, settings, found, max_solutions)  # type: ignore[arg-type]
+        if measured is None or len(result.solutions) != 1:
+            return self.measured(result, began)
+        tol_p, tol_o = settings.tolerance, settings.orientation_tolerance
+        errors = tuple(
+            TargetError(name, pe, oe, pe <= tol_p and oe <= tol_o)
+            for name, (pe, oe) in zip(tset.names, measured)
+        )
+        solution = replace(result.best, target_errors=errors)
+        stats = result.stats._replace(elapsed=time.perf_counter() - began)
+        return replace(result, best=solution, solutions=(solution,), stats=stats)
+
+    def first_by_parts(
+        self, options: SearchOptions, stream: Stream, groups: list
+    ) -> tuple[SearchResult, list | None]:
+        """The first solution of a set whose parts share no joint: each part on its own joints.
+
+        Two arms on a fixed torso are two searches of 7 joints rather than one of 14:
+        each part's search and local searches run over its own degrees of freedom
+        only (the same compiled search, on the part's chains). The joints no term
+        moves keep their neutral values. The answer is reached when every part is.
+        Also returns each term's (position, orientation) errors when every part is
+        one term (the chain's measure at the end of its local search), else None.
+        """
+        robot = self.robot
+        parts = _Parts(robot.theta_from_q(robot.neutral()), len(self.targets.targets))
+        began = time.perf_counter()
+        for terms, cols in groups:
+            box, template = part_kernel(robot, self.targets.part(terms), cols, self.settings)
+            goals = [self.targets.targets[i].goal for i in terms]
+            single = isinstance(template, kernels.Kernel)  # one term on one frame: a chain's
+            k = template._replace(goal=np.array(goals[0] if single else goals, dtype=float))
+            search = search_arguments(box, options)
+            got = kernels.first_solution(k, search, stream.state, np.empty((0, box.dim)))
+            parts.add(terms, cols, got, search.samples_per_round)
+        return parts.result(time.perf_counter() - began)
+
+    def polish_closest(self, found: SearchResult) -> SearchResult:
+        """The search's result with its closest end point refined by a longer local search.
+
+        When one term is out of reach its residual dominates the stacked residual
+        and the local searches end before the other terms are met; a longer search
+        from the closest end point meets them, so that the closest configuration
+        misses only what cannot be met.
+        """
+        longer = self.settings.with_(
+            max_iterations=POLISH_ITERATIONS * self.settings.max_iterations
+        )
+        box = None if self.box_array is None else self.box
+        problem = SetProblem(self.robot, self.targets, longer, box)
+        closest = found.closest
+        assert closest is not None
+        runs = problem.local(np.asarray(closest.x, dtype=float)[None], True)
+        if not runs.f[0] < closest.f:
+            return found
+        info = None if runs.info is None else runs.info[0]
+        better = Minimum(runs.x[0], float(runs.f[0]), bool(runs.success[0]), info=info)
+        minima = [better] if better.success else list(found.minima)
+        return SearchResult(
+            minima,
+            found.rounds,
+            found.samples,
+            found.local_searches + 1,
+            found.successes + int(better.success),
+            found.stop_reason,
+            found.elapsed,
+            better,
+        )
+
 
 class SetCollisionProblem(CollisionProblem, SetProblem):
     """A target set whose solutions must be free of collisions.
@@ -271,6 +421,86 @@ class SetCollisionProblem(CollisionProblem, SetProblem):
     in collision slides along the set's solutions to a free one when the robot
     has joints to spare.
     """
+
+
+POLISH_ITERATIONS = 20
+"""An unreachable set's closest configuration gets this many times the local search's iterations."""
+
+
+class _Parts:
+    """The answers of a set's parts as :meth:`SetProblem.first_by_parts` gathers them."""
+
+    def __init__(self, x: np.ndarray, terms: int) -> None:
+        self.x = x
+        self.f, self.ok, self.pe, self.oe = 0.0, True, 0.0, 0.0
+        self.rounds = self.samples = self.local = self.successes = 0
+        self.measured: list | None = [None] * terms
+
+    def add(self, terms: list[int], cols: np.ndarray, got, samples_per_round: int) -> None:
+        """One part's compiled first-solution search ``got``, over the joints ``cols``."""
+        self.rounds += got.rounds
+        self.samples += got.rounds * samples_per_round
+        self.local += got.local_searches
+        self.successes += got.successes
+        if got.x is None:  # no local search ran: this part stays where it was
+            self.ok = False
+            return
+        self.x[cols] = got.x
+        self.f += got.f
+        self.ok = self.ok and got.found and got.success
+        self.pe, self.oe = max(self.pe, got.position_error), max(self.oe, got.orientation_error)
+        if self.measured is not None and len(terms) == 1:
+            self.measured[terms[0]] = (got.position_error, got.orientation_error)
+        else:
+            self.measured = None
+
+    def result(self, elapsed: float) -> tuple[SearchResult, list | None]:
+        """The whole set's search result, and each term's errors (see ``first_by_parts``)."""
+        ok, local = self.ok, self.local
+        best = Minimum(self.x, self.f, ok, info=np.array([self.pe, self.oe]))
+        stop = "first_solution" if ok else ("max_local" if local else "max_rounds")
+        found = SearchResult(
+            [best] if ok else [],
+            self.rounds,
+            self.samples,
+            local,
+            self.successes,
+            stop,
+            elapsed,
+            best,
+        )
+        return found, (self.measured if ok else None)
+
+
+_PARTS: dict[tuple, tuple[Robot, Box, object]] = {}
+
+
+def part_kernel(robot: Robot, part: TargetSet, cols: np.ndarray, settings: Settings):
+    """The search box of a part's joints and its kernel (with the goals of the first call).
+
+    A part of one target on one frame gets a chain's kernel (:class:`pinik.kernels.Kernel`),
+    the same search as a single solve; a larger part, a set's.
+
+    Kept per robot, frames, joints, target kinds and settings: a run of solves of
+    the same kind of set builds its chains once; only the goals change.
+    """
+    kinds = tuple((t.kind, t.frame, t.relative_to) for t in part.targets)
+    key = (id(robot), kinds, tuple(cols.tolist()), settings)
+    kept = _PARTS.get(key)
+    if kept is not None and kept[0] is robot:
+        return kept[1], kept[2]
+    full = robot.box
+    box = Box(full.lower[cols], full.upper[cols], full.periodic[cols], full.center[cols])
+    chains = [robot.frame_chain(name).on_columns(cols, box) for name in part.frames]
+    if len(part.targets) == 1 and part.targets[0].relative_to is None:
+        # one frame, one target: the chain's own kernels, as a single solve runs them
+        template = kernels.kernel(chains[0], part.targets[0].goal, kernel_options(settings))
+    else:
+        template = part.kernel_on(settings, chains, chains[0].box)
+    if len(_PARTS) > 64:
+        _PARTS.clear()
+    _PARTS[key] = (robot, box, template)
+    return box, template
 
 
 def is_target_set(robot: Robot, target) -> bool:

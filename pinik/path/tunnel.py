@@ -46,8 +46,10 @@ from pinik.core.checks import check_count, check_number, check_seed, check_time_
 from pinik.core.errors import InvalidArgumentError, InvalidPoseError
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem, nearest_solution
+from pinik.ik.options import CollisionOptions, SolveOptions
+from pinik.ik.problems import make_problem, run
+from pinik.ik.result import IKResult, Solution, json_distance
 from pinik.ik.settings import Settings, resolve_settings
-from pinik.ik.solve import IKResult, Solution, check_collision_options, json_distance, solve
 from pinik.ik.targets import Target, Targets, as_target, is_numeric
 from pinik.ik.targetset import TargetSet
 from pinik.model.robot import Robot
@@ -326,13 +328,9 @@ class PathCollisions:
     clearance: float
     motion_step: float
 
-    def solve_options(self) -> dict:
-        """The keywords of :func:`pinik.solve` that search free configurations."""
-        return {
-            "world": self.world,
-            "self_collision": self.self_collision,
-            "clearance": self.clearance,
-        }
+    def options(self) -> CollisionOptions:
+        """The collision options of the solves that search free configurations."""
+        return CollisionOptions(self.world, self.self_collision, self.clearance)
 
     def free(self, robot: Robot, q: np.ndarray) -> bool:
         """``q`` keeps the clearance."""
@@ -429,7 +427,7 @@ class _Tracker:
         self.params, self.stream, self.deadline = params, stream, deadline
         self.slide = slide
         self.collisions = collisions
-        self.solve_options = {} if collisions is None else collisions.solve_options()
+        self.collision = CollisionOptions() if collisions is None else collisions.options()
         self.box_settings = settings.with_(max_rounds=min(params.box_rounds, settings.max_rounds))
 
     def time_left(self) -> float | None:
@@ -452,16 +450,15 @@ class _Tracker:
             box, whole = tunnel_box(robot, theta_prev, half)
             attempts += 1
             preset = settings if whole else self.box_settings
-            res = solve(
-                robot,
-                target,
+            options = SolveOptions(
                 preset=preset,
                 box=box,
                 start=q_prev,
                 seed=self.stream.next_seed(),
                 time_limit=self.time_left(),
-                **self.solve_options,
+                collision=self.collision,
             )
+            res = solved(robot, target, options)
             if res.reached and self.slide:
                 res = self.nearest(res, target, preset, box, theta_prev)
             if res.reached and self.collisions is not None:
@@ -604,6 +601,12 @@ def _tunnel_parameters(
     return params
 
 
+def solved(robot: Robot, target: Target, options: SolveOptions) -> IKResult:
+    """One point's solve: :func:`pinik.ik.problems.make_problem`, then its ``run``."""
+    began = time.perf_counter()
+    return run(make_problem(robot, target, options, began=began), options, began)
+
+
 def _starts(
     robot: Robot,
     first_target: Target,
@@ -621,15 +624,14 @@ def _starts(
             _Start(robot.theta_from_q(robot.check_q(q_start)), None, np.zeros(robot.dof))
             for q_start in np.atleast_2d(np.asarray(start, dtype=float))
         ]
-    first = solve(
-        robot,
-        first_target,
+    options = SolveOptions(
         max_solutions=params.first_solutions,
         preset=settings,
         seed=stream.next_seed(),
         time_limit=None if time_limit is None else max(time_limit / 4, 1e-3),
-        **({} if collisions is None else collisions.solve_options()),
+        collision=CollisionOptions() if collisions is None else collisions.options(),
     )
+    first = solved(robot, first_target, options)
     pool = first.solutions if first.reached else (first.best,)
     thetas = [robot.theta_from_q(s.q) for s in pool]
     full = np.where(robot.continuous, np.pi, robot.upper - robot.lower)
@@ -744,12 +746,15 @@ def track(
         preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
     )
     params = _tunnel_parameters(preset, tunnel, l_c, m)
-    checked = check_collision_options(world, self_collision, clearance)
+    checked = CollisionOptions(world, self_collision, clearance)
     collisions = None
-    if checked is not None:
+    if checked.enabled:
         motion_step = check_number(motion_step, "motion_step")
         collisions = PathCollisions(
-            world if checked[0] else None, checked[1], float(clearance), motion_step
+            world if checked.with_world else None,
+            checked.with_self,
+            checked.clearance,
+            motion_step,
         )
         collision_model(robot, collisions.world, collisions.self_collision)  # geometry present?
     deadline = None if time_limit is None else began + time_limit

@@ -12,6 +12,7 @@ against rounds.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from pinik.core.errors import InvalidArgumentError
-from pinik.search.minimize import LocalRuns, SearchResult, bayes_estimate, minimize
+from pinik.search.minimize import LocalRuns, SearchResult, bayes_estimate
 from pinik.viz.scene import png_bytes
 
 if TYPE_CHECKING:
@@ -156,37 +157,25 @@ def search_trace(
         A :class:`SearchTrace`.
     """
     from pinik.core.stream import Stream
-    from pinik.ik.local import ChainProblem
-    from pinik.ik.settings import resolve_settings
-    from pinik.ik.solve import assemble, check_target, mode_options
-    from pinik.ik.targetset import SetCollisionProblem, SetProblem, TargetSet, is_target_set
+    from pinik.ik.options import CollisionOptions, SolveOptions
+    from pinik.ik.problems import make_problem, search
+    from pinik.ik.result import assemble
 
-    target = (
-        TargetSet.of(robot, target) if is_target_set(robot, target) else check_target(robot, target)
+    options = SolveOptions(
+        all_solutions=all_solutions,
+        max_solutions=max_solutions,
+        distinct=distinct,
+        tolerance=tolerance,
+        orientation_tolerance=orientation_tolerance,
+        preset=preset,
+        seed=seed,
+        collision=CollisionOptions() if world is None else CollisionOptions(world, True),
     )
-    is_set = isinstance(target, TargetSet)
-    settings = resolve_settings(
-        preset, distinct=distinct, tolerance=tolerance, orientation_tolerance=orientation_tolerance
-    )
-    several = bool(all_solutions) or (max_solutions is not None and max_solutions > 1)
-    options = mode_options(settings, not several, max_solutions if several else None, None)
-    should_stop = None
-    problem: Any
-    if world is not None:
-        from pinik.collision.model import collision_model
-        from pinik.ik.collisionproblem import CollisionProblem
-
-        kind = SetCollisionProblem if is_set else CollisionProblem
-        problem = kind(
-            robot, target, settings, collision_model(robot, world, True), 0.0, None, None
-        )
-        should_stop = problem.exhausted
-    else:
-        problem = (SetProblem if is_set else ChainProblem)(robot, target, settings)
+    problem = make_problem(robot, target, options)
     box = problem.box
     rec = _Recorder(box.dim)
-    found = minimize(problem, box, Stream(seed), options, should_stop=should_stop, trace=rec)
-    result = assemble(robot, target, settings, found, max_solutions)
+    found = search(problem, options, Stream(seed), time.perf_counter(), trace=rec)
+    result = assemble(robot, problem.target, options.settings, found, options.max_solutions)
     chosen = result.solutions if result.reached else (result.best,)
     rounds = np.array([r for r, _, _ in rec.counts], dtype=int)
     return SearchTrace(
