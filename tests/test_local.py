@@ -7,8 +7,8 @@ from helpers import robot  # noqa: F401  (fixtures)
 import pinik
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
-from pinik.ik.settings import resolve_settings
 from pinik.ik.options import mode_options
+from pinik.ik.settings import resolve_settings
 from pinik.ik.targets import objective
 from pinik.search.minimize import minimize
 

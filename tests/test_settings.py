@@ -7,8 +7,8 @@ import pytest
 
 import pinik
 from pinik.core.kinds import OrientationMetric
-from pinik.ik.settings import PRESETS, Settings, resolve_settings
 from pinik.ik.options import search_options
+from pinik.ik.settings import PRESETS, Settings, resolve_settings
 from pinik.search.minimize import SearchOptions
 
 SHARED = ("distinct", "max_rounds", "max_local", "samples_per_round", "keep_fraction", "sigma")

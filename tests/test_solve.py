@@ -9,8 +9,8 @@ import pytest
 import pinik
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
-from pinik.ik.settings import resolve_settings
 from pinik.ik.options import search_options
+from pinik.ik.settings import resolve_settings
 from pinik.search.minimize import minimize
 
 # the property test (solve(FK(q)) on random configurations) is tests/test_properties.py

@@ -179,20 +179,20 @@ def test_missed_targets_grow_the_box_by_eq6(ur5, monkeypatch):
     targets = [pinik.Target.position(p) for p in points]
     params = TunnelParameters(l_c=0.01, m=20.0, min_growth=0.01)
     boxes, results = [], []
-    real_box, real_solve = tunnel_module.tunnel_box, tunnel_module.solve
+    real_box, real_solve = tunnel_module.tunnel_box, tunnel_module.solved
 
     def spy_box(robot, theta, half):
         boxes.append(np.array(half, dtype=float))
         return real_box(robot, theta, half)
 
-    def spy_solve(*args, **kwargs):
-        res = real_solve(*args, **kwargs)
-        if "box" in kwargs:
+    def spy_solve(robot, target, options):
+        res = real_solve(robot, target, options)
+        if options.box is not None:
             results.append(res)
         return res
 
     monkeypatch.setattr(tunnel_module, "tunnel_box", spy_box)
-    monkeypatch.setattr(tunnel_module, "solve", spy_solve)
+    monkeypatch.setattr(tunnel_module, "solved", spy_solve)
     path = track(ur5, targets, tunnel=params, k_best=1, seed=0)
     assert path.all_reached
     for q, p in zip(path.q, points):  # checked with Pinocchio, not pinik's own flag

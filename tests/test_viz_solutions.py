@@ -14,8 +14,8 @@ import pinik
 from pinik.cli.main import main
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
-from pinik.ik.settings import resolve_settings
 from pinik.ik.options import mode_options
+from pinik.ik.settings import resolve_settings
 from pinik.search.minimize import minimize
 from pinik.viz import (
     CONTACT_COLOR,

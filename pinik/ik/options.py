@@ -157,7 +157,7 @@ class SolveOptions:
         if count is not None:
             count = check_count(count, "max_solutions")
             set_field(self, "max_solutions", count)
-        if self.seed is not None and type(self.seed) is not int:
+        if self.seed is not None:
             set_field(self, "seed", check_seed(self.seed))
         settings = resolve_settings(
             self.preset,

@@ -108,7 +108,8 @@ def make_problem(
     box = options.box
     goal: Target | TargetSet
     if is_set:
-        goal = TargetSet.of(robot, target)
+        # one target on another frame than the tip is a set of one term
+        goal = TargetSet.of(robot, [target] if isinstance(target, Target) else target)
         if box is not None and not isinstance(box, Box):
             raise InvalidArgumentError("box must be a pinik.core.box.Box")
     else:
@@ -194,7 +195,8 @@ def searched(
     hints = start_points(problem, options.start)
     found = search(problem, options, stream, began, hints)
     reference = robot.theta_from_q(np.atleast_2d(np.asarray(options.start, float))[0])
-    return nearest_turns(robot, found, reference), hints
+    box = None if problem.box_array is None else problem.box
+    return nearest_turns(robot, found, reference, box), hints
 
 
 def run_free(
@@ -320,10 +322,14 @@ def start_points(problem: ChainProblem, start) -> np.ndarray:
     return np.ascontiguousarray(theta)
 
 
-def nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> SearchResult:
+def nearest_turns(
+    robot: Robot, found: SearchResult, reference: np.ndarray, box: Box | None = None
+) -> SearchResult:
     """The search's minima with periodic joints shifted by whole turns towards ``reference``.
 
-    Shifts stay within the joint limits; the minima are copies (``found`` is not changed).
+    Shifts stay within the joint limits and, with a search ``box``, inside it (its
+    periodic coordinates are compared modulo 2π, so any turn is inside); the minima
+    are copies (``found`` is not changed).
     """
     periodic = robot.periodic
     minima = [m for m in [*found.minima, found.closest] if m is not None]
@@ -335,6 +341,10 @@ def nearest_turns(robot: Robot, found: SearchResult, reference: np.ndarray) -> S
     ok = robot.continuous[periodic] | (
         (shifted >= robot.lower[periodic]) & (shifted <= robot.upper[periodic])
     )
+    if box is not None:
+        ok &= box.periodic[periodic] | (
+            (shifted >= box.lower[periodic]) & (shifted <= box.upper[periodic])
+        )
     x[:, periodic] = np.where(ok, shifted, x[:, periodic])
     moved = {id(m): Minimum(row, m.f, m.success, m.hits, m.info) for m, row in zip(minima, x)}
     closest = None if found.closest is None else moved[id(found.closest)]

@@ -254,9 +254,20 @@ def plot_search(trace: SearchTrace, path: str | Path | None = None) -> Figure:
         )
     from matplotlib.figure import Figure
 
-    i, j = separating_joints(trace)
     fig = Figure(figsize=(10.0, 4.2), dpi=90, layout="constrained")
     ax, bx = fig.subplots(1, 2, width_ratios=(1.15, 1.0))
+    _draw_joint_space(ax, trace)
+    _draw_estimate(bx, trace)
+    if path is not None:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, format="png")
+    return fig
+
+
+def _draw_joint_space(ax, trace: SearchTrace) -> None:
+    """The left panel of :func:`plot_search`: where the search looked, on two joints."""
+    i, j = separating_joints(trace)
     layers = [
         (trace.samples, dict(s=4, c="0.75", label=f"samples ({len(trace.samples)})")),
         (trace.reduced, dict(s=9, c="tab:blue", label=f"reduced sample ({len(trace.reduced)})")),
@@ -296,6 +307,10 @@ def plot_search(trace: SearchTrace, path: str | Path | None = None) -> Figure:
     ax.set_ylabel(f"θ{j + 1} {names[j]}")
     ax.set_title("where the search looked (joints that separate the minima most)", fontsize=10)
     ax.legend(fontsize=7, loc="best", framealpha=0.8)
+
+
+def _draw_estimate(bx, trace: SearchTrace) -> None:
+    """The right panel of :func:`plot_search`: minima found and the estimate W per round."""
     bx.step(trace.rounds, trace.found, where="post", c="tab:red", label="w: distinct minima")
     finite = np.isfinite(trace.estimate)
     if finite.any():
@@ -312,11 +327,6 @@ def plot_search(trace: SearchTrace, path: str | Path | None = None) -> Figure:
     bx.set_title(f"Bayesian estimate (stopped: {trace.search.stop_reason})", fontsize=10)
     bx.legend(fontsize=8, loc="best")
     bx.grid(alpha=0.3)
-    if path is not None:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, format="png")
-    return fig
 
 
 def search_png(trace: SearchTrace) -> bytes:
