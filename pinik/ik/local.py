@@ -210,7 +210,7 @@ class ChainProblem:
         Asked when :attr:`~pinik.ik.options.SolveOptions.whole_search`; for a
         chain, :meth:`plain_answer`.
         """
-        return self.plain_answer(stream, options, began)
+        return first_answer(self.robot, self.target, self.settings, stream, began)
 
     def package(self, found: SearchResult, options: SolveOptions, began: float) -> IKResult:
         """The search's result as the answer of a solve (:func:`pinik.ik.result.assemble`)."""

@@ -107,7 +107,7 @@ NO_COLLISIONS = CollisionOptions()
 """Collision options that check nothing (the default of a solve)."""
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, init=False)
 class SolveOptions:
     """Everything :func:`pinik.solve` is asked besides the robot and the target.
 
@@ -149,30 +149,58 @@ class SolveOptions:
     settings: Settings = field(init=False, repr=False, compare=False)
     several: bool = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self) -> None:
-        set_field = object.__setattr__
-        if self.all_solutions is not False:
-            set_field(self, "all_solutions", check_flag(self.all_solutions, "all_solutions"))
-        count = self.max_solutions
-        if count is not None:
-            count = check_count(count, "max_solutions")
-            set_field(self, "max_solutions", count)
-        if self.seed is not None:
-            set_field(self, "seed", check_seed(self.seed))
-        settings = resolve_settings(
-            self.preset,
-            distinct=self.distinct,
-            tolerance=self.tolerance,
-            orientation_tolerance=self.orientation_tolerance,
-        )
-        set_field(self, "settings", settings)
-        if self.time_limit is not None:
-            set_field(self, "time_limit", check_time_limit(self.time_limit))
-        if type(self.collision) is not CollisionOptions:
-            raise InvalidArgumentError(
-                f"collision must be a pinik.CollisionOptions, got {type(self.collision).__name__}"
+    def __init__(
+        self,
+        all_solutions: bool = False,
+        max_solutions: int | None = None,
+        distinct: float | None = None,
+        tolerance: float | None = None,
+        orientation_tolerance: float | None = None,
+        preset: str | Settings | None = None,
+        seed: int | np.random.Generator | None = None,
+        time_limit: float | None = None,
+        box: Box | np.ndarray | None = None,
+        start: np.ndarray | None = None,
+        collision: CollisionOptions = NO_COLLISIONS,
+    ) -> None:
+        # made once per solve: the fields go in at once (a frozen dataclass's own
+        # __init__ sets them one by one through object.__setattr__, several times slower)
+        if time_limit is not None:
+            time_limit = check_time_limit(time_limit)
+        if all_solutions is not False:
+            all_solutions = check_flag(all_solutions, "all_solutions")
+        if max_solutions is not None:
+            max_solutions = check_count(max_solutions, "max_solutions")
+        if seed is not None:
+            seed = check_seed(seed)
+        if distinct is None and tolerance is None and orientation_tolerance is None:
+            settings = resolve_settings(preset)
+        else:
+            settings = resolve_settings(
+                preset,
+                distinct=distinct,
+                tolerance=tolerance,
+                orientation_tolerance=orientation_tolerance,
             )
-        set_field(self, "several", bool(self.all_solutions) or (count is not None and count > 1))
+        if type(collision) is not CollisionOptions:
+            raise InvalidArgumentError(
+                f"collision must be a pinik.CollisionOptions, got {type(collision).__name__}"
+            )
+        several = bool(all_solutions) or (max_solutions is not None and max_solutions > 1)
+        fields = self.__dict__
+        fields["all_solutions"] = all_solutions
+        fields["max_solutions"] = max_solutions
+        fields["distinct"] = distinct
+        fields["tolerance"] = tolerance
+        fields["orientation_tolerance"] = orientation_tolerance
+        fields["preset"] = preset
+        fields["seed"] = seed
+        fields["time_limit"] = time_limit
+        fields["box"] = box
+        fields["start"] = start
+        fields["collision"] = collision
+        fields["settings"] = settings
+        fields["several"] = several
 
     @classmethod
     def of(

@@ -103,24 +103,20 @@ def make_problem(
         NoCollisionGeometryError: collisions asked of a robot without collision geometry.
     """
     check_robot(robot)
-    plain = type(target) is Target and target.frame is None and target.relative_to is None
-    is_set = not plain and is_target_set(robot, target)
     box = options.box
     goal: Target | TargetSet
-    if is_set:
-        # one target on another frame than the tip is a set of one term
-        goal = TargetSet.of(robot, [target] if isinstance(target, Target) else target)
-        if box is not None and not isinstance(box, Box):
-            raise InvalidArgumentError("box must be a pinik.core.box.Box")
+    if type(target) is Target and target.frame is None and target.relative_to is None:
+        goal, is_set = target, False  # the common case: a target for the tip
     else:
-        goal = check_target(robot, target)
-        if isinstance(box, (np.ndarray, list, tuple)):
-            warnings.warn(
-                "solve(box=) with a (dof, 4) array is deprecated; pass a pinik.core.box.Box "
-                "(Box.from_array(array) converts one)",
-                DeprecationWarning,
-                stacklevel=4,
-            )
+        is_set = is_target_set(robot, target)
+        goal = target_set(robot, target, box) if is_set else check_target(robot, target)
+    if box is not None and not is_set and isinstance(box, (np.ndarray, list, tuple)):
+        warnings.warn(
+            "solve(box=) with a (dof, 4) array is deprecated; pass a pinik.core.box.Box "
+            "(Box.from_array(array) converts one)",
+            DeprecationWarning,
+            stacklevel=4,
+        )
     collision = options.collision
     kind = PROBLEM_TYPES[is_set, collision.enabled]
     if not collision.enabled:
@@ -128,6 +124,19 @@ def make_problem(
     deadline = None if began is None else options.search_deadline(began)
     model = collision.model(robot)
     return kind(robot, goal, options.settings, model, collision.clearance, box, deadline)  # type: ignore[call-arg, arg-type]
+
+
+def target_set(robot: Robot, targets: object, box: object) -> TargetSet:
+    """The checked set of a solve (one target on another frame than the tip: a set of one).
+
+    Raises:
+        InvalidTargetError, FrameNotFoundError: see :meth:`TargetSet.of`.
+        InvalidArgumentError: a ``box`` that is no :class:`pinik.core.box.Box`.
+    """
+    tset = TargetSet.of(robot, [targets] if isinstance(targets, Target) else targets)
+    if box is not None and not isinstance(box, Box):
+        raise InvalidArgumentError("box must be a pinik.core.box.Box")
+    return tset
 
 
 def run(problem: ChainProblem, options: SolveOptions, began: float | None = None) -> IKResult:

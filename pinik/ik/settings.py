@@ -131,6 +131,8 @@ PRESETS: dict[str, Settings] = {
 
 def resolve_settings(preset: str | Settings | None = None, **overrides) -> Settings:
     """Settings from a preset name (or a Settings object) with keyword overrides."""
+    if preset is None and not overrides:
+        return PRESETS["precise"]  # the default, asked of every solve
     if preset is None:
         base = PRESETS["precise"]
     elif isinstance(preset, Settings):
