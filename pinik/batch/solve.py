@@ -33,7 +33,7 @@ import os
 import sys
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -47,17 +47,11 @@ from pinik.core.checks import check_count, check_flag, check_seed
 from pinik.core.errors import InvalidArgumentError, PinikError
 from pinik.core.progress import Progress
 from pinik.ik.local import kernel_options, no_hints, search_arguments
+from pinik.ik.options import CollisionOptions, SolveOptions, mode_options
+from pinik.ik.problems import check_target
+from pinik.ik.result import IKResult
 from pinik.ik.settings import Settings
-from pinik.ik.solve import (
-    SETTINGS_OPTIONS,
-    CheckedOptions,
-    IKResult,
-    check_collision_options,
-    check_solve_options,
-    check_target,
-    mode_options,
-    solve,
-)
+from pinik.ik.solve import SETTINGS_OPTIONS, CheckedOptions, check_solve_options, solve
 from pinik.ik.targets import Target, Targets
 from pinik.model.robot import Robot
 from pinik.parallel.pool import IN_FLIGHT, Pool, Slots, run_chunks, slot_arrays
@@ -122,10 +116,11 @@ def solve_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, options: dic
     collision checking, a box or start configurations.
     """
     targets = Targets(goals)
+    common = SolveOptions.of(**options)  # checked before the batch began
     out: list[IKResult | str] = []
     for i in range(len(targets)):
         try:
-            out.append(solve(robot, targets[i], seed=int(seeds[i]), **options))
+            out.append(solve(robot, targets[i], options=replace(common, seed=int(seeds[i]))))
         except Exception as exc:  # keep the batch going; the answer says what happened
             out.append(f"{type(exc).__name__}: {exc}")
     return pack(out, robot.nq)
@@ -344,6 +339,14 @@ def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, 
     )
 
 
+def _checked_collisions(options: Mapping[str, Any]) -> tuple[bool, bool] | None:
+    """What the batch's solves check: None, or (against the world, against itself)."""
+    checked = CollisionOptions(
+        options.get("world"), options.get("self_collision"), options.get("clearance", 0.0)
+    )
+    return (checked.with_world, checked.with_self) if checked.enabled else None
+
+
 def _option_keys(options: Mapping[str, Any]) -> dict[str, str]:
     """The solve options beyond the settings as stable text for a checkpoint's key.
 
@@ -408,11 +411,7 @@ class _Run:
                 batch.goals,
                 batch.invalid,
                 opts.settings,
-                check_collision_options(
-                    opts.options.get("world"),
-                    opts.options.get("self_collision"),
-                    opts.options.get("clearance", 0.0),
-                ),
+                _checked_collisions(opts.options),
                 seed=batch.seed,
                 chunk_size=size,
                 several=opts.several,
