@@ -50,7 +50,7 @@ from pinik.ik.targetset import TargetError, TargetSet
 from pinik.model.loading import load_robot
 from pinik.model.robot import Robot
 from pinik.parallel.pool import Pool
-from pinik.path.tunnel import PathResult, track
+from pinik.path.tunnel import PathResult, TrackOptions, track
 
 __all__ = [
     "__version__",
@@ -93,6 +93,7 @@ __all__ = [
     "Settings",
     "Solution",
     "SolveOptions",
+    "TrackOptions",
     "Target",
     "TargetKind",
     "solve",

@@ -62,7 +62,8 @@ from pinik.collision.world import World
 from pinik.core.errors import InvalidArgumentError
 from pinik.hands.goals import grasp_goals
 from pinik.hands.grasp import GraspResult, grasp, virtual_wrists
-from pinik.ik.solve import ONLY_IN_COLLISION, IKResult, solve
+from pinik.ik.result import ONLY_IN_COLLISION, IKResult
+from pinik.ik.solve import solve
 from pinik.ik.targets import Target
 from pinik.model.robot import Robot
 from pinik.path.tunnel import PathResult, track

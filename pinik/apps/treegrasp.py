@@ -26,8 +26,9 @@ from pinik.core.checks import check_count, check_time_limit
 from pinik.core.errors import InvalidArgumentError
 from pinik.hands.goals import grasp_goals
 from pinik.hands.grasp import GraspResult
+from pinik.ik.result import IKResult
 from pinik.ik.settings import resolve_settings
-from pinik.ik.solve import IKResult, solve
+from pinik.ik.solve import solve
 from pinik.ik.targets import Target
 from pinik.model.robot import Robot
 

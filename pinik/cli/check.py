@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _payload(args: argparse.Namespace, robot, q, contacts, clearance, free: bool) -> dict:
     """What ``pinik check --json`` prints: the configuration, the clearance and every pair."""
-    from pinik.ik.solve import json_distance
+    from pinik.ik.result import json_distance
 
     return {
         "robot": robot.name,

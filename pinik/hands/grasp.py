@@ -42,8 +42,9 @@ from pinik.core.errors import InvalidArgumentError, InvalidTargetError, PinikErr
 from pinik.core.stream import Stream
 from pinik.hands.hand import Hand
 from pinik.hands.virtual import VirtualChain, aim_direction, virtual_chain
+from pinik.ik.result import IKResult, Solution
 from pinik.ik.settings import PRESETS
-from pinik.ik.solve import IKResult, Solution, solve
+from pinik.ik.solve import solve
 from pinik.ik.targets import Target
 from pinik.model.frames import find_frame
 from pinik.model.robot import Robot

@@ -31,14 +31,7 @@ from pinik.core.checks import check_box
 from pinik.core.errors import InvalidArgumentError
 from pinik.ik.options import NO_COLLISIONS, CollisionOptions, SolveOptions
 from pinik.ik.problems import check_start, make_problem, run
-from pinik.ik.result import (
-    ONLY_IN_COLLISION,
-    OUT_OF_REACH,
-    REACHED,
-    IKResult,
-    Solution,
-    json_distance,
-)
+from pinik.ik.result import IKResult
 from pinik.ik.settings import Settings
 from pinik.ik.targets import Target
 from pinik.ik.targetset import TargetSet
@@ -49,14 +42,8 @@ if TYPE_CHECKING:
     from pinik.collision.world import World
 
 __all__ = [
-    "ONLY_IN_COLLISION",
-    "OUT_OF_REACH",
-    "REACHED",
     "CheckedOptions",
-    "IKResult",
-    "Solution",
     "check_solve_options",
-    "json_distance",
     "solve",
     "solve_option_names",
 ]

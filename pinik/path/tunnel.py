@@ -601,6 +601,95 @@ def _tunnel_parameters(
     return params
 
 
+@dataclass(frozen=True)
+class TrackOptions:
+    """Everything :func:`pinik.track` is asked besides the robot and the targets.
+
+    The fields are :func:`pinik.track`'s keywords, with the same defaults and
+    meanings (see there), and the collision keywords gathered in ``collision``;
+    ``track(robot, targets, k_best=3, world=w)`` is ``track(robot, targets,
+    options=TrackOptions(k_best=3, collision=CollisionOptions(world=w)))``. The
+    value is checked when it is made, so a bad one is refused before any search.
+
+    Attributes:
+        start: configuration(s) (nq,) or (k, nq) to tunnel from, or None.
+        k_best: how many of the first target's solutions to start tunnels from.
+        seed: seed of the searches.
+        time_limit: wall-clock budget of the whole call [s], or None.
+        preset: solver settings preset (``"precise"`` or ``"paper"``) or a Settings.
+        tunnel: tunnel parameters or a preset name (None: the solver preset's).
+        tolerance: position tolerance [m] (None: the preset's).
+        orientation_tolerance: orientation tolerance [rad] (None: the preset's).
+        l_c: initial box half-width [rad or m] (None: the tunnel preset's).
+        m: the box's growth per metre of residual [rad/m] (None: the tunnel preset's).
+        collision: what the path keeps clear of (:class:`pinik.CollisionOptions`).
+        motion_step: with collisions, the joint step [rad or m] at which the motion
+            between path points is checked.
+        settings: the solver settings the preset and overrides resolve to (read only).
+        params: the tunnel parameters (read only).
+        collisions: the path's collision checks, None without any (read only).
+
+    Raises:
+        InvalidArgumentError: a count, seed, time limit, preset, tunnel or step of
+            the wrong kind (the messages of :func:`pinik.track`'s keywords).
+    """
+
+    start: np.ndarray | None = None
+    k_best: int = 8
+    seed: int | None = None
+    time_limit: float | None = None
+    preset: str | Settings | None = None
+    tunnel: str | TunnelParameters | None = None
+    tolerance: float | None = None
+    orientation_tolerance: float | None = None
+    l_c: float | None = None
+    m: float | None = None
+    collision: CollisionOptions = field(default_factory=CollisionOptions)
+    motion_step: float = 0.05
+    settings: Settings = field(init=False, repr=False, compare=False)
+    params: TunnelParameters = field(init=False, repr=False, compare=False)
+    collisions: PathCollisions | None = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        fields = self.__dict__
+        fields["k_best"] = check_count(self.k_best, "k_best")
+        fields["time_limit"] = check_time_limit(self.time_limit)
+        fields["seed"] = check_seed(self.seed)
+        fields["settings"] = resolve_settings(
+            self.preset, tolerance=self.tolerance, orientation_tolerance=self.orientation_tolerance
+        )
+        fields["params"] = _tunnel_parameters(self.preset, self.tunnel, self.l_c, self.m)
+        if not isinstance(self.collision, CollisionOptions):
+            raise InvalidArgumentError(
+                f"collision must be a pinik.CollisionOptions, got {type(self.collision).__name__}"
+            )
+        checked = self.collision
+        fields["collisions"] = None
+        if checked.enabled:
+            fields["motion_step"] = check_number(self.motion_step, "motion_step")
+            fields["collisions"] = PathCollisions(
+                checked.world if checked.with_world else None,
+                checked.with_self,
+                checked.clearance,
+                self.motion_step,
+            )
+
+    @classmethod
+    def of(
+        cls,
+        world: World | None = None,
+        self_collision: bool | None = None,
+        clearance: float = 0.0,
+        **keywords,
+    ) -> TrackOptions:
+        """The options of :func:`pinik.track`'s keywords.
+
+        ``world``, ``self_collision`` and ``clearance`` are among them, as
+        :func:`pinik.track` takes them; they make the ``collision`` field.
+        """
+        return cls(**keywords, collision=CollisionOptions(world, self_collision, clearance))
+
+
 def solved(robot: Robot, target: Target, options: SolveOptions) -> IKResult:
     """One point's solve: :func:`pinik.ik.problems.make_problem`, then its ``run``."""
     began = time.perf_counter()
@@ -696,6 +785,7 @@ def track(
     self_collision: bool | None = None,
     clearance: float = 0.0,
     motion_step: float = 0.05,
+    options: TrackOptions | None = None,
 ) -> PathResult:
     """Track a path of targets with smooth joint motion (adaptive tunneling).
 
@@ -728,6 +818,8 @@ def track(
         clearance: distance every configuration keeps from obstacles and itself [m].
         motion_step: with collision checking, the motion between path points is
             checked at configurations at most this far apart [rad or m].
+        options: all of the above as one :class:`TrackOptions` value, instead of
+            the keywords (give one or the other).
 
     Returns:
         A :class:`PathResult`. A target that cannot be reached even in the whole
@@ -739,28 +831,39 @@ def track(
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
     targets = _target_sets(robot, targets) or as_targets(targets)
-    k_best = check_count(k_best, "k_best")
-    time_limit = check_time_limit(time_limit)
-    seed = check_seed(seed)
-    settings = resolve_settings(
-        preset, tolerance=tolerance, orientation_tolerance=orientation_tolerance
+    keywords = dict(
+        start=start,
+        k_best=k_best,
+        seed=seed,
+        time_limit=time_limit,
+        preset=preset,
+        tunnel=tunnel,
+        tolerance=tolerance,
+        orientation_tolerance=orientation_tolerance,
+        l_c=l_c,
+        m=m,
+        world=world,
+        self_collision=self_collision,
+        clearance=clearance,
+        motion_step=motion_step,
     )
-    params = _tunnel_parameters(preset, tunnel, l_c, m)
-    checked = CollisionOptions(world, self_collision, clearance)
-    collisions = None
-    if checked.enabled:
-        motion_step = check_number(motion_step, "motion_step")
-        collisions = PathCollisions(
-            world if checked.with_world else None,
-            checked.with_self,
-            checked.clearance,
-            motion_step,
-        )
-        collision_model(robot, collisions.world, collisions.self_collision)  # geometry present?
-    deadline = None if time_limit is None else began + time_limit
-    stream = Stream(seed)
+    opts = _track_options(options, keywords)
+    collisions = opts.collisions
+    if collisions is not None:  # the robot has collision geometry? (refused here if not)
+        collision_model(robot, collisions.world, collisions.self_collision)
+    deadline = None if opts.time_limit is None else began + opts.time_limit
+    stream = Stream(opts.seed)
+    settings, params = opts.settings, opts.params
     starts = _starts(
-        robot, targets[0], start, int(k_best), settings, params, stream, time_limit, collisions
+        robot,
+        targets[0],
+        opts.start,
+        opts.k_best,
+        settings,
+        params,
+        stream,
+        opts.time_limit,
+        collisions,
     )
     best, summaries, complete = _best_run(
         robot, targets, starts, settings, params, stream, deadline, collisions
@@ -776,4 +879,35 @@ def track(
         elapsed=time.perf_counter() - began,
         others=others,
         clearances=clearances,
+    )
+
+
+_TRACK_DEFAULTS = {f.name: f.default for f in TrackOptions.__dataclass_fields__.values() if f.init}
+
+
+def _track_options(options: TrackOptions | None, keywords: dict) -> TrackOptions:
+    """``options``, or the value the keywords make; refused when both are given."""
+    if options is None:
+        return TrackOptions.of(**keywords)
+    if not isinstance(options, TrackOptions):
+        raise InvalidArgumentError(
+            f"options must be a pinik.TrackOptions, got {type(options).__name__}"
+        )
+    given = [name for name, value in keywords.items() if not _is_default(name, value)]
+    if given:
+        raise InvalidArgumentError(
+            f"pass either options= or track's keywords, not both: {', '.join(given)} came "
+            "with options="
+        )
+    return options
+
+
+def _is_default(name: str, value) -> bool:
+    """The keyword ``name`` of :func:`track` was left at its default."""
+    if name in ("world", "self_collision", "start"):
+        return value is None
+    if name == "clearance":
+        return isinstance(value, (int, float)) and value == 0.0
+    return value is _TRACK_DEFAULTS.get(name) or (
+        isinstance(value, (int, float)) and value == _TRACK_DEFAULTS.get(name)
     )

@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from pinik.collision.world import World
-    from pinik.ik.solve import IKResult
+    from pinik.ik.result import IKResult
     from pinik.model.robot import Robot
 
 __all__ = ["SearchTrace", "plot_search", "search_png", "search_trace", "separating_joints"]

@@ -30,7 +30,7 @@ from pinik.viz.scene import GHOST_CELL, SOLID_CELL, Scene, png_bytes, thin_visua
 
 if TYPE_CHECKING:
     from pinik.collision.world import World
-    from pinik.ik.solve import IKResult
+    from pinik.ik.result import IKResult
     from pinik.model.robot import Robot
     from pinik.viz.searchplot import SearchTrace
 
@@ -266,7 +266,7 @@ def show_solutions(
 
 def _check_show_arguments(result, max_ghosts) -> None:
     """Refuse a result that is not an IKResult and a ``max_ghosts`` that is not a count."""
-    from pinik.ik.solve import IKResult
+    from pinik.ik.result import IKResult
 
     if not isinstance(result, IKResult):
         raise InvalidArgumentError(
