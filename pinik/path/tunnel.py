@@ -847,7 +847,11 @@ def track(
         clearance=clearance,
         motion_step=motion_step,
     )
-    opts = _track_options(options, keywords)
+    return _track(robot, targets, _track_options(options, keywords), began)
+
+
+def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> PathResult:
+    """:func:`track`'s work once its options are checked: starts, tunnels, the best path."""
     collisions = opts.collisions
     if collisions is not None:  # the robot has collision geometry? (refused here if not)
         collision_model(robot, collisions.world, collisions.self_collision)
