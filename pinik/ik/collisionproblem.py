@@ -1,26 +1,12 @@
-"""Signed distances of a robot to itself and to a world: collision checks and search residuals.
+"""The collision-checked IK problem: solutions free of the world and of the robot itself.
 
-:class:`CollisionModel` puts a robot's collision geometry (from its URDF, through
-Pinocchio) and a :class:`pinik.World`'s obstacles into one
-``pinocchio.GeometryModel`` with the pairs to check:
-
-* robot against robot: the pairs of :meth:`pinik.Robot.self_collision_pairs`
-  (the SRDF's, or computed as MoveIt's setup assistant does);
-* robot against world: every robot shape that a joint of the chain moves,
-  against every obstacle. Shapes fixed to the base cannot be moved away from an
-  obstacle by any configuration and are not checked (a base that stands on a
-  table touches it).
-
-coal measures on convex shapes: meshes are replaced by their convex hulls
-(qhull through coal), which contain the meshes, so a configuration free on the
-hulls by a clearance is free on the meshes by at least as much. Distances are
-signed (negative: penetration depth) and come with witness points, whose
-motion gives the distance's gradient: ``∂d/∂θ = nᵀ (J₂ − J₁)`` for the points
-``p₁``, ``p₂`` of the two shapes and the normal ``n`` from the first to the
-second. :func:`repair` uses it: Levenberg-Marquardt on the target's residual
-plus one row per pair that is closer than it should be, so that a pose
-solution in collision slides to a free one nearby (the null space of a
-redundant arm, a wrist that turns out of a shelf board). A target that no
+:class:`CollisionProblem` is the chain problem whose local searches are checked
+against a :class:`~pinik.collision.model.CollisionModel` (signed distances of the
+robot's convex hulls to itself and to a world's obstacles, with their gradients
+``∂d/∂θ = nᵀ (J₂ − J₁)``). :func:`repair` uses the gradients: Levenberg-Marquardt
+on the target's residual plus one row per pair that is closer than it should be,
+so that a pose solution in collision slides to a free one nearby (the null space
+of a redundant arm, a wrist that turns out of a shelf board). A target that no
 repair frees is reached only in collision; :mod:`pinik.ik.closest` then finds the
 free configuration nearest it.
 """

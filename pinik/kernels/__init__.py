@@ -512,6 +512,7 @@ class FirstSearch:
 
     def __call__(self, goal: np.ndarray, state: np.ndarray) -> FirstSolution:
         """The first solution of ``goal`` (the stream ``state`` advances in place)."""
+        # first_solution() written out: the single solve's path makes one call less
         d = self._box.shape[0]
         out = np.empty(d + 4)
         found, rounds, local_count, successes = _first_solution(
