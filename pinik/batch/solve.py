@@ -339,12 +339,9 @@ def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, 
     )
 
 
-def _checked_collisions(options: Mapping[str, Any]) -> tuple[bool, bool] | None:
+def _checked(collision: CollisionOptions) -> tuple[bool, bool] | None:
     """What the batch's solves check: None, or (against the world, against itself)."""
-    checked = CollisionOptions(
-        options.get("world"), options.get("self_collision"), options.get("clearance", 0.0)
-    )
-    return (checked.with_world, checked.with_self) if checked.enabled else None
+    return (collision.with_world, collision.with_self) if collision.enabled else None
 
 
 def _option_keys(options: Mapping[str, Any]) -> dict[str, str]:
@@ -411,7 +408,7 @@ class _Run:
                 batch.goals,
                 batch.invalid,
                 opts.settings,
-                _checked_collisions(opts.options),
+                _checked(opts.collision),
                 seed=batch.seed,
                 chunk_size=size,
                 several=opts.several,

@@ -219,6 +219,7 @@ class CheckedOptions:
         max_solutions: the checked ``max_solutions`` (None: no cap).
         compiled: nothing but settings and solution counts: the compiled batch
             search gives the same answers as a :func:`solve` per target.
+        collision: what the solves keep clear of (checked).
     """
 
     options: Mapping[str, Any]
@@ -226,6 +227,7 @@ class CheckedOptions:
     several: bool
     max_solutions: int | None
     compiled: bool
+    collision: CollisionOptions
 
 
 SETTINGS_OPTIONS = frozenset(
@@ -261,5 +263,5 @@ def check_solve_options(robot: Robot, options: Mapping[str, Any], caller: str) -
         name in SETTINGS_OPTIONS or name in collisions or options[name] is None for name in options
     )
     return CheckedOptions(
-        dict(options), value.settings, value.several, value.max_solutions, compiled
+        dict(options), value.settings, value.several, value.max_solutions, compiled, value.collision
     )
