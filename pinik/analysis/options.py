@@ -14,8 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Any, TypeVar
 
-from pinik.core.checks import check_count, check_flag, check_number, check_seed
-from pinik.core.errors import InvalidArgumentError
+from pinik.core.checks import check_count, check_flag, check_number, check_options_alone, check_seed
 from pinik.ik.settings import Settings
 from pinik.parallel.pool import Pool
 from pinik.search.minimize import SearchOptions
@@ -191,21 +190,5 @@ def from_keywords(
     """
     if options is None:
         return kind(**keywords)
-    if not isinstance(options, kind):
-        raise InvalidArgumentError(
-            f"options must be a pinik.{kind.__name__}, got {type(options).__name__}"
-        )
     defaults = {f.name: f.default for f in fields(kind)}
-    given = [name for name, value in keywords.items() if not _is_default(value, defaults[name])]
-    if given:
-        shown = ", ".join(f"{name}=" for name in given)
-        raise InvalidArgumentError(
-            f"pass either options= or its keywords, not both: {shown} came with options=; "
-            f"put them in the options (dataclasses.replace(options, {given[0]}=...))"
-        )
-    return options
-
-
-def _is_default(value: Any, default: Any) -> bool:
-    """``value`` is the field's default (the same object, or an equal value of its type)."""
-    return value is default or (type(value) is type(default) and value == default)
+    return check_options_alone(options, kind, keywords, defaults, "its keywords")

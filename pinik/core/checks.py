@@ -13,7 +13,8 @@ from __future__ import annotations
 import math
 import numbers
 import operator
-from typing import Literal, overload
+from collections.abc import Mapping
+from typing import Any, Literal, TypeVar, overload
 
 import numpy as np
 
@@ -155,6 +156,53 @@ def check_seed(value, *, generator: bool = True, none: bool = True):
 
 _BOX_MAGNITUDE = 1e6
 """Largest |entry| of a search box on a continuous joint [rad]: beyond it, angles lose precision."""
+
+
+Options = TypeVar("Options")
+
+
+def check_options_alone(
+    options: object,
+    kind: type[Options],
+    keywords: Mapping[str, Any],
+    defaults: Mapping[str, Any],
+    what: str = "keywords",
+) -> Options:
+    """``options``, checked to be a ``kind`` that came without any of the call's other keywords.
+
+    A call takes its options as one value (``options=``) or as keywords, not both:
+    a keyword away from its default next to ``options=`` would be a second value.
+
+    Args:
+        options: what the call got as ``options=``.
+        kind: the options' class (e.g. :class:`pinik.SolveOptions`).
+        keywords: the call's keywords that ``options`` stands for, by name.
+        defaults: those keywords' defaults, by name.
+        what: how the message names the keywords.
+
+    Raises:
+        InvalidArgumentError: ``options`` is no ``kind``, or a keyword is not at its
+            default (the same object, or an equal value of its type).
+    """
+    if not isinstance(options, kind):
+        raise InvalidArgumentError(
+            f"options must be a pinik.{kind.__name__}, got {type(options).__name__}"
+        )
+    given = [
+        name
+        for name, value in keywords.items()
+        if not (
+            value is defaults[name]
+            or (type(value) is type(defaults[name]) and value == defaults[name])
+        )
+    ]
+    if given:
+        shown = ", ".join(f"{name}=" for name in given)
+        raise InvalidArgumentError(
+            f"pass either options= or {what}, not both: {shown} came with options=; "
+            f"put them in the options (dataclasses.replace(options, {given[0]}=...))"
+        )
+    return options
 
 
 def check_box(box, lower: np.ndarray, upper: np.ndarray, continuous: np.ndarray) -> np.ndarray:

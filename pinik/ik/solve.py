@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from pinik.core.box import Box
-from pinik.core.checks import check_box
+from pinik.core.checks import check_box, check_options_alone
 from pinik.core.errors import InvalidArgumentError
 from pinik.ik.options import NO_COLLISIONS, CollisionOptions, SolveOptions
 from pinik.ik.problems import check_start, make_problem, run
@@ -165,31 +165,9 @@ def solve(
             collision,
         )
     else:
-        given = [n for n, v in locals().items() if n in _DEFAULTS and not _is_default(n, v)]
-        check_only_options(options, given)
+        keywords = {name: value for name, value in locals().items() if name in _DEFAULTS}
+        check_options_alone(options, SolveOptions, keywords, _DEFAULTS)
     return run(make_problem(robot, target, options, began=began), options, began)
-
-
-def _is_default(name: str, value: object) -> bool:
-    default = _DEFAULTS[name]
-    return value is default or (type(value) is type(default) and value == default)
-
-
-def check_only_options(options: object, given: Sequence[str]) -> None:
-    """``options`` is a :class:`SolveOptions` and no other keyword of :func:`solve` was given.
-
-    Raises:
-        InvalidArgumentError: it is not, or other keywords were given too.
-    """
-    if not isinstance(options, SolveOptions):
-        raise InvalidArgumentError(
-            f"options must be a pinik.SolveOptions, got {type(options).__name__}"
-        )
-    if given:
-        raise InvalidArgumentError(
-            f"pass either options= or keywords, not both (got options and {sorted(given)}); "
-            "dataclasses.replace(options, ...) changes some of them"
-        )
 
 
 _DEFAULTS = {

@@ -31,6 +31,7 @@ To guarantee that the box reaches the whole space in a few steps even when
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -42,7 +43,13 @@ import pinocchio as pin
 
 from pinik.collision.model import collision_model
 from pinik.core.box import Box
-from pinik.core.checks import check_count, check_number, check_seed, check_time_limit
+from pinik.core.checks import (
+    check_count,
+    check_number,
+    check_options_alone,
+    check_seed,
+    check_time_limit,
+)
 from pinik.core.errors import InvalidArgumentError, InvalidPoseError
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem, nearest_solution
@@ -886,32 +893,16 @@ def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> Pat
     )
 
 
-_TRACK_DEFAULTS = {f.name: f.default for f in TrackOptions.__dataclass_fields__.values() if f.init}
+_TRACK_DEFAULTS = {
+    name: parameter.default
+    for name, parameter in inspect.signature(track).parameters.items()
+    if parameter.kind is inspect.Parameter.KEYWORD_ONLY and name != "options"
+}
+""":func:`track`'s keywords (besides ``options``) and their defaults."""
 
 
 def _track_options(options: TrackOptions | None, keywords: dict) -> TrackOptions:
     """``options``, or the value the keywords make; refused when both are given."""
     if options is None:
         return TrackOptions.of(**keywords)
-    if not isinstance(options, TrackOptions):
-        raise InvalidArgumentError(
-            f"options must be a pinik.TrackOptions, got {type(options).__name__}"
-        )
-    given = [name for name, value in keywords.items() if not _is_default(name, value)]
-    if given:
-        raise InvalidArgumentError(
-            f"pass either options= or track's keywords, not both: {', '.join(given)} came "
-            "with options="
-        )
-    return options
-
-
-def _is_default(name: str, value) -> bool:
-    """The keyword ``name`` of :func:`track` was left at its default."""
-    if name in ("world", "self_collision", "start"):
-        return value is None
-    if name == "clearance":
-        return isinstance(value, (int, float)) and value == 0.0
-    return value is _TRACK_DEFAULTS.get(name) or (
-        isinstance(value, (int, float)) and value == _TRACK_DEFAULTS.get(name)
-    )
+    return check_options_alone(options, TrackOptions, keywords, _TRACK_DEFAULTS, "track's keywords")
