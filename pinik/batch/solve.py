@@ -45,6 +45,7 @@ from pinik.batch.result import FIRST_STOPS, STATS_COLUMNS, BatchResult, ErrorRes
 from pinik.core.box import Box
 from pinik.core.checks import check_count, check_flag, check_seed
 from pinik.core.errors import InvalidArgumentError, PinikError
+from pinik.core.kinds import TargetKind
 from pinik.core.progress import Progress
 from pinik.ik.local import kernel_options, no_hints, search_arguments
 from pinik.ik.options import CollisionOptions, SolveOptions, mode_options
@@ -303,6 +304,9 @@ def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, 
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
     checked = check_solve_options(robot, options, "solve_many")
     given, goals, invalid = _goals(robot, targets)
+    poses = goals[:, kernels.layout.GOAL_KIND] == TargetKind.POSE.value
+    if checked.compiled and checked.closed_form and poses.any():
+        checked = replace(checked, compiled=False)  # poses: the closed form, target by target
     seed = check_seed(seed, generator=False, none=False)
     if seed + len(goals) > 2**64:
         raise InvalidArgumentError(f"seed + number of targets must stay below 2**64, got {seed}")

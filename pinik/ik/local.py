@@ -228,7 +228,10 @@ class ChainProblem:
 
     def local(self, x0: np.ndarray, first_only: bool) -> LocalRuns:
         """Levenberg-Marquardt from each row of ``x0``."""
-        ends = kernels.local_searches(self.kernel, x0, first_only)
+        return self.ended(kernels.local_searches(self.kernel, x0, first_only))
+
+    def ended(self, ends: kernels.LocalEnds) -> LocalRuns:
+        """Local searches' end points as the search sees them: objective values and successes."""
         perr, oerr = ends.position_error, ends.orientation_error
         success = (
             ends.converged

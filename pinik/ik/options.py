@@ -127,6 +127,9 @@ class SolveOptions:
             joint box; checked against the robot's limits when the problem is made).
         start: configuration(s) (nq,) or (k, nq) to search from first, or None.
         collision: what solutions keep clear of (:class:`CollisionOptions`).
+        method: how pose targets are solved: ``"auto"`` (the closed form where
+            ``robot.kinematic_family`` has one, else the global search),
+            ``"closed form"`` or ``"global search"``.
         settings: the solver settings the preset and overrides resolve to (read only).
         several: several solutions are wanted (read only).
 
@@ -146,6 +149,7 @@ class SolveOptions:
     box: Box | np.ndarray | None = None
     start: np.ndarray | None = None
     collision: CollisionOptions = NO_COLLISIONS
+    method: str = "auto"
     settings: Settings = field(init=False, repr=False, compare=False)
     several: bool = field(init=False, repr=False, compare=False)
 
@@ -162,6 +166,7 @@ class SolveOptions:
         box: Box | np.ndarray | None = None,
         start: np.ndarray | None = None,
         collision: CollisionOptions = NO_COLLISIONS,
+        method: str = "auto",
     ) -> None:
         # made once per solve: the fields go in at once (a frozen dataclass's own
         # __init__ sets them one by one through object.__setattr__, several times slower)
@@ -186,6 +191,8 @@ class SolveOptions:
             raise InvalidArgumentError(
                 f"collision must be a pinik.CollisionOptions, got {type(collision).__name__}"
             )
+        if method != "auto":
+            method = check_method(method)
         several = bool(all_solutions) or (max_solutions is not None and max_solutions > 1)
         fields = self.__dict__
         fields["all_solutions"] = all_solutions
@@ -199,6 +206,7 @@ class SolveOptions:
         fields["box"] = box
         fields["start"] = start
         fields["collision"] = collision
+        fields["method"] = method
         fields["settings"] = settings
         fields["several"] = several
 
@@ -249,6 +257,28 @@ class SolveOptions:
             share: the share of the time limit the search may use.
         """
         return None if self.time_limit is None else began + share * self.time_limit
+
+
+CLOSED_FORM = "closed form"
+"""``method`` of an answer found in closed form (and the ``method=`` that asks for one)."""
+GLOBAL_SEARCH = "global search"
+"""``method`` of an answer found by the global search (and the ``method=`` that asks for one)."""
+ANSWERED_IN_CLOSED_FORM = "closed_form"
+"""``stats.stop_reason`` of an answer found in closed form: no search ran."""
+METHODS = ("auto", CLOSED_FORM, GLOBAL_SEARCH)
+"""What ``solve(method=)`` accepts: ``"auto"`` is the closed form where the chain has one."""
+
+
+def check_method(method: object) -> str:
+    """``method`` checked to be one of :data:`METHODS` (``"closed_form"`` means ``"closed form"``).
+
+    Raises:
+        InvalidArgumentError: another value.
+    """
+    spelled = method.replace("_", " ") if isinstance(method, str) else method
+    if spelled not in METHODS:
+        raise InvalidArgumentError(f"method must be one of {list(METHODS)}, got {method!r}")
+    return str(spelled)
 
 
 @functools.lru_cache(maxsize=256)

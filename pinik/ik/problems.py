@@ -31,10 +31,11 @@ import numpy as np
 from pinik.core.box import Box
 from pinik.core.errors import InvalidArgumentError
 from pinik.core.stream import Stream
+from pinik.ik.analytic import BOTH, exact_search, reached
 from pinik.ik.closest import closest_free
 from pinik.ik.collisionproblem import CollisionProblem
 from pinik.ik.local import ChainProblem
-from pinik.ik.options import CLOSEST_SHARE, SolveOptions
+from pinik.ik.options import CLOSED_FORM, CLOSEST_SHARE, GLOBAL_SEARCH, SolveOptions
 from pinik.ik.result import ONLY_IN_COLLISION, IKResult, Solution, assemble
 from pinik.ik.targets import Target, as_target
 from pinik.ik.targetset import SetCollisionProblem, SetProblem, TargetSet, is_target_set
@@ -152,12 +153,24 @@ def run(problem: ChainProblem, options: SolveOptions, began: float | None = None
     stream = Stream(options.seed)
     if isinstance(problem, CollisionProblem):
         return run_free(problem, options, stream, began)
-    if options.whole_search:
+    exact = closed_form(problem, options)
+    if exact is not None and reached(exact):
+        return nearest_first(problem.package(exact, options, began), problem, options)
+    if exact is None and options.whole_search:
         answer = problem.quick_answer(stream, options, began)
         if answer is not None:
             return answer
-    found, _ = searched(problem, options, stream, began)
-    return problem.package(found, options, began)
+    # out of reach of the closed form: the search, from its least-squares answers, finds the closest
+    found, _ = searched(problem, options, stream, began, starts_of(exact))
+    result = problem.package(found, options, began)
+    return result if exact is None else replace(result, method=BOTH)
+
+
+def starts_of(exact: SearchResult | None) -> np.ndarray | None:
+    """The closed form's answers as start points of a search (None: no closed form)."""
+    if exact is None or not exact.minima:
+        return None
+    return np.array([m.x for m in exact.minima])
 
 
 def search(
@@ -192,16 +205,23 @@ def search(
 
 
 def searched(
-    problem: ChainProblem, options: SolveOptions, stream: Stream, began: float
+    problem: ChainProblem,
+    options: SolveOptions,
+    stream: Stream,
+    began: float,
+    more: np.ndarray | None = None,
 ) -> tuple[SearchResult, np.ndarray | None]:
     """:func:`search` from the start configurations (when given), and those start points.
 
-    Periodic joints of the minima then get the turn nearest the first start.
+    ``more`` are further start points (search coordinates, inside the box) after
+    them. Periodic joints of the minima then get the turn nearest the first start.
     """
     if options.start is None:
-        return search(problem, options, stream, began), None
+        return search(problem, options, stream, began, more), more
     robot = problem.robot
     hints = start_points(problem, options.start)
+    if more is not None:
+        hints = np.ascontiguousarray(np.vstack([hints, more]))
     found = search(problem, options, stream, began, hints)
     reference = robot.theta_from_q(np.atleast_2d(np.asarray(options.start, float))[0])
     box = None if problem.box_array is None else problem.box
@@ -213,15 +233,24 @@ def run_free(
 ) -> IKResult:
     """:func:`run` for a collision-checked problem.
 
-    One solution over the whole box is first looked for among the plain search's
-    answers (most targets have free ones); else the search checks and repairs
-    every end point, and an unreachable target gets the closest free configuration.
+    Where the chain has a closed form, its answers are checked first: a free one
+    answers, and on a six-joint arm (whose answers are every solution) none free
+    means none is. Else one solution over the whole box is first looked for
+    among the plain search's answers (most targets have free ones); else the
+    search checks and repairs every end point, and an unreachable target gets
+    the closest free configuration.
     """
-    if options.whole_search:
-        answer = first_free(problem, options, stream, began)
-        if answer is not None:
-            return problem.measured(answer, began)
-    found, hints = searched(problem, options, stream, began)
+    exact = closed_form(problem, options)
+    method = GLOBAL_SEARCH
+    if exact is not None and (reached(exact) or (problem.collided and not problem.redundant)):
+        found, hints = exact, None  # every solution: none free means none is
+    else:
+        if options.whole_search and exact is None:
+            answer = first_free(problem, options, stream, began)
+            if answer is not None:
+                return problem.measured(answer, began)
+        found, hints = searched(problem, options, stream, began, starts_of(exact))
+        method = GLOBAL_SEARCH if exact is None else BOTH
     robot, target, settings = problem.robot, problem.target, problem.settings
     result = assemble(robot, target, settings, found, options.max_solutions, began=began)
     best = result.best
@@ -233,7 +262,56 @@ def run_free(
         best = closest_solution(problem, best, hints, stream, late)
     status = ONLY_IN_COLLISION if not result.reached and problem.collided else result.status
     stats = result.stats._replace(elapsed=time.perf_counter() - began)
-    return problem.measured(replace(result, best=best, status=status, stats=stats), began)
+    method = result.method if method == GLOBAL_SEARCH else method
+    result = replace(result, best=best, status=status, stats=stats, method=method)
+    return problem.measured(result, began)
+
+
+def closed_form(problem: ChainProblem, options: SolveOptions) -> SearchResult | None:
+    """The closed form's answers of ``problem`` (:func:`pinik.ik.analytic.exact_search`), or None.
+
+    One solution wanted: the best (lowest objective), or with start
+    configurations the nearest the first one. With start configurations, the
+    answers come nearest the first start first, each periodic joint on the
+    turn nearest it.
+
+    Raises:
+        InvalidArgumentError: ``method="closed form"`` for a problem without one.
+    """
+    found = exact_search(problem, options.method)
+    if found is None:
+        if options.method == CLOSED_FORM:
+            family = problem.robot.kinematic_family
+            raise InvalidArgumentError(
+                f"method='closed form' needs a pose target for the tip of a chain with a "
+                f"closed form; this robot's kinematic_family is {family}: use method='auto'"
+            )
+        return None
+    if not found.minima:
+        return found
+    if options.start is None:
+        if options.several:
+            return found
+        best = min((m for m in found.minima if m.success), key=lambda m: m.f, default=None)
+        return replace(found, minima=[best] if best is not None else found.minima)
+    robot = problem.robot
+    reference = robot.theta_from_q(check_start(robot, options.start)[0])
+    box = None if problem.box_array is None else problem.box
+    found = nearest_turns(robot, found, reference, box)
+    near = problem.box.distance(np.array([m.x for m in found.minima]), reference)
+    order = [found.minima[i] for i in np.argsort(near, kind="stable")]
+    return replace(found, minima=order if options.several else order[:1])
+
+
+def nearest_first(result: IKResult, problem: ChainProblem, options: SolveOptions) -> IKResult:
+    """``result`` with the solutions nearest the first start configuration first (if given)."""
+    if options.start is None or len(result.solutions) < 2:
+        return result
+    reference = problem.robot.theta_from_q(check_start(problem.robot, options.start)[0])
+    thetas = problem.robot.theta_from_q(np.array([s.q for s in result.solutions]))
+    order = np.argsort(problem.box.distance(thetas, reference), kind="stable")
+    solutions = tuple(result.solutions[i] for i in order)
+    return replace(result, best=solutions[0], solutions=solutions)
 
 
 def first_free(

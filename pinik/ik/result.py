@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, CLOSED_FORM, GLOBAL_SEARCH
 from pinik.ik.settings import Settings
 from pinik.ik.targets import Target
 from pinik.model.robot import Robot
@@ -102,6 +103,11 @@ class IKResult:
             (``"out_of_reach"``) or, with collision checking, :data:`ONLY_IN_COLLISION`
             (``"only_in_collision"``: the target is reached only by configurations
             in collision; ``best`` is then the closest free one found).
+        method: how it was found: ``"closed form"`` (the chain's closed form,
+            ``robot.kinematic_family``), ``"global search"``, or
+            ``"closed form + global search"`` (no closed-form answer reached the
+            target, or on a redundant arm none was free: the search went on from
+            them, and finds the closest configuration).
     """
 
     reached: bool
@@ -110,6 +116,7 @@ class IKResult:
     target: Target = field(repr=False)
     stats: SearchStats = field(repr=False)
     status: str = ""
+    method: str = GLOBAL_SEARCH
 
     def __post_init__(self) -> None:
         if not self.status:
@@ -133,6 +140,7 @@ class IKResult:
         return {
             "reached": self.reached,
             "status": self.status,
+            "method": self.method,
             "best": self.best.to_dict(),
             "solutions": [s.to_dict() for s in self.solutions],
             **({"failed_targets": list(self.failed_targets)} if self.failed_targets else {}),
@@ -207,7 +215,8 @@ def assemble(
             robot, target, settings, found.minima[0]
         )  # one solution: the common case
         if solution.reached:
-            return IKResult(True, solution, (solution,), target, search_stats(found, began))
+            stats = search_stats(found, began)
+            return IKResult(True, solution, (solution,), target, stats, method=found_by(found))
     minima = sorted((m for m in found.minima if m.success), key=lambda m: m.f)
     made = make_solutions(robot, target, settings, minima)
     hits = [i for i, s in enumerate(made) if s.reached]
@@ -227,7 +236,13 @@ def assemble(
         best = make_solution(
             robot, target, settings, Minimum(robot.theta_from_q(robot.neutral()), math.inf, False)
         )
-    return IKResult(bool(solutions), best, tuple(solutions), target, search_stats(found, began))
+    stats = search_stats(found, began)
+    return IKResult(bool(solutions), best, tuple(solutions), target, stats, method=found_by(found))
+
+
+def found_by(found: SearchResult) -> str:
+    """How the minima of ``found`` were found: the ``method`` of their result."""
+    return CLOSED_FORM if found.stop_reason == ANSWERED_IN_CLOSED_FORM else GLOBAL_SEARCH
 
 
 def search_stats(found: SearchResult, began: float | None) -> SearchStats:

@@ -29,7 +29,7 @@ import pinocchio as pin
 from pinik.core.box import Box
 from pinik.core.checks import check_box, check_options_alone
 from pinik.core.errors import InvalidArgumentError
-from pinik.ik.options import NO_COLLISIONS, CollisionOptions, SolveOptions
+from pinik.ik.options import GLOBAL_SEARCH, NO_COLLISIONS, CollisionOptions, SolveOptions
 from pinik.ik.problems import check_start, make_problem, run
 from pinik.ik.result import IKResult
 from pinik.ik.settings import Settings
@@ -88,6 +88,7 @@ def solve(
     world: World | None = None,
     self_collision: bool | None = None,
     clearance: float = 0.0,
+    method: str = "auto",
     options: SolveOptions | None = None,
 ) -> IKResult:
     """Find inverse kinematics solutions of ``target`` over the robot's whole joint box.
@@ -132,6 +133,12 @@ def solve(
             world, False without).
         clearance: with collision checking, the distance every solution keeps
             from obstacles and between the robot's own links [m].
+        method: how a pose target is solved. ``"auto"`` (default): in closed form
+            where ``robot.kinematic_family`` has one (every solution, exact, in
+            microseconds; a seven-joint arm's curves of solutions sampled at
+            ``distinct``), else by the global search. ``"closed form"`` insists
+            (and refuses a chain without one); ``"global search"`` always searches.
+            The result's ``method`` says which answered.
         options: all of the above as one :class:`~pinik.SolveOptions` value
             (the collision keywords in its ``collision``); then pass no other keyword.
 
@@ -163,6 +170,7 @@ def solve(
             box,
             start,
             collision,
+            method,
         )
     else:
         keywords = {name: value for name, value in locals().items() if name in _DEFAULTS}
@@ -198,6 +206,9 @@ class CheckedOptions:
         compiled: nothing but settings and solution counts: the compiled batch
             search gives the same answers as a :func:`solve` per target.
         collision: what the solves keep clear of (checked).
+        closed_form: pose targets are answered in closed form (the robot has one and
+            ``method`` is not ``"global search"``); a batch of them then runs
+            :func:`solve` per target, not the compiled batch search.
     """
 
     options: Mapping[str, Any]
@@ -206,6 +217,7 @@ class CheckedOptions:
     max_solutions: int | None
     compiled: bool
     collision: CollisionOptions
+    closed_form: bool = False
 
 
 SETTINGS_OPTIONS = frozenset(
@@ -236,10 +248,17 @@ def check_solve_options(robot: Robot, options: Mapping[str, Any], caller: str) -
         check_box(value.box, robot.lower, robot.upper, robot.continuous)
     if value.start is not None:
         check_start(robot, value.start)
-    collisions = ("world", "self_collision", "clearance")  # none are checked: compiled
+    collisions = ("world", "self_collision", "clearance", "method")  # none change a search
     compiled = not value.collision.enabled and all(
         name in SETTINGS_OPTIONS or name in collisions or options[name] is None for name in options
     )
+    closed_form = value.method != GLOBAL_SEARCH and robot.kinematic_family.closed_form
     return CheckedOptions(
-        dict(options), value.settings, value.several, value.max_solutions, compiled, value.collision
+        dict(options),
+        value.settings,
+        value.several,
+        value.max_solutions,
+        compiled,
+        value.collision,
+        closed_form,
     )

@@ -40,6 +40,7 @@ PACKAGE = Path(__file__).resolve().parent.parent
 """The folder of the ``pinik`` package."""
 
 KERNEL_FILES = (
+    "kernels/analytic.py",
     "kernels/curves.py",
     "kernels/descent.py",
     "kernels/kinematics.py",

@@ -30,6 +30,7 @@ from pinik.core.box import Box
 from pinik.core.checks import check_number
 from pinik.core.errors import InvalidArgumentError, PinikError
 from pinik.model.chain import Chain
+from pinik.model.families import KinematicFamily, find_family
 from pinik.model.frames import find_frame
 from pinik.model.joints import TWO_PI, JointRecord, joint_records
 from pinik.model.mimic import CoupledModel, MimicJoint
@@ -442,6 +443,19 @@ class Robot:
         if self.is_tree:
             return self.frame_chain(self.tip)
         return Chain.from_model(self.model, self.tip_id, self.base_placement, self.box)
+
+    @functools.cached_property
+    def kinematic_family(self) -> KinematicFamily:
+        """What the chain's geometry allows (:mod:`pinik.model.families`).
+
+        Where it has a closed form (``kinematic_family.closed_form``), pose targets
+        are solved in closed form (:func:`pinik.solve`'s ``method``); ``str()`` of it
+        says what was found, e.g. "spherical wrist, axes 2 ∥ 3" or "general (a
+        prismatic joint)". A tree robot is ``"general"``.
+        """
+        if self.is_tree:
+            return KinematicFamily("general", reason="a tree of several tips")
+        return find_family(self.chain)
 
     @property
     def is_tree(self) -> bool:

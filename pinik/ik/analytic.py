@@ -1,0 +1,231 @@
+"""Closed-form answers of pose targets, for chains whose geometry decomposes.
+
+Where ``robot.kinematic_family`` has a closed form (:mod:`pinik.model.families`),
+a pose target's solutions come from :mod:`pinik.kernels.analytic` instead of the
+global search, and :func:`exact_search` returns them as a search result:
+
+* a six-joint arm: every solution (up to 8), exact;
+* a seven-joint arm: its solutions form curves; the held joint is swept over its
+  range at the ``distinct`` spacing, and wherever two neighbouring samples of one
+  branch lie more than ``distinct`` apart, between them again (:data:`REFINE`
+  times), so the samples cover the curves at that spacing.
+
+Each answer then gets its joints' turns inside their limits (periodic joints in
+the search box's turn) and is polished by the chain's Levenberg-Marquardt local
+search, which measures its errors; answers outside the joint limits are left
+out. When no branch reaches the target, the polished least-squares answers are
+the closest configurations.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from pinik import kernels
+from pinik.core.box import Box
+from pinik.core.kinds import TargetKind
+from pinik.ik.collisionproblem import CollisionProblem
+from pinik.ik.local import ChainProblem
+from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, GLOBAL_SEARCH
+from pinik.ik.targets import Target
+from pinik.kernels.analytic import MAX_SOLUTIONS, answers, polished, sweep_7r
+from pinik.model.families import KinematicFamily, Lines
+from pinik.model.robot import Robot
+from pinik.search.minimize import Minimum, SearchResult
+
+BOTH = "closed form + global search"
+"""``IKResult.method`` where the global search went on from the closed form's answers.
+
+No answer reached the target (the search finds the closest configuration), or
+on a redundant arm none was free of collisions."""
+
+REFINE = 12
+"""How many times a seven-joint sweep may halve its step where a branch is sampled too thinly."""
+
+MAX_ANGLES = 4096
+"""The most held angles one seven-joint sweep evaluates."""
+
+
+class ClosedForm:
+    """The closed form of one robot's chain: its family and the lines its kernel solves.
+
+    Args:
+        family: the chain's family (``closed_form`` must be True).
+        lines: the chain's lines (:meth:`pinik.model.families.Lines.of`).
+    """
+
+    def __init__(self, family: KinematicFamily, lines: Lines) -> None:
+        assert family.code is not None
+        self.family = family
+        self.code = family.code
+        if family.held_joint is None and family.reversed:
+            lines = lines.reversed()
+        self.axes = np.ascontiguousarray(lines.axes)
+        self.points = np.ascontiguousarray(lines.points)
+        self.tip0 = np.ascontiguousarray(lines.tip0)
+
+    def ends(self, problem: ChainProblem) -> kernels.LocalEnds:
+        """The answers of ``problem``'s pose target, turned into its box and polished there."""
+        k = problem.kernel
+        held = self.family.held_joint
+        rows = None if held is None else self.sweep(k.goal, problem.box, problem.settings.distinct)
+        size = MAX_SOLUTIONS if rows is None else len(rows)
+        out = np.empty((size, problem.box.dim))
+        status = np.empty(size, dtype=np.int64)
+        perr, oerr = np.empty(size), np.empty(size)
+        if rows is None:
+            lines = (self.code, self.family.reversed, self.axes, self.points, self.tip0)
+            n = answers(tuple(k), *lines, out, status, perr, oerr)
+        else:
+            n = polished(tuple(k), rows, out, status, perr, oerr)
+        return kernels.LocalEnds(out[:n], status[:n] == 1, perr[:n], oerr[:n])
+
+    def sweep(self, goal: np.ndarray, box: Box, spacing: float) -> np.ndarray:
+        """A seven-joint chain's exact answers, the held joint on a grid refined to ``spacing``.
+
+        The grid starts at ``spacing`` over the held joint's range (one turn at
+        most). Then, up to :data:`REFINE` times, the midpoint of two neighbouring
+        angles is added wherever a branch moves more than ``spacing`` between them,
+        or exists at one and not the other (its curve turns back in between, at a
+        fold, where the held joint is a poor measure of the way along the curve).
+        """
+        held = self.family.held_joint
+        assert held is not None
+        pose = np.eye(4)
+        pose[:3, 3] = goal[1:4]
+        pose[:3, :3] = goal[4:13].reshape(3, 3)
+        low = box.center[held] - np.pi if box.periodic[held] else box.lower[held]
+        high = min(box.upper[held], low + 2 * np.pi)
+        angles = np.linspace(low, high, max(2, int(np.ceil((high - low) / spacing)) + 1))
+        rows, exact = self._at(pose, angles)
+        for _ in range(REFINE):
+            between = gaps(angles, rows, exact, spacing)
+            if between.size == 0 or len(angles) > MAX_ANGLES:
+                break
+            more, more_exact = self._at(pose, between)
+            angles = np.concatenate([angles, between])
+            rows = np.concatenate([rows, more])
+            exact = np.concatenate([exact, more_exact])
+        return thinned(angles, rows, exact, spacing)
+
+    def _at(self, pose: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The rows (len(angles), 8, 7) with the held joint at each angle, and which are exact."""
+        size = len(angles) * MAX_SOLUTIONS
+        out = np.empty((size, 7))
+        exact = np.empty(size, dtype=np.bool_)
+        branch = np.empty(size, dtype=np.int64)
+        family = self.family
+        lines = (self.code, family.reversed, family.held_joint, self.axes, self.points, self.tip0)
+        angles = np.ascontiguousarray(angles, dtype=float)
+        sweep_7r(*lines, pose, angles, out, exact, branch)
+        return out.reshape(len(angles), MAX_SOLUTIONS, 7), exact.reshape(len(angles), -1)
+
+
+def thinned(angles: np.ndarray, rows: np.ndarray, exact: np.ndarray, spacing: float) -> np.ndarray:
+    """The exact rows, each branch thinned along its curve to samples ``spacing`` apart.
+
+    Along a branch (in the order of the held angle) a sample is kept when it lies
+    at least ``spacing`` from the last one kept (joint distance, angles modulo
+    2π), and the last sample of every run is kept, so consecutive kept samples
+    are never much more than ``spacing`` apart.
+    """
+    order = np.argsort(angles)
+    r, e = rows[order], exact[order]
+    kept = []
+    for b in range(r.shape[1]):
+        last = None
+        for i in np.flatnonzero(e[:, b]):
+            x = r[i, b]
+            end = i + 1 == len(e) or not e[i + 1, b]
+            if (
+                last is None
+                or end
+                or np.linalg.norm(np.mod(x - last + np.pi, 2 * np.pi) - np.pi) >= spacing
+            ):
+                kept.append(x)
+                last = None if end else x
+    return np.array(kept).reshape(-1, r.shape[2])
+
+
+def gaps(angles: np.ndarray, rows: np.ndarray, exact: np.ndarray, spacing: float) -> np.ndarray:
+    """Held angles to add: midpoints of neighbours between which some branch is not yet sampled.
+
+    Args:
+        angles: (m,) the held angles evaluated [rad].
+        rows: (m, 8, 7) the answers at each, in fixed branch places.
+        exact: (m, 8) which are exact.
+        spacing: the spacing the samples of a branch should keep [rad].
+    """
+    order = np.argsort(angles)
+    a, r, e = angles[order], rows[order], exact[order]
+    step = np.mod(r[1:] - r[:-1] + np.pi, 2 * np.pi) - np.pi
+    jumps = np.linalg.norm(step, axis=2)
+    both = e[1:] & e[:-1]
+    need = (e[1:] != e[:-1]) | (both & (jumps > spacing))
+    wanted = need.any(axis=1) & (np.diff(a) > 1e-7)
+    return 0.5 * (a[1:] + a[:-1])[wanted]
+
+
+_MADE: dict[int, tuple[object, ClosedForm | None]] = {}
+
+
+def closed_form_of(robot: Robot) -> ClosedForm | None:
+    """``robot``'s closed form, or None where its family has none (made once per chain)."""
+    chain = robot.chain
+    kept = _MADE.get(id(chain))
+    if kept is not None and kept[0] is chain:
+        return kept[1]
+    family = robot.kinematic_family
+    made = ClosedForm(family, Lines.of(chain)) if family.closed_form else None
+    if len(_MADE) > 64:
+        _MADE.clear()
+    _MADE[id(chain)] = (chain, made)
+    return made
+
+
+def applies(problem: ChainProblem, method: str) -> ClosedForm | None:
+    """The closed form that answers ``problem``, or None (another target, chain or method)."""
+    if method == GLOBAL_SEARCH:
+        return None
+    target = problem.target
+    if not isinstance(target, Target) or target.kind is not TargetKind.POSE or target.frame:
+        return None
+    return closed_form_of(problem.robot)
+
+
+def exact_search(problem: ChainProblem, method: str) -> SearchResult | None:
+    """The closed-form answers of ``problem`` as a search result, or None where there is none.
+
+    The minima are the answers, polished, inside the problem's box (for a
+    collision-checked problem, checked and, on a redundant arm, repaired as the
+    search's end points are); those that reach the target are marked
+    successful, and ``closest`` is the best of them all. ``stop_reason`` is
+    :data:`pinik.ik.options.ANSWERED_IN_CLOSED_FORM`.
+    """
+    form = applies(problem, method)
+    if form is None:
+        return None
+    start = time.perf_counter()
+    ends = form.ends(problem)
+    if isinstance(problem, CollisionProblem):
+        runs = problem.local(ends.x, False)
+    else:
+        runs = problem.ended(ends)
+    success, f, info = runs.success.tolist(), runs.f.tolist(), runs.info
+    assert info is not None  # the chain's local searches carry their errors
+    minima = [Minimum(runs.x[i], f[i], success[i], 1, info[i]) for i in range(len(f))]
+    closest = None
+    if f:
+        i = int(np.argmin(runs.f))
+        closest = Minimum(runs.x[i], f[i], success[i], 1, info[i])
+    elapsed = time.perf_counter() - start
+    return SearchResult(
+        minima, 0, 0, len(f), sum(success), ANSWERED_IN_CLOSED_FORM, elapsed, closest
+    )
+
+
+def reached(found: SearchResult) -> bool:
+    """The closed form's answers (:func:`exact_search`) reach the target."""
+    return any(m.success for m in found.minima)
