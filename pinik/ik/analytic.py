@@ -25,15 +25,17 @@ import numpy as np
 
 from pinik import kernels
 from pinik.core.box import Box
+from pinik.core.errors import InvalidArgumentError
 from pinik.core.kinds import TargetKind
 from pinik.ik.collisionproblem import CollisionProblem
 from pinik.ik.local import ChainProblem
-from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, GLOBAL_SEARCH
+from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, CLOSED_FORM, GLOBAL_SEARCH, SolveOptions
+from pinik.ik.result import IKResult, Solution
 from pinik.ik.targets import Target
 from pinik.kernels.analytic import MAX_SOLUTIONS, answers, polished, sweep_7r
 from pinik.model.families import KinematicFamily, Lines
 from pinik.model.robot import Robot
-from pinik.search.minimize import Minimum, SearchResult
+from pinik.search.minimize import Minimum, SearchResult, SearchStats, distinct_rows
 
 BOTH = "closed form + global search"
 """``IKResult.method`` where the global search went on from the closed form's answers.
@@ -185,17 +187,43 @@ def closed_form_of(robot: Robot) -> ClosedForm | None:
     return made
 
 
-def applies(problem: ChainProblem, method: str) -> ClosedForm | None:
-    """The closed form that answers ``problem``, or None (another target, chain or method)."""
-    if method == GLOBAL_SEARCH:
+def applies(problem: ChainProblem, options: SolveOptions) -> ClosedForm | None:
+    """The closed form that answers ``problem``, or None (another target, chain or method).
+
+    A seven-joint arm's sampled curves answer a search of the whole joint box
+    without start configurations; inside a box, or near a start, the search's
+    local steps find the nearest point of a curve, which a sample only comes
+    within ``distinct`` of.
+
+    Raises:
+        InvalidArgumentError: ``method="closed form"`` where none applies.
+    """
+    if options.method == GLOBAL_SEARCH:
         return None
+    form = answering(problem, options)
+    if form is None and options.method == CLOSED_FORM:
+        family = problem.robot.kinematic_family
+        raise InvalidArgumentError(
+            f"method='closed form' needs a pose target for the tip of a chain with a "
+            f"closed form (and, for a seven-joint arm, the whole joint box and no start); "
+            f"this robot's kinematic_family is {family}: use method='auto'"
+        )
+    return form
+
+
+def answering(problem: ChainProblem, options: SolveOptions) -> ClosedForm | None:
+    """:func:`applies` without the check of ``method``."""
     target = problem.target
     if not isinstance(target, Target) or target.kind is not TargetKind.POSE or target.frame:
         return None
-    return closed_form_of(problem.robot)
+    form = closed_form_of(problem.robot)
+    if form is None or form.family.held_joint is None:
+        return form
+    whole = problem.box_array is None and options.start is None
+    return form if whole else None
 
 
-def exact_search(problem: ChainProblem, method: str) -> SearchResult | None:
+def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult | None:
     """The closed-form answers of ``problem`` as a search result, or None where there is none.
 
     The minima are the answers, polished, inside the problem's box (for a
@@ -204,7 +232,7 @@ def exact_search(problem: ChainProblem, method: str) -> SearchResult | None:
     successful, and ``closest`` is the best of them all. ``stop_reason`` is
     :data:`pinik.ik.options.ANSWERED_IN_CLOSED_FORM`.
     """
-    form = applies(problem, method)
+    form = applies(problem, options)
     if form is None:
         return None
     start = time.perf_counter()
@@ -224,6 +252,53 @@ def exact_search(problem: ChainProblem, method: str) -> SearchResult | None:
     return SearchResult(
         minima, 0, 0, len(f), sum(success), ANSWERED_IN_CLOSED_FORM, elapsed, closest
     )
+
+
+def exact_answer(
+    problem: ChainProblem, options: SolveOptions, began: float
+) -> tuple[IKResult | None, np.ndarray | None]:
+    """The closed form's answer of a chain problem without start configurations, made directly.
+
+    The same answer as packaging :func:`exact_search` (the solutions that reach,
+    best first, pairwise ``distinct`` apart, as many as asked), without the
+    intermediate search result: a single closed-form solve is a few tens of
+    microseconds, and most of them went into those objects.
+
+    Returns:
+        The answer, or None where the closed form does not apply or reaches
+        nothing; and the polished answers (search coordinates), start points for
+        the search that then finds the closest configuration (None: no closed form).
+    """
+    form = applies(problem, options)
+    if form is None:
+        return None, None
+    ends = form.ends(problem)
+    runs = problem.ended(ends)
+    hits = np.flatnonzero(runs.success)
+    if hits.size == 0:
+        return None, runs.x
+    order = hits[np.argsort(runs.f[hits], kind="stable")]
+    limit = options.max_solutions if options.several else 1
+    if limit is None:
+        limit = len(order)
+    robot, settings = problem.robot, problem.settings
+    if len(order) > 1 and limit > 1:
+        keep = distinct_rows(runs.x[order], robot.periodic, float(settings.distinct), limit)
+        order = order[keep]
+    else:
+        order = order[:limit]
+    q = robot.q_from_theta(runs.x[order])
+    angles = robot.angles(q)
+    perr, oerr = ends.position_error[order].tolist(), ends.orientation_error[order].tolist()
+    f = runs.f[order].tolist()
+    solutions = tuple(
+        Solution(q[i], perr[i], oerr[i], f[i], True, angles=angles[i]) for i in range(len(f))
+    )
+    elapsed = time.perf_counter() - began
+    n = len(runs.f)
+    stats = SearchStats(0, 0, n, hits.size, ANSWERED_IN_CLOSED_FORM, elapsed, len(solutions))
+    result = IKResult(True, solutions[0], solutions, problem.target, stats, method=CLOSED_FORM)
+    return result, runs.x
 
 
 def reached(found: SearchResult) -> bool:

@@ -31,11 +31,11 @@ import numpy as np
 from pinik.core.box import Box
 from pinik.core.errors import InvalidArgumentError
 from pinik.core.stream import Stream
-from pinik.ik.analytic import BOTH, exact_search, reached
+from pinik.ik.analytic import BOTH, exact_answer, exact_search, reached
 from pinik.ik.closest import closest_free
 from pinik.ik.collisionproblem import CollisionProblem
 from pinik.ik.local import ChainProblem
-from pinik.ik.options import CLOSED_FORM, CLOSEST_SHARE, GLOBAL_SEARCH, SolveOptions
+from pinik.ik.options import CLOSEST_SHARE, GLOBAL_SEARCH, SolveOptions
 from pinik.ik.result import ONLY_IN_COLLISION, IKResult, Solution, assemble
 from pinik.ik.targets import Target, as_target
 from pinik.ik.targetset import SetCollisionProblem, SetProblem, TargetSet, is_target_set
@@ -150,20 +150,26 @@ def run(problem: ChainProblem, options: SolveOptions, began: float | None = None
             the result's ``stats.elapsed`` count from then (default: now).
     """
     began = time.perf_counter() if began is None else began
-    stream = Stream(options.seed)
     if isinstance(problem, CollisionProblem):
-        return run_free(problem, options, stream, began)
-    exact = closed_form(problem, options)
-    if exact is not None and reached(exact):
-        return nearest_first(problem.package(exact, options, began), problem, options)
-    if exact is None and options.whole_search:
+        return run_free(problem, options, Stream(options.seed), began)
+    if options.start is None:
+        answer, starts = exact_answer(problem, options, began)
+        if answer is not None:
+            return answer
+    else:
+        exact = closed_form(problem, options)
+        if exact is not None and reached(exact):
+            return nearest_first(problem.package(exact, options, began), problem, options)
+        starts = starts_of(exact)
+    stream = Stream(options.seed)
+    if starts is None and options.whole_search:
         answer = problem.quick_answer(stream, options, began)
         if answer is not None:
             return answer
     # out of reach of the closed form: the search, from its least-squares answers, finds the closest
-    found, _ = searched(problem, options, stream, began, starts_of(exact))
+    found, _ = searched(problem, options, stream, began, starts)
     result = problem.package(found, options, began)
-    return result if exact is None else replace(result, method=BOTH)
+    return result if starts is None else replace(result, method=BOTH)
 
 
 def starts_of(exact: SearchResult | None) -> np.ndarray | None:
@@ -278,14 +284,8 @@ def closed_form(problem: ChainProblem, options: SolveOptions) -> SearchResult | 
     Raises:
         InvalidArgumentError: ``method="closed form"`` for a problem without one.
     """
-    found = exact_search(problem, options.method)
+    found = exact_search(problem, options)
     if found is None:
-        if options.method == CLOSED_FORM:
-            family = problem.robot.kinematic_family
-            raise InvalidArgumentError(
-                f"method='closed form' needs a pose target for the tip of a chain with a "
-                f"closed form; this robot's kinematic_family is {family}: use method='auto'"
-            )
         return None
     if not found.minima:
         return found

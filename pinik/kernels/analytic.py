@@ -51,6 +51,41 @@ _EPS = 1e-12
 
 
 @kernel
+def _dot(a, b):
+    """``a · b`` of two 3-vectors."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@kernel
+def _cross(a, b):
+    """``a × b`` of two 3-vectors."""
+    out = np.empty(3)
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
+@kernel
+def _mv(m, v):
+    """``m v`` of a 3 × 3 matrix and a 3-vector (any strides: ``m.T`` is fine)."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = m[i, 0] * v[0] + m[i, 1] * v[1] + m[i, 2] * v[2]
+    return out
+
+
+@kernel
+def _mm(a, b):
+    """``a b`` of two 3 × 3 matrices (any strides)."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+    return out
+
+
+@kernel
 def _rot(k, theta, p, out):
     """``out = rot(k, θ) p`` (Rodrigues' formula; ``k`` a unit vector)."""
     c, s = np.cos(theta), np.sin(theta)
@@ -120,7 +155,7 @@ def sp1(k, p1, p2):
         + k[2] * (x[0] * y[1] - x[1] * y[0])
     )
     theta = np.arctan2(cross, x[0] * y[0] + x[1] * y[1] + x[2] * y[2])
-    nx, ny = np.sqrt(x @ x), np.sqrt(y @ y)
+    nx, ny = np.sqrt(_dot(x, x)), np.sqrt(_dot(y, y))
     scale = max(1.0, nx, ny, abs(a1), abs(a2))
     exact = abs(a1 - a2) < 1e-9 * scale and abs(nx - ny) < 1e-9 * scale
     return theta, exact
@@ -160,7 +195,7 @@ def sp3(k, p1, p2, d, out):
         + p2[1] * (k[2] * p1[0] - k[0] * p1[2])
         + p2[2] * (k[0] * p1[1] - k[1] * p1[0])
     )
-    c = 0.5 * (p1 @ p1 + p2 @ p2 - d * d) - k1 * k2
+    c = 0.5 * (_dot(p1, p1) + _dot(p2, p2) - d * d) - k1 * k2
     return _trig(a, b, c, out)
 
 
@@ -173,18 +208,18 @@ def sp2(k1, p1, k2, p2, out):
     two vectors of one length, the circles they sweep meet). Without an exact
     pair, the least-squares pair of the unit vectors.
     """
-    n1, n2 = np.sqrt(p1 @ p1), np.sqrt(p2 @ p2)
+    n1, n2 = np.sqrt(_dot(p1, p1)), np.sqrt(_dot(p2, p2))
     exact = abs(n1 - n2) < 1e-9 * max(1.0, n1, n2)
     u1 = p1 / max(n1, _EPS)
     u2 = p2 / max(n2, _EPS)
-    c12 = k1 @ k2
-    a1, a2 = k1 @ u1, k2 @ u2
+    c12 = _dot(k1, k2)
+    a1, a2 = _dot(k1, u1), _dot(k2, u2)
     det = 1.0 - c12 * c12
     alpha = (a1 - c12 * a2) / det
     beta = (a2 - c12 * a1) / det
-    n = np.cross(k1, k2)
+    n = _cross(k1, k2)
     base = alpha * k1 + beta * k2
-    g2 = (1.0 - base @ base) / (n @ n)
+    g2 = (1.0 - _dot(base, base)) / _dot(n, n)
     count = 2
     if g2 <= 0.0:
         exact = exact and g2 > -1e-9
@@ -216,21 +251,21 @@ def _wrist(axes, rotation, q, out, count, exact_in, exact):
     """
     h4, h5, h6 = axes[3], axes[4], axes[5]
     pairs = np.empty((2, 2))
-    target = rotation @ h6
+    target = _mv(rotation, h6)
     _, ok = sp2(h5, h6, h4, target, pairs)
     m = np.empty((3, 3))
     r5 = np.empty((3, 3))
     # a vector across axis 6 fixes joint 6
-    x = h5 - (h5 @ h6) * h6
-    if x @ x < 1e-12:
-        x = h4 - (h4 @ h6) * h6
-    x = x / np.sqrt(x @ x)
+    x = h5 - _dot(h5, h6) * h6
+    if _dot(x, x) < 1e-12:
+        x = h4 - _dot(h4, h6) * h6
+    x = x / np.sqrt(_dot(x, x))
     for j in range(2):
         q5, q4 = pairs[j, 0], -pairs[j, 1]
         _rot_matrix(h4, q4, m)
         _rot_matrix(h5, q5, r5)
-        rest = (m @ r5).T @ rotation
-        q6, ok6 = sp1(h6, x, rest @ x)
+        rest = _mm(_mm(m, r5).T, rotation)
+        q6, ok6 = sp1(h6, x, _mv(rest, x))
         out[count, 0], out[count, 1], out[count, 2] = q[0], q[1], q[2]
         out[count, 3], out[count, 4], out[count, 5] = q4, q5, q6
         exact[count] = exact_in and ok and ok6
@@ -239,15 +274,18 @@ def _wrist(axes, rotation, q, out, count, exact_in, exact):
 
 
 @kernel
-def _wrist_point(points, axes):
-    """The point nearest axes 4, 5 and 6 (their meeting point in a spherical wrist)."""
-    a = np.zeros((3, 3))
-    b = np.zeros(3)
-    for k in range(3, 6):
-        proj = np.eye(3) - np.outer(axes[k], axes[k])
-        a += proj
-        b += proj @ points[k]
-    return np.linalg.solve(a, b)
+def _meeting(d1, p1, d2, p2):
+    """The point where two lines (directions ``d1``, ``d2``, through ``p1``, ``p2``) meet.
+
+    For lines that only nearly meet, the midpoint of their closest points.
+    """
+    w = p1 - p2
+    b = _dot(d1, d2)
+    d, e = _dot(d1, w), _dot(d2, w)
+    det = 1.0 - b * b
+    t = (b * e - d) / det
+    u = (e - b * d) / det
+    return 0.5 * (p1 + t * d1 + p2 + u * d2)
 
 
 @kernel
@@ -256,7 +294,7 @@ def _position_parallel(axes, points, wrist0, wrist, qs, exact):
     h1, h2, h3 = axes[0], axes[1], axes[2]
     o1, o2, o3 = points[0], points[1], points[2]
     first = np.empty(2)
-    n1 = sp4(h2, h1, wrist - o1, h2 @ (wrist0 - o1), first)
+    n1 = sp4(h2, h1, wrist - o1, _dot(h2, wrist0 - o1), first)
     ok1 = n1 != 0
     third = np.empty(2)
     w1 = np.empty(3)
@@ -266,7 +304,7 @@ def _position_parallel(axes, points, wrist0, wrist, qs, exact):
         q1 = -first[i]
         _about(h1, o1, -q1, wrist, w1)
         target = w1 - o2
-        n3 = sp3(h3, wrist0 - o3, o2 - o3, np.sqrt(target @ target), third)
+        n3 = sp3(h3, wrist0 - o3, o2 - o3, np.sqrt(_dot(target, target)), third)
         ok3 = n3 != 0
         for j in range(2):
             _about(h3, o3, third[j], wrist0, at3)
@@ -282,19 +320,12 @@ def _position_meeting(axes, points, wrist0, wrist, qs, exact):
     """Joints 1–3 placing the wrist point ``wrist0`` at ``wrist``, axes 1 and 2 meeting."""
     h1, h2, h3 = axes[0], axes[1], axes[2]
     o3 = points[2]
-    # the meeting point of axes 1 and 2
-    a = np.zeros((3, 3))
-    b = np.zeros(3)
-    for k in range(2):
-        proj = np.eye(3) - np.outer(axes[k], axes[k])
-        a += proj
-        b += proj @ points[k]
-    s = np.linalg.solve(a, b)
+    s = _meeting(axes[0], points[0], axes[1], points[1])
     reach = wrist - s
     third = np.empty(2)
     at3 = np.empty(3)
     pairs = np.empty((2, 2))
-    n3 = sp3(h3, wrist0 - o3, s - o3, np.sqrt(reach @ reach), third)
+    n3 = sp3(h3, wrist0 - o3, s - o3, np.sqrt(_dot(reach, reach)), third)
     ok3 = n3 != 0
     count = 0
     for j in range(2):
@@ -310,9 +341,9 @@ def _position_meeting(axes, points, wrist0, wrist, qs, exact):
 @kernel
 def _spherical_wrist(family, axes, points, tip0, target, out, exact):
     """:func:`solve_6r` for the two spherical-wrist families."""
-    wrist0 = _wrist_point(points, axes)
-    motion = target[:3, :3] @ tip0[:3, :3].T
-    wrist = target[:3, 3] + motion @ (wrist0 - tip0[:3, 3])
+    wrist0 = _meeting(axes[3], points[3], axes[4], points[4])
+    motion = _mm(target[:3, :3], tip0[:3, :3].T)
+    wrist = target[:3, 3] + _mv(motion, wrist0 - tip0[:3, 3])
     qs = np.empty((4, 3))
     ok = np.empty(4, dtype=np.bool_)
     if family == WRIST_PARALLEL:
@@ -326,8 +357,8 @@ def _spherical_wrist(family, axes, points, tip0, target, out, exact):
         arm[:] = np.eye(3)
         for k in range(3):
             _rot_matrix(axes[k], qs[i, k], r)
-            arm = arm @ r
-        count = _wrist(axes, arm.T @ motion, qs[i], out, count, ok[i], exact)
+            arm = _mm(arm, r)
+        count = _wrist(axes, _mm(arm.T, motion), qs[i], out, count, ok[i], exact)
     return count
 
 
@@ -337,17 +368,11 @@ def _three_parallel(axes, points, tip0, target, out, exact):
     h1, h, h5, h6 = axes[0], axes[1], axes[4], axes[5]
     o1, o2, o3, o4 = points[0], points[1], points[2], points[3]
     # the meeting point of axes 5 and 6, where it is at zero and where the target puts it
-    a = np.zeros((3, 3))
-    b = np.zeros(3)
-    for k in range(4, 6):
-        proj = np.eye(3) - np.outer(axes[k], axes[k])
-        a += proj
-        b += proj @ points[k]
-    meet0 = np.linalg.solve(a, b)
-    motion = target[:3, :3] @ tip0[:3, :3].T
-    meet = target[:3, 3] + motion @ (meet0 - tip0[:3, 3])
-    across = np.cross(h, h1 if abs(h @ h1) < 0.9 else h5)
-    across /= np.sqrt(across @ across)
+    meet0 = _meeting(axes[4], points[4], axes[5], points[5])
+    motion = _mm(target[:3, :3], tip0[:3, :3].T)
+    meet = target[:3, 3] + _mv(motion, meet0 - tip0[:3, 3])
+    across = _cross(h, h1 if abs(_dot(h, h1)) < 0.9 else h5)
+    across /= np.sqrt(_dot(across, across))
     first = np.empty(2)
     fifth = np.empty(2)
     third = np.empty(2)
@@ -356,29 +381,29 @@ def _three_parallel(axes, points, tip0, target, out, exact):
     r6 = np.empty((3, 3))
     m1 = np.empty(3)
     at3 = np.empty(3)
-    n1 = sp4(h, h1, meet - o1, h @ (meet0 - o1), first)
+    n1 = sp4(h, h1, meet - o1, _dot(h, meet0 - o1), first)
     ok1 = n1 != 0
     count = 0
     for i in range(2):
         q1 = -first[i]
         _rot_matrix(h1, q1, r1)
-        rest = r1.T @ motion  # = rot(h, q2 + q3 + q4) R5 R6
-        n5 = sp4(h, h5, h6, h @ (rest @ h6), fifth)
+        rest = _mm(r1.T, motion)  # = rot(h, q2 + q3 + q4) R5 R6
+        n5 = sp4(h, h5, h6, _dot(h, _mv(rest, h6)), fifth)
         ok5 = n5 != 0
         for j in range(2):
             q5 = fifth[j]
             _rot_matrix(h5, q5, r5)
-            q6m, ok6 = sp1(h6, r5.T @ h, rest.T @ h)
+            q6m, ok6 = sp1(h6, _mv(r5.T, h), _mv(rest.T, h))
             q6 = -q6m
             _rot_matrix(h6, q6, r6)
-            w = r5 @ r6
-            t, okt = sp1(h, across, rest @ (w.T @ across))
+            w = _mm(r5, r6)
+            t, okt = sp1(h, across, _mv(rest, _mv(w.T, across)))
             _about(h1, o1, -q1, meet, m1)
             moved = np.empty(3)
             _rot(h, t, meet0 - o4, moved)
             o4t = m1 - moved  # where joints 2 and 3 must put axis 4's point
             target23 = o4t - o2
-            n3 = sp3(h, o4 - o3, o2 - o3, np.sqrt(target23 @ target23), third)
+            n3 = sp3(h, o4 - o3, o2 - o3, np.sqrt(_dot(target23, target23)), third)
             ok3 = n3 != 0
             for m in range(2):
                 q3 = third[m]
@@ -419,7 +444,7 @@ def _rigid_inverse(m):
     """The inverse of a rigid motion (4 × 4)."""
     out = np.eye(4)
     out[:3, :3] = m[:3, :3].T
-    out[:3, 3] = -(m[:3, :3].T @ m[:3, 3])
+    out[:3, 3] = -_mv(m[:3, :3].T, m[:3, 3])
     return out
 
 
@@ -442,12 +467,12 @@ def _held_lines(held, angle, axes, points, tip0, backwards, sub_axes, sub_points
             sub_axes[k] = axes[j]
             sub_points[k] = points[j]
         else:
-            sub_axes[k] = turn @ axes[j]
-            sub_points[k] = pivot + turn @ (points[j] - pivot)
+            sub_axes[k] = _mv(turn, axes[j])
+            sub_points[k] = pivot + _mv(turn, points[j] - pivot)
         k += 1
     tip = np.eye(4)
-    tip[:3, :3] = turn @ tip0[:3, :3]
-    tip[:3, 3] = pivot + turn @ (tip0[:3, 3] - pivot)
+    tip[:3, :3] = _mm(turn, tip0[:3, :3])
+    tip[:3, 3] = pivot + _mv(turn, tip0[:3, 3] - pivot)
     if not backwards:
         return tip
     inverse = _rigid_inverse(tip)
@@ -455,8 +480,8 @@ def _held_lines(held, angle, axes, points, tip0, backwards, sub_axes, sub_points
     a = sub_axes.copy()
     p = sub_points.copy()
     for j in range(6):
-        sub_axes[j] = r @ a[5 - j]
-        sub_points[j] = r @ p[5 - j] + t
+        sub_axes[j] = _mv(r, a[5 - j])
+        sub_points[j] = _mv(r, p[5 - j]) + t
     return inverse
 
 
