@@ -307,3 +307,25 @@ def test_a_seven_joint_arm_gets_its_curves_sampled_at_distinct(panda):
         search = pinik.solve(panda, M, all_solutions=True, method="global search", seed=i)
         near = [panda.box.distance(found, panda.theta_from_q(s.q)).min() for s in search.solutions]
         assert np.mean(np.array(near) < 1.5 * u) >= 0.95
+
+
+def test_rotation_angles_are_resolved_down_to_rounding():
+    """The kernels' log3 measures tiny angles exactly (arccos alone stops near 1e-8)."""
+    from pinik.kernels.kinematics import log3
+
+    rng = np.random.default_rng(2)
+    out = np.empty(3)
+    for angle in (1e-12, 1e-10, 1e-8, 1e-6, 1e-3, 1.0, 3.0, PI - 1e-6):
+        w = unit(rng.normal(size=3)) * angle
+        R = pin.exp3(w)
+        theta = log3(np.ascontiguousarray(R), out)
+        assert abs(theta - angle) <= 1e-9 * angle + 1e-15
+        assert np.allclose(out, pin.log3(R), rtol=1e-6, atol=1e-15)
+
+
+def test_closed_form_errors_are_measured_at_rounding_level(ur5):
+    rng = np.random.default_rng(12)
+    for _ in range(10):
+        M = ur5.fk(ur5.random_configuration(rng))
+        for s in pinik.solve(ur5, M, all_solutions=True).solutions:
+            assert s.position_error < 1e-12 and s.orientation_error < 1e-12

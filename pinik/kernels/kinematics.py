@@ -43,10 +43,12 @@ def log3(R, out):
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     c = 0.5 * (tr - 1.0)
     c = min(1.0, max(-1.0, c))
-    theta = np.arccos(c)
     vx = R[2, 1] - R[1, 2]
     vy = R[0, 2] - R[2, 0]
     vz = R[1, 0] - R[0, 1]
+    # sin θ from the skew part, cos θ from the trace: exact near 0, where arccos(c)
+    # alone cannot resolve angles below about 1e-8
+    theta = np.arctan2(0.5 * np.sqrt(vx * vx + vy * vy + vz * vz), c)
     if theta < 1e-5:
         k = 0.5 * (1.0 + theta * theta / 6.0)
         out[0], out[1], out[2] = k * vx, k * vy, k * vz
