@@ -65,6 +65,7 @@ nav:
       - Installation: guide/installation.md
       - Robots, targets and presets: guide/targets.md
       - Solving a target: guide/solving.md
+      - Exact answers (closed form): guide/closed-form.md
       - Several targets at once: guide/several-targets.md
       - Paths: guide/paths.md
       - Hands and grasps: guide/hands.md
