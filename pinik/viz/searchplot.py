@@ -147,9 +147,11 @@ def search_trace(
     joint part by part).
 
     The arguments are those of :func:`pinik.solve`. Without a world the search
-    is the one ``solve`` runs (the compiled search and :func:`~pinik.search.minimize.minimize`
-    give the same minima for the same seed), so ``trace.result.solutions`` are
-    ``solve``'s solutions. With a world the search is the collision-checked one
+    is the one ``solve(..., method="global search")`` runs (the compiled search
+    and :func:`~pinik.search.minimize.minimize` give the same minima for the same
+    seed), so ``trace.result.solutions`` are its solutions; on an arm with a
+    closed form (``robot.kinematic_family``), plain ``solve`` answers pose
+    targets without a search, and the trace shows what the search would do. With a world the search is the collision-checked one
     of ``solve(..., world=)`` (which may answer a single-solution call from the
     plain search first, when its answer is free).
 

@@ -386,7 +386,8 @@ def _headline(robot: Robot, target, result: IKResult) -> str:
     p = ", ".join(f"{v:.3f}" for v in np.asarray(target.position_goal, float))
     kind = target.kind.name.lower()
     where = f"{kind} target at ({p}) m"
-    return f"pinik solve: {robot.name}, tip {robot.tip}: {where} — {result.status}."
+    found = f", by {result.method}" if result.method != "global search" else ""
+    return f"pinik solve: {robot.name}, tip {robot.tip}: {where} — {result.status}{found}."
 
 
 def _solution_lines(sols, shown, colors) -> list[str]:
