@@ -26,9 +26,9 @@ import numpy as np
 from pinik import kernels
 from pinik.core.box import Box
 from pinik.core.errors import InvalidArgumentError
-from pinik.core.kinds import TargetKind
+from pinik.core.kinds import OrientationMetric, TargetKind
 from pinik.ik.collisionproblem import CollisionProblem
-from pinik.ik.local import ChainProblem
+from pinik.ik.local import ChainProblem, kernel_options
 from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, CLOSED_FORM, GLOBAL_SEARCH, SolveOptions
 from pinik.ik.result import IKResult, Solution
 from pinik.ik.targets import Target
@@ -67,22 +67,33 @@ class ClosedForm:
         self.axes = np.ascontiguousarray(lines.axes)
         self.points = np.ascontiguousarray(lines.points)
         self.tip0 = np.ascontiguousarray(lines.tip0)
+        self.lines = (self.code, family.reversed, self.axes, self.points, self.tip0)
+        """What :func:`pinik.kernels.analytic.answers` reads of the lines."""
 
-    def ends(self, problem: ChainProblem) -> kernels.LocalEnds:
-        """The answers of ``problem``'s pose target, turned into its box and polished there."""
-        k = problem.kernel
+    def ends(self, problem: ChainProblem) -> tuple[kernels.LocalEnds, np.ndarray]:
+        """The answers of ``problem``'s pose target, turned into its box and polished there.
+
+        Returns:
+            Their local searches' ends, and the geodesic objective at each.
+        """
+        robot, settings, box = problem.robot, problem.settings, problem.box_array
+        chain = robot.chain
+        box = chain.box if box is None else box
+        goal = problem.target.goal
+        opts = kernel_options(settings)
         held = self.family.held_joint
-        rows = None if held is None else self.sweep(k.goal, problem.box, problem.settings.distinct)
+        rows = None if held is None else self.sweep(goal, problem.box, settings.distinct)
         size = MAX_SOLUTIONS if rows is None else len(rows)
         out = np.empty((size, problem.box.dim))
         status = np.empty(size, dtype=np.int64)
-        perr, oerr = np.empty(size), np.empty(size)
+        perr, oerr, cost = np.empty(size), np.empty(size), np.empty(size)
+        arrays = (chain.links, chain.axes, box, goal, opts)
         if rows is None:
-            lines = (self.code, self.family.reversed, self.axes, self.points, self.tip0)
-            n = answers(tuple(k), *lines, out, status, perr, oerr)
+            n = answers(*arrays, self.lines, out, status, perr, oerr, cost)
         else:
-            n = polished(tuple(k), rows, out, status, perr, oerr)
-        return kernels.LocalEnds(out[:n], status[:n] == 1, perr[:n], oerr[:n])
+            n = polished(arrays, rows, out, status, perr, oerr, cost)
+        ends = kernels.LocalEnds(out[:n], status[:n] == 1, perr[:n], oerr[:n])
+        return ends, cost[:n]
 
     def sweep(self, goal: np.ndarray, box: Box, spacing: float) -> np.ndarray:
         """A seven-joint chain's exact answers, the held joint on a grid refined to ``spacing``.
@@ -236,7 +247,7 @@ def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult |
     if form is None:
         return None
     start = time.perf_counter()
-    ends = form.ends(problem)
+    ends, _ = form.ends(problem)
     if isinstance(problem, CollisionProblem):
         runs = problem.local(ends.x, False)
     else:
@@ -272,33 +283,35 @@ def exact_answer(
     form = applies(problem, options)
     if form is None:
         return None, None
-    ends = form.ends(problem)
-    runs = problem.ended(ends)
-    hits = np.flatnonzero(runs.success)
+    ends, cost = form.ends(problem)
+    x = ends.x
+    geodesic = problem.settings.metric is OrientationMetric.GEODESIC
+    f = cost if geodesic else problem.ended(ends).f
+    hits = np.flatnonzero(ends.converged)  # converged: within the local tolerances
     if hits.size == 0:
-        return None, runs.x
-    order = hits[np.argsort(runs.f[hits], kind="stable")]
+        return None, x
+    order = hits[np.argsort(f[hits], kind="stable")]
     limit = options.max_solutions if options.several else 1
     if limit is None:
         limit = len(order)
     robot, settings = problem.robot, problem.settings
     if len(order) > 1 and limit > 1:
-        keep = distinct_rows(runs.x[order], robot.periodic, float(settings.distinct), limit)
+        keep = distinct_rows(x[order], robot.periodic, float(settings.distinct), limit)
         order = order[keep]
     else:
         order = order[:limit]
-    q = robot.q_from_theta(runs.x[order])
+    q = robot.q_from_theta(x[order])
     angles = robot.angles(q)
     perr, oerr = ends.position_error[order].tolist(), ends.orientation_error[order].tolist()
-    f = runs.f[order].tolist()
+    costs = f[order].tolist()
     solutions = tuple(
-        Solution(q[i], perr[i], oerr[i], f[i], True, angles=angles[i]) for i in range(len(f))
+        Solution(q[i], perr[i], oerr[i], costs[i], True, angles=angles[i])
+        for i in range(len(costs))
     )
     elapsed = time.perf_counter() - began
-    n = len(runs.f)
-    stats = SearchStats(0, 0, n, hits.size, ANSWERED_IN_CLOSED_FORM, elapsed, len(solutions))
+    stats = SearchStats(0, 0, len(f), hits.size, ANSWERED_IN_CLOSED_FORM, elapsed, len(costs))
     result = IKResult(True, solutions[0], solutions, problem.target, stats, method=CLOSED_FORM)
-    return result, runs.x
+    return result, x
 
 
 def reached(found: SearchResult) -> bool:

@@ -33,6 +33,7 @@ import numpy as np
 from pinik.kernels.descent import lm, make_work
 from pinik.kernels.jit import kernel
 from pinik.kernels.layout import (
+    ALPHA,
     BOX_CENTER,
     BOX_LOWER,
     BOX_PERIODIC,
@@ -566,7 +567,7 @@ def _into_box(row, box):
 
 
 @kernel
-def polished(problem, rows, out, status, perr, oerr):
+def polished(problem, rows, out, status, perr, oerr, cost):
     """``rows`` turned into a chain problem's box and polished there; how many were kept.
 
     Args:
@@ -579,8 +580,11 @@ def polished(problem, rows, out, status, perr, oerr):
         status: receives each kept row's local search status (1: within the tolerances).
         perr: receives each kept row's position error [m].
         oerr: receives each kept row's orientation error [rad].
+        cost: receives each kept row's objective ``perr + α · oerr`` (the
+            objective of the geodesic metric; the Euler metric's is measured apart).
     """
     box = problem[2]
+    alpha = problem[4][ALPHA]
     work = make_work(box.shape[0], problem[1].shape[0])
     count = 0
     for i in range(rows.shape[0]):
@@ -590,35 +594,39 @@ def polished(problem, rows, out, status, perr, oerr):
             continue
         st, pe, oe, _ = lm(x, problem, work)
         status[count], perr[count], oerr[count] = st, pe, oe
+        cost[count] = pe + alpha * oe
         count += 1
     return count
 
 
 @kernel
-def answers(problem, family, backwards, axes, points, tip0, out, status, perr, oerr):
-    """The closed-form answers of a six-joint chain problem's pose goal, polished in its box.
+def answers(links, axes, box, goal, opts, lines, out, status, perr, oerr, cost):
+    """The closed-form answers of a six-joint chain's pose goal, polished in its box.
 
     Args:
-        problem: the chain's kernel arrays (links, axes, box, goal, opts).
-        family: the family of :func:`solve_6r`.
-        backwards: it solves the chain read from the tip (``axes``, ``points``
-            and ``tip0`` are then the reversed chain's).
-        axes: (6, 3) the axes the family's kernel solves, at zero.
-        points: (6, 3) a point on each [m].
-        tip0: (4, 4) the tip's placement at zero.
+        links: the chain's joint placements (:mod:`pinik.kernels.layout`).
+        axes: the chain's joint axes.
+        box: the search box (dof, 4).
+        goal: the pose goal.
+        opts: the local search's options.
+        lines: (family, backwards, axes, points, tip0): the family of
+            :func:`solve_6r`, whether it solves the chain read from the tip, and
+            the lines its kernel solves (then the reversed chain's).
         out: receives the answers, as in :func:`polished` (:data:`MAX_SOLUTIONS` rows).
         status: receives each answer's local search status.
         perr: receives each answer's position error [m].
         oerr: receives each answer's orientation error [rad].
+        cost: receives each answer's geodesic objective.
 
     Returns:
         How many answers were written.
     """
-    pose = _goal_pose(problem[3])
+    family, backwards, line_axes, points, tip0 = lines
+    pose = _goal_pose(goal)
     rows = np.empty((MAX_SOLUTIONS, 6))
     exact = np.empty(MAX_SOLUTIONS, dtype=np.bool_)
-    goal = _rigid_inverse(pose) if backwards else pose
-    n = solve_6r(family, axes, points, tip0, goal, rows, exact)
+    target = _rigid_inverse(pose) if backwards else pose
+    n = solve_6r(family, line_axes, points, tip0, target, rows, exact)
     if backwards:
         rows[:n] = -rows[:n, ::-1].copy()
-    return polished(problem, rows[:n], out, status, perr, oerr)
+    return polished((links, axes, box, goal, opts), rows[:n], out, status, perr, oerr, cost)

@@ -151,8 +151,9 @@ def search_trace(
     and :func:`~pinik.search.minimize.minimize` give the same minima for the same
     seed), so ``trace.result.solutions`` are its solutions; on an arm with a
     closed form (``robot.kinematic_family``), plain ``solve`` answers pose
-    targets without a search, and the trace shows what the search would do. With a world the search is the collision-checked one
-    of ``solve(..., world=)`` (which may answer a single-solution call from the
+    targets without a search, and the trace shows what the search would do.
+    With a world the search is the collision-checked one of
+    ``solve(..., world=)`` (which may answer a single-solution call from the
     plain search first, when its answer is free).
 
     Returns:
