@@ -24,7 +24,11 @@ import pytest
 import pinik
 
 ROOT = Path(__file__).resolve().parent.parent
-SHIPPED = sorted(p.stem for p in (ROOT / "models").glob("*.urdf"))
+URDFS = sorted(
+    str(p.relative_to(ROOT / "models"))
+    for p in (*(ROOT / "models").glob("*.urdf"), *(ROOT / "models").glob("arms/*.urdf"))
+)
+SHIPPED = sorted(Path(p).stem for p in URDFS)
 SCENES = sorted(p.name for p in (ROOT / "models" / "scenes").glob("*.json"))
 
 
@@ -85,14 +89,14 @@ def test_wheel_and_sdist_hold_the_shipped_files(built):
     wheel, sdist = built
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "pinik/py.typed" in names
-    for stem in SHIPPED:
-        assert f"pinik/models/{stem}.urdf" in names
+    for urdf in URDFS:
+        assert f"pinik/models/{urdf}" in names
     for scene in SCENES:
         assert f"pinik/models/scenes/{scene}" in names
     with tarfile.open(sdist) as tar:
         members = {m.split("/", 1)[1] for m in tar.getnames() if "/" in m}
-    for stem in SHIPPED:
-        assert f"models/{stem}.urdf" in members
+    for urdf in URDFS:
+        assert f"models/{urdf}" in members
     for scene in SCENES:
         assert f"models/scenes/{scene}" in members
 

@@ -35,6 +35,19 @@ def scenes_dir() -> Path:
     return models_dir() / "scenes"
 
 
+SHIPPED_FOLDERS = (".", "arms")
+"""Folders of ``models/`` that hold shipped URDFs (the paper's models; the industrial arms)."""
+
+
+def shipped_urdf(name: str) -> Path | None:
+    """The shipped URDF file called ``name`` (``paper_arm``, ``abb_irb120``, ...), or None."""
+    for folder in SHIPPED_FOLDERS:
+        path = models_dir() / folder / f"{name}.urdf"
+        if path.is_file():
+            return path
+    return None
+
+
 def shipped_names() -> list[str]:
     """Names of the URDF models shipped with pinik."""
-    return sorted(p.stem for p in models_dir().glob("*.urdf"))
+    return sorted(p.stem for f in SHIPPED_FOLDERS for p in (models_dir() / f).glob("*.urdf"))

@@ -35,7 +35,7 @@ from pinik.core.errors import (
     UnknownRobotError,
     UnsupportedJointError,
 )
-from pinik.core.resources import models_dir, shipped_names
+from pinik.core.resources import shipped_names, shipped_urdf
 from pinik.model import sources
 from pinik.model.frames import default_tip, find_frame
 from pinik.model.mimic import MimicJoint, held_configuration
@@ -123,9 +123,9 @@ def resolve_source(source: str | os.PathLike[str] | bytes) -> URDFSource:
     path = Path(text).expanduser()
     if sources.looks_like_path(text):
         return _file_source(path)
-    shipped = models_dir() / f"{text}.urdf"
-    if shipped.is_file():
-        return URDFSource(label=text, path=str(shipped), package_dirs=(str(models_dir()),))
+    shipped = shipped_urdf(text)
+    if shipped is not None:
+        return URDFSource(label=text, path=str(shipped), package_dirs=(str(shipped.parent),))
     found = _example_robot_source(text)
     if found is not None:
         return found
