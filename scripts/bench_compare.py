@@ -24,6 +24,7 @@ from pathlib import Path
 
 BENCHES = {
     "bench_ik": ["--parts", "single", "--targets", "300", "--ikpy-targets", "10"],
+    "bench_ik_analytic": ["--parts", "analytic", "--analytic-targets", "50", "--no-cold"],
     "bench_paths": ["--arms", "ur5", "--sets", "I", "--seeds", "2", "--no-plots"],
     "bench_hands": ["--quick"],
     "bench_batch": ["--parts", "cold", "--sizes", "100,600,5000"],
@@ -37,10 +38,13 @@ BENCHES = {
 }  # fmt: skip
 """Each benchmark's arguments (the same for every checkout)."""
 
+SCRIPTS = {"bench_ik_analytic": "bench_ik"}
+"""The script of an entry whose name is not its script's (a part of a benchmark on its own)."""
+
 
 def run(bench: str, checkout: Path, label: str, out: Path) -> float:
     """One benchmark on one checkout; its wall time [s]."""
-    script = checkout / "scripts" / f"{bench}.py"
+    script = checkout / "scripts" / f"{SCRIPTS.get(bench, bench)}.py"
     args = [sys.executable, str(script), *BENCHES[bench]]
     args += ["--out", str(out / f"{bench}-{label}.json"), "--md", str(out / f"{bench}-{label}.md")]
     env = dict(os.environ, PYTHONPATH=str(checkout))

@@ -1,6 +1,6 @@
 """Benchmark pinik's inverse kinematics against its peers, side by side in one run.
 
-Three parts, each printed as a Markdown table (and saved to out/bench_ik.json):
+Five parts, each printed as a Markdown table (and saved to out/bench_ik.json):
 
 1. Single solution, TRAC-IK's protocol: random joint configurations within the
    limits → forward kinematics → IK with no start configuration, 6D tolerance
@@ -25,17 +25,35 @@ Three parts, each printed as a Markdown table (and saved to out/bench_ik.json):
    a 4-D one: the distinct solutions are a covering of that set at spacing
    ``distinct``, and the union of 20 runs is a denser covering than any one run.
 
+5. All solutions of decomposable 6-joint arms against the analytic peers, on the same
+   N targets per arm (FK of random configurations within the limits, fixed seed): UR5
+   and UR10 (example-robot-data, tool0) and the four industrial arms of models/arms
+   (ABB IRB 120, KUKA KR 6 R900 sixx, FANUC LR Mate 200iD, Stäubli TX2-60). Peers:
+   EAIK (built from the Pinocchio model's joint axes and origins at q = 0, checked by
+   FK; its kinematic family is reported) and ur-analytic-ik on the URs. pinik's ways:
+   ``solve(all_solutions=True, method="global search")``, the default
+   ``solve(all_solutions=True)`` and one solution ``solve()``. The set is the union of
+   the peers' exact solutions, every turn inside the limits (joints of a full turn or
+   more compared modulo 2π), clustered at ``distinct``; reported per arm and way: recall
+   of that set, solutions outside it, the largest pose error by Pinocchio's FK, median
+   and p95 time per target and the median's ratio to EAIK's in the same run, and the
+   first call in a fresh process.
+
 Usage:
     python scripts/bench_ik.py                      # the full benchmark (a few minutes)
     python scripts/bench_ik.py --targets 200 --ikpy-targets 50 --all-targets 50
     python scripts/bench_ik.py --parts all panda    # only parts 2 and 4
+    python scripts/bench_ik.py --parts analytic --analytic-targets 50 --no-cold
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
+import os
 import platform
+import subprocess
 import sys
 import time
 import warnings
@@ -48,7 +66,7 @@ from scipy.optimize import linear_sum_assignment
 import pinik
 
 TOL = 1e-5
-PARTS = ("single", "all", "paper", "panda")
+PARTS = ("single", "all", "paper", "panda", "analytic")
 ROBOTS = [
     ("ur5", "tool0"),
     ("panda", "panda_hand"),
@@ -416,6 +434,370 @@ def part_panda(n_targets: int, seed: int) -> dict:
     return out
 
 
+# --------------------------------------------------------------- part 5: analytic peers
+ANALYTIC_ARMS = (
+    "ur5",
+    "ur10",
+    "abb_irb120",
+    "kuka_kr6_r900_sixx",
+    "fanuc_lrmate200id",
+    "staubli_tx2_60",
+)
+ARMS_DIR = Path(__file__).resolve().parent.parent / "models" / "arms"
+ALL_WAYS = {  # pinik's ways: the keywords of solve
+    "pinik global search": {"all_solutions": True, "method": "global search"},
+    "pinik default": {"all_solutions": True},
+    "pinik single": {},
+}
+EXACT = 1e-6  # a peer's solution counts when Pinocchio's FK puts it this close [m, rad]
+
+
+def load_arm(name: str) -> pinik.Robot:
+    """An arm by name with tip tool0; the checkout's models/arms file if this pinik lacks it."""
+    try:
+        return pinik.load_robot(name, tip="tool0")
+    except pinik.UnknownRobotError:
+        return pinik.load_robot(str(ARMS_DIR / f"{name}.urdf"), tip="tool0")
+
+
+def takes_method() -> bool:
+    """Whether this pinik's solve takes ``method=`` (closed form or global search)."""
+    return "method" in inspect.signature(pinik.solve).parameters
+
+
+def solve_way(robot: pinik.Robot, target: pinik.Target, seed: int, **kw) -> pinik.IKResult:
+    """pinik.solve, without ``method=`` where this pinik does not take it yet."""
+    if not takes_method():
+        kw.pop("method", None)
+    return pinik.solve(robot, target, seed=seed, **kw)
+
+
+def eaik_solver(robot: pinik.Robot):
+    """EAIK's Robot from the Pinocchio model at q = 0, checked against Pinocchio's FK.
+
+    H: the joint axes in the base frame (the angular part of the joint Jacobian); P: base
+    to joint 1, joint to joint, last joint to the tip; R6T: the tip's orientation.
+    Returns ``((solve, exact), family, known)`` or None without eaik: ``solve`` is the
+    timed call, ``exact`` its solutions that are not least-squares ones.
+    """
+    try:
+        from eaik.pybindings import EAIK
+    except ImportError:
+        return None
+    m, d = robot.model, robot.data
+    q0 = robot.q_from_theta(np.zeros(robot.dof))
+    pin.computeJointJacobians(m, d, q0)
+    pin.framesForwardKinematics(m, d, q0)
+    H = np.array([d.J[3:, m.joints[j].idx_v] for j in range(1, m.njoints)])
+    origins = np.array([d.oMi[j].translation for j in range(1, m.njoints)])
+    tip = d.oMf[m.getFrameId(robot.tip)]
+    P = np.vstack([origins[0], np.diff(origins, axis=0), tip.translation - origins[-1]])
+    peer = EAIK.Robot(H.T, P.T, tip.rotation, [], False)
+    for theta in np.random.default_rng(0).uniform(robot.lower, robot.upper, (5, robot.dof)):
+        F = robot.fk(robot.q_from_theta(theta)).homogeneous
+        assert np.allclose(np.asarray(peer.fwdkin(theta)), F, atol=1e-10), "EAIK's FK differs"
+
+    def exact(sol) -> np.ndarray:
+        Q, ls = np.asarray(sol.Q).reshape(-1, robot.dof), np.asarray(sol.is_LS, dtype=bool)
+        return Q[~ls] if len(ls) else Q
+
+    family = str(peer.get_kinematic_family())
+    return (peer.calculate_IK, exact), family, bool(peer.has_known_decomposition())
+
+
+def ur_solver(robot: pinik.Robot, name: str):
+    """ur-analytic-ik on a UR as ``(solve, exact)``, or None (its base: base_link, Rz(π))."""
+    try:
+        import ur_analytic_ik
+    except ImportError:
+        return None
+    module = getattr(ur_analytic_ik, name, None) if name.startswith("ur") else None
+    if module is None:
+        return None
+    turn = pin.utils.rotate("z", np.pi)
+    base = np.eye(4)
+    base[:3, :3] = turn
+
+    def solve(H: np.ndarray) -> list:
+        return module.inverse_kinematics(base @ H)
+
+    def exact(sols: list) -> np.ndarray:
+        return np.array(sols, dtype=float).reshape(-1, robot.dof)
+
+    return solve, exact
+
+
+def joint_distance(periodic: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Joint distance of each row of A to b; joints of a full turn or more modulo 2π."""
+    D = np.atleast_2d(A) - b
+    D[:, periodic] = np.mod(D[:, periodic] + np.pi, 2 * np.pi) - np.pi
+    return np.linalg.norm(D, axis=1)
+
+
+def in_limits(robot: pinik.Robot, theta: np.ndarray) -> np.ndarray:
+    """Every turn of ``theta`` (±2π k per bounded joint) inside the joint limits, as rows."""
+    lo, hi = robot.lower - 1e-9, robot.upper + 1e-9
+    choices = []
+    for j, x in enumerate(theta):
+        if robot.periodic[j]:
+            choices.append([x])
+            continue
+        turns = [x + 2 * np.pi * k for k in range(-2, 3)]
+        choices.append([t for t in turns if lo[j] <= t <= hi[j]])
+    grids = np.meshgrid(*choices, indexing="ij")
+    return (
+        np.stack([g.ravel() for g in grids], axis=1) if all(choices) else np.empty((0, len(theta)))
+    )
+
+
+def cluster(periodic: np.ndarray, rows: np.ndarray, u: float) -> np.ndarray:
+    """Greedy clustering at ``u``: the rows kept are at least ``u`` apart."""
+    kept: list[np.ndarray] = []
+    for row in rows:
+        if not kept or np.min(joint_distance(periodic, np.array(kept), row)) >= u:
+            kept.append(row)
+    return np.array(kept).reshape(-1, len(periodic))
+
+
+def pose_error(robot: pinik.Robot, theta: np.ndarray, M: pin.SE3) -> tuple[float, float]:
+    """Position [m] and orientation [rad] error of ``theta`` by plain Pinocchio FK."""
+    m, d = robot.model, robot.data
+    pin.framesForwardKinematics(m, d, robot.q_from_theta(theta))
+    F = d.oMf[m.getFrameId(robot.tip)]
+    return (
+        float(np.linalg.norm(F.translation - M.translation)),
+        float(np.linalg.norm(pin.log3(F.rotation.T @ M.rotation))),
+    )
+
+
+def run_peer(robot: pinik.Robot, peer, poses: list[pin.SE3]) -> dict:
+    """A peer on every target: time per call; its exact solutions, every turn inside the limits.
+
+    ``peer`` is ``(solve, exact)``: only ``solve(H)`` is timed, ``exact`` reads its answer.
+    """
+    solve, exact = peer
+    mats = [M.homogeneous for M in poses]
+    solve(mats[0])
+    times, found, worst, rejected = [], [], [0.0, 0.0], 0
+    for H, M in zip(mats, poses):
+        start = time.perf_counter()
+        answer = solve(H)
+        times.append(time.perf_counter() - start)
+        kept = []
+        for theta in exact(answer):
+            errors = pose_error(robot, theta, M)
+            if max(errors) > EXACT:
+                rejected += 1
+                continue
+            worst = [max(w, e) for w, e in zip(worst, errors)]
+            kept.extend(in_limits(robot, theta))
+        found.append(np.array(kept).reshape(-1, robot.dof))
+    return {"times": times, "solutions": found, "worst": worst, "rejected": rejected}
+
+
+def run_pinik(robot: pinik.Robot, poses: list[pin.SE3], kw: dict) -> dict:
+    """One of pinik's ways on every target: time per call (Target included), its solutions."""
+    solve_way(robot, pinik.Target.pose(poses[0]), 0, **kw)
+    times, found, worst, methods, missed = [], [], [0.0, 0.0], set(), 0
+    for i, M in enumerate(poses):
+        start = time.perf_counter()
+        res = solve_way(robot, pinik.Target.pose(M), i, **kw)
+        times.append(time.perf_counter() - start)
+        methods.add(str(getattr(res, "method", "–")))
+        thetas = [robot.theta_from_q(s.q) for s in res.solutions] if res.reached else []
+        missed += not res.reached
+        for theta in thetas:
+            worst = [max(w, e) for w, e in zip(worst, pose_error(robot, theta, M))]
+        found.append(np.array(thetas).reshape(-1, robot.dof))
+    return {
+        "times": times,
+        "solutions": found,
+        "worst": worst,
+        "methods": sorted(methods),
+        "missed": missed,
+    }
+
+
+def summarise(way: str, run: dict, reference: list, periodic: np.ndarray, u: float, base) -> dict:
+    """Recall against the reference set, solutions outside it, exactness, times, × EAIK."""
+    hits = total = outside = 0
+    for ref, found in zip(reference, run["solutions"]):
+        total += len(ref)
+        if len(found) and len(ref):
+            hits += sum(bool(np.min(joint_distance(periodic, found, r)) < u) for r in ref)
+        outside += sum(
+            not len(ref) or bool(np.min(joint_distance(periodic, ref, f)) >= u) for f in found
+        )
+    t = np.array(run["times"]) * 1e3
+    median = float(np.median(t))
+    return {
+        "way": way,
+        "recall": hits / total if total else float("nan"),
+        "reference": total,
+        "found_mean": float(np.mean([len(f) for f in run["solutions"]])),
+        "outside": int(outside),
+        "max_position_error": run["worst"][0],
+        "max_orientation_error": run["worst"][1],
+        "median_ms": median,
+        "p95_ms": float(np.percentile(t, 95)),
+        "ratio": median / base if base else float("nan"),
+        "methods": run.get("methods", []),
+        "missed": run.get("missed", 0),
+        "rejected": run.get("rejected", 0),
+    }
+
+
+COLD = """
+import json, sys, time
+start = time.perf_counter()
+import numpy as np, pinik
+name, path, thetas = json.loads(sys.argv[1])
+try:
+    robot = pinik.load_robot(name, tip="tool0")
+except pinik.UnknownRobotError:
+    robot = pinik.load_robot(path, tip="tool0")
+loaded = time.perf_counter()
+times = []
+for k, theta in enumerate(thetas):
+    target = pinik.Target.pose(robot.fk(robot.q_from_theta(np.array(theta))))
+    t = time.perf_counter()
+    pinik.solve(robot, target, all_solutions=True, seed=k)
+    times.append(time.perf_counter() - t)
+out = dict(load_s=loaded - start, first_ms=times[0] * 1e3, second_ms=times[1] * 1e3)
+try:
+    import bench_ik
+except ImportError:
+    bench_ik = None
+if bench_ik is not None:
+    t = time.perf_counter()
+    made = bench_ik.eaik_solver(robot)
+    if made is not None:
+        made[0][0](robot.fk(robot.q_from_theta(np.array(thetas[0]))).homogeneous)
+        out["eaik_first_ms"] = (time.perf_counter() - t) * 1e3
+print(json.dumps(out))
+"""
+
+
+def cold_start(name: str, thetas: np.ndarray) -> dict:
+    """First and second all-solutions call in a fresh process (and EAIK's first, built there)."""
+    job = json.dumps([name, str(ARMS_DIR / f"{name}.urdf"), thetas[:2].tolist()])
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        p for p in (str(Path(__file__).resolve().parent), env.get("PYTHONPATH")) if p
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", COLD, job], capture_output=True, text=True, env=env, timeout=600
+    )
+    if proc.returncode != 0:
+        return {"error": proc.stderr.strip().splitlines()[-1:]}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def analytic_arm(name: str, n_targets: int, seed: int, u: float, cold: bool) -> dict:
+    """One arm: the peers and pinik's ways on the same N targets (FK of random configurations)."""
+    robot = load_arm(name)
+    rng = np.random.default_rng(seed + 5)
+    thetas = rng.uniform(robot.lower, robot.upper, size=(n_targets, robot.dof))
+    poses = [robot.fk(robot.q_from_theta(t)) for t in thetas]
+    runs, family, known = {}, None, None
+    made = eaik_solver(robot)
+    if made is not None:
+        solve, family, known = made
+        runs["EAIK"] = run_peer(robot, solve, poses)
+    ur = ur_solver(robot, name)
+    if ur is not None:
+        runs["ur-analytic-ik"] = run_peer(robot, ur, poses)
+    reference = [
+        cluster(robot.periodic, np.vstack([r["solutions"][k] for r in runs.values()]), u)
+        for k in range(n_targets)
+    ]
+    print(f"  {name}: {', '.join(runs)} done; EAIK family {family}", file=sys.stderr)
+    for way, kw in ALL_WAYS.items():
+        runs[way] = run_pinik(robot, poses, kw)
+        print(f"  {name}: {way} done", file=sys.stderr)
+    base = float(np.median(runs["EAIK"]["times"]) * 1e3) if "EAIK" in runs else None
+    arm = {
+        "arm": name,
+        "eaik_family": family,
+        "eaik_known": known,
+        "pinik_family": str(getattr(robot, "kinematic_family", "-")),
+        "reference_mean": float(np.mean([len(r) for r in reference])),
+        "ways": [summarise(w, r, reference, robot.periodic, u, base) for w, r in runs.items()],
+    }
+    if cold:
+        print(f"  {name}: first call in a fresh process ...", file=sys.stderr)
+        arm["cold"] = cold_start(name, thetas)
+    return arm
+
+
+def part_analytic(n_targets: int, seed: int, cold: bool = True) -> dict:
+    """Part 5: all solutions of six decomposable 6R arms against EAIK and ur-analytic-ik."""
+    u = pinik.PRESETS["precise"].distinct
+    arms = [analytic_arm(name, n_targets, seed, u, cold) for name in ANALYTIC_ARMS]
+    return {"targets": n_targets, "distinct": u, "method_keyword": takes_method(), "arms": arms}
+
+
+def markdown_analytic(part: dict) -> list[str]:
+    """Part 5 as Markdown."""
+    note = (
+        ""
+        if part["method_keyword"]
+        else " (this pinik's solve has no `method=`: all three run its global search)"
+    )
+    lines = [
+        "",
+        f"### All solutions of decomposable arms against the analytic peers "
+        f"({part['targets']} targets per arm, distinct = {part['distinct']} rad){note}",
+        "",
+        "| arm (EAIK family) | way | recall | solutions per target | not in the set | "
+        "max error [m / rad] | median / p95 [ms] | median × EAIK | method |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for arm in part["arms"]:
+        label = f"{arm['arm']} ({arm['eaik_family']}{'' if arm['eaik_known'] else ', unknown'})"
+        for w in arm["ways"]:
+            recall = "–" if w["way"] == "pinik single" else f"{w['recall']:.2%}"
+            way = w["way"] + (f" ({w['missed']} missed)" if w["missed"] else "")
+            way += f" ({w['rejected']} not exact)" if w["rejected"] else ""
+            lines.append(
+                f"| {label} | {way} | {recall} | {w['found_mean']:.2f} | {w['outside']} | "
+                f"{w['max_position_error']:.1e} / {w['max_orientation_error']:.1e} | "
+                f"{w['median_ms']:.4f} / {w['p95_ms']:.4f} | {w['ratio']:.1f}× | "
+                f"{', '.join(w['methods']) or '–'} |"
+            )
+            label = ""
+    lines += [
+        "",
+        "The set: the union of the peers' exact solutions (not least squares, Pinocchio's FK "
+        f"within {EXACT:g}), every turn inside the limits (joints of a full turn or more modulo "
+        "2π), clustered at distinct; recall: its members with a solution of the way within "
+        "distinct; not in the set: solutions of the way with none of the set within distinct "
+        "(for pinik single, its one solution). Max error: of the way's solutions, by Pinocchio's "
+        "FK; missed: targets not reached; not exact: a peer's answers that are not least-squares "
+        f"ones but miss by more than {EXACT:g} (left out of the set). Times per target "
+        "(pinik's include building the Target).",
+    ]
+    cold = [a for a in part["arms"] if "cold" in a]
+    if cold:
+        lines += [
+            "",
+            "| arm | fresh process: import + load [s] | first all-solutions solve [ms] | "
+            "second [ms] | EAIK built + first IK [ms] |",
+            "|---|---|---|---|---|",
+        ]
+        for a in cold:
+            c = a["cold"]
+            if "error" in c:
+                lines.append(f"| {a['arm']} | failed: {c['error']} | | | |")
+                continue
+            eaik = f"{c['eaik_first_ms']:.2f}" if "eaik_first_ms" in c else "–"
+            lines.append(
+                f"| {a['arm']} | {c['load_s']:.2f} | {c['first_ms']:.1f} | "
+                f"{c['second_ms']:.2f} | {eaik} |"
+            )
+    return lines
+
+
 # --------------------------------------------------------------- report
 def markdown_panda(panda: dict) -> list[str]:
     """Part 4 as Markdown."""
@@ -442,7 +824,11 @@ def markdown_panda(panda: dict) -> list[str]:
 
 
 def markdown(
-    single: list[dict], all_sol: dict | None, paper: dict | None, panda: dict | None = None
+    single: list[dict],
+    all_sol: dict | None,
+    paper: dict | None,
+    panda: dict | None = None,
+    analytic: dict | None = None,
 ) -> str:
     lines = ["### Single solution (6D, tolerance 1e-5, no start configuration)", ""]
     if not single:
@@ -504,6 +890,8 @@ def markdown(
         lines.append("| paper (C/C++, Core2 Duo) | 20–80 | 15–60 |")
     if panda:
         lines += markdown_panda(panda)
+    if analytic:
+        lines += markdown_analytic(analytic)
     return "\n".join(lines).strip("\n")
 
 
@@ -522,11 +910,20 @@ def main(argv: list[str] | None = None) -> int:
         "--panda-targets", type=int, default=5, help="Panda targets of each kind (part 4)"
     )
     parser.add_argument(
+        "--analytic-targets", type=int, default=500, help="targets per arm (part 5, analytic)"
+    )
+    parser.add_argument(
+        "--no-cold",
+        action="store_true",
+        help="part 5 without the first calls in fresh processes",
+    )
+    parser.add_argument(
         "--parts",
         nargs="+",
         choices=PARTS,
         default=list(PARTS),
-        help="parts to run: single (1), all (2, UR5), paper (3), panda (4); default all four",
+        help="parts to run: single (1), all (2, UR5), paper (3), panda (4), analytic (5); "
+        "default all five",
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("out/bench_ik.json"))
@@ -537,7 +934,7 @@ def main(argv: list[str] | None = None) -> int:
         help="Markdown report (default: docs/bench_ik.md when all parts run, none otherwise)",
     )
     args = parser.parse_args(argv)
-    single, all_sol, paper, panda = [], None, None, None
+    single, all_sol, paper, panda, analytic = [], None, None, None, None
     if "single" in args.parts:
         print("single solution ...", file=sys.stderr)
         single = part_single(args.targets, args.ikpy_targets, args.seed)
@@ -550,11 +947,16 @@ def main(argv: list[str] | None = None) -> int:
     if "panda" in args.parts:
         print("panda, all solutions against time ...", file=sys.stderr)
         panda = part_panda(args.panda_targets, args.seed)
+    if "analytic" in args.parts:
+        print("decomposable arms against the analytic peers ...", file=sys.stderr)
+        analytic = part_analytic(args.analytic_targets, args.seed, cold=not args.no_cold)
     command = "python scripts/bench_ik.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    sizes = [f"{args.targets} targets per robot, IKPy on {args.ikpy_targets}"] if single else []
+    sizes += [f"{args.analytic_targets} targets per arm in part 5"] if analytic else []
     text = (
         f"Command: `{command.strip()}` ({platform.machine()}, Python {platform.python_version()}, "
-        f"Pinocchio {pin.__version__}; {args.targets} targets per robot, IKPy on "
-        f"{args.ikpy_targets}).\n\n" + markdown(single, all_sol, paper, panda)
+        f"Pinocchio {pin.__version__}{''.join('; ' + x for x in sizes)}).\n\n"
+        + markdown(single, all_sol, paper, panda, analytic)
     )
     print(text)
     md = args.md
@@ -572,7 +974,14 @@ def main(argv: list[str] | None = None) -> int:
     }
     args.out.write_text(
         json.dumps(
-            {"meta": meta, "single": single, "all": all_sol, "paper": paper, "panda": panda},
+            {
+                "meta": meta,
+                "single": single,
+                "all": all_sol,
+                "paper": paper,
+                "panda": panda,
+                "analytic": analytic,
+            },
             indent=2,
         )
     )
