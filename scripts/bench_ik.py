@@ -720,7 +720,7 @@ def analytic_arm(name: str, n_targets: int, seed: int, u: float, cold: bool) -> 
         "arm": name,
         "eaik_family": family,
         "eaik_known": known,
-        "pinik_family": str(getattr(robot, "kinematic_family", "-")),
+        "pinik_family": str(getattr(robot, "kinematic_family", "–")),
         "reference_mean": float(np.mean([len(r) for r in reference])),
         "ways": [summarise(w, r, reference, robot.periodic, u, base) for w, r in runs.items()],
     }
@@ -749,12 +749,13 @@ def markdown_analytic(part: dict) -> list[str]:
         f"### All solutions of decomposable arms against the analytic peers "
         f"({part['targets']} targets per arm, distinct = {part['distinct']} rad){note}",
         "",
-        "| arm (EAIK family) | way | recall | solutions per target | not in the set | "
+        "| arm (kinematic family) | way | recall | solutions per target | not in the set | "
         "max error [m / rad] | median / p95 [ms] | median × EAIK | method |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for arm in part["arms"]:
-        label = f"{arm['arm']} ({arm['eaik_family']}{'' if arm['eaik_known'] else ', unknown'})"
+        eaik = f"EAIK: {arm['eaik_family']}{'' if arm['eaik_known'] else ', unknown'}"
+        label = f"{arm['arm']} ({eaik}; pinik: {arm['pinik_family']})"
         for w in arm["ways"]:
             recall = "–" if w["way"] == "pinik single" else f"{w['recall']:.2%}"
             way = w["way"] + (f" ({w['missed']} missed)" if w["missed"] else "")
