@@ -222,3 +222,25 @@ def test_loadable_by_name_with_tool0_as_tip_and_collision_geometry(name, monkeyp
         robot.model, str(ARMS_DIR / f"{name}.urdf"), pin.GeometryType.COLLISION
     )
     assert geometry.ngeoms >= 6 * 3
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_eaik_decomposes_the_arm_and_recovers_the_sampled_configuration(name):
+    """A spherical wrist on two parallel axes, as the OPW tables say; EAIK is independent IK."""
+    eaik = pytest.importorskip("eaik.pybindings.EAIK")
+    model = pin.buildModelFromUrdf(str(ARMS_DIR / f"{name}.urdf"))
+    data = model.createData()
+    fid = model.getFrameId("tool0")
+    pin.computeJointJacobians(model, data, np.zeros(6))
+    pin.framesForwardKinematics(model, data, np.zeros(6))
+    H = data.J[3:, :].T  # joint axes in the base frame at q = 0
+    origins = np.array([data.oMi[j].translation for j in range(1, 7)])
+    P = np.vstack([origins[0], np.diff(origins, axis=0), data.oMf[fid].translation - origins[-1]])
+    robot = eaik.Robot(H.T, P.T, data.oMf[fid].rotation, [], False)
+    assert robot.has_known_decomposition() and robot.is_spherical()
+    assert "SPHERICAL_SECOND_TWO_PARALLEL" in str(robot.get_kinematic_family())
+    for q in _random_q(gen.ARMS[name].limits, 20, seed=4):
+        sol = robot.calculate_IK(dh_product(gen.ARMS[name], q))
+        Q = np.asarray(sol.Q).reshape(-1, 6)[~np.asarray(sol.is_LS, dtype=bool)]
+        gap = np.mod(Q - q + np.pi, 2 * np.pi) - np.pi
+        assert np.min(np.linalg.norm(gap, axis=1)) < 1e-8
