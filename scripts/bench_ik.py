@@ -465,11 +465,9 @@ def takes_method() -> bool:
     return "method" in inspect.signature(pinik.solve).parameters
 
 
-def solve_way(robot: pinik.Robot, target: pinik.Target, seed: int, **kw) -> pinik.IKResult:
-    """pinik.solve, without ``method=`` where this pinik does not take it yet."""
-    if not takes_method():
-        kw.pop("method", None)
-    return pinik.solve(robot, target, seed=seed, **kw)
+def way_keywords(kw: dict) -> dict:
+    """A way's keywords for solve, without ``method=`` where this pinik does not take it yet."""
+    return {k: v for k, v in kw.items() if k != "method" or takes_method()}
 
 
 def eaik_solver(robot: pinik.Robot):
@@ -597,11 +595,12 @@ def run_peer(robot: pinik.Robot, peer, poses: list[pin.SE3]) -> dict:
 
 def run_pinik(robot: pinik.Robot, poses: list[pin.SE3], kw: dict) -> dict:
     """One of pinik's ways on every target: time per call (Target included), its solutions."""
-    solve_way(robot, pinik.Target.pose(poses[0]), 0, **kw)
+    kw = way_keywords(kw)
+    pinik.solve(robot, pinik.Target.pose(poses[0]), seed=0, **kw)
     times, found, worst, methods, missed = [], [], [0.0, 0.0], set(), 0
     for i, M in enumerate(poses):
         start = time.perf_counter()
-        res = solve_way(robot, pinik.Target.pose(M), i, **kw)
+        res = pinik.solve(robot, pinik.Target.pose(M), seed=i, **kw)
         times.append(time.perf_counter() - start)
         methods.add(str(getattr(res, "method", "–")))
         thetas = [robot.theta_from_q(s.q) for s in res.solutions] if res.reached else []
