@@ -49,7 +49,6 @@ Usage:
 from __future__ import annotations
 
 import argparse
-import inspect
 import json
 import os
 import platform
@@ -460,16 +459,6 @@ def load_arm(name: str) -> pinik.Robot:
         return pinik.load_robot(str(ARMS_DIR / f"{name}.urdf"), tip="tool0")
 
 
-def takes_method() -> bool:
-    """Whether this pinik's solve takes ``method=`` (closed form or global search)."""
-    return "method" in inspect.signature(pinik.solve).parameters
-
-
-def way_keywords(kw: dict) -> dict:
-    """A way's keywords for solve, without ``method=`` where this pinik does not take it yet."""
-    return {k: v for k, v in kw.items() if k != "method" or takes_method()}
-
-
 def eaik_solver(robot: pinik.Robot):
     """EAIK's Robot from the Pinocchio model at q = 0, checked against Pinocchio's FK.
 
@@ -595,14 +584,13 @@ def run_peer(robot: pinik.Robot, peer, poses: list[pin.SE3]) -> dict:
 
 def run_pinik(robot: pinik.Robot, poses: list[pin.SE3], kw: dict) -> dict:
     """One of pinik's ways on every target: time per call (Target included), its solutions."""
-    kw = way_keywords(kw)
     pinik.solve(robot, pinik.Target.pose(poses[0]), seed=0, **kw)
     times, found, worst, methods, missed = [], [], [0.0, 0.0], set(), 0
     for i, M in enumerate(poses):
         start = time.perf_counter()
         res = pinik.solve(robot, pinik.Target.pose(M), seed=i, **kw)
         times.append(time.perf_counter() - start)
-        methods.add(str(getattr(res, "method", "–")))
+        methods.add(res.method)
         thetas = [robot.theta_from_q(s.q) for s in res.solutions] if res.reached else []
         missed += not res.reached
         for theta in thetas:
@@ -719,7 +707,7 @@ def analytic_arm(name: str, n_targets: int, seed: int, u: float, cold: bool) -> 
         "arm": name,
         "eaik_family": family,
         "eaik_known": known,
-        "pinik_family": str(getattr(robot, "kinematic_family", "–")),
+        "pinik_family": str(robot.kinematic_family),
         "reference_mean": float(np.mean([len(r) for r in reference])),
         "ways": [summarise(w, r, reference, robot.periodic, u, base) for w, r in runs.items()],
     }
@@ -733,20 +721,15 @@ def part_analytic(n_targets: int, seed: int, cold: bool = True) -> dict:
     """Part 5: all solutions of six decomposable 6R arms against EAIK and ur-analytic-ik."""
     u = pinik.PRESETS["precise"].distinct
     arms = [analytic_arm(name, n_targets, seed, u, cold) for name in ANALYTIC_ARMS]
-    return {"targets": n_targets, "distinct": u, "method_keyword": takes_method(), "arms": arms}
+    return {"targets": n_targets, "distinct": u, "arms": arms}
 
 
 def markdown_analytic(part: dict) -> list[str]:
     """Part 5 as Markdown."""
-    note = (
-        ""
-        if part["method_keyword"]
-        else " (this pinik's solve has no `method=`: all three run its global search)"
-    )
     lines = [
         "",
         f"### All solutions of decomposable arms against the analytic peers "
-        f"({part['targets']} targets per arm, distinct = {part['distinct']} rad){note}",
+        f"({part['targets']} targets per arm, distinct = {part['distinct']} rad)",
         "",
         "| arm (kinematic family) | way | recall | solutions per target | not in the set | "
         "max error [m / rad] | median / p95 [ms] | median × EAIK | method |",
