@@ -35,7 +35,8 @@ Five parts, each printed as a Markdown table (and saved to out/bench_ik.json):
    ``solve(all_solutions=True)`` and one solution ``solve()``. The set is the union of
    the peers' exact solutions, every turn inside the limits (joints of a full turn or
    more compared modulo 2π), clustered at ``distinct``; reported per arm and way: recall
-   of that set, solutions outside it, the largest pose error by Pinocchio's FK, median
+   of that set (and one to one: each solution found counts for one member at most),
+   solutions outside it, the largest pose error by Pinocchio's FK, median
    and p95 time per target and the median's ratio to EAIK's in the same run, and the
    first call in a fresh process.
 
@@ -607,11 +608,14 @@ def run_pinik(robot: pinik.Robot, poses: list[pin.SE3], kw: dict) -> dict:
 
 def summarise(way: str, run: dict, reference: list, periodic: np.ndarray, u: float, base) -> dict:
     """Recall against the reference set, solutions outside it, exactness, times, × EAIK."""
-    hits = total = outside = 0
+    hits = paired = total = outside = 0
     for ref, found in zip(reference, run["solutions"]):
         total += len(ref)
         if len(found) and len(ref):
-            hits += sum(bool(np.min(joint_distance(periodic, found, r)) < u) for r in ref)
+            D = np.array([joint_distance(periodic, found, r) for r in ref])
+            hits += int(np.sum(D.min(axis=1) < u))
+            rows, cols = linear_sum_assignment(D)
+            paired += int(np.sum(D[rows, cols] < u))
         outside += sum(
             not len(ref) or bool(np.min(joint_distance(periodic, ref, f)) >= u) for f in found
         )
@@ -620,6 +624,7 @@ def summarise(way: str, run: dict, reference: list, periodic: np.ndarray, u: flo
     return {
         "way": way,
         "recall": hits / total if total else float("nan"),
+        "recall_one_to_one": paired / total if total else float("nan"),
         "reference": total,
         "found_mean": float(np.mean([len(f) for f in run["solutions"]])),
         "outside": int(outside),
@@ -731,15 +736,19 @@ def markdown_analytic(part: dict) -> list[str]:
         f"### All solutions of decomposable arms against the analytic peers "
         f"({part['targets']} targets per arm, distinct = {part['distinct']} rad)",
         "",
-        "| arm (kinematic family) | way | recall | solutions per target | not in the set | "
-        "max error [m / rad] | median / p95 [ms] | median × EAIK | method |",
+        "| arm (kinematic family) | way | recall / one to one | solutions per target | "
+        "not in the set | max error [m / rad] | median / p95 [ms] | median × EAIK | method |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for arm in part["arms"]:
         eaik = f"EAIK: {arm['eaik_family']}{'' if arm['eaik_known'] else ', unknown'}"
         label = f"{arm['arm']} ({eaik}; pinik: {arm['pinik_family']})"
         for w in arm["ways"]:
-            recall = "–" if w["way"] == "pinik single" else f"{w['recall']:.2%}"
+            recall = (
+                "–"
+                if w["way"] == "pinik single"
+                else f"{w['recall']:.2%} / {w['recall_one_to_one']:.2%}"
+            )
             way = w["way"] + (f" ({w['missed']} missed)" if w["missed"] else "")
             way += f" ({w['rejected']} not exact)" if w["rejected"] else ""
             lines.append(
@@ -754,7 +763,8 @@ def markdown_analytic(part: dict) -> list[str]:
         "The set: the union of the peers' exact solutions (not least squares, Pinocchio's FK "
         f"within {EXACT:g}), every turn inside the limits (joints of a full turn or more modulo "
         "2π), clustered at distinct; recall: its members with a solution of the way within "
-        "distinct; not in the set: solutions of the way with none of the set within distinct "
+        "distinct (one to one: each solution of the way counts for one member at most); "
+        "not in the set: solutions of the way with none of the set within distinct "
         "(for pinik single, its one solution). Max error: of the way's solutions, by Pinocchio's "
         "FK; missed: targets not reached; not exact: a peer's answers that are not least-squares "
         f"ones but miss by more than {EXACT:g} (left out of the set). Times per target "
