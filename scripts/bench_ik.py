@@ -742,7 +742,10 @@ def markdown_analytic(part: dict) -> list[str]:
     ]
     for arm in part["arms"]:
         eaik = f"EAIK: {arm['eaik_family']}{'' if arm['eaik_known'] else ', unknown'}"
-        label = f"{arm['arm']} ({eaik}; pinik: {arm['pinik_family']})"
+        label = (
+            f"{arm['arm']} ({eaik}; pinik: {arm['pinik_family']}; "
+            f"set: {arm['reference_mean']:.2f} per target)"
+        )
         for w in arm["ways"]:
             recall = (
                 "–"
@@ -765,7 +768,8 @@ def markdown_analytic(part: dict) -> list[str]:
         "2π), clustered at distinct; recall: its members with a solution of the way within "
         "distinct (one to one: each solution of the way counts for one member at most); "
         "not in the set: solutions of the way with none of the set within distinct "
-        "(for pinik single, its one solution). Max error: of the way's solutions, by Pinocchio's "
+        "(for pinik single, its one solution); solutions per target: as returned (a peer's "
+        "before clustering). Max error: of the way's solutions, by Pinocchio's "
         "FK; missed: targets not reached; not exact: a peer's answers that are not least-squares "
         f"ones but miss by more than {EXACT:g} (left out of the set). Times per target "
         "(pinik's include building the Target).",
