@@ -329,3 +329,12 @@ def test_closed_form_errors_are_measured_at_rounding_level(ur5):
         M = ur5.fk(ur5.random_configuration(rng))
         for s in pinik.solve(ur5, M, all_solutions=True).solutions:
             assert s.position_error < 1e-12 and s.orientation_error < 1e-12
+
+
+@pytest.mark.parametrize(
+    "name", ["abb_irb120", "kuka_kr6_r900_sixx", "fanuc_lrmate200id", "staubli_tx2_60", "ur10"]
+)
+def test_industrial_arms_hold_every_configuration(name):
+    robot = pinik.load_robot(name, tip="tool0")
+    assert robot.kinematic_family.closed_form
+    check_all_solutions(robot, n=15, seed=7)
