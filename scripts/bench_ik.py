@@ -390,7 +390,8 @@ def part_panda(n_targets: int, seed: int) -> dict:
     out = {}
     for kind in ("pose", "position"):
         rows: dict[str, dict[str, list[float]]] = {
-            str(t): {"found": [], "recall": [], "elapsed": [], "over": []} for t in PANDA_LIMITS
+            str(t): {"found": [], "recall": [], "elapsed": [], "over": []}
+            for t in (*PANDA_LIMITS, "auto")
         }
         unions = []
         for i in range(n_targets):
@@ -399,22 +400,39 @@ def part_panda(n_targets: int, seed: int) -> dict:
                 pinik.Target.pose(M) if kind == "pose" else pinik.Target.position(M.translation)
             )
             runs = [
-                _solutions(robot, pinik.solve(robot, target, all_solutions=True, seed=1000 + k))
+                _solutions(
+                    robot,
+                    pinik.solve(
+                        robot, target, all_solutions=True, seed=1000 + k, method="global search"
+                    ),
+                )
                 for k in range(UNION_RUNS)
             ]
             stacked = np.vstack(runs)
             keep = pinik.search.minimize.distinct_rows(stacked, robot.periodic, u, len(stacked))
             union = stacked[keep]
             unions.append(len(union))
-            for limit in PANDA_LIMITS:
+            for limit in (*PANDA_LIMITS, "auto"):
                 start = time.perf_counter()
-                res = pinik.solve(robot, target, all_solutions=True, time_limit=limit, seed=i)
+                if (
+                    limit == "auto"
+                ):  # the closed form where it applies (6D targets), else the search
+                    res = pinik.solve(robot, target, all_solutions=True, seed=i)
+                else:
+                    res = pinik.solve(
+                        robot,
+                        target,
+                        all_solutions=True,
+                        time_limit=limit,
+                        seed=i,
+                        method="global search",
+                    )
                 elapsed = time.perf_counter() - start
                 row = rows[str(limit)]
                 row["found"].append(len(res.solutions))
                 row["recall"].append(_recall(robot, union, _solutions(robot, res), u))
                 row["elapsed"].append(elapsed)
-                row["over"].append(elapsed - limit if limit is not None else 0.0)
+                row["over"].append(elapsed - limit if isinstance(limit, float) else 0.0)
         out[kind] = {
             "targets": n_targets,
             "union_median": float(np.median(unions)),
@@ -808,7 +826,7 @@ def markdown_panda(panda: dict) -> list[str]:
     ]
     for kind, part in panda.items():
         for key, r in part["limits"].items():
-            limit = "none" if key == "None" else key
+            limit = {"None": "none", "auto": "none, method auto"}.get(key, key)
             lines.append(
                 f"| {kind} (union {part['union_median']:.0f}) | {limit} | "
                 f"{r['found_median']:.0f} | {r['recall_median']:.1%} / {r['recall_min']:.1%} | "
@@ -816,7 +834,12 @@ def markdown_panda(panda: dict) -> list[str]:
                 f"{r['worst_overrun_s']:+.4f} |"
             )
     lines.append("")
-    lines.append("worst overrun: the largest elapsed time minus its time_limit (negative: within).")
+    lines.append(
+        "worst overrun: the largest elapsed time minus its time_limit (negative: within). "
+        'The rows with a time limit and `none` run the global search (`method="global '
+        "search\"`); `none, method auto` is `solve`'s default, which answers 6D targets of "
+        "the Panda in closed form (joint 7 swept) and position targets by the search."
+    )
     return lines
 
 

@@ -32,7 +32,7 @@ from pinik.ik.local import ChainProblem, kernel_options
 from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, CLOSED_FORM, GLOBAL_SEARCH, SolveOptions
 from pinik.ik.result import IKResult, Solution
 from pinik.ik.targets import Target
-from pinik.kernels.analytic import MAX_SOLUTIONS, answers, polished, sweep_7r
+from pinik.kernels.analytic import MAX_SOLUTIONS, answers, polished, sweep_7r, thin_branches
 from pinik.model.families import KinematicFamily, Lines
 from pinik.model.robot import Robot
 from pinik.search.minimize import Minimum, SearchResult, SearchStats, distinct_rows
@@ -45,6 +45,13 @@ on a redundant arm none was free of collisions."""
 
 REFINE = 12
 """How many times a seven-joint sweep may halve its step where a branch is sampled too thinly."""
+
+SAMPLES_PER_SPACING = 3
+"""A seven-joint sweep samples each branch this many times per ``distinct`` before thinning.
+
+Thinned to samples ``distinct`` apart, consecutive kept samples are then at most
+about 4/3 ``distinct`` apart, so every point of a curve lies within about
+2/3 ``distinct`` of one."""
 
 MAX_ANGLES = 4096
 """The most held angles one seven-joint sweep evaluates."""
@@ -100,9 +107,11 @@ class ClosedForm:
 
         The grid starts at ``spacing`` over the held joint's range (one turn at
         most). Then, up to :data:`REFINE` times, the midpoint of two neighbouring
-        angles is added wherever a branch moves more than ``spacing`` between them,
-        or exists at one and not the other (its curve turns back in between, at a
-        fold, where the held joint is a poor measure of the way along the curve).
+        angles is added wherever a branch moves more than ``spacing /``
+        :data:`SAMPLES_PER_SPACING` between them, or exists at one and not the
+        other (its curve turns back in between, at a fold, where the held joint is
+        a poor measure of the way along the curve). Each branch is then thinned
+        to samples ``spacing`` apart (:func:`thinned`).
         """
         held = self.family.held_joint
         assert held is not None
@@ -114,7 +123,7 @@ class ClosedForm:
         angles = np.linspace(low, high, max(2, int(np.ceil((high - low) / spacing)) + 1))
         rows, exact = self._at(pose, angles)
         for _ in range(REFINE):
-            between = gaps(angles, rows, exact, spacing)
+            between = gaps(angles, rows, exact, spacing / SAMPLES_PER_SPACING)
             if between.size == 0 or len(angles) > MAX_ANGLES:
                 break
             more, more_exact = self._at(pose, between)
@@ -141,25 +150,16 @@ def thinned(angles: np.ndarray, rows: np.ndarray, exact: np.ndarray, spacing: fl
 
     Along a branch (in the order of the held angle) a sample is kept when it lies
     at least ``spacing`` from the last one kept (joint distance, angles modulo
-    2π), and the last sample of every run is kept, so consecutive kept samples
-    are never much more than ``spacing`` apart.
+    2π), and the first and last of every run are kept, so consecutive kept
+    samples are never much more than ``spacing`` apart
+    (:func:`pinik.kernels.analytic.thin_branches`).
     """
     order = np.argsort(angles)
-    r, e = rows[order], exact[order]
-    kept = []
-    for b in range(r.shape[1]):
-        last = None
-        for i in np.flatnonzero(e[:, b]):
-            x = r[i, b]
-            end = i + 1 == len(e) or not e[i + 1, b]
-            if (
-                last is None
-                or end
-                or np.linalg.norm(np.mod(x - last + np.pi, 2 * np.pi) - np.pi) >= spacing
-            ):
-                kept.append(x)
-                last = None if end else x
-    return np.array(kept).reshape(-1, r.shape[2])
+    r = np.ascontiguousarray(rows[order])
+    e = np.ascontiguousarray(exact[order])
+    keep = np.empty(e.shape, dtype=np.bool_)
+    thin_branches(r, e, float(spacing), keep)
+    return r[keep]
 
 
 def gaps(angles: np.ndarray, rows: np.ndarray, exact: np.ndarray, spacing: float) -> np.ndarray:

@@ -630,3 +630,43 @@ def answers(links, axes, box, goal, opts, lines, out, status, perr, oerr, cost):
     if backwards:
         rows[:n] = -rows[:n, ::-1].copy()
     return polished((links, axes, box, goal, opts), rows[:n], out, status, perr, oerr, cost)
+
+
+@kernel
+def thin_branches(rows, exact, spacing, keep):
+    """Mark, per branch, the exact samples ``spacing`` apart along its curve; how many.
+
+    Args:
+        rows: (m, 8, n) the answers at m held angles in ascending order, in fixed branch places.
+        exact: (m, 8) which are exact.
+        spacing: the joint distance kept between samples [rad] (angles modulo 2π).
+        keep: (m, 8) receives True for each kept sample: the first and last of each
+            run of exact samples, and between them each one at least ``spacing`` from
+            the last kept.
+    """
+    m, branches, n = rows.shape
+    two_pi = 2.0 * np.pi
+    count = 0
+    for b in range(branches):
+        have = False
+        anchor = 0
+        for i in range(m):
+            keep[i, b] = False
+            if not exact[i, b]:
+                have = False
+                continue
+            last = i + 1 == m or not exact[i + 1, b]
+            far = True
+            if have:
+                d2 = 0.0
+                for j in range(n):
+                    d = rows[i, b, j] - rows[anchor, b, j]
+                    d = d - two_pi * np.floor((d + np.pi) / two_pi)
+                    d2 += d * d
+                far = d2 >= spacing * spacing
+            if far or last:
+                keep[i, b] = True
+                count += 1
+                anchor = i
+                have = True
+    return count
