@@ -799,16 +799,21 @@ def test_batch_interrupted_writes_what_is_done_and_exits_130(
 
     robot, T = ur5_poses
     np.save(tmp_path / "T.npy", T)
-    solved = pinik.batch.solve.first_chunk
     calls = []
 
-    def ctrl_c_on_the_second_chunk(*args, **kwargs):
-        calls.append(1)
-        if len(calls) == 2:
-            raise KeyboardInterrupt
-        return solved(*args, **kwargs)
+    def ctrl_c_on_the_second_chunk(solved):
+        def chunk(*args, **kwargs):
+            calls.append(1)
+            if len(calls) == 2:
+                raise KeyboardInterrupt
+            return solved(*args, **kwargs)
 
-    monkeypatch.setattr(pinik.batch.solve, "first_chunk", ctrl_c_on_the_second_chunk)
+        return chunk
+
+    # poses of a UR5 run solve_chunk (the closed form per pose), other batches first_chunk
+    chunks = {name: getattr(pinik.batch.solve, name) for name in ("first_chunk", "solve_chunk")}
+    for name, solved in chunks.items():
+        monkeypatch.setattr(pinik.batch.solve, name, ctrl_c_on_the_second_chunk(solved))
     out = tmp_path / "o.npz"
     argv = [
         "batch",
@@ -837,7 +842,8 @@ def test_batch_interrupted_writes_what_is_done_and_exits_130(
     assert all(
         np.array_equal(q[i], pinik.solve(robot, targets[i], seed=i).best.q) for i in range(4)
     )
-    monkeypatch.setattr(pinik.batch.solve, "first_chunk", solved)
+    for name, solved in chunks.items():
+        monkeypatch.setattr(pinik.batch.solve, name, solved)
     code, text, _ = run(capsys, *argv, "--quiet")  # the same call resumes and finishes
     assert code == 0 and "4 of them resumed" in text and "12 reached" in text
 

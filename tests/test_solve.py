@@ -26,20 +26,21 @@ def test_upright_targets_on_the_paper_arm(paper_arm):
         assert np.arccos(np.clip(M.rotation[:, 2] @ [0, 0, 1], -1, 1)) <= 1e-6
 
 
-def test_all_solutions_are_distinct_verified_and_sorted(ur5):
+@pytest.mark.parametrize("method, stop", [("auto", "closed_form"), ("global search", "bayes")])
+def test_all_solutions_are_distinct_verified_and_sorted(ur5, method, stop):
     rng = np.random.default_rng(12)
     M = ur5.fk(ur5.random_configuration(rng))
-    res = pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, seed=3)
+    res = pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, seed=3, method=method)
     assert 2 <= len(res.solutions) <= 8  # a 6R arm with this geometry has at most 8
     thetas = [ur5.theta_from_q(s.q) for s in res.solutions]
     for i in range(len(thetas)):
         for j in range(i):
             assert ur5.distance(thetas[i], thetas[j]) >= 0.2
-    costs = [s.cost for s in res.solutions]
+    costs = [round(s.cost / 1e-12) for s in res.solutions]  # equal to 1e-12: rounding
     assert costs == sorted(costs)
     for s in res.solutions:
         assert np.allclose(ur5.fk(s.q).homogeneous, M.homogeneous, atol=1e-5)
-    assert res.stats.stop_reason == "bayes"
+    assert res.stats.stop_reason == stop
 
 
 def test_all_solutions_of_a_generic_ur5_pose_are_eight_and_include_q(ur5):
@@ -124,7 +125,9 @@ def test_single_solve_equals_the_generic_search_packaged(ur5, kinova):
             far = i % 5 == 0  # out of reach: the closest end point comes back
             away = 5.0 * M.translation / np.linalg.norm(M.translation)  # 5 m from the base
             t = pinik.Target.position(away) if far else pinik.Target.pose(M)
-            res = pinik.solve(r, t, seed=i, tolerance=1e-5, orientation_tolerance=1e-5)
+            res = pinik.solve(
+                r, t, seed=i, tolerance=1e-5, orientation_tolerance=1e-5, method="global search"
+            )
             problem = ChainProblem(r, t, settings_)
             ref = assemble(r, t, settings_, minimize(problem, problem.box, Stream(i), options))
             assert res.reached == ref.reached == (not far)
@@ -324,7 +327,7 @@ def test_solve_all_solutions_equals_the_generic_search_packaged(ur5, kinova, pap
         kwargs = (
             {"all_solutions": True} if max_solutions is None else {"max_solutions": max_solutions}
         )
-        res = pinik.solve(r, t, preset=preset, seed=i, **kwargs)
+        res = pinik.solve(r, t, preset=preset, seed=i, method="global search", **kwargs)
         options = search_options(settings_, first_only=False, max_minima=max_solutions)
         problem = ChainProblem(r, t, settings_)
         found = minimize(problem, problem.box, Stream(i), options)
@@ -349,10 +352,13 @@ def test_all_solutions_with_a_time_limit_use_the_clock_watching_search(ur5, monk
 
     monkeypatch.setattr(ChainProblem, "all_solutions", refuse)
     M = ur5.fk(ur5.random_configuration(np.random.default_rng(3)))
-    res = pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, time_limit=5.0, seed=0)
+    search = {"method": "global search"}  # a UR5's pose is else answered in closed form
+    res = pinik.solve(
+        ur5, pinik.Target.pose(M), all_solutions=True, time_limit=5.0, seed=0, **search
+    )
     assert res.reached
     with pytest.raises(AssertionError, match="time limit"):
-        pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, seed=0)
+        pinik.solve(ur5, pinik.Target.pose(M), all_solutions=True, seed=0, **search)
 
 
 def _pose_error(robot, q, M) -> float:

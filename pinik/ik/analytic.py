@@ -30,7 +30,7 @@ from pinik.core.kinds import OrientationMetric, TargetKind
 from pinik.ik.collisionproblem import CollisionProblem
 from pinik.ik.local import ChainProblem, kernel_options
 from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, CLOSED_FORM, GLOBAL_SEARCH, SolveOptions
-from pinik.ik.result import IKResult, Solution
+from pinik.ik.result import COST_RESOLUTION, IKResult, Solution
 from pinik.ik.targets import Target
 from pinik.kernels.analytic import MAX_SOLUTIONS, answers, polished, sweep_7r, thin_branches
 from pinik.model.families import KinematicFamily, Lines
@@ -255,6 +255,8 @@ def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult |
     success, f, info = runs.success.tolist(), runs.f.tolist(), runs.info
     assert info is not None  # the chain's local searches carry their errors
     minima = [Minimum(runs.x[i], f[i], success[i], 1, info[i]) for i in range(len(f))]
+    if len(minima) > 1:
+        minima = [minima[i] for i in ranked(runs.f, runs.x, problem.box)]
     closest = None
     if f:
         i = int(np.argmin(runs.f))
@@ -290,7 +292,7 @@ def exact_answer(
     hits = np.flatnonzero(ends.converged)  # converged: within the local tolerances
     if hits.size == 0:
         return None, x
-    order = hits[np.argsort(f[hits], kind="stable")]
+    order = hits[ranked(f[hits], x[hits], problem.box)]
     limit = options.max_solutions if options.several else 1
     if limit is None:
         limit = len(order)
@@ -312,6 +314,15 @@ def exact_answer(
     stats = SearchStats(0, 0, len(f), hits.size, ANSWERED_IN_CLOSED_FORM, elapsed, len(costs))
     result = IKResult(True, solutions[0], solutions, problem.target, stats, method=CLOSED_FORM)
     return result, x
+
+
+def ranked(f: np.ndarray, x: np.ndarray, box: Box) -> np.ndarray:
+    """The order of answers best first: by cost to :data:`~pinik.ik.result.COST_RESOLUTION`,
+    then nearest the middle of the box (exact answers tie on cost: they differ by rounding,
+    which would otherwise pick among them at random).
+    """
+    middle = np.where(box.periodic, box.center, 0.5 * (box.lower + box.upper))
+    return np.lexsort((box.distance(x, middle), np.round(f / COST_RESOLUTION)))
 
 
 def reached(found: SearchResult) -> bool:

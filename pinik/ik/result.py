@@ -92,8 +92,10 @@ class IKResult:
     Attributes:
         reached: at least one configuration meets the tolerances.
         best: the best solution, or the closest configuration when not reached.
-        solutions: reached configurations, best first, pairwise ``distinct`` apart
-            (empty when not reached).
+        solutions: reached configurations, best first (lowest cost; costs within
+            :data:`COST_RESOLUTION` are equal, and equal closed-form answers come
+            nearest the middle of the joint ranges first), pairwise ``distinct``
+            apart (empty when not reached).
         target: the target solved for.
         stats: how the global search went (rounds, samples, local searches,
             successful ones, stop reason, time of the whole call); see
@@ -146,6 +148,15 @@ class IKResult:
             **({"failed_targets": list(self.failed_targets)} if self.failed_targets else {}),
             "stats": {**self.stats._asdict(), "estimated_minima": self.stats.estimated_minima},
         }
+
+
+COST_RESOLUTION = 1e-12
+"""Costs closer than this rank as equal: exact answers differ only by rounding."""
+
+
+def cost_rank(f: float) -> float:
+    """The rank of a cost: ``f`` to :data:`COST_RESOLUTION` (ties keep their order)."""
+    return round(f / COST_RESOLUTION) if math.isfinite(f) else f
 
 
 def make_solution(robot: Robot, target: Target, settings: Settings, minimum: Minimum) -> Solution:
@@ -217,7 +228,7 @@ def assemble(
         if solution.reached:
             stats = search_stats(found, began)
             return IKResult(True, solution, (solution,), target, stats, method=found_by(found))
-    minima = sorted((m for m in found.minima if m.success), key=lambda m: m.f)
+    minima = sorted((m for m in found.minima if m.success), key=lambda m: cost_rank(m.f))
     made = make_solutions(robot, target, settings, minima)
     hits = [i for i, s in enumerate(made) if s.reached]
     limit = len(hits) if max_solutions is None else int(max_solutions)
