@@ -32,7 +32,15 @@ from pinik.ik.local import ChainProblem, kernel_options
 from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, CLOSED_FORM, GLOBAL_SEARCH, SolveOptions
 from pinik.ik.result import COST_RESOLUTION, IKResult, Solution
 from pinik.ik.targets import Target
-from pinik.kernels.analytic import MAX_SOLUTIONS, answers, polished, sweep_7r, thin_branches
+from pinik.kernels import box_array
+from pinik.kernels.analytic import (
+    MAX_SOLUTIONS,
+    answers,
+    fit_box,
+    polished,
+    sweep_7r,
+    thin_branches,
+)
 from pinik.model.families import KinematicFamily, Lines
 from pinik.model.robot import Robot
 from pinik.search.minimize import Minimum, SearchResult, SearchStats, distinct_rows
@@ -121,19 +129,24 @@ class ClosedForm:
         low = box.center[held] - np.pi if box.periodic[held] else box.lower[held]
         high = min(box.upper[held], low + 2 * np.pi)
         angles = np.linspace(low, high, max(2, int(np.ceil((high - low) / spacing)) + 1))
-        rows, exact = self._at(pose, angles)
+        rows, exact = self._at(pose, angles, box)
         for _ in range(REFINE):
             between = gaps(angles, rows, exact, spacing / SAMPLES_PER_SPACING)
             if between.size == 0 or len(angles) > MAX_ANGLES:
                 break
-            more, more_exact = self._at(pose, between)
+            more, more_exact = self._at(pose, between, box)
             angles = np.concatenate([angles, between])
             rows = np.concatenate([rows, more])
             exact = np.concatenate([exact, more_exact])
         return thinned(angles, rows, exact, spacing)
 
-    def _at(self, pose: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The rows (len(angles), 8, 7) with the held joint at each angle, and which are exact."""
+    def _at(self, pose: np.ndarray, angles: np.ndarray, box: Box) -> tuple[np.ndarray, np.ndarray]:
+        """The rows (len(angles), 8, 7) with the held joint at each angle, and which count.
+
+        A row counts when it is exact and some turn of its joints brings it inside
+        ``box`` (it is then turned so): a curve is thinned only where it is inside
+        the limits, so it is sampled up to where it leaves them.
+        """
         size = len(angles) * MAX_SOLUTIONS
         out = np.empty((size, 7))
         exact = np.empty(size, dtype=np.bool_)
@@ -142,6 +155,9 @@ class ClosedForm:
         lines = (self.code, family.reversed, family.held_joint, self.axes, self.points, self.tip0)
         angles = np.ascontiguousarray(angles, dtype=float)
         sweep_7r(*lines, pose, angles, out, exact, branch)
+        inside = np.empty(size, dtype=np.bool_)
+        fit_box(out, box_array(box), inside)
+        exact &= inside
         return out.reshape(len(angles), MAX_SOLUTIONS, 7), exact.reshape(len(angles), -1)
 
 
@@ -317,9 +333,10 @@ def exact_answer(
 
 
 def ranked(f: np.ndarray, x: np.ndarray, box: Box) -> np.ndarray:
-    """The order of answers best first: by cost to :data:`~pinik.ik.result.COST_RESOLUTION`,
-    then nearest the middle of the box (exact answers tie on cost: they differ by rounding,
-    which would otherwise pick among them at random).
+    """The order of answers, best first: by cost, then nearest the middle of the box.
+
+    Costs count to :data:`~pinik.ik.result.COST_RESOLUTION`: exact answers tie
+    (they differ by rounding, which would otherwise pick among them at random).
     """
     middle = np.where(box.periodic, box.center, 0.5 * (box.lower + box.upper))
     return np.lexsort((box.distance(x, middle), np.round(f / COST_RESOLUTION)))

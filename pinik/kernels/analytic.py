@@ -670,3 +670,16 @@ def thin_branches(rows, exact, spacing, keep):
                 anchor = i
                 have = True
     return count
+
+
+@kernel
+def fit_box(rows, box, inside):
+    """Turn each row (in place) into ``box`` by whole turns; ``inside`` says which could be.
+
+    Args:
+        rows: (m, dof) joint angles [rad].
+        box: the box (dof, 4) in the kernels' layout.
+        inside: (m,) receives True for the rows now inside the box.
+    """
+    for i in range(rows.shape[0]):
+        inside[i] = _into_box(rows[i], box)
