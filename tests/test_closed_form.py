@@ -338,3 +338,19 @@ def test_industrial_arms_hold_every_configuration(name):
     robot = pinik.load_robot(name, tip="tool0")
     assert robot.kinematic_family.closed_form
     check_all_solutions(robot, n=15, seed=7)
+
+
+def test_a_wrist_singularity_gets_its_family_sampled(ur5):
+    """At q5 = 0 joints 4 and 6 turn as one: a curve of solutions, which the search samples."""
+    rng = np.random.default_rng(9)
+    theta = rng.uniform(ur5.lower, ur5.upper)
+    theta[4] = 0.0
+    M = ur5.fk(ur5.q_from_theta(theta))
+    every = pinik.solve(ur5, M, all_solutions=True, seed=0)
+    assert every.reached and every.method == "closed form + global search"
+    assert len(every) > 8  # more than the eight isolated solutions a regular pose has
+    for s in every.solutions:
+        perr, oerr = fk_errors(ur5, s.q, M)
+        assert perr < 1e-6 and oerr < 1e-6
+    one = pinik.solve(ur5, M)
+    assert one.reached and one.method == "closed form"

@@ -85,11 +85,12 @@ class ClosedForm:
         self.lines = (self.code, family.reversed, self.axes, self.points, self.tip0)
         """What :func:`pinik.kernels.analytic.answers` reads of the lines."""
 
-    def ends(self, problem: ChainProblem) -> tuple[kernels.LocalEnds, np.ndarray]:
+    def ends(self, problem: ChainProblem) -> tuple[kernels.LocalEnds, np.ndarray, bool]:
         """The answers of ``problem``'s pose target, turned into its box and polished there.
 
         Returns:
-            Their local searches' ends, and the geodesic objective at each.
+            Their local searches' ends, the geodesic objective at each, and whether
+            one is singular (a six-joint answer that stands for a family).
         """
         robot, settings, box = problem.robot, problem.settings, problem.box_array
         chain = robot.chain
@@ -103,12 +104,13 @@ class ClosedForm:
         status = np.empty(size, dtype=np.int64)
         perr, oerr, cost = np.empty(size), np.empty(size), np.empty(size)
         arrays = (chain.links, chain.axes, box, goal, opts)
+        degenerate = np.zeros(1, dtype=np.bool_)
         if rows is None:
-            n = answers(*arrays, self.lines, out, status, perr, oerr, cost)
+            n = answers(*arrays, self.lines, out, status, perr, oerr, cost, degenerate)
         else:
             n = polished(arrays, rows, out, status, perr, oerr, cost)
         ends = kernels.LocalEnds(out[:n], status[:n] == 1, perr[:n], oerr[:n])
-        return ends, cost[:n]
+        return ends, cost[:n], bool(degenerate[0])
 
     def sweep(self, goal: np.ndarray, box: Box, spacing: float) -> np.ndarray:
         """A seven-joint chain's exact answers, the held joint on a grid refined to ``spacing``.
@@ -263,7 +265,7 @@ def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult |
     if form is None:
         return None
     start = time.perf_counter()
-    ends, _ = form.ends(problem)
+    ends, _, _ = form.ends(problem)
     if isinstance(problem, CollisionProblem):
         runs = problem.local(ends.x, False)
     else:
@@ -295,14 +297,18 @@ def exact_answer(
 
     Returns:
         The answer, or None where the closed form does not apply or reaches
-        nothing; and the polished answers (search coordinates), start points for
+        nothing, or where several solutions are wanted and one is at a wrist
+        singularity (it stands for a curve of them, which the search samples);
+        and the polished answers (search coordinates), start points for
         the search that then finds the closest configuration (None: no closed form).
     """
     form = applies(problem, options)
     if form is None:
         return None, None
-    ends, cost = form.ends(problem)
+    ends, cost, degenerate = form.ends(problem)
     x = ends.x
+    if degenerate and options.several:
+        return None, x  # a family of solutions: the search samples it, from these answers
     geodesic = problem.settings.metric is OrientationMetric.GEODESIC
     f = cost if geodesic else problem.ended(ends).f
     hits = np.flatnonzero(ends.converged)  # converged: within the local tolerances

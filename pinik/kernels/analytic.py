@@ -50,6 +50,9 @@ MAX_SOLUTIONS = 8
 
 _EPS = 1e-12
 
+SINGULAR = 1e-7
+"""How near two axes must line up [rad] for an answer to count as singular."""
+
 
 @kernel
 def _dot(a, b):
@@ -129,7 +132,7 @@ def _trig(a, b, c, out):
     ratio = c / r
     if ratio >= 1.0 or ratio <= -1.0:
         out[0] = out[1] = phi if ratio > 0.0 else phi + np.pi
-        return 1 if abs(abs(ratio) - 1.0) < 1e-12 else 0
+        return 1 if abs(abs(ratio) - 1.0) < 1e-9 else 0  # tangent, to rounding
     delta = np.arccos(ratio)
     out[0] = phi + delta
     out[1] = phi - delta
@@ -244,15 +247,18 @@ def _about(k, point, theta, x, out):
 
 
 @kernel
-def _wrist(axes, rotation, q, out, count, exact_in, exact):
+def _wrist(axes, rotation, q, out, count, exact_in, exact, singular):
     """Joints 4, 5, 6 of a spherical wrist for ``R4 R5 R6 = rotation``; rows added to ``out``.
 
     ``q`` holds joints 1–3; returns the new row count. ``exact[row]`` is False
-    where the rotation is not reached exactly.
+    where the rotation is not reached exactly; ``singular[row]`` is True where
+    axes 4 and 6 line up (joints 4 and 6 then turn as one: a family).
     """
     h4, h5, h6 = axes[3], axes[4], axes[5]
     pairs = np.empty((2, 2))
     target = _mv(rotation, h6)
+    across = _cross(target, h4)
+    aligned = _dot(across, across) < SINGULAR * SINGULAR
     _, ok = sp2(h5, h6, h4, target, pairs)
     m = np.empty((3, 3))
     r5 = np.empty((3, 3))
@@ -270,6 +276,7 @@ def _wrist(axes, rotation, q, out, count, exact_in, exact):
         out[count, 0], out[count, 1], out[count, 2] = q[0], q[1], q[2]
         out[count, 3], out[count, 4], out[count, 5] = q4, q5, q6
         exact[count] = exact_in and ok and ok6
+        singular[count] = aligned
         count += 1
     return count
 
@@ -340,7 +347,7 @@ def _position_meeting(axes, points, wrist0, wrist, qs, exact):
 
 
 @kernel
-def _spherical_wrist(family, axes, points, tip0, target, out, exact):
+def _spherical_wrist(family, axes, points, tip0, target, out, exact, singular):
     """:func:`solve_6r` for the two spherical-wrist families."""
     wrist0 = _meeting(axes[3], points[3], axes[4], points[4])
     motion = _mm(target[:3, :3], tip0[:3, :3].T)
@@ -359,12 +366,12 @@ def _spherical_wrist(family, axes, points, tip0, target, out, exact):
         for k in range(3):
             _rot_matrix(axes[k], qs[i, k], r)
             arm = _mm(arm, r)
-        count = _wrist(axes, _mm(arm.T, motion), qs[i], out, count, ok[i], exact)
+        count = _wrist(axes, _mm(arm.T, motion), qs[i], out, count, ok[i], exact, singular)
     return count
 
 
 @kernel
-def _three_parallel(axes, points, tip0, target, out, exact):
+def _three_parallel(axes, points, tip0, target, out, exact, singular):
     """:func:`solve_6r` for axes 2 ∥ 3 ∥ 4 with axes 5 and 6 meeting."""
     h1, h, h5, h6 = axes[0], axes[1], axes[4], axes[5]
     o1, o2, o3, o4 = points[0], points[1], points[2], points[3]
@@ -394,7 +401,10 @@ def _three_parallel(axes, points, tip0, target, out, exact):
         for j in range(2):
             q5 = fifth[j]
             _rot_matrix(h5, q5, r5)
-            q6m, ok6 = sp1(h6, _mv(r5.T, h), _mv(rest.T, h))
+            back = _mv(r5.T, h)
+            off = _cross(back, h6)
+            aligned = _dot(off, off) < SINGULAR * SINGULAR  # axes 6 and 2–4 line up
+            q6m, ok6 = sp1(h6, back, _mv(rest.T, h))
             q6 = -q6m
             _rot_matrix(h6, q6, r6)
             w = _mm(r5, r6)
@@ -413,12 +423,13 @@ def _three_parallel(axes, points, tip0, target, out, exact):
                 out[count, 0], out[count, 1], out[count, 2] = q1, q2, q3
                 out[count, 3], out[count, 4], out[count, 5] = t - q2 - q3, q5, q6
                 exact[count] = ok1 and ok5 and ok6 and okt and ok3 and ok2
+                singular[count] = aligned
                 count += 1
     return count
 
 
 @kernel
-def solve_6r(family, axes, points, tip0, target, out, exact):
+def solve_6r(family, axes, points, tip0, target, out, exact, singular):
     """Every closed-form solution of a six-joint chain of ``family`` for a target pose.
 
     Args:
@@ -431,13 +442,16 @@ def solve_6r(family, axes, points, tip0, target, out, exact):
         exact: (:data:`MAX_SOLUTIONS`,) receives whether each row meets the target
             exactly; a False row is the least-squares answer of its branch (the
             target is out of reach there).
+        singular: (:data:`MAX_SOLUTIONS`,) receives whether each row is at a wrist
+            singularity, where two axes line up and the row stands for a
+            one-parameter family of solutions.
 
     Returns:
         How many rows were written.
     """
     if family == THREE_PARALLEL:
-        return _three_parallel(axes, points, tip0, target, out, exact)
-    return _spherical_wrist(family, axes, points, tip0, target, out, exact)
+        return _three_parallel(axes, points, tip0, target, out, exact, singular)
+    return _spherical_wrist(family, axes, points, tip0, target, out, exact, singular)
 
 
 @kernel
@@ -512,12 +526,13 @@ def sweep_7r(family, backwards, held, axes, points, tip0, target, angles, out, e
     sub_points = np.empty((6, 3))
     rows = np.empty((MAX_SOLUTIONS, 6))
     ok = np.empty(MAX_SOLUTIONS, dtype=np.bool_)
+    singular = np.empty(MAX_SOLUTIONS, dtype=np.bool_)
     inverse = _rigid_inverse(target)
     count = 0
     for angle in angles:
         tip = _held_lines(held, angle, axes, points, tip0, backwards, sub_axes, sub_points)
         goal = inverse if backwards else target
-        n = solve_6r(family, sub_axes, sub_points, tip, goal, rows, ok)
+        n = solve_6r(family, sub_axes, sub_points, tip, goal, rows, ok, singular)
         for i in range(n):
             k = 0
             for j in range(7):
@@ -600,7 +615,7 @@ def polished(problem, rows, out, status, perr, oerr, cost):
 
 
 @kernel
-def answers(links, axes, box, goal, opts, lines, out, status, perr, oerr, cost):
+def answers(links, axes, box, goal, opts, lines, out, status, perr, oerr, cost, degenerate):
     """The closed-form answers of a six-joint chain's pose goal, polished in its box.
 
     Args:
@@ -617,6 +632,9 @@ def answers(links, axes, box, goal, opts, lines, out, status, perr, oerr, cost):
         perr: receives each answer's position error [m].
         oerr: receives each answer's orientation error [rad].
         cost: receives each answer's geodesic objective.
+        degenerate: (1,) receives whether an answer is singular (it stands for a
+            family of solutions, :func:`solve_6r`, of which its one representative
+            need not reach the target).
 
     Returns:
         How many answers were written.
@@ -625,8 +643,10 @@ def answers(links, axes, box, goal, opts, lines, out, status, perr, oerr, cost):
     pose = _goal_pose(goal)
     rows = np.empty((MAX_SOLUTIONS, 6))
     exact = np.empty(MAX_SOLUTIONS, dtype=np.bool_)
+    singular = np.empty(MAX_SOLUTIONS, dtype=np.bool_)
     target = _rigid_inverse(pose) if backwards else pose
-    n = solve_6r(family, line_axes, points, tip0, target, rows, exact)
+    n = solve_6r(family, line_axes, points, tip0, target, rows, exact, singular)
+    degenerate[0] = np.any(singular[:n])  # its representative may miss: the family may not
     if backwards:
         rows[:n] = -rows[:n, ::-1].copy()
     return polished((links, axes, box, goal, opts), rows[:n], out, status, perr, oerr, cost)
