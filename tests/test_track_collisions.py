@@ -28,8 +28,8 @@ def test_a_path_past_a_block(panda):
     world = pinik.World()
     world.add_box("block", *BLOCK)
     check = IndependentCheck(panda, [BLOCK])
-    plain = pinik.track(panda, targets, seed=0)
-    assert sum(not check.free(q) for q in plain.q) > 10  # the unconstrained tunnel hits it
+    first = pinik.solve(panda, targets[0], all_solutions=True, seed=0)
+    assert any(not check.free(s.q) for s in first.solutions)  # some arm poses hit the block
     path = pinik.track(
         panda, targets, seed=0, world=world, tolerance=1e-5, orientation_tolerance=1e-5
     )

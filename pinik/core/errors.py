@@ -40,7 +40,7 @@ class UnknownRobotError(PinikError):
         super().__init__(
             f"unknown robot {name!r}{hint}; shipped models: {_listing(sorted(shipped))}; "
             f"`pinik info` with no robot lists all {len(self.known)} names; "
-            "or pass a path to a .urdf file, or URDF text"
+            "or pass a .urdf path or URDF text"
         )
 
 

@@ -219,10 +219,13 @@ def closed_form_of(robot: Robot) -> ClosedForm | None:
 def applies(problem: ChainProblem, options: SolveOptions) -> ClosedForm | None:
     """The closed form that answers ``problem``, or None (another target, chain or method).
 
-    A seven-joint arm's sampled curves answer a search of the whole joint box
-    without start configurations; inside a box, or near a start, the search's
-    local steps find the nearest point of a curve, which a sample only comes
-    within ``distinct`` of.
+    A seven-joint arm's sampled curves answer a search for several solutions
+    over the whole joint box without start configurations or collision checks
+    (one solution is any point of a curve: the search's first local search finds
+    one in a fraction of a sweep's time); inside a box, or near a
+    start, the search's local steps find the nearest point of a curve, which a
+    sample only comes within ``distinct`` of, and among obstacles the search
+    slides its end points along the curves to free ones.
 
     Raises:
         InvalidArgumentError: ``method="closed form"`` where none applies.
@@ -249,7 +252,8 @@ def answering(problem: ChainProblem, options: SolveOptions) -> ClosedForm | None
     if form is None or form.family.held_joint is None:
         return form
     whole = problem.box_array is None and options.start is None
-    return form if whole else None
+    checked = isinstance(problem, CollisionProblem)
+    return form if whole and options.several and not checked else None
 
 
 def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult | None:

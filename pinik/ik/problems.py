@@ -255,7 +255,8 @@ def run_free(
             answer = first_free(problem, options, stream, began)
             if answer is not None:
                 return problem.measured(answer, began)
-        found, hints = searched(problem, options, stream, began, starts_of(exact))
+        found, _ = searched(problem, options, stream, began, starts_of(exact))
+        hints = None if options.start is None else start_points(problem, options.start)
         method = GLOBAL_SEARCH if exact is None else BOTH
     robot, target, settings = problem.robot, problem.target, problem.settings
     result = assemble(robot, target, settings, found, options.max_solutions, began=began)
