@@ -270,11 +270,19 @@ def test_compiled_all_solutions_equals_generic_search(ur5, kinova, paper_arm):
                     _same_search(a, b)
     # an unreachable target: no minima, the closest end point comes back the same
     problem = ChainProblem(ur5, pinik.Target.position([3.0, 0.0, 0.5]), resolve_settings(None))
-    options = dataclasses.replace(search_options(problem.settings, first_only=False), max_rounds=6)
+    options = dataclasses.replace(
+        search_options(problem.settings, first_only=False), max_rounds=6, stall_repeats=None
+    )
     a = problem.all_solutions(Stream(5), options)
     b = minimize(problem, problem.box, Stream(5), options)
     _same_search(a, b)
     assert a.minima == [] and a.stop_reason == "max_rounds"
+    # with the stop on a converged closest minimum (the default), both stop at the same round
+    options = search_options(problem.settings, first_only=False)
+    a = problem.all_solutions(Stream(5), options)
+    b = minimize(problem, problem.box, Stream(5), options)
+    _same_search(a, b)
+    assert a.stop_reason == "closest_converged" and a.local_searches < options.max_local
     # a local search budget
     options = dataclasses.replace(search_options(problem.settings, first_only=False), max_local=7)
     problem = ChainProblem(

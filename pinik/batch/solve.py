@@ -80,7 +80,8 @@ def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
     x, f = found.x, found.f.copy()
     q = robot.q_from_theta(x)
     # the codes of FIRST_STOPS, as pinik.ik.local.first_stop_reason names them
-    stop = np.where(found.found, 0, np.where(found.local_searches >= search.max_local, 1, 2))
+    budget = np.where(found.local_searches >= search.max_local, 1, 2)
+    stop = np.where(found.found, 0, np.where(found.stalled, 3, budget))
     for i in np.flatnonzero(found.local_searches == 0):  # no local search ran: the neutral pose
         target = Targets(goals[i : i + 1])[0]
         q[i] = robot.neutral()

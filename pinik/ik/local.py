@@ -88,7 +88,9 @@ def first_result(
         samples=found.rounds * search.samples_per_round,
         local_searches=found.local_searches,
         successes=found.successes,
-        stop_reason=first_stop_reason(found.found, found.local_searches, search.max_local),
+        stop_reason=first_stop_reason(
+            found.found, found.local_searches, search.max_local, found.stalled
+        ),
         elapsed=elapsed,
         closest=best,
     )
@@ -119,10 +121,14 @@ def all_result(
     )
 
 
-def first_stop_reason(found: bool, local_searches: int, max_local: int) -> str:
-    """Why a first-solution search stopped: a solution, or the budget it ran out of."""
+def first_stop_reason(
+    found: bool, local_searches: int, max_local: int, stalled: bool = False
+) -> str:
+    """Why a first-solution search stopped: a solution, its converged closest minimum, a budget."""
     if found:
         return "first_solution"
+    if stalled:
+        return "closest_converged"
     return "max_local" if local_searches >= max_local else "max_rounds"
 
 

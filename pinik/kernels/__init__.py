@@ -37,6 +37,7 @@ from pinik.kernels.kinematics import fk_batch, residual_and_jacobian, task_rank,
 from pinik.kernels.layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
 from pinik.kernels.mlsl import (
     STOP_BAYES,
+    STOP_CLOSEST,
     STOP_MAX_LOCAL,
     STOP_MAX_MINIMA,
     STOP_MAX_ROUNDS,
@@ -124,6 +125,12 @@ class SearchBudget(Protocol):
     def max_rounds(self) -> int: ...
     @property
     def max_local(self) -> int: ...
+    @property
+    def stall_after(self) -> int: ...
+    @property
+    def stall_repeats(self) -> int | None: ...
+    @property
+    def stall_tolerance(self) -> float: ...
 
 
 class ChainArrays(Protocol):
@@ -302,6 +309,11 @@ class SearchArguments(NamedTuple):
         sigma: σ of the critical distance.
         max_rounds: rounds before giving up.
         max_local: local searches before giving up.
+        stall_after: local searches before a search without a success may stop on
+            its converged closest minimum (see :func:`pinik.kernels.mlsl.stalled`).
+        stall_repeats: re-finds of the closest minimum that stop it (0: never).
+        stall_tolerance: relative difference of objectives within which an end
+            point re-finds the closest minimum.
     """
 
     low: np.ndarray
@@ -313,6 +325,9 @@ class SearchArguments(NamedTuple):
     sigma: float
     max_rounds: int
     max_local: int
+    stall_after: int
+    stall_repeats: int
+    stall_tolerance: float
 
 
 class LocalEnds(NamedTuple):
@@ -344,6 +359,8 @@ class FirstSolution(NamedTuple):
         success: ``x`` meets the tolerances.
         position_error: at ``x`` [m].
         orientation_error: at ``x`` [rad].
+        stalled: without a solution, the search stopped on its converged closest
+            minimum (:func:`pinik.kernels.mlsl.stalled`) rather than at a budget.
     """
 
     found: bool
@@ -355,6 +372,7 @@ class FirstSolution(NamedTuple):
     success: bool
     position_error: float
     orientation_error: float
+    stalled: bool = False
 
 
 class FirstSolutions(NamedTuple):
@@ -369,6 +387,7 @@ class FirstSolutions(NamedTuple):
     success: np.ndarray
     position_error: np.ndarray
     orientation_error: np.ndarray
+    stalled: np.ndarray
 
 
 def encode_goal(kind: int, position, rotation=None, axis=None, body_axis=None) -> np.ndarray:
@@ -439,6 +458,9 @@ def search_arguments(
         float(options.sigma),
         int(options.max_rounds),
         int(options.max_local),
+        int(options.stall_after),
+        0 if options.stall_repeats is None else int(options.stall_repeats),
+        float(options.stall_tolerance),
     )
 
 
@@ -475,7 +497,7 @@ def first_solution(
     """The compiled first-solution search (the stream ``state`` advances in place)."""
     d = k.box.shape[0]
     out = np.empty(d + 4)
-    found, rounds, local_count, successes = _first_solution(
+    found, rounds, local_count, successes, stop = _first_solution(
         tuple(k), state, tuple(search), hints, out
     )
     x = out[:d].copy() if local_count else None
@@ -490,6 +512,7 @@ def first_solution(
         success > 0.5,
         position_error,
         orientation_error,
+        bool(stop),
     )
 
 
@@ -515,7 +538,7 @@ class FirstSearch:
         # first_solution() written out: the single solve's path makes one call less
         d = self._box.shape[0]
         out = np.empty(d + 4)
-        found, rounds, local_count, successes = _first_solution(
+        found, rounds, local_count, successes, stop = _first_solution(
             (self._links, self._axes, self._box, goal, self._opts),
             state,
             self._search,
@@ -534,6 +557,7 @@ class FirstSearch:
             success > 0.5,
             position_error,
             orientation_error,
+            bool(stop),
         )
 
 
@@ -544,7 +568,7 @@ def first_solutions(
     d = k.box.shape[0]
     n = k.goal.shape[0]
     out = np.empty((n, d + 4))
-    meta = np.zeros((n, 4), dtype=np.int64)
+    meta = np.zeros((n, 5), dtype=np.int64)
     first_solution_batch(
         tuple(k), np.asarray(seeds, dtype=np.uint64), tuple(search), hints, out, meta
     )
@@ -558,6 +582,7 @@ def first_solutions(
         out[:, d + 1] > 0.5,
         out[:, d + 2],
         out[:, d + 3],
+        meta[:, 4] == 1,
     )
 
 
@@ -603,6 +628,7 @@ _STOP_REASONS = {
     STOP_MAX_MINIMA: "max_minima",
     STOP_BAYES: "bayes",
     STOP_VALUE: "stop_value",
+    STOP_CLOSEST: "closest_converged",
 }
 
 

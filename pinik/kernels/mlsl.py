@@ -159,6 +159,50 @@ def fill_uniform(state, low, span, out):
             out[i, j] = low[j] + next_uniform(state) * span[j]
 
 
+@kernel
+def repeats_after(f, current, have, repeats, tolerance):
+    """The count of re-finds of the closest end point after one more end point of objective ``f``.
+
+    The closest so far has objective ``current`` (if ``have``). An end point within
+    ``tolerance·current`` of it (relative) is the same closest minimum found again
+    and counts one more; one lower by more than that is a new closest minimum and
+    starts the count again at 0; a higher one leaves it. The first end point starts it at 0.
+    """
+    if not have or not current < np.inf:
+        return 0
+    margin = tolerance * abs(current)
+    if f < current - margin:
+        return 0
+    if f <= current + margin:
+        return repeats + 1
+    return repeats
+
+
+@kernel
+def count_repeats(f, current, have, repeats, tolerance):
+    """:func:`repeats_after` over the end points ``f`` in order (the closest updated as it goes).
+
+    The closest is replaced by a strictly lower end point, as :func:`first_lowest`
+    does. Returns the count after the last one.
+    """
+    for k in range(f.shape[0]):
+        repeats = repeats_after(f[k], current, have, repeats, tolerance)
+        if not have or f[k] < current:
+            current = f[k]
+            have = True
+    return repeats
+
+
+@kernel
+def stalled(successes, local_count, repeats, after, needed):
+    """The search has converged on its closest minimum without a success: stop it.
+
+    No local search succeeded, at least ``after`` ran, and the closest end point
+    was found again (:func:`repeats_after`) at least ``needed`` times (0: never stop so).
+    """
+    return successes == 0 and needed > 0 and local_count >= after and repeats >= needed
+
+
 class _Scratch(NamedTuple):
     """Scratch arrays of the local searches of :func:`first_solution`."""
 
@@ -202,12 +246,14 @@ def _round_buffers(keep_fraction, n_round, max_rounds, d):
 
 
 @kernel
-def _descend(start, problem, scratch, out, best_f):
+def _descend(start, problem, scratch, out, best_f, repeats, tolerance):
     """One local search of :func:`first_solution`; keeps the closest end point in ``out``.
 
-    Returns (success, the best objective so far).
+    Returns (success, the best objective so far, the re-finds of the closest
+    (:func:`repeats_after`)).
     """
     ok, f, pe, oe = _end_point(start, problem, scratch)
+    repeats = repeats_after(f, best_f, best_f < np.inf, repeats, tolerance)
     trial = scratch.trial
     d = trial.shape[0]
     if ok or f < best_f:
@@ -218,7 +264,7 @@ def _descend(start, problem, scratch, out, best_f):
         out[d + 1] = 1.0 if ok else 0.0
         out[d + 2] = pe
         out[d + 3] = oe
-    return ok, best_f
+    return ok, best_f, repeats
 
 
 @kernel
@@ -312,15 +358,17 @@ def first_solution(problem, state, search, hints, out):
     The same rounds, in the same order, with the same random stream: sample N
     points, keep the best fraction of all points so far, seed local searches from
     reduced points with no better point within the critical distance, stop at the
-    first local search that meets the tolerances. ``problem`` and ``search`` are
+    first local search that meets the tolerances, or after a round once the
+    search has converged on its closest minimum (:func:`stalled`). ``problem`` and ``search`` are
     a :class:`pinik.kernels.Kernel` and :class:`pinik.kernels.SearchArguments`
     as plain tuples; ``hints`` (k, d) are tried first. ``out`` (d + 4) receives
     x, f, success, position and orientation error of the solution or, without
     one, of the closest end point.
 
-    Returns (found, rounds, local searches, successes).
+    Returns (found, rounds, local searches, successes, stalled).
     """
-    low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search
+    low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search[:9]
+    stall_after, stall_repeats, stall_tolerance = search[9:]
     d = low.shape[0]
     no_minima = np.empty((0, d))
     scratch = _Scratch(
@@ -328,11 +376,14 @@ def first_solution(problem, state, search, hints, out):
     )
     local_count = 0
     best_f = np.inf
+    repeats = 0
     for k in range(hints.shape[0]):
         local_count += 1
-        ok, best_f = _descend(hints[k], problem, scratch, out, best_f)
+        ok, best_f, repeats = _descend(
+            hints[k], problem, scratch, out, best_f, repeats, stall_tolerance
+        )
         if ok:
-            return True, 0, local_count, 1
+            return True, 0, local_count, 1, False
     sample, new_x, new_f, seeds, order = _round_buffers(keep_fraction, n_round, max_rounds, d)
     count = 0
     rounds = 0
@@ -348,10 +399,14 @@ def first_solution(problem, state, search, hints, out):
         nseeds = _seeds(sample, count, radius, scale, periodic, no_minima, min(room, count), seeds)
         for k in range(nseeds):
             local_count += 1
-            ok, best_f = _descend(sample.xs[seeds[k]], problem, scratch, out, best_f)
+            ok, best_f, repeats = _descend(
+                sample.xs[seeds[k]], problem, scratch, out, best_f, repeats, stall_tolerance
+            )
             if ok:
-                return True, rounds, local_count, 1
-    return False, rounds, local_count, 0
+                return True, rounds, local_count, 1, False
+        if stalled(0, local_count, repeats, stall_after, stall_repeats):
+            return False, rounds, local_count, 0, True
+    return False, rounds, local_count, 0, False
 
 
 @kernel
@@ -367,17 +422,19 @@ def first_solution_batch(problem, seeds, search, hints, out, meta):
     state = np.empty(1, dtype=np.uint64)
     for i in range(goals.shape[0]):
         state[0] = seeds[i]
-        found, rounds, local_count, successes = first_solution(
+        found, rounds, local_count, successes, stop = first_solution(
             (links, axes, box, goals[i], opts), state, search, hints, out[i]
         )
         meta[i, 0] = 1 if found else 0
         meta[i, 1] = rounds
         meta[i, 2] = local_count
         meta[i, 3] = successes
+        meta[i, 4] = 1 if stop else 0
 
 
 # why a several-solutions search stopped (AllSolutions' stop codes)
 STOP_MAX_ROUNDS, STOP_MAX_LOCAL, STOP_MAX_MINIMA, STOP_BAYES, STOP_VALUE = 0, 1, 2, 3, 4
+STOP_CLOSEST = 5  # converged on the closest minimum without a success (see stalled)
 
 
 class Minima(NamedTuple):
@@ -629,7 +686,8 @@ def stop_code(solutions, w, n, max_minima, bayes, unseen):
 # what all_solutions counts as it goes (entries of its tally)
 TALLY_MINIMA, TALLY_LOCAL, TALLY_SUCCESSES, TALLY_WALK_MINIMA, TALLY_WALK_SUCCESSES = 0, 1, 2, 3, 4
 TALLY_RAN = 5  # 1 once any local search ran
-TALLY_SIZE = 6
+TALLY_REPEATS = 6  # re-finds of the closest end point (see repeats_after)
+TALLY_SIZE = 7
 
 
 class _Run(NamedTuple):
@@ -648,6 +706,7 @@ class _Run(NamedTuple):
     near: float
     periodic: np.ndarray
     squares: np.ndarray  # scratch (d,)
+    stall_tolerance: float  # see repeats_after
 
 
 @kernel
@@ -662,7 +721,12 @@ def _local_into_minima(start, run):
     tally[TALLY_LOCAL] += 1
     ok, f, pe, oe = _end_point(start, run.problem, run.scratch)
     trial = run.scratch.trial
-    _keep_closest(run.closest, trial, f, ok, pe, oe, tally[TALLY_RAN] > 0)
+    have = tally[TALLY_RAN] > 0
+    d = trial.shape[0]
+    tally[TALLY_REPEATS] = repeats_after(
+        f, run.closest[d], have, tally[TALLY_REPEATS], run.stall_tolerance
+    )
+    _keep_closest(run.closest, trial, f, ok, pe, oe, have)
     tally[TALLY_RAN] = 1
     if not ok:
         return False, f, False
@@ -697,7 +761,7 @@ def _round_seeds(state, search, gamma, u, rounds, room, buffers, count, run):
     far; at most ``room`` seeds, marked used. Returns (points in the reduced
     sample, seeds, in the seed rows of ``buffers``).
     """
-    low, span, scale, periodic, n_round, keep_fraction, sigma, _, _ = search
+    low, span, scale, periodic, n_round, keep_fraction, sigma = search[:7]
     sample, new_x, new_f, seeds, order = buffers
     problem, minima, nminima = run.problem, run.minima, run.tally[TALLY_MINIMA]
     fill_uniform(state, low, span, new_x)
@@ -781,7 +845,9 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     the minima) from each new minimum along its curve of solutions
     (:func:`_walk_curves`, steps of ``walk·distinct``) while the steps find new
     minima, and stop on the Bayesian rules (:func:`stop_code`), enough minima, a
-    round whose new minima are all above ``stop_value``, or a budget.
+    round whose new minima are all above ``stop_value``, a round after which the
+    search has converged on its closest minimum without a success (:func:`stalled`),
+    or a budget.
     ``problem`` and ``search`` are a :class:`pinik.kernels.Kernel` and
     :class:`pinik.kernels.SearchArguments` as plain tuples; ``several`` is
     (max_minima (−1: no limit), distinct, bayes, stop_value (∞: none), γ, u,
@@ -792,7 +858,8 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
     rounds, local searches, successes, minima, stop code and whether any local
     search ran.
     """
-    low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search
+    low, span, scale, periodic, n_round, keep_fraction, sigma, max_rounds, max_local = search[:9]
+    stall_after, stall_repeats, stall_tolerance = search[9:]
     max_minima, distinct, bayes, stop_value, gamma, u, unseen, walk = several
     d = low.shape[0]
     walking = walk > 0.0 and max_minima < 0 and d - problem_rank(problem) == 1
@@ -801,7 +868,18 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         problem_work(d, problem), np.empty(d), np.empty((1, d)), np.empty(1), np.empty((0, d))
     )
     tally = np.zeros(TALLY_SIZE, dtype=np.int64)
-    run = _Run(problem, scratch, minima, closest, tally, distinct, near, periodic, np.empty(d))
+    run = _Run(
+        problem,
+        scratch,
+        minima,
+        closest,
+        tally,
+        distinct,
+        near,
+        periodic,
+        np.empty(d),
+        stall_tolerance,
+    )
     reason = -1
     for k in range(hints.shape[0]):
         _local_into_minima(hints[k], run)
@@ -827,6 +905,11 @@ def all_solutions(problem, state, search, several, hints, minima, closest, meta)
         reason = _tally_stop(tally, max_minima, bayes, unseen)
         if reason < 0 and nseeds and tally[TALLY_MINIMA] and best_new > stop_value:
             reason = STOP_VALUE
+        successes, local_count = tally[TALLY_SUCCESSES], tally[TALLY_LOCAL]
+        if reason < 0 and stalled(
+            successes, local_count, tally[TALLY_REPEATS], stall_after, stall_repeats
+        ):
+            reason = STOP_CLOSEST
     meta[0] = rounds
     meta[1] = tally[TALLY_LOCAL]
     meta[2] = tally[TALLY_SUCCESSES]

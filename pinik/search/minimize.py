@@ -24,7 +24,11 @@ One round k of the search:
    searches from random starts found w distinct minima (a walked curve counts
    once), is below w + 0.5, or the expected relative volume of the regions of
    attraction not yet seen, ``w(w + 1)/(n(n − 1))``, is below ``unseen``
-   (Boender & Rinnooy Kan 1987); or when a budget ends.
+   (Boender & Rinnooy Kan 1987); or, while no local search has succeeded, when
+   the local searches keep ending at the closest minimum found so far (it was
+   found again ``stall_repeats`` times, after at least ``stall_after`` local
+   searches: the search has converged on the closest configuration of a target
+   it cannot reach); or when a budget ends.
 
 Periodic coordinates are compared the short way round and sampled over one turn.
 Everything that grows with the number of minima or points (the merge, the
@@ -48,6 +52,7 @@ from pinik.kernels.mlsl import (
     MERGE_MOVED,
     MERGE_NEW,
     REFINE,
+    count_repeats,
     critical_distance,
     distinct_rows,
     fill_uniform,
@@ -55,6 +60,7 @@ from pinik.kernels.mlsl import (
     merge_minima,
     merged_order,
     select_seeds,
+    stalled,
     stop_code,
     unseen_volume,
 )
@@ -197,6 +203,19 @@ class SearchOptions:
             curve, so random searches alone leave gaps for long; the walks cover
             each curve they touch. A search for a few minima does not walk: its
             minima stay spread over the curves rather than next to each other.
+        stall_after: while no local search has succeeded, local searches before the
+            search may stop on its converged closest minimum (stop reason
+            ``"closest_converged"``).
+        stall_repeats: stop then once an end point within ``stall_tolerance`` of
+            the closest one (relative to its objective) has been found this many
+            times since the closest last improved by more; None: never stop so.
+            Every reachable target of 150 random poses per arm (UR5, Panda, the
+            paper's arm) is found first with the defaults, and a target out of
+            reach stops after about 20 local searches instead of about 280, with
+            a closest objective within about 1 % of the whole budget's (see
+            ``scripts/bench_unreachable.py``).
+        stall_tolerance: the relative difference of objectives within which an
+            end point is the closest minimum found again.
     """
 
     first_only: bool = False
@@ -212,6 +231,9 @@ class SearchOptions:
     bayes: bool = True
     unseen: float | None = 0.015
     walk: float | None = 1.2
+    stall_after: int = 20
+    stall_repeats: int | None = 5
+    stall_tolerance: float = 0.01
 
 
 class SearchStats(NamedTuple):
@@ -222,7 +244,14 @@ class SearchStats(NamedTuple):
         samples: points drawn.
         local_searches: local searches run.
         successes: local searches that met the tolerance.
-        stop_reason: why the search stopped.
+        stop_reason: why the search stopped: ``"first_solution"``,
+            ``"max_minima"``, ``"bayes"``, ``"stop_value"``, ``"time_limit"``,
+            ``"max_rounds"``, ``"max_local"``, ``"closest_converged"`` (no local
+            search succeeded and they kept ending at the same closest minimum, see
+            :class:`SearchOptions` ``stall_repeats``) or, from :func:`pinik.solve`,
+            ``"beyond_reach"`` (the target lies beyond the robot's reach bound,
+            :meth:`pinik.model.chain.Chain.reach_bound`: no search for a solution ran,
+            only a short one for the closest configuration).
         elapsed: wall-clock time [s].
         solutions: distinct successful minima found.
         compile_time: the part of ``elapsed`` spent compiling kernels [s]: 0 once
@@ -296,9 +325,15 @@ class _Found:
     """The minima found so far (arrays, merged by compiled code), the closest end point, counts."""
 
     def __init__(
-        self, box: Box, distinct: float, known: list[Minimum] | None, walking: bool = False
+        self,
+        box: Box,
+        distinct: float,
+        known: list[Minimum] | None,
+        walking: bool = False,
+        stall_tolerance: float = 0.0,
     ) -> None:
         self.box, self.distinct = box, distinct
+        self.stall_tolerance = stall_tolerance
         self.walking = walking
         self.near = REFINE * distinct if walking else distinct  # see pinik.kernels.mlsl.REFINE
         known = list(known or [])
@@ -316,6 +351,7 @@ class _Found:
         for i, m in enumerate(known):
             self._x[i], self._f[i], self._hits[i], self._success[i] = m.x, m.f, m.hits, m.success
         self.closest: Minimum | None = None
+        self.repeats = 0  # re-finds of the closest end point (see pinik.kernels.mlsl.repeats_after)
         self.local_count = 0
         self.success_count = 0
         self.solutions = int(self._success[: self.count].sum())
@@ -367,7 +403,9 @@ class _Found:
         f = np.ascontiguousarray(runs.f, dtype=float)
         ok = np.ascontiguousarray(runs.success, dtype=bool)
         have = self.closest is not None
-        j = first_lowest(f, self.closest.f if self.closest is not None else math.inf, have)
+        current = self.closest.f if self.closest is not None else math.inf
+        self.repeats = count_repeats(f, current, have, self.repeats, self.stall_tolerance)
+        j = first_lowest(f, current, have)
         if j >= 0:
             info = None if runs.info is None else runs.info[j]
             self.closest = Minimum(x[j].copy(), float(f[j]), bool(ok[j]), info=info)
@@ -417,6 +455,13 @@ class _Found:
             unseen,
         )
         return None if code < 0 else _STOP_REASONS[code]
+
+    def stalled(self, options: SearchOptions) -> bool:
+        """No success yet, and the local searches keep ending at the closest minimum."""
+        needed = options.stall_repeats or 0
+        return stalled(
+            self.success_count, self.local_count, self.repeats, options.stall_after, needed
+        )
 
 
 _STOP_REASONS = {2: "max_minima", 3: "bayes"}  # the codes stop_code returns
@@ -568,6 +613,8 @@ def _stop_reason(
         and best_new > options.stop_value
     ):
         return "stop_value"
+    if reason is None and found.stalled(options):
+        return "closest_converged"
     if reason is None and late:
         return "time_limit"
     return reason
@@ -700,7 +747,8 @@ def minimize(
     deadline = _deadline(start, options, deadline)
     n_round = options.samples_per_round or default_samples(box.dim, options.first_only)
     walking = bool(options.walk) and options.max_minima is None and not options.first_only
-    found = _Found(box, options.distinct, known, walking and getattr(problem, "curves", False))
+    curves = walking and getattr(problem, "curves", False)
+    found = _Found(box, options.distinct, known, curves, options.stall_tolerance)
     sample = _Reduced(box.dim)
     reason = _run_hints(problem, box, hints, found, options, trace)
     rounds = 0
