@@ -10,6 +10,7 @@ import pinik
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
 from pinik.ik.options import search_options
+from pinik.ik.problems import CLOSEST_REPEATS
 from pinik.ik.settings import resolve_settings
 from pinik.search.minimize import minimize
 
@@ -126,7 +127,12 @@ def test_single_solve_equals_the_generic_search_packaged(ur5, kinova):
             t = pinik.Target.position(away) if far else pinik.Target.pose(M)
             res = pinik.solve(r, t, seed=i, tolerance=1e-5, orientation_tolerance=1e-5)
             problem = ChainProblem(r, t, settings_)
-            ref = assemble(r, t, settings_, minimize(problem, problem.box, Stream(i), options))
+            # beyond the reach bound only the short search for the closest configuration runs
+            mode = dataclasses.replace(options, stall_after=0, stall_repeats=CLOSEST_REPEATS)
+            found = minimize(problem, problem.box, Stream(i), mode if far else options)
+            if far:
+                found = dataclasses.replace(found, stop_reason="beyond_reach")
+            ref = assemble(r, t, settings_, found)
             assert res.reached == ref.reached == (not far)
             assert np.array_equal(res.best.q, ref.best.q)
             assert res.best.position_error == pytest.approx(ref.best.position_error, abs=1e-12)

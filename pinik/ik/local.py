@@ -12,6 +12,7 @@ reference configuration.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 from collections.abc import Callable
@@ -20,6 +21,7 @@ import numpy as np
 
 from pinik import kernels
 from pinik.core.box import Box
+from pinik.kernels.layout import WEIGHT
 from pinik.core.checks import check_box
 from pinik.core.stream import Stream
 from pinik.ik.options import SolveOptions, mode_options
@@ -214,19 +216,46 @@ class ChainProblem:
         """The answer of a whole search without the general pipeline, or None.
 
         Asked when :attr:`~pinik.ik.options.SolveOptions.whole_search`; for a
-        chain, :meth:`plain_answer`.
+        chain, :meth:`plain_answer` with the closest configuration of an
+        unreachable target polished (:meth:`polish_closest`).
         """
-        return first_answer(self.robot, self.target, self.settings, stream, began)
+        return first_answer(self.robot, self.target, self.settings, stream, began, self)
 
     def package(self, found: SearchResult, options: SolveOptions, began: float) -> IKResult:
-        """The search's result as the answer of a solve (:func:`pinik.ik.result.assemble`)."""
+        """The search's result as the answer of a solve (:func:`pinik.ik.result.assemble`).
+
+        Without a success, the closest end point is polished first (:meth:`polish_closest`).
+        """
+        if found.closest is not None and not found.successes:
+            found = self.polish_closest(found)
         return assemble(
             self.robot, self.target, self.settings, found, options.max_solutions, began=began
         )
 
+    def polish_closest(self, found: SearchResult) -> SearchResult:
+        """The search's result with its closest end point moved to the objective's own minimum.
+
+        See :func:`polished`; the result is unchanged unless that lowers the objective.
+        """
+        closest = found.closest
+        if closest is None:
+            return found
+        better = polished(self, closest)
+        if better is closest:
+            return found
+        return dataclasses.replace(found, closest=better)
+
     def measured(self, result: IKResult, began: float) -> IKResult:
         """``result`` with what this problem measures on its own added (a chain: nothing)."""
         return result
+
+    def beyond_reach(self) -> float:
+        """How far the target's position lies outside the robot's reach bound [m] (≤ 0: inside).
+
+        The bound is :attr:`pinik.model.chain.Chain.reach_bound`: no configuration
+        brings the tip closer to the target's position than this.
+        """
+        return self.robot.chain.reach_bound.beyond(self.target.position_goal)
 
     def objective(self, x: np.ndarray, known: np.ndarray) -> np.ndarray:
         """The paper's objective (with the repulsion r from ``known``) at each row of ``x``."""
@@ -388,6 +417,44 @@ def nearest_solution(
     return np.array(theta, dtype=float)
 
 
+POLISH_ROUNDS = 2
+"""Re-weighted local searches :func:`polished` runs at most (one already gives most of the gain)."""
+
+
+def polished(problem: ChainProblem, closest: Minimum) -> Minimum:
+    """The closest end point of an unreached target, moved to a minimum of the objective itself.
+
+    A local search minimises ``½(‖e_p‖² + w²‖e_o‖²)`` (``w``: the settings' weight),
+    whose minima are not those of the objective ``f = ‖e_p‖ + α·‖e_o‖`` that ranks
+    the end points: an unreachable target's end points stop at the least squares
+    trade-off between position and orientation. With ``w² = α·‖e_p‖/‖e_o‖`` the two
+    have parallel gradients, so local searches re-weighted so from the closest end
+    point (iteratively reweighted least squares, at most :data:`POLISH_ROUNDS`, each
+    kept only if it lowers ``f``) end at the objective's own minimum nearby. Only
+    for the geodesic metric (the objective is then exactly ``f``); the closest
+    end point is returned unchanged (the same object) when nothing lowers ``f``.
+    """
+    k = problem.kernel
+    if not k.geodesic or closest.info is None or len(closest.info) != 2:
+        return closest
+    alpha = problem.settings.alpha
+    opts = k.opts.copy()
+    best = closest
+    position_error, orientation_error = (float(v) for v in closest.info)
+    for _ in range(POLISH_ROUNDS):
+        if not (position_error > 0.0 and orientation_error > 0.0):
+            break
+        opts[WEIGHT] = (alpha * position_error / orientation_error) ** 0.5
+        ends = kernels.local_searches(k._replace(opts=opts), best.x[None], True)
+        pe, oe = float(ends.position_error[0]), float(ends.orientation_error[0])
+        f = pe + alpha * oe
+        if not f < best.f:
+            break
+        best = Minimum(ends.x[0], f, False, info=np.array([pe, oe]))
+        position_error, orientation_error = pe, oe
+    return best
+
+
 _FIRST_SEARCHES: dict[tuple[int, int], tuple[object, Settings, kernels.FirstSearch]] = {}
 
 
@@ -412,13 +479,19 @@ def first_search(robot: Robot, settings: Settings) -> kernels.FirstSearch:
 
 
 def first_answer(
-    robot: Robot, target: Target, settings: Settings, stream: Stream, began: float
+    robot: Robot,
+    target: Target,
+    settings: Settings,
+    stream: Stream,
+    began: float,
+    problem: ChainProblem | None = None,
 ) -> IKResult:
     """:func:`pinik.solve` for one solution over the whole joint box, without a time limit.
 
     The same answer as :func:`pinik.ik.result.assemble` of :meth:`ChainProblem.first_solution`
     (the tests hold them to each other), made without the intermediate search
-    result when the search found a solution.
+    result when the search found a solution. Without one, the closest end point
+    is polished by ``problem`` (:meth:`ChainProblem.polish_closest`), when given.
     """
     search = first_search(robot, settings)
     found = search(target.goal, stream.state)
@@ -429,6 +502,8 @@ def first_answer(
         and found.orientation_error <= settings.orientation_tolerance
     ):
         result = first_result(found, search.arguments, time.perf_counter() - began)
+        if problem is not None and not result.successes:
+            result = problem.polish_closest(result)
         return assemble(robot, target, settings, result, began=began)
     q = robot.q_from_theta(found.x)
     angles = robot.angles_of_theta(found.x)

@@ -7,7 +7,8 @@ A solve is a problem and its options (:class:`pinik.ik.options.SolveOptions`):
   a target set (:class:`~pinik.ik.targetset.SetProblem`), or either checked for
   collisions (:class:`~pinik.ik.collisionproblem.CollisionProblem`,
   :class:`~pinik.ik.targetset.SetCollisionProblem`);
-* :func:`run` answers it: the problem's quick answer when one solution over the
+* :func:`run` answers it: a target beyond the robot's reach bound at once
+  (:func:`out_of_reach`), the problem's quick answer when one solution over the
   whole box is wanted, else :func:`search` (the compiled searches, or
   :func:`pinik.search.minimize.minimize` under a time limit, for the collision
   checked problems or with a tracer), then the problem packages the result.
@@ -39,9 +40,9 @@ from pinik.ik.result import ONLY_IN_COLLISION, IKResult, Solution, assemble
 from pinik.ik.targets import Target, as_target
 from pinik.ik.targetset import SetCollisionProblem, SetProblem, TargetSet, is_target_set
 from pinik.model.robot import Robot
-from pinik.search.minimize import Minimum, SearchResult, SearchTracer, minimize
+from pinik.search.minimize import Minimum, SearchOptions, SearchResult, SearchTracer, minimize
 
-__all__ = ["PROBLEM_TYPES", "make_problem", "run", "search"]
+__all__ = ["PROBLEM_TYPES", "make_problem", "out_of_reach", "run", "search"]
 
 PROBLEM_TYPES: dict[tuple[bool, bool], type[ChainProblem]] = {
     (False, False): ChainProblem,
@@ -152,6 +153,8 @@ def run(problem: ChainProblem, options: SolveOptions, began: float | None = None
     stream = Stream(options.seed)
     if isinstance(problem, CollisionProblem):
         return run_free(problem, options, stream, began)
+    if problem.beyond_reach() > problem.settings.tolerance:
+        return out_of_reach(problem, options, stream, began)
     if options.whole_search:
         answer = problem.quick_answer(stream, options, began)
         if answer is not None:
@@ -167,6 +170,7 @@ def search(
     began: float,
     hints: np.ndarray | None = None,
     trace: SearchTracer | None = None,
+    mode: SearchOptions | None = None,
 ) -> SearchResult:
     """The global search of ``problem``: compiled, or :func:`~pinik.search.minimize.minimize`.
 
@@ -174,9 +178,10 @@ def search(
     result as :func:`~pinik.search.minimize.minimize` (the tests hold them to each
     other) but cannot watch a clock, check collisions in Python, or record a trace.
     A time limit covers the whole call: the search stops early enough to leave time
-    for packaging the answer (merging the minima, measuring them).
+    for packaging the answer (merging the minima, measuring them). ``mode``
+    replaces the search options ``options`` give (``options.search``).
     """
-    mode = options.search
+    mode = options.search if mode is None else mode
     if problem.compiled and options.time_limit is None and trace is None:
         return problem.all_solutions(stream, mode, hints)
     return minimize(
@@ -192,20 +197,53 @@ def search(
 
 
 def searched(
-    problem: ChainProblem, options: SolveOptions, stream: Stream, began: float
+    problem: ChainProblem,
+    options: SolveOptions,
+    stream: Stream,
+    began: float,
+    mode: SearchOptions | None = None,
 ) -> tuple[SearchResult, np.ndarray | None]:
     """:func:`search` from the start configurations (when given), and those start points.
 
     Periodic joints of the minima then get the turn nearest the first start.
     """
     if options.start is None:
-        return search(problem, options, stream, began), None
+        return search(problem, options, stream, began, mode=mode), None
     robot = problem.robot
     hints = start_points(problem, options.start)
-    found = search(problem, options, stream, began, hints)
+    found = search(problem, options, stream, began, hints, mode=mode)
     reference = robot.theta_from_q(np.atleast_2d(np.asarray(options.start, float))[0])
     box = None if problem.box_array is None else problem.box
     return nearest_turns(robot, found, reference, box), hints
+
+
+CLOSEST_REPEATS = 5
+"""A target beyond the reach bound stops its search for the closest configuration once the
+closest end point has been found again this many times (``SearchOptions.stall_repeats``)."""
+
+
+def out_of_reach(
+    problem: ChainProblem, options: SolveOptions, stream: Stream, began: float
+) -> IKResult:
+    """The answer for a target beyond the robot's reach bound: not reached, and the closest.
+
+    No configuration can reach it (:meth:`ChainProblem.beyond_reach` exceeds the
+    tolerance), so no search for solutions runs: a first-solution search that stops
+    as soon as its local searches keep ending at the same closest minimum
+    (:data:`CLOSEST_REPEATS`) gives the closest configuration, with the start
+    configurations and the time limit honoured. ``stats.stop_reason`` is
+    ``"beyond_reach"``.
+    """
+    mode = replace(
+        options.search,
+        first_only=True,
+        max_minima=None,
+        stall_after=0,
+        stall_repeats=CLOSEST_REPEATS,
+    )
+    found, _ = searched(problem, options, stream, began, mode)
+    found = replace(found, minima=[], stop_reason="beyond_reach")
+    return problem.package(found, options, began)
 
 
 def run_free(

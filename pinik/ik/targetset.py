@@ -14,6 +14,8 @@ term must meet the tolerances; a result reports each term's errors
 
 from __future__ import annotations
 
+import math
+
 import functools
 import time
 import weakref
@@ -258,6 +260,10 @@ class SetProblem(ChainProblem):
     def neighbours(self, x: np.ndarray, step: float, away: np.ndarray | None) -> np.ndarray:
         """No walks for sets (see :attr:`curves`)."""
         return np.empty((0, x.shape[0]))
+
+    def beyond_reach(self) -> float:
+        """−∞: a set's terms are not held to the tip's reach bound (their frames differ)."""
+        return -math.inf
 
     @property
     def rank(self) -> int:

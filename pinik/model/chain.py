@@ -20,6 +20,7 @@ through the named views of :class:`Chain`.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,7 @@ from pinik.kernels.layout import (
     LINK_SIZE,
     LINK_TRANSLATION,
 )
+from pinik.model.reach import ReachBound, reach_bound
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,15 @@ class Chain:
     def link_lengths(self) -> np.ndarray:
         """(n,) distance of each joint (and the tip) from the joint before it [m]."""
         return np.linalg.norm(self.links[1:, LINK_TRANSLATION:], axis=1)
+
+    @functools.cached_property
+    def reach_bound(self) -> ReachBound:
+        """Where the tip can be at all in the joint box (:func:`pinik.model.reach.reach_bound`).
+
+        A sound bound: no configuration in :attr:`search_box` puts the tip outside it.
+        """
+        box = self.search_box
+        return reach_bound(self.links, self.axes, self.strokes(box.lower, box.upper))
 
     def on_columns(self, columns: np.ndarray, box: Box) -> Chain:
         """The same chain over a subset of the degrees of freedom.
