@@ -53,7 +53,7 @@ def load(name: str, tip: str | None) -> pinik.Robot:
 
 
 def solve_keywords(name: str) -> dict:
-    """The UR5 is solved by the global search where solve() can be told so (closed form elsewhere)."""
+    """The UR5 is solved by the global search where solve() can be told so (not in closed form)."""
     if name == "ur5" and "method" in inspect.signature(pinik.solve).parameters:
         return {"method": "global search"}
     return {}

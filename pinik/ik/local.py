@@ -21,13 +21,13 @@ import numpy as np
 
 from pinik import kernels
 from pinik.core.box import Box
-from pinik.kernels.layout import WEIGHT
 from pinik.core.checks import check_box
 from pinik.core.stream import Stream
 from pinik.ik.options import SolveOptions, mode_options
 from pinik.ik.result import IKResult, Solution, assemble
 from pinik.ik.settings import Settings
 from pinik.ik.targets import Target
+from pinik.kernels.layout import WEIGHT
 from pinik.model.robot import Robot
 from pinik.search.minimize import (
     LocalRuns,

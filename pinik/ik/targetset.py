@@ -14,9 +14,8 @@ term must meet the tolerances; a result reports each term's errors
 
 from __future__ import annotations
 
-import math
-
 import functools
+import math
 import time
 import weakref
 from collections.abc import Mapping, Sequence
