@@ -1,5 +1,7 @@
 """The IK problem the search sees: compiled objective and local searches against references."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from helpers import robot  # noqa: F401  (fixtures)
@@ -8,6 +10,7 @@ import pinik
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
 from pinik.ik.options import mode_options
+from pinik.ik.problems import CLOSEST_REPEATS
 from pinik.ik.settings import resolve_settings
 from pinik.ik.targets import objective
 from pinik.search.minimize import minimize
@@ -67,7 +70,8 @@ def test_unreachable_best_is_the_closest_of_every_local_end_point(ur5):
     settings = resolve_settings(None).with_(max_local=40)
     target = pinik.Target.position([2.0, 0.5, 0.3])  # far out of reach
     problem = ChainProblem(ur5, target, settings)
-    options = mode_options(settings, True)
+    # the whole budget: without the stop on a converged closest minimum
+    options = dataclasses.replace(mode_options(settings, True), stall_repeats=None)
     recorder = _Recorder(problem)
     generic = minimize(recorder, problem.box, Stream(11), options)
     assert generic.stop_reason == "max_local" and len(recorder.ends) == 40
@@ -78,7 +82,14 @@ def test_unreachable_best_is_the_closest_of_every_local_end_point(ur5):
     assert not compiled.minima and compiled.local_searches == 40
     assert compiled.closest.f == pytest.approx(f_ends[closest], abs=1e-12)
     assert np.allclose(compiled.closest.x, recorder.ends[closest][0], atol=1e-12)
+    # solve() knows the target is beyond reach and runs only the short search for the
+    # closest configuration: its answer is the closest of that search's end points
+    short = dataclasses.replace(options, stall_after=0, stall_repeats=CLOSEST_REPEATS)
+    recorder = _Recorder(problem)
+    minimize(recorder, problem.box, Stream(11), short)
+    f_ends = np.array([f for _, f in recorder.ends])
     res = pinik.solve(ur5, target, seed=11, preset=settings)
+    assert res.stats.stop_reason == "beyond_reach" and res.stats.local_searches == len(f_ends)
     assert not res.reached and res.best.cost == pytest.approx(f_ends.min(), abs=1e-12)
     assert res.best.cost <= f_ends.min() + 1e-12
 
