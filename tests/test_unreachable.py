@@ -160,3 +160,22 @@ def test_the_stop_needs_repeats_and_no_success():
     assert stalled(0, 20, 5, 20, 5) and not stalled(1, 20, 5, 20, 5)
     assert not stalled(0, 19, 5, 20, 5) and not stalled(0, 20, 4, 20, 5)
     assert not stalled(0, 10**6, 10**6, 20, 0)  # 0 repeats needed: never
+
+
+def test_a_batch_gives_solves_answers_for_unreachable_targets(panda):
+    rng = np.random.default_rng(23)
+    reachable = [pinik.Target.pose(panda.fk(panda.random_configuration(rng))) for _ in range(4)]
+    beyond = [_far_pose(panda, d, 1.2) for d in [(1, 0, 0.2), (0, -1, 0.5)]]
+    targets = reachable[:2] + beyond[:1] + _unreachable_inside(panda, 2, seed=3)
+    targets += beyond[1:] + reachable[2:]
+    batch = pinik.solve_many(panda, targets, seed=4, workers=1, chunk_size=4, progress=False)
+    stops = set()
+    for i, target in enumerate(targets):
+        one = pinik.solve(panda, target, seed=4 + i)
+        assert batch[i].reached == one.reached and np.array_equal(batch.q[i], one.best.q)
+        assert batch.position_error[i] == one.best.position_error
+        assert batch[i].best.cost == one.best.cost
+        assert batch.stop_reasons[i] == one.stats.stop_reason
+        assert batch.stats["local_searches"][i] == one.stats.local_searches
+        stops.add(one.stats.stop_reason)
+    assert stops == {"first_solution", "beyond_reach", "closest_converged"}

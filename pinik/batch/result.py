@@ -44,7 +44,7 @@ class ErrorResult:
 # (c,) codes into "status_names" (the IKResult status: without them it follows
 # "reached"), and, when targets raised, "error_rows" and "error_messages".
 STATS_COLUMNS = ("rounds", "samples", "local_searches", "successes", "elapsed", "solutions")
-FIRST_STOPS = ("first_solution", "max_local", "max_rounds", "closest_converged")
+FIRST_STOPS = ("first_solution", "max_local", "max_rounds", "closest_converged", "beyond_reach")
 """The stop reasons of a first-solution search, in the order of their codes."""
 
 

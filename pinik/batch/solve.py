@@ -46,15 +46,17 @@ from pinik.core.box import Box
 from pinik.core.checks import check_count, check_flag, check_seed
 from pinik.core.errors import InvalidArgumentError, PinikError
 from pinik.core.progress import Progress
-from pinik.ik.local import kernel_options, no_hints, search_arguments
+from pinik.ik.local import ChainProblem, kernel_options, no_hints, polished, search_arguments
 from pinik.ik.options import CollisionOptions, SolveOptions, mode_options
 from pinik.ik.problems import check_target
 from pinik.ik.result import IKResult
 from pinik.ik.settings import Settings
 from pinik.ik.solve import SETTINGS_OPTIONS, CheckedOptions, check_solve_options, solve
 from pinik.ik.targets import Target, Targets
+from pinik.kernels import layout
 from pinik.model.robot import Robot
 from pinik.parallel.pool import IN_FLIGHT, Pool, Slots, run_chunks, slot_arrays
+from pinik.search.minimize import Minimum
 
 if TYPE_CHECKING:
     from pinik.collision.world import Obstacle
@@ -66,7 +68,47 @@ __all__ = ["BatchResult", "ErrorResult", "solve_many"]
 def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings) -> dict:
     """Compiled single-solution searches for the ``goals`` rows, packed (runs in any process).
 
-    Row i is ``solve(robot, target_i, seed=seeds[i])`` with ``settings``.
+    Row i is ``solve(robot, target_i, seed=seeds[i])`` with ``settings``: the rows
+    beyond the robot's reach bound get :func:`solve`'s answer (its short search for
+    the closest configuration), the others one compiled search for all
+    (:func:`searched_chunk`).
+    """
+    bound = robot.chain.reach_bound
+    positions = goals[:, layout.GOAL_POSITION : layout.GOAL_ROTATION]
+    far = np.array([bound.beyond(p) > settings.tolerance for p in positions], dtype=bool)
+    if not far.any():
+        return searched_chunk(robot, goals, seeds, settings)
+    n = len(goals)
+    out = {
+        "reached": np.zeros(n, dtype=bool),
+        "counts": np.ones(n, dtype=np.int64),
+        "q": np.empty((n, robot.nq)),
+        "numbers": np.zeros((n, 4)),
+        "stats": np.zeros((n, len(STATS_COLUMNS))),
+        "stop": np.zeros(n, dtype=np.int16),
+        "stop_names": np.array(FIRST_STOPS),
+    }
+    near = ~far
+    if near.any():
+        part = searched_chunk(robot, goals[near], seeds[near], settings)
+        for name in ("reached", "counts", "q", "numbers", "stats", "stop"):
+            out[name][near] = part[name]
+    targets = Targets(goals[far])
+    for j, i in enumerate(np.flatnonzero(far).tolist()):
+        res = solve(robot, targets[j], seed=int(seeds[i]), preset=settings)
+        best, stats = res.best, res.stats
+        out["q"][i] = best.q
+        out["numbers"][i] = (best.position_error, best.orientation_error, best.cost, 0.0)
+        out["stats"][i] = (*stats[:4], stats.elapsed, 0)
+        out["stop"][i] = FIRST_STOPS.index(stats.stop_reason)
+    return out
+
+
+def searched_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings) -> dict:
+    """The compiled first-solution search of every ``goals`` row (see :func:`first_chunk`).
+
+    The closest configuration of a row without a solution is polished as
+    :func:`solve` polishes it (:meth:`pinik.ik.local.ChainProblem.polish_closest`).
     """
     chain = robot.chain
     search = search_arguments(chain.search_box, mode_options(settings, True))
@@ -88,6 +130,16 @@ def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
         perr[i], oerr[i] = target.placement_errors(robot.placement(q[i]))
         f[i] = np.inf
         within[i] = perr[i] <= settings.tolerance and oerr[i] <= settings.orientation_tolerance
+    for i in np.flatnonzero((found.successes == 0) & (found.local_searches > 0)).tolist():
+        # as solve() polishes an unreached target's closest configuration
+        problem = ChainProblem(robot, Targets(goals[i : i + 1])[0], settings)
+        closest = Minimum(x[i], float(f[i]), False, info=np.array([perr[i], oerr[i]]))
+        better = polished(problem, closest)
+        if better is not closest:
+            q[i] = robot.q_from_theta(better.x)
+            f[i] = better.f
+            perr[i], oerr[i] = (float(v) for v in better.info)
+            within[i] = perr[i] <= settings.tolerance and oerr[i] <= settings.orientation_tolerance
     reached = found.found & within & (found.local_searches > 0)
     stats = np.column_stack(
         [
