@@ -34,6 +34,7 @@ BENCHES = {
     "bench_multi": ["--parts", "trees", "--targets", "50", "--pink-targets", "10",
                     "--pybullet-targets", "10"],
     "bench_design": ["--quick"],
+    "bench_unreachable": ["--reachable", "100", "--unreachable", "20"],
 }  # fmt: skip
 """Each benchmark's arguments (the same for every checkout)."""
 

@@ -9,13 +9,15 @@ every checkout:
   largest distance of the tip from the first joint found in 20 000 random
   configurations;
 * ``inside``: 6D poses (random orientations) at 85–99 % of that distance that no
-  search reaches: each candidate is kept only if eight single solves (seeds 0–7)
-  and one several-solutions solve all miss it.
+  search reaches: each candidate is kept only if eight first-solution searches
+  (seeds 0–7) and one several-solutions search, all with their whole budgets,
+  miss it.
 
-The targets are drawn once and written to ``--targets`` (JSON); a later run (e.g.
-on another checkout) reads them from there, so before and after solve exactly
-the same targets. Each target is solved once, ``solve(robot, target, seed=i)``,
-timed around the call after a warm-up. Reported per arm and set: the median and
+Every checkout draws the same targets (the checks spend the whole budgets,
+without the stop on a converged closest minimum); ``--targets`` (JSON) keeps
+them for a later run to read instead of drawing them again. Each target is
+solved once, ``solve(robot, target, seed=i)``, timed around the call after a
+warm-up. Reported per arm and set: the median and
 p95 time, the ratio of an unreachable set's median to the reachable median, the
 success rate (reachable set), the stop reasons, and the closest configuration's
 cost and position error (unreachable sets). With ``--compare OTHER.json`` (the
@@ -31,6 +33,7 @@ Usage:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import inspect
 import json
 import platform
@@ -42,6 +45,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 import pinik
+from pinik.core.stream import Stream
+from pinik.ik.local import ChainProblem
+from pinik.ik.options import search_options
+from pinik.ik.settings import resolve_settings
 
 ARMS = (("ur5", "tool0"), ("panda", "panda_hand"), ("paper_arm", None))
 SETS = ("reachable", "beyond", "inside")
@@ -73,17 +80,31 @@ def pose(position: np.ndarray, rng: np.random.Generator) -> list:
     return [np.asarray(position).tolist(), rotation.reshape(-1).tolist()]
 
 
-def unreachable(robot: pinik.Robot, target: pinik.Target, keywords: dict) -> bool:
-    """No single solve of eight seeds and no several-solutions solve reaches ``target``."""
-    if any(pinik.solve(robot, target, seed=s, **keywords).reached for s in range(8)):
+def whole_budget(options):
+    """``options`` without the stop on a converged closest minimum (where the checkout has it)."""
+    if any(f.name == "stall_repeats" for f in dataclasses.fields(options)):
+        return dataclasses.replace(options, stall_repeats=None)
+    return options
+
+
+def unreachable(robot: pinik.Robot, target: pinik.Target) -> bool:
+    """No search reaches ``target``: eight single-solution searches and one for several.
+
+    The searches spend their whole budgets (the same in every checkout), so that
+    every checkout draws the same targets.
+    """
+    settings = resolve_settings(None)
+    problem = ChainProblem(robot, target, settings)
+    first = whole_budget(search_options(settings, first_only=True))
+    if any(problem.first_solution(Stream(s), first).minima for s in range(8)):
         return False
-    return not pinik.solve(robot, target, seed=99, all_solutions=True, **keywords).reached
+    several = whole_budget(search_options(settings, first_only=False))
+    return not problem.all_solutions(Stream(99), several).minima
 
 
 def draw(name: str, tip: str | None, n: int, m: int, seed: int) -> dict:
     """The arm's reachable, beyond and inside targets (see the module's text)."""
     robot = load(name, tip)
-    keywords = solve_keywords(name)
     rng = np.random.default_rng(seed)
     origin, far = sampled_reach(robot, rng)
     reachable = []
@@ -101,7 +122,7 @@ def draw(name: str, tip: str | None, n: int, m: int, seed: int) -> dict:
         direction = rng.normal(size=3)
         direction /= np.linalg.norm(direction)
         candidate = pose(origin + direction * far * rng.uniform(0.85, 0.99), rng)
-        if unreachable(robot, target_of(candidate), keywords):
+        if unreachable(robot, target_of(candidate)):
             inside.append(candidate)
     return {"reach": far, "reachable": reachable, "beyond": beyond, "inside": inside}
 
