@@ -245,6 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--unreachable", type=int, default=60, help="beyond and inside, each")
     parser.add_argument("--seed", type=int, default=23)
     parser.add_argument("--targets", type=Path, default=None, help="read or write the targets")
+    parser.add_argument("--draw-only", action="store_true", help="write --targets and stop")
     parser.add_argument("--compare", type=Path, default=None, help="another run's JSON")
     parser.add_argument("--md", type=Path, default=None, help="write the report (Markdown) here")
     parser.add_argument("--out", type=Path, default=None, help="write the numbers (JSON) here")
@@ -257,6 +258,8 @@ def main(argv: list[str] | None = None) -> int:
         }
         if args.targets is not None:
             args.targets.write_text(json.dumps(targets))
+    if args.draw_only:
+        return 0
     rows = [run_arm(name, tip, targets[name]) for name, tip in ARMS]
     report = {
         "bench": "unreachable",

@@ -179,3 +179,21 @@ def test_a_batch_gives_solves_answers_for_unreachable_targets(panda):
         assert batch.stats["local_searches"][i] == one.stats.local_searches
         stops.add(one.stats.stop_reason)
     assert stops == {"first_solution", "beyond_reach", "closest_converged"}
+
+
+def test_searches_that_check_collisions_or_are_not_chains_do_not_stop_on_the_closest(ur5):
+    from pinik.core.box import Box
+    from pinik.search.minimize import SearchOptions
+
+    target = _unreachable_inside(ur5, 1, seed=11)[0]
+    world = pinik.World()
+    world.add_box("wall", size=(0.1, 2.0, 2.0), placement=pin.SE3(np.eye(3), np.array([3.0, 0, 0])))
+    res = pinik.solve(ur5, target, world=world, seed=0)
+    assert not res.reached and res.stats.stop_reason != "closest_converged"
+    # the generic minimiser keeps its budgets unless asked (SearchOptions.stall_repeats)
+    problem = ChainProblem(ur5, target, SETTINGS)
+    options = SearchOptions(first_only=True, max_rounds=60)
+    found = minimize(
+        problem, Box(ur5.lower, ur5.upper, ur5.periodic, ur5.center), Stream(0), options
+    )
+    assert found.stop_reason == "max_rounds"

@@ -171,6 +171,9 @@ class CollisionProblem(ChainProblem):
     """
 
     compiled = False  # the end points are checked in Python: only minimize runs it
+    # end points in collision are no successes, yet their objective may be the lowest:
+    # the search must not stop on them as on the closest configuration of a target out of reach
+    stops_on_closest = False
 
     def __init__(
         self,

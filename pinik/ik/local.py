@@ -166,10 +166,14 @@ class ChainProblem:
         compiled: the compiled searches run this problem (:meth:`first_solution`,
             :meth:`all_solutions`); else only :func:`~pinik.search.minimize.minimize` does.
         stop_check: a function the search asks after each round whether to stop, or None.
+        stops_on_closest: the search may stop once its local searches keep ending at
+            the closest minimum without a success (``SearchOptions.stall_repeats``):
+            the objective's minima are the answer for a target out of reach.
     """
 
     compiled: bool = True
     stop_check: Callable[[], str | None] | None = None
+    stops_on_closest: bool = True
 
     def __init__(
         self,

@@ -264,11 +264,27 @@ def mode_options(
     )
 
 
+STALL_REPEATS = 5
+"""A solve's search without a success stops once its closest end point was found again this often.
+
+With ``SearchOptions.stall_after`` (20 local searches) and ``stall_tolerance`` (1 %):
+on 1000 random reachable poses per arm (UR5, Panda, Kinova, xArm7, the paper's arm)
+every pose the whole budget finds is still found (the successes take at most a few
+dozen local searches, and their failed end points rarely land on one closest
+minimum 5 times), while a target out of reach stops after about 20 local searches
+instead of about 280 (``scripts/bench_unreachable.py``)."""
+
+
 def search_options(settings: Settings, **changes) -> SearchOptions:
-    """The global search's options for a set of solver settings."""
+    """The global search's options for a set of solver settings.
+
+    They stop a search without a success on its converged closest minimum
+    (:data:`STALL_REPEATS`), unless ``changes`` say otherwise.
+    """
     stop_value = None
     if settings.stop_factor is not None:
         stop_value = settings.stop_factor * settings.tolerance
+    changes.setdefault("stall_repeats", STALL_REPEATS)
     return SearchOptions(
         distinct=settings.distinct,
         samples_per_round=settings.samples_per_round,

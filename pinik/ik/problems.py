@@ -182,6 +182,8 @@ def search(
     replaces the search options ``options`` give (``options.search``).
     """
     mode = options.search if mode is None else mode
+    if not problem.stops_on_closest and mode.stall_repeats is not None:
+        mode = replace(mode, stall_repeats=None)
     if problem.compiled and options.time_limit is None and trace is None:
         return problem.all_solutions(stream, mode, hints)
     return minimize(

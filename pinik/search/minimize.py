@@ -208,12 +208,11 @@ class SearchOptions:
             ``"closest_converged"``).
         stall_repeats: stop then once an end point within ``stall_tolerance`` of
             the closest one (relative to its objective) has been found this many
-            times since the closest last improved by more; None: never stop so.
-            Every reachable target of 150 random poses per arm (UR5, Panda, the
-            paper's arm) is found first with the defaults, and a target out of
-            reach stops after about 20 local searches instead of about 280, with
-            a closest objective within about 1 % of the whole budget's (see
-            ``scripts/bench_unreachable.py``).
+            times since the closest last improved by more; None (default): never
+            stop so. The rule suits problems whose objective's minima above the
+            tolerance are the answer for a target that cannot be met;
+            :func:`pinik.solve` turns it on for chains
+            (:data:`pinik.ik.options.STALL_REPEATS`).
         stall_tolerance: the relative difference of objectives within which an
             end point is the closest minimum found again.
     """
@@ -232,7 +231,7 @@ class SearchOptions:
     unseen: float | None = 0.015
     walk: float | None = 1.2
     stall_after: int = 20
-    stall_repeats: int | None = 5
+    stall_repeats: int | None = None
     stall_tolerance: float = 0.01
 
 
