@@ -135,10 +135,10 @@ def searched_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings:
         problem = ChainProblem(robot, Targets(goals[i : i + 1])[0], settings)
         closest = Minimum(x[i], float(f[i]), False, info=np.array([perr[i], oerr[i]]))
         better = polished(problem, closest)
-        if better is not closest:
+        if better is not closest and better.info is not None:
             q[i] = robot.q_from_theta(better.x)
             f[i] = better.f
-            perr[i], oerr[i] = (float(v) for v in better.info)
+            perr[i], oerr[i] = float(better.info[0]), float(better.info[1])
             within[i] = perr[i] <= settings.tolerance and oerr[i] <= settings.orientation_tolerance
     reached = found.found & within & (found.local_searches > 0)
     stats = np.column_stack(
