@@ -17,12 +17,14 @@ Every checkout draws the same targets (the checks spend the whole budgets,
 without the stop on a converged closest minimum); ``--targets`` (JSON) keeps
 them for a later run to read instead of drawing them again. Each target is
 solved once, ``solve(robot, target, seed=i)``, timed around the call after a
-warm-up. Reported per arm and set: the median and
-p95 time, the ratio of an unreachable set's median to the reachable median, the
-success rate (reachable set), the stop reasons, and the closest configuration's
-cost and position error (unreachable sets). With ``--compare OTHER.json`` (the
-JSON of another run on the same targets) the closest costs are compared target
-by target: the median and p95 of ``cost / other cost − 1`` and how many are worse.
+warm-up (wall clock, and the thread's CPU time, which the preemptions of a busy
+machine do not inflate). Reported per arm and set: the median and p95 time, the
+ratio of an unreachable set's median to the reachable median (of both times), the
+median number of local searches, the success rate (reachable set), the stop
+reasons, and the closest configuration's cost and position error (unreachable
+sets). With ``--compare OTHER.json`` (the JSON of another run on the same
+targets) the closest costs are compared target by target: the median and p95
+of ``cost / other cost − 1`` and how many are worse.
 
 Usage:
     python scripts/bench_unreachable.py --targets /tmp/unreach.json --out before.json
@@ -134,21 +136,27 @@ def target_of(row: list) -> pinik.Target:
 
 def run_set(robot: pinik.Robot, rows: list, keywords: dict) -> dict:
     """Solve each target once (seed = its index), timed; the numbers of the set."""
-    times, reached, costs, position_errors, stops = [], [], [], [], []
+    times, cpu, reached, costs, position_errors, stops, local = [], [], [], [], [], [], []
     for i, row in enumerate(rows):
         target = target_of(row)
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.thread_time()
         result = pinik.solve(robot, target, seed=i, **keywords)
         times.append(time.perf_counter() - start)
+        cpu.append(time.thread_time() - start_cpu)
         reached.append(bool(result.reached))
         costs.append(float(result.best.cost))
         position_errors.append(float(result.best.position_error))
         stops.append(result.stats.stop_reason)
+        local.append(result.stats.local_searches)
     t = 1e3 * np.array(times) if times else np.array([np.nan])
+    c = 1e3 * np.array(cpu) if cpu else np.array([np.nan])
     return {
         "targets": len(rows),
         "median_ms": float(np.median(t)),
         "p95_ms": float(np.percentile(t, 95)),
+        "cpu_median_ms": float(np.median(c)),
+        "median_local_searches": float(np.median(local)) if local else float("nan"),
+        "cpu_ms": c.tolist(),
         "success": float(np.mean(reached)) if reached else float("nan"),
         "median_cost": float(np.median(costs)) if costs else float("nan"),
         "median_position_error": float(np.median(position_errors)) if costs else float("nan"),
@@ -172,10 +180,13 @@ def run_arm(name: str, tip: str | None, targets: dict) -> dict:
     base = row["reachable"]["median_ms"]
     for kind in ("beyond", "inside"):
         row[kind]["ratio"] = row[kind]["median_ms"] / base
+        row[kind]["cpu_ratio"] = row[kind]["cpu_median_ms"] / row["reachable"]["cpu_median_ms"]
     pooled = row["beyond"]["times_ms"] + row["inside"]["times_ms"]
     row["unreachable_median_ms"] = float(np.median(pooled))
     row["unreachable_p95_ms"] = float(np.percentile(pooled, 95))
     row["unreachable_ratio"] = row["unreachable_median_ms"] / base
+    pooled_cpu = row["beyond"]["cpu_ms"] + row["inside"]["cpu_ms"]
+    row["unreachable_cpu_ratio"] = float(np.median(pooled_cpu)) / row["reachable"]["cpu_median_ms"]
     return row
 
 
@@ -206,26 +217,33 @@ def compare(rows: list[dict], other: dict) -> dict:
 def markdown(report: dict) -> str:
     """The report as a Markdown table."""
     lines = [
-        "| arm | set | targets | median [ms] | p95 [ms] | ratio | success | median cost "
-        "| median position error [m] | stops |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| arm | set | targets | median [ms] | p95 [ms] | ratio | CPU median [ms] | CPU ratio "
+        "| local searches | success | median cost | median position error [m] | stops |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in report["arms"]:
         for kind in SETS:
             s = row[kind]
             ratio = "1" if kind == "reachable" else f"{s['ratio']:.1f}"
+            cpu_ratio = "1" if kind == "reachable" else f"{s['cpu_ratio']:.1f}"
             stops = ", ".join(f"{k} {v}" for k, v in s["stops"].items())
             lines.append(
                 f"| {row['robot']} | {kind} | {s['targets']} | {s['median_ms']:.3f} "
-                f"| {s['p95_ms']:.3f} | {ratio} | {s['success']:.3f} | {s['median_cost']:.4g} "
+                f"| {s['p95_ms']:.3f} | {ratio} | {s['cpu_median_ms']:.3f} | {cpu_ratio} "
+                f"| {s['median_local_searches']:.0f} "
+                f"| {s['success']:.3f} | {s['median_cost']:.4g} "
                 f"| {s['median_position_error']:.4g} | {stops} |"
             )
-    lines += ["", "| arm | unreachable (both sets) median [ms] | p95 [ms] | ratio to reachable |"]
-    lines.append("|---|---|---|---|")
+    lines += [
+        "",
+        "| arm | unreachable (both sets) median [ms] | p95 [ms] | ratio to reachable | CPU ratio |",
+        "|---|---|---|---|---|",
+    ]
     for row in report["arms"]:
         lines.append(
             f"| {row['robot']} | {row['unreachable_median_ms']:.3f} "
-            f"| {row['unreachable_p95_ms']:.3f} | {row['unreachable_ratio']:.1f} |"
+            f"| {row['unreachable_p95_ms']:.3f} | {row['unreachable_ratio']:.1f} "
+            f"| {row['unreachable_cpu_ratio']:.1f} |"
         )
     if report.get("compare"):
         lines += ["", "| arm/set | median change | p95 change | max change | worse | better |"]

@@ -422,7 +422,8 @@ def nearest_solution(
 
 
 POLISH_ROUNDS = 2
-"""Re-weighted local searches :func:`polished` runs at most (one already gives most of the gain)."""
+"""Re-weighted local searches :func:`polished` runs at most (on ``scripts/bench_unreachable.py``'s
+targets the closest objectives drop by about 1 % with one, 1.5 % with two)."""
 
 
 def polished(problem: ChainProblem, closest: Minimum) -> Minimum:

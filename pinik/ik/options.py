@@ -264,15 +264,16 @@ def mode_options(
     )
 
 
-STALL_REPEATS = 5
+STALL_REPEATS = 4
 """A solve's search without a success stops once its closest end point was found again this often.
 
-With ``SearchOptions.stall_after`` (20 local searches) and ``stall_tolerance`` (1 %):
+With ``SearchOptions.stall_after`` (12 local searches) and ``stall_tolerance`` (3 %):
 on 1000 random reachable poses per arm (UR5, Panda, Kinova, xArm7, the paper's arm)
-every pose the whole budget finds is still found (the successes take at most a few
-dozen local searches, and their failed end points rarely land on one closest
-minimum 5 times), while a target out of reach stops after about 20 local searches
-instead of about 280 (``scripts/bench_unreachable.py``)."""
+every pose the whole budget finds is still found, by the first-solution and the
+several-solutions searches (a success takes at most 68 local searches there, and
+the failed end points before it do not land on one closest minimum 4 times), while
+a target out of reach stops after a median of 12 to 16 local searches instead of
+about 280 (``scripts/bench_unreachable.py``)."""
 
 
 def search_options(settings: Settings, **changes) -> SearchOptions:

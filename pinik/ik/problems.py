@@ -219,7 +219,7 @@ def searched(
     return nearest_turns(robot, found, reference, box), hints
 
 
-CLOSEST_REPEATS = 5
+CLOSEST_REPEATS = 4
 """A target beyond the reach bound stops its search for the closest configuration once the
 closest end point has been found again this many times (``SearchOptions.stall_repeats``)."""
 

@@ -230,9 +230,9 @@ class SearchOptions:
     bayes: bool = True
     unseen: float | None = 0.015
     walk: float | None = 1.2
-    stall_after: int = 20
+    stall_after: int = 12
     stall_repeats: int | None = None
-    stall_tolerance: float = 0.01
+    stall_tolerance: float = 0.03
 
 
 class SearchStats(NamedTuple):
