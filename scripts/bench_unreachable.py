@@ -215,8 +215,14 @@ def compare(rows: list[dict], other: dict) -> dict:
 
 
 def markdown(report: dict) -> str:
-    """The report as a Markdown table."""
+    """The report as Markdown tables."""
     lines = [
+        f"Command: `python scripts/bench_unreachable.py` ({report['machine']}, Python "
+        f"{report['python']}; single solves, `seed=i`, each target once after a warm-up).",
+        "",
+        "ratio: a set's median time over the reachable set's (wall clock; CPU: the thread's "
+        "CPU time). local searches: the median per solve.",
+        "",
         "| arm | set | targets | median [ms] | p95 [ms] | ratio | CPU median [ms] | CPU ratio "
         "| local searches | success | median cost | median position error [m] | stops |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -246,7 +252,13 @@ def markdown(report: dict) -> str:
             f"| {row['unreachable_cpu_ratio']:.1f} |"
         )
     if report.get("compare"):
-        lines += ["", "| arm/set | median change | p95 change | max change | worse | better |"]
+        lines += [
+            "",
+            "The closest configurations against the other run's (`--compare`), target by "
+            "target: `cost / other cost − 1`; worse, better: by more than 1e-6.",
+            "",
+            "| arm/set | median change | p95 change | max change | worse | better |",
+        ]
         lines.append("|---|---|---|---|---|---|")
         for key, c in report["compare"].items():
             lines.append(
@@ -282,6 +294,7 @@ def main(argv: list[str] | None = None) -> int:
     report = {
         "bench": "unreachable",
         "python": platform.python_version(),
+        "machine": platform.machine(),
         "pinik": pinik.__file__,
         "arms": rows,
     }
