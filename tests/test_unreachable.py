@@ -17,6 +17,8 @@ from pinik.search.minimize import minimize
 SETTINGS = resolve_settings(None)
 WHOLE = dataclasses.replace(mode_options(SETTINGS, True), stall_repeats=None)
 """Today's whole budget: the first-solution search without the stop on a converged closest."""
+GLOBAL = {"method": "global search"}
+"""The general chains' search, also on arms with a closed form (the UR5, the Panda)."""
 
 
 def _far_pose(robot, direction, factor):
@@ -57,7 +59,7 @@ def test_a_target_beyond_the_bound_is_answered_without_the_search(name, request)
     bound = robot.chain.reach_bound
     for i, direction in enumerate([(1, 0.2, 0.3), (-0.3, 1, -0.5), (0.1, -0.4, -1)]):
         target = _far_pose(robot, direction, 1.3)
-        res = pinik.solve(robot, target, seed=i)
+        res = pinik.solve(robot, target, seed=i, **GLOBAL)
         assert not res.reached and res.status == "out_of_reach" and not res.solutions
         assert res.stats.stop_reason == "beyond_reach"
         assert 0 < res.stats.local_searches <= 60  # a short search, not the budget of 2000
@@ -79,33 +81,36 @@ def test_beyond_the_bound_with_every_option(ur5):
     target = _far_pose(ur5, (1, 1, 0.2), 1.5)
     start = ur5.neutral()
     for keywords in ({"all_solutions": True}, {"time_limit": 1.0}, {"start": start}):
-        res = pinik.solve(ur5, target, seed=2, **keywords)
+        res = pinik.solve(ur5, target, seed=2, **keywords, **GLOBAL)
         assert not res.reached and res.stats.stop_reason == "beyond_reach"
         assert res.stats.local_searches <= 60
+    # where the closed form applies, its least-squares answers start the short search
+    res = pinik.solve(ur5, target, seed=2)
+    assert not res.reached and res.stats.stop_reason == "beyond_reach"
     # within the tolerance of the bound the search runs as before
     bound = ur5.chain.reach_bound
     across = np.cross(bound.axis, (1.0, 0.3, 0.0))
     edge = bound.center + (bound.ring + bound.radius) * across / np.linalg.norm(across)
     assert bound.beyond(edge) == pytest.approx(0.0, abs=1e-12)
     near = pinik.Target.position(edge)
-    assert pinik.solve(ur5, near, seed=0).stats.stop_reason != "beyond_reach"
+    assert pinik.solve(ur5, near, seed=0, **GLOBAL).stats.stop_reason != "beyond_reach"
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda", "paper_arm"])
 def test_an_unreachable_pose_inside_the_bound_stops_on_its_closest_minimum(name, request):
     robot = request.getfixturevalue(name)
     for i, target in enumerate(_unreachable_inside(robot, 3, seed=5)):
-        res = pinik.solve(robot, target, seed=i)
+        res = pinik.solve(robot, target, seed=i, **GLOBAL)
         assert not res.reached and res.stats.stop_reason == "closest_converged"
         whole = ChainProblem(robot, target, SETTINGS).first_solution(Stream(i), WHOLE)
         assert whole.stop_reason in ("max_rounds", "max_local")
         assert res.stats.local_searches < whole.local_searches
         assert res.best.cost <= whole.closest.f * (1 + 1e-2)
         # several solutions: the same stop
-        every = pinik.solve(robot, target, seed=i, all_solutions=True)
+        every = pinik.solve(robot, target, seed=i, all_solutions=True, **GLOBAL)
         assert not every.reached and every.stats.stop_reason == "closest_converged"
         # and the clock-watching search keeps the time limit's own reasons
-        timed = pinik.solve(robot, target, seed=i, time_limit=0.5)
+        timed = pinik.solve(robot, target, seed=i, time_limit=0.5, **GLOBAL)
         assert not timed.reached
         assert timed.stats.stop_reason in ("closest_converged", "time_limit")
 
@@ -117,7 +122,7 @@ def test_reachable_targets_are_all_still_found(name, request):
     for i in range(50):
         q = robot.random_configuration(rng)
         M = robot.fk(q)
-        res = pinik.solve(robot, pinik.Target.pose(M), seed=i)
+        res = pinik.solve(robot, pinik.Target.pose(M), seed=i, **GLOBAL)
         assert res.reached and res.stats.stop_reason == "first_solution"
         err = pin.log6(robot.fk(res.best.q).actInv(M)).vector
         assert np.linalg.norm(err) <= 2e-6
@@ -168,10 +173,12 @@ def test_a_batch_gives_solves_answers_for_unreachable_targets(panda):
     beyond = [_far_pose(panda, d, 1.2) for d in [(1, 0, 0.2), (0, -1, 0.5)]]
     targets = reachable[:2] + beyond[:1] + _unreachable_inside(panda, 2, seed=3)
     targets += beyond[1:] + reachable[2:]
-    batch = pinik.solve_many(panda, targets, seed=4, workers=1, chunk_size=4, progress=False)
+    batch = pinik.solve_many(
+        panda, targets, seed=4, workers=1, chunk_size=4, progress=False, **GLOBAL
+    )
     stops = set()
     for i, target in enumerate(targets):
-        one = pinik.solve(panda, target, seed=4 + i)
+        one = pinik.solve(panda, target, seed=4 + i, **GLOBAL)
         assert batch[i].reached == one.reached and np.array_equal(batch.q[i], one.best.q)
         assert batch.position_error[i] == one.best.position_error
         assert batch[i].best.cost == one.best.cost
@@ -188,7 +195,7 @@ def test_searches_that_check_collisions_or_are_not_chains_do_not_stop_on_the_clo
     target = _unreachable_inside(ur5, 1, seed=11)[0]
     world = pinik.World()
     world.add_box("wall", size=(0.1, 2.0, 2.0), placement=pin.SE3(np.eye(3), np.array([3.0, 0, 0])))
-    res = pinik.solve(ur5, target, world=world, seed=0)
+    res = pinik.solve(ur5, target, world=world, seed=0, **GLOBAL)
     assert not res.reached and res.stats.stop_reason != "closest_converged"
     # the generic minimiser keeps its budgets unless asked (SearchOptions.stall_repeats)
     problem = ChainProblem(ur5, target, SETTINGS)
