@@ -101,5 +101,6 @@ nav:
       - Design analysis: bench_design.md
       - Reachability maps: bench_reach.md
       - Time limits: bench_limits.md
+      - Unreachable targets: bench_unreachable.md
       - Collision-free IK: bench_collision.md
       - Several targets at once: bench_multi.md

@@ -1,8 +1,9 @@
 """Benchmark what an unreachable target costs against a reachable one (single solves).
 
-On the UR5 (tool0; with ``method="global search"`` where :func:`pinik.solve` takes
-that keyword), the Panda (panda_hand) and the paper's arm, the same targets for
-every checkout:
+On the UR5 (tool0), the Panda (panda_hand) and the paper's arm, solved by the
+global search (``method="global search"`` where :func:`pinik.solve` takes that
+keyword: the UR5 and the Panda have a closed form), the same targets for every
+checkout:
 
 * ``reachable``: 6D poses, forward kinematics of random configurations;
 * ``beyond``: 6D poses (random orientations) whose positions lie 5–50 % beyond the
@@ -62,8 +63,8 @@ def load(name: str, tip: str | None) -> pinik.Robot:
 
 
 def solve_keywords(name: str) -> dict:
-    """The UR5 is solved by the global search where solve() can be told so (not in closed form)."""
-    if name == "ur5" and "method" in inspect.signature(pinik.solve).parameters:
+    """The global search, where solve() can be told so (not the closed form)."""
+    if "method" in inspect.signature(pinik.solve).parameters:
         return {"method": "global search"}
     return {}
 
