@@ -10,6 +10,7 @@ import pinik
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
 from pinik.ik.options import search_options
+from pinik.ik.problems import CLOSEST_REPEATS
 from pinik.ik.settings import resolve_settings
 from pinik.search.minimize import minimize
 
@@ -129,7 +130,12 @@ def test_single_solve_equals_the_generic_search_packaged(ur5, kinova):
                 r, t, seed=i, tolerance=1e-5, orientation_tolerance=1e-5, method="global search"
             )
             problem = ChainProblem(r, t, settings_)
-            ref = assemble(r, t, settings_, minimize(problem, problem.box, Stream(i), options))
+            # beyond the reach bound only the short search for the closest configuration runs
+            mode = dataclasses.replace(options, stall_after=0, stall_repeats=CLOSEST_REPEATS)
+            found = minimize(problem, problem.box, Stream(i), mode if far else options)
+            if far:
+                found = dataclasses.replace(found, stop_reason="beyond_reach")
+            ref = assemble(r, t, settings_, found)
             assert res.reached == ref.reached == (not far)
             assert np.array_equal(res.best.q, ref.best.q)
             assert res.best.position_error == pytest.approx(ref.best.position_error, abs=1e-12)
@@ -273,11 +279,19 @@ def test_compiled_all_solutions_equals_generic_search(ur5, kinova, paper_arm):
                     _same_search(a, b)
     # an unreachable target: no minima, the closest end point comes back the same
     problem = ChainProblem(ur5, pinik.Target.position([3.0, 0.0, 0.5]), resolve_settings(None))
-    options = dataclasses.replace(search_options(problem.settings, first_only=False), max_rounds=6)
+    options = dataclasses.replace(
+        search_options(problem.settings, first_only=False), max_rounds=6, stall_repeats=None
+    )
     a = problem.all_solutions(Stream(5), options)
     b = minimize(problem, problem.box, Stream(5), options)
     _same_search(a, b)
     assert a.minima == [] and a.stop_reason == "max_rounds"
+    # with the stop on a converged closest minimum (the default), both stop at the same round
+    options = search_options(problem.settings, first_only=False)
+    a = problem.all_solutions(Stream(5), options)
+    b = minimize(problem, problem.box, Stream(5), options)
+    _same_search(a, b)
+    assert a.stop_reason == "closest_converged" and a.local_searches < options.max_local
     # a local search budget
     options = dataclasses.replace(search_options(problem.settings, first_only=False), max_local=7)
     problem = ChainProblem(

@@ -294,11 +294,28 @@ def mode_options(
     )
 
 
+STALL_REPEATS = 4
+"""A solve's search without a success stops once its closest end point was found again this often.
+
+With ``SearchOptions.stall_after`` (12 local searches) and ``stall_tolerance`` (3 %):
+on 1000 random reachable poses per arm (UR5, Panda, Kinova, xArm7, the paper's arm)
+every pose the whole budget finds is still found, by the first-solution and the
+several-solutions searches (a success takes at most 68 local searches there, and
+the failed end points before it do not land on one closest minimum 4 times), while
+a target out of reach stops after a median of 12 to 16 local searches instead of
+about 280 (``scripts/bench_unreachable.py``)."""
+
+
 def search_options(settings: Settings, **changes) -> SearchOptions:
-    """The global search's options for a set of solver settings."""
+    """The global search's options for a set of solver settings.
+
+    They stop a search without a success on its converged closest minimum
+    (:data:`STALL_REPEATS`), unless ``changes`` say otherwise.
+    """
     stop_value = None
     if settings.stop_factor is not None:
         stop_value = settings.stop_factor * settings.tolerance
+    changes.setdefault("stall_repeats", STALL_REPEATS)
     return SearchOptions(
         distinct=settings.distinct,
         samples_per_round=settings.samples_per_round,
