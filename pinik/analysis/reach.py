@@ -1,10 +1,12 @@
 """Reachability maps: which cells of a workspace grid a robot reaches, and in how many ways.
 
-For each cell centre of a grid over a box, targets are built for a set of
-orientations (or the position alone) and solved with :func:`pinik.solve_many`:
-the map holds, per cell, the fraction of orientations reached and the mean
-number of distinct solutions of the reached ones. Maps save to ``.npz``, plot as
-PNG slices (matplotlib) and draw as a meshcat point cloud.
+For each cell centre of a grid over a box (or over the robot's whole reach
+sphere, :func:`reach_sphere`), targets are built for a set of orientations (or
+the position alone) and solved with :func:`pinik.solve_many`: the map holds,
+per cell, the fraction of orientations reached and the mean number of distinct
+solutions of the reached ones. Cells whose centre lies outside the reach sphere
+are not searched. Maps save to ``.npz``, plot as PNG slices (matplotlib) and
+draw as a meshcat point cloud.
 """
 
 from __future__ import annotations
@@ -44,6 +46,9 @@ class ReachabilityMap:
         solutions: mean number of distinct solutions over the reached samples (0: none).
         orientations: the orientations sampled (k, 3, 3), or None for position targets.
         robot: the robot's name and tip, for the record.
+        searched: cells that were searched (nx, ny, nz): those whose centre lies in
+            the reach sphere; the others are unreachable without a search. None
+            for a map made without the record (a file of an older pinik).
     """
 
     centers: np.ndarray
@@ -51,6 +56,7 @@ class ReachabilityMap:
     solutions: np.ndarray
     orientations: np.ndarray | None
     robot: str = ""
+    searched: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -68,6 +74,7 @@ class ReachabilityMap:
             solutions=self.solutions,
             orientations=np.zeros((0, 3, 3)) if self.orientations is None else self.orientations,
             robot=np.array(self.robot),
+            searched=np.zeros((0,), bool) if self.searched is None else self.searched,
         )
         return path
 
@@ -76,12 +83,14 @@ class ReachabilityMap:
         """Read a map written by :meth:`save`."""
         with np.load(path) as data:
             orientations = data["orientations"]
+            searched = data["searched"] if "searched" in data.files else np.zeros(0, bool)
             return cls(
                 data["centers"],
                 data["fraction"],
                 data["solutions"],
                 orientations if len(orientations) else None,
                 str(data["robot"]),
+                searched if searched.size else None,
             )
 
     def _slice_index(self, axis: str, value: float | None) -> tuple[int, int]:
@@ -208,13 +217,38 @@ it returns; cutting the pass into blocks of this many targets bounds that.
 """
 
 
+def reach_sphere(robot: Robot) -> tuple[np.ndarray, float]:
+    """A sphere the tip never leaves: its centre and radius [m], in the base frame.
+
+    The centre is the first joint's origin; the radius the sum of the link
+    lengths and of the prismatic strokes (:attr:`pinik.Robot.reach`), a sound
+    bound: no configuration puts the tip farther away. Cells whose centre lies
+    outside are unreachable and are not searched.
+    """
+    return robot.chain.base_position, robot.reach
+
+
+def sphere_region(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """The cube (lower, upper corners [m]) around :func:`reach_sphere`: the whole reach's box."""
+    centre, radius = reach_sphere(robot)
+    return centre - radius, centre + radius
+
+
+DEFAULT_RESOLUTION = 0.05
+"""Cell size [m] of a map given neither ``resolution`` nor ``cells``."""
+
+REGION_SOLUTIONS = 16
+"""Distinct solutions counted per sample by default in a map of a region."""
+
+
 def reachability(
     robot: Robot,
-    region,
-    resolution=0.05,
+    region=None,
+    resolution=None,
     orientations=None,
     *,
-    max_solutions: int = 16,
+    cells: int | None = None,
+    max_solutions: int | None = None,
     seed: int = 0,
     workers: int | None = None,
     pool: Pool | None = None,
@@ -222,30 +256,44 @@ def reachability(
     progress: bool = True,
     checkpoint: str | os.PathLike | None = None,
 ) -> ReachabilityMap:
-    """Map where ``robot`` reaches.
+    """Map where ``robot`` reaches, over a box or over its whole reach sphere.
 
     Two passes of :func:`pinik.solve_many`: a single-solution search of every
-    sample (cell and orientation) within the chain's reach says which are
-    reached; only those are then searched again for up to ``max_solutions``
-    distinct solutions (sample j of that pass uses seed ``seed + j``). Each
-    pass runs in blocks (:data:`REACHED_BLOCK`, :data:`COUNTED_BLOCK` targets)
-    whose targets are built from the grid when the block runs, so the memory
-    of a map is its own arrays (some tens of bytes per cell) plus one block's;
-    the blocks do not change the answers.
+    sample (cell and orientation) whose cell centre lies in the reach sphere
+    (:func:`reach_sphere`; the others are unreachable, unsearched) says which
+    are reached; only those are then searched again for up to
+    ``max_solutions`` distinct solutions (sample j of that pass uses seed
+    ``seed + j``). Each pass runs in blocks (:data:`REACHED_BLOCK`,
+    :data:`COUNTED_BLOCK` targets) whose targets are built from the grid when
+    the block runs, so the memory of a map is its own arrays (some tens of
+    bytes per cell) plus one block's; the blocks do not change the answers.
+
+    Without ``region``, the grid covers the reach sphere (the cube of
+    :func:`sphere_region`) and the map answers the one-solution question,
+    reached or not (``max_solutions`` 1, no second pass): a map of a million
+    cells, ``reachability(robot, cells=1_000_000)``, then costs one compiled
+    first-solution search per cell in the sphere. Ask ``max_solutions=16`` to
+    count solutions there too (about as many searches again, each longer).
 
     Args:
         robot: the chain.
-        region: (lower, upper) corners of the box to map [m], base frame.
-        resolution: cell size [m], or three cell counts.
+        region: (lower, upper) corners of the box to map [m], base frame; None
+            (the default): the cube around the reach sphere.
+        resolution: cell size [m], or three cell counts (default 0.05 m, unless
+            ``cells`` is given).
         orientations: None (position targets), a number of uniformly sampled
             orientations, or rotation matrices (k, 3, 3).
+        cells: cut the box into about this many cubic cells instead of giving
+            ``resolution`` (the cube of the reach sphere: ``round(cells ** (1/3))``
+            a side).
         max_solutions: distinct solutions counted at most per sample (redundant
-            targets, such as positions for a 6-joint arm, have infinitely many).
+            targets, such as positions for a 6-joint arm, have infinitely many);
+            default 16 for a region, 1 (reached or not) for the reach sphere.
         seed: seed of the first target (as in :func:`pinik.solve_many`).
         workers: processes on this machine (one pool for every block).
         pool: a :class:`pinik.Pool` to run on instead.
         client: a ``dask.distributed.Client`` to run on instead (same map).
-        progress: show progress bars.
+        progress: show progress on standard error (a line per block, a bar per block).
         checkpoint: folder to keep finished chunks in, to resume an interrupted
             map: the first pass writes to ``reached/``, the second to
             ``solutions/`` (one sub-folder per block); a second call with the
@@ -258,22 +306,59 @@ def reachability(
     """
     if not isinstance(robot, Robot):
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
+    if max_solutions is None:
+        max_solutions = REGION_SOLUTIONS if region is not None else 1
     max_solutions = check_count(max_solutions, "max_solutions")
     seed = check_seed(seed, generator=False, none=False)
     workers = check_count(workers, "workers", none=True)
     progress = check_flag(progress, "progress")
-    try:
-        lower, upper = region
-    except (TypeError, ValueError):
-        raise InvalidArgumentError("region must be a pair (lower xyz, upper xyz) [m]") from None
-    centers = grid(lower, upper, resolution)
+    lower, upper = _corners(robot, region)
+    centers = grid(lower, upper, _cell_size(lower, upper, resolution, cells))
     rotations = _rotations(orientations, seed)
     folder = _checkpoint_folder(checkpoint)
     samples = _Samples(centers.reshape(-1, 3), robot, rotations)
+    if progress:
+        print(
+            f"reachability: {len(samples.cells):,} of {len(samples.points):,} cells lie in the "
+            f"reach sphere ({reach_sphere(robot)[1]:.3f} m): {len(samples):,} searches",
+            file=sys.stderr,
+            flush=True,
+        )
     with _runner(robot, workers, pool, client, len(samples)) as where:
         where["progress"] = progress
         hit, counted = _two_passes(robot, samples, seed, max_solutions, where, folder)
     return _map_of(robot, centers, samples, hit, counted)
+
+
+def _corners(robot: Robot, region) -> tuple[np.ndarray, np.ndarray]:
+    """The corners of the box to map: ``region``, or the cube of the reach sphere (None)."""
+    if region is None:
+        return sphere_region(robot)
+    try:
+        lower, upper = region
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("region must be a pair (lower xyz, upper xyz) [m]") from None
+    return lower, upper
+
+
+def _cell_size(lower, upper, resolution, cells):
+    """The ``resolution`` :func:`grid` takes: as given, from ``cells``, or the default."""
+    if cells is None:
+        return DEFAULT_RESOLUTION if resolution is None else resolution
+    if resolution is not None:
+        raise InvalidArgumentError("give resolution or cells, not both")
+    cells = check_count(cells, "cells")
+    try:
+        extent = np.asarray(upper, float) - np.asarray(lower, float)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("region must be numbers") from None
+    volume = float(np.prod(extent)) if extent.shape == (3,) else 0.0
+    if not (np.isfinite(volume) and volume > 0):
+        raise InvalidArgumentError(
+            "cells needs a region with a volume (lower < upper on every axis); "
+            "give resolution (a cell size [m] or three counts) instead"
+        )
+    return (volume / cells) ** (1.0 / 3.0)
 
 
 def _checkpoint_folder(checkpoint: str | os.PathLike | None) -> Path | None:
@@ -328,12 +413,15 @@ def _map_of(
         reached.any(axis=1), counts.sum(axis=1) / np.maximum(reached.sum(axis=1), 1), 0.0
     )
     shape = centers.shape[:3]
+    searched = np.zeros(n, dtype=bool)
+    searched[samples.cells] = True
     return ReachabilityMap(
         centers,
         fraction.reshape(shape),
         mean_solutions.reshape(shape),
         samples.rotations,
         f"{robot.name} ({robot.tip})",
+        searched.reshape(shape),
     )
 
 
@@ -364,8 +452,8 @@ class _Samples:
     def __init__(self, points: np.ndarray, robot: Robot, rotations: np.ndarray | None) -> None:
         self.points, self.rotations = points, rotations
         self.k = 1 if rotations is None else len(rotations)
-        shoulder = robot.chain.links[0, 9:]
-        self.cells = np.flatnonzero(np.linalg.norm(points - shoulder, axis=1) <= robot.reach + 1e-9)
+        centre, radius = reach_sphere(robot)
+        self.cells = np.flatnonzero(np.linalg.norm(points - centre, axis=1) <= radius + 1e-9)
 
     def __len__(self) -> int:
         return len(self.cells) * self.k
@@ -419,7 +507,12 @@ def _blocks(
         j = min(i + size, len(rows))
         if where["progress"] and len(starts) > 1:
             what = "reachable" if max_solutions is None else "solutions"
-            print(f"{what}: block {b + 1} of {len(starts)}", file=sys.stderr, flush=True)
+            print(
+                f"{what}: block {b + 1} of {len(starts)} "
+                f"(searches {i:,} to {j:,} of {len(rows):,})",
+                file=sys.stderr,
+                flush=True,
+            )
         saved = None if folder is None else folder / f"block_{b:05d}"
         done = solve_many(
             robot,
