@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import helpers
 import numpy as np
 import pinocchio as pin
 import pytest
 from helpers import PLANAR_L1, PLANAR_L2, planar_urdf
 
 import pinik
+from pinik.kernels.layout import GOAL_POSITION, GOAL_ROTATION
 
 L1, L2 = PLANAR_L1, PLANAR_L2  # the annulus |L1 − L2| ≤ r ≤ L1 + L2
 
@@ -307,3 +309,127 @@ def test_cli_reach_with_a_wrong_scheduler_fails_at_once(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["reach", str(urdf), "--scheduler", address, "--workers", "2"])
     assert exit_.value.code == 2 and "not allowed with" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------ the reach sphere
+def _tip_positions(robot: pinik.Robot, count: int, seed: int) -> np.ndarray:
+    """Tip positions of random configurations inside the joint limits, by plain Pinocchio FK."""
+    model = robot.model
+    data = model.createData()
+    frame = model.getFrameId(robot.tip)
+    np.random.seed(seed)  # pin.randomConfiguration draws from numpy's global stream
+    out = []
+    for _ in range(count):
+        q = pin.randomConfiguration(model)
+        pin.framesForwardKinematics(model, data, q)
+        out.append(data.oMf[frame].translation.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["ur5", "planar", "prismatic"])
+def test_the_reach_sphere_holds_every_tip_position(name):
+    """Sound bound: no configuration puts the tip outside the sphere, or outside the grid."""
+    robot = {
+        "ur5": lambda: helpers.robot("ur5", "tool0"),
+        "planar": _planar_arm,
+        "prismatic": lambda: pinik.load_robot(helpers.prismatic_urdf()),
+    }[name]()
+    centre, radius = pinik.analysis.reach.reach_sphere(robot)
+    # the centre is the first joint's origin (Pinocchio's placement of the chain's first joint)
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, pin.randomConfiguration(robot.model))
+    assert np.allclose(centre, data.oMi[1].translation, atol=1e-12)
+    tips = _tip_positions(robot, 3000, seed=7)
+    distance = np.linalg.norm(tips - centre, axis=1)
+    assert distance.max() <= radius + 1e-12
+    assert distance.max() > 0.5 * radius  # the configurations reach far out: a real test
+    # every tip position lies in a cell of the sphere's grid
+    lower, upper = pinik.analysis.reach.sphere_region(robot)
+    side = 9
+    index = np.floor((tips - lower) / (upper - lower) * side).astype(int)
+    assert np.all((index >= 0) & (index < side))
+
+
+@pytest.fixture(scope="module")
+def ur5_sphere():
+    robot = helpers.robot("ur5", "tool0")
+    return robot, pinik.reachability(robot, cells=216, seed=5, progress=False, workers=1)
+
+
+def test_a_sphere_map_searches_only_the_cells_in_the_sphere(monkeypatch):
+    arm = _planar_arm()
+    centre, radius = pinik.analysis.reach.reach_sphere(arm)
+    searched_points = []
+    solve_many = pinik.analysis.reach.solve_many
+
+    def counting(robot, targets, **kw):
+        searched_points.append(targets.goals[:, GOAL_POSITION:GOAL_ROTATION])
+        return solve_many(robot, targets, **kw)
+
+    monkeypatch.setattr(pinik.analysis.reach, "solve_many", counting)
+    rmap = pinik.reachability(arm, cells=11**3, progress=False, workers=1)
+    assert rmap.shape == (11, 11, 11)  # an odd side: the middle layer is the arm's plane
+    inside = np.linalg.norm(rmap.centers - centre, axis=-1) <= radius
+    assert 0 < inside.sum() < inside.size
+    assert np.array_equal(rmap.searched, inside)
+    assert np.all(rmap.fraction[~inside] == 0) and np.all(rmap.solutions[~inside] == 0)
+    points = np.concatenate(searched_points)
+    assert len(points) == inside.sum()  # one search per cell in the sphere, none outside
+    assert np.linalg.norm(points - centre, axis=1).max() <= radius
+    # the reach sphere asks "reached or not": one solution counted per reached cell
+    assert set(np.unique(rmap.solutions)) == {0.0, 1.0}
+
+
+def test_reached_cells_of_a_sphere_map_are_reached_by_pinocchio_fk(ur5_sphere, tmp_path):
+    robot, rmap = ur5_sphere
+    reached = rmap.fraction > 0
+    assert 10 < reached.sum() < rmap.searched.sum()  # both verdicts occur
+    model = robot.model
+    data = model.createData()
+    frame = model.getFrameId(robot.tip)
+    for c, q in zip(rmap.centers[reached], rmap.configurations[reached]):
+        assert np.all(q >= model.lowerPositionLimit - 1e-12)
+        assert np.all(q <= model.upperPositionLimit + 1e-12)
+        pin.framesForwardKinematics(model, data, q)
+        assert np.linalg.norm(data.oMf[frame].translation - c) <= 1e-6
+    assert np.all(np.isnan(rmap.configurations[~reached]))
+    back = pinik.ReachabilityMap.load(rmap.save(tmp_path / "sphere.npz"))
+    assert np.array_equal(back.searched, rmap.searched)
+    assert np.array_equal(back.configurations, rmap.configurations, equal_nan=True)
+
+
+def test_a_sphere_map_equals_solve_cell_by_cell(ur5_sphere):
+    """The j-th cell in the sphere is ``solve(robot, its centre, seed=seed + j)``."""
+    robot, rmap = ur5_sphere
+    centres = rmap.centers.reshape(-1, 3)
+    searched = rmap.searched.reshape(-1)
+    reached = rmap.fraction.reshape(-1) > 0
+    for j, cell in enumerate(np.flatnonzero(searched)):
+        res = pinik.solve(robot, pinik.Target.position(centres[cell]), seed=5 + j)
+        assert res.reached == reached[cell], cell
+    for cell in np.flatnonzero(~searched)[::20]:  # outside: no configuration comes there either
+        res = pinik.solve(robot, pinik.Target.position(centres[cell]), seed=0)
+        assert not res.reached and not reached[cell]
+
+
+def test_sphere_maps_reproduce_with_their_seed(ur5_sphere):
+    robot, rmap = ur5_sphere
+    again = pinik.reachability(robot, cells=216, seed=5, progress=False, workers=2)
+    assert np.array_equal(again.fraction, rmap.fraction)
+    assert np.array_equal(again.configurations, rmap.configurations, equal_nan=True)
+    other = pinik.reachability(robot, cells=216, seed=6, progress=False, workers=1)
+    both = (other.fraction > 0) & (rmap.fraction > 0)
+    assert not np.allclose(other.configurations[both], rmap.configurations[both])
+
+
+def test_cells_size_the_grid():
+    arm = _planar_arm()
+    box = ([-0.9, -0.9, -0.3], [0.9, 0.9, 0.3])
+    rmap = pinik.reachability(arm, box, cells=72, max_solutions=1, progress=False, workers=1)
+    assert rmap.shape == (6, 6, 2)  # cubic cells of (1.8 · 1.8 · 0.6 / 72)^(1/3) = 0.3 m
+    with pytest.raises(pinik.PinikError, match="resolution or cells"):
+        pinik.reachability(arm, cells=100, resolution=0.1, progress=False)
+    with pytest.raises(pinik.PinikError, match="volume"):
+        pinik.reachability(arm, ([0, 0, 0], [1, 1, 0]), cells=100, progress=False)
+    with pytest.raises(pinik.PinikError, match="cells"):
+        pinik.reachability(arm, cells=0, progress=False)

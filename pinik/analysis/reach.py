@@ -49,6 +49,9 @@ class ReachabilityMap:
         searched: cells that were searched (nx, ny, nz): those whose centre lies in
             the reach sphere; the others are unreachable without a search. None
             for a map made without the record (a file of an older pinik).
+        configurations: of a position map, a configuration ``q`` that puts the tip
+            on each reached cell's centre (nx, ny, nz, nq), NaN in the others;
+            None for maps with orientations.
     """
 
     centers: np.ndarray
@@ -57,6 +60,7 @@ class ReachabilityMap:
     orientations: np.ndarray | None
     robot: str = ""
     searched: np.ndarray | None = None
+    configurations: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -75,6 +79,7 @@ class ReachabilityMap:
             orientations=np.zeros((0, 3, 3)) if self.orientations is None else self.orientations,
             robot=np.array(self.robot),
             searched=np.zeros((0,), bool) if self.searched is None else self.searched,
+            configurations=(np.zeros((0,)) if self.configurations is None else self.configurations),
         )
         return path
 
@@ -84,6 +89,7 @@ class ReachabilityMap:
         with np.load(path) as data:
             orientations = data["orientations"]
             searched = data["searched"] if "searched" in data.files else np.zeros(0, bool)
+            q = data["configurations"] if "configurations" in data.files else np.zeros(0)
             return cls(
                 data["centers"],
                 data["fraction"],
@@ -91,6 +97,7 @@ class ReachabilityMap:
                 orientations if len(orientations) else None,
                 str(data["robot"]),
                 searched if searched.size else None,
+                q if q.size else None,
             )
 
     def _slice_index(self, axis: str, value: float | None) -> tuple[int, int]:
@@ -326,8 +333,8 @@ def reachability(
         )
     with _runner(robot, workers, pool, client, len(samples)) as where:
         where["progress"] = progress
-        hit, counted = _two_passes(robot, samples, seed, max_solutions, where, folder)
-    return _map_of(robot, centers, samples, hit, counted)
+        hit, counted, q = _two_passes(robot, samples, seed, max_solutions, where, folder)
+    return _map_of(robot, centers, samples, hit, counted, q)
 
 
 def _corners(robot: Robot, region) -> tuple[np.ndarray, np.ndarray]:
@@ -380,27 +387,35 @@ def _two_passes(
     max_solutions: int,
     where: dict,
     folder: Path | None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """The samples reached (first pass) and their distinct solutions (second pass).
 
     Returns:
-        The indices of the reached samples, and each one's solution count (all
-        1 when ``max_solutions`` is 1: the first pass says it).
+        The indices of the reached samples, each one's solution count (all 1
+        when ``max_solutions`` is 1: the first pass says it), and of a position
+        map the first pass's configuration of every sample (None with orientations).
     """
     everything = np.arange(len(samples))
     reached = folder and folder / "reached"
-    first = _blocks(robot, samples, everything, seed, None, where, reached, REACHED_BLOCK)
+    q = np.full((len(samples), robot.nq), np.nan) if samples.rotations is None else None
+    first = _blocks(robot, samples, everything, seed, None, where, reached, REACHED_BLOCK, q)
     hit = np.flatnonzero(first)
     if max_solutions == 1:
-        return hit, np.ones(len(hit), dtype=np.int64)
+        return hit, np.ones(len(hit), dtype=np.int64), q
     counted = folder and folder / "solutions"
-    return hit, _blocks(robot, samples, hit, seed, max_solutions, where, counted, COUNTED_BLOCK)
+    counts = _blocks(robot, samples, hit, seed, max_solutions, where, counted, COUNTED_BLOCK)
+    return hit, counts, q
 
 
 def _map_of(
-    robot: Robot, centers: np.ndarray, samples: _Samples, hit: np.ndarray, counted: np.ndarray
+    robot: Robot,
+    centers: np.ndarray,
+    samples: _Samples,
+    hit: np.ndarray,
+    counted: np.ndarray,
+    q: np.ndarray | None,
 ) -> ReachabilityMap:
-    """The map of the reached samples ``hit`` and their solution counts, cell by cell."""
+    """The map of the reached samples ``hit``, their solution counts and configurations ``q``."""
     k = samples.k
     n = len(samples.points)
     reached = np.zeros((n, k), dtype=bool)
@@ -415,6 +430,11 @@ def _map_of(
     shape = centers.shape[:3]
     searched = np.zeros(n, dtype=bool)
     searched[samples.cells] = True
+    configurations = None
+    if q is not None:  # a position map: sample t is cell samples.cells[t]
+        configurations = np.full((n, robot.nq), np.nan)
+        configurations[samples.cells[hit]] = q[hit]
+        configurations = configurations.reshape(*shape, robot.nq)
     return ReachabilityMap(
         centers,
         fraction.reshape(shape),
@@ -422,6 +442,7 @@ def _map_of(
         samples.rotations,
         f"{robot.name} ({robot.tip})",
         searched.reshape(shape),
+        configurations,
     )
 
 
@@ -496,10 +517,12 @@ def _blocks(
     where: dict,
     folder: Path | None,
     size: int,
+    keep: np.ndarray | None = None,
 ) -> np.ndarray:
     """One pass over samples ``rows`` in blocks: reached (first pass) or solution counts.
 
-    Row ``rows[j]`` is solved with seed ``seed + j``, whatever the blocks.
+    Row ``rows[j]`` is solved with seed ``seed + j``, whatever the blocks; its
+    best configuration goes to ``keep[j]`` when ``keep`` is given.
     """
     out = np.zeros(len(rows), dtype=bool if max_solutions is None else np.int64)
     starts = range(0, len(rows), size)
@@ -525,4 +548,6 @@ def _blocks(
         if done.interrupted:
             raise KeyboardInterrupt
         out[i:j] = done.reached if max_solutions is None else done.solution_counts
+        if keep is not None:
+            keep[i:j] = done.q
     return out
