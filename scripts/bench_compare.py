@@ -34,6 +34,7 @@ BENCHES = {
     "bench_multi": ["--parts", "trees", "--targets", "50", "--pink-targets", "10",
                     "--pybullet-targets", "10"],
     "bench_design": ["--quick"],
+    "bench_reach": ["--runs", "pool", "--cells", "8000", "--max-solutions", "1"],
 }  # fmt: skip
 """Each benchmark's arguments (the same for every checkout)."""
 
