@@ -273,7 +273,8 @@ def reachability(
     ``seed + j``). Each pass runs in blocks (:data:`REACHED_BLOCK`,
     :data:`COUNTED_BLOCK` targets) whose targets are built from the grid when
     the block runs, so the memory of a map is its own arrays (some tens of
-    bytes per cell) plus one block's; the blocks do not change the answers.
+    bytes per cell, and a configuration per cell in a position map: 8 bytes
+    per entry of ``q``) plus one block's; the blocks do not change the answers.
 
     Without ``region``, the grid covers the reach sphere (the cube of
     :func:`sphere_region`) and the map answers the one-solution question,
