@@ -342,6 +342,7 @@ def test_the_reach_sphere_holds_every_tip_position(name):
     tips = _tip_positions(robot, 3000, seed=7)
     distance = np.linalg.norm(tips - centre, axis=1)
     assert distance.max() <= radius + 1e-12
+    assert not pinik.analysis.reach.beyond_reach(robot, tips).any()
     assert distance.max() > 0.5 * radius  # the configurations reach far out: a real test
     # every tip position lies in a cell of the sphere's grid
     lower, upper = pinik.analysis.reach.sphere_region(robot)
@@ -371,10 +372,13 @@ def test_a_sphere_map_searches_only_the_cells_in_the_sphere(monkeypatch):
     assert rmap.shape == (11, 11, 11)  # an odd side: the middle layer is the arm's plane
     inside = np.linalg.norm(rmap.centers - centre, axis=-1) <= radius
     assert 0 < inside.sum() < inside.size
-    assert np.array_equal(rmap.searched, inside)
-    assert np.all(rmap.fraction[~inside] == 0) and np.all(rmap.solutions[~inside] == 0)
+    within = ~pinik.analysis.reach.beyond_reach(arm, rmap.centers.reshape(-1, 3))
+    assert np.array_equal(rmap.searched.reshape(-1), within)
+    assert not rmap.searched[~inside].any()  # nothing outside the sphere is searched
+    assert np.all(rmap.fraction[~rmap.searched] == 0)
+    assert np.all(rmap.solutions[~rmap.searched] == 0)
     points = np.concatenate(searched_points)
-    assert len(points) == inside.sum()  # one search per cell in the sphere, none outside
+    assert len(points) == rmap.searched.sum()  # one search per cell within reach, no other
     assert np.linalg.norm(points - centre, axis=1).max() <= radius
     # the reach sphere asks "reached or not": one solution counted per reached cell
     assert set(np.unique(rmap.solutions)) == {0.0, 1.0}

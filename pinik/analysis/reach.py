@@ -4,8 +4,8 @@ For each cell centre of a grid over a box (or over the robot's whole reach
 sphere, :func:`reach_sphere`), targets are built for a set of orientations (or
 the position alone) and solved with :func:`pinik.solve_many`: the map holds,
 per cell, the fraction of orientations reached and the mean number of distinct
-solutions of the reached ones. Cells whose centre lies outside the reach sphere
-are not searched. Maps save to ``.npz``, plot as PNG slices (matplotlib) and
+solutions of the reached ones. Cells whose centre lies beyond the reach
+(:func:`beyond_reach`) are not searched. Maps save to ``.npz``, plot as PNG slices (matplotlib) and
 draw as a meshcat point cloud.
 """
 
@@ -46,8 +46,9 @@ class ReachabilityMap:
         solutions: mean number of distinct solutions over the reached samples (0: none).
         orientations: the orientations sampled (k, 3, 3), or None for position targets.
         robot: the robot's name and tip, for the record.
-        searched: cells that were searched (nx, ny, nz): those whose centre lies in
-            the reach sphere; the others are unreachable without a search. None
+        searched: cells that were searched (nx, ny, nz): those whose centre is not
+            beyond the reach (:func:`beyond_reach`); the others are unreachable
+            without a search. None
             for a map made without the record (a file of an older pinik).
         configurations: of a position map, a configuration ``q`` that puts the tip
             on each reached cell's centre (nx, ny, nz, nq), NaN in the others;
@@ -235,6 +236,16 @@ def reach_sphere(robot: Robot) -> tuple[np.ndarray, float]:
     return robot.chain.base_position, robot.reach
 
 
+def beyond_reach(robot: Robot, points: np.ndarray) -> np.ndarray:
+    """(n,) True where no configuration can put the tip at ``points`` (n, 3) [m].
+
+    Sound: a point is called beyond only when it lies outside
+    :func:`reach_sphere`. The maps search only the other cells.
+    """
+    centre, radius = reach_sphere(robot)
+    return np.linalg.norm(points - centre, axis=1) > radius + 1e-9
+
+
 def sphere_region(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     """The cube (lower, upper corners [m]) around :func:`reach_sphere`: the whole reach's box."""
     centre, radius = reach_sphere(robot)
@@ -266,8 +277,8 @@ def reachability(
     """Map where ``robot`` reaches, over a box or over its whole reach sphere.
 
     Two passes of :func:`pinik.solve_many`: a single-solution search of every
-    sample (cell and orientation) whose cell centre lies in the reach sphere
-    (:func:`reach_sphere`; the others are unreachable, unsearched) says which
+    sample (cell and orientation) whose cell centre is within reach
+    (:func:`beyond_reach`; the others are unreachable, unsearched) says which
     are reached; only those are then searched again for up to
     ``max_solutions`` distinct solutions (sample j of that pass uses seed
     ``seed + j``). Each pass runs in blocks (:data:`REACHED_BLOCK`,
@@ -327,8 +338,8 @@ def reachability(
     samples = _Samples(centers.reshape(-1, 3), robot, rotations)
     if progress:
         print(
-            f"reachability: {len(samples.cells):,} of {len(samples.points):,} cells lie in the "
-            f"reach sphere ({reach_sphere(robot)[1]:.3f} m): {len(samples):,} searches",
+            f"reachability: {len(samples.cells):,} of {len(samples.points):,} cells lie within "
+            f"reach: {len(samples):,} searches",
             file=sys.stderr,
             flush=True,
         )
@@ -474,8 +485,7 @@ class _Samples:
     def __init__(self, points: np.ndarray, robot: Robot, rotations: np.ndarray | None) -> None:
         self.points, self.rotations = points, rotations
         self.k = 1 if rotations is None else len(rotations)
-        centre, radius = reach_sphere(robot)
-        self.cells = np.flatnonzero(np.linalg.norm(points - centre, axis=1) <= radius + 1e-9)
+        self.cells = np.flatnonzero(~beyond_reach(robot, points))
 
     def __len__(self) -> int:
         return len(self.cells) * self.k
