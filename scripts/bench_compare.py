@@ -36,6 +36,7 @@ BENCHES = {
                     "--pybullet-targets", "10"],
     "bench_design": ["--quick"],
     "bench_unreachable": ["--reachable", "100", "--unreachable", "20"],
+    "bench_reach": ["--runs", "pool", "--cells", "8000", "--max-solutions", "1"],
 }  # fmt: skip
 """Each benchmark's arguments (the same for every checkout)."""
 
