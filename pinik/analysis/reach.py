@@ -239,11 +239,12 @@ def reach_sphere(robot: Robot) -> tuple[np.ndarray, float]:
 def beyond_reach(robot: Robot, points: np.ndarray) -> np.ndarray:
     """(n,) True where no configuration can put the tip at ``points`` (n, 3) [m].
 
-    Sound: a point is called beyond only when it lies outside
-    :func:`reach_sphere`. The maps search only the other cells.
+    Sound: a point is called beyond only when it lies outside the chain's
+    reach bound (:attr:`pinik.model.chain.Chain.reach_bound`: the tip stays
+    near the circle the second joint's origin turns on, and so inside
+    :func:`reach_sphere`). The maps search only the other cells.
     """
-    centre, radius = reach_sphere(robot)
-    return np.linalg.norm(points - centre, axis=1) > radius + 1e-9
+    return robot.chain.reach_bound.beyond_each(points) > 1e-9
 
 
 def sphere_region(robot: Robot) -> tuple[np.ndarray, np.ndarray]:

@@ -66,6 +66,13 @@ class ReachBound:
         across = math.sqrt(max(x * x + y * y + z * z - along * along, 0.0))
         return math.hypot(along, across - self.ring) - self.radius
 
+    def beyond_each(self, positions: np.ndarray) -> np.ndarray:
+        """:meth:`beyond` of each row of ``positions`` (n, 3) [m], at once."""
+        x = np.asarray(positions, float) - self.center
+        along = x @ self.axis
+        across = np.sqrt(np.maximum(np.einsum("ij,ij->i", x, x) - along * along, 0.0))
+        return np.hypot(along, across - self.ring) - self.radius
+
     @property
     def max_distance(self) -> float:
         """The largest distance from ``center`` the bound allows [m]."""
