@@ -300,6 +300,22 @@ MUTATIONS = [
         ("tests/test_kinds.py",),
         "the kinds' table says an upright target fixes all six tip motions, not five",
     ),
+    Mutation(
+        "closed-form-wrist-turn-dropped",
+        "pinik/kernels/analytic.py",
+        "        q5, q4 = pairs[j, 0], -pairs[j, 1]",
+        "        q5, q4 = pairs[j, 0], pairs[j, 1]",
+        ("tests/test_closed_form.py",),
+        "a spherical wrist's joint 4 turns the wrong way",
+    ),
+    Mutation(
+        "closed-form-sweep-not-refined",
+        "pinik/ik/analytic.py",
+        "            if between.size == 0 or len(angles) > MAX_ANGLES:",
+        "            if True:",
+        ("tests/test_closed_form.py",),
+        "a seven-joint sweep keeps its first grid and misses the curves between",
+    ),
 ]
 
 
