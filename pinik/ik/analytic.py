@@ -296,48 +296,46 @@ def exact_answer(
 
     The same answer as packaging :func:`exact_search` (the solutions that reach,
     best first, pairwise ``distinct`` apart, as many as asked), without the
-    intermediate search result: a single closed-form solve is a few tens of
-    microseconds, and most of them went into those objects.
+    intermediate search result: the kernel returns its answers best first
+    (:func:`pinik.kernels.analytic.answers`), and the result is built from them.
 
     Returns:
         The answer, or None where the closed form does not apply or reaches
         nothing, or where several solutions are wanted and one is at a wrist
         singularity (it stands for a curve of them, which the search samples);
-        and the polished answers (search coordinates), start points for
-        the search that then finds the closest configuration (None: no closed form).
+        and the polished answers (search coordinates), start points for the
+        search that then finds the closest configuration (None: no closed form).
     """
     form = applies(problem, options)
     if form is None:
         return None, None
-    ends, cost, degenerate = form.ends(problem)
+    ends, f, degenerate = form.ends(problem)
     x = ends.x
-    if degenerate and options.several:
-        return None, x  # a family of solutions: the search samples it, from these answers
-    geodesic = problem.settings.metric is OrientationMetric.GEODESIC
-    f = cost if geodesic else problem.ended(ends).f
-    hits = np.flatnonzero(ends.converged)  # converged: within the local tolerances
-    if hits.size == 0:
-        return None, x
-    order = hits[ranked(f[hits], x[hits], problem.box)]
-    limit = options.max_solutions if options.several else 1
-    if limit is None:
-        limit = len(order)
-    robot, settings = problem.robot, problem.settings
-    if len(order) > 1 and limit > 1:
-        keep = distinct_rows(x[order], robot.periodic, float(settings.distinct), limit)
-        order = order[keep]
-    else:
-        order = order[:limit]
-    q = robot.q_from_theta(x[order])
+    if problem.settings.metric is not OrientationMetric.GEODESIC:
+        f = problem.ended(ends).f
+        order = ranked(f, x, problem.box)
+        x, f = x[order], f[order]
+        ends = kernels.LocalEnds(
+            x, ends.converged[order], ends.position_error[order], ends.orientation_error[order]
+        )
+    hits = int(np.count_nonzero(ends.converged))  # converged: within the local tolerances
+    if hits == 0 or (degenerate and options.several):
+        return None, x  # out of reach, or a family: the search goes on from these answers
+    robot = problem.robot
+    limit = 1 if not options.several else options.max_solutions or hits
+    keep = np.arange(min(hits, limit))
+    if hits > 1 and limit > 1:
+        keep = distinct_rows(x[:hits], robot.periodic, float(problem.settings.distinct), limit)
+    q = robot.q_from_theta(x[keep])
     angles = robot.angles(q)
-    perr, oerr = ends.position_error[order].tolist(), ends.orientation_error[order].tolist()
-    costs = f[order].tolist()
+    perr, oerr = ends.position_error[keep].tolist(), ends.orientation_error[keep].tolist()
+    costs = f[keep].tolist()
     solutions = tuple(
         Solution(q[i], perr[i], oerr[i], costs[i], True, angles=angles[i])
         for i in range(len(costs))
     )
     elapsed = time.perf_counter() - began
-    stats = SearchStats(0, 0, len(f), hits.size, ANSWERED_IN_CLOSED_FORM, elapsed, len(costs))
+    stats = SearchStats(0, 0, len(f), hits, ANSWERED_IN_CLOSED_FORM, elapsed, len(costs))
     result = IKResult(True, solutions[0], solutions, problem.target, stats, method=CLOSED_FORM)
     return result, x
 

@@ -16,6 +16,7 @@ import numpy as np
 from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, CLOSED_FORM, GLOBAL_SEARCH
 from pinik.ik.settings import Settings
 from pinik.ik.targets import Target
+from pinik.kernels.analytic import COST_RESOLUTION
 from pinik.model.robot import Robot
 from pinik.search.minimize import Minimum, SearchResult, SearchStats, distinct_rows
 
@@ -148,10 +149,6 @@ class IKResult:
             **({"failed_targets": list(self.failed_targets)} if self.failed_targets else {}),
             "stats": {**self.stats._asdict(), "estimated_minima": self.stats.estimated_minima},
         }
-
-
-COST_RESOLUTION = 1e-12
-"""Costs closer than this rank as equal: exact answers differ only by rounding."""
 
 
 def cost_rank(f: float) -> float:

@@ -50,6 +50,9 @@ MAX_SOLUTIONS = 8
 
 _EPS = 1e-12
 
+COST_RESOLUTION = 1e-12
+"""Costs closer than this rank as equal (``pinik.ik.result.COST_RESOLUTION``)."""
+
 SINGULAR = 1e-7
 """How near two axes must line up [rad] for an answer to count as singular."""
 
@@ -597,6 +600,8 @@ def polished(problem, rows, out, status, perr, oerr, cost):
         oerr: receives each kept row's orientation error [rad].
         cost: receives each kept row's objective ``perr + α · oerr`` (the
             objective of the geodesic metric; the Euler metric's is measured apart).
+
+    The kept rows come best first (:func:`_best_first`).
     """
     box = problem[2]
     alpha = problem[4][ALPHA]
@@ -611,7 +616,50 @@ def polished(problem, rows, out, status, perr, oerr, cost):
         status[count], perr[count], oerr[count] = st, pe, oe
         cost[count] = pe + alpha * oe
         count += 1
+    _best_first(out, status, perr, oerr, cost, count, box)
     return count
+
+
+@kernel
+def _rank(status, cost, middle, i):
+    """The sort key of answer i: reached first, then cost to 1e-12, then nearness to the middle."""
+    return (0 if status[i] == 1 else 1, np.round(cost[i] / COST_RESOLUTION), middle[i])
+
+
+@kernel
+def _best_first(out, status, perr, oerr, cost, n, box):
+    """Sort the first ``n`` answers in place: reached first, by cost, ties nearest the middle.
+
+    Costs count to :data:`COST_RESOLUTION` (exact answers differ by rounding);
+    the middle of the box is its centre for periodic joints, the middle of the
+    limits for the others. The order of pinik's results does not then hang on
+    rounding.
+    """
+    two_pi = 2.0 * np.pi
+    middle = np.empty(n)
+    for i in range(n):
+        d2 = 0.0
+        for j in range(out.shape[1]):
+            if box[j, BOX_PERIODIC] > 0.5:
+                d = out[i, j] - box[j, BOX_CENTER]
+                d = d - two_pi * np.floor((d + np.pi) / two_pi)
+            else:
+                d = out[i, j] - 0.5 * (box[j, BOX_LOWER] + box[j, BOX_UPPER])
+            d2 += d * d
+        middle[i] = d2
+    row = np.empty(out.shape[1])
+    for i in range(1, n):  # insertion sort: a handful of answers
+        j = i
+        while j > 0 and _rank(status, cost, middle, j) < _rank(status, cost, middle, j - 1):
+            row[:] = out[j]
+            out[j] = out[j - 1]
+            out[j - 1] = row
+            status[j], status[j - 1] = status[j - 1], status[j]
+            perr[j], perr[j - 1] = perr[j - 1], perr[j]
+            oerr[j], oerr[j - 1] = oerr[j - 1], oerr[j]
+            cost[j], cost[j - 1] = cost[j - 1], cost[j]
+            middle[j], middle[j - 1] = middle[j - 1], middle[j]
+            j -= 1
 
 
 @kernel
