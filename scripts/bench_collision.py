@@ -40,7 +40,9 @@ Methods on the same targets:
   in part 2), seed i.
 - rejection: what users do without ``world=``: ``pinik.solve`` with seeds i,
   i + 1000, ... until the answer passes the collision check above, at most 50
-  tries; its time includes the checks.
+  tries; its time includes the checks. It runs the global search
+  (``method="global search"``): a closed form gives the same answer for every
+  seed, so new seeds would not draw new answers.
 - pyroboplan: ``DifferentialIk`` with its collision model (same URDF, SRDF and
   obstacles), run by scripts/peers/pyroboplan_ik.py in pyroboplan's own
   environment; its answers are verified here like everyone else's.
@@ -264,7 +266,12 @@ def run_rejection(robot: pinik.Robot, poses: list[pin.SE3], checker: Checker) ->
         target, passed = _target(M), False
         for k in range(MAX_TRIES):
             res = pinik.solve(
-                robot, target, tolerance=TOL, orientation_tolerance=TOL, seed=i + 1000 * k
+                robot,
+                target,
+                tolerance=TOL,
+                orientation_tolerance=TOL,
+                seed=i + 1000 * k,
+                method="global search",
             )
             if res.reached and checker.free(checker.full_q(res.best.q)):
                 passed = True

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pinik.ik.result import IKResult, Solution
+from pinik.ik.result import IKResult, Solution, found_by
 from pinik.ik.targets import Target, as_target
 from pinik.model.robot import Robot
 from pinik.search.minimize import SearchStats
@@ -44,7 +44,14 @@ class ErrorResult:
 # (c,) codes into "status_names" (the IKResult status: without them it follows
 # "reached"), and, when targets raised, "error_rows" and "error_messages".
 STATS_COLUMNS = ("rounds", "samples", "local_searches", "successes", "elapsed", "solutions")
-FIRST_STOPS = ("first_solution", "max_local", "max_rounds", "closest_converged", "beyond_reach")
+FIRST_STOPS = (
+    "first_solution",
+    "max_local",
+    "max_rounds",
+    "closest_converged",
+    "beyond_reach",
+    "closed_form",
+)
 """The stop reasons of a first-solution search, in the order of their codes."""
 
 
@@ -292,7 +299,9 @@ class BatchResult(Sequence):
             int(st[5]),
         )
         status = self._status_names[self._status[i]]
-        return IKResult(reached, best, sols if reached else (), self._target(i), stats, status)
+        method = found_by(stats)
+        found = sols if reached else ()
+        return IKResult(reached, best, found, self._target(i), stats, status, method=method)
 
     def _target(self, i: int) -> Target:
         t = self.targets[i]

@@ -47,6 +47,7 @@ from pinik.core.checks import check_count, check_flag, check_seed
 from pinik.core.errors import InvalidArgumentError, PinikError
 from pinik.core.kinds import TargetKind
 from pinik.core.progress import Progress
+from pinik.ik.analytic import exact_rows
 from pinik.ik.local import ChainProblem, kernel_options, no_hints, polished, search_arguments
 from pinik.ik.options import CollisionOptions, SolveOptions, mode_options
 from pinik.ik.problems import check_target
@@ -66,14 +67,19 @@ __all__ = ["BatchResult", "ErrorResult", "solve_many"]
 
 
 # ------------------------------------------------------------ chunks (any process)
-def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings) -> dict:
+def first_chunk(
+    robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings, exact: bool = False
+) -> dict:
     """Compiled single-solution searches for the ``goals`` rows, packed (runs in any process).
 
-    Row i is ``solve(robot, target_i, seed=seeds[i])`` with ``settings``: the rows
-    beyond the robot's reach bound get :func:`solve`'s answer (its short search for
-    the closest configuration), the others one compiled search for all
-    (:func:`searched_chunk`).
+    Row i is ``solve(robot, target_i, seed=seeds[i])`` with ``settings``: with
+    ``exact`` (the robot's closed form answers poses), pose rows get their best
+    closed-form answer (:func:`exact_chunk`); the rows beyond the robot's reach
+    bound get :func:`solve`'s answer (its short search for the closest
+    configuration), the others one compiled search for all (:func:`searched_chunk`).
     """
+    if exact:
+        return exact_chunk(robot, goals, seeds, settings)
     bound = robot.chain.reach_bound
     positions = goals[:, layout.GOAL_POSITION : layout.GOAL_ROTATION]
     far = np.array([bound.beyond(p) > settings.tolerance for p in positions], dtype=bool)
@@ -103,6 +109,58 @@ def first_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
         out["stats"][i] = (*stats[:4], stats.elapsed, 0)
         out["stop"][i] = FIRST_STOPS.index(stats.stop_reason)
     return out
+
+
+def exact_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings) -> dict:
+    """:func:`first_chunk` with the closed form: pose rows it reaches from it, the rest searched.
+
+    Row i is still ``solve(robot, target_i, seed=seeds[i])``: its closed-form
+    answer (:func:`pinik.ik.analytic.exact_rows`, the kernel call ``solve`` makes),
+    or, where that reaches nothing (out of reach) or the row is no pose, the
+    search's (:func:`first_chunk` of those rows, or ``solve`` itself).
+    """
+    n = len(goals)
+    poses = goals[:, layout.GOAL_KIND] == TargetKind.POSE.value
+    start = time.perf_counter()
+    x, reached, perr, oerr, cost, answered, hits = exact_rows(robot, goals[poses], settings)
+    per_row = (time.perf_counter() - start) / max(int(poses.sum()), 1)
+    rest = np.ones(n, dtype=bool)
+    rest[np.flatnonzero(poses)[reached]] = False
+    out = first_chunk(robot, goals, seeds, settings) if rest.all() else _packed(robot, n)
+    if rest.any() and not rest.all():
+        part = first_chunk(robot, goals[rest], seeds[rest], settings)
+        for name in ("reached", "counts", "q", "numbers", "stats", "stop"):
+            out[name][rest] = part[name]
+    rows = np.flatnonzero(poses)[reached]
+    out["reached"][rows] = True
+    out["q"][rows] = robot.q_from_theta(x[reached])
+    out["numbers"][rows] = np.column_stack([perr, oerr, cost, np.zeros(len(x))])[reached]
+    stats = np.column_stack(
+        [
+            np.zeros(len(x)),
+            np.zeros(len(x)),
+            answered,
+            hits,
+            np.full(len(x), per_row),
+            np.ones(len(x)),
+        ]
+    )
+    out["stats"][rows] = stats[reached]
+    out["stop"][rows] = FIRST_STOPS.index("closed_form")
+    return out
+
+
+def _packed(robot: Robot, n: int) -> dict:
+    """Empty packed answers of ``n`` single solutions."""
+    return {
+        "reached": np.zeros(n, dtype=bool),
+        "counts": np.ones(n, dtype=np.int64),
+        "q": np.empty((n, robot.nq)),
+        "numbers": np.zeros((n, 4)),
+        "stats": np.zeros((n, len(STATS_COLUMNS))),
+        "stop": np.zeros(n, dtype=np.int16),
+        "stop_names": np.array(FIRST_STOPS),
+    }
 
 
 def searched_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings) -> dict:
@@ -181,7 +239,7 @@ def solve_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, options: dic
 
 
 def first_chunk_in_slot(
-    robot: Robot, spec: tuple, slot: int, m: int, seeds, settings: Settings
+    robot: Robot, spec: tuple, slot: int, m: int, seeds, settings: Settings, exact: bool = False
 ) -> int:
     """:func:`first_chunk` of the ``m`` goals in a shared slot, its answers written back there.
 
@@ -190,7 +248,7 @@ def first_chunk_in_slot(
     goals, out = slot_arrays(spec, slot)
     if isinstance(seeds, int):
         seeds = np.uint64(seeds) + np.arange(m, dtype=np.uint64)
-    packed = first_chunk(robot, goals[:m], seeds, settings)
+    packed = first_chunk(robot, goals[:m], seeds, settings, exact)
     for name, columns in _slot_columns(robot.nq).items():
         out[:m, columns] = packed[name].reshape(m, -1)
     return m
@@ -357,9 +415,6 @@ def _check_batch(robot, targets, options: dict, *, seed, workers, pool, client, 
         raise InvalidArgumentError("robot must be a pinik.Robot (from pinik.load_robot)")
     checked = check_solve_options(robot, options, "solve_many")
     given, goals, invalid = _goals(robot, targets)
-    poses = goals[:, kernels.layout.GOAL_KIND] == TargetKind.POSE.value
-    if checked.compiled and checked.closed_form and poses.any():
-        checked = replace(checked, compiled=False)  # poses: the closed form, target by target
     seed = check_seed(seed, generator=False, none=False)
     if seed + len(goals) > 2**64:
         raise InvalidArgumentError(f"seed + number of targets must stay below 2**64, got {seed}")
@@ -508,7 +563,7 @@ class _Run:
         seeds = (np.uint64(b.seed) + rows.astype(np.uint64)).astype(np.uint64)
         if not b.solve.compiled or b.solve.several:
             return k, solve_chunk, (b.goals[rows], seeds, dict(b.solve.options))
-        return k, first_chunk, (b.goals[rows], seeds, b.solve.settings)
+        return k, first_chunk, (b.goals[rows], seeds, b.solve.settings, b.solve.closed_form)
 
     def slot_job(self, k: int):
         """Chunk k's job with its goals in a shared slot (single solutions on a pool)."""
@@ -522,7 +577,8 @@ class _Run:
         contiguous = m == j - i
         goals[:m] = b.goals[i:j] if contiguous else b.goals[rows]
         seeds = b.seed + i if contiguous else (np.uint64(b.seed) + rows.astype(np.uint64))
-        return k, first_chunk_in_slot, (self.slots.spec, slot, m, seeds, b.solve.settings)
+        spec = self.slots.spec
+        return k, first_chunk_in_slot, (spec, slot, m, seeds, b.solve.settings, b.solve.closed_form)
 
     def accept_slot(self, k: int, m: int) -> None:
         """Chunk k's answers from its slot (then the slot is free)."""

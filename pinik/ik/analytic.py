@@ -31,6 +31,7 @@ from pinik.ik.collisionproblem import CollisionProblem
 from pinik.ik.local import ChainProblem, kernel_options
 from pinik.ik.options import ANSWERED_IN_CLOSED_FORM, CLOSED_FORM, GLOBAL_SEARCH, SolveOptions
 from pinik.ik.result import COST_RESOLUTION, IKResult, Solution
+from pinik.ik.settings import Settings
 from pinik.ik.targets import Target
 from pinik.kernels import box_array
 from pinik.kernels.analytic import (
@@ -43,7 +44,7 @@ from pinik.kernels.analytic import (
 )
 from pinik.model.families import KinematicFamily, Lines
 from pinik.model.robot import Robot
-from pinik.search.minimize import Minimum, SearchResult, SearchStats, distinct_rows
+from pinik.search.minimize import LocalRuns, Minimum, SearchResult, SearchStats, distinct_rows
 
 BOTH = "closed form + global search"
 """``IKResult.method`` where the global search went on from the closed form's answers.
@@ -271,7 +272,7 @@ def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult |
     start = time.perf_counter()
     ends, _, _ = form.ends(problem)
     if isinstance(problem, CollisionProblem):
-        runs = problem.local(ends.x, False)
+        runs = checked(problem, ends.x, options.several)
     else:
         runs = problem.ended(ends)
     success, f, info = runs.success.tolist(), runs.f.tolist(), runs.info
@@ -286,6 +287,24 @@ def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult |
     elapsed = time.perf_counter() - start
     return SearchResult(
         minima, 0, 0, len(f), sum(success), ANSWERED_IN_CLOSED_FORM, elapsed, closest
+    )
+
+
+def checked(problem: CollisionProblem, x: np.ndarray, every: bool) -> LocalRuns:
+    """The answers ``x`` (best first) checked for collisions: all, or up to the first free one."""
+    if every or len(x) < 2:
+        return problem.local(x, False)
+    runs = []
+    for i in range(len(x)):
+        runs.append(problem.local(x[i : i + 1], False))
+        if runs[-1].success[0]:
+            break
+    info = [r.info for r in runs if r.info is not None]
+    return LocalRuns(
+        np.vstack([r.x for r in runs]),
+        np.concatenate([r.f for r in runs]),
+        np.concatenate([r.success for r in runs]),
+        np.vstack(info) if info else None,
     )
 
 
@@ -338,6 +357,54 @@ def exact_answer(
     stats = SearchStats(0, 0, len(f), hits, ANSWERED_IN_CLOSED_FORM, elapsed, len(costs))
     result = IKResult(True, solutions[0], solutions, problem.target, stats, method=CLOSED_FORM)
     return result, x
+
+
+def exact_rows(robot: Robot, goals: np.ndarray, settings: Settings) -> tuple[np.ndarray, ...]:
+    """The best closed-form answer of each pose goal (rows of ``goals``) over the whole box.
+
+    Row i is what :func:`exact_answer` gives ``solve`` for that goal alone (the
+    same kernel call on the same arrays), for a batch of single solutions.
+
+    Returns:
+        ``x`` (m, dof) the best answers, their ``reached`` flags (False: the row
+        needs the search, out of reach or not a six-joint closed form), position
+        and orientation errors, costs, and how many answers each had and reached.
+    """
+    m, dof = len(goals), robot.dof
+    x, reached = np.zeros((m, dof)), np.zeros(m, dtype=bool)
+    perr, oerr, cost = np.zeros(m), np.zeros(m), np.zeros(m)
+    answered, hits = np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64)
+    form = closed_form_of(robot)
+    if form is None or form.family.held_joint is not None:
+        return x, reached, perr, oerr, cost, answered, hits
+    chain = robot.chain
+    opts = kernel_options(settings)
+    out = np.empty((MAX_SOLUTIONS, dof))
+    status = np.empty(MAX_SOLUTIONS, dtype=np.int64)
+    pe, oe, c = np.empty(MAX_SOLUTIONS), np.empty(MAX_SOLUTIONS), np.empty(MAX_SOLUTIONS)
+    degenerate = np.zeros(1, dtype=np.bool_)
+    for i in range(m):
+        goal = np.ascontiguousarray(goals[i])
+        n = answers(
+            chain.links,
+            chain.axes,
+            chain.box,
+            goal,
+            opts,
+            form.lines,
+            out,
+            status,
+            pe,
+            oe,
+            c,
+            degenerate,
+        )
+        answered[i] = n
+        hits[i] = int(np.count_nonzero(status[:n] == 1))
+        if n and status[0] == 1:
+            x[i], reached[i] = out[0], True
+            perr[i], oerr[i], cost[i] = pe[0], oe[0], c[0]
+    return x, reached, perr, oerr, cost, answered, hits
 
 
 def ranked(f: np.ndarray, x: np.ndarray, box: Box) -> np.ndarray:

@@ -248,8 +248,8 @@ def assemble(
     return IKResult(bool(solutions), best, tuple(solutions), target, stats, method=found_by(found))
 
 
-def found_by(found: SearchResult) -> str:
-    """How the minima of ``found`` were found: the ``method`` of their result."""
+def found_by(found: SearchResult | SearchStats) -> str:
+    """How the minima of ``found`` (or a result with these stats) were found: its ``method``."""
     return CLOSED_FORM if found.stop_reason == ANSWERED_IN_CLOSED_FORM else GLOBAL_SEARCH
 
 
