@@ -309,7 +309,7 @@ def checked(problem: CollisionProblem, x: np.ndarray, every: bool) -> LocalRuns:
 
 
 def exact_answer(
-    problem: ChainProblem, options: SolveOptions, began: float
+    problem: ChainProblem, options: SolveOptions, began: float, every: bool = False
 ) -> tuple[IKResult | None, np.ndarray | None]:
     """The closed form's answer of a chain problem without start configurations, made directly.
 
@@ -317,6 +317,9 @@ def exact_answer(
     best first, pairwise ``distinct`` apart, as many as asked), without the
     intermediate search result: the kernel returns its answers best first
     (:func:`pinik.kernels.analytic.answers`), and the result is built from them.
+
+    With ``every``, the answer holds every distinct solution whatever
+    ``options`` ask (a collision-checked single solve tries them in turn).
 
     Returns:
         The answer, or None where the closed form does not apply or reaches
@@ -341,7 +344,7 @@ def exact_answer(
     if hits == 0 or (degenerate and options.several):
         return None, x  # out of reach, or a family: the search goes on from these answers
     robot = problem.robot
-    limit = 1 if not options.several else options.max_solutions or hits
+    limit = hits if every else 1 if not options.several else options.max_solutions or hits
     keep = np.arange(min(hits, limit))
     if hits > 1 and limit > 1:
         keep = distinct_rows(x[:hits], robot.periodic, float(problem.settings.distinct), limit)

@@ -290,6 +290,10 @@ def run_free(
     search checks and repairs every end point, and an unreachable target gets
     the closest free configuration.
     """
+    if options.whole_search:
+        answer = first_exact_free(problem, options, began)
+        if answer is not None:
+            return problem.measured(answer, began)
     exact = closed_form(problem, options)
     method = GLOBAL_SEARCH
     if exact is not None and (reached(exact) or (problem.collided and not problem.redundant)):
@@ -357,6 +361,26 @@ def nearest_first(result: IKResult, problem: ChainProblem, options: SolveOptions
     order = np.argsort(problem.box.distance(thetas, reference), kind="stable")
     solutions = tuple(result.solutions[i] for i in order)
     return replace(result, best=solutions[0], solutions=solutions)
+
+
+def first_exact_free(
+    problem: CollisionProblem, options: SolveOptions, began: float
+) -> IKResult | None:
+    """The best closed-form solution that keeps the clearance, or None (none, or no closed form).
+
+    Each is checked once, best first, with the clearance measured as it is
+    checked (as :func:`first_free` checks the search's answers).
+    """
+    answer, _ = exact_answer(problem, options, began, every=True)
+    if answer is None:
+        return None
+    for solution in answer.solutions:
+        gap = problem.collisions.clearance(solution.q)
+        if gap >= problem.clearance:
+            best = replace(solution, clearance=gap)
+            stats = answer.stats._replace(elapsed=time.perf_counter() - began)
+            return IKResult(True, best, (best,), answer.target, stats, method=answer.method)
+    return None
 
 
 def first_free(
