@@ -85,6 +85,7 @@ class ClosedForm:
         self.tip0 = np.ascontiguousarray(lines.tip0)
         self.lines = (self.code, family.reversed, self.axes, self.points, self.tip0)
         """What :func:`pinik.kernels.analytic.answers` reads of the lines."""
+        self._options: dict[int, tuple[Settings, np.ndarray]] = {}
 
     def ends(self, problem: ChainProblem) -> tuple[kernels.LocalEnds, np.ndarray, bool]:
         """The answers of ``problem``'s pose target, turned into its box and polished there.
@@ -112,6 +113,38 @@ class ClosedForm:
             n = polished(arrays, rows, out, status, perr, oerr, cost)
         ends = kernels.LocalEnds(out[:n], status[:n] == 1, perr[:n], oerr[:n])
         return ends, cost[:n], bool(degenerate[0])
+
+    def best(self, problem: ChainProblem) -> tuple:
+        """The best answer of a six-joint ``problem`` alone, for a single solve.
+
+        Returns:
+            (x, position error, orientation error, cost, answers, reached,
+            degenerate), or, when the best answer does not reach the target,
+            (None, every polished answer, ...): start points for the search.
+        """
+        settings, box = problem.settings, problem.box_array
+        chain = problem.robot.chain
+        out = np.empty((MAX_SOLUTIONS, chain.dof))
+        status = np.empty(MAX_SOLUTIONS, dtype=np.int64)
+        perr, oerr, cost = np.empty(MAX_SOLUTIONS), np.empty(MAX_SOLUTIONS), np.empty(MAX_SOLUTIONS)
+        degenerate = np.zeros(1, dtype=np.bool_)
+        box = chain.box if box is None else box
+        arrays = (chain.links, chain.axes, box, problem.target.goal, self.options(settings))
+        n = answers(*arrays, self.lines, out, status, perr, oerr, cost, degenerate)
+        if n == 0 or status[0] != 1:
+            return None, out[:n], n
+        hits = int(np.count_nonzero(status[:n] == 1))
+        return out[0], float(perr[0]), float(oerr[0]), float(cost[0]), n, hits
+
+    def options(self, settings: Settings) -> np.ndarray:
+        """The kernels' options for ``settings`` (:func:`pinik.ik.local.kernel_options`), kept."""
+        kept = self._options.get(id(settings))
+        if kept is None or kept[0] is not settings:
+            kept = (settings, kernel_options(settings))
+            if len(self._options) > 16:
+                self._options.clear()
+            self._options[id(settings)] = kept
+        return kept[1]
 
     def sweep(self, goal: np.ndarray, box: Box, spacing: float) -> np.ndarray:
         """A seven-joint chain's exact answers, the held joint on a grid refined to ``spacing``.
@@ -308,6 +341,23 @@ def checked(problem: CollisionProblem, x: np.ndarray, every: bool) -> LocalRuns:
     )
 
 
+def single_answer(
+    problem: ChainProblem, form: ClosedForm, began: float
+) -> tuple[IKResult | None, np.ndarray | None]:
+    """:func:`exact_answer` of a single solve of a six-joint chain: its best answer alone."""
+    found = form.best(problem)
+    if found[0] is None:
+        return None, np.array(found[1])
+    x, perr, oerr, cost, n, hits = found
+    robot = problem.robot
+    q = robot.q_from_theta(x)
+    solution = Solution(q, perr, oerr, cost, True, angles=robot.angles(q))
+    elapsed = time.perf_counter() - began
+    stats = SearchStats(0, 0, n, hits, ANSWERED_IN_CLOSED_FORM, elapsed, 1)
+    result = IKResult(True, solution, (solution,), problem.target, stats, method=CLOSED_FORM)
+    return result, None
+
+
 def exact_answer(
     problem: ChainProblem, options: SolveOptions, began: float, every: bool = False
 ) -> tuple[IKResult | None, np.ndarray | None]:
@@ -331,9 +381,12 @@ def exact_answer(
     form = applies(problem, options)
     if form is None:
         return None, None
+    geodesic = problem.settings.metric is OrientationMetric.GEODESIC
+    if not options.several and not every and geodesic and form.family.held_joint is None:
+        return single_answer(problem, form, began)
     ends, f, degenerate = form.ends(problem)
     x = ends.x
-    if problem.settings.metric is not OrientationMetric.GEODESIC:
+    if not geodesic:
         f = problem.ended(ends).f
         order = ranked(f, x, problem.box)
         x, f = x[order], f[order]
