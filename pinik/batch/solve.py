@@ -85,16 +85,7 @@ def first_chunk(
     far = np.array([bound.beyond(p) > settings.tolerance for p in positions], dtype=bool)
     if not far.any():
         return searched_chunk(robot, goals, seeds, settings)
-    n = len(goals)
-    out = {
-        "reached": np.zeros(n, dtype=bool),
-        "counts": np.ones(n, dtype=np.int64),
-        "q": np.empty((n, robot.nq)),
-        "numbers": np.zeros((n, 4)),
-        "stats": np.zeros((n, len(STATS_COLUMNS))),
-        "stop": np.zeros(n, dtype=np.int16),
-        "stop_names": np.array(FIRST_STOPS),
-    }
+    out = _packed(robot, len(goals))
     near = ~far
     if near.any():
         part = searched_chunk(robot, goals[near], seeds[near], settings)
