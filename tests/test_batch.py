@@ -17,6 +17,7 @@ def _targets(robot, n, seed=0):
 
 def _same(a, b):
     assert a.reached == b.reached and len(a.solutions) == len(b.solutions)
+    assert a.best.reached == b.best.reached == a.reached
     assert np.array_equal(a.best.q, b.best.q)
     assert a.best.position_error == b.best.position_error
     for s, t in zip(a.solutions, b.solutions):

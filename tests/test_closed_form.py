@@ -7,21 +7,27 @@ against the global search here (a different method).
 
 from __future__ import annotations
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import pinik
 from pinik.core.box import Box
+from pinik.ik.analytic import exact_search
+from pinik.ik.options import SolveOptions
+from pinik.ik.problems import make_problem
 from pinik.kernels.analytic import (
     THREE_PARALLEL,
     WRIST_MEETING,
     WRIST_PARALLEL,
+    _into_box,
     sp1,
     sp2,
     sp3,
     sp4,
 )
+from pinik.kernels.layout import BOX_CENTER, BOX_LOWER, BOX_SIZE, BOX_UPPER
 from pinik.model.families import Lines
 
 PI = np.pi
@@ -251,6 +257,71 @@ def test_one_solution_is_the_best_and_start_picks_the_nearest(ur5):
     assert ur5.box.distance(ur5.theta_from_q(near.best.q), thetas[nearest]) < 1e-6
 
 
+def test_start_picks_the_nearest_free_answer_when_the_nearest_collides(ur5):
+    """An obstacle on the elbow of the answer nearest the start: the nearest free one comes."""
+    rng = np.random.default_rng(12)
+    geom = ur5.geometry("collision")
+    gdata, data = geom.createData(), ur5.model.createData()
+    elbow = ur5.model.getJointId("elbow_joint")
+    ball = coal.Sphere(0.06)
+
+    def touches(q, centre):
+        pin.updateGeometryPlacements(ur5.model, data, geom, gdata, q)
+        for i, g in enumerate(geom.geometryObjects):
+            if g.parentJoint == 0:
+                continue
+            Mg, result = gdata.oMg[i], coal.CollisionResult()
+            coal.collide(
+                g.geometry,
+                coal.Transform3s(Mg.rotation, Mg.translation),
+                ball,
+                coal.Transform3s(np.eye(3), centre),
+                coal.CollisionRequest(),
+                result,
+            )
+            if result.isCollision():
+                return True
+        return False
+
+    for _ in range(20):
+        M = ur5.fk(ur5.random_configuration(rng))
+        every = pinik.solve(ur5, M, all_solutions=True)
+        start = every.solutions[0].q
+        pin.forwardKinematics(ur5.model, data, start)
+        centre = data.oMi[elbow].translation.copy()  # in the model's frame
+        free = [s.q for s in every.solutions if not touches(s.q, centre)]
+        if touches(start, centre) and free:
+            break
+    else:
+        pytest.fail("no pose with a free answer beside the blocked one")
+    world = pinik.World()
+    world.add_sphere("ball", 0.06, ur5.base_placement.inverse() * pin.SE3(np.eye(3), centre))
+    near = pinik.solve(ur5, M, start=start, world=world, self_collision=False)
+    assert near.reached and near.method == "closed form"
+    assert not touches(near.best.q, centre)
+    gaps = [ur5.box.distance(ur5.theta_from_q(q), ur5.theta_from_q(start)) for q in free]
+    got = ur5.box.distance(ur5.theta_from_q(near.best.q), ur5.theta_from_q(start))
+    assert got <= min(gaps) + 1e-6
+
+
+def test_bounded_joints_take_the_turn_inside_their_limits():
+    """Whatever the angle's magnitude, a whole turn brings it inside, or none fits."""
+    rng = np.random.default_rng(13)
+    two_pi = 2 * PI
+    for _ in range(300):
+        low = rng.uniform(-2 * two_pi, two_pi)
+        high = low + rng.uniform(0.1, 1.5 * two_pi)
+        box = np.zeros((1, BOX_SIZE))
+        box[0, BOX_LOWER], box[0, BOX_UPPER], box[0, BOX_CENTER] = low, high, (low + high) / 2
+        angle = rng.uniform(-5 * two_pi, 5 * two_pi)
+        row = np.array([angle])
+        fits = any(low <= angle + two_pi * k <= high for k in range(-8, 9))
+        assert _into_box(row, box) == fits
+        if fits:
+            assert low <= row[0] <= high
+            assert abs(np.mod(row[0] - angle + PI, two_pi) - PI) < 1e-9
+
+
 def test_a_search_box_keeps_the_answers_inside(ur5):
     rng = np.random.default_rng(6)
     theta = ur5.theta_from_q(ur5.random_configuration(rng))
@@ -290,6 +361,30 @@ def test_method_is_checked_before_any_search(ur5):
 
 
 # ------------------------------------------------------------------- redundant arms
+def test_a_time_limit_cuts_the_seven_joint_sweep_and_says_so(panda):
+    """A limit far below one sweep's refinement: fewer samples, every one exact, marked."""
+    rng = np.random.default_rng(14)
+    M = panda.fk(panda.q_from_theta(rng.uniform(panda.lower, panda.upper)))
+    whole = pinik.solve(panda, M, all_solutions=True)
+    cut = pinik.solve(panda, M, all_solutions=True, time_limit=1e-6)
+    assert whole.stats.stop_reason == "closed_form"
+    assert cut.method == "closed form" and cut.stats.stop_reason == "time_limit"
+    assert cut.reached and 0 < len(cut) <= len(whole)
+    for s in cut.solutions:
+        perr, oerr = fk_errors(panda, s.q, M)
+        assert perr < 1e-6 and oerr < 1e-6
+
+
+def test_a_batch_asking_for_the_closed_form_is_checked_like_solve(ur5, paper_arm):
+    M = paper_arm.fk(paper_arm.neutral())
+    with pytest.raises(pinik.InvalidArgumentError, match="kinematic_family"):
+        pinik.solve_many(paper_arm, [M], method="closed form", progress=False)
+    targets = [ur5.fk(ur5.neutral()), pinik.Target.position(np.array([0.3, 0.2, 0.4]))]
+    batch = pinik.solve_many(ur5, targets, method="closed form", workers=1, progress=False)
+    assert batch[0].reached and batch[0].method == "closed form"
+    assert isinstance(batch[1], pinik.ErrorResult) and "pose target" in batch[1].message
+
+
 def test_a_seven_joint_arm_gets_its_curves_sampled_at_distinct(panda):
     rng = np.random.default_rng(8)
     u = pinik.PRESETS["precise"].distinct
@@ -354,3 +449,9 @@ def test_a_wrist_singularity_gets_its_family_sampled(ur5):
         assert perr < 1e-6 and oerr < 1e-6
     one = pinik.solve(ur5, M)
     assert one.reached and one.method == "closed form"
+    # its answers are not all there is: none free among them would not mean none is
+    problem = make_problem(ur5, M, SolveOptions.of())
+    assert not exact_search(problem, SolveOptions.of()).exhaustive
+    theta[4] = 0.4
+    regular = make_problem(ur5, ur5.fk(ur5.q_from_theta(theta)), SolveOptions.of())
+    assert exact_search(regular, SolveOptions.of()).exhaustive

@@ -49,7 +49,7 @@ from pinik.core.kinds import TargetKind
 from pinik.core.progress import Progress
 from pinik.ik.analytic import exact_rows
 from pinik.ik.local import ChainProblem, kernel_options, no_hints, polished, search_arguments
-from pinik.ik.options import CollisionOptions, SolveOptions, mode_options
+from pinik.ik.options import AUTO, GLOBAL_SEARCH, CollisionOptions, SolveOptions, mode_options
 from pinik.ik.problems import check_target
 from pinik.ik.result import IKResult
 from pinik.ik.settings import Settings
@@ -80,6 +80,13 @@ def first_chunk(
     """
     if exact:
         return exact_chunk(robot, goals, seeds, settings)
+    return _first_searched(robot, goals, seeds, settings, GLOBAL_SEARCH)
+
+
+def _first_searched(
+    robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Settings, method: str
+) -> dict:
+    """:func:`first_chunk` by search: rows beyond reach by ``solve(method=method)``."""
     bound = robot.chain.reach_bound
     positions = goals[:, layout.GOAL_POSITION : layout.GOAL_ROTATION]
     far = np.array([bound.beyond(p) > settings.tolerance for p in positions], dtype=bool)
@@ -93,10 +100,15 @@ def first_chunk(
             out[name][near] = part[name]
     targets = Targets(goals[far])
     for j, i in enumerate(np.flatnonzero(far).tolist()):
-        res = solve(robot, targets[j], seed=int(seeds[i]), preset=settings)
+        res = solve(robot, targets[j], seed=int(seeds[i]), preset=settings, method=method)
         best, stats = res.best, res.stats
         out["q"][i] = best.q
-        out["numbers"][i] = (best.position_error, best.orientation_error, best.cost, 0.0)
+        out["numbers"][i] = (
+            best.position_error,
+            best.orientation_error,
+            best.cost,
+            float(best.reached),
+        )
         out["stats"][i] = (*stats[:4], stats.elapsed, 0)
         out["stop"][i] = FIRST_STOPS.index(stats.stop_reason)
     return out
@@ -117,15 +129,18 @@ def exact_chunk(robot: Robot, goals: np.ndarray, seeds: np.ndarray, settings: Se
     per_row = (time.perf_counter() - start) / max(int(poses.sum()), 1)
     rest = np.ones(n, dtype=bool)
     rest[np.flatnonzero(poses)[reached]] = False
-    out = first_chunk(robot, goals, seeds, settings) if rest.all() else _packed(robot, n)
+    if rest.all():
+        out = _first_searched(robot, goals, seeds, settings, AUTO)
+    else:
+        out = _packed(robot, n)
     if rest.any() and not rest.all():
-        part = first_chunk(robot, goals[rest], seeds[rest], settings)
+        part = _first_searched(robot, goals[rest], seeds[rest], settings, AUTO)
         for name in ("reached", "counts", "q", "numbers", "stats", "stop"):
             out[name][rest] = part[name]
     rows = np.flatnonzero(poses)[reached]
     out["reached"][rows] = True
     out["q"][rows] = robot.q_from_theta(x[reached])
-    out["numbers"][rows] = np.column_stack([perr, oerr, cost, np.zeros(len(x))])[reached]
+    out["numbers"][rows] = np.column_stack([perr, oerr, cost, np.ones(len(x))])[reached]
     stats = np.column_stack(
         [
             np.zeros(len(x)),

@@ -42,6 +42,7 @@ from pinik.kernels.analytic import (
     sweep_7r,
     thin_branches,
 )
+from pinik.kernels.layout import GOAL_POSITION, GOAL_ROTATION
 from pinik.model.families import KinematicFamily, Lines
 from pinik.model.robot import Robot
 from pinik.search.minimize import LocalRuns, Minimum, SearchResult, SearchStats, distinct_rows
@@ -87,12 +88,20 @@ class ClosedForm:
         """What :func:`pinik.kernels.analytic.answers` reads of the lines."""
         self._options: dict[int, tuple[Settings, np.ndarray]] = {}
 
-    def ends(self, problem: ChainProblem) -> tuple[kernels.LocalEnds, np.ndarray, bool]:
+    def ends(
+        self, problem: ChainProblem, deadline: float | None = None
+    ) -> tuple[kernels.LocalEnds, np.ndarray, bool, bool]:
         """The answers of ``problem``'s pose target, turned into its box and polished there.
 
+        Args:
+            problem: a pose problem of the chain.
+            deadline: when a seven-joint sweep stops refining its grid
+                (``time.perf_counter()`` time; None: no limit).
+
         Returns:
-            Their local searches' ends, the geodesic objective at each, and whether
-            one is singular (a six-joint answer that stands for a family).
+            Their local searches' ends, the geodesic objective at each, whether
+            one is singular (a six-joint answer that stands for a family), and
+            whether the deadline cut a seven-joint sweep short.
         """
         robot, settings, box = problem.robot, problem.settings, problem.box_array
         chain = robot.chain
@@ -100,7 +109,9 @@ class ClosedForm:
         goal = problem.target.goal
         opts = kernel_options(settings)
         held = self.family.held_joint
-        rows = None if held is None else self.sweep(goal, problem.box, settings.distinct)
+        rows, cut = None, False
+        if held is not None:
+            rows, cut = self.sweep(goal, problem.box, settings.distinct, deadline)
         size = MAX_SOLUTIONS if rows is None else len(rows)
         out = np.empty((size, problem.box.dim))
         status = np.empty(size, dtype=np.int64)
@@ -112,15 +123,15 @@ class ClosedForm:
         else:
             n = polished(arrays, rows, out, status, perr, oerr, cost)
         ends = kernels.LocalEnds(out[:n], status[:n] == 1, perr[:n], oerr[:n])
-        return ends, cost[:n], bool(degenerate[0])
+        return ends, cost[:n], bool(degenerate[0]), cut
 
     def best(self, problem: ChainProblem) -> tuple:
         """The best answer of a six-joint ``problem`` alone, for a single solve.
 
         Returns:
-            (x, position error, orientation error, cost, answers, reached,
-            degenerate), or, when the best answer does not reach the target,
-            (None, every polished answer, ...): start points for the search.
+            (x, position error, orientation error, cost, answers, reaching
+            answers), or, when the best answer does not reach the target,
+            (None, every polished answer, answers): start points for the search.
         """
         settings, box = problem.settings, problem.box_array
         chain = problem.robot.chain
@@ -146,7 +157,9 @@ class ClosedForm:
             self._options[id(settings)] = kept
         return kept[1]
 
-    def sweep(self, goal: np.ndarray, box: Box, spacing: float) -> np.ndarray:
+    def sweep(
+        self, goal: np.ndarray, box: Box, spacing: float, deadline: float | None = None
+    ) -> tuple[np.ndarray, bool]:
         """A seven-joint chain's exact answers, the held joint on a grid refined to ``spacing``.
 
         The grid starts at ``spacing`` over the held joint's range (one turn at
@@ -156,25 +169,33 @@ class ClosedForm:
         other (its curve turns back in between, at a fold, where the held joint is
         a poor measure of the way along the curve). Each branch is then thinned
         to samples ``spacing`` apart (:func:`thinned`).
+
+        Returns:
+            The thinned rows, and whether ``deadline`` (a ``time.perf_counter()``
+            time) stopped the refinement while gaps remained.
         """
         held = self.family.held_joint
         assert held is not None
         pose = np.eye(4)
-        pose[:3, 3] = goal[1:4]
-        pose[:3, :3] = goal[4:13].reshape(3, 3)
+        pose[:3, 3] = goal[GOAL_POSITION:GOAL_ROTATION]
+        pose[:3, :3] = goal[GOAL_ROTATION : GOAL_ROTATION + 9].reshape(3, 3)
         low = box.center[held] - np.pi if box.periodic[held] else box.lower[held]
         high = min(box.upper[held], low + 2 * np.pi)
         angles = np.linspace(low, high, max(2, int(np.ceil((high - low) / spacing)) + 1))
         rows, exact = self._at(pose, angles, box)
+        cut = False
         for _ in range(REFINE):
             between = gaps(angles, rows, exact, spacing / SAMPLES_PER_SPACING)
             if between.size == 0 or len(angles) > MAX_ANGLES:
+                break
+            if deadline is not None and time.perf_counter() > deadline:
+                cut = True
                 break
             more, more_exact = self._at(pose, between, box)
             angles = np.concatenate([angles, between])
             rows = np.concatenate([rows, more])
             exact = np.concatenate([exact, more_exact])
-        return thinned(angles, rows, exact, spacing)
+        return thinned(angles, rows, exact, spacing), cut
 
     def _at(self, pose: np.ndarray, angles: np.ndarray, box: Box) -> tuple[np.ndarray, np.ndarray]:
         """The rows (len(angles), 8, 7) with the held joint at each angle, and which count.
@@ -290,22 +311,27 @@ def answering(problem: ChainProblem, options: SolveOptions) -> ClosedForm | None
     return form if whole and options.several and not checked else None
 
 
-def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult | None:
+def exact_search(
+    problem: ChainProblem, options: SolveOptions, began: float | None = None
+) -> SearchResult | None:
     """The closed-form answers of ``problem`` as a search result, or None where there is none.
 
     The minima are the answers, polished, inside the problem's box (for a
     collision-checked problem, checked and, on a redundant arm, repaired as the
     search's end points are); those that reach the target are marked
-    successful, and ``closest`` is the best of them all. ``stop_reason`` is
-    :data:`pinik.ik.options.ANSWERED_IN_CLOSED_FORM`.
+    successful, and ``closest`` is the best of them all. The result is
+    ``exhaustive`` for a six-joint chain without a singular answer. ``stop_reason`` is
+    :data:`pinik.ik.options.ANSWERED_IN_CLOSED_FORM`, or ``"time_limit"`` where
+    the time limit (counted from ``began``) cut a seven-joint sweep short.
     """
     form = applies(problem, options)
     if form is None:
         return None
     start = time.perf_counter()
-    ends, _, _ = form.ends(problem)
+    deadline = None if began is None else options.search_deadline(began)
+    ends, _, degenerate, cut = form.ends(problem, deadline)
     if isinstance(problem, CollisionProblem):
-        runs = checked(problem, ends.x, options.several)
+        runs = checked(problem, ends.x, options.several or options.start is not None)
     else:
         runs = problem.ended(ends)
     success, f, info = runs.success.tolist(), runs.f.tolist(), runs.info
@@ -318,9 +344,9 @@ def exact_search(problem: ChainProblem, options: SolveOptions) -> SearchResult |
         i = int(np.argmin(runs.f))
         closest = Minimum(runs.x[i], f[i], success[i], 1, info[i])
     elapsed = time.perf_counter() - start
-    return SearchResult(
-        minima, 0, 0, len(f), sum(success), ANSWERED_IN_CLOSED_FORM, elapsed, closest
-    )
+    stop = "time_limit" if cut else ANSWERED_IN_CLOSED_FORM
+    every = not degenerate and not cut and form.family.held_joint is None
+    return SearchResult(minima, 0, 0, len(f), sum(success), stop, elapsed, closest, every)
 
 
 def checked(problem: CollisionProblem, x: np.ndarray, every: bool) -> LocalRuns:
@@ -384,7 +410,7 @@ def exact_answer(
     geodesic = problem.settings.metric is OrientationMetric.GEODESIC
     if not options.several and not every and geodesic and form.family.held_joint is None:
         return single_answer(problem, form, began)
-    ends, f, degenerate = form.ends(problem)
+    ends, f, degenerate, cut = form.ends(problem, options.search_deadline(began))
     x = ends.x
     if not geodesic:
         f = problem.ended(ends).f
@@ -410,7 +436,8 @@ def exact_answer(
         for i in range(len(costs))
     )
     elapsed = time.perf_counter() - began
-    stats = SearchStats(0, 0, len(f), hits, ANSWERED_IN_CLOSED_FORM, elapsed, len(costs))
+    stop = "time_limit" if cut else ANSWERED_IN_CLOSED_FORM
+    stats = SearchStats(0, 0, len(f), hits, stop, elapsed, len(costs))
     result = IKResult(True, solutions[0], solutions, problem.target, stats, method=CLOSED_FORM)
     return result, x
 

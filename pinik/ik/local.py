@@ -425,8 +425,8 @@ def nearest_solution(
 
 
 POLISH_ROUNDS = 2
-"""Re-weighted local searches :func:`polished` runs at most (on ``scripts/bench_unreachable.py``'s
-targets the closest objectives drop by about 1 % with one, 1.5 % with two)."""
+"""Re-weighted local searches :func:`polished` runs at most on an unreachable target's closest
+configuration; each may only lower its objective (``scripts/bench_unreachable.py`` measures it)."""
 
 
 def polished(problem: ChainProblem, closest: Minimum) -> Minimum:

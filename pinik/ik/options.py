@@ -259,13 +259,15 @@ class SolveOptions:
         return None if self.time_limit is None else began + share * self.time_limit
 
 
+AUTO = "auto"
+"""``method=`` of the closed form where the chain has one, the global search elsewhere."""
 CLOSED_FORM = "closed form"
 """``method`` of an answer found in closed form (and the ``method=`` that asks for one)."""
 GLOBAL_SEARCH = "global search"
 """``method`` of an answer found by the global search (and the ``method=`` that asks for one)."""
 ANSWERED_IN_CLOSED_FORM = "closed_form"
 """``stats.stop_reason`` of an answer found in closed form: no search ran."""
-METHODS = ("auto", CLOSED_FORM, GLOBAL_SEARCH)
+METHODS = (AUTO, CLOSED_FORM, GLOBAL_SEARCH)
 """What ``solve(method=)`` accepts: ``"auto"`` is the closed form where the chain has one."""
 
 
@@ -297,13 +299,12 @@ def mode_options(
 STALL_REPEATS = 4
 """A solve's search without a success stops once its closest end point was found again this often.
 
-With ``SearchOptions.stall_after`` (12 local searches) and ``stall_tolerance`` (3 %):
-on 1000 random reachable poses per arm (UR5, Panda, Kinova, xArm7, the paper's arm)
-every pose the whole budget finds is still found, by the first-solution and the
-several-solutions searches (a success takes at most 68 local searches there, and
-the failed end points before it do not land on one closest minimum 4 times), while
-a target out of reach stops after a median of 12 to 16 local searches instead of
-about 280 (``scripts/bench_unreachable.py``)."""
+Together with ``SearchOptions.stall_after`` (at least 12 local searches) and
+``stall_tolerance`` (3 %), it tells a target out of reach (its local searches
+keep ending at one closest minimum) from a reachable one whose solution has not
+been found yet (failed end points scatter). ``scripts/bench_unreachable.py``
+measures both sides: the poses found and the local searches an unreachable
+target costs."""
 
 
 def search_options(settings: Settings, **changes) -> SearchOptions:

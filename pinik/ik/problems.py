@@ -158,7 +158,7 @@ def run(problem: ChainProblem, options: SolveOptions, began: float | None = None
         if answer is not None:
             return answer
     else:
-        exact = closed_form(problem, options)
+        exact = closed_form(problem, options, began)
         if exact is not None and reached(exact):
             return nearest_first(problem.package(exact, options, began), problem, options)
         starts = starts_of(exact)
@@ -294,9 +294,9 @@ def run_free(
         answer = first_exact_free(problem, options, began)
         if answer is not None:
             return problem.measured(answer, began)
-    exact = closed_form(problem, options)
+    exact = closed_form(problem, options, began)
     method = GLOBAL_SEARCH
-    if exact is not None and (reached(exact) or (problem.collided and not problem.redundant)):
+    if exact is not None and (reached(exact) or (problem.collided and exact.exhaustive)):
         found, hints = exact, None  # every solution: none free means none is
     else:
         if options.whole_search and exact is None:
@@ -322,18 +322,20 @@ def run_free(
     return problem.measured(result, began)
 
 
-def closed_form(problem: ChainProblem, options: SolveOptions) -> SearchResult | None:
+def closed_form(
+    problem: ChainProblem, options: SolveOptions, began: float | None = None
+) -> SearchResult | None:
     """The closed form's answers of ``problem`` (:func:`pinik.ik.analytic.exact_search`), or None.
 
     One solution wanted: the best (lowest objective), or with start
-    configurations the nearest the first one. With start configurations, the
-    answers come nearest the first start first, each periodic joint on the
-    turn nearest it.
+    configurations the successful one nearest the first start. With start
+    configurations, the successful answers come first, nearest the first start
+    first, each periodic joint on the turn nearest it.
 
     Raises:
         InvalidArgumentError: ``method="closed form"`` for a problem without one.
     """
-    found = exact_search(problem, options)
+    found = exact_search(problem, options, began)
     if found is None:
         return None
     if not found.minima:
@@ -348,7 +350,8 @@ def closed_form(problem: ChainProblem, options: SolveOptions) -> SearchResult | 
     box = None if problem.box_array is None else problem.box
     found = nearest_turns(robot, found, reference, box)
     near = problem.box.distance(np.array([m.x for m in found.minima]), reference)
-    order = [found.minima[i] for i in np.argsort(near, kind="stable")]
+    missed = np.array([not m.success for m in found.minima])
+    order = [found.minima[i] for i in np.lexsort((near, missed))]
     return replace(found, minima=order if options.several else order[:1])
 
 

@@ -29,7 +29,13 @@ import pinocchio as pin
 from pinik.core.box import Box
 from pinik.core.checks import check_box, check_options_alone
 from pinik.core.errors import InvalidArgumentError
-from pinik.ik.options import GLOBAL_SEARCH, NO_COLLISIONS, CollisionOptions, SolveOptions
+from pinik.ik.options import (
+    CLOSED_FORM,
+    GLOBAL_SEARCH,
+    NO_COLLISIONS,
+    CollisionOptions,
+    SolveOptions,
+)
 from pinik.ik.problems import check_start, make_problem, run
 from pinik.ik.result import IKResult
 from pinik.ik.settings import Settings
@@ -203,12 +209,14 @@ class CheckedOptions:
         settings: the solver settings they resolve to (preset and overrides).
         several: several solutions per target are wanted.
         max_solutions: the checked ``max_solutions`` (None: no cap).
-        compiled: nothing but settings and solution counts: the compiled batch
-            search gives the same answers as a :func:`solve` per target.
+        compiled: nothing but settings and solution counts (and no
+            ``method="closed form"``, which refuses targets one by one): the
+            compiled batch gives the same answers as a :func:`solve` per target.
         collision: what the solves keep clear of (checked).
         closed_form: pose targets are answered in closed form (the robot has one and
-            ``method`` is not ``"global search"``); a batch of them then runs
-            :func:`solve` per target, not the compiled batch search.
+            ``method`` is not ``"global search"``); a compiled batch then gives
+            each pose row the closed form's best answer in its chunk
+            (:func:`pinik.batch.solve.exact_chunk`) and searches the rest.
     """
 
     options: Mapping[str, Any]
@@ -248,11 +256,19 @@ def check_solve_options(robot: Robot, options: Mapping[str, Any], caller: str) -
         check_box(value.box, robot.lower, robot.upper, robot.continuous)
     if value.start is not None:
         check_start(robot, value.start)
+    family = robot.kinematic_family
+    if value.method == CLOSED_FORM and not family.closed_form:
+        raise InvalidArgumentError(
+            f"{caller}(method='closed form') needs a chain with a closed form; this robot's "
+            f"kinematic_family is {family}: use method='auto'"
+        )
     collisions = ("world", "self_collision", "clearance", "method")  # none change a search
     compiled = not value.collision.enabled and all(
         name in SETTINGS_OPTIONS or name in collisions or options[name] is None for name in options
     )
-    closed_form = value.method != GLOBAL_SEARCH and robot.kinematic_family.closed_form
+    # asked for by name, the closed form refuses targets it cannot answer: solve() per target
+    compiled = compiled and value.method != CLOSED_FORM
+    closed_form = value.method != GLOBAL_SEARCH and family.closed_form
     return CheckedOptions(
         dict(options),
         value.settings,

@@ -441,7 +441,9 @@ def solve_6r(family, axes, points, tip0, target, out, exact, singular):
         points: (6, 3) a point on each axis at zero [m].
         tip0: (4, 4) the tip's placement at zero.
         target: (4, 4) the target placement of the tip.
-        out: (:data:`MAX_SOLUTIONS`, 6) receives the joint angles [rad], in (−2π, 2π).
+        out: (:data:`MAX_SOLUTIONS`, 6) receives the joint angles [rad], each up to
+            whole turns (joint 4 of :data:`THREE_PARALLEL`, ``t − q2 − q3``, can
+            pass ±2π; :func:`polished` turns them into the box).
         exact: (:data:`MAX_SOLUTIONS`,) receives whether each row meets the target
             exactly; a False row is the least-squares answer of its branch (the
             target is out of reach there).
@@ -566,7 +568,8 @@ def _into_box(row, box):
     """Turn each joint of ``row`` (in place) by whole turns into ``box``; False if one cannot be.
 
     A periodic joint goes into the box's turn around its centre; a bounded one
-    takes the turn (−2π, 0 or +2π) inside its bounds.
+    keeps its angle if that is inside its bounds, else takes the lowest turn of
+    it above the lower bound (whatever the angle's magnitude).
     """
     two_pi = 2.0 * np.pi
     for j in range(row.shape[0]):
@@ -575,12 +578,12 @@ def _into_box(row, box):
             row[j] = c + np.mod(row[j] - c + np.pi, two_pi) - np.pi
             continue
         low, high = box[j, BOX_LOWER], box[j, BOX_UPPER]
-        for turn in (0.0, -two_pi, two_pi):
-            if low <= row[j] + turn <= high:
-                row[j] += turn
-                break
-        else:
+        if low <= row[j] <= high:
+            continue
+        turned = row[j] + two_pi * np.ceil((low - row[j]) / two_pi)
+        if turned > high:
             return False
+        row[j] = turned
     return True
 
 

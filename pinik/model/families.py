@@ -76,8 +76,8 @@ class Lines:
         """The chain read from the tip to the base, in the tip's frame at zero.
 
         Joint k of the reversed chain is joint n + 1 − k turned the other way:
-        its solutions are this chain's with the joints in reverse order and negated
-        (:meth:`KinematicFamily.joints_of`), for the inverse target.
+        its solutions are this chain's with the joints in reverse order and negated,
+        for the inverse target (the closed-form kernel maps them back).
         """
         inverse = np.linalg.inv(self.tip0)
         r, t = inverse[:3, :3], inverse[:3, 3]
@@ -112,8 +112,8 @@ class KinematicFamily:
         reversed: the closed form solves the chain read from the tip to the base.
         held_joint: for a seven-joint arm, the joint (0-based) swept over its range;
             each of its values leaves a six-joint chain of the family. None otherwise.
-        reason: for ``"general"``, why (e.g. "7 joints, none of which held leaves a
-            decomposable chain"); else the relations found.
+        reason: for ``"general"``, why (e.g. "a prismatic joint", "no decomposable
+            axes"); empty for a family with a closed form.
     """
 
     name: str
@@ -136,9 +136,6 @@ class KinematicFamily:
         return words
 
 
-GENERAL = KinematicFamily("general")
-
-
 def find_family(chain: Chain, tolerance: float = TOLERANCE) -> KinematicFamily:
     """The family of ``chain``'s geometry (:class:`KinematicFamily`).
 
@@ -149,7 +146,9 @@ def find_family(chain: Chain, tolerance: float = TOLERANCE) -> KinematicFamily:
     axes = chain.axes
     n = axes.shape[0]
     if n != chain.dof:
-        return KinematicFamily("general", reason="mimic joints")
+        return KinematicFamily(
+            "general", reason=f"{n} joint axes for {chain.dof} coordinates (mimic joints)"
+        )
     if np.any(axes[:, AXIS_PRISMATIC] > 0.5):
         return KinematicFamily("general", reason="a prismatic joint")
     if np.any(axes[:, AXIS_SCALING] != 1.0) or np.any(axes[:, AXIS_OFFSET] != 0.0):
@@ -172,7 +171,7 @@ def six_joint_family(lines: Lines, tolerance: float = TOLERANCE) -> KinematicFam
 
 
 def seven_joint_family(lines: Lines, tolerance: float = TOLERANCE) -> KinematicFamily:
-    """The family of a seven-joint chain with one joint held (the last that works).
+    """The family of a seven-joint chain with one joint held (the first that works).
 
     A joint qualifies when the six-joint chain left is of one family whatever
     the held joint's angle (checked at three angles). The outer joints are

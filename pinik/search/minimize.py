@@ -250,7 +250,9 @@ class SearchStats(NamedTuple):
             :class:`SearchOptions` ``stall_repeats``) or, from :func:`pinik.solve`,
             ``"beyond_reach"`` (the target lies beyond the robot's reach bound,
             :meth:`pinik.model.chain.Chain.reach_bound`: no search for a solution ran,
-            only a short one for the closest configuration).
+            only a short one for the closest configuration) or ``"closed_form"``
+            (the closed form answered, no search ran;
+            :data:`pinik.ik.options.ANSWERED_IN_CLOSED_FORM`).
         elapsed: wall-clock time [s].
         solutions: distinct successful minima found.
         compile_time: the part of ``elapsed`` spent compiling kernels [s]: 0 once
@@ -284,6 +286,9 @@ class SearchResult:
     stop_reason: str
     elapsed: float
     closest: Minimum | None = None
+    exhaustive: bool = False
+    """The minima are every solution there is (a closed form's answers, none of them
+    standing for a family of solutions): a search's never are."""
 
     @property
     def solutions(self) -> list[Minimum]:
