@@ -311,8 +311,16 @@ def test_path_status_and_clearances_against_plain_coal(capsule_arm):
     assert arm.nq == 4 and arm.dof == 2
     a = np.linspace(-0.6, 0.3, 5)
     points = 0.6 * np.column_stack([np.cos(a), np.sin(a), np.zeros(5)])
-    path = pinik.track(arm, points, seed=0, world=_world(), self_collision=False, k_best=2)
-    assert path.status == "reached" and path.statuses == ("reached",) * 5
+    coarse = pinik.track(arm, points, seed=0, world=_world(), self_collision=False, k_best=2)
+    # five points 0.225 rad apart: every step moves more than the default 7° per joint
+    moves = [np.abs(pin.difference(arm.model, a, b)).max() for a, b in zip(coarse.q, coarse.q[1:])]
+    assert coarse.status == "discontinuous" and coarse.statuses == ("reached",) * 5
+    assert [b.index for b in coarse.breaks] == [i + 1 for i, m in enumerate(moves) if m > 0.1222]
+    assert all(b.reason == "step" for b in coarse.breaks) and coarse.breaks
+    path = pinik.track(
+        arm, points, seed=0, world=_world(), self_collision=False, k_best=2, max_step=0.5
+    )
+    assert path.status == "reached" and path.statuses == ("reached",) * 5 and not path.breaks
     plain = [_plain_distances(arm, [_OBSTACLE], q) for q in path.q]
     assert np.allclose(path.clearances, plain, atol=1e-9)
     assert min(plain) > 0.0
@@ -338,7 +346,9 @@ def test_path_statuses_say_why_a_point_is_missed(capsule_arm):
     path = pinik.track(
         arm, [near, inside, far], seed=0, world=_world(), self_collision=False, k_best=2
     )
-    assert path.status == "not_reached"
+    assert path.status == "unreachable"  # a point beyond reach says most
+    said = {(b.index, b.reason) for b in path.breaks}
+    assert {(1, "only_in_collision"), (2, "out_of_reach")} <= said
     assert path.statuses == ("reached", "only_in_collision", "out_of_reach")
     assert not path.reached[1] and not path.reached[2]
     assert _plain_distances(arm, [_OBSTACLE], path.q[1]) >= 0.0  # the closest free one is kept

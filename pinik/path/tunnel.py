@@ -51,6 +51,7 @@ from pinik.core.checks import (
     check_time_limit,
 )
 from pinik.core.errors import InvalidArgumentError, InvalidPoseError
+from pinik.core.kinds import TargetKind
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem, nearest_solution
 from pinik.ik.options import CollisionOptions, SolveOptions
@@ -60,6 +61,15 @@ from pinik.ik.settings import Settings, resolve_settings
 from pinik.ik.targets import Target, Targets, as_target, is_numeric
 from pinik.ik.targetset import TargetSet
 from pinik.model.robot import Robot
+from pinik.path.ladder import (
+    OBJECTIVES,
+    ONLY_IN_COLLISION,
+    OUT_OF_REACH,
+    Ladder,
+    LadderPath,
+    PathBreak,
+    path_breaks,
+)
 
 if TYPE_CHECKING:
     from pinik.collision.world import World
@@ -71,7 +81,20 @@ NOT_SEARCHED = "time_limit"
 PATH_REACHED = "reached"
 """Status of a path whose every point was reached."""
 PATH_NOT_REACHED = "not_reached"
-"""Status of a path with a point missed (:attr:`PathResult.statuses` says why)."""
+"""Status of a path with a point missed for another reason than the two below (a motion in
+collision, the time limit): :attr:`PathResult.statuses` says which."""
+PATH_UNREACHABLE = "unreachable"
+"""Status of a path with a point no configuration reaches."""
+PATH_ONLY_IN_COLLISION = "only_in_collision"
+"""Status of a path with a point reached only by configurations in collision."""
+PATH_DISCONTINUOUS = "discontinuous"
+"""Status of a path that reaches every point but moves a joint more than ``max_step`` in a
+step (:attr:`PathResult.breaks` says where and why)."""
+LADDERS = ("auto", "always", "never")
+"""``track(ladder=)``: the ladder where it is the faster way (falling back on the tunnel where it
+breaks, and the other way round), always the ladder, or only the tunnel."""
+DEFAULT_MAX_STEP = math.radians(7.0)
+"""``track(max_step=)``'s default: 7° per joint per step (CppFlow's criterion)."""
 
 
 @dataclass(frozen=True)
@@ -143,6 +166,11 @@ class PathResult:
         clearances: with collision checking, each configuration's clearance (n,):
             its smallest signed distance to the world and itself [m] (inf where no
             pair is checked); None without.
+        breaks: where the path breaks and why (:class:`pinik.path.ladder.PathBreak`):
+            each missed point, and each step that moves a joint more than ``max_step``.
+        max_step: the largest joint move per step the path was asked to keep [rad or m].
+        method: ``"tunnel"`` or ``"ladder"``: which search made the path.
+        rungs: for the ladder, how many configurations each point's rung held (n,).
     """
 
     q: np.ndarray
@@ -161,6 +189,10 @@ class PathResult:
     angles: np.ndarray | None = field(default=None, repr=False)
     statuses: tuple[str, ...] = ()
     clearances: np.ndarray | None = field(default=None, repr=False)
+    breaks: tuple[PathBreak, ...] = ()
+    max_step: float = DEFAULT_MAX_STEP
+    method: str = "tunnel"
+    rungs: np.ndarray | None = field(default=None, repr=False)
 
     @classmethod
     def of_run(cls, run: PathCandidate, **extra) -> PathResult:
@@ -188,11 +220,26 @@ class PathResult:
 
     @property
     def status(self) -> str:
-        """:data:`PATH_REACHED` (``"reached"``: every point) or :data:`PATH_NOT_REACHED`.
+        """The path in a word.
 
-        ``statuses`` says why each missed point was missed.
+        ``"reached"``: every point, no step above ``max_step``;
+        ``"unreachable"``: a point no configuration reaches;
+        ``"only_in_collision"``: a point reached only in collision;
+        ``"not_reached"``: a point missed otherwise (a motion in collision, the
+        time limit); ``"discontinuous"``: every point reached, with a larger step.
+        ``statuses`` says why each missed point was missed; ``breaks`` where the
+        path breaks.
         """
-        return PATH_REACHED if self.all_reached else PATH_NOT_REACHED
+        said = set(self.statuses)
+        if OUT_OF_REACH in said:
+            return PATH_UNREACHABLE
+        if ONLY_IN_COLLISION in said:
+            return PATH_ONLY_IN_COLLISION
+        if not self.all_reached:
+            return PATH_NOT_REACHED
+        if self.breaks or self.max_joint_step > self.max_step:
+            return PATH_DISCONTINUOUS
+        return PATH_REACHED
 
     @property
     def step_sizes(self) -> np.ndarray:
@@ -233,6 +280,9 @@ class PathResult:
             "start_index": self.start_index,
             "elapsed": self.elapsed,
             "stop_reason": self.stop_reason,
+            "method": self.method,
+            "max_step": self.max_step,
+            "breaks": [b.to_dict() for b in self.breaks],
         }
         if self.clearances is not None:
             out["clearances"] = [json_distance(c) for c in self.clearances.tolist()]
@@ -632,6 +682,10 @@ class TrackOptions:
         collision: what the path keeps clear of (:class:`pinik.CollisionOptions`).
         motion_step: with collisions, the joint step [rad or m] at which the motion
             between path points is checked.
+        max_step: the largest joint move per step of a continuous path [rad or m].
+        ladder: ``"auto"``, ``"always"`` or ``"never"`` (see :func:`pinik.track`).
+        objective: what the ladder minimises after its breaks: ``"length"`` or
+            ``"largest_step"``.
         settings: the solver settings the preset and overrides resolve to (read only).
         params: the tunnel parameters (read only).
         collisions: the path's collision checks, None without any (read only).
@@ -653,6 +707,9 @@ class TrackOptions:
     m: float | None = None
     collision: CollisionOptions = field(default_factory=CollisionOptions)
     motion_step: float = 0.05
+    max_step: float = DEFAULT_MAX_STEP
+    ladder: str = "auto"
+    objective: str = "length"
     settings: Settings = field(init=False, repr=False, compare=False)
     params: TunnelParameters = field(init=False, repr=False, compare=False)
     collisions: PathCollisions | None = field(init=False, repr=False, compare=False)
@@ -660,6 +717,15 @@ class TrackOptions:
     def __post_init__(self) -> None:
         fields = self.__dict__
         fields["k_best"] = check_count(self.k_best, "k_best")
+        fields["max_step"] = check_number(self.max_step, "max_step")
+        if self.ladder not in LADDERS:
+            raise InvalidArgumentError(
+                f"ladder must be one of {list(LADDERS)}, got {self.ladder!r}"
+            )
+        if self.objective not in OBJECTIVES:
+            raise InvalidArgumentError(
+                f"objective must be one of {list(OBJECTIVES)}, got {self.objective!r}"
+            )
         fields["time_limit"] = check_time_limit(self.time_limit)
         fields["seed"] = check_seed(self.seed)
         fields["settings"] = resolve_settings(
@@ -792,9 +858,21 @@ def track(
     self_collision: bool | None = None,
     clearance: float = 0.0,
     motion_step: float = 0.05,
+    max_step: float = DEFAULT_MAX_STEP,
+    ladder: str = "auto",
+    objective: str = "length",
     options: TrackOptions | None = None,
 ) -> PathResult:
-    """Track a path of targets with smooth joint motion (adaptive tunneling).
+    """Track a path of targets with smooth joint motion: a ladder of solutions, or the tunnel.
+
+    Two searches make paths. The *tunnel* (adaptive tunneling, the paper's
+    method) keeps each configuration in a box around the previous one. The
+    *ladder* (:mod:`pinik.path.ladder`) holds, for every point, configurations of
+    every branch (every solution at anchor points, continued along the path),
+    and picks by dynamic programming the path with the fewest breaks, then the
+    shortest. A path is continuous when no joint moves more than ``max_step`` in
+    a step; where none is, ``status`` is ``"discontinuous"`` and ``breaks`` says
+    where and why (never a silent jump).
 
     Args:
         robot: the chain (or a tree robot, for target sets).
@@ -825,6 +903,16 @@ def track(
         clearance: distance every configuration keeps from obstacles and itself [m].
         motion_step: with collision checking, the motion between path points is
             checked at configurations at most this far apart [rad or m].
+        max_step: the largest joint move per step of a continuous path [rad or m]
+            (default 7°: CppFlow's criterion). Points must lie close enough for
+            it: a path of a few far-apart points moves more than that per step.
+        ladder: ``"auto"`` (default): the ladder first where it is the faster
+            search (with a world, or for a six-joint arm's poses in closed form),
+            else the tunnel; the other one runs when the first breaks, and the
+            path with fewer breaks (then the shorter) is kept. ``"always"``: the
+            ladder alone; ``"never"``: the tunnel alone. Target sets are tunneled.
+        objective: what the ladder's path minimises after its breaks: the total
+            joint motion (``"length"``) or the largest step (``"largest_step"``).
         options: all of the above as one :class:`TrackOptions` value, instead of
             the keywords (give one or the other).
 
@@ -833,6 +921,9 @@ def track(
         joint space (free of collisions, and by a free motion, when they are
         checked) is marked unreached and the path goes on from the closest
         configuration.
+
+    Raises:
+        InvalidArgumentError: ``ladder="always"`` for target sets, or a bad value.
     """
     began = time.perf_counter()
     if not isinstance(robot, Robot):
@@ -853,18 +944,78 @@ def track(
         self_collision=self_collision,
         clearance=clearance,
         motion_step=motion_step,
+        max_step=max_step,
+        ladder=ladder,
+        objective=objective,
     )
     return _track(robot, targets, _track_options(options, keywords), began)
 
 
 def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> PathResult:
-    """:func:`track`'s work once its options are checked: starts, tunnels, the best path."""
+    """:func:`track`'s work once its options are checked: the ladder, the tunnel, or both."""
     collisions = opts.collisions
     if collisions is not None:  # the robot has collision geometry? (refused here if not)
         collision_model(robot, collisions.world, collisions.self_collision)
+    sets = isinstance(targets[0], TargetSet)
+    if sets and opts.ladder == "always":
+        raise InvalidArgumentError(
+            "ladder='always' takes targets of the tip, not target sets; use ladder='auto'"
+        )
     deadline = None if opts.time_limit is None else began + opts.time_limit
+    first = "tunnel" if sets or opts.ladder == "never" else "ladder"
+    if opts.ladder == "auto" and not sets and not _ladder_first(robot, targets, collisions):
+        first = "tunnel"
+    result = (
+        _laddered(robot, targets, opts, began, deadline)
+        if first == "ladder"
+        else (_tunneled(robot, targets, opts, began, deadline))
+    )
+    late = deadline is not None and time.perf_counter() > deadline
+    if opts.ladder != "auto" or sets or not result.breaks or late:
+        return result
+    other = (
+        _tunneled(robot, targets, opts, began, deadline)
+        if first == "ladder"
+        else _laddered(robot, targets, opts, began, deadline)
+    )
+    better, worse = (other, result) if _path_key(other) < _path_key(result) else (result, other)
+    return replace(
+        better,
+        others=(*better.others, replace(worse, others=())),
+        elapsed=time.perf_counter() - began,
+    )
+
+
+def _ladder_first(robot: Robot, targets: list, collisions: PathCollisions | None) -> bool:
+    """Whether the ladder is the faster first search.
+
+    It is with a world, and for poses a six-joint closed form answers (whole
+    solution sets in microseconds).
+    """
+    if collisions is not None and collisions.world is not None:
+        return True
+    family = robot.kinematic_family
+    return (
+        family.closed_form
+        and family.held_joint is None
+        and all(t.kind is TargetKind.POSE and t.frame is None for t in targets)
+    )
+
+
+def _path_key(path: PathResult) -> tuple[int, float]:
+    """Ranking of two paths of the same targets, smaller is better: breaks, then length."""
+    length = float(np.linalg.norm(path.joint_steps, axis=1).sum()) if path.joint_steps.size else 0.0
+    return len(path.breaks), length
+
+
+def _tunneled(
+    robot: Robot, targets: list, opts: TrackOptions, began: float, deadline: float | None
+) -> PathResult:
+    """The tunnel's path: starts, a tunnel from each, the best one."""
+    collisions = opts.collisions
     stream = Stream(opts.seed)
     settings, params = opts.settings, opts.params
+    left = None if deadline is None else max(deadline - time.perf_counter(), 1e-3)
     starts = _starts(
         robot,
         targets[0],
@@ -873,24 +1024,72 @@ def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> Pat
         settings,
         params,
         stream,
-        opts.time_limit,
+        left,
         collisions,
     )
     best, summaries, complete = _best_run(
         robot, targets, starts, settings, params, stream, deadline, collisions
     )
     others = tuple(PathResult.of_run(run) for run in complete if run is not best)
-    clearances = None
-    if collisions is not None:
-        model = collision_model(robot, collisions.world, collisions.self_collision)
-        clearances = np.array([model.clearance(q) for q in best.q])
     return PathResult.of_run(
         best,
         candidates=summaries,
         elapsed=time.perf_counter() - began,
         others=others,
-        clearances=clearances,
+        clearances=_clearances(robot, best.q, collisions),
+        breaks=path_breaks(robot, best.statuses, best.joint_steps, opts.max_step),
+        max_step=opts.max_step,
     )
+
+
+def _laddered(
+    robot: Robot, targets: list, opts: TrackOptions, began: float, deadline: float | None
+) -> PathResult:
+    """The ladder's path (:class:`pinik.path.ladder.Ladder`) as a :class:`PathResult`."""
+    collisions = opts.collisions
+    ladder = Ladder(
+        robot,
+        targets,
+        opts.settings,
+        CollisionOptions() if collisions is None else collisions.options(),
+        opts.motion_step,
+        opts.max_step,
+        opts.objective,
+        seed=opts.seed,
+        deadline=deadline,
+        start=opts.start,
+    )
+    found: LadderPath = ladder.path()
+    q = robot.q_from_theta(found.theta)
+    return PathResult(
+        q=q,
+        reached=found.reached,
+        position_errors=found.position_errors,
+        orientation_errors=found.orientation_errors,
+        joint_steps=_steps(robot, q),
+        box_sizes=np.zeros((len(q), robot.dof)),
+        attempts=np.ones(len(q), dtype=int),
+        start_index=0,
+        elapsed=time.perf_counter() - began,
+        stop_reason=found.stop_reason,
+        angles=robot.angles(q),
+        statuses=found.statuses,
+        clearances=_clearances(robot, q, collisions),
+        breaks=found.breaks,
+        max_step=opts.max_step,
+        method="ladder",
+        rungs=found.rungs,
+    )
+
+
+def _clearances(
+    robot: Robot, q: np.ndarray, collisions: PathCollisions | None
+) -> np.ndarray | None:
+    """Each configuration's clearance with collision checking, else None."""
+    if collisions is None:
+        return None
+    model = collision_model(robot, collisions.world, collisions.self_collision)
+    return np.array([model.clearance(qi) for qi in q])
 
 
 _TRACK_DEFAULTS = {

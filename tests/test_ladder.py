@@ -1,0 +1,172 @@
+"""track's ladder: continuous paths, the shortest, honest breaks, and obstacles re-checked by coal.
+
+Poses are checked with plain Pinocchio forward kinematics, steps with
+``pinocchio.difference``, and collisions with ``coal`` on the robot's own
+collision geometry placed by ``pinocchio.updateGeometryPlacements``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pinik
+
+DOWN = pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0)
+SEVEN_DEGREES = math.radians(7.0)
+
+
+def circle(n, centre=(0.4, 0.0, 0.3), radius=0.1):
+    a = np.linspace(0, 2 * np.pi, n)
+    c = np.asarray(centre)
+    return [c + radius * np.array([np.cos(t), np.sin(t), 0.0]) for t in a]
+
+
+def poses(points):
+    return [pinik.Target.pose(pin.SE3(DOWN, p)) for p in points]
+
+
+def tip_errors(robot, q, target):
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    F = data.oMf[robot.model.getFrameId(robot.tip)]
+    M = pin.SE3(target.rotation_goal, target.position_goal)  # the pose asked for
+    return np.linalg.norm(F.translation - M.translation), np.linalg.norm(
+        pin.log3(F.rotation.T @ M.rotation)
+    )
+
+
+def moves(robot, q):
+    return np.array([np.abs(pin.difference(robot.model, a, b)).max() for a, b in zip(q, q[1:])])
+
+
+def length(robot, q):
+    return float(sum(np.linalg.norm(pin.difference(robot.model, a, b)) for a, b in zip(q, q[1:])))
+
+
+def test_a_ladder_path_reaches_every_point_in_small_steps_and_is_no_longer_than_the_tunnel(ur5):
+    targets = poses(circle(120))
+    path = pinik.track(ur5, targets, ladder="always", seed=0)
+    assert path.method == "ladder" and path.status == "reached" and not path.breaks
+    for q, t in zip(path.q, targets):
+        perr, oerr = tip_errors(ur5, q, t)
+        assert perr < 1e-6 and oerr < 1e-6
+    assert moves(ur5, path.q).max() <= SEVEN_DEGREES
+    tunnel = pinik.track(ur5, targets, ladder="never", seed=0)
+    assert tunnel.method == "tunnel" and tunnel.status == "reached"
+    # every configuration of a six-joint arm's tunnel is one of the ladder's rungs
+    assert length(ur5, path.q) <= length(ur5, tunnel.q) * (1 + 1e-6)
+
+
+def test_the_largest_step_objective_makes_no_larger_steps(ur5):
+    targets = poses(circle(80, radius=0.12))
+    shortest = pinik.track(ur5, targets, ladder="always", seed=0)
+    smooth = pinik.track(ur5, targets, ladder="always", objective="largest_step", seed=0)
+    assert smooth.status == shortest.status == "reached"
+    assert moves(ur5, smooth.q).max() <= moves(ur5, shortest.q).max() + 1e-9
+    assert length(ur5, shortest.q) <= length(ur5, smooth.q) + 1e-9
+
+
+def test_a_point_beyond_reach_breaks_the_path_there_and_nowhere_else(ur5):
+    points = circle(60)
+    points[30] = np.array([1.5, 0.0, 0.3])  # beyond the UR5's reach
+    path = pinik.track(ur5, poses(points), ladder="always", seed=0)
+    assert path.status == "unreachable"
+    assert path.statuses[30] == "out_of_reach" and not path.reached[30]
+    assert sum(path.reached) == 59
+    assert [(b.index, b.reason) for b in path.breaks if b.reason == "out_of_reach"] == [
+        (30, "out_of_reach")
+    ]
+    perr, _ = tip_errors(ur5, path.q[30], poses(points)[30])
+    assert perr > 0.3
+
+
+def test_a_jump_the_path_cannot_avoid_is_a_break_with_its_index(ur5):
+    first = circle(30, centre=(0.4, 0.0, 0.3), radius=0.05)
+    second = circle(30, centre=(-0.3, 0.3, 0.4), radius=0.05)  # far away: a jump between
+    path = pinik.track(ur5, poses(first + second), ladder="always", seed=0)
+    assert path.status == "discontinuous" and path.all_reached
+    steps = moves(ur5, path.q)
+    big = [i + 1 for i, m in enumerate(steps) if m > SEVEN_DEGREES]
+    assert big == [30]
+    assert [b.index for b in path.breaks] == [30] and path.breaks[0].reason == "step"
+    assert "joint" in path.breaks[0].detail
+    assert path.to_dict()["breaks"][0]["index"] == 30
+
+
+class CoalWorld:
+    """Does any moving collision shape of the robot touch a box at q (coal directly)?"""
+
+    def __init__(self, robot, boxes):
+        self.robot = robot
+        self.geom = robot.geometry("collision")
+        self.gdata, self.data = self.geom.createData(), robot.model.createData()
+        base = robot.base_placement
+        self.boxes = [
+            (coal.Box(*size), base * pin.SE3(np.eye(3), np.asarray(c))) for size, c in boxes
+        ]
+
+    def collides(self, q):
+        pin.updateGeometryPlacements(self.robot.model, self.data, self.geom, self.gdata, q)
+        for i, g in enumerate(self.geom.geometryObjects):
+            if g.parentJoint == 0:
+                continue
+            Mg = self.gdata.oMg[i]
+            for box, Mb in self.boxes:
+                result = coal.CollisionResult()
+                coal.collide(
+                    g.geometry,
+                    coal.Transform3s(Mg.rotation, Mg.translation),
+                    box,
+                    coal.Transform3s(Mb.rotation, Mb.translation),
+                    coal.CollisionRequest(),
+                    result,
+                )
+                if result.isCollision():
+                    return True
+        return False
+
+
+def test_a_panda_path_past_blocks_is_free_by_coal_at_and_between_points(panda):
+    boxes = [((0.25, 0.4, 0.5), (0.325, 0.32, 0.8)), ((0.25, 0.4, 0.5), (0.675, -0.32, 0.8))]
+    world = pinik.World()
+    for k, (size, centre) in enumerate(boxes):
+        world.add_box(f"block{k}", size, (centre, [0.0, 0.0, 0.0]))
+    x = np.linspace(0.35, 0.6, 60)
+    targets = poses(np.column_stack([x, np.zeros_like(x), np.full_like(x, 0.3)]))
+    path = pinik.track(panda, targets, world=world, self_collision=False, seed=0)
+    assert path.method == "ladder" and path.status == "reached"
+    check = CoalWorld(panda, boxes)
+    for q, t in zip(path.q, targets):
+        perr, oerr = tip_errors(panda, q, t)
+        assert perr < 1e-6 and oerr < 1e-6
+        assert not check.collides(q)
+    for a, b in zip(path.q, path.q[1:]):
+        for s in np.linspace(0, 1, 6):
+            assert not check.collides(pin.interpolate(panda.model, a, b, s))
+    assert moves(panda, path.q).max() <= SEVEN_DEGREES
+
+
+def test_a_time_limit_ends_the_ladder_and_says_so(panda):
+    targets = poses(circle(200))
+    path = pinik.track(panda, targets, ladder="always", time_limit=1e-3, seed=0)
+    assert path.stop_reason == "time_limit" and "time_limit" in path.statuses
+    assert path.status == "not_reached"
+    assert any(b.reason == "time_limit" for b in path.breaks)
+
+
+@pytest.mark.parametrize(
+    "keywords, words",
+    [
+        ({"ladder": "sometimes"}, "ladder must be one of"),
+        ({"objective": "fastest"}, "objective must be one of"),
+        ({"max_step": -1.0}, "max_step"),
+    ],
+)
+def test_bad_ladder_options_are_refused_before_any_search(ur5, keywords, words):
+    with pytest.raises(pinik.InvalidArgumentError, match=words):
+        pinik.track(ur5, poses(circle(5)), **keywords)
