@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import pinik
@@ -239,6 +240,43 @@ def test_track_points_file_and_errors(capsys, tmp_path):
     assert code == 2 and "(n, 3)" in err
     code, _, err = run(capsys, "track", "ur5", "--dataset", "III")
     assert code == 2 and "unknown data set" in err
+
+
+def test_track_ladder_options_and_breaks(capsys, tmp_path):
+    robot = pinik.load_robot("ur5", tip="tool0")
+    pts = np.linspace([0.35, -0.2, 0.3], [0.45, 0.2, 0.3], 12)
+    path = tmp_path / "p.csv"
+    np.savetxt(path, pts, delimiter=",")
+    argv = ["track", "ur5", "--points", str(path)]  # upright: the tool z axis down
+    code, out, err = run(capsys, *argv, "--ladder", "always", "--max-step", "0.02", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["method"] == "ladder" and data["max_step"] == 0.02 and all(data["reached"])
+    q = np.array(data["q"])
+    big = [
+        i + 1
+        for i in range(len(q) - 1)
+        if np.abs(pin.difference(robot.model, q[i], q[i + 1])).max() > 0.02
+    ]
+    assert big and [b["index"] for b in data["breaks"]] == big
+    assert data["status"] == "discontinuous"
+    code, out, err = run(capsys, *argv, "--ladder", "never", "--max-step", "0.5")
+    assert code == 0, err
+    assert "status: reached" in out and "by the tunnel" in out
+    code, _, err = run(capsys, *argv, "--ladder", "sometimes")
+    assert code == 2 and "--ladder" in err
+
+
+def test_track_cli_constants_are_the_librarys():
+    from pinik.cli import track as cli
+    from pinik.path.ladder import OBJECTIVES
+    from pinik.path.tunnel import DEFAULT_MAX_STEP, LADDERS
+
+    assert (cli.LADDERS, cli.OBJECTIVES, cli.DEFAULT_MAX_STEP) == (
+        LADDERS,
+        OBJECTIVES,
+        DEFAULT_MAX_STEP,
+    )
 
 
 def test_grasp_json_and_errors(capsys):
@@ -547,7 +585,10 @@ def test_track_with_a_world_prints_each_clearance(capsys, shelf_world, tmp_path)
     )
     assert code == 0, err
     data = json.loads(out)
-    assert data["status"] == ("reached" if all(data["reached"]) else "not_reached")
+    step = np.abs(pin.difference(robot.model, np.array(data["q"][0]), np.array(data["q"][1])))
+    continuous = step.max() <= data["max_step"]
+    expected = "reached" if continuous else "discontinuous"
+    assert data["status"] == (expected if all(data["reached"]) else "not_reached")
     clearances = [robot.clearance(np.array(q), world) for q in data["q"]]
     assert data["clearances"] == pytest.approx(clearances)
     assert all(c >= 0 for c, r in zip(clearances, data["reached"]) if r)

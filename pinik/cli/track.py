@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from pinik.cli.args import (
@@ -13,6 +14,7 @@ from pinik.cli.args import (
     add_view_arguments,
     collision_keywords,
     count,
+    positive_float,
     solve_keywords,
 )
 from pinik.cli.inputs import load_array, point_targets, pose_path
@@ -26,10 +28,18 @@ from pinik.cli.report import (
 )
 from pinik.core.tables import format_table
 
+# pinik.path.tunnel's LADDERS and DEFAULT_MAX_STEP and pinik.path.ladder's OBJECTIVES (not
+# imported: the parser is built before anything heavy loads; tests/test_cli.py holds them equal)
+LADDERS = ("auto", "always", "never")
+OBJECTIVES = ("length", "largest_step")
+DEFAULT_MAX_STEP = math.radians(7.0)
+
 
 def add_parser(sub) -> argparse.ArgumentParser:
     """The sub-parser of ``pinik track``."""
-    p = sub.add_parser("track", help="track a path with smooth joint motion (adaptive tunneling)")
+    p = sub.add_parser(
+        "track", help="track a path with smooth joint motion (a ladder of solutions or the tunnel)"
+    )
     add_robot_arguments(p)
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--dataset", help="shipped data set: I or II")
@@ -48,6 +58,26 @@ def add_parser(sub) -> argparse.ArgumentParser:
     add_target_kind_arguments(p)
     p.add_argument(
         "--k-best", type=count(1), default=8, help="solutions of the first point to start from"
+    )
+    p.add_argument(
+        "--max-step",
+        type=positive_float,
+        default=DEFAULT_MAX_STEP,
+        help="largest joint move per step of a continuous path [rad or m] (default 7° = "
+        f"{DEFAULT_MAX_STEP:.4f} rad)",
+    )
+    p.add_argument(
+        "--ladder",
+        choices=LADDERS,
+        default="auto",
+        help="auto: the ladder where it is faster, the other search where the first jumps; "
+        "always: the ladder; never: the tunnel (default auto)",
+    )
+    p.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        default="length",
+        help="what the ladder minimises after its breaks (default length: total joint motion)",
     )
     add_collision_arguments(p)
     add_solver_arguments(p)
@@ -70,7 +100,16 @@ def run(args: argparse.Namespace) -> int:
     targets, label = _path_targets(args)
     robot = load_robot(args.robot, tip=args.tip, base=args.base)
     collisions = collision_keywords(args)
-    path = track(robot, targets, k_best=args.k_best, **solve_keywords(args), **collisions)
+    path = track(
+        robot,
+        targets,
+        k_best=args.k_best,
+        max_step=args.max_step,
+        ladder=args.ladder,
+        objective=args.objective,
+        **solve_keywords(args),
+        **collisions,
+    )
     if args.json:
         payload = _payload(args, robot, path, label)
         if args.plots is not None:
@@ -142,22 +181,30 @@ def _print_path(robot, path, targets, label: str) -> None:
         f"{int(path.reached.sum())} reached, max joint step {path.max_joint_step:.4f}, "
         f"mean {path.mean_joint_step:.4f}, {path.elapsed:.3f} s"
     )
-    headers = ["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]", "boxes"]
+    ladder = path.rungs is not None
+    headers = ["#", "reached", "pos err [mm]", "rot err [rad]", "step [rad]"]
+    headers.append("rungs" if ladder else "boxes")
     steps = [0.0] + list(path.step_sizes)
+    counts = path.rungs if ladder else path.attempts
     rows = [
         [str(i), "yes" if r else "NO", f"{pe * 1e3:.2e}", f"{oe:.2e}", f"{st:.4f}", str(a)]
         for i, (r, pe, oe, st, a) in enumerate(
-            zip(path.reached, path.position_errors, path.orientation_errors, steps, path.attempts)
+            zip(path.reached, path.position_errors, path.orientation_errors, steps, counts)
         )
     ]
+    unreached = len(targets) - int(path.reached.sum())
+    words = {
+        "reached": f"every target, in steps of at most {path.max_step:.4f}"
+        + (", collision-free, by free motions" if path.clearances is not None else ""),
+        "discontinuous": f"every target, but {len(path.breaks)} step(s) above {path.max_step:.4f}",
+    }.get(path.status, f"{unreached} of {len(targets)} targets missed")
+    print(f"status: {path.status} ({words}; by the {path.method})")
+    for b in path.breaks[:20]:
+        print(f"  break at point {b.index}: {b.reason}" + (f" ({b.detail})" if b.detail else ""))
+    if len(path.breaks) > 20:
+        print(f"  ... and {len(path.breaks) - 20} more breaks")
     clearances = path.clearances
     if clearances is not None:
-        unreached = len(targets) - int(path.reached.sum())
-        print(
-            "status: reached (every target, collision-free, by free motions)"
-            if path.all_reached
-            else f"status: not_reached ({unreached} of {len(targets)} targets)"
-        )
         headers.append("clearance [mm]")
         rows = [row + [millimetres(c)] for row, c in zip(rows, clearances)]
     print(format_table(headers, rows))

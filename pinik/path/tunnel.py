@@ -908,9 +908,11 @@ def track(
             it: a path of a few far-apart points moves more than that per step.
         ladder: ``"auto"`` (default): the ladder first where it is the faster
             search (with a world, or for a six-joint arm's poses in closed form),
-            else the tunnel; the other one runs when the first breaks, and the
-            path with fewer breaks (then the shorter) is kept. ``"always"``: the
-            ladder alone; ``"never"``: the tunnel alone. Target sets are tunneled.
+            else the tunnel; the other one runs when the first misses a point
+            or jumps (a step above ``max_step`` and :data:`JUMP` times the
+            median step), and the path with fewer breaks (then the shorter) is
+            kept. ``"always"``: the ladder alone; ``"never"``: the tunnel alone.
+            Target sets are tunneled.
         objective: what the ladder's path minimises after its breaks: the total
             joint motion (``"length"``) or the largest step (``"largest_step"``).
         options: all of the above as one :class:`TrackOptions` value, instead of
@@ -971,7 +973,7 @@ def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> Pat
         else (_tunneled(robot, targets, opts, began, deadline))
     )
     late = deadline is not None and time.perf_counter() > deadline
-    if opts.ladder != "auto" or sets or not result.breaks or late:
+    if opts.ladder != "auto" or sets or not _jumps(result) or late:
         return result
     other = (
         _tunneled(robot, targets, opts, began, deadline)
@@ -1000,6 +1002,22 @@ def _ladder_first(robot: Robot, targets: list, collisions: PathCollisions | None
         and family.held_joint is None
         and all(t.kind is TargetKind.POSE and t.frame is None for t in targets)
     )
+
+
+JUMP = 4.0
+"""A step above ``max_step`` is a jump, which ``ladder="auto"`` tries the other search for, when
+it is also this many times the path's median step (a path of far-apart points makes every step
+large: the other search cannot do better there)."""
+
+
+def _jumps(path: PathResult) -> bool:
+    """Whether ``path`` misses a point or jumps (see :data:`JUMP`)."""
+    if not path.all_reached:
+        return True
+    steps = path.step_sizes
+    if not steps.size:
+        return False
+    return bool(steps.max() > max(path.max_step, JUMP * float(np.median(steps))))
 
 
 def _path_key(path: PathResult) -> tuple[int, float]:
