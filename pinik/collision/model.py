@@ -147,6 +147,11 @@ class _Kept:
 KEPT_HULLS = 64
 """How many geometry models' convex hulls :func:`convex_shapes` keeps."""
 
+BOUND_PAIRS = 300
+"""Above this many checked pairs, :meth:`CollisionModel.free` rules pairs out by their bounding
+spheres before coal measures any (below, measuring them all is quicker than the bounds)."""
+BOUND_SLACK = 1e-9
+"""[m] added to the clearance before bounding spheres rule a pair out (rounding of the bound)."""
 KEPT_MODELS = 16
 """How many collision models :func:`collision_model` keeps."""
 
@@ -316,17 +321,29 @@ class CollisionModel:
         )
 
     def free(self, q: np.ndarray, clearance: float = 0.0) -> bool:
-        """No checked pair is closer than ``clearance`` [m] at ``q``."""
+        """No checked pair is closer than ``clearance`` [m] at ``q``.
+
+        With more than :data:`BOUND_PAIRS` pairs, only those whose bounding
+        spheres come closer than ``clearance`` go to coal
+        (``pinocchio.computeCollision``, pair by pair, stopping at the first
+        collision): on a whole robot most pairs are far apart.
+        """
         if not self.first.size:
             return True
         if self._margin != clearance:
             for request in self.geometry_data.collisionRequests:
                 request.security_margin = clearance
             self._margin = clearance
-        q = np.asarray(q, dtype=float)
-        return not pin.computeCollisions(
-            self.model, self.data, self.geometry, self.geometry_data, q, True
-        )
+        if self.first.size <= BOUND_PAIRS:
+            q = np.asarray(q, dtype=float)
+            return not pin.computeCollisions(
+                self.model, self.data, self.geometry, self.geometry_data, q, True
+            )
+        self.update(q)
+        for k in self._candidates(clearance + BOUND_SLACK).tolist():
+            if pin.computeCollision(self.geometry, self.geometry_data, k):
+                return False
+        return True
 
     def _candidates(self, margin: float) -> np.ndarray:
         """Pairs whose distance bound is below ``margin`` (placements up to date)."""

@@ -209,12 +209,12 @@ class Ladder:
         return self.model.free(self.robot.q_from_theta(theta), self.collision.clearance)
 
     def continued(self, i: int, theta: np.ndarray) -> _Point:
-        """The rungs of point ``i`` that Levenberg-Marquardt reaches from ``theta`` (m, dof).
+        """The configurations of point ``i`` Levenberg-Marquardt reaches from ``theta`` (m, dof).
 
         The ends within the tolerances, those within the merge radius of an
-        earlier one left out, and those in collision (the first one's pair is
-        kept as the reason a branch was lost; without any end, a joint at its
-        limit is).
+        earlier one left out; not yet checked for collisions (:meth:`admitted`
+        does). Without any end, a joint at its limit is kept as the reason the
+        branches were lost, if one is at its limit.
         """
         if len(theta) == 0:
             return self.empty()
@@ -233,10 +233,6 @@ class Ladder:
                 if taken[k]:
                     continue
                 taken |= near[k]
-                if not self.free(x[k]):
-                    if not lost:
-                        lost, detail = COLLISION, self.contact_words(x[k])
-                    continue
                 kept.append(int(good[k]))
         if not lost and not kept:
             lost, detail = self.limit_words(runs.x, runs.success)
@@ -284,7 +280,7 @@ class Ladder:
         return "", ""
 
     def anchor(self, i: int) -> _Point:
-        """Every distinct free solution of point ``i`` (the closed form's or the search's)."""
+        """Every distinct solution of point ``i`` (the closed form's or the search's), unchecked."""
         robot = self.robot
         options = SolveOptions(
             all_solutions=True,
@@ -296,20 +292,11 @@ class Ladder:
         )
         began = time.perf_counter()
         answer = run(make_problem(robot, self.targets[i], options, began=began), options, began)
-        thetas, perr, oerr = [], [], []
-        lost, detail = "", ""
-        for s in answer.solutions if answer.reached else ():
-            theta = robot.theta_from_q(s.q)
-            if not self.free(theta):
-                if not lost:
-                    lost, detail = COLLISION, self.contact_words(theta)
-                continue
-            thetas.append(theta)
-            perr.append(s.position_error)
-            oerr.append(s.orientation_error)
-        theta = np.array(thetas).reshape(-1, robot.dof)
-        point = _Point(theta, np.array(perr), np.array(oerr), lost, detail, answer)
-        return point
+        found = answer.solutions if answer.reached else ()
+        theta = np.array([robot.theta_from_q(s.q) for s in found]).reshape(-1, robot.dof)
+        perr = np.array([s.position_error for s in found])
+        oerr = np.array([s.orientation_error for s in found])
+        return _Point(theta, perr, oerr, answer=answer)
 
     def joined(self, a: _Point, b: _Point) -> _Point:
         """The rungs of ``a`` and those of ``b`` not within the merge radius of one of them."""
@@ -336,28 +323,39 @@ class Ladder:
             a.answer or b.answer,
         )
 
-    def thinned(self, point: _Point, first: int) -> _Point:
-        """At most :data:`WIDTH` rungs: the first ``first`` (continued) kept first, then spread."""
+    def admitted(self, point: _Point, first: int) -> _Point:
+        """At most :data:`WIDTH` rungs of ``point``'s configurations, each free of collisions.
+
+        They are taken in order, each checked as it comes: the first ``first``
+        (up to half the width: the continued branches), then the one farthest
+        from those taken, and so on. The first in collision gives the reason a
+        branch was lost (its closest pair).
+        """
         m = len(point.theta)
-        if m <= WIDTH:
+        if m == 0:
             return point
-        chosen = list(range(min(first, WIDTH // 2)))
-        if not chosen:
-            chosen = [0]
-        gap = np.abs(self.delta(point.theta[chosen][:, None, :], point.theta[None, :, :])).max(-1)
+        head = list(range(min(first, WIDTH // 2))) or [0]
+        gap = np.abs(self.delta(point.theta[head][:, None, :], point.theta[None, :, :])).max(-1)
         near = gap.min(axis=0)
-        while len(chosen) < WIDTH:
+        order = list(head)
+        near[head] = -1.0
+        while len(order) < m:
             k = int(np.argmax(near))
-            chosen.append(k)
+            order.append(k)
             near = np.minimum(near, np.abs(self.delta(point.theta[k], point.theta)).max(axis=1))
-        idx = np.array(chosen)
+            near[order] = -1.0
+        kept: list[int] = []
+        lost, detail = point.lost, point.lost_detail
+        for k in order:
+            if len(kept) == WIDTH:
+                break
+            if self.free(point.theta[k]):
+                kept.append(k)
+            elif lost != COLLISION:
+                lost, detail = COLLISION, self.contact_words(point.theta[k])
+        idx = np.array(kept, dtype=int)
         return _Point(
-            point.theta[idx],
-            point.perr[idx],
-            point.oerr[idx],
-            point.lost,
-            point.lost_detail,
-            point.answer,
+            point.theta[idx], point.perr[idx], point.oerr[idx], lost, detail, point.answer
         )
 
     def rungs(self) -> tuple[list[_Point], str]:
@@ -377,7 +375,7 @@ class Ladder:
                         here = self.anchor(0)
                 else:
                     here = self.anchor(0)
-                points.append(self.thinned(here, 0))
+                points.append(self.admitted(here, 0))
                 continue
             before = points[-1]
             here = self.continued(i, self.spread(i - 1, before.theta))
@@ -385,7 +383,7 @@ class Ladder:
             anchor = i == n - 1 or i % ANCHOR_EVERY == 0 or carried < max(1, len(before.theta) // 2)
             if anchor:
                 here = self.joined(here, self.anchor(i))
-            points.append(self.thinned(here, carried))
+            points.append(self.admitted(here, carried))
         if stop == "done":
             self.back(points)
         return points, stop
@@ -406,6 +404,7 @@ class Ladder:
             if orphans.size == 0:
                 continue
             found = self.continued(i - 1, here.theta[orphans])
+            found = self.admitted(found, len(found.theta))
             if len(found.theta):
                 joined = self.joined(before, found)
                 if len(joined.theta) > len(before.theta):
