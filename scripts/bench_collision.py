@@ -134,7 +134,10 @@ class Checker:
         if list(model.names) != list(full.names):
             raise ValueError("the URDF's joints differ from pinik's full model")
         geom.addAllCollisionPairs()
-        pin.removeCollisionPairs(model, geom, str(srdf_path(self.robot, self.name)))
+        if self.name in SRDF:
+            pin.removeCollisionPairs(model, geom, str(srdf_path(self.robot, self.name)))
+        else:
+            drop_touching_pairs(model, geom, np.asarray(self.robot._reference, dtype=float))
         self.self_pairs = len(geom.collisionPairs)
         movable = [k for k, g in enumerate(geom.geometryObjects) if g.parentJoint != 0]
         for spec in self.obstacles:
@@ -186,6 +189,24 @@ class Checker:
             return False
         q_full = self.full_q(q)
         return self.pose_ok(q_full, M) and self.free(q_full)
+
+
+def drop_touching_pairs(model: pin.Model, geom: pin.GeometryModel, q: np.ndarray) -> None:
+    """Without an SRDF, the pairs a setup assistant disables: shapes on one joint or on a
+    joint and its parent ("adjacent"), and pairs in contact at the reference configuration
+    ``q`` ("default")."""
+    data, gdata = model.createData(), pin.GeometryData(geom)
+    pin.updateGeometryPlacements(model, data, geom, gdata, q)
+    drop = []
+    for k, pair in enumerate(geom.collisionPairs):
+        a = geom.geometryObjects[pair.first].parentJoint
+        b = geom.geometryObjects[pair.second].parentJoint
+        if a == b or model.parents[a] == b or model.parents[b] == a:
+            drop.append((pair.first, pair.second))
+        elif pin.computeCollision(geom, gdata, k):
+            drop.append((pair.first, pair.second))
+    for first, second in drop:  # by value: the vector's elements move as pairs go
+        geom.removeCollisionPair(pin.CollisionPair(first, second))
 
 
 def in_shelf(p: np.ndarray) -> bool:
@@ -692,6 +713,7 @@ def _peer_path(checker: Checker, p: dict, poses: list[pin.SE3], points: int) -> 
     nq = checker.robot.model.nq
     q = np.array(p["q"], dtype=float).reshape(-1, nq)
     m = check_path(checker, q, poses[: len(q)]) if len(q) else {"points": 0, "within": False}
+    m["length_rad"] = _length(checker.robot, q) if len(q) else float("nan")
     return m | {
         "reached": bool(p["success"]) and len(q) == points,
         "time_s": float(p["time"]),
@@ -739,6 +761,264 @@ def run_pyroboplan_paths(args, robot: pinik.Robot, rows: list[dict], jobs: list[
                 file=sys.stderr,
             )
     return []
+
+
+# --------------------------------------------------------------- narrow paths
+NARROW_POINTS = 200
+NARROW_TIME_LIMIT = 60.0  # [s] of every pinik run
+NARROW_METHODS = ("pinik track(world=)", "pinik ladder", "pinik tunnel")
+NARROW_STEP = float(np.radians(7.0))  # CppFlow's criterion: at most 7° per joint per step
+
+
+def _box(name: str, size, centre) -> dict:
+    return {
+        "name": name,
+        "type": "box",
+        "size": [float(x) for x in size],
+        "position": [float(x) for x in centre],
+        "rpy": [0.0, 0.0, 0.0],
+    }
+
+
+def narrow_scenes(n: int) -> list[dict]:
+    """The narrow paths: where the greedy tunnel is likely to paint itself into a corner."""
+    x = np.linspace(0.3, 0.7, n)
+    pillars = np.column_stack([x, 0.05 * np.sin(np.pi * (x - 0.3) / 0.1), np.full(n, 0.3)])
+    line = np.column_stack([x, np.zeros(n), np.full(n, 0.3)])
+    turn = np.radians(np.linspace(-175.0, 175.0, n))
+    tiago_tip = pin.SE3(
+        np.array(
+            [
+                [0.98885, 0.12246, 0.0847319],
+                [0.056622, 0.217066, -0.974513],
+                [-0.137731, 0.968445, 0.207712],
+            ]
+        ),
+        np.array([0.8545, 0.0, 0.7137]),
+    )
+    tiago_tip.rotation = pin.Quaternion(tiago_tip.rotation).normalized().matrix()
+    shelf_y = np.linspace(-0.2, 0.2, n)
+    return [
+        {
+            "name": "slalom between pillars",
+            "robot": ("panda", "panda_hand"),
+            "poses": [pin.SE3(DOWN, p) for p in pillars],
+            "obstacles": [
+                _box(f"pillar{k}", (0.05, 0.05, 0.5), (xc, 0.17 * (-1) ** (k + 1), 0.25))
+                for k, xc in enumerate((0.35, 0.45, 0.55, 0.65))
+            ],
+            "about": "the hand weaves a sine (±5 cm, period 0.2 m) at z = 0.3 m between four "
+            "0.05 × 0.05 × 0.5 m pillars alternating at y = ±0.17 m",
+        },
+        {
+            "name": "under two blocks",
+            "robot": ("panda", "panda_hand"),
+            "poses": [pin.SE3(DOWN, p) for p in line],
+            "obstacles": [
+                _box("left", (0.25, 0.4, 0.5), (0.325, 0.32, 0.8)),
+                _box("right", (0.25, 0.4, 0.5), (0.675, -0.32, 0.8)),
+            ],
+            "about": "a 0.4 m line at z = 0.3 m under two 0.25 × 0.4 × 0.5 m blocks from "
+            "z = 0.55 m, one on each side of it and at each end",
+        },
+        {
+            "name": "hand turning 350°",
+            "robot": ("panda", "panda_hand"),
+            "poses": [
+                pin.SE3(pin.rpy.rpyToMatrix(0, 0, a) @ DOWN, np.array([0.45, y, 0.35]))
+                for a, y in zip(turn, np.linspace(-0.05, 0.05, n))
+            ],
+            "obstacles": [_box("table", (1.2, 1.2, 0.05), (0.4, 0.0, -0.03))],
+            "about": "the hand (pointing down) turns from −175° to +175° about the vertical "
+            "over 0.1 m: more than joint 7's 332° range, close to the limits throughout",
+        },
+        {
+            "name": "Tiago along a shelf",
+            "robot": ("tiago", "arm_tool_link"),
+            "poses": [
+                pin.SE3(tiago_tip.rotation, tiago_tip.translation + np.array([0.0, y, 0.0]))
+                for y in shelf_y
+            ],
+            "obstacles": [
+                _box("board above", (0.4, 1.0, 0.02), (0.955, 0.0, 0.8337)),
+                _box("board below", (0.4, 1.0, 0.02), (0.955, 0.0, 0.5937)),
+            ],
+            "about": "Tiago's arm with its torso lift (8 joints, a Fetch-like arm) along a "
+            "0.4 m line between two shelf boards 0.24 m apart, the tool's pose fixed",
+        },
+    ]
+
+
+def _length(robot: pinik.Robot, q: np.ndarray) -> float:
+    """The path's length in joint space: the sum of its steps' norms [rad]."""
+    return float(
+        sum(np.linalg.norm(pin.difference(robot.model, a, b)) for a, b in zip(q[:-1], q[1:]))
+    )
+
+
+def part_narrow(args: argparse.Namespace) -> dict:
+    """Narrow paths: pinik's ladder, its tunnel and track's default, pyroboplan's planner."""
+    rows, notes = [], []
+    n = args.narrow_points or NARROW_POINTS
+    robots: dict = {}
+    for scene in narrow_scenes(n):
+        name, tip = scene["robot"]
+        if (name, tip) not in robots:
+            robots[name, tip] = pinik.load_robot(name, tip=tip)
+            warm = scene["poses"][:3]
+            pinik.track(robots[name, tip], [pinik.Target.pose(M) for M in warm], seed=0)
+        robot = robots[name, tip]
+        print(f"  {scene['name']} ({n} points) ...", file=sys.stderr)
+        world = pinik.World()
+        for o in scene["obstacles"]:
+            world.add_box(o["name"], o["size"], (o["position"], o["rpy"]))
+        checker = Checker(robot, name, scene["obstacles"])
+        poses = scene["poses"]
+        targets = [pinik.Target.pose(M) for M in poses]
+        row: dict = {"path": scene["name"], "robot": name, "about": scene["about"], "methods": {}}
+        kept = None
+        for method, ladder in zip(NARROW_METHODS, ("auto", "always", "never")):
+            start = time.perf_counter()
+            res = pinik.track(
+                robot,
+                targets,
+                seed=args.seed,
+                world=world,
+                ladder=ladder,
+                tolerance=TOL,
+                orientation_tolerance=TOL,
+                time_limit=NARROW_TIME_LIMIT,
+            )
+            elapsed = time.perf_counter() - start
+            q = np.asarray(res.q)
+            m = check_path(checker, q, poses) | {
+                "reached": bool(res.all_reached),
+                "of": len(poses),
+                "time_s": elapsed,
+                "length_rad": _length(robot, q),
+                "status": res.status,
+                "search": res.method,
+                "breaks": [b.to_dict() for b in res.breaks],
+            }
+            row["methods"][method] = m
+            kept = q if kept is None else kept
+            print(
+                f"    {method}: {res.status} ({res.method}), within {m['within']}, "
+                f"{m['colliding_configurations']} / {m['colliding_motions']} collisions, step "
+                f"{m['max_step']:.3f}, length {m['length_rad']:.2f}, {elapsed:.2f} s",
+                file=sys.stderr,
+            )
+        if args.pyroboplan_paths and name in SRDF:
+            job = {
+                "name": scene["name"],
+                "poses": [M.homogeneous.tolist() for M in poses],
+                "start": [float(x) for x in kept[0]],
+                "q": kept,
+                "obstacles": scene["obstacles"],
+                "checker": checker,
+            }
+            notes += run_pyroboplan_paths(args, robot, [row], [job])
+        elif name not in SRDF:
+            row["peer_note"] = "pyroboplan needs an SRDF; example-robot-data ships none for it"
+        rows.append(row)
+    return {"paths": rows, "notes": sorted(set(notes))}
+
+
+def meets_narrow_goals(m: dict) -> bool:
+    """CppFlow's criteria: every point within 0.1 mm / 0.1° inside the limits, at most 7° per
+    joint per step, no collision at or between the points."""
+    return bool(
+        m.get("points")
+        and m["points"] == m.get("of", m["points"])
+        and m["within"]
+        and not m["colliding_configurations"]
+        and not m["colliding_motions"]
+        and m["max_step"] <= NARROW_STEP
+    )
+
+
+def md_narrow(p: dict) -> str:
+    """The narrow-paths section."""
+    methods = [*NARROW_METHODS, PEER_PLANNER, PEER_WARM]
+    label = {
+        "pinik track(world=)": 'pinik `track(world=)` (its default, `ladder="auto"`)',
+        "pinik ladder": 'pinik `track(world=, ladder="always")`',
+        "pinik tunnel": 'pinik `track(world=, ladder="never")` (the tunnel, as before)',
+        PEER_PLANNER: "pyroboplan `CartesianPlanner`",
+        PEER_WARM: "pyroboplan `DifferentialIk` from the previous answer",
+    }
+    lines = [
+        "### Narrow paths (CppFlow's criteria)",
+        "",
+        "| method | paths meeting every criterion | median time per path [s] |",
+        "|---|---|---|",
+    ]
+    for method in methods:
+        ms = [r["methods"][method] for r in p["paths"] if method in r["methods"]]
+        if not ms:
+            continue
+        good = sum(meets_narrow_goals(m) for m in ms)
+        median = float(np.median([m["time_s"] for m in ms]))
+        lines.append(f"| {label[method]} | {good} / {len(ms)} | {median:.2f} |")
+    lines += [
+        "",
+        "| path | method | status (search) | points | within 0.1 mm / 0.1° | colliding "
+        "configurations / motions | largest joint step [rad] | length [rad] | time [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in p["paths"]:
+        for method in methods:
+            m = r["methods"].get(method)
+            if m is None:
+                continue
+            points = f"{m.get('points', 0)}" + (
+                f" of {m['of']}" if m.get("of", m.get("points")) != m.get("points") else ""
+            )
+            if not m.get("points"):
+                lines.append(
+                    f"| {r['path']} | {label[method]} | – | {points} | – | – | – | – | "
+                    f"{m['time_s']:.2f} |"
+                )
+                continue
+            status = f"{m['status']} ({m['search']})" if "status" in m else "–"
+            hits = f"{m['colliding_configurations']} / {m['colliding_motions']}"
+            step = f"{m['max_step']:.3f}"
+            length = m.get("length_rad", float("nan"))
+            lines.append(
+                f"| {r['path']} | {label[method]} | {status} | {points} | "
+                f"{'yes' if m['within'] else '**no**'} | "
+                f"{f'**{hits}**' if hits != '0 / 0' else hits} | "
+                f"{step if m['max_step'] <= NARROW_STEP else f'**{step}**'} | "
+                f"{length:.2f} | {m['time_s']:.2f} |"
+            )
+    lines.append("")
+    for r in p["paths"]:
+        lines.append(f"- {r['path']} ({r['robot']}): {r['about']}.")
+        if r.get("peer_note"):
+            lines.append(f"  pyroboplan: not run ({r['peer_note']}).")
+        for method in NARROW_METHODS:
+            breaks = r["methods"][method]["breaks"]
+            if breaks:
+                first = breaks[0]
+                lines.append(
+                    f"  {label[method]}: {len(breaks)} break(s), the first at point "
+                    f"{first['index']}: {first['reason']} ({first['detail']})."
+                )
+    lines += _notes(p["notes"])
+    lines += [
+        "",
+        f"Criteria (CppFlow's): every point within 0.1 mm and 0.1° by Pinocchio's FK on the full "
+        f"URDF model, inside the joint limits, at most 7° ({NARROW_STEP:.4f} rad) per joint per "
+        "step, and no self or environment collision at any point or at configurations "
+        f"interpolated between consecutive points at most {MOTION_CHECK} rad apart, checked "
+        "with plain Pinocchio + coal (full collision meshes; the Panda's SRDF pairs removed; "
+        "Tiago has no SRDF: pairs on one link or on a joint and its parent, and pairs in "
+        "contact at its reference configuration, are left out). pinik runs with "
+        f"`tolerance=1e-5, orientation_tolerance=1e-5, seed={0}`, time limit "
+        f"{NARROW_TIME_LIMIT:.0f} s. A length is the sum of the steps' norms in joint space. "
+        "pyroboplan starts from pinik's default path's first configuration.",
+    ]
+    return "\n".join(lines)
 
 
 # --------------------------------------------------------------- transport
@@ -1247,7 +1527,7 @@ def _strip(obj):
     return obj
 
 
-PARTS = ("clutter", "self", "paths", "transport")
+PARTS = ("clutter", "self", "paths", "narrow", "transport")
 
 
 def _parts(text: str) -> list[str]:
@@ -1288,6 +1568,12 @@ def main(argv: list[str] | None = None) -> int:
         help="points of every path (default: square 201, circle 200, eight 300)",
     )
     parser.add_argument(
+        "--narrow-points",
+        type=int,
+        default=None,
+        help=f"points of every narrow path (default {NARROW_POINTS})",
+    )
+    parser.add_argument(
         "--no-pyroboplan-paths",
         dest="pyroboplan_paths",
         action="store_false",
@@ -1313,6 +1599,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick:
         args.targets, args.clutter_targets, args.all_targets = 10, 10, 2
         args.path_points, args.transport_tasks = 100, 2
+        args.narrow_points = 60
     if args.path_points is not None and not 2 <= args.path_points:
         parser.error("--path-points must be at least 2")
     started = time.perf_counter()
@@ -1323,6 +1610,7 @@ def main(argv: list[str] | None = None) -> int:
         "clutter": ("Panda in clutter", part_clutter, md_clutter),
         "self": ("self-collision only", part_self, md_self),
         "paths": ("paths past obstacles", part_paths, md_paths),
+        "narrow": ("narrow paths", part_narrow, md_narrow),
         "transport": ("transport", part_transport, md_transport),
     }
     for part in args.parts:
