@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pinik.collision.model import collision_model
+from pinik.core.box import Box
 from pinik.ik.local import ChainProblem, nearest_solution
 from pinik.ik.options import CollisionOptions, SolveOptions
 from pinik.ik.problems import make_problem, run
@@ -70,6 +71,10 @@ DRIFT = 0.5
 """The most rungs a point keeps (the best so far, then the most different)."""
 ANCHOR_EVERY = 20
 """Every this many points is an anchor, besides the first and the last."""
+BRIDGES = 3
+"""The most breaks the ladder tries to bridge (:meth:`Ladder.bridged`)."""
+BRIDGE = 60
+"""The most points one bridge goes back."""
 
 
 @dataclass(frozen=True)
@@ -177,6 +182,15 @@ class Ladder:
         self.periodic = np.asarray(robot.continuous, dtype=bool)
         self.wraps = bool(self.periodic.any())
         self.problems: dict[int, ChainProblem] = {}
+        # continuations stay inside the limits: a joint whose range spans more than a turn
+        # goes on past ±π (the whole box of a solve wraps it into one turn: a 2π jump)
+        wide = np.where(self.periodic, np.pi, 0.0)
+        self.box = Box(
+            np.where(self.periodic, -wide, robot.lower),
+            np.where(self.periodic, wide, robot.upper),
+            self.periodic,
+            np.where(self.periodic, 0.0, (robot.lower + robot.upper) / 2),
+        )
         self._motions: dict[tuple, bool] = {}
         self.checks = 0  # configurations checked for collisions
         self.searches = 0  # local searches run
@@ -198,7 +212,9 @@ class Ladder:
         """The chain problem of point ``i`` (made once)."""
         kept = self.problems.get(i)
         if kept is None:
-            kept = self.problems[i] = ChainProblem(self.robot, self.targets[i], self.settings)
+            kept = self.problems[i] = ChainProblem(
+                self.robot, self.targets[i], self.settings, self.box
+            )
         return kept
 
     def free(self, theta: np.ndarray) -> bool:
@@ -211,30 +227,18 @@ class Ladder:
     def continued(self, i: int, theta: np.ndarray) -> _Point:
         """The configurations of point ``i`` Levenberg-Marquardt reaches from ``theta`` (m, dof).
 
-        The ends within the tolerances, those within the merge radius of an
-        earlier one left out; not yet checked for collisions (:meth:`admitted`
-        does). Without any end, a joint at its limit is kept as the reason the
-        branches were lost, if one is at its limit.
+        The ends within the tolerances, not yet merged nor checked for
+        collisions (:meth:`admitted` does both). Without any end, a joint at
+        its limit is kept as the reason the branches were lost, if one is.
         """
         if len(theta) == 0:
             return self.empty()
         runs = self.problem(i).local(np.ascontiguousarray(theta), False)
         self.searches += len(theta)
         assert runs.info is not None
-        good = np.flatnonzero(runs.success)
+        kept = np.flatnonzero(runs.success)
         lost, detail = "", ""
-        kept: list[int] = []
-        if good.size:
-            x = runs.x[good]
-            gap = np.abs(self.delta(x[:, None, :], x[None, :, :])).max(-1)
-            near = gap < self.merge
-            taken = np.zeros(len(good), dtype=bool)
-            for k in range(len(good)):
-                if taken[k]:
-                    continue
-                taken |= near[k]
-                kept.append(int(good[k]))
-        if not lost and not kept:
+        if not kept.size:
             lost, detail = self.limit_words(runs.x, runs.success)
         return _Point(runs.x[kept], runs.info[kept, 0], runs.info[kept, 1], lost, detail)
 
@@ -328,13 +332,14 @@ class Ladder:
 
         They are taken in order, each checked as it comes: the first ``first``
         (up to half the width: the continued branches), then the one farthest
-        from those taken, and so on. The first in collision gives the reason a
-        branch was lost (its closest pair).
+        from those taken, and so on; one within the merge radius of a rung
+        already kept is left out (a neighbour in collision does not hide a free
+        one). The first in collision gives the reason a branch was lost.
         """
         m = len(point.theta)
         if m == 0:
             return point
-        head = list(range(min(first, WIDTH // 2))) or [0]
+        head = list(range(min(first, WIDTH // 2, m))) or [0]
         gap = np.abs(self.delta(point.theta[head][:, None, :], point.theta[None, :, :])).max(-1)
         near = gap.min(axis=0)
         order = list(head)
@@ -349,6 +354,10 @@ class Ladder:
         for k in order:
             if len(kept) == WIDTH:
                 break
+            if kept:
+                gaps = np.abs(self.delta(point.theta[kept], point.theta[k])).max(axis=1)
+                if gaps.min() < self.merge:
+                    continue  # as good as a free rung kept already
             if self.free(point.theta[k]):
                 kept.append(k)
             elif lost != COLLISION:
@@ -386,6 +395,9 @@ class Ladder:
             points.append(self.admitted(here, carried))
         if stop == "done":
             self.back(points)
+            for _ in range(BRIDGES):
+                if self.expired() or not self.bridged(points):
+                    break
         return points, stop
 
     def back(self, points: list[_Point]) -> None:
@@ -416,6 +428,77 @@ class Ladder:
                         before.lost_detail,
                         before.answer,
                     )
+
+    def costs(self, points: list[_Point], backwards: bool = False) -> list[np.ndarray]:
+        """Each rung's fewest breaks from the first point (or to the last), by step alone."""
+        order = range(len(points) - 1, -1, -1) if backwards else range(len(points))
+        out: dict[int, np.ndarray] = {}
+        prev: int | None = None
+        for i in order:
+            m = len(points[i].theta)
+            if prev is None:
+                out[i] = np.zeros(m)
+            else:
+                before, costs = points[prev].theta, out[prev]
+                if len(before) == 0 or m == 0:
+                    least = float(costs.min()) if len(costs) else 0.0
+                    out[i] = np.full(m, least + 1.0)
+                else:
+                    d = self.delta(before[:, None, :], points[i].theta[None, :, :])
+                    step = np.abs(d).max(-1)
+                    ways = np.where(step <= self.max_step, costs[:, None], np.inf).min(axis=0)
+                    out[i] = np.minimum(ways, costs.min() + 1.0)
+            prev = i
+        return [out[i] for i in range(len(points))]
+
+    def bridged(self, points: list[_Point]) -> bool:
+        """Bridge the first break of the ladder backwards, along the curves; False if none.
+
+        Where the rungs the end reaches without a break (a branch that goes
+        through) first appear without one the start reaches, they are continued
+        back, a step either way along their curves at each point
+        (:meth:`spread`), for up to :data:`BRIDGE` points, until they meet a
+        rung the start reaches.
+        """
+        ahead = self.costs(points)
+        if len(ahead[-1]) == 0 or ahead[-1].min() == 0:
+            return False
+        behind = self.costs(points, backwards=True)
+        for j in range(1, len(points)):
+            through = np.flatnonzero(behind[j] == 0)
+            if through.size == 0 or (ahead[j][through] == 0).any():
+                continue
+            if len(ahead[j - 1]) == 0 or ahead[j - 1].min() > 0:
+                continue
+            break
+        else:
+            return False
+        frontier = points[j].theta[through][:WIDTH]
+        grown = False
+        for i in range(j - 1, max(j - 1 - BRIDGE, -1), -1):
+            found = self.admitted(self.continued(i, self.spread(i + 1, frontier)), WIDTH)
+            if len(found.theta) == 0:
+                break
+            before = points[i]
+            joined = self.joined(before, found)
+            grown |= len(joined.theta) > len(before.theta)
+            points[i] = _Point(
+                joined.theta,
+                joined.perr,
+                joined.oerr,
+                before.lost,
+                before.lost_detail,
+                before.answer,
+            )
+            reached = ahead[i] == 0
+            if reached.any():
+                step = np.abs(
+                    self.delta(before.theta[reached][:, None, :], found.theta[None, :, :])
+                ).max(-1)
+                if (step <= self.max_step).any():
+                    break
+            frontier = found.theta
+        return grown
 
     # ------------------------------------------------------------ rails and the path
     def motion_free(self, i: int, a: int, b: int, ta: np.ndarray, tb: np.ndarray) -> bool:
