@@ -84,6 +84,7 @@ nav:
   - API reference:
       - pinik: reference/pinik.md
       - pinik.ik.targetset: reference/targetset.md
+      - pinik.path.ladder: reference/ladder.md
       - pinik.apps.transport: reference/transport.md
       - pinik.apps.treegrasp: reference/treegrasp.md
       - pinik.viz: reference/viz.md
@@ -95,6 +96,7 @@ nav:
   # the reports are written by scripts/bench_*.py; they are included unchanged
   - Benchmarks:
       - Single targets: bench_ik.md
+      - Closed form against EAIK: bench_closed_form.md
       - Paths: bench_paths.md
       - Hands: bench_hands.md
       - Batches: bench_batch.md
