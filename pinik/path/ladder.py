@@ -107,7 +107,7 @@ class _Point:
     perr: np.ndarray  # (m,)
     oerr: np.ndarray  # (m,)
     lost: str = ""  # why a continuation was lost here: COLLISION or JOINT_LIMIT
-    lost_detail: str = ""
+    lost_detail: str | np.ndarray = ""  # words, or the configuration in collision
     answer: IKResult | None = None  # the global answer, where the point was solved
 
 
@@ -262,6 +262,11 @@ class Ladder:
             rows.append(problem.neighbours(x, step, None))
         return np.vstack(rows)
 
+    def lost_words(self, point: _Point) -> str:
+        """Why a branch was lost at ``point``, in words."""
+        detail = point.lost_detail
+        return detail if isinstance(detail, str) else self.contact_words(detail)
+
     def contact_words(self, theta: np.ndarray) -> str:
         """The closest colliding pair at ``theta``, in words."""
         if self.model is None:
@@ -310,7 +315,7 @@ class Ladder:
                 b.perr,
                 b.oerr,
                 a.lost or b.lost,
-                a.lost_detail or b.lost_detail,
+                a.lost_detail if a.lost else b.lost_detail,
                 a.answer or b.answer,
             )
         keep = []
@@ -323,7 +328,7 @@ class Ladder:
             np.concatenate([a.perr, b.perr[keep]]),
             np.concatenate([a.oerr, b.oerr[keep]]),
             a.lost or b.lost,
-            a.lost_detail or b.lost_detail,
+            a.lost_detail if a.lost else b.lost_detail,
             a.answer or b.answer,
         )
 
@@ -339,29 +344,30 @@ class Ladder:
         m = len(point.theta)
         if m == 0:
             return point
+        theta = point.theta
+        gap = np.abs(self.delta(theta[:, None, :], theta[None, :, :])).max(-1)  # (m, m)
         head = list(range(min(first, WIDTH // 2, m))) or [0]
-        gap = np.abs(self.delta(point.theta[head][:, None, :], point.theta[None, :, :])).max(-1)
-        near = gap.min(axis=0)
-        order = list(head)
-        near[head] = -1.0
-        while len(order) < m:
-            k = int(np.argmax(near))
-            order.append(k)
-            near = np.minimum(near, np.abs(self.delta(point.theta[k], point.theta)).max(axis=1))
-            near[order] = -1.0
+        near = gap[head].min(axis=0)  # each one's distance to those taken so far
+        taken = np.zeros(m, dtype=bool)
+        to_kept = np.full(m, np.inf)  # each one's distance to the rungs kept so far
         kept: list[int] = []
         lost, detail = point.lost, point.lost_detail
-        for k in order:
-            if len(kept) == WIDTH:
-                break
-            if kept:
-                gaps = np.abs(self.delta(point.theta[kept], point.theta[k])).max(axis=1)
-                if gaps.min() < self.merge:
-                    continue  # as good as a free rung kept already
-            if self.free(point.theta[k]):
+        while len(kept) < WIDTH:
+            if head:
+                k = head.pop(0)
+            else:
+                k = int(np.argmax(np.where(taken, -1.0, near)))
+                if taken[k]:
+                    break  # every one taken
+                near = np.minimum(near, gap[k])
+            taken[k] = True
+            if to_kept[k] < self.merge:
+                continue  # as good as a free rung kept already
+            if self.free(theta[k]):
                 kept.append(k)
+                to_kept = np.minimum(to_kept, gap[k])
             elif lost != COLLISION:
-                lost, detail = COLLISION, self.contact_words(point.theta[k])
+                lost, detail = COLLISION, theta[k].copy()  # in words if it comes to a break
         idx = np.array(kept, dtype=int)
         return _Point(
             point.theta[idx], point.perr[idx], point.oerr[idx], lost, detail, point.answer
@@ -637,7 +643,7 @@ class Ladder:
             return REACHED, "", theta, best.position_error, best.orientation_error
         reason = ONLY_IN_COLLISION if answer.status == ONLY_IN_COLLISION else OUT_OF_REACH
         if reason == ONLY_IN_COLLISION:
-            words = point.lost_detail
+            words = self.lost_words(point)
         else:
             words = f"closest {1e3 * best.position_error:.1f} mm"
             words += f", {math.degrees(best.orientation_error):.2f}°"
@@ -656,7 +662,7 @@ class Ladder:
         if blocked:
             return PathBreak(i, COLLISION, f"the motion within max_step collides; {words}")
         if point.lost:
-            return PathBreak(i, point.lost, f"{point.lost_detail}; {words}")
+            return PathBreak(i, point.lost, f"{self.lost_words(point)}; {words}")
         return PathBreak(i, STEP, words)
 
     def slid(self, path: np.ndarray, jumps: list[int]) -> np.ndarray:
