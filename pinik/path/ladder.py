@@ -46,6 +46,7 @@ from pinik.ik.problems import make_problem, run
 from pinik.ik.result import IKResult
 from pinik.ik.settings import Settings
 from pinik.ik.targets import Target
+from pinik.ik.targetset import SetProblem, TargetSet
 from pinik.model.robot import Robot
 
 REACHED = "reached"
@@ -141,7 +142,8 @@ class Ladder:
 
     Args:
         robot: the chain.
-        targets: the path's targets (no target sets).
+        targets: the path's targets: targets of the tip, or target sets (several
+            frames of a tree robot at once, e.g. two hands carrying a box).
         settings: the solves' tolerances and weights.
         collision: what the configurations keep clear of.
         motion_step: the motion between rungs is checked at configurations at
@@ -157,7 +159,7 @@ class Ladder:
     def __init__(
         self,
         robot: Robot,
-        targets: Sequence[Target],
+        targets: Sequence[Target | TargetSet],
         settings: Settings,
         collision: CollisionOptions,
         motion_step: float,
@@ -212,9 +214,9 @@ class Ladder:
         """The chain problem of point ``i`` (made once)."""
         kept = self.problems.get(i)
         if kept is None:
-            kept = self.problems[i] = ChainProblem(
-                self.robot, self.targets[i], self.settings, self.box
-            )
+            target = self.targets[i]
+            kind = SetProblem if isinstance(target, TargetSet) else ChainProblem
+            kept = self.problems[i] = kind(self.robot, target, self.settings, self.box)  # type: ignore[arg-type]
         return kept
 
     def free(self, theta: np.ndarray) -> bool:

@@ -912,7 +912,6 @@ def track(
             or jumps (a step above ``max_step`` and :data:`JUMP` times the
             median step), and the path with fewer breaks (then the shorter) is
             kept. ``"always"``: the ladder alone; ``"never"``: the tunnel alone.
-            Target sets are tunneled.
         objective: what the ladder's path minimises after its breaks: the total
             joint motion (``"length"``) or the largest step (``"largest_step"``).
         options: all of the above as one :class:`TrackOptions` value, instead of
@@ -925,7 +924,7 @@ def track(
         configuration.
 
     Raises:
-        InvalidArgumentError: ``ladder="always"`` for target sets, or a bad value.
+        InvalidArgumentError: a bad value (before any search).
     """
     began = time.perf_counter()
     if not isinstance(robot, Robot):
@@ -958,14 +957,9 @@ def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> Pat
     collisions = opts.collisions
     if collisions is not None:  # the robot has collision geometry? (refused here if not)
         collision_model(robot, collisions.world, collisions.self_collision)
-    sets = isinstance(targets[0], TargetSet)
-    if sets and opts.ladder == "always":
-        raise InvalidArgumentError(
-            "ladder='always' takes targets of the tip, not target sets; use ladder='auto'"
-        )
     deadline = None if opts.time_limit is None else began + opts.time_limit
-    first = "tunnel" if sets or opts.ladder == "never" else "ladder"
-    if opts.ladder == "auto" and not sets and not _ladder_first(robot, targets, collisions):
+    first = "tunnel" if opts.ladder == "never" else "ladder"
+    if opts.ladder == "auto" and not _ladder_first(robot, targets, collisions):
         first = "tunnel"
     result = (
         _laddered(robot, targets, opts, began, deadline)
@@ -973,7 +967,7 @@ def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> Pat
         else (_tunneled(robot, targets, opts, began, deadline))
     )
     late = deadline is not None and time.perf_counter() > deadline
-    if opts.ladder != "auto" or sets or not _jumps(result) or late:
+    if opts.ladder != "auto" or not _jumps(result) or late:
         return result
     other = (
         _tunneled(robot, targets, opts, began, deadline)
@@ -1000,7 +994,9 @@ def _ladder_first(robot: Robot, targets: list, collisions: PathCollisions | None
     return (
         family.closed_form
         and family.held_joint is None
-        and all(t.kind is TargetKind.POSE and t.frame is None for t in targets)
+        and all(
+            isinstance(t, Target) and t.kind is TargetKind.POSE and t.frame is None for t in targets
+        )
     )
 
 
