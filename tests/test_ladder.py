@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 
-import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import CoalBoxes
 
 import pinik
 
@@ -98,39 +98,6 @@ def test_a_jump_the_path_cannot_avoid_is_a_break_with_its_index(ur5):
     assert path.to_dict()["breaks"][0]["index"] == 30
 
 
-class CoalWorld:
-    """Does any moving collision shape of the robot touch a box at q (coal directly)?"""
-
-    def __init__(self, robot, boxes):
-        self.robot = robot
-        self.geom = robot.geometry("collision")
-        self.gdata, self.data = self.geom.createData(), robot.model.createData()
-        base = robot.base_placement
-        self.boxes = [
-            (coal.Box(*size), base * pin.SE3(np.eye(3), np.asarray(c))) for size, c in boxes
-        ]
-
-    def collides(self, q):
-        pin.updateGeometryPlacements(self.robot.model, self.data, self.geom, self.gdata, q)
-        for i, g in enumerate(self.geom.geometryObjects):
-            if g.parentJoint == 0:
-                continue
-            Mg = self.gdata.oMg[i]
-            for box, Mb in self.boxes:
-                result = coal.CollisionResult()
-                coal.collide(
-                    g.geometry,
-                    coal.Transform3s(Mg.rotation, Mg.translation),
-                    box,
-                    coal.Transform3s(Mb.rotation, Mb.translation),
-                    coal.CollisionRequest(),
-                    result,
-                )
-                if result.isCollision():
-                    return True
-        return False
-
-
 def test_a_panda_path_past_blocks_is_free_by_coal_at_and_between_points(panda):
     boxes = [((0.25, 0.4, 0.5), (0.325, 0.32, 0.8)), ((0.25, 0.4, 0.5), (0.675, -0.32, 0.8))]
     world = pinik.World()
@@ -140,14 +107,20 @@ def test_a_panda_path_past_blocks_is_free_by_coal_at_and_between_points(panda):
     targets = poses(np.column_stack([x, np.zeros_like(x), np.full_like(x, 0.3)]))
     path = pinik.track(panda, targets, world=world, self_collision=False, seed=0)
     assert path.method == "ladder" and path.status == "reached"
-    check = CoalWorld(panda, boxes)
+    check = CoalBoxes(
+        panda,
+        [
+            (f"block{k}", size, pin.SE3(np.eye(3), np.asarray(c)))
+            for k, (size, c) in enumerate(boxes)
+        ],
+    )
     for q, t in zip(path.q, targets):
         perr, oerr = tip_errors(panda, q, t)
         assert perr < 1e-6 and oerr < 1e-6
-        assert not check.collides(q)
+        assert not check.collide(q)
     for a, b in zip(path.q, path.q[1:]):
         for s in np.linspace(0, 1, 6):
-            assert not check.collides(pin.interpolate(panda.model, a, b, s))
+            assert not check.collide(pin.interpolate(panda.model, a, b, s))
     assert moves(panda, path.q).max() <= SEVEN_DEGREES
 
 

@@ -9,11 +9,10 @@ answers with pinik's own ``clearance`` and ``collisions``.
 
 from __future__ import annotations
 
-import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import planar_urdf
+from helpers import CoalBoxes, planar_urdf
 
 import pinik
 
@@ -38,63 +37,6 @@ def _world(boxes) -> pinik.World:
     for name, size, M in boxes:
         world.add_box(name, size, M)
     return world
-
-
-class CoalBoxes:
-    """Signed distances of a robot's moving collision shapes to boxes, by coal directly."""
-
-    def __init__(self, robot: pinik.Robot, boxes) -> None:
-        self.robot = robot
-        self.geom = robot.geometry("collision")
-        self.gdata = self.geom.createData()
-        self.data = robot.model.createData()
-        base = robot.base_placement  # the world's frame is the robot's base frame
-        self.boxes = [(coal.Box(*size), base * M) for _, size, M in boxes]
-
-    def distances(self, q: np.ndarray) -> np.ndarray:
-        """(moving shapes, boxes) signed distances [m] at q."""
-        pin.updateGeometryPlacements(self.robot.model, self.data, self.geom, self.gdata, q)
-        out = []
-        for i, g in enumerate(self.geom.geometryObjects):
-            if g.parentJoint == 0:
-                continue
-            Mg = self.gdata.oMg[i]
-            row = []
-            for box, Mb in self.boxes:
-                request, result = coal.DistanceRequest(), coal.DistanceResult()
-                request.enable_signed_distance = True
-                coal.distance(
-                    g.geometry,
-                    coal.Transform3s(Mg.rotation, Mg.translation),
-                    box,
-                    coal.Transform3s(Mb.rotation, Mb.translation),
-                    request,
-                    result,
-                )
-                row.append(result.min_distance)
-            out.append(row)
-        return np.array(out)
-
-    def collide(self, q: np.ndarray) -> bool:
-        """Does any moving shape touch a box at q (coal.collide)?"""
-        pin.updateGeometryPlacements(self.robot.model, self.data, self.geom, self.gdata, q)
-        for i, g in enumerate(self.geom.geometryObjects):
-            if g.parentJoint == 0:
-                continue
-            Mg = self.gdata.oMg[i]
-            for box, Mb in self.boxes:
-                result = coal.CollisionResult()
-                coal.collide(
-                    g.geometry,
-                    coal.Transform3s(Mg.rotation, Mg.translation),
-                    box,
-                    coal.Transform3s(Mb.rotation, Mb.translation),
-                    coal.CollisionRequest(),
-                    result,
-                )
-                if result.isCollision():
-                    return True
-        return False
 
 
 @pytest.fixture(scope="module")

@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -428,13 +428,8 @@ class Ladder:
             if len(found.theta):
                 joined = self.joined(before, found)
                 if len(joined.theta) > len(before.theta):
-                    points[i - 1] = _Point(
-                        joined.theta,
-                        joined.perr,
-                        joined.oerr,
-                        before.lost,
-                        before.lost_detail,
-                        before.answer,
+                    points[i - 1] = replace(
+                        before, theta=joined.theta, perr=joined.perr, oerr=joined.oerr
                     )
 
     def costs(self, points: list[_Point], backwards: bool = False) -> list[np.ndarray]:
@@ -490,14 +485,7 @@ class Ladder:
             before = points[i]
             joined = self.joined(before, found)
             grown |= len(joined.theta) > len(before.theta)
-            points[i] = _Point(
-                joined.theta,
-                joined.perr,
-                joined.oerr,
-                before.lost,
-                before.lost_detail,
-                before.answer,
-            )
+            points[i] = replace(before, theta=joined.theta, perr=joined.perr, oerr=joined.oerr)
             reached = ahead[i] == 0
             if reached.any():
                 step = np.abs(
