@@ -943,7 +943,7 @@ def md_narrow(p: dict) -> str:
     label = {
         "pinik track(world=)": 'pinik `track(world=)` (its default, `ladder="auto"`)',
         "pinik ladder": 'pinik `track(world=, ladder="always")`',
-        "pinik tunnel": 'pinik `track(world=, ladder="never")` (the tunnel, as before)',
+        "pinik tunnel": 'pinik `track(world=, ladder="never")` (the tunnel alone)',
         PEER_PLANNER: "pyroboplan `CartesianPlanner`",
         PEER_WARM: "pyroboplan `DifferentialIk` from the previous answer",
     }
