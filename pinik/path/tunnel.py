@@ -907,7 +907,8 @@ def track(
             (default 7°: CppFlow's criterion). Points must lie close enough for
             it: a path of a few far-apart points moves more than that per step.
         ladder: ``"auto"`` (default): the ladder first where it is the faster
-            search (with a world, or for a six-joint arm's poses in closed form),
+            search (a chain with a closed form and a world, or a six-joint
+            arm's poses),
             else the tunnel; the other one runs when the first misses a point
             or jumps (a step above ``max_step`` and :data:`JUMP` times the
             median step), and the path with fewer breaks (then the shorter) is
@@ -985,12 +986,15 @@ def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> Pat
 def _ladder_first(robot: Robot, targets: list, collisions: PathCollisions | None) -> bool:
     """Whether the ladder is the faster first search.
 
-    It is with a world, and for poses a six-joint closed form answers (whole
-    solution sets in microseconds).
+    It is where the closed form gives its anchors' solution sets: with a world
+    (where the tunnel's searches check many configurations) on a chain with a
+    closed form, and for the poses of a six-joint one (whole solution sets in
+    microseconds). Elsewhere the anchors are global searches, and the tunnel
+    goes first.
     """
-    if collisions is not None and collisions.world is not None:
-        return True
     family = robot.kinematic_family
+    if collisions is not None and collisions.world is not None:
+        return family.closed_form
     return (
         family.closed_form
         and family.held_joint is None
