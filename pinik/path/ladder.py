@@ -479,6 +479,8 @@ class Ladder:
         frontier = points[j].theta[through][:WIDTH]
         grown = False
         for i in range(j - 1, max(j - 1 - BRIDGE, -1), -1):
+            if self.expired():
+                break
             found = self.admitted(self.continued(i, self.spread(i + 1, frontier)), WIDTH)
             if len(found.theta) == 0:
                 break
@@ -523,7 +525,7 @@ class Ladder:
         missing: dict[int, tuple[str, str, np.ndarray, float, float]] = {}
         for i, p in enumerate(points):
             if len(p.theta) == 0:
-                why = self.missed(i, p, stop)
+                why = self.missed(i, p)
                 if why[0] == REACHED:  # a free solution the rungs lacked: it is one
                     points[i] = _Point(
                         why[2][None],
@@ -604,9 +606,11 @@ class Ladder:
             breaks.append(self.step_break(i, points[i], path[i - 1], path[i], i in blocked))
         breaks.sort(key=lambda b: b.index)
         rungs = np.array([len(p.theta) for p in points])
+        if any(why[0] == TIME_LIMIT for why in missing.values()):
+            stop = TIME_LIMIT
         return LadderPath(path, reached, perr, oerr, tuple(statuses), tuple(breaks), rungs, stop)
 
-    def missed(self, i: int, point: _Point, stop: str) -> tuple[str, str, np.ndarray, float, float]:
+    def missed(self, i: int, point: _Point) -> tuple[str, str, np.ndarray, float, float]:
         """Why point ``i`` has no rung, its closest configuration and errors.
 
         The reason is :data:`REACHED` where a collision-checked search finds a
@@ -614,16 +618,18 @@ class Ladder:
         set and its continuations, which may miss a free solution it finds.
         """
         robot = self.robot
-        if stop == TIME_LIMIT and point.answer is None and self.expired():
-            theta = robot.theta_from_q(robot.neutral())
-            perr, oerr = self.targets[i].errors(robot, robot.neutral())
-            return TIME_LIMIT, "not searched", theta, perr, oerr
         answer = point.answer
+        if (answer is None or answer.reached) and self.expired():
+            q = robot.neutral() if answer is None else answer.best.q
+            perr, oerr = self.targets[i].errors(robot, q)
+            return TIME_LIMIT, "not searched", robot.theta_from_q(q), perr, oerr
         if answer is None or answer.reached:
+            left = None if self.deadline is None else self.deadline - time.perf_counter()
             options = SolveOptions(
                 preset=self.settings,
                 collision=self.collision,
                 seed=None if self.seed is None else self.seed + i,
+                time_limit=None if left is None else max(left, 1e-3),
             )
             began = time.perf_counter()
             answer = run(make_problem(robot, self.targets[i], options, began=began), options, began)

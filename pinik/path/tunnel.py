@@ -1074,7 +1074,8 @@ def _laddered(
         opts.max_step,
         opts.objective,
         seed=opts.seed,
-        deadline=deadline,
+        # a twentieth of the budget is left for the answer's clearances and measures
+        deadline=None if deadline is None else deadline - 0.05 * (deadline - began),
         start=opts.start,
     )
     found: LadderPath = ladder.path()
