@@ -872,6 +872,8 @@ def part_narrow(args: argparse.Namespace) -> dict:
         world = pinik.World()
         for o in scene["obstacles"]:
             world.add_box(o["name"], o["size"], (o["position"], o["rpy"]))
+        # the world's collision model is built (and kept) before any method is timed
+        pinik.track(robot, [pinik.Target.pose(M) for M in scene["poses"][:3]], world=world)
         checker = Checker(robot, name, scene["obstacles"])
         poses = scene["poses"]
         targets = [pinik.Target.pose(M) for M in poses]
