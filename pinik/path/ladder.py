@@ -182,29 +182,20 @@ class Ladder:
         )
         self.merge = settings.distinct / 4
         self.periodic = np.asarray(robot.continuous, dtype=bool)
-        self.wraps = bool(self.periodic.any())
         self.problems: dict[int, ChainProblem] = {}
         # continuations stay inside the limits: a joint whose range spans more than a turn
         # goes on past ±π (the whole box of a solve wraps it into one turn: a 2π jump)
-        wide = np.where(self.periodic, np.pi, 0.0)
         self.box = Box(
-            np.where(self.periodic, -wide, robot.lower),
-            np.where(self.periodic, wide, robot.upper),
+            np.where(self.periodic, -np.pi, robot.lower),
+            np.where(self.periodic, np.pi, robot.upper),
             self.periodic,
             np.where(self.periodic, 0.0, (robot.lower + robot.upper) / 2),
         )
+        self.delta = self.box.delta
+        """b − a per joint, continuous joints the short way (broadcasts)."""
         self._motions: dict[tuple, bool] = {}
-        self.checks = 0  # configurations checked for collisions
-        self.searches = 0  # local searches run
 
     # ------------------------------------------------------------ geometry of joint space
-    def delta(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """B − a per joint (continuous joints the short way); broadcasts."""
-        d = b - a
-        if self.wraps:
-            d[..., self.periodic] = np.mod(d[..., self.periodic] + np.pi, 2 * np.pi) - np.pi
-        return d
-
     def expired(self) -> bool:
         """Whether the deadline has passed."""
         return self.deadline is not None and time.perf_counter() > self.deadline
@@ -223,7 +214,6 @@ class Ladder:
         """``theta`` keeps the clearance (always, without collision checking)."""
         if self.model is None:
             return True
-        self.checks += 1
         return self.model.free(self.robot.q_from_theta(theta), self.collision.clearance)
 
     def continued(self, i: int, theta: np.ndarray) -> _Point:
@@ -236,7 +226,6 @@ class Ladder:
         if len(theta) == 0:
             return self.empty()
         runs = self.problem(i).local(np.ascontiguousarray(theta), False)
-        self.searches += len(theta)
         assert runs.info is not None
         kept = np.flatnonzero(runs.success)
         lost, detail = "", ""
@@ -506,15 +495,7 @@ class Ladder:
         key = (i, a, b)
         kept = self._motions.get(key)
         if kept is None:
-            largest = float(np.abs(self.delta(ta, tb)).max())
-            steps = int(math.ceil(largest / self.motion_step))
-            d = self.delta(ta, tb)
-            kept = True
-            for k in range(1, steps):
-                if not self.free(ta + d * (k / steps)):
-                    kept = False
-                    break
-            self._motions[key] = kept
+            kept = self._motions[key] = self._motion(ta, tb)
         return kept
 
     def path(self) -> LadderPath:
@@ -689,6 +670,11 @@ class Ladder:
         return out
 
     def _motion(self, ta: np.ndarray, tb: np.ndarray) -> bool:
+        """The straight motion from ``ta`` to ``tb`` keeps the clearance.
+
+        Checked at configurations at most ``motion_step`` apart, its ends excluded
+        (they are rungs, checked as such).
+        """
         d = self.delta(ta, tb)
         steps = int(math.ceil(float(np.abs(d).max()) / self.motion_step))
         return all(self.free(ta + d * (k / steps)) for k in range(1, steps))
