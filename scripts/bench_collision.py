@@ -926,19 +926,6 @@ def part_narrow(args: argparse.Namespace) -> dict:
     return {"paths": rows, "notes": sorted(set(notes))}
 
 
-def meets_narrow_goals(m: dict) -> bool:
-    """CppFlow's criteria: every point within 0.1 mm / 0.1° inside the limits, at most 7° per
-    joint per step, no collision at or between the points."""
-    return bool(
-        m.get("points")
-        and m["points"] == m.get("of", m["points"])
-        and m["within"]
-        and not m["colliding_configurations"]
-        and not m["colliding_motions"]
-        and m["max_step"] <= NARROW_STEP
-    )
-
-
 def md_narrow(p: dict) -> str:
     """The narrow-paths section."""
     methods = [*NARROW_METHODS, PEER_PLANNER, PEER_WARM]
@@ -959,7 +946,7 @@ def md_narrow(p: dict) -> str:
         ms = [r["methods"][method] for r in p["paths"] if method in r["methods"]]
         if not ms:
             continue
-        good = sum(meets_narrow_goals(m) for m in ms)
+        good = sum(meets_path_goals(m, NARROW_STEP) for m in ms)
         median = float(np.median([m["time_s"] for m in ms]))
         lines.append(f"| {label[method]} | {good} / {len(ms)} | {median:.2f} |")
     lines += [
@@ -1290,15 +1277,16 @@ PATH_LABELS = {
 }
 
 
-def meets_path_goals(m: dict) -> bool:
-    """Every point reached within 0.1 mm / 0.1°, no collision, joint steps ≤ 0.12 rad."""
+def meets_path_goals(m: dict, step: float = PATH_STEP) -> bool:
+    """Every point reached within 0.1 mm / 0.1°, no collision, joint steps ≤ ``step`` [rad]
+    (0.12 rad; the narrow paths take CppFlow's 7° per joint, :data:`NARROW_STEP`)."""
     return bool(
         m.get("points")
         and m["points"] == m.get("of", m["points"])
         and m["within"]
         and not m["colliding_configurations"]
         and not m["colliding_motions"]
-        and m["max_step"] <= PATH_STEP
+        and m["max_step"] <= step
     )
 
 
