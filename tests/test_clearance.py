@@ -308,3 +308,31 @@ def test_queries_do_not_depend_on_the_queries_before(panda):
     for k in range(len(qs)):
         assert first[k][0] == again[k][0] and first[k][1] == again[k][1]
         assert first[k][1] == (min(first[k][0]) > 0)
+
+
+@pytest.mark.parametrize(
+    "name, tip", [("panda", "panda_hand"), ("tiago", "arm_tool_link"), ("ur5", None)]
+)
+def test_the_broad_phase_check_agrees_with_coal_on_every_pair(name, tip):
+    """``free`` (bounding boxes first, then coal on the pairs whose boxes meet) gives the
+    verdict of coal's signed distance on every checked pair, at every clearance: on a
+    Panda, a UR5 and Tiago (many shapes fixed to its base, where one of Pinocchio's
+    broad phases misses pairs)."""
+    robot = pinik.load_robot(name, tip=tip) if tip else pinik.load_robot(name)
+    world = _world()
+    model = CollisionModel(robot, world, self_collision=True)
+    rng = np.random.default_rng(1)
+    verdicts = set()
+    for clearance in (0.0, 0.02):
+        for _ in range(150):
+            q = robot.random_configuration(rng)
+            pin.computeDistances(
+                model.model, model.data, model.geometry, model.geometry_data, q
+            )
+            closest = min(r.min_distance for r in model.geometry_data.distanceResults)
+            if abs(closest - clearance) < 1e-6:
+                continue  # a pair at the clearance: either verdict is rounding
+            free = model.free(q, clearance)
+            assert free == (closest > clearance), (name, clearance, closest)
+            verdicts.add(free)
+    assert verdicts == {True, False}  # both verdicts were tested

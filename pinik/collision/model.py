@@ -147,11 +147,6 @@ class _Kept:
 KEPT_HULLS = 64
 """How many geometry models' convex hulls :func:`convex_shapes` keeps."""
 
-BOUND_PAIRS = 300
-"""Above this many checked pairs, :meth:`CollisionModel.free` rules pairs out by their bounding
-spheres before coal measures any (below, measuring them all is quicker than the bounds)."""
-BOUND_SLACK = 1e-9
-"""[m] added to the clearance before bounding spheres rule a pair out (rounding of the bound)."""
 KEPT_MODELS = 16
 """How many collision models :func:`collision_model` keeps."""
 
@@ -249,6 +244,7 @@ class CollisionModel:
         self.names = [o.name for o in geometry.geometryObjects]
         self._centres, self._radii = bounding_spheres(geometry)
         self._margin: float | None = None
+        self._broad: Any = None  # the broad phase, made on the first check
         self._world_centres = np.array(
             [o.placement.act(c) for o, c in zip(geometry.geometryObjects, self._centres)]
         ).reshape(-1, 3)
@@ -323,10 +319,13 @@ class CollisionModel:
     def free(self, q: np.ndarray, clearance: float = 0.0) -> bool:
         """No checked pair is closer than ``clearance`` [m] at ``q``.
 
-        With more than :data:`BOUND_PAIRS` pairs, only those whose bounding
-        spheres come closer than ``clearance`` go to coal
-        (``pinocchio.computeCollision``, pair by pair, stopping at the first
-        collision): on a whole robot most pairs are far apart.
+        Pinocchio's broad phase (``BroadPhaseManager_NaiveCollisionManager``)
+        first compares the shapes' bounding boxes, grown by the clearance, and
+        coal checks only the pairs whose boxes meet, stopping at the first
+        collision: most pairs of a robot are far apart at most configurations
+        (3-10× quicker than checking every pair; ``scripts/bench_collision.py``).
+        Pinocchio's DynamicAABBTreeArray manager is not used: it misses pairs
+        on robots with many shapes fixed to the base (Tiago).
         """
         if not self.first.size:
             return True
@@ -334,16 +333,13 @@ class CollisionModel:
             for request in self.geometry_data.collisionRequests:
                 request.security_margin = clearance
             self._margin = clearance
-        if self.first.size <= BOUND_PAIRS:
-            q = np.asarray(q, dtype=float)
-            return not pin.computeCollisions(
-                self.model, self.data, self.geometry, self.geometry_data, q, True
+        if self._broad is None:
+            self._broad = pin.BroadPhaseManager_NaiveCollisionManager(
+                self.model, self.geometry, self.geometry_data
             )
-        self.update(q)
-        for k in self._candidates(clearance + BOUND_SLACK).tolist():
-            if pin.computeCollision(self.geometry, self.geometry_data, k):
-                return False
-        return True
+        return not pin.computeCollisions(
+            self.model, self.data, self._broad, np.asarray(q, dtype=float), True
+        )
 
     def _candidates(self, margin: float) -> np.ndarray:
         """Pairs whose distance bound is below ``margin`` (placements up to date)."""
