@@ -35,6 +35,7 @@ class Box:
     sample_low: np.ndarray = field(init=False, repr=False)
     sample_span: np.ndarray = field(init=False, repr=False)
     scale: np.ndarray = field(init=False, repr=False)
+    wraps: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         try:
@@ -72,6 +73,7 @@ class Box:
         span = np.where(periodic, _TWO_PI, upper - lower)
         object.__setattr__(self, "sample_span", span)
         object.__setattr__(self, "scale", np.where(span > 0, span, 1.0))
+        object.__setattr__(self, "wraps", bool(periodic.any()))
 
     @classmethod
     def from_array(cls, box: np.ndarray) -> Box:
@@ -90,7 +92,8 @@ class Box:
     def delta(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Coordinate differences b − a, periodic ones taken the short way round."""
         d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
-        d[..., self.periodic] = np.mod(d[..., self.periodic] + np.pi, _TWO_PI) - np.pi
+        if self.wraps:
+            d[..., self.periodic] = np.mod(d[..., self.periodic] + np.pi, _TWO_PI) - np.pi
         return d
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:

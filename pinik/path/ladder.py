@@ -523,40 +523,7 @@ class Ladder:
         broke: list[np.ndarray] = []
         theta = [p.theta if i not in missing else missing[i][2][None] for i, p in enumerate(points)]
         for i in range(n):
-            m = len(theta[i])
-            c = np.zeros((m, 3))
-            par = np.full(m, -1)
-            br = np.zeros(m, dtype=np.int8)  # 0: a rail, 1: no rail, 2: no free rail
-            if i in missing:
-                c[:, 0] = 1
-            if i > 0:
-                prev = cost[i - 1]
-                d = self.delta(theta[i - 1][:, None, :], theta[i][None, :, :])
-                step = np.abs(d).max(-1)
-                length = np.linalg.norm(d, axis=-1)
-                loose = i in missing or (i - 1) in missing  # no rail to or from a missed point
-                for b in range(m):
-                    total = prev[:, 1] + length[:, b]
-                    largest = np.maximum(prev[:, 2], step[:, b])
-                    key2 = total if self.objective == "length" else largest
-                    order = np.lexsort((total, key2, prev[:, 0]))
-                    chosen, jump = -1, 1
-                    for a in order.tolist():
-                        if loose:
-                            chosen, jump = a, 0
-                            break
-                        if step[a, b] > self.max_step:
-                            continue
-                        if self.motion_free(i - 1, a, b, theta[i - 1][a], theta[i][b]):
-                            chosen, jump = a, 0
-                            break
-                        jump = 2
-                    if chosen < 0:  # no rail: the break with the best path behind it
-                        chosen = int(np.lexsort((total, prev[:, 0]))[0])
-                    c[b, 0] += prev[chosen, 0] + (jump > 0)
-                    c[b, 1] = total[chosen]
-                    c[b, 2] = largest[chosen]
-                    par[b], br[b] = chosen, jump
+            c, par, br = self.rails(i, theta, cost[i - 1] if i else None, missing)
             cost.append(c)
             parent.append(par)
             broke.append(br)
@@ -590,6 +557,72 @@ class Ladder:
         if any(why[0] == TIME_LIMIT for why in missing.values()):
             stop = TIME_LIMIT
         return LadderPath(path, reached, perr, oerr, tuple(statuses), tuple(breaks), rungs, stop)
+
+    def rails(
+        self,
+        i: int,
+        theta: list[np.ndarray],
+        prev: np.ndarray | None,
+        missing: dict,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One step of the dynamic programme: each rung of point ``i``'s best way in.
+
+        For each rung b, the rungs a of the point before are taken in the order
+        of (breaks, the objective, the length) of the path through a to b; the
+        first whose step is within ``max_step`` and whose motion is free is its
+        rail. A motion shorter than ``motion_step`` has no configuration between
+        its ends to check; longer ones are checked lazily, in that order.
+
+        Returns:
+            (m, 3) each rung's breaks, length and largest step so far; (m,) the
+            rung before it (−1 at the first point); (m,) 0 where it has a rail,
+            1 where no step is within ``max_step``, 2 where those that are collide.
+        """
+        m = len(theta[i])
+        c = np.zeros((m, 3))
+        par = np.full(m, -1)
+        br = np.zeros(m, dtype=np.int8)
+        if i in missing:
+            c[:, 0] = 1
+        if prev is None:
+            return c, par, br
+        d = self.delta(theta[i - 1][:, None, :], theta[i][None, :, :])
+        step = np.abs(d).max(-1)  # (m_before, m)
+        total = prev[:, 1, None] + np.linalg.norm(d, axis=-1)
+        largest = np.maximum(prev[:, 2, None], step)
+        key = total if self.objective == "length" else largest
+        breaks = np.broadcast_to(prev[:, 0, None], total.shape)
+        order = np.lexsort((total, key, breaks), axis=0)  # each column: best first
+        cols = np.arange(m)
+        if i in missing or (i - 1) in missing:  # no rail to or from a missed point
+            chosen, jump = order[0], np.zeros(m, dtype=np.int8)
+        else:
+            within = step[order, cols] <= self.max_step  # in each column's order
+            first = np.argmax(within, axis=0)
+            chosen = np.where(within.any(axis=0), order[first, cols], -1)
+            jump = np.where(chosen < 0, 1, 0).astype(np.int8)
+            unsure = np.flatnonzero(chosen >= 0)
+            if self.model is not None:
+                # the first rail within max_step whose motion needs checking, and the rest
+                unsure = unsure[step[chosen[unsure], unsure] > self.motion_step]
+            else:
+                unsure = unsure[:0]
+            for b in unsure.tolist():
+                chosen[b], jump[b] = -1, 1
+                for a in order[within[:, b], b].tolist():
+                    if step[a, b] <= self.motion_step or self.motion_free(
+                        i - 1, a, b, theta[i - 1][a], theta[i][b]
+                    ):
+                        chosen[b], jump[b] = a, 0
+                        break
+                    jump[b] = 2
+            # no rail: the break with the best path behind it
+            fallback = np.lexsort((total, breaks), axis=0)[0]
+            chosen = np.where(chosen < 0, fallback, chosen)
+        c[:, 0] += prev[chosen, 0] + (jump > 0)
+        c[:, 1] = total[chosen, cols]
+        c[:, 2] = largest[chosen, cols]
+        return c, chosen, jump
 
     def missed(self, i: int, point: _Point) -> tuple[str, str, np.ndarray, float, float]:
         """Why point ``i`` has no rung, its closest configuration and errors.
