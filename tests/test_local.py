@@ -3,6 +3,7 @@
 import dataclasses
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from helpers import robot  # noqa: F401  (fixtures)
 
@@ -107,3 +108,31 @@ def test_compiled_wrap_is_pythons_float_modulo_bit_for_bit():
         got = wrap(t)
         assert got == expected and np.signbit(got) == np.signbit(expected), t
     assert np.isnan(wrap(np.nan)) and np.isnan(wrap(np.inf))
+
+
+def test_the_starts_along_a_redundant_arms_curve_are_tangent_to_it():
+    """``neighbours_of`` steps from each Panda solution either way along the curve of
+    solutions: each start is ``step`` from its solution, and the pose error there (by
+    plain Pinocchio) shrinks with the step's square (a tangent), not with the step."""
+    panda = robot("panda", "panda_hand")
+    settings = resolve_settings(None)
+    rng = np.random.default_rng(5)
+    X = rng.uniform(panda.lower + 0.5, panda.upper - 0.5)[None]
+    M = panda.fk(panda.q_from_theta(X[0]))
+    target = pinik.Target.pose(M)
+    problem = ChainProblem(panda, target, settings)
+
+    def errors(step):
+        starts = problem.neighbours_of(X, step)
+        assert starts.shape == (2, panda.dof)
+        assert np.allclose(np.linalg.norm(starts - X[0], axis=1), step)
+        assert np.allclose(starts[0] - X[0], X[0] - starts[1])  # either way
+        return [
+            np.linalg.norm(pin.log6(panda.fk(panda.q_from_theta(s)).actInv(M)).vector)
+            for s in starts
+        ]
+
+    big, small = errors(0.02), errors(0.01)
+    for b, s in zip(big, small):
+        assert b / s == pytest.approx(4.0, rel=0.2)
+        assert b < 0.02 * 0.1  # far below a step off the curve

@@ -295,6 +295,10 @@ class ChainProblem:
         """
         return kernels.walk(self.kernel, x, step, away)
 
+    def neighbours_of(self, X: np.ndarray, step: float) -> np.ndarray:
+        """:meth:`neighbours` of every row of ``X`` (m, d), either way, one row after another."""
+        return kernels.walk_all(self.kernel, X, step)
+
     @property
     def rank(self) -> int:
         """Rows of the residual that constrain the robot (position 3, pose 6, upright 5)."""

@@ -260,6 +260,10 @@ class SetProblem(ChainProblem):
         """No walks for sets (see :attr:`curves`)."""
         return np.empty((0, x.shape[0]))
 
+    def neighbours_of(self, X: np.ndarray, step: float) -> np.ndarray:
+        """No walks for sets (see :attr:`curves`)."""
+        return np.empty((0, X.shape[1]))
+
     def beyond_reach(self) -> float:
         """−∞: a set's terms are not held to the tip's reach bound (their frames differ)."""
         return -math.inf

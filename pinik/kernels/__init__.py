@@ -32,7 +32,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from pinik.kernels import layout
-from pinik.kernels.curves import walk_starts
+from pinik.kernels.curves import walk_rows, walk_starts
 from pinik.kernels.kinematics import fk_batch, residual_and_jacobian, task_rank, tip_jacobian
 from pinik.kernels.layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
 from pinik.kernels.mlsl import (
@@ -87,6 +87,7 @@ __all__ = [
     "task_rank",
     "tip_jacobian",
     "walk",
+    "walk_all",
 ]
 
 
@@ -727,6 +728,14 @@ def walk(k: Kernel, x: np.ndarray, step: float, away: np.ndarray | None = None) 
     out = np.empty((2, x.shape[0]))
     there = x if away is None else np.ascontiguousarray(away, dtype=float)
     count = walk_starts(tuple(k), x, float(step), there, away is not None, out)
+    return out[:count]
+
+
+def walk_all(k: Kernel, X: np.ndarray, step: float) -> np.ndarray:
+    """:func:`walk`'s starts from every solution of ``X`` (m, d), either way, in one call."""
+    X = np.ascontiguousarray(X, dtype=float)
+    out = np.empty((2 * X.shape[0], X.shape[1]))
+    count = walk_rows(tuple(k), X, float(step), out)
     return out[:count]
 
 

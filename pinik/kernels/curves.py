@@ -117,3 +117,21 @@ def walk_starts(problem, x, step, away, has_away, out):
             out[0, :] = out[1]
             return 1
     return count
+
+
+@kernel
+def walk_rows(problem, X, step, out):
+    """:func:`walk_starts` from each row of ``X`` (m, d) (no ``away``), in one call.
+
+    ``out`` (2m, d) receives the starts of every row one after another; returns
+    how many rows it holds.
+    """
+    d = X.shape[1]
+    one = np.empty((2, d))
+    count = 0
+    for r in range(X.shape[0]):
+        k = walk_starts(problem, X[r], step, X[r], False, one)
+        for s in range(k):
+            out[count, :] = one[s]
+            count += 1
+    return count

@@ -247,11 +247,7 @@ class Ladder:
         problem = self.problem(i)
         if not DRIFT or not problem.curves or len(theta) == 0:
             return theta
-        step = DRIFT * self.max_step
-        rows = [theta]
-        for x in theta:
-            rows.append(problem.neighbours(x, step, None))
-        return np.vstack(rows)
+        return np.vstack([theta, problem.neighbours_of(theta, DRIFT * self.max_step)])
 
     def lost_words(self, point: _Point) -> str:
         """Why a branch was lost at ``point``, in words."""
