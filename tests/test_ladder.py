@@ -173,3 +173,29 @@ def test_a_box_carried_by_both_hands_gets_a_continuous_ladder_path():
             assert np.linalg.norm(M.translation - goal.translation) <= 1e-6
             assert np.linalg.norm(pin.log3(M.rotation.T @ goal.rotation)) <= 1e-6
     assert moves(baxter, res.q).max() <= SEVEN_DEGREES
+
+
+@pytest.mark.parametrize("head", [0, 1, 3])
+def test_rungs_are_taken_farthest_first(head):
+    """The compiled order of the rungs: the first ``head`` rows, then each time the row
+    whose distance to all those taken is largest (largest joint difference, a
+    continuous joint the short way round), as plain numpy computes it."""
+    from pinik.kernels import farthest_first
+
+    rng = np.random.default_rng(head)
+    theta = rng.uniform(-4.0, 4.0, (30, 5))
+    theta[7] = theta[3]  # a duplicate
+    periodic = np.array([True, False, False, True, False])
+    order, gap = farthest_first(theta, periodic, head)
+    d = theta[None, :, :] - theta[:, None, :]
+    d[..., periodic] = np.mod(d[..., periodic] + np.pi, 2 * np.pi) - np.pi
+    expected_gap = np.abs(d).max(-1)
+    assert np.allclose(gap, expected_gap, atol=1e-12)
+    h = max(head, 1)
+    assert order[:h].tolist() == list(range(h))
+    assert sorted(order.tolist()) == list(range(len(theta)))
+    for n in range(h, len(theta)):
+        before = order[:n]
+        near = expected_gap[before].min(axis=0)
+        near[before] = -1.0
+        assert near[order[n]] == pytest.approx(near.max(), abs=1e-12)

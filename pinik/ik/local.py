@@ -390,36 +390,24 @@ def nearest_solution(
     otherwise ``theta`` comes back unchanged.
     """
     k = problem.kernel
-    links, axes, goal = k.links, k.axes, k.goal
     box = problem.box
-    weight = problem.settings.weight
-    d = theta.shape[0]
-    e = np.empty(6)
-    J = np.empty((6, d))
     x = np.array(theta, dtype=float)
-    ref = np.asarray(reference, dtype=float)
-    delta = box.delta(x, ref)
-    start_dist = float(np.linalg.norm(delta))
+    ref = np.ascontiguousarray(reference, dtype=float)
+    start_dist = float(np.linalg.norm(box.delta(x, ref)))
     if start_dist < 1e-9:
-        return np.array(theta, dtype=float)
-    for _ in range(iterations):
-        m, _, _ = kernels.residual_and_jacobian(x, links, axes, goal, weight, e, J)
-        Jm, em = J[:m], e[:m]
-        U, S, Vt = np.linalg.svd(Jm, full_matrices=False)
-        keep = S > 1e-6 * max(S[0], 1e-12)
-        Vk = Vt[keep]
-        correction = -Vk.T @ ((U[:, keep].T @ em) / S[keep])
-        pull = box.delta(x, ref)
-        pull -= Vk.T @ (Vk @ pull)
-        x = x + correction + pull
-        x = (
-            np.clip(x, box.lower, box.upper)
-            if not box.periodic.any()
-            else np.where(box.periodic, x, np.clip(x, box.lower, box.upper))
-        )
-        if np.linalg.norm(pull) < 1e-9 and np.linalg.norm(correction) < 1e-12:
-            break
-    m, perr, oerr = kernels.residual_and_jacobian(x, links, axes, goal, weight, e, J)
+        return x
+    kernels.slide(
+        k.links,
+        k.axes,
+        k.goal,
+        float(problem.settings.weight),
+        box.lower,
+        box.upper,
+        np.ascontiguousarray(box.periodic),
+        x,
+        ref,
+        int(iterations),
+    )
     # finish on the solution set with Levenberg-Marquardt from the slid point
     runs = problem.local(x[None], True)
     x_final = runs.x[0]

@@ -32,7 +32,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from pinik.kernels import layout
-from pinik.kernels.curves import walk_rows, walk_starts
+from pinik.kernels.curves import farthest_first, slide, walk_rows, walk_starts
 from pinik.kernels.kinematics import fk_batch, residual_and_jacobian, task_rank, tip_jacobian
 from pinik.kernels.layout import EULER_ZYX, GEODESIC, GOAL_SIZE, POSE, POSITION, UPRIGHT
 from pinik.kernels.mlsl import (
@@ -86,6 +86,8 @@ __all__ = [
     "stack_goals",
     "task_rank",
     "tip_jacobian",
+    "farthest_first",
+    "slide",
     "walk",
     "walk_all",
 ]

@@ -135,3 +135,100 @@ def walk_rows(problem, X, step, out):
             out[count, :] = one[s]
             count += 1
     return count
+
+
+@kernel
+def slide(links, axes, goal, weight, lower, upper, periodic, x, ref, iterations):
+    """Move the solution ``x`` (in place) along the solution set towards ``ref``.
+
+    Each step is ``δ = −J⁺e + (I − J⁺J)(ref − x)``: the Gauss-Newton correction
+    of the residual plus the part of the way to ``ref`` that does not disturb
+    it (``ref − x`` periodic coordinates the short way round, :func:`wrap`).
+    Singular values below 10⁻⁶ of the largest are dropped from J⁺. Bounded
+    coordinates are clipped into ``[lower, upper]``; periodic ones are left
+    unwrapped. Stops after ``iterations`` steps or when neither part moves.
+    """
+    d = x.shape[0]
+    e = np.empty(MAX_ROWS)
+    J = np.empty((MAX_ROWS, d))
+    pull = np.empty(d)
+    for _ in range(iterations):
+        m, _, _ = residual_and_jacobian(x, links, axes, goal, weight, e, J)
+        U, S, Vt = np.linalg.svd(J[:m].copy(), full_matrices=False)
+        r = S.shape[0]
+        cut = 1e-6 * max(S[0], 1e-12)
+        for j in range(d):
+            t = ref[j] - x[j]
+            pull[j] = wrap(t) if periodic[j] else t
+        correction_sq = 0.0
+        pull_sq = 0.0
+        step = np.zeros(d)
+        for k in range(r):
+            if S[k] <= cut:
+                continue
+            ue = 0.0
+            for i in range(m):
+                ue += U[i, k] * e[i]
+            vp = 0.0
+            for j in range(d):
+                vp += Vt[k, j] * pull[j]
+            c = -ue / S[k]
+            for j in range(d):
+                step[j] += c * Vt[k, j]
+                pull[j] -= vp * Vt[k, j]  # rows of Vt are orthonormal: one at a time
+        for j in range(d):
+            correction_sq += step[j] * step[j]
+            pull_sq += pull[j] * pull[j]
+            v = x[j] + step[j] + pull[j]
+            if not periodic[j]:
+                v = min(max(v, lower[j]), upper[j])
+            x[j] = v
+        if pull_sq < 1e-18 and correction_sq < 1e-24:
+            break
+
+
+@kernel
+def farthest_first(theta, periodic, head):
+    """The rows of ``theta`` (m, d) in farthest-first order, and their distances.
+
+    The distance of two rows is their largest coordinate difference (periodic
+    coordinates the short way round, :func:`wrap`). The first ``head`` rows
+    (at least one) come first, in their order; then, again and again, the row
+    farthest from all those before it (the lowest index among equals).
+
+    Returns:
+        (m,) the order; (m, m) the distances.
+    """
+    m, d = theta.shape
+    gap = np.zeros((m, m))
+    for a in range(m):
+        for b in range(a + 1, m):
+            g = 0.0
+            for j in range(d):
+                t = theta[b, j] - theta[a, j]
+                if periodic[j]:
+                    t = wrap(t)
+                g = max(g, abs(t))
+            gap[a, b] = g
+            gap[b, a] = g
+    order = np.empty(m, dtype=np.int64)
+    if m == 0:
+        return order, gap
+    h = min(max(head, 1), m)
+    taken = np.zeros(m, dtype=np.bool_)
+    near = np.full(m, np.inf)
+    for k in range(h):
+        order[k] = k
+        taken[k] = True
+        for b in range(m):
+            near[b] = min(near[b], gap[k, b])
+    for n in range(h, m):
+        best, at = -1.0, -1
+        for b in range(m):
+            if not taken[b] and near[b] > best:
+                best, at = near[b], b
+        order[n] = at
+        taken[at] = True
+        for b in range(m):
+            near[b] = min(near[b], gap[at, b])
+    return order, gap

@@ -39,6 +39,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pinik.collision.model import collision_model
+from pinik import kernels
 from pinik.core.box import Box
 from pinik.ik.local import ChainProblem, nearest_solution
 from pinik.ik.options import CollisionOptions, SolveOptions
@@ -331,23 +332,14 @@ class Ladder:
         m = len(point.theta)
         if m == 0:
             return point
-        theta = point.theta
-        gap = np.abs(self.delta(theta[:, None, :], theta[None, :, :])).max(-1)  # (m, m)
-        head = list(range(min(first, WIDTH // 2, m))) or [0]
-        near = gap[head].min(axis=0)  # each one's distance to those taken so far
-        taken = np.zeros(m, dtype=bool)
+        theta = np.ascontiguousarray(point.theta)
+        order, gap = kernels.farthest_first(theta, self.periodic, min(first, WIDTH // 2))
         to_kept = np.full(m, np.inf)  # each one's distance to the rungs kept so far
         kept: list[int] = []
         lost, detail = point.lost, point.lost_detail
-        while len(kept) < WIDTH:
-            if head:
-                k = head.pop(0)
-            else:
-                k = int(np.argmax(np.where(taken, -1.0, near)))
-                if taken[k]:
-                    break  # every one taken
-                near = np.minimum(near, gap[k])
-            taken[k] = True
+        for k in order.tolist():
+            if len(kept) == WIDTH:
+                break
             if to_kept[k] < self.merge:
                 continue  # as good as a free rung kept already
             if self.free(theta[k]):
