@@ -326,9 +326,7 @@ def test_the_broad_phase_check_agrees_with_coal_on_every_pair(name, tip):
     for clearance in (0.0, 0.02):
         for _ in range(150):
             q = robot.random_configuration(rng)
-            pin.computeDistances(
-                model.model, model.data, model.geometry, model.geometry_data, q
-            )
+            pin.computeDistances(model.model, model.data, model.geometry, model.geometry_data, q)
             closest = min(r.min_distance for r in model.geometry_data.distanceResults)
             if abs(closest - clearance) < 1e-6:
                 continue  # a pair at the clearance: either verdict is rounding

@@ -38,8 +38,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pinik.collision.model import collision_model
 from pinik import kernels
+from pinik.collision.model import collision_model
 from pinik.core.box import Box
 from pinik.ik.local import ChainProblem, nearest_solution
 from pinik.ik.options import CollisionOptions, SolveOptions
