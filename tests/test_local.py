@@ -8,6 +8,7 @@ import pytest
 from helpers import robot  # noqa: F401  (fixtures)
 
 import pinik
+from pinik.core.box import Box
 from pinik.core.stream import Stream
 from pinik.ik.local import ChainProblem
 from pinik.ik.options import mode_options
@@ -136,3 +137,21 @@ def test_the_starts_along_a_redundant_arms_curve_are_tangent_to_it():
     for b, s in zip(big, small):
         assert b / s == pytest.approx(4.0, rel=0.2)
         assert b < 0.02 * 0.1  # far below a step off the curve
+
+
+def test_a_problem_aimed_at_another_target_reaches_that_one(ur5):
+    """``aimed_at`` keeps the robot, settings and box and changes only the goal: its local
+    searches reach the new target (by plain Pinocchio FK), the first problem's still its own."""
+    settings = resolve_settings(None)
+    rng = np.random.default_rng(2)
+    x1, x2 = (rng.uniform(ur5.lower + 0.3, ur5.upper - 0.3) for _ in range(2))
+    box = Box(ur5.lower, ur5.upper, np.zeros(ur5.dof, dtype=bool), np.zeros(ur5.dof))
+    M1, M2 = (ur5.fk(ur5.q_from_theta(x)) for x in (x1, x2))
+    first = ChainProblem(ur5, pinik.Target.pose(M1), settings, box)
+    second = first.aimed_at(pinik.Target.pose(M2))
+    assert second.box is first.box
+    for problem, x, M in ((first, x1, M1), (second, x2, M2)):
+        runs = problem.local((x + 0.05)[None], True)
+        assert runs.success[0]
+        err = pin.log6(ur5.fk(ur5.q_from_theta(runs.x[0])).actInv(M)).vector
+        assert np.linalg.norm(err) < 1e-5

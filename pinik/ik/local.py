@@ -12,6 +12,7 @@ reference configuration.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import time
@@ -186,6 +187,13 @@ class ChainProblem:
         self.target = target
         self.settings = settings
         self.box_array = self._search_box(box)
+
+    def aimed_at(self, target: Target) -> ChainProblem:
+        """This problem (robot, settings, box) for another target, its box not checked again."""
+        other = copy.copy(self)
+        other.target = target
+        other.__dict__.pop("kernel", None)  # made again for the new goal when first read
+        return other
 
     @functools.cached_property
     def kernel(self) -> kernels.Kernel:

@@ -184,6 +184,7 @@ class Ladder:
         self.merge = settings.distinct / 4
         self.periodic = np.asarray(robot.continuous, dtype=bool)
         self.problems: dict[int, ChainProblem] = {}
+        self._chain: ChainProblem | None = None
         # continuations stay inside the limits: a joint whose range spans more than a turn
         # goes on past ±π (the whole box of a solve wraps it into one turn: a 2π jump)
         self.box = Box(
@@ -207,8 +208,13 @@ class Ladder:
         kept = self.problems.get(i)
         if kept is None:
             target = self.targets[i]
-            kind = SetProblem if isinstance(target, TargetSet) else ChainProblem
-            kept = self.problems[i] = kind(self.robot, target, self.settings, self.box)  # type: ignore[arg-type]
+            if isinstance(target, TargetSet):
+                kept = SetProblem(self.robot, target, self.settings, self.box)
+            elif self._chain is None:
+                kept = self._chain = ChainProblem(self.robot, target, self.settings, self.box)
+            else:  # the box checked once, for the first point
+                kept = self._chain.aimed_at(target)
+            self.problems[i] = kept
         return kept
 
     def free(self, theta: np.ndarray) -> bool:
