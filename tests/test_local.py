@@ -137,6 +137,13 @@ def test_the_starts_along_a_redundant_arms_curve_are_tangent_to_it():
     for b, s in zip(big, small):
         assert b / s == pytest.approx(4.0, rel=0.2)
         assert b < 0.02 * 0.1  # far below a step off the curve
+    # the direction: the null vector of Pinocchio's tip Jacobian (numpy's SVD)
+    q = panda.q_from_theta(X[0])
+    data = panda.model.createData()
+    J = pin.computeFrameJacobian(panda.model, data, q, panda.tip_id, pin.LOCAL)
+    null = np.linalg.svd(J)[2][-1]
+    tangent = problem.neighbours_of(X, 0.01)[0] - X[0]
+    assert abs(null @ tangent) / 0.01 == pytest.approx(1.0, abs=1e-9)
 
 
 def test_a_problem_aimed_at_another_target_reaches_that_one(ur5):

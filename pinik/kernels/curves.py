@@ -120,17 +120,86 @@ def walk_starts(problem, x, step, away, has_away, out):
 
 
 @kernel
+def minor_det(J, m, skip, A):
+    """Determinant of the m × m matrix of ``J[:m]`` without column ``skip`` (LU, partial pivots)."""
+    c = 0
+    for j in range(m + 1):
+        if j == skip:
+            continue
+        for i in range(m):
+            A[i, c] = J[i, j]
+        c += 1
+    det = 1.0
+    for k in range(m):
+        p = k
+        for i in range(k + 1, m):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if A[p, k] == 0.0:
+            return 0.0
+        if p != k:
+            for j in range(m):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            det = -det
+        det *= A[k, k]
+        for i in range(k + 1, m):
+            f = A[i, k] / A[k, k]
+            for j in range(k + 1, m):
+                A[i, j] -= f * A[k, j]
+    return det
+
+
+@kernel
 def walk_rows(problem, X, step, out):
     """:func:`walk_starts` from each row of ``X`` (m, d) (no ``away``), in one call.
 
     ``out`` (2m, d) receives the starts of every row one after another; returns
-    how many rows it holds.
+    how many rows it holds. Where the residual has d − 1 rows, the tangent is
+    the Jacobian's vector of signed minors (its null vector; its norm is the
+    product of the singular values σ), taken when it shows the Jacobian
+    regular by :func:`walk_starts`' test (σ_min > 10⁻⁹ σ_max follows from
+    ‖minors‖ > 10⁻⁹ ‖J‖_F^(d−1)), else :func:`walk_starts` decides with the
+    SVD. The tangent's sign makes its largest entry positive; the start along
+    it comes first.
     """
-    d = X.shape[1]
+    links, axes, box, goal, opts = problem
+    n, d = X.shape
     one = np.empty((2, d))
+    e = np.empty(MAX_ROWS)
+    J = np.empty((MAX_ROWS, d))
+    A = np.empty((d, d))
+    t = np.empty(d)
     count = 0
-    for r in range(X.shape[0]):
-        k = walk_starts(problem, X[r], step, X[r], False, one)
+    curve = d - task_rank(goal) == 1
+    for r in range(n):
+        x = X[r]
+        k = -1
+        if curve:
+            m, _, _ = residual_and_jacobian(x, links, axes, goal, opts[WEIGHT], e, J)
+            if m == d - 1:
+                frob = 0.0
+                for i in range(m):
+                    for j in range(d):
+                        frob += J[i, j] * J[i, j]
+                size = 0.0
+                for j in range(d):
+                    t[j] = (-1.0) ** j * minor_det(J, m, j, A)
+                    size += t[j] * t[j]
+                size = math.sqrt(size)
+                if size > 1e-9 * math.sqrt(frob) ** (d - 1):
+                    big = 0
+                    for j in range(d):
+                        if abs(t[j]) > abs(t[big]):
+                            big = j
+                    scale = step / size if t[big] > 0 else -step / size
+                    for sign in range(2):
+                        f = scale if sign == 0 else -scale
+                        for j in range(d):
+                            one[sign, j] = x[j] + f * t[j]
+                        project(one[sign], box)
+                    k = 2
+        if k < 0:
+            k = walk_starts(problem, x, step, x, False, one)
         for s in range(k):
             out[count, :] = one[s]
             count += 1
