@@ -334,3 +334,21 @@ def test_the_broad_phase_check_agrees_with_coal_on_every_pair(name, tip):
             assert free == (closest > clearance), (name, clearance, closest)
             verdicts.add(free)
     assert verdicts == {True, False}  # both verdicts were tested
+
+
+def test_the_distance_bounds_never_exceed_coals_distances(panda):
+    """The bounding-sphere (and box) bound of each pair's distance, which decides which
+    pairs ``clearance`` and ``near`` measure, is at most coal's distance of the pair where
+    it is positive (a pair it rules out at a margin ≥ 0 is that far apart), and close
+    enough to rule most far pairs out. (A penetration can be deeper than a bound below 0.)"""
+    model = CollisionModel(panda, _world(), self_collision=True)
+    rng = np.random.default_rng(4)
+    ruled_out = 0
+    for _ in range(60):
+        q = panda.random_configuration(rng)
+        pin.computeDistances(model.model, model.data, model.geometry, model.geometry_data, q)
+        distance = np.array([r.min_distance for r in model.geometry_data.distanceResults])
+        bound = model._lower_bounds()
+        assert (bound[bound > 0] <= distance[bound > 0] + 1e-9).all()
+        ruled_out += int((bound > 0.05).sum())
+    assert ruled_out > 0.3 * 60 * model.pairs

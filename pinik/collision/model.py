@@ -37,6 +37,7 @@ import pinocchio as pin
 
 from pinik.collision.hand import bounding_spheres, cold_start
 from pinik.core.errors import InvalidArgumentError, NoCollisionGeometryError
+from pinik.kernels.bounds import sphere_bounds
 
 if TYPE_CHECKING:
     from pinik.collision.world import World
@@ -248,7 +249,13 @@ class CollisionModel:
         self._world_centres = np.array(
             [o.placement.act(c) for o, c in zip(geometry.geometryObjects, self._centres)]
         ).reshape(-1, 3)
-        self._by_joint = self._spheres_by_joint()
+        by_joint = self._spheres_by_joint()
+        self._bound_joints = [joint for joint, _, _ in by_joint]
+        self._bound_shapes = np.concatenate([s for _, s, _ in by_joint]).astype(np.int64)
+        self._bound_joint_of = np.concatenate(
+            [np.full(len(s), k, dtype=np.int64) for k, (_, s, _) in enumerate(by_joint)]
+        )
+        self._bound_local = np.vstack([c for _, _, c in by_joint])
         self._boxes = self._obstacle_boxes()
 
     def _hulls_and_obstacles(
@@ -289,21 +296,33 @@ class CollisionModel:
             by_joint.append((int(joint), shapes, local))
         return by_joint
 
-    def _obstacle_boxes(self) -> list[tuple]:
-        """Box obstacles with the pairs they are in, for the bound on a pair's distance.
+    def _obstacle_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The pairs with a box obstacle, for the bound on their distance.
+
+        Per pair: its index, the box's rotation, centre and half sides.
 
         The distance of a shape's bounding sphere to the box bounds its distance far
         better than the box's own sphere (a table's is a metre wide).
         """
-        boxes = []
+        parts: tuple[list, list, list, list] = ([], [], [], [])
         for b in range(self.robot_shapes, self.geometry.ngeoms):
             obstacle = self.geometry.geometryObjects[b]
             if isinstance(obstacle.geometry, coal.Box):
                 M = obstacle.placement
-                ks = np.flatnonzero(self.second == b)
-                half = np.array(obstacle.geometry.halfSide)
-                boxes.append((ks, self.first[ks], M.rotation.copy(), M.translation.copy(), half))
-        return boxes
+                pairs = np.flatnonzero(self.second == b)
+                each = (M.rotation, M.translation, obstacle.geometry.halfSide)
+                parts[0].append(pairs)
+                for values, v in zip(parts[1:], each):
+                    values.append(np.repeat(np.asarray(v, dtype=float)[None], len(pairs), axis=0))
+        if not parts[0]:
+            return (
+                np.zeros(0, dtype=np.int64),
+                np.zeros((0, 3, 3)),
+                np.zeros((0, 3)),
+                np.zeros((0, 3)),
+            )
+        pairs, R, t, half = (np.concatenate(v) for v in parts)
+        return pairs.astype(np.int64), R, t, half
 
     @property
     def pairs(self) -> int:
@@ -374,16 +393,24 @@ class CollisionModel:
     def _lower_bounds(self) -> np.ndarray:
         """A lower bound of each pair's distance, from bounding spheres (placements up to date)."""
         oMi = self.data.oMi
-        world = self._world_centres.copy()  # obstacles stay where they are
-        for joint, shapes, local in self._by_joint:  # shapes ride on their joints
-            M = oMi[joint]
-            world[shapes] = local @ M.rotation.T + M.translation
-        gap = np.linalg.norm(world[self.first] - world[self.second], axis=1)
-        gap -= self._radii[self.first] + self._radii[self.second]
-        for ks, shapes, R, t, half in self._boxes:
-            local = (world[shapes] - t) @ R
-            outside = np.linalg.norm(np.maximum(np.abs(local) - half, 0.0), axis=1)
-            gap[ks] = np.maximum(gap[ks], outside - self._radii[shapes])
+        placements = [oMi[joint] for joint in self._bound_joints]
+        R = np.array([M.rotation for M in placements]).reshape(-1, 3, 3)
+        t = np.array([M.translation for M in placements]).reshape(-1, 3)
+        gap = np.empty(self.first.size)
+        boxes = self._boxes
+        sphere_bounds(
+            R,
+            t,
+            self._bound_joint_of,
+            self._bound_shapes,
+            self._bound_local,
+            self._world_centres.copy(),  # obstacles stay where they are
+            self.first,
+            self.second,
+            self._radii,
+            *boxes,
+            gap,
+        )
         return gap
 
     def clearance(self, q: np.ndarray) -> float:

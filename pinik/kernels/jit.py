@@ -41,6 +41,7 @@ PACKAGE = Path(__file__).resolve().parent.parent
 
 KERNEL_FILES = (
     "kernels/analytic.py",
+    "kernels/bounds.py",
     "kernels/curves.py",
     "kernels/descent.py",
     "kernels/kinematics.py",
