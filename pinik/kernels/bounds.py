@@ -21,14 +21,21 @@ def sphere_bounds(
     """Each pair's distance bound into ``out``.
 
     Args:
-        R, t: (k, 3, 3), (k, 3) the placements of the joints that carry shapes.
-        joint_of, shapes, local: for each moving shape, its joint (row of R),
-            its index, its sphere's centre in the joint's frame.
-        centres: (g, 3) every shape's sphere centre in the world (fixed ones
-            are kept; moving ones are overwritten).
-        first, second: (p,) the pairs' shapes; radii: (g,) the spheres' radii.
-        box_pairs, box_R, box_t, half: the pairs whose second shape is a box
-            obstacle, with the box's rotation, centre and half sides.
+        R: (k, 3, 3) the rotations of the joints that carry shapes.
+        t: (k, 3) their positions.
+        joint_of: for each moving shape, its joint (a row of ``R``).
+        shapes: each moving shape's index.
+        local: each moving shape's sphere centre in its joint's frame.
+        centres: (g, 3) every shape's sphere centre in the world: fixed ones
+            are read, moving ones overwritten.
+        first: (p,) each pair's first shape (of the robot).
+        second: (p,) each pair's second shape.
+        radii: (g,) the spheres' radii.
+        box_pairs: the pairs whose second shape is a box obstacle.
+        box_R: the box's rotation for each of them.
+        box_t: the box's centre.
+        half: the box's half sides.
+        out: (p,) receives the bounds.
     """
     for s in range(shapes.shape[0]):
         j = joint_of[s]
