@@ -140,3 +140,59 @@ def test_the_cli_writes_the_page_and_the_plots(tmp_path, capsys):
         assert (plots / name).read_bytes().startswith(b"\x89PNG")
         assert f"wrote {plots / name}" in out
     assert f"wrote {page}" in out
+
+
+@pytest.fixture(scope="module")
+def laddered():
+    """A UR5 path the ladder makes, with a jump it cannot avoid (two circles far apart)."""
+    import pinocchio as pin
+
+    robot = pinik.load_robot("ur5")
+    down = pin.rpy.rpyToMatrix(np.pi, 0.0, 0.0)
+    a = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    first = [(0.4 + 0.05 * np.cos(t), 0.05 * np.sin(t), 0.3) for t in a]
+    second = [(-0.3 + 0.05 * np.cos(t), 0.3 + 0.05 * np.sin(t), 0.4) for t in a]
+    targets = [pinik.Target.pose(p, down) for p in first + second]
+    path = pinik.track(robot, targets, ladder="always", seed=0)
+    return robot, targets, path
+
+
+def test_a_ladder_paths_plot_shows_every_rung_and_the_break(laddered):
+    """Instead of the tunnel's bands (it has none), the ladder plot: every rung of every
+    point (each one reaching its point's pose, by plain Pinocchio FK), the path through
+    them, and the break where the path must jump."""
+    import pinocchio as pin
+
+    robot, targets, path = laddered
+    assert path.method == "ladder" and [b.index for b in path.breaks] == [12]
+    assert [len(q) for q in path.ladder] == path.rungs.tolist()
+    for q_rungs, t in zip(path.ladder, targets):
+        for q in q_rungs:
+            M = robot.fk(q)
+            assert (
+                np.linalg.norm(pin.log6(M.actInv(pin.SE3(t.rotation_goal, t.position_goal))).vector)
+                < 1e-4
+            )
+    figs = path_figures(robot, path, targets=targets)
+    assert "ladder" in figs and "tunnel" not in figs
+    theta = robot.theta_from_q(path.q)
+    for j, ax in enumerate(figs["ladder"].axes[: robot.dof]):
+        dots = ax.collections[0].get_offsets()
+        assert len(dots) == sum(path.rungs)
+        assert np.allclose(ax.lines[-1].get_ydata(), theta[:, j])  # the path, drawn last
+        assert any(np.allclose(line.get_xdata(), 12) for line in ax.lines[:-1])  # the break
+    with pytest.raises(InvalidArgumentError, match="no ladder"):
+        from pinik.viz.pathplot import ladder_rungs
+
+        ladder_rungs(robot, pinik.track(robot, targets[:3], ladder="never", seed=0))
+
+
+def test_a_ladder_paths_page_marks_its_breaks_and_draws_no_tunnel(laddered, tmp_path):
+    robot, targets, path = laddered
+    out = tmp_path / "ladder.html"
+    show_path(robot, path, targets=targets).export_html(out)
+    text = out.read_text()
+    paths = [c["path"] for c in commands(text) if c["type"] == "set_object"]
+    assert not any(p.startswith("/meshcat/tunnel/") for p in paths)
+    assert [p for p in paths if p.startswith("/meshcat/breaks/")] == ["/meshcat/breaks/12"]
+    assert offline(text) and out.stat().st_size < PAGE_LIMIT

@@ -126,6 +126,7 @@ class LadderPath:
         breaks: where the path breaks and why.
         rungs: (n,) how many rungs each point held.
         stop_reason: ``"done"`` or ``"time_limit"``.
+        ladder: each point's rungs (k, dof) (search coordinates).
     """
 
     theta: np.ndarray
@@ -136,6 +137,7 @@ class LadderPath:
     breaks: tuple[PathBreak, ...]
     rungs: np.ndarray
     stop_reason: str
+    ladder: tuple[np.ndarray, ...] = ()
 
 
 class Ladder:
@@ -550,7 +552,17 @@ class Ladder:
         rungs = np.array([len(p.theta) for p in points])
         if any(why[0] == TIME_LIMIT for why in missing.values()):
             stop = TIME_LIMIT
-        return LadderPath(path, reached, perr, oerr, tuple(statuses), tuple(breaks), rungs, stop)
+        return LadderPath(
+            path,
+            reached,
+            perr,
+            oerr,
+            tuple(statuses),
+            tuple(breaks),
+            rungs,
+            stop,
+            tuple(p.theta for p in points),
+        )
 
     def rails(
         self,

@@ -171,6 +171,8 @@ class PathResult:
         max_step: the largest joint move per step the path was asked to keep [rad or m].
         method: ``"tunnel"`` or ``"ladder"``: which search made the path.
         rungs: for the ladder, how many configurations each point's rung held (n,).
+        ladder: for the ladder, each point's rungs: the configurations (k, nq)
+            that reach it free (``pinik.viz.show_path`` plots them).
     """
 
     q: np.ndarray
@@ -193,6 +195,7 @@ class PathResult:
     max_step: float = DEFAULT_MAX_STEP
     method: str = "tunnel"
     rungs: np.ndarray | None = field(default=None, repr=False)
+    ladder: tuple[np.ndarray, ...] | None = field(default=None, repr=False)
 
     @classmethod
     def of_run(cls, run: PathCandidate, **extra) -> PathResult:
@@ -1098,6 +1101,7 @@ def _laddered(
         max_step=opts.max_step,
         method="ladder",
         rungs=found.rungs,
+        ladder=tuple(robot.q_from_theta(t).reshape(-1, robot.nq) for t in found.ladder),
     )
 
 

@@ -16,7 +16,15 @@ from pinik.viz.grasps import (
     show_grasp,
     stick_ends,
 )
-from pinik.viz.pathplot import JointBands, joint_bands, path_figures, path_pngs, write_pngs
+from pinik.viz.pathplot import (
+    JointBands,
+    LadderRungs,
+    joint_bands,
+    ladder_rungs,
+    path_figures,
+    path_pngs,
+    write_pngs,
+)
 from pinik.viz.paths import show_path
 from pinik.viz.scene import (
     CHROMIUM_FLAGS,
@@ -52,6 +60,7 @@ __all__ = [
     "TABLE_COLOR",
     "GraspStage",
     "JointBands",
+    "LadderRungs",
     "RobotView",
     "Scene",
     "SearchTrace",
@@ -62,6 +71,7 @@ __all__ = [
     "grasp_pngs",
     "grasp_stages",
     "joint_bands",
+    "ladder_rungs",
     "path_figures",
     "path_pngs",
     "plot_search",

@@ -7,6 +7,9 @@ The plots of a :class:`pinik.PathResult` (paper §III-B, Fig. 2, 7 and 8):
   ``[c_j,i − l_j,i, c_j,i + l_j,i]`` (Eq. 4), where ``l`` is the path's
   ``box_sizes`` and the centre ``c`` is the previous configuration θ_i−1 (the
   first point's own θ_0: it was solved in the whole joint box).
+* ``ladder`` (instead of ``tunnel`` for a path the ladder made,
+  :mod:`pinik.path.ladder`): for every joint, the chosen θ_j,i against i over
+  the joint values of every rung of every point (grey), with the breaks (red).
 * ``speeds``: joint speed, |Δθ_j| per step, for every joint (Fig. 7).
 * ``tilt`` (upright targets) or ``orientation``: the tilt of the carried axis, or
   the orientation deviation, per point (Fig. 8).
@@ -169,6 +172,86 @@ def _tunnel_figure(bands: JointBands) -> Figure:
     return fig
 
 
+@dataclass(frozen=True)
+class LadderRungs:
+    """The data of the ladder plot: the path, every rung, and the breaks.
+
+    Attributes:
+        theta: the path's joint coordinates (n × dof), continuous joints unwrapped.
+        index: the point of every rung (N,).
+        rungs: every rung's joint coordinates (N × dof), continuous joints taken
+            in the turn around the path's value at their point.
+        breaks: the points where the path breaks.
+        joint_lower: the joint box's lower limits (dof,).
+        joint_upper: its upper limits (dof,).
+        names: the joints' names.
+    """
+
+    theta: np.ndarray
+    index: np.ndarray
+    rungs: np.ndarray
+    breaks: tuple[int, ...]
+    joint_lower: np.ndarray
+    joint_upper: np.ndarray
+    names: tuple[str, ...]
+
+
+def ladder_rungs(robot: Robot, path: PathResult) -> LadderRungs:
+    """The ladder-plot data of a path the ladder made (``path.ladder``)."""
+    if path.ladder is None:
+        raise InvalidArgumentError("the path has no ladder: track made it with the tunnel")
+    theta = _unwrapped(robot, path.q)
+    cont = np.asarray(robot.continuous, dtype=bool)
+    index, rows = [], []
+    for i, q in enumerate(path.ladder):
+        if len(q) == 0:
+            continue
+        x = np.atleast_2d(robot.theta_from_q(np.atleast_2d(q)))
+        x[:, cont] = theta[i, cont] + np.mod(x[:, cont] - theta[i, cont] + np.pi, 2 * np.pi) - np.pi
+        index.append(np.full(len(x), i))
+        rows.append(x)
+    dof = theta.shape[1]
+    return LadderRungs(
+        theta=theta,
+        index=np.concatenate(index) if index else np.zeros(0, dtype=int),
+        rungs=np.vstack(rows) if rows else np.zeros((0, dof)),
+        breaks=tuple(sorted({b.index for b in path.breaks})),
+        joint_lower=np.asarray(robot.lower, dtype=float),
+        joint_upper=np.asarray(robot.upper, dtype=float),
+        names=tuple(robot.joint_names),
+    )
+
+
+def _ladder_figure(ladder: LadderRungs) -> Figure:
+    dof = ladder.theta.shape[1]
+    cols = 2 if dof > 3 else 1
+    rows = int(np.ceil(dof / cols))
+    fig = Figure(figsize=(6.4, 1.5 * rows + 0.6), dpi=PLOT_DPI, layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True).ravel()
+    points = np.arange(len(ladder.theta))
+    for j in range(dof):
+        ax = axes[j]
+        ax.scatter(ladder.index, ladder.rungs[:, j], s=1.5, color="grey", alpha=0.5, linewidths=0)
+        for b in ladder.breaks:
+            ax.axvline(b, color="#d62728", linewidth=0.8)
+        ax.plot(points, ladder.theta[:, j], "-", color=CHOSEN_COLOR, linewidth=1.2)
+        values = np.concatenate([ladder.theta[:, j], ladder.rungs[:, j]])
+        lo, hi = ladder.joint_lower[j], ladder.joint_upper[j]
+        pad = max(0.05 * (values.max() - values.min()), 0.05)
+        ax.set_ylim(max(lo - pad, values.min() - pad), min(hi + pad, values.max() + pad))
+        ax.set_ylabel(ladder.names[j], fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in axes[dof:]:
+        ax.set_visible(False)
+    for ax in axes[max(dof - cols, 0) : dof]:
+        ax.set_xlabel("point", fontsize=7)
+    fig.suptitle(
+        "ladder: every point's rungs (grey), the path through them (blue), breaks (red)",
+        fontsize=9,
+    )
+    return fig
+
+
 def _speed_figure(chosen: PathCurves, others: Sequence[PathCurves], starts) -> Figure:
     fig = Figure(figsize=(6.4, 3.0), dpi=PLOT_DPI, layout="constrained")
     ax = fig.subplots()
@@ -236,25 +319,36 @@ def path_figures(
             runs from the other starts that ``track`` tried (``path.others``); ``()``: none.
 
     Returns:
-        ``{"tunnel": ..., "speeds": ..., "tilt" or "orientation": ..., "residuals": ...}``.
+        ``{"tunnel": ..., "speeds": ..., "tilt" or "orientation": ..., "residuals": ...}``,
+        with ``"ladder"`` instead of ``"tunnel"`` for a path the ladder made.
     """
     chosen = path_curves(path)
     others = path.others if others is None else tuple(others)
-    lighter = [
-        path_curves(o, f"start {o.start_index}{'' if o.slid else ', no slide'}") for o in others
-    ]
+    lighter = [path_curves(o, _label(path, o)) for o in others]
     # without the other runs themselves, their largest steps are shown as lines
     kept = [] if lighter else [c for k, c in enumerate(path.candidates) if k != _chosen_run(path)]
     name, label = angle_plot(targets)
     what = "tilt" if name == "tilt" else "orientation deviation"
+    first = (
+        {"ladder": _ladder_figure(ladder_rungs(robot, path))}
+        if path.ladder is not None
+        else {"tunnel": _tunnel_figure(joint_bands(robot, path))}
+    )
     return {
-        "tunnel": _tunnel_figure(joint_bands(robot, path)),
+        **first,
         "speeds": _speed_figure(chosen, lighter, kept),
         name: _per_point_figure(chosen, lighter, "angle", 1.0, label, f"{what} (paper Fig. 8)"),
         "residuals": _per_point_figure(
             chosen, lighter, "residual", 1e3, "position residual [mm]", "position residual (Fig. 8)"
         ),
     }
+
+
+def _label(path: PathResult, other: PathResult) -> str:
+    """The legend entry of another path: the other search, or the tunnel's other start."""
+    if other.method != path.method:
+        return f"the {other.method}"
+    return f"start {other.start_index}{'' if other.slid else ', no slide'}"
 
 
 def _chosen_run(path: PathResult) -> int:
@@ -291,6 +385,7 @@ def write_pngs(images: Mapping[str, bytes], folder: str | Path) -> list[Path]:
 
 PLOT_TITLES = {
     "tunnel": "tunnel: joint bands [θ − l, θ + l]",
+    "ladder": "ladder: every point's rungs and the path",
     "speeds": "joint speed |Δθ| per step",
     "tilt": "tilt of the carried axis",
     "orientation": "orientation deviation",

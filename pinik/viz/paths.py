@@ -2,8 +2,9 @@
 
 The page shows the robot animated along the path (one key frame per point),
 the tip's trajectory as a line through its points, the targets (grey, red where
-missed), the tunnel in task space (:meth:`Scene.add_tunnel`), the world's
-obstacles, and the plots of :mod:`pinik.viz.pathplot` (joint bands, joint
+missed), the tunnel in task space (:meth:`Scene.add_tunnel`; not for a path the
+ladder made), a red ball where the path breaks, the world's obstacles, and the
+plots of :mod:`pinik.viz.pathplot` (joint bands, or the ladder's rungs; joint
 speed, tilt or orientation deviation, position residual) in a panel beside
 the scene. A page of a 20-point path of the paper arm is about 1.2 MB
 (meshcat's viewer is about 0.85 MB of it, the four plots about 0.15 MB). The
@@ -106,7 +107,10 @@ def show_path(
     frame = base * robot.base_placement  # the robot's base frame in the scene
     _draw_robot(scene, robot, path, world, base)
     tips = _draw_trajectory(scene, robot, path, targets, frame)
-    scene.add_tunnel("tunnel", robot, path, frame)
+    if path.ladder is None:
+        scene.add_tunnel("tunnel", robot, path, frame)
+    for b in path.breaks:  # where the path breaks, a red ball at the tip
+        scene.add_sphere(f"breaks/{b.index}", 0.015, tips[b.index], MISSED_COLOR, 0.5)
     scene.animate([("robot", path.q)], frames_per_step=frames_per_step, play=False)
     if plots:
         for name, png in path_pngs(robot, path, targets=targets or None, others=others).items():
@@ -154,16 +158,31 @@ def _draw_trajectory(
 
 
 def _caption(robot: Robot, path: PathResult) -> str:
+    head = (
+        f"pinik: {robot.name}, {len(path.q)} points, {int(path.reached.sum())} reached, "
+        f"max joint step {path.max_joint_step:.3f} rad, {path.elapsed:.2f} s, {path.status}."
+    )
+    breaks = f" Red balls: the {len(path.breaks)} breaks." if path.breaks else ""
+    if path.ladder is not None:
+        counts = [len(q) for q in path.ladder]
+        return "\n".join(
+            [
+                head,
+                f"Kept: the ladder's best path through {sum(counts)} rungs "
+                f"({min(counts)}-{max(counts)} a point).",
+                "Red: the tip's trajectory; grey: targets (red where missed)." + breaks,
+                "Play the path: Open Controls > Animations.",
+            ]
+        )
     tried = len(path.candidates)
     abandoned = sum(1 for misses, _ in path.candidates if misses < 0)
     return "\n".join(
         [
-            f"pinik: {robot.name}, {len(path.q)} points, {int(path.reached.sum())} reached, "
-            f"max joint step {path.max_joint_step:.3f} rad, {path.elapsed:.2f} s.",
+            head,
             f"Kept: start {path.start_index}{' (slid)' if path.slid else ''} of {tried} runs "
             f"tried ({abandoned} abandoned once worse than the best).",
             "Red: the tip's trajectory; grey: targets (red where missed); "
-            "purple: the tunnel (how far each point's box lets the tip move). "
+            "purple: the tunnel (how far each point's box lets the tip move)." + breaks,
             "Play the path: Open Controls > Animations.",
         ]
     )
