@@ -939,8 +939,9 @@ def md_narrow(p: dict) -> str:
     lines = [
         "### Narrow paths (CppFlow's criteria)",
         "",
-        "| method | paths meeting every criterion | median time per path [s] |",
-        "|---|---|---|",
+        "| method | paths meeting every criterion | median time per path [s] "
+        "| median on the Panda's paths [s] |",
+        "|---|---|---|---|",
     ]
     for method in methods:
         ms = [r["methods"][method] for r in p["paths"] if method in r["methods"]]
@@ -948,7 +949,13 @@ def md_narrow(p: dict) -> str:
             continue
         good = sum(meets_path_goals(m, NARROW_STEP) for m in ms)
         median = float(np.median([m["time_s"] for m in ms]))
-        lines.append(f"| {label[method]} | {good} / {len(ms)} | {median:.2f} |")
+        panda = [
+            r["methods"][method]["time_s"]
+            for r in p["paths"]
+            if method in r["methods"] and r["robot"] == "panda"
+        ]
+        on_panda = f"{float(np.median(panda)):.2f}" if panda else "–"
+        lines.append(f"| {label[method]} | {good} / {len(ms)} | {median:.2f} | {on_panda} |")
     lines += [
         "",
         "| path | method | status (search) | points | within 0.1 mm / 0.1° | colliding "
