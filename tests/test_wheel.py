@@ -175,6 +175,15 @@ def test_the_wheel_ships_compiled_kernels_and_a_fresh_install_does_not_compile(
         pose = arm.fk(np.array([0.3, 1.2, -0.8, 0.5, 0.9, -0.4]) + 0.1)
         one = pinik.solve(arm, pinik.Target.pose(pose.translation, pose.rotation), seed=3)
         every = pinik.solve(arm, pinik.Target.position(pose.translation), all_solutions=True)
+        # paths along curves of solutions: the tunnel's slide, the ladder's walk, a world
+        panda = pinik.load_robot("panda", tip="panda_hand")
+        world = pinik.World()
+        world.add_box("block", (0.1, 0.1, 0.1), ((0.6, 0.4, 0.5), (0.0, 0.0, 0.0)))
+        M = panda.fk(panda.neutral())
+        poses = [pinik.Target.pose(M.translation + [0, 0.01 * i, 0], M.rotation) for i in range(4)]
+        ladder = pinik.track(panda, poses, world=world, seed=0)
+        tunnel = pinik.track(panda, poses, ladder="never", seed=0)
+        assert ladder.method == "ladder" and ladder.all_reached and tunnel.all_reached
         print(one.reached, every.reached, one.stats.compile_time, jit.compile_seconds())
         """
     )

@@ -4,7 +4,8 @@ A new process of a fresh install would otherwise compile them on its first
 call (see :mod:`pinik.kernels.jit`). :func:`warm_up` makes each kind of call once
 on the shipped paper arm and human hand: one solution, several, all, within a
 time limit, from a start, position and upright targets, a target set, a
-collision-checked solve, a batch, a path and a grasp. The wheel build runs
+collision-checked solve, a batch, paths (the tunnel, and the ladder along
+curves of solutions) and a grasp. The wheel build runs
 ``python -m pinik.apps.warmup --ship``, which also copies the compiled code into the
 package (``pinik/kernels/compiled``) so that every install of the wheel starts
 with it. ``pinik warmup`` does the same for an install made another way (an
@@ -48,6 +49,7 @@ def _tasks() -> list[tuple[str, Callable[[], object]]]:
     poses = np.stack([arm.fk(Q + 0.05 * i).homogeneous for i in range(4)])
     inside = Target.position((0.6, 0.6, 0.1))
     path = [Target.position(p) for p in points]
+    upright = [Target.upright(p, axis=(0, 0, 1)) for p in points]  # curves of solutions
     hand = load_hand("human_hand")
     cylinder = Cylinder(radius=0.03, length=0.15)
     return [
@@ -67,6 +69,8 @@ def _tasks() -> list[tuple[str, Callable[[], object]]]:
         ("a batch", lambda: solve_many(arm, Targets.poses(poses), progress=False)),
         ("a path", lambda: track(arm, path, seed=0)),
         ("a path, a world", lambda: track(arm, path, world=world, seed=0)),
+        ("an upright path", lambda: track(arm, upright, seed=0)),
+        ("a ladder", lambda: track(arm, upright, world=world, ladder="always", seed=0)),
         ("a grasp", lambda: grasp(hand, *grasp_goals(cylinder, hand), obj=cylinder, seed=0)),
     ]
 
