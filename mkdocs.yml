@@ -105,4 +105,5 @@ nav:
       - Time limits: bench_limits.md
       - Unreachable targets: bench_unreachable.md
       - Collision-free IK: bench_collision.md
+      - One collision check: bench_checks.md
       - Several targets at once: bench_multi.md
