@@ -199,3 +199,19 @@ def test_rungs_are_taken_farthest_first(head):
         near = expected_gap[before].min(axis=0)
         near[before] = -1.0
         assert near[order[n]] == pytest.approx(near.max(), abs=1e-12)
+
+
+def test_auto_runs_the_ladder_first_with_a_world_for_poses_or_a_closed_form():
+    """``ladder="auto"``'s first search (the other one runs only after a miss or a jump):
+    with a world, the ladder for a chain with a closed form or for poses, else the tunnel;
+    without one, the ladder only for a six-joint closed form's poses."""
+    arm = pinik.load_robot("paper_arm")  # a general six-joint arm: no closed form
+    q = np.array([0.3, 1.2, -0.8, 0.5, 0.9, -0.4])
+    world = pinik.World()
+    world.add_box("far", (0.1, 0.1, 0.1), ((2.0, 2.0, 2.0), (0.0, 0.0, 0.0)))
+    M = [arm.fk(q + 0.005 * i) for i in range(5)]
+    pose = [pinik.Target.pose(m) for m in M]
+    upright = [pinik.Target.upright(m.translation, axis=m.rotation[:, 2]) for m in M]
+    assert pinik.track(arm, pose, world=world, seed=0).method == "ladder"
+    assert pinik.track(arm, upright, world=world, seed=0).method == "tunnel"
+    assert pinik.track(arm, pose, seed=0).method == "tunnel"

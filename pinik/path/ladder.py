@@ -9,7 +9,8 @@ its seed trajectories) looks at every branch at once:
    collisions, from two sources. *Anchor* points (the first, the last, every
    ``anchor_every``-th, and wherever the rungs thin out) get every distinct
    solution: the closed form's where the arm decomposes (a seven-joint arm's
-   curves sampled ``distinct`` apart), else the global search's. Every other
+   curves sampled ``distinct`` apart), else the global search's (at most
+   :data:`ANCHOR_SOLUTIONS`). Every other
    rung comes from the *continuation* of a neighbour's rung: one
    Levenberg-Marquardt search from it, which follows its branch, forward along
    the path and back from the anchors' new branches until they meet known ones.
@@ -73,6 +74,8 @@ DRIFT = 0.5
 """The most rungs a point keeps (the best so far, then the most different)."""
 ANCHOR_EVERY = 20
 """Every this many points is an anchor, besides the first and the last."""
+ANCHOR_SOLUTIONS = 2 * WIDTH
+"""The most solutions an anchor's global search looks for (where no closed form gives them)."""
 BRIDGES = 3
 """The most breaks the ladder tries to bridge (:meth:`Ladder.bridged`)."""
 BRIDGE = 60
@@ -287,8 +290,12 @@ class Ladder:
     def anchor(self, i: int) -> _Point:
         """Every distinct solution of point ``i`` (the closed form's or the search's), unchecked."""
         robot = self.robot
+        # where no closed form gives the set, the search stops at ANCHOR_SOLUTIONS (a chain
+        # with more joints than the target constrains has a continuum of them)
+        whole = robot.kinematic_family.closed_form
         options = SolveOptions(
-            all_solutions=True,
+            all_solutions=whole,
+            max_solutions=None if whole else ANCHOR_SOLUTIONS,
             preset=self.settings,
             seed=None if self.seed is None else self.seed + i,
             time_limit=None

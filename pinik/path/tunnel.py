@@ -910,9 +910,9 @@ def track(
             (default 7°: CppFlow's criterion). Points must lie close enough for
             it: a path of a few far-apart points moves more than that per step.
         ladder: ``"auto"`` (default): the ladder first where it is the faster
-            search (a chain with a closed form and a world, or a six-joint
-            arm's poses),
-            else the tunnel; the other one runs when the first misses a point
+            search (with a world: a chain with a closed form, or poses of the
+            tip; without: a six-joint closed form's poses), else the tunnel;
+            the other one runs when the first misses a point
             or jumps (a step above ``max_step`` and :data:`JUMP` times the
             median step), and the path with fewer breaks (then the shorter) is
             kept. ``"always"``: the ladder alone; ``"never"``: the tunnel alone.
@@ -989,22 +989,20 @@ def _track(robot: Robot, targets: list, opts: TrackOptions, began: float) -> Pat
 def _ladder_first(robot: Robot, targets: list, collisions: PathCollisions | None) -> bool:
     """Whether the ladder is the faster first search.
 
-    It is where the closed form gives its anchors' solution sets: with a world
-    (where the tunnel's searches check many configurations) on a chain with a
-    closed form, and for the poses of a six-joint one (whole solution sets in
-    microseconds). Elsewhere the anchors are global searches, and the tunnel
-    goes first.
+    With a world (where the tunnel's searches check many configurations) it
+    is on a chain with a closed form (its anchors are the closed form's
+    solution sets) and for poses of the tip (a global search for a few dozen
+    of them per anchor, Tiago along a shelf in ``scripts/bench_collision.py``).
+    Without one, it is for the poses of a six-joint chain with a closed form
+    (whole solution sets in microseconds). Elsewhere the tunnel goes first.
     """
     family = robot.kinematic_family
-    if collisions is not None and collisions.world is not None:
-        return family.closed_form
-    return (
-        family.closed_form
-        and family.held_joint is None
-        and all(
-            isinstance(t, Target) and t.kind is TargetKind.POSE and t.frame is None for t in targets
-        )
+    poses = all(
+        isinstance(t, Target) and t.kind is TargetKind.POSE and t.frame is None for t in targets
     )
+    if collisions is not None and collisions.world is not None:
+        return family.closed_form or poses
+    return family.closed_form and family.held_joint is None and poses
 
 
 JUMP = 4.0
