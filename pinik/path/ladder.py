@@ -70,8 +70,9 @@ OBJECTIVES = ("length", "largest_step")
 """What the ladder's path minimises after its breaks: total joint motion, or the largest step."""
 
 WIDTH = 24
+"""The most rungs a point keeps (the continued branches first, then the most different)."""
 DRIFT = 0.5
-"""The most rungs a point keeps (the best so far, then the most different)."""
+"""How far a rung's continuations step along a redundant chain's curve, in ``max_step``."""
 ANCHOR_EVERY = 20
 """Every this many points is an anchor, besides the first and the last."""
 ANCHOR_SOLUTIONS = 2 * WIDTH
