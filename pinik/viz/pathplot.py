@@ -140,14 +140,29 @@ def angle_plot(targets: Sequence[Target] | None) -> tuple[str, str]:
     return "orientation", "orientation deviation [rad]"
 
 
-def _tunnel_figure(bands: JointBands) -> Figure:
-    dof = bands.theta.shape[1]
+def _joint_panels(names: Sequence[str], title: str) -> tuple[Figure, list]:
+    """A figure with one panel per joint (two columns from four joints), labelled, and its axes."""
+    dof = len(names)
     cols = 2 if dof > 3 else 1
     rows = int(np.ceil(dof / cols))
     fig = Figure(figsize=(6.4, 1.5 * rows + 0.6), dpi=PLOT_DPI, layout="constrained")
     axes = fig.subplots(rows, cols, squeeze=False, sharex=True).ravel()
-    for j in range(dof):
-        ax = axes[j]
+    for ax, name in zip(axes, names):
+        ax.set_ylabel(name, fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in axes[dof:]:
+        ax.set_visible(False)
+    for ax in axes[max(dof - cols, 0) : dof]:
+        ax.set_xlabel("point", fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    return fig, list(axes[:dof])
+
+
+def _tunnel_figure(bands: JointBands) -> Figure:
+    fig, axes = _joint_panels(
+        bands.names, "tunnel: θ and the box [θ − l, θ + l] each point was searched in"
+    )
+    for j, ax in enumerate(axes):
         ax.fill_between(
             bands.index,
             bands.lower[:, j],
@@ -162,13 +177,6 @@ def _tunnel_figure(bands: JointBands) -> Figure:
         span = bands.theta[:, j].max() - bands.theta[:, j].min()
         pad = max(0.5 * span, 0.05)
         ax.set_ylim(max(lo, bands.theta[:, j].min() - pad), min(hi, bands.theta[:, j].max() + pad))
-        ax.set_ylabel(bands.names[j], fontsize=7)
-        ax.tick_params(labelsize=7)
-    for ax in axes[dof:]:
-        ax.set_visible(False)
-    for ax in axes[max(dof - cols, 0) : dof]:
-        ax.set_xlabel("point", fontsize=7)
-    fig.suptitle("tunnel: θ and the box [θ − l, θ + l] each point was searched in", fontsize=9)
     return fig
 
 
@@ -223,14 +231,12 @@ def ladder_rungs(robot: Robot, path: PathResult) -> LadderRungs:
 
 
 def _ladder_figure(ladder: LadderRungs) -> Figure:
-    dof = ladder.theta.shape[1]
-    cols = 2 if dof > 3 else 1
-    rows = int(np.ceil(dof / cols))
-    fig = Figure(figsize=(6.4, 1.5 * rows + 0.6), dpi=PLOT_DPI, layout="constrained")
-    axes = fig.subplots(rows, cols, squeeze=False, sharex=True).ravel()
+    fig, axes = _joint_panels(
+        ladder.names,
+        "ladder: every point's rungs (grey), the path through them (blue), breaks (red)",
+    )
     points = np.arange(len(ladder.theta))
-    for j in range(dof):
-        ax = axes[j]
+    for j, ax in enumerate(axes):
         ax.scatter(ladder.index, ladder.rungs[:, j], s=1.5, color="grey", alpha=0.5, linewidths=0)
         for b in ladder.breaks:
             ax.axvline(b, color="#d62728", linewidth=0.8)
@@ -239,16 +245,6 @@ def _ladder_figure(ladder: LadderRungs) -> Figure:
         lo, hi = ladder.joint_lower[j], ladder.joint_upper[j]
         pad = max(0.05 * (values.max() - values.min()), 0.05)
         ax.set_ylim(max(lo - pad, values.min() - pad), min(hi + pad, values.max() + pad))
-        ax.set_ylabel(ladder.names[j], fontsize=7)
-        ax.tick_params(labelsize=7)
-    for ax in axes[dof:]:
-        ax.set_visible(False)
-    for ax in axes[max(dof - cols, 0) : dof]:
-        ax.set_xlabel("point", fontsize=7)
-    fig.suptitle(
-        "ladder: every point's rungs (grey), the path through them (blue), breaks (red)",
-        fontsize=9,
-    )
     return fig
 
 
