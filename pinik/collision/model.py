@@ -249,13 +249,9 @@ class CollisionModel:
         self._world_centres = np.array(
             [o.placement.act(c) for o, c in zip(geometry.geometryObjects, self._centres)]
         ).reshape(-1, 3)
-        by_joint = self._spheres_by_joint()
-        self._bound_joints = [joint for joint, _, _ in by_joint]
-        self._bound_shapes = np.concatenate([s for _, s, _ in by_joint]).astype(np.int64)
-        self._bound_joint_of = np.concatenate(
-            [np.full(len(s), k, dtype=np.int64) for k, (_, s, _) in enumerate(by_joint)]
+        (self._bound_joints, self._bound_shapes, self._bound_joint_of, self._bound_local) = (
+            self._moving_spheres()
         )
-        self._bound_local = np.vstack([c for _, _, c in by_joint])
         self._boxes = self._obstacle_boxes()
 
     def _hulls_and_obstacles(
@@ -286,15 +282,20 @@ class CollisionModel:
             geometry.addCollisionPair(pin.CollisionPair(a, b))
         return geometry
 
-    def _spheres_by_joint(self) -> list[tuple[int, np.ndarray, np.ndarray]]:
-        """Bounding-sphere centres of the robot's shapes in their joint's frame, by joint."""
-        by_joint = []
+    def _moving_spheres(self) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
+        """The robot's shapes that joints move, for their bounding spheres.
+
+        Returns:
+            The joints that carry them; each shape's index, its joint (a position
+            in that list) and its sphere's centre in the joint's frame.
+        """
         objects = self.geometry.geometryObjects
-        for joint in sorted(set(self.joints[: self.robot_shapes].tolist()) - {0}):
-            shapes = np.flatnonzero(self.joints[: self.robot_shapes] == joint)
-            local = np.array([objects[int(k)].placement.act(self._centres[k]) for k in shapes])
-            by_joint.append((int(joint), shapes, local))
-        return by_joint
+        on = self.joints[: self.robot_shapes]
+        shapes = np.flatnonzero(on != 0)
+        joints = sorted(set(on[shapes].tolist()))
+        joint_of = np.searchsorted(joints, on[shapes]).astype(np.int64)
+        local = np.array([objects[int(k)].placement.act(self._centres[k]) for k in shapes])
+        return joints, shapes.astype(np.int64), joint_of, local.reshape(-1, 3)
 
     def _obstacle_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The pairs with a box obstacle, for the bound on their distance.
@@ -342,7 +343,7 @@ class CollisionModel:
         first compares the shapes' bounding boxes, grown by the clearance, and
         coal checks only the pairs whose boxes meet, stopping at the first
         collision: most pairs of a robot are far apart at most configurations
-        (3-10× quicker than checking every pair; ``scripts/bench_collision.py``).
+        (2-17× quicker than checking every pair; ``scripts/bench_checks.py``).
         Pinocchio's DynamicAABBTreeArray manager is not used: it misses pairs
         on robots with many shapes fixed to the base (Tiago).
         """
