@@ -128,7 +128,6 @@ class LadderPath:
         orientation_errors: (n,) [rad].
         statuses: each point's status (the tunnel's words).
         breaks: where the path breaks and why.
-        rungs: (n,) how many rungs each point held.
         stop_reason: ``"done"`` or ``"time_limit"``.
         ladder: each point's rungs (k, dof) (search coordinates).
     """
@@ -139,9 +138,13 @@ class LadderPath:
     orientation_errors: np.ndarray
     statuses: tuple[str, ...]
     breaks: tuple[PathBreak, ...]
-    rungs: np.ndarray
     stop_reason: str
     ladder: tuple[np.ndarray, ...] = ()
+
+    @property
+    def rungs(self) -> np.ndarray:
+        """(n,) how many rungs each point held."""
+        return np.array([len(t) for t in self.ladder])
 
 
 class Ladder:
@@ -557,7 +560,6 @@ class Ladder:
         for i in jumps:
             breaks.append(self.step_break(i, points[i], path[i - 1], path[i], i in blocked))
         breaks.sort(key=lambda b: b.index)
-        rungs = np.array([len(p.theta) for p in points])
         if any(why[0] == TIME_LIMIT for why in missing.values()):
             stop = TIME_LIMIT
         return LadderPath(
@@ -567,7 +569,6 @@ class Ladder:
             oerr,
             tuple(statuses),
             tuple(breaks),
-            rungs,
             stop,
             tuple(p.theta for p in points),
         )

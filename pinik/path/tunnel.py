@@ -170,9 +170,9 @@ class PathResult:
             each missed point, and each step that moves a joint more than ``max_step``.
         max_step: the largest joint move per step the path was asked to keep [rad or m].
         method: ``"tunnel"`` or ``"ladder"``: which search made the path.
-        rungs: for the ladder, how many configurations each point's rung held (n,).
         ladder: for the ladder, each point's rungs: the configurations (k, nq)
-            that reach it free (``pinik.viz.show_path`` plots them).
+            that reach it free (``pinik.viz.show_path`` plots them); :attr:`rungs`
+            counts them.
     """
 
     q: np.ndarray
@@ -194,7 +194,6 @@ class PathResult:
     breaks: tuple[PathBreak, ...] = ()
     max_step: float = DEFAULT_MAX_STEP
     method: str = "tunnel"
-    rungs: np.ndarray | None = field(default=None, repr=False)
     ladder: tuple[np.ndarray, ...] | None = field(default=None, repr=False)
 
     @classmethod
@@ -215,6 +214,11 @@ class PathResult:
             statuses=run.statuses,
             **extra,
         )
+
+    @property
+    def rungs(self) -> np.ndarray | None:
+        """For the ladder, how many configurations each point's rung held (n,); else None."""
+        return None if self.ladder is None else np.array([len(q) for q in self.ladder])
 
     @property
     def all_reached(self) -> bool:
@@ -1098,7 +1102,6 @@ def _laddered(
         breaks=found.breaks,
         max_step=opts.max_step,
         method="ladder",
-        rungs=found.rungs,
         ladder=tuple(robot.q_from_theta(t).reshape(-1, robot.nq) for t in found.ladder),
     )
 
