@@ -207,3 +207,31 @@ class CoalBoxes:
                 if result.isCollision():
                     return True
         return False
+
+
+def frame_in_base(robot: pinik.Robot, q: np.ndarray, frame: str) -> pin.SE3:
+    """A frame's placement in the robot's base frame, straight from Pinocchio."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    fid = robot.model.getFrameId(frame, pin.FrameType.BODY)
+    if fid >= len(robot.model.frames):
+        fid = robot.model.getFrameId(frame)
+    return robot.base_placement.inverse() * data.oMf[fid]
+
+
+def carried_box_path(robot: pinik.Robot, theta: np.ndarray, points: int):
+    """A box held by a two-tip robot's tips at ``theta`` turns 0.2 rad and rises 0.1 m.
+
+    Returns:
+        The path (per point, each tip's goal) and the two grips (each tip in the box).
+    """
+    left, right = robot.tips
+    q = robot.q_from_theta(theta)
+    Ml, Mr = frame_in_base(robot, q, left), frame_in_base(robot, q, right)
+    box = pin.SE3(np.eye(3), 0.5 * (Ml.translation + Mr.translation))
+    grip_l, grip_r = box.inverse() * Ml, box.inverse() * Mr
+    path = []
+    for s in np.linspace(0, 1, points):
+        B = pin.SE3(pin.rpy.rpyToMatrix(0, 0, 0.2 * s), box.translation + [0, 0, 0.1 * s])
+        path.append({left: B * grip_l, right: B * grip_r})
+    return path, grip_l, grip_r

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import CoalBoxes
+from helpers import CoalBoxes, carried_box_path, frame_in_base
 
 import pinik
 
@@ -148,28 +148,13 @@ def test_bad_ladder_options_are_refused_before_any_search(ur5, keywords, words):
 def test_a_box_carried_by_both_hands_gets_a_continuous_ladder_path():
     """Baxter's two grippers hold a box that turns and rises: a target set per point."""
     baxter = pinik.load_robot("baxter", tips=["left_gripper", "right_gripper"])
-    left, right = baxter.tips
     theta = np.array([0.3, -0.5, 0, 1.2, 0, 0.8, 0, -0.3, -0.5, 0, 1.2, 0, 0.8, 0])
-    q = baxter.q_from_theta(theta)
-    data = baxter.model.createData()
-    pin.framesForwardKinematics(baxter.model, data, q)
-
-    def placement(qi, frame):
-        pin.framesForwardKinematics(baxter.model, data, qi)
-        return baxter.base_placement.inverse() * data.oMf[baxter.model.getFrameId(frame)]
-
-    Ml, Mr = placement(q, left), placement(q, right)
-    box = pin.SE3(np.eye(3), 0.5 * (Ml.translation + Mr.translation))
-    grip_l, grip_r = box.inverse() * Ml, box.inverse() * Mr
-    path = []
-    for s in np.linspace(0, 1, 40):
-        B = pin.SE3(pin.rpy.rpyToMatrix(0, 0, 0.2 * s), box.translation + [0, 0, 0.1 * s])
-        path.append({left: B * grip_l, right: B * grip_r})
+    path, _, _ = carried_box_path(baxter, theta, 40)
     res = pinik.track(baxter, path, ladder="always", seed=0)
     assert res.method == "ladder" and res.status == "reached" and not res.breaks
     for qi, goals in zip(res.q, path):
         for frame, goal in goals.items():
-            M = placement(qi, frame)
+            M = frame_in_base(baxter, qi, frame)
             assert np.linalg.norm(M.translation - goal.translation) <= 1e-6
             assert np.linalg.norm(pin.log3(M.rotation.T @ goal.rotation)) <= 1e-6
     assert moves(baxter, res.q).max() <= SEVEN_DEGREES

@@ -11,6 +11,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import carried_box_path, frame_in_base
 
 import pinik
 from pinik import kernels
@@ -33,16 +34,6 @@ def trees():
 @pytest.fixture(scope="module")
 def baxter(trees):
     return trees["baxter"]
-
-
-def _placement(robot, q, frame):
-    """A frame's placement in the base frame, straight from Pinocchio."""
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, q)
-    fid = robot.model.getFrameId(frame, pin.FrameType.BODY)
-    if fid >= len(robot.model.frames):
-        fid = robot.model.getFrameId(frame)
-    return robot.base_placement.inverse() * data.oMf[fid]
 
 
 def _errors(M, goal: pin.SE3):
@@ -70,7 +61,7 @@ def test_frame_chains_agree_with_pinocchio(trees, name):
             chain = robot.frame_chain(frame)
             R, p = np.empty((1, 3, 3)), np.empty((1, 3))
             kernels.fk_batch(theta, chain.links, chain.axes, R, p)
-            M = _placement(robot, q, frame)
+            M = frame_in_base(robot, q, frame)
             assert np.allclose(p[0], M.translation, atol=1e-12)
             assert np.allclose(R[0], M.rotation, atol=1e-12)
             J = np.empty((6, robot.dof))
@@ -125,10 +116,10 @@ def test_set_residual_is_each_terms_definition(baxter):
     _, k = _set_kernel(baxter, targets)
     e, J = np.empty(k.rows), np.empty((k.rows, baxter.dof))
     kernels.set_residual_and_jacobian(baxter.theta_from_q(q), tuple(k), 0.3, e, J)
-    rel = _placement(baxter, q, left).inverse() * _placement(baxter, q, right)
+    rel = frame_in_base(baxter, q, left).inverse() * frame_in_base(baxter, q, right)
     assert np.allclose(e[:3], rel.translation - goal.translation, atol=1e-12)
     assert np.allclose(e[3:6], 0.3 * pin.log3(rel.rotation @ goal.rotation.T), atol=1e-12)
-    assert np.allclose(e[6:9], _placement(baxter, q, left).translation - [0.5, 0, 0], atol=1e-12)
+    assert np.allclose(e[6:9], frame_in_base(baxter, q, left).translation - [0.5, 0, 0], atol=1e-12)
 
 
 @pytest.mark.parametrize("name", sorted(TREES))
@@ -142,7 +133,7 @@ def test_solve_fk_of_random_configurations_reaches_every_tip(trees, name):
         assert res.reached, (name, i, res.failed_targets)
         assert robot.model.nq == res.best.q.shape[0]
         for frame, goal, reported in zip(goals, goals.values(), res.best.target_errors):
-            pe, oe = _errors(_placement(robot, res.best.q, frame), goal)
+            pe, oe = _errors(frame_in_base(robot, res.best.q, frame), goal)
             assert pe <= 1e-6 and oe <= 1e-6
             # the errors the result reports are the frame's by plain FK (an angle near 0
             # only to 1e-7: the kernels measure it through an arccos)
@@ -160,7 +151,7 @@ def test_relative_target_meets_its_definition(baxter):
     res = pinik.solve(baxter, [pinik.Target.relative(left, right, goal)], max_solutions=4, seed=0)
     assert res.reached and len(res.solutions) == 4
     for s in res.solutions:
-        rel = _placement(baxter, s.q, left).inverse() * _placement(baxter, s.q, right)
+        rel = frame_in_base(baxter, s.q, left).inverse() * frame_in_base(baxter, s.q, right)
         pe, oe = _errors(rel, goal)
         assert pe <= 1e-6 and oe <= 1e-6
     thetas = np.array([baxter.theta_from_q(s.q) for s in res.solutions])
@@ -183,10 +174,12 @@ def test_elbow_and_hand_together(baxter):
     res = pinik.solve(baxter, targets, seed=1)
     assert res.reached
     assert (
-        np.linalg.norm(_placement(baxter, res.best.q, "left_lower_elbow").translation - elbow)
+        np.linalg.norm(frame_in_base(baxter, res.best.q, "left_lower_elbow").translation - elbow)
         < 1e-6
     )
-    assert np.linalg.norm(_placement(baxter, res.best.q, "left_gripper").translation - hand) < 1e-6
+    assert (
+        np.linalg.norm(frame_in_base(baxter, res.best.q, "left_gripper").translation - hand) < 1e-6
+    )
 
 
 def test_a_set_on_a_serial_chain_elbow_up():
@@ -202,7 +195,7 @@ def test_a_set_on_a_serial_chain_elbow_up():
     )
     assert res.reached and 1 <= len(res.solutions) <= 8
     for s in res.solutions:
-        assert np.linalg.norm(_placement(ur5, s.q, "forearm_link").translation - elbow) < 1e-6
+        assert np.linalg.norm(frame_in_base(ur5, s.q, "forearm_link").translation - elbow) < 1e-6
     alone = pinik.solve(ur5, tip, all_solutions=True, seed=0)
     assert len(alone.solutions) > len(res.solutions)  # the elbow picks among the arm's solutions
 
@@ -217,8 +210,8 @@ def test_unreachable_set_names_the_failing_target(baxter):
     )
     assert not res.reached and res.status == "out_of_reach"
     assert res.failed_targets == (right,)
-    assert np.linalg.norm(_placement(baxter, res.best.q, left).translation - reachable) < 1e-6
-    far = np.linalg.norm(_placement(baxter, res.best.q, right).translation - [5.0, 0, 0])
+    assert np.linalg.norm(frame_in_base(baxter, res.best.q, left).translation - reachable) < 1e-6
+    far = np.linalg.norm(frame_in_base(baxter, res.best.q, right).translation - [5.0, 0, 0])
     assert res.best.target_errors[1].position_error == pytest.approx(far, abs=1e-9)
     assert res.to_dict()["failed_targets"] == [right]
 
@@ -339,8 +332,8 @@ def test_cli_solves_a_target_set(baxter, tmp_path, capsys):
     payload = json.loads(capsys.readouterr().out)
     assert payload["reached"] and payload["tips"] == [left, right]
     q_found = np.array(payload["best"]["q"])
-    assert np.linalg.norm(_placement(baxter, q_found, left).translation - Ml.translation) < 1e-6
-    got = _placement(baxter, q_found, left).inverse() * _placement(baxter, q_found, right)
+    assert np.linalg.norm(frame_in_base(baxter, q_found, left).translation - Ml.translation) < 1e-6
+    got = frame_in_base(baxter, q_found, left).inverse() * frame_in_base(baxter, q_found, right)
     assert np.linalg.norm(got.translation - rel.translation) < 1e-6
     assert [t["name"] for t in payload["best"]["target_errors"]] == [left, f"{right} in {left}"]
     assert main(["solve", "baxter", "--tips", left, right, "--targets", str(path)]) == 0
@@ -352,22 +345,15 @@ def test_cli_solves_a_target_set(baxter, tmp_path, capsys):
 def test_track_a_box_carried_by_both_hands(baxter):
     left, right = baxter.tips
     theta = np.array([0.3, -0.5, 0, 1.2, 0, 0.8, 0, -0.3, -0.5, 0, 1.2, 0, 0.8, 0])
-    q = baxter.q_from_theta(theta)
-    Ml, Mr = baxter.frame_placement(q, left), baxter.frame_placement(q, right)
-    box = pin.SE3(np.eye(3), 0.5 * (Ml.translation + Mr.translation))
-    grip_l, grip_r = box.inverse() * Ml, box.inverse() * Mr
-    path = []
-    for s in np.linspace(0, 1, 12):
-        B = pin.SE3(pin.rpy.rpyToMatrix(0, 0, 0.2 * s), box.translation + [0, 0, 0.1 * s])
-        path.append({left: B * grip_l, right: B * grip_r})
+    path, grip_l, grip_r = carried_box_path(baxter, theta, 12)
     res = pinik.track(baxter, path, seed=0)
     assert res.reached.all()
     for qi, goals in zip(res.q, path):
         for frame, goal in goals.items():
-            pe, oe = _errors(_placement(baxter, qi, frame), goal)
+            pe, oe = _errors(frame_in_base(baxter, qi, frame), goal)
             assert pe <= 1e-6 and oe <= 1e-6
         # the two hands keep their grip on the box: their relative placement is constant
-        rel = _placement(baxter, qi, left).inverse() * _placement(baxter, qi, right)
+        rel = frame_in_base(baxter, qi, left).inverse() * frame_in_base(baxter, qi, right)
         assert np.allclose(rel.homogeneous, (grip_l.inverse() * grip_r).homogeneous, atol=1e-5)
     steps = np.abs(np.diff(np.array([baxter.theta_from_q(qi) for qi in res.q]), axis=0))
     assert steps.max() == pytest.approx(res.max_joint_step, abs=1e-9)
@@ -399,7 +385,7 @@ def test_a_planar_base_is_three_searched_degrees_of_freedom(mobile):
         c = mobile.chain
         R, p = np.empty((1, 3, 3)), np.empty((1, 3))
         kernels.fk_batch(theta[None], c.links, c.axes, R, p)
-        M = _placement(mobile, q, "tool0")
+        M = frame_in_base(mobile, q, "tool0")
         assert np.allclose(p[0], M.translation, atol=1e-12) and np.allclose(
             R[0], M.rotation, atol=1e-12
         )
@@ -430,7 +416,7 @@ def test_a_mobile_base_reaches_beyond_the_arm_and_stays_in_its_box(mobile):
         assert np.linalg.norm(goal.translation - [0, 0, 0.3]) > arm_reach  # not from the start
         res = pinik.solve(mobile, goal, seed=i, start=mobile.neutral())
         assert res.reached
-        pe, oe = _errors(_placement(mobile, res.best.q, "tool0"), goal)
+        pe, oe = _errors(frame_in_base(mobile, res.best.q, "tool0"), goal)
         assert pe <= 1e-6 and oe <= 1e-6
         x, y = res.best.q[:2]
         assert -1.5 <= x <= 1.5 and -1.0 <= y <= 1.0
@@ -483,7 +469,7 @@ def test_collision_free_sets_on_a_dual_arm_robot(baxter):
         for s in res.solutions:
             assert _independent_free(baxter, s.q, size, placement)
             for frame, goal in goals.items():
-                pe, oe = _errors(_placement(baxter, s.q, frame), goal)
+                pe, oe = _errors(frame_in_base(baxter, s.q, frame), goal)
                 assert pe <= 1e-6 and oe <= 1e-6
         solved += 1
     # the table through both hands' goals: every configuration that meets them collides
